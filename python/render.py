@@ -1,0 +1,243 @@
+#!/usr/bin/python3
+"""Draw the granular bed of a frame CSV to scale, or a sequence of frames as a movie.
+
+    render.py FRAME.csv --color velocity|phi --out bed.png [--profile PROFILE.csv]
+    render.py --movie out.mp4 --frames-dir DIR [--color ...] [--fps 10]
+
+FRAME.csv is the file written by shields::trajectory::write_frame_csv: '# key = value'
+metadata lines (step, time, theta, width), then a header naming the columns (x, y, diameter
+required; id, vx, vy, phi, fx, fy optional). The grains are drawn as circles of their true
+diameter, periodic in x (a grain crossing x = 0 or x = W is drawn on both sides), with equal
+aspect, coloured by the horizontal velocity v_x ('velocity') or the local packing fraction
+('phi'). PROFILE.csv, when given, has a header with columns y and fluid_velocity; the fluid
+velocity profile is drawn beside the bed on the same y axis. The PNG is exactly --size pixels.
+See docs/trajectory-formats.md. Exit status: 0 on success, 2 on bad input.
+"""
+
+import argparse
+import csv
+import glob
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+FIELDS = {
+    # --color name: (column, colour-bar label, colour map)
+    "velocity": ("vx", r"$v_x / V_s$", "viridis"),
+    "phi": ("phi", r"$\phi$", "magma"),
+}
+
+
+class InputError(Exception):
+    """A problem with the user's files or options (exit status 2)."""
+
+
+def read_table(path):
+    """Reads a CSV with '#' comment lines; returns (metadata dict, {column: float array})."""
+    metadata, rows, header = {}, [], None
+    try:
+        handle = open(path, newline="")
+    except OSError as error:
+        raise InputError(f"{path}: cannot open: {error.strerror}") from error
+    with handle:
+        for number, line in enumerate(handle, start=1):
+            text = line.strip()
+            if not text:
+                continue
+            if text.startswith("#"):
+                key, equals, value = text[1:].partition("=")
+                if equals:
+                    metadata[key.strip()] = value.strip()
+                continue
+            fields = [field.strip() for field in next(csv.reader([text]))]
+            if header is None:
+                header = fields
+                continue
+            if len(fields) != len(header):
+                raise InputError(f"{path}:{number}: expected {len(header)} columns, "
+                                 f"found {len(fields)}")
+            try:
+                rows.append([float(field) for field in fields])
+            except ValueError as error:
+                raise InputError(f"{path}:{number}: non-numeric field ({error})") from error
+    if header is None:
+        raise InputError(f"{path}: missing header line")
+    table = np.array(rows, dtype=float).reshape(len(rows), len(header))
+    return metadata, {name: table[:, k] for k, name in enumerate(header)}
+
+
+def read_frame(path):
+    metadata, columns = read_table(path)
+    for name in ("x", "y", "diameter"):
+        if name not in columns:
+            raise InputError(f"{path}: no '{name}' column")
+    if "width" not in metadata:
+        raise InputError(f"{path}: no '# width = W' line")
+    n = len(columns["x"])
+    frame = {name: columns.get(name, np.zeros(n)) for name in ("x", "y", "diameter", "vx", "phi")}
+    frame["width"] = float(metadata["width"])
+    frame["time"] = float(metadata.get("time", "nan"))
+    frame["theta"] = float(metadata.get("theta", "nan"))
+    return frame
+
+
+def read_profile(path):
+    _, columns = read_table(path)
+    for name in ("y", "fluid_velocity"):
+        if name not in columns:
+            raise InputError(f"{path}: no '{name}' column")
+    return columns["y"], columns["fluid_velocity"]
+
+
+def periodic_circles(frame):
+    """Circles for every grain, plus an image for grains that cross x = 0 or x = W."""
+    width = frame["width"]
+    circles, grain_of_circle = [], []
+    for i, (x, y, d) in enumerate(zip(frame["x"], frame["y"], frame["diameter"])):
+        r = 0.5 * d
+        for shift in (0.0, -width, width):
+            cx = x + shift
+            if cx + r > 0.0 and cx - r < width:
+                circles.append(Circle((cx, y), r))
+                grain_of_circle.append(i)
+    return circles, np.array(grain_of_circle, dtype=int)
+
+
+def bed_height(frame):
+    if len(frame["y"]) == 0:
+        return 1.0
+    return float(np.max(frame["y"] + 0.5 * frame["diameter"])) * 1.05
+
+
+def draw_bed(axes, frame, field, limits):
+    column, label, colormap = FIELDS[field]
+    circles, grain_of_circle = periodic_circles(frame)
+    collection = PatchCollection(circles, cmap=colormap, edgecolor="black", linewidth=0.2)
+    collection.set_array(frame[column][grain_of_circle])
+    collection.set_clim(*limits)
+    axes.add_collection(collection)
+    axes.set_xlim(0.0, frame["width"])
+    axes.set_ylim(0.0, bed_height(frame))
+    axes.set_aspect("equal")
+    axes.set_xlabel(r"$x / D_s$")
+    axes.set_ylabel(r"$y / D_s$")
+    axes.set_title(rf"$t = {frame['time']:.4g}\,\tau_s$,  $\Theta = {frame['theta']:.4g}$")
+    return collection, label
+
+
+def draw_profile(axes, profile, top):
+    y, fluid_velocity = profile
+    axes.plot(fluid_velocity, y, color="tab:blue")
+    axes.set_ylim(0.0, top)
+    axes.set_xlabel(r"fluid velocity $/ V_s$")
+    axes.set_ylabel(r"$y / D_s$")
+    axes.grid(alpha=0.3)
+
+
+def color_limits(frames, field):
+    column = FIELDS[field][0]
+    values = np.concatenate([frame[column] for frame in frames])
+    if values.size == 0:
+        return 0.0, 1.0
+    low, high = float(np.min(values)), float(np.max(values))
+    return (low, high) if high > low else (low - 0.5, high + 0.5)
+
+
+def render(frame, field, out, size, dpi, limits, profile=None):
+    width_px, height_px = size
+    figure = plt.figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
+    if profile is None:
+        bed_axes = figure.add_subplot(1, 1, 1)
+    else:
+        grid = figure.add_gridspec(1, 2, width_ratios=[4, 1], wspace=0.35)
+        bed_axes = figure.add_subplot(grid[0, 0])
+        top = max(bed_height(frame), float(np.max(profile[0])) if len(profile[0]) else 0.0)
+        draw_profile(figure.add_subplot(grid[0, 1]), profile, top)
+    collection, label = draw_bed(bed_axes, frame, field, limits)
+    figure.colorbar(collection, ax=bed_axes, label=label, fraction=0.046, pad=0.02)
+    figure.savefig(out, dpi=dpi)
+    plt.close(figure)
+
+
+def make_movie(args):
+    paths = sorted(glob.glob(os.path.join(args.frames_dir, "*.csv")))
+    if not paths:
+        raise InputError(f"{args.frames_dir}: no frame CSV files")
+    ffmpeg = shutil.which("ffmpeg")
+    if ffmpeg is None:
+        raise InputError("ffmpeg not found on PATH (apt-get install ffmpeg)")
+    frames = [read_frame(path) for path in paths]
+    limits = args.limits or color_limits(frames, args.color)
+    profile = read_profile(args.profile) if args.profile else None
+    with tempfile.TemporaryDirectory() as images:
+        for k, frame in enumerate(frames):
+            render(frame, args.color, os.path.join(images, f"frame_{k:06d}.png"), args.size,
+                   args.dpi, limits, profile)
+        command = [ffmpeg, "-y", "-loglevel", "error", "-framerate", str(args.fps),
+                   "-i", os.path.join(images, "frame_%06d.png"),
+                   "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", args.movie]
+        result = subprocess.run(command, capture_output=True, text=True)
+        if result.returncode != 0:
+            raise InputError(f"ffmpeg failed: {result.stderr.strip()}")
+
+
+def parse_size(text):
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(f"size '{text}' is not WIDTHxHEIGHT") from error
+    if width <= 0 or height <= 0:
+        raise argparse.ArgumentTypeError(f"size '{text}' is not positive")
+    return width, height
+
+
+def parse_arguments(argv):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("frame", nargs="?", help="frame CSV (write_frame_csv)")
+    parser.add_argument("--color", choices=sorted(FIELDS), default="velocity")
+    parser.add_argument("--out", default="bed.png", help="output PNG (default bed.png)")
+    parser.add_argument("--profile", help="CSV with columns y, fluid_velocity")
+    parser.add_argument("--size", type=parse_size, default=(1200, 500),
+                        help="image size in pixels, WIDTHxHEIGHT (default 1200x500)")
+    parser.add_argument("--dpi", type=float, default=100.0)
+    parser.add_argument("--limits", type=float, nargs=2, metavar=("MIN", "MAX"),
+                        help="colour-bar range (default: the data's range)")
+    parser.add_argument("--movie", help="output movie (e.g. out.mp4); needs --frames-dir")
+    parser.add_argument("--frames-dir", help="directory of frame CSVs, rendered in name order")
+    parser.add_argument("--fps", type=float, default=10.0)
+    args = parser.parse_args(argv)
+    if args.movie and not args.frames_dir:
+        parser.error("--movie needs --frames-dir")
+    if not args.movie and not args.frame:
+        parser.error("give a FRAME.csv, or --movie with --frames-dir")
+    return args
+
+
+def main(argv):
+    args = parse_arguments(argv)
+    try:
+        if args.movie:
+            make_movie(args)
+        else:
+            frame = read_frame(args.frame)
+            limits = args.limits or color_limits([frame], args.color)
+            profile = read_profile(args.profile) if args.profile else None
+            render(frame, args.color, args.out, args.size, args.dpi, limits, profile)
+    except InputError as error:
+        print(f"render.py: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,191 @@
+#include "shields/analysis/effective_size.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "shields/analysis/detail/least_squares.hpp"
+#include "shields/analysis/detail/support.hpp"
+
+namespace shields::analysis {
+
+namespace {
+
+void require_profile(std::string_view where, const std::vector<double>& depth,
+                     const std::vector<double>& force) {
+  detail::require_same_size(where, depth.size(), force.size());
+  detail::require_min_size(where, depth.size(), 2, "bins");
+  detail::require_finite(where, depth, "depth");
+  detail::require_finite(where, force, "force");
+  for (std::size_t i = 1; i < depth.size(); ++i) {
+    if (!(depth[i] > depth[i - 1])) detail::fail(where, "depths must be strictly increasing");
+  }
+  if (!(depth.back() > 0.0)) detail::fail(where, "the deepest bin must lie below the surface (depth > 0)");
+}
+
+// Linear interpolation on segment i (between bins i and i + 1), also beyond its ends.
+double on_segment(const std::vector<double>& d, const std::vector<double>& f, std::size_t i,
+                  double y) {
+  const double t = (y - d[i]) / (d[i + 1] - d[i]);
+  return f[i] + t * (f[i + 1] - f[i]);
+}
+
+double surface_value_unchecked(const std::vector<double>& d, const std::vector<double>& f) {
+  // The first segment whose far end is at or below the surface; extrapolates when d[0] > 0.
+  std::size_t i = 0;
+  while (i + 2 < d.size() && d[i + 1] < 0.0) ++i;
+  return on_segment(d, f, i, 0.0);
+}
+
+void require_point(std::string_view where, const FiniteSizePoint& p, std::size_t i) {
+  if (!(p.width > 0.0 && p.effective_height > 0.0 && p.std_error > 0.0) ||
+      !std::isfinite(p.width) || !std::isfinite(p.effective_height) ||
+      !std::isfinite(p.mean_failure) || !std::isfinite(p.std_error)) {
+    detail::fail(where, fmt::format("point {} (W = {}, H_eff = {}, mean = {}, se = {}): W, H_eff "
+                                    "and se must be positive and all values finite",
+                                    i, p.width, p.effective_height, p.mean_failure, p.std_error));
+  }
+}
+
+void require_positive_scalar(std::string_view where, double v, std::string_view name) {
+  if (!(v > 0.0 && std::isfinite(v))) detail::fail(where, fmt::format("{} = {} must be positive", name, v));
+}
+
+struct ScalingModel {
+  const std::vector<FiniteSizePoint>* points;
+  double alpha, location, diameter;
+
+  // M_eff^(−1/α) of point i for a given ξ. Unchecked (no throw): it runs inside GSL callbacks.
+  double shape(std::size_t i, double xi) const {
+    const FiniteSizePoint& p = (*points)[i];
+    const double w_eff = -p.width * std::expm1(-p.width / (xi * diameter));
+    return std::pow(w_eff * p.effective_height / (diameter * diameter), -1.0 / alpha);
+  }
+  double excess(std::size_t i) const { return (*points)[i].mean_failure - location; }
+  double weight(std::size_t i) const { return 1.0 / ((*points)[i].std_error * (*points)[i].std_error); }
+};
+
+struct Start {
+  double log_xi;
+  double log_c;
+};
+
+// Best ξ on a log grid spanning 1e-3 min(W/D) .. 1e3 max(W/D), with the weighted-LS C for each.
+Start grid_start(const ScalingModel& m) {
+  double w_min = std::numeric_limits<double>::infinity(), w_max = 0.0;
+  for (const FiniteSizePoint& p : *m.points) {
+    w_min = std::min(w_min, p.width / m.diameter);
+    w_max = std::max(w_max, p.width / m.diameter);
+  }
+  const double lo = std::log(1e-3 * w_min), hi = std::log(1e3 * w_max);
+  constexpr int n = 161;
+  Start best{std::nan(""), std::nan("")};
+  double best_chi2 = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < n; ++k) {
+    const double xi = std::exp(lo + (hi - lo) * k / (n - 1));
+    double num = 0.0, den = 0.0;
+    for (std::size_t i = 0; i < m.points->size(); ++i) {
+      num += m.weight(i) * m.excess(i) * m.shape(i, xi);
+      den += m.weight(i) * m.shape(i, xi) * m.shape(i, xi);
+    }
+    const double c = num / den;
+    if (!(c > 0.0)) continue;
+    double chi2 = 0.0;
+    for (std::size_t i = 0; i < m.points->size(); ++i) {
+      chi2 += m.weight(i) * std::pow(m.excess(i) - c * m.shape(i, xi), 2);
+    }
+    if (chi2 < best_chi2) {
+      best_chi2 = chi2;
+      best = {std::log(xi), std::log(c)};
+    }
+  }
+  return best;
+}
+
+Estimate log_estimate(double log_value, double log_se, double q) {
+  const double v = std::exp(log_value);
+  return {v, v * log_se, {std::exp(log_value - q * log_se), std::exp(log_value + q * log_se)}};
+}
+
+}  // namespace
+
+double profile_surface_value(const std::vector<double>& depth, const std::vector<double>& force) {
+  require_profile("profile_surface_value", depth, force);
+  return surface_value_unchecked(depth, force);
+}
+
+double effective_height(const std::vector<double>& depth, const std::vector<double>& force) {
+  constexpr std::string_view where = "effective_height";
+  require_profile(where, depth, force);
+  const double f0 = surface_value_unchecked(depth, force);
+  if (!(f0 > 0.0)) {
+    detail::fail(where, fmt::format("the surface value of the profile is {}; it must be positive", f0));
+  }
+  double integral = 0.0;
+  double prev_d = 0.0, prev_f = f0;
+  for (std::size_t i = 0; i < depth.size(); ++i) {
+    if (depth[i] <= 0.0) continue;
+    integral += 0.5 * (force[i] + prev_f) * (depth[i] - prev_d);
+    prev_d = depth[i];
+    prev_f = force[i];
+  }
+  return integral / f0;
+}
+
+double effective_width(double width, double xi, double diameter) {
+  constexpr std::string_view where = "effective_width";
+  require_positive_scalar(where, width, "W");
+  require_positive_scalar(where, xi, "xi");
+  require_positive_scalar(where, diameter, "D");
+  return -width * std::expm1(-width / (xi * diameter));
+}
+
+double effective_size(double width, double effective_height, double xi, double diameter) {
+  require_positive_scalar("effective_size", effective_height, "H_eff");
+  return effective_width(width, xi, diameter) * effective_height / (diameter * diameter);
+}
+
+FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double alpha,
+                              double location, double diameter, double confidence) {
+  constexpr std::string_view where = "fit_finite_size";
+  detail::require_min_size(where, points.size(), 3, "points");
+  for (std::size_t i = 0; i < points.size(); ++i) require_point(where, points[i], i);
+  require_positive_scalar(where, alpha, "alpha");
+  require_positive_scalar(where, diameter, "D");
+  if (!std::isfinite(location)) detail::fail(where, "the location must be finite");
+  detail::require_confidence(where, confidence);
+
+  const ScalingModel model{&points, alpha, location, diameter};
+  const Start start = grid_start(model);
+  if (!std::isfinite(start.log_xi)) {
+    throw std::runtime_error(fmt::format("{}: no positive prefactor C fits the data (are the mean "
+                                         "failure numbers above the location?)", where));
+  }
+  const detail::Residuals residuals = [&](const std::vector<double>& p, std::vector<double>& r) {
+    const double xi = std::exp(p[0]), c = std::exp(p[1]);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      r[i] = (model.excess(i) - c * model.shape(i, xi)) / points[i].std_error;
+    }
+  };
+  const auto ls = detail::nonlinear_least_squares(residuals, {start.log_xi, start.log_c}, points.size());
+  if (!ls) throw std::runtime_error(fmt::format("{}: the least-squares solver failed", where));
+
+  FiniteSizeFit fit{};
+  fit.chi2 = ls->chi2;
+  fit.dof = points.size() - 2;
+  const double reduced = fit.chi2 / static_cast<double>(fit.dof);
+  fit.error_scale = std::sqrt(std::max(1.0, reduced));
+  const double q = reduced > 1.0 ? detail::t_quantile(confidence, fit.dof)
+                                 : detail::normal_quantile(confidence);
+  const double se0 = fit.error_scale * std::sqrt(ls->covariance[0]);
+  const double se1 = fit.error_scale * std::sqrt(ls->covariance[3]);
+  fit.xi = log_estimate(ls->params[0], se0, q);
+  fit.prefactor = log_estimate(ls->params[1], se1, q);
+  fit.confidence = confidence;
+  return fit;
+}
+
+}  // namespace shields::analysis

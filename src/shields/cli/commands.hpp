@@ -1,0 +1,24 @@
+#pragma once
+// Each subcommand lives in its own cli/cmd_<name>.cpp and registers itself on the top-level app.
+// A subcommand's callback returns through shields::cli::Exit (an exit code) so that main() decides
+// how the process ends; errors are reported as shields::Error (see model/error.hpp).
+#include <CLI/CLI.hpp>
+
+namespace shields::cli {
+
+// Thrown by a subcommand callback to end the process with a given status.
+struct Exit {
+  int code;
+};
+
+void add_run_command(CLI::App& app);
+void add_params_command(CLI::App& app);
+void add_plan_command(CLI::App& app);
+void add_sweep_command(CLI::App& app);
+void add_catalog_command(CLI::App& app);
+void add_analyze_command(CLI::App& app);
+void add_reproduce_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
+void add_render_command(CLI::App& app);
+
+}  // namespace shields::cli

@@ -1,0 +1,29 @@
+// The `shields` command: subcommands are registered from cli/cmd_*.cpp.
+#include <cstdio>
+#include <exception>
+
+#include "shields/cli/commands.hpp"
+#include "shields/model/error.hpp"
+#include "shields/version.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"shields: onset and cessation of sediment transport in a sheared granular bed"};
+  app.set_version_flag("--version", shields::version);
+  app.require_subcommand(1);
+  shields::cli::add_run_command(app);
+  shields::cli::add_params_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  } catch (const shields::cli::Exit& e) {
+    return e.code;
+  } catch (const shields::Error& e) {
+    std::fprintf(stderr, "shields: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "shields: internal error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,120 @@
+#include "shields/engine/neighbors.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace shields {
+
+namespace {
+
+// Rows may be negative (a grain pressed slightly into the wall); offset keeps keys ordered.
+constexpr std::int64_t row_offset = 1 << 20;
+
+struct Grid {
+  double width, cell_w, cell_h;
+  std::int64_t ncol;
+  Grid(double w, double cell_size) : width(w) {
+    ncol = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(w / cell_size)));
+    cell_w = w / static_cast<double>(ncol);
+    cell_h = cell_size;
+  }
+  std::int64_t row(double y) const {
+    return static_cast<std::int64_t>(std::floor(y / cell_h)) + row_offset;
+  }
+  std::int64_t col(double x) const {
+    return std::clamp<std::int64_t>(static_cast<std::int64_t>(x / cell_w), 0, ncol - 1);
+  }
+  std::int64_t key(double x, double y) const { return row(y) * ncol + col(x); }
+};
+
+}  // namespace
+
+void NeighborList::cell_order(const std::vector<double>& x, const std::vector<double>& y,
+                              double width, double cell_size, std::vector<std::uint32_t>& order,
+                              std::vector<std::int64_t>& keys) {
+  const Grid grid(width, cell_size);
+  const std::size_t n = x.size();
+  keys.resize(n);
+  order.resize(n);
+  for (std::size_t i = 0; i < n; ++i) keys[i] = grid.key(x[i], y[i]);
+  std::iota(order.begin(), order.end(), 0u);
+  // Stable: grains already in cell order keep their order, so re-sorting sorted data is the identity.
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+}
+
+void NeighborList::build(const std::vector<double>& x, const std::vector<double>& y,
+                         const std::vector<std::uint8_t>& species, double width,
+                         const PairRange& range) {
+  const Grid grid(width, range.cell_size);
+  const std::size_t n = x.size();
+  keys_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) keys_[i] = grid.key(x[i], y[i]);
+
+  // Occupied cells (grains are sorted by key, so each cell is one contiguous run).
+  cell_key_.clear();
+  cell_begin_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i == 0 || keys_[i] != keys_[i - 1]) {
+      cell_key_.push_back(keys_[i]);
+      cell_begin_.push_back(static_cast<std::uint32_t>(i));
+    }
+  }
+  cell_begin_.push_back(static_cast<std::uint32_t>(n));
+
+  // Neighbour columns: c-1, c, c+1 with wrap, each visited once even on narrow grids.
+  const std::int64_t ncol = grid.ncol;
+  start_.resize(n + 1);
+  neighbors_.clear();
+  const double inv_w = 1.0 / width;
+  for (std::size_t i = 0; i < n; ++i) {
+    start_[i] = static_cast<std::uint32_t>(neighbors_.size());
+    const std::int64_t row = keys_[i] / ncol, col = keys_[i] % ncol;
+    std::int64_t cols[3];
+    int ncols = 0;
+    for (std::int64_t dc = -1; dc <= 1; ++dc) {
+      const std::int64_t c = ((col + dc) % ncol + ncol) % ncol;
+      if (std::find(cols, cols + ncols, c) == cols + ncols) cols[ncols++] = c;
+    }
+    for (std::int64_t dr = -1; dr <= 1; ++dr) {
+      for (int k = 0; k < ncols; ++k) {
+        const std::int64_t key = (row + dr) * ncol + cols[k];
+        auto it = std::lower_bound(cell_key_.begin(), cell_key_.end(), key);
+        if (it == cell_key_.end() || *it != key) continue;
+        const auto cell = static_cast<std::size_t>(it - cell_key_.begin());
+        const std::uint32_t jb = std::max<std::uint32_t>(cell_begin_[cell],
+                                                          static_cast<std::uint32_t>(i + 1));
+        for (std::uint32_t j = jb; j < cell_begin_[cell + 1]; ++j) {
+          double dx = x[i] - x[j];
+          dx -= width * std::nearbyint(dx * inv_w);
+          const double dy = y[i] - y[j];
+          if (dx * dx + dy * dy < range.cutoff2[species[i] * 2 + species[j]])
+            neighbors_.push_back(j);
+        }
+      }
+    }
+    // Ascending j within a row of the list: memory order for the force loop.
+    std::sort(neighbors_.begin() + start_[i], neighbors_.end());
+  }
+  start_[n] = static_cast<std::uint32_t>(neighbors_.size());
+  x_ref_ = x;
+  y_ref_ = y;
+  ++builds_;
+}
+
+bool NeighborList::stale(const std::vector<double>& x, const std::vector<double>& y, double width,
+                         double skin) const {
+  if (x_ref_.size() != x.size()) return true;
+  const double limit2 = 0.25 * skin * skin;
+  const double inv_w = 1.0 / width;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    double dx = x[i] - x_ref_[i];
+    dx -= width * std::nearbyint(dx * inv_w);
+    const double dy = y[i] - y_ref_[i];
+    if (dx * dx + dy * dy > limit2) return true;
+  }
+  return false;
+}
+
+}  // namespace shields

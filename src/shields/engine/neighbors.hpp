@@ -1,0 +1,49 @@
+#pragma once
+// Verlet neighbour list with skin, built from a cell list that is periodic in x and unbounded in y:
+// occupied cells are found by sorting the grains by cell key, so memory grows with the number of
+// grains, never with the height of the highest one.
+#include <cstdint>
+#include <vector>
+
+namespace shields {
+
+struct PairRange {
+  // range[s_i * 2 + s_j]: squared list cutoff of a pair of species.
+  double cutoff2[4];
+  double cell_size;  // >= the largest cutoff
+};
+
+class NeighborList {
+ public:
+  // Computes the permutation that sorts the grains by cell (spatial sorting for locality).
+  // `order[k]` is the old index of the grain that goes to position k.
+  static void cell_order(const std::vector<double>& x, const std::vector<double>& y, double width,
+                         double cell_size, std::vector<std::uint32_t>& order,
+                         std::vector<std::int64_t>& keys_scratch);
+
+  // Builds the half list (each pair once, j > i) of grains already sorted by cell. Positions are
+  // remembered for the displacement test.
+  void build(const std::vector<double>& x, const std::vector<double>& y,
+             const std::vector<std::uint8_t>& species, double width, const PairRange& range);
+
+  // True once some grain moved more than half the skin since the last build.
+  bool stale(const std::vector<double>& x, const std::vector<double>& y, double width,
+             double skin) const;
+
+  const std::vector<std::uint32_t>& start() const { return start_; }
+  const std::vector<std::uint32_t>& neighbors() const { return neighbors_; }
+  std::size_t pair_count() const { return neighbors_.size(); }
+  std::int64_t builds() const { return builds_; }
+  const std::vector<double>& x_ref() const { return x_ref_; }
+  const std::vector<double>& y_ref() const { return y_ref_; }
+
+ private:
+  std::vector<std::uint32_t> start_, neighbors_;
+  std::vector<double> x_ref_, y_ref_;
+  std::vector<std::int64_t> keys_;        // cell key of each grain (sorted)
+  std::vector<std::int64_t> cell_key_;    // occupied cells, ascending
+  std::vector<std::uint32_t> cell_begin_; // first grain of each occupied cell (+ end sentinel)
+  std::int64_t builds_ = 0;
+};
+
+}  // namespace shields

@@ -1,0 +1,101 @@
+#include "shields/engine/placement.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include <fmt/format.h>
+
+#include "shields/model/error.hpp"
+
+namespace shields {
+
+State State::sorted_by_id() const {
+  std::vector<std::size_t> order(size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](auto a, auto b) { return id[a] < id[b]; });
+  State out;
+  out.width = width;
+  out.resize(size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    auto i = order[k];
+    out.x[k] = x[i];
+    out.y[k] = y[i];
+    out.vx[k] = vx[i];
+    out.vy[k] = vy[i];
+    out.species[k] = species[i];
+    out.id[k] = id[i];
+  }
+  return out;
+}
+
+State random_placement(const Model& model) {
+  const auto n = static_cast<std::size_t>(model.n);
+  const double W = model.width;
+  double grain_area = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double d = model.species[i < static_cast<std::size_t>(model.n_large) ? 1 : 0].diameter;
+    grain_area += std::numbers::pi * d * d / 4.0;
+  }
+  const double height = std::max(grain_area / (W * model.initial_fraction), 2.0 * model.size_ratio);
+
+  // Grid of cells at least one large diameter wide: overlap tests look at 3x3 cells.
+  const double cell = model.largest_diameter();
+  const int ncol = std::max(1, static_cast<int>(W / cell));
+  const int nrow = static_cast<int>(height / cell) + 1;
+  const double cw = W / ncol;
+  std::vector<std::vector<std::size_t>> grid(static_cast<std::size_t>(ncol * nrow));
+
+  std::mt19937_64 rng(model.seed);
+  State s;
+  s.width = W;
+  s.resize(n);
+  constexpr int max_attempts = 1000000;
+  for (std::size_t i = 0; i < n; ++i) {
+    // Large grains first: they are the harder ones to fit.
+    const int sp = i < static_cast<std::size_t>(model.n_large) ? 1 : 0;
+    const double d = model.species[sp].diameter;
+    bool placed = false;
+    for (int attempt = 0; attempt < max_attempts && !placed; ++attempt) {
+      const double x = uniform01(rng) * W;
+      const double y = 0.5 * d + uniform01(rng) * (height - d);
+      const int c = std::min(ncol - 1, static_cast<int>(x / cw));
+      const int r = std::min(nrow - 1, static_cast<int>(y / cell));
+      bool overlap = false;
+      for (int dr = -1; dr <= 1 && !overlap; ++dr) {
+        if (r + dr < 0 || r + dr >= nrow) continue;
+        // Narrow grids (fewer than 3 columns): visit each column once.
+        const int c_lo = ncol < 3 ? 0 : c - 1, c_hi = ncol < 3 ? ncol - 1 : c + 1;
+        for (int ci = c_lo; ci <= c_hi && !overlap; ++ci) {
+          const int cc = (ci + ncol) % ncol;
+          for (std::size_t j : grid[static_cast<std::size_t>((r + dr) * ncol + cc)]) {
+            double dx = x - s.x[j];
+            dx -= W * std::nearbyint(dx / W);
+            const double dy = y - s.y[j];
+            const double dij = 0.5 * (d + model.species[s.species[j]].diameter);
+            if (dx * dx + dy * dy < dij * dij) {
+              overlap = true;
+              break;
+            }
+          }
+        }
+      }
+      if (overlap) continue;
+      s.x[i] = x;
+      s.y[i] = y;
+      s.vx[i] = s.vy[i] = 0.0;
+      s.species[i] = static_cast<std::uint8_t>(sp);
+      s.id[i] = static_cast<std::int64_t>(i);
+      grid[static_cast<std::size_t>(r * ncol + c)].push_back(i);
+      placed = true;
+    }
+    if (!placed)
+      throw Error(fmt::format("random placement failed for grain {} of {}: system.initial_fraction "
+                              "= {} is too dense to fill at random",
+                              i, n, model.initial_fraction));
+  }
+  return s;
+}
+
+}  // namespace shields

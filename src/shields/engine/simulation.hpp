@@ -1,0 +1,110 @@
+#pragma once
+// Simulation: the state of one bed and the engine that advances it (MODEL.md §3-§5).
+//
+// One step (Strang splitting, second order and time-reversible for the conservative part):
+//   O(dt/2)  exact relaxation of v toward the fluid velocity, v <- u + (v - u) e^{-(B_i/m_i) dt/2}
+//   B(dt/2)  half kick with contact + wall + gravity forces
+//   A(dt)    drift
+//            forces and φ_i at the new positions
+//   B(dt/2)  half kick
+//   O(dt/2)  exact relaxation with the new φ_i
+// Grains touching the wall (y_i < D_i/2) have v_x set to zero after every velocity update, and
+// their horizontal acceleration counts as zero (MODEL.md §1).
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "shields/engine/neighbors.hpp"
+#include "shields/engine/state.hpp"
+#include "shields/model/model.hpp"
+
+namespace shields {
+
+struct StepObservables {
+  double a_max = 0;        // max_i |a_i| (x dropped for wall grains), g'
+  double mean_vx = 0;      // mean horizontal grain velocity, V_s
+  double max_speed = 0;    // max_i |v_i|, V_s
+  double kinetic_energy = 0;
+  std::int64_t contacts = 0;  // grain-grain + grain-wall contacts
+};
+
+// Per-grain force-moment tensor M^i = (1/r_i) Σ_j F^ij ⊗ r^ij (r_i grain radius, r^ij branch
+// vector to the contact point), components xx, xy, yx, yy.
+using GrainMoment = std::array<double, 4>;
+
+class Simulation {
+ public:
+  Simulation(const Model& model, State initial, double time = 0.0, std::int64_t step = 0);
+  // Restores a checkpointed simulation bit for bit: state in internal order plus the positions at
+  // which the neighbour list was last built.
+  Simulation(const Model& model, State internal_state, std::vector<double> list_x,
+             std::vector<double> list_y, std::int64_t step);
+
+  const Model& model() const { return model_; }
+  const State& state() const { return state_; }  // internal order
+  double time() const { return static_cast<double>(step_) * model_.dt; }
+  std::int64_t step_count() const { return step_; }
+  const StepObservables& observables() const { return obs_; }
+  bool at_rest() const {
+    return obs_.a_max < model_.a_thresh && obs_.max_speed < model_.v_thresh;
+  }
+
+  void step();
+  void set_theta(double theta);
+
+  // φ_i, fluid velocity u_i = v0 f(φ_i) and |a_i|² at the current positions (internal order).
+  // φ is kept current every step when the fluid law needs it; otherwise it is computed on demand.
+  const std::vector<double>& phi();
+  const std::vector<double>& fluid_velocity();
+  const std::vector<double>& accel2() const { return accel2_; }
+  const std::vector<double>& force_x() const { return fx_; }  // contact + wall + gravity
+  const std::vector<double>& force_y() const { return fy_; }
+
+  // Contact + wall elastic energy plus gravitational energy (gravity as configured).
+  double potential_energy() const;
+  std::vector<GrainMoment> grain_moments() const;
+
+  const NeighborList& neighbor_list() const { return list_; }
+
+  // For tests: switch gravity off (its acceleration in units of g').
+  void set_gravity(double g);
+
+ private:
+  void setup_species_tables();
+  void rebuild_list(bool sort);
+  void compute_forces();
+  template <bool WithPhi, PhiWall Wall>
+  void compute_forces_impl();
+  void compute_phi_brute_list();
+  void update_fluid_velocity();
+  void relax_toward_fluid();
+  void kick(double half_dt);
+  void drift(double dt);
+  void measure();
+
+  Model model_;
+  State state_;
+  std::int64_t step_ = 0;
+  double gravity_ = 1.0;
+  bool phi_every_step_ = true;
+  bool phi_current_ = false;
+  NeighborList list_;
+  PairRange range_{};
+
+  std::vector<double> fx_, fy_, phi_, fluid_u_, accel2_;
+  StepObservables obs_;
+
+  // Species tables.
+  double mass_[2], inv_mass_[2], drag_rate_[2], relax_[2], diameter_[2], phi_radius_[2],
+      phi_area_[2];
+  double pair_d_[4], pair_phi2_[4];
+
+  // Scratch for the spatial sort.
+  std::vector<std::uint32_t> order_;
+  std::vector<std::int64_t> keys_;
+  std::vector<double> scratch_d_;
+  std::vector<std::uint8_t> scratch_u8_;
+  std::vector<std::int64_t> scratch_i64_;
+};
+
+}  // namespace shields

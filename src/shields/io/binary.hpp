@@ -1,0 +1,88 @@
+#pragma once
+// Checksummed binary files (checkpoints): magic, format version, payload length, payload, FNV-1a 64
+// checksum of the payload. Written to a temporary file and renamed, so a crash never leaves a
+// half-written checkpoint in place of a good one.
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace shields::io {
+
+std::uint64_t fnv1a64(const void* data, std::size_t size);
+
+class BinaryWriter {
+ public:
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    append(&v, sizeof(T));
+  }
+  template <class T>
+  void put_vector(const std::vector<T>& v) {
+    put<std::uint64_t>(v.size());
+    append(v.data(), v.size() * sizeof(T));
+  }
+  void put_string(const std::string& s) {
+    put<std::uint64_t>(s.size());
+    append(s.data(), s.size());
+  }
+  // Atomic: write PATH.tmp, flush, rename over PATH.
+  void write_file(const std::filesystem::path& path, const char magic[8],
+                  std::uint32_t version) const;
+
+ private:
+  void append(const void* p, std::size_t n) {
+    if (n == 0) return;
+    const std::size_t old = buf_.size();
+    buf_.resize(old + n);
+    std::memcpy(buf_.data() + old, p, n);
+  }
+  std::vector<char> buf_;
+};
+
+class BinaryReader {
+ public:
+  // Verifies magic, version, length and checksum; throws shields::Error naming the file otherwise.
+  BinaryReader(const std::filesystem::path& path, const char magic[8], std::uint32_t version);
+
+  template <class T>
+  T get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, buf_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return v;
+  }
+  template <class T>
+  std::vector<T> get_vector() {
+    const auto n = get<std::uint64_t>();
+    if (n > (buf_.size() - pos_) / sizeof(T)) fail("vector length beyond the end of the file");
+    std::vector<T> v(n);
+    std::memcpy(v.data(), buf_.data() + pos_, n * sizeof(T));
+    pos_ += n * sizeof(T);
+    return v;
+  }
+  std::string get_string() {
+    const auto n = get<std::uint64_t>();
+    need(n);
+    std::string s(buf_.data() + pos_, n);
+    pos_ += n;
+    return s;
+  }
+  bool at_end() const { return pos_ == buf_.size(); }
+
+ private:
+  void need(std::size_t n) {
+    if (n > buf_.size() - pos_) fail("record beyond the end of the payload");
+  }
+  [[noreturn]] void fail(const std::string& why) const;
+  std::filesystem::path path_;
+  std::vector<char> buf_;
+  std::size_t pos_ = 0;
+};
+
+}  // namespace shields::io

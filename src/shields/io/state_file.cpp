@@ -1,0 +1,136 @@
+#include "shields/io/state_file.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "shields/io/checkpoint.hpp"
+#include "shields/model/error.hpp"
+
+namespace shields::io {
+
+void write_state_csv(const std::filesystem::path& path, const State& state, const Model& model,
+                     double time) {
+  const State s = state.sorted_by_id();
+  std::string out;
+  out += "# shields state\n";
+  out += fmt::format("# width = {:.17g}\n# theta = {:.17g}\n# time = {:.17g}\n", s.width,
+                     model.theta, time);
+  out += "id,species,diameter,x,y,vx,vy\n";
+  for (std::size_t i = 0; i < s.size(); ++i)
+    out += fmt::format("{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", s.id[i],
+                       s.species[i] ? "large" : "small", model.species[s.species[i]].diameter,
+                       s.x[i], s.y[i], s.vx[i], s.vy[i]);
+  std::ofstream f(path, std::ios::binary);
+  f << out;
+  if (!f) throw Error(fmt::format("cannot write '{}'", path.string()));
+}
+
+namespace {
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) {
+    cell.erase(0, cell.find_first_not_of(" \t\r"));
+    cell.erase(cell.find_last_not_of(" \t\r") + 1);
+    cells.push_back(cell);
+  }
+  return cells;
+}
+
+double parse_number(const std::string& text, const std::string& where, const std::string& column) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
+    throw Error(fmt::format("{}: column '{}': '{}' is not a finite number", where, column, text));
+  return v;
+}
+
+}  // namespace
+
+LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio) {
+  std::ifstream in(path);
+  if (!in) throw Error(fmt::format("cannot read start state '{}'", path.string()));
+  LoadedState out;
+  std::map<std::string, int> col;
+  std::string line;
+  int line_no = 0;
+  bool have_id = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string where = fmt::format("{}:{}", path.string(), line_no);
+    if (line.empty() || line == "\r") continue;
+    if (line[0] == '#') {
+      double v;
+      char key[32];
+      if (std::sscanf(line.c_str(), "# %31s = %lf", key, &v) == 2) {
+        if (std::string(key) == "width") out.state.width = v;
+        if (std::string(key) == "theta") out.theta = v;
+        if (std::string(key) == "time") out.time = v;
+      }
+      continue;
+    }
+    auto cells = split_csv(line);
+    if (col.empty()) {
+      for (std::size_t k = 0; k < cells.size(); ++k) col[cells[k]] = static_cast<int>(k);
+      for (const char* need : {"x", "y", "diameter"})
+        if (!col.count(need))
+          throw Error(fmt::format("{}: header lacks column '{}' (needs x, y, diameter)", where, need));
+      have_id = col.count("id") > 0;
+      continue;
+    }
+    if (cells.size() != col.size())
+      throw Error(fmt::format("{}: {} fields, header has {}", where, cells.size(), col.size()));
+    auto get = [&](const char* name) { return parse_number(cells[col.at(name)], where, name); };
+    const double d = get("diameter");
+    int species;
+    if (std::abs(d - 1.0) < 1e-9) species = 0;
+    else if (std::abs(d - size_ratio) < 1e-9) species = 1;
+    else
+      throw Error(fmt::format("{}: diameter {} is neither 1 (small) nor system.size_ratio = {}",
+                              where, d, size_ratio));
+    const std::size_t i = out.state.size();
+    out.state.resize(i + 1);
+    out.state.x[i] = get("x");
+    out.state.y[i] = get("y");
+    out.state.vx[i] = col.count("vx") ? get("vx") : 0.0;
+    out.state.vy[i] = col.count("vy") ? get("vy") : 0.0;
+    out.state.species[i] = static_cast<std::uint8_t>(species);
+    out.state.id[i] = have_id ? static_cast<std::int64_t>(get("id")) : static_cast<std::int64_t>(i);
+  }
+  if (col.empty()) throw Error(fmt::format("{}: no header line", path.string()));
+  if (out.state.size() < 2) throw Error(fmt::format("{}: fewer than two grains", path.string()));
+  return out;
+}
+
+LoadedState load_start_state(const std::string& start_from, double size_ratio) {
+  namespace fs = std::filesystem;
+  fs::path p(start_from);
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) {
+    if (fs::exists(p / "final_state.csv")) return read_state_csv(p / "final_state.csv", size_ratio);
+    if (fs::exists(p / "checkpoint.bin")) p = p / "checkpoint.bin";
+    else
+      throw Error(fmt::format("run.start_from = '{}': directory has neither final_state.csv nor "
+                              "checkpoint.bin (did that run finish?)",
+                              start_from));
+  }
+  if (!fs::exists(p, ec)) throw Error(fmt::format("run.start_from = '{}': no such file", start_from));
+  if (p.extension() == ".bin") {
+    Checkpoint c = read_checkpoint(p);
+    LoadedState out;
+    out.state = c.state.sorted_by_id();
+    out.theta = c.theta;
+    out.time = static_cast<double>(c.step) * c.dt;
+    return out;
+  }
+  return read_state_csv(p, size_ratio);
+}
+
+}  // namespace shields::io

@@ -1,0 +1,29 @@
+#pragma once
+// Grain configurations as CSV: written at the end of every run (final_state.csv) and read back as a
+// start state (run.start_from). Comment lines carry width, Θ and time; the header names the columns.
+#include <filesystem>
+#include <optional>
+
+#include "shields/engine/state.hpp"
+#include "shields/model/model.hpp"
+
+namespace shields::io {
+
+struct LoadedState {
+  State state;                  // width may be 0 if the file does not say (then use the config)
+  std::optional<double> theta;  // Θ of the run that produced it, when known
+  std::optional<double> time;
+};
+
+// Columns id,species,diameter,x,y,vx,vy; grains in id order; doubles in round-trip precision.
+void write_state_csv(const std::filesystem::path& path, const State& state, const Model& model,
+                     double time);
+
+// Reads a state CSV (any column order; needs x, y, diameter; vx, vy, id optional). Species are
+// inferred from diameters, which must equal 1 (small) or model.size_ratio (large).
+LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio);
+
+// Resolves run.start_from: a run directory (its final_state.csv), a checkpoint (.bin), or a CSV.
+LoadedState load_start_state(const std::string& start_from, double size_ratio);
+
+}  // namespace shields::io

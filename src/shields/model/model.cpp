@@ -1,0 +1,75 @@
+#include "shields/model/model.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "shields/model/error.hpp"
+
+namespace shields {
+
+Model Model::from_params(const ParamSet& p) {
+  Model m;
+  m.n = p.integer("system.n");
+  m.width = p.real("system.width");
+  m.size_ratio = p.real("system.size_ratio");
+  m.large_fraction = p.real("system.large_fraction");
+  m.n_large = std::llround(m.large_fraction * static_cast<double>(m.n));
+  m.seed = static_cast<std::uint64_t>(p.integer("system.seed"));
+  m.initial_fraction = p.real("system.initial_fraction");
+
+  m.theta = p.real("model.theta");
+  m.gamma = p.real("model.gamma");
+  m.b = p.real("model.b");
+  m.stiffness = p.real("model.stiffness");
+  m.reference = p.string("model.reference_diameter") == "mean" ? ReferenceDiameter::Mean
+                                                                 : ReferenceDiameter::Small;
+  m.phi_wall = p.string("model.phi_wall") == "exclude" ? PhiWall::Exclude : PhiWall::Empty;
+  for (const auto& e : kernels::fluid_profile_registry())
+    if (e.name == p.string("model.fluid_profile")) m.fluid_profile = e.kind;
+  m.a_thresh = p.real("model.a_thresh");
+  m.v_thresh = p.real("model.v_thresh");
+  m.rep_factor = p.real("model.rep_factor");
+  m.skin = p.real("run.skin");
+
+  const double n_l = static_cast<double>(m.n_large), n_s = static_cast<double>(m.n - m.n_large);
+  m.d_ref = m.reference == ReferenceDiameter::Small
+                ? 1.0
+                : (n_s * 1.0 + n_l * m.size_ratio) / static_cast<double>(m.n);
+  m.m_ref = m.d_ref * m.d_ref;
+  m.drag_ref = m.gamma * m.m_ref / std::sqrt(m.d_ref);
+  m.collision_time = std::numbers::pi * std::sqrt(1.0 / (2.0 * m.stiffness));
+  m.dt = p.real("run.dt_fraction") * m.collision_time;
+
+  const double d_large = m.size_ratio;
+  const double diameters[2] = {1.0, d_large};
+  for (int s = 0; s < 2; ++s) {
+    Species& sp = m.species[s];
+    sp.diameter = diameters[s];
+    sp.mass = m.m_ref * (sp.diameter / m.d_ref) * (sp.diameter / m.d_ref);
+    sp.drag = m.drag_ref * sp.diameter / m.d_ref;
+    sp.drag_rate = sp.drag / sp.mass;
+    sp.phi_radius = 0.5 * sp.diameter + d_large;
+    sp.phi_area = std::numbers::pi * sp.phi_radius * sp.phi_radius;
+  }
+  m.set_theta(m.theta);
+
+  if (m.gamma == 0 && m.theta != 0)
+    throw Error("model.gamma = 0 (no fluid) needs model.theta = 0: the Shields number is B v0 / "
+                "(m g') and there is no drag B");
+  if (m.width < m.min_width())
+    throw Error(fmt::format(
+        "system.width = {} is too narrow: with size_ratio = {} and run.skin = {} the periodic "
+        "minimum-image rule needs width >= {:.4g}",
+        m.width, m.size_ratio, m.skin, m.min_width()));
+  return m;
+}
+
+void Model::set_theta(double new_theta) {
+  theta = new_theta;
+  // v0 = Θ m g' / B with g' = 1; without fluid (Γ = 0) there is no fluid velocity.
+  v0 = drag_ref > 0 ? theta * m_ref / drag_ref : 0.0;
+}
+
+}  // namespace shields

@@ -1,0 +1,76 @@
+#pragma once
+// Model: the validated parameters of one simulation and the quantities derived from them
+// (MODEL.md §2). Units: lengths D_s, masses m_s, accelerations g'; time tau_s = sqrt(D_s/g').
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "shields/kernels/fluid.hpp"
+#include "shields/model/params.hpp"
+
+namespace shields {
+
+enum class ReferenceDiameter { Small, Mean };
+enum class PhiWall { Empty, Exclude };
+enum class Protocol { Fixed, A, B };
+
+inline constexpr int small_species = 0;
+inline constexpr int large_species = 1;
+
+struct Species {
+  double diameter;    // D_i
+  double mass;        // m_i = m (D_i/D)^2
+  double drag;        // B_i = B (D_i/D)
+  double drag_rate;   // B_i / m_i
+  double phi_radius;  // R_i = D_i/2 + D_l, radius of the packing-fraction circle
+  double phi_area;    // pi R_i^2
+};
+
+struct Model {
+  // [system]
+  std::int64_t n = 0;
+  std::int64_t n_large = 0;
+  double width = 0;
+  double size_ratio = 0;
+  double large_fraction = 0;
+  std::uint64_t seed = 0;
+  double initial_fraction = 0;
+  // [model]
+  double theta = 0;
+  double gamma = 0;
+  double b = 0;
+  double stiffness = 0;
+  ReferenceDiameter reference = ReferenceDiameter::Small;
+  PhiWall phi_wall = PhiWall::Empty;
+  kernels::FluidProfile fluid_profile = kernels::FluidProfile::Exponential;
+  double a_thresh = 0;
+  double v_thresh = 0;
+  double rep_factor = 1;
+  // derived
+  double d_ref = 1;           // reference diameter D
+  double m_ref = 1;           // m = m_s (D/D_s)^2
+  double drag_ref = 0;        // B = Γ m sqrt(g'/D)
+  double v0 = 0;              // v0 = Θ m g' / B
+  double collision_time = 0;  // t_c = pi sqrt(m_s D_s / (2K))
+  double dt = 0;
+  double skin = 0;
+  std::array<Species, 2> species{};
+
+  static Model from_params(const ParamSet& params);
+
+  // Changes Θ (protocol B) and the fluid velocity scale v0 with it.
+  void set_theta(double new_theta);
+  double reynolds() const { return rep_factor * theta / (gamma * gamma); }
+  // Largest distance at which two grains interact through φ: D_ij + D_l for the pair.
+  double phi_range(int si, int sj) const {
+    return 0.5 * (species[si].diameter + species[sj].diameter) + species[large_species].diameter;
+  }
+  double largest_diameter() const { return species[large_species].diameter; }
+  // Smallest width the minimum-image convention allows for these grain sizes and skin.
+  double min_width() const { return 2.0 * (2.0 * largest_diameter() + skin); }
+  bool needs_phi_every_step() const {
+    return kernels::fluid_profile_needs_phi(fluid_profile, b);
+  }
+};
+
+}  // namespace shields

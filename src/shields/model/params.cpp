@@ -1,0 +1,459 @@
+#include "shields/model/params.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include "shields/kernels/fluid.hpp"
+#include "shields/model/error.hpp"
+
+namespace shields {
+
+namespace {
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+ParamSpec real(std::string section, std::string key, double def, std::string unit, double lo,
+               double hi, bool lo_open, std::string doc, std::string ref) {
+  return ParamSpec{std::move(section), std::move(key), ParamKind::Real, def, std::move(unit), lo,
+                   hi, lo_open, false, {}, std::move(doc), std::move(ref)};
+}
+ParamSpec integer(std::string section, std::string key, std::int64_t def, double lo, double hi,
+                  std::string doc, std::string ref) {
+  return ParamSpec{std::move(section), std::move(key), ParamKind::Int, def, "1", lo, hi, false,
+                   false, {}, std::move(doc), std::move(ref)};
+}
+ParamSpec choice(std::string section, std::string key, std::string def,
+                 std::vector<std::string> choices, std::string doc, std::string ref) {
+  return ParamSpec{std::move(section), std::move(key), ParamKind::String, std::move(def), "-", 0, 0,
+                   false, false, std::move(choices), std::move(doc), std::move(ref)};
+}
+ParamSpec text(std::string section, std::string key, std::string def, std::string doc,
+               std::string ref) {
+  return ParamSpec{std::move(section), std::move(key), ParamKind::String, std::move(def), "-", 0, 0,
+                   false, false, {}, std::move(doc), std::move(ref)};
+}
+ParamSpec real_list(std::string section, std::string key, std::string unit, double lo,
+                    std::string doc, std::string ref) {
+  return ParamSpec{std::move(section), std::move(key), ParamKind::RealList, std::vector<double>{},
+                   std::move(unit), lo, inf, false, false, {}, std::move(doc), std::move(ref)};
+}
+
+std::vector<std::string> fluid_profile_names() {
+  std::vector<std::string> names;
+  for (const auto& e : kernels::fluid_profile_registry()) names.emplace_back(e.name);
+  return names;
+}
+
+std::vector<ParamSpec> build_table() {
+  std::vector<ParamSpec> t;
+  // [system] MODEL.md §1
+  t.push_back(integer("system", "n", 200, 2, 1e8, "number of grains", "MODEL.md §1"));
+  t.push_back(real("system", "width", 20.0, "D_s", 0, inf, true,
+                   "horizontal period W (periodic in x)", "MODEL.md §1"));
+  t.push_back(real("system", "size_ratio", 1.4, "1", 1, 10, false, "D_l / D_s", "MODEL.md §1"));
+  t.push_back(real("system", "large_fraction", 0.5, "1", 0, 1, false,
+                   "fraction of the grains that are large (rounded to a whole number)", "MODEL.md §1"));
+  t.push_back(integer("system", "seed", 1, 0, 9.0e18,
+                      "seed of the random initial placement (same seed, same configuration)",
+                      "MODEL.md §6.1"));
+  t.push_back(real("system", "initial_fraction", 0.25, "1", 0, 0.5, true,
+                   "area fraction of the loose box the grains are placed in at random",
+                   "MODEL.md §6.1"));
+  // [model] MODEL.md §2-§4
+  t.push_back(real("model", "theta", 0.1, "1", 0, inf, false, "Shields number Θ = B v0 / (m g')",
+                   "MODEL.md §2"));
+  t.push_back(real("model", "gamma", 0.25, "1", 0, inf, false,
+                   "drag rate Γ = (B/m) / sqrt(g'/D); 0 (no fluid) needs theta = 0",
+                   "MODEL.md §2"));
+  t.push_back(real("model", "b", 4.0, "1", -50, 50, false,
+                   "fluid-profile steepness (the paper uses 2, 4 and 6)", "MODEL.md §2"));
+  t.push_back(real("model", "stiffness", 5000.0, "m_s g'", 0, inf, true,
+                   "contact stiffness K / (m_s g'); above ~3e3 results no longer depend on it",
+                   "MODEL.md §2"));
+  t.push_back(choice("model", "reference_diameter", "small", {"small", "mean"},
+                     "reference grain of Θ and Γ: the small grain or the number-mean diameter",
+                     "MODEL.md §2"));
+  t.push_back(choice("model", "phi_wall", "empty", {"empty", "exclude"},
+                     "wall region inside the φ circle: counted as empty, or excluded from its area",
+                     "MODEL.md §4"));
+  t.push_back(choice("model", "fluid_profile", "exponential", fluid_profile_names(),
+                     "fluid-velocity law f(φ)", "MODEL.md §3"));
+  t.push_back(real("model", "a_thresh", 0.1, "g'", 0, inf, true,
+                   "rest threshold on the largest net acceleration a_max", "MODEL.md §6.3"));
+  t.push_back(real("model", "v_thresh", 0.01, "V_s", 0, inf, true,
+                   "rest threshold on every grain's speed (inf: bare a_max criterion)",
+                   "MODEL.md §6.3"));
+  t.push_back(real("model", "rep_factor", 1.0, "1", 0, inf, true,
+                   "Re_p = rep_factor * Θ / Γ² (axes and tables only)", "MODEL.md §2"));
+  // [run] MODEL.md §5-§7
+  t.push_back(choice("run", "protocol", "fixed", {"fixed", "A", "B"},
+                     "fixed: constant Θ for t_max; A: mobile to rest; B: ramp Θ until failure",
+                     "MODEL.md §6, §7"));
+  t.push_back(real("run", "t_max", 100.0, "tau_s", 0, inf, true,
+                   "longest simulated time (protocol A: 'mobile at t_max' beyond it)",
+                   "MODEL.md §6.2"));
+  t.push_back(real("run", "dt_fraction", 1.0 / 40.0, "t_c", 0, 0.2, true,
+                   "time step as a fraction of the small-small collision time t_c",
+                   "MODEL.md §5"));
+  t.push_back(real("run", "skin", 0.3, "D_s", 0, 5, true,
+                   "neighbour-list skin (performance only; results do not depend on it)",
+                   "docs/model.md"));
+  t.push_back(text("run", "start_from", "",
+                   "protocol B (or any run): a run directory or a state file to start from; "
+                   "empty: random placement",
+                   "MODEL.md §7.1"));
+  t.push_back(real("run", "theta_start", 0.0, "1", 0, inf, false,
+                   "protocol B: Θ at the start of the ramp; 0 uses the Θ of the start state",
+                   "MODEL.md §7.1"));
+  t.push_back(real("run", "check_window", 1.0, "t_c", 0, inf, true,
+                   "protocol B: length of one check window", "MODEL.md §7.2"));
+  t.push_back(real("run", "ramp_fraction", 0.01, "1", 0, inf, true,
+                   "protocol B: Θ ← Θ (1 + ramp_fraction) after each quiet window",
+                   "MODEL.md §7.2"));
+  t.push_back(real("run", "t_hold_max", 200.0, "tau_s", 0, inf, true,
+                   "protocol B: a hold still mobile this long after turning mobile is permanent",
+                   "MODEL.md §7.3"));
+  t.push_back(real("run", "theta_max", 2.0, "1", 0, inf, true,
+                   "protocol B: stop without failure when Θ reaches this value", "MODEL.md §7.6"));
+  // [output]
+  t.push_back(real("output", "timeseries_interval", 1.0, "tau_s", 0, inf, true,
+                   "interval between rows of timeseries.csv", "docs/formats.md"));
+  t.push_back(real("output", "profile_interval", 0.0, "tau_s", 0, inf, false,
+                   "interval between profile snapshots (0: none besides profile_times and the end)",
+                   "docs/formats.md"));
+  t.push_back(real_list("output", "profile_times", "tau_s", 0,
+                        "extra simulated times at which profiles are written", "docs/formats.md"));
+  t.push_back(real("output", "profile_bin", 1.0, "D_s", 0, inf, true,
+                   "height of the layers of the profiles", "MODEL.md §5"));
+  t.push_back(real("output", "checkpoint_interval", 300.0, "wall s", 0, inf, false,
+                   "wall-clock seconds between checkpoints (0: only on a signal)", "docs/formats.md"));
+  t.push_back(real("output", "trajectory_interval", 0.0, "tau_s", 0, inf, false,
+                   "interval between trajectory frames (0: no trajectory)", "docs/formats.md"));
+  t.push_back(choice("output", "trajectory_format", "h5md", {"h5md", "vtk", "lammps", "csv"},
+                     "format of the trajectory frames", "docs/formats.md"));
+  t.push_back(ParamSpec{"output", "trajectory_forces", ParamKind::Bool, false, "-", 0, 0, false,
+                        false, {}, "also write contact+wall forces in trajectory frames",
+                        "docs/formats.md"});
+  return t;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      std::size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string where_prefix(const std::string& where) { return where.empty() ? "" : where + ": "; }
+
+// Parse a command-line value by the parameter's kind.
+ParamValue parse_assignment_value(const ParamSpec& spec, std::string_view raw,
+                                  const std::string& where) {
+  std::string text(raw);
+  // Reuse TOML's scalar grammar: "x = <value>".
+  toml::table doc;
+  bool parsed = false;
+  try {
+    doc = toml::parse("x = " + text);
+    parsed = true;
+  } catch (const toml::parse_error&) {
+  }
+  if (!parsed || !doc.contains("x")) {
+    if (spec.kind == ParamKind::String) return text;  // bare string
+    throw Error(fmt::format("{}{}: cannot parse value '{}' as {}", where_prefix(where), spec.name(),
+                            text, kind_name(spec.kind)));
+  }
+  const toml::node& node = *doc.get("x");
+  switch (spec.kind) {
+    case ParamKind::Bool:
+      if (auto v = node.value_exact<bool>()) return *v;
+      break;
+    case ParamKind::Int:
+      if (auto v = node.value_exact<std::int64_t>()) return *v;
+      break;
+    case ParamKind::Real:
+      if (auto v = node.value<double>()) return *v;
+      break;
+    case ParamKind::String:
+      if (auto v = node.value_exact<std::string>()) return *v;
+      return text;
+    case ParamKind::RealList:
+      if (auto arr = node.as_array()) {
+        std::vector<double> out;
+        for (const auto& el : *arr) {
+          auto v = el.value<double>();
+          if (!v) break;
+          out.push_back(*v);
+        }
+        if (out.size() == arr->size()) return out;
+      }
+      break;
+  }
+  throw Error(fmt::format("{}{}: expected {}, got '{}'", where_prefix(where), spec.name(),
+                          kind_name(spec.kind), text));
+}
+
+std::string source_line(const toml::source_region& src, const std::string& source_name) {
+  if (src.begin.line == 0) return source_name;
+  return fmt::format("{}:{}", source_name, src.begin.line);
+}
+
+// A TOML value as a ParamValue (kind checked later against the table).
+ParamValue toml_node_value(const toml::node& val, const std::string& name,
+                           const std::string& where) {
+  if (auto b = val.value_exact<bool>()) return *b;
+  if (auto i = val.value_exact<std::int64_t>()) return *i;
+  if (auto d = val.value_exact<double>()) return *d;
+  if (auto s = val.value_exact<std::string>()) return *s;
+  if (auto arr = val.as_array()) {
+    std::vector<double> list;
+    for (const auto& el : *arr) {
+      auto x = el.value<double>();
+      if (!x) throw Error(fmt::format("{}: {}: expected a list of reals", where, name));
+      list.push_back(*x);
+    }
+    return list;
+  }
+  throw Error(fmt::format("{}: {}: unsupported value type", where, name));
+}
+
+}  // namespace
+
+const char* kind_name(ParamKind kind) {
+  switch (kind) {
+    case ParamKind::Bool: return "boolean";
+    case ParamKind::Int: return "integer";
+    case ParamKind::Real: return "real";
+    case ParamKind::String: return "string";
+    case ParamKind::RealList: return "list of reals";
+  }
+  return "?";
+}
+
+std::string format_value(const ParamValue& value) {
+  return std::visit(
+      [](const auto& v) -> std::string {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, bool>) {
+          return v ? "true" : "false";
+        } else if constexpr (std::is_same_v<T, std::int64_t>) {
+          return std::to_string(v);
+        } else if constexpr (std::is_same_v<T, double>) {
+          if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+          if (std::isnan(v)) return "nan";
+          std::string s = fmt::format("{}", v);  // shortest round-trip representation
+          if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+          return s;
+        } else if constexpr (std::is_same_v<T, std::string>) {
+          std::ostringstream os;
+          os << toml::value<std::string>(v);
+          return os.str();
+        } else {
+          std::string s = "[";
+          for (std::size_t i = 0; i < v.size(); ++i) {
+            if (i) s += ", ";
+            s += format_value(ParamValue{v[i]});
+          }
+          return s + "]";
+        }
+      },
+      value);
+}
+
+std::string ParamSpec::range_text() const {
+  if (kind == ParamKind::String) {
+    if (choices.empty()) return "any string";
+    std::string s = "one of:";
+    for (const auto& c : choices) s += " " + c;
+    return s;
+  }
+  if (kind == ParamKind::Bool) return "true or false";
+  auto num = [](double v) { return format_value(ParamValue{v}); };
+  std::string lo = min_exclusive ? "(" : "[";
+  std::string hi = (max_exclusive || std::isinf(max)) ? ")" : "]";
+  std::string text = lo + num(min) + ", " + num(max) + hi;
+  if (kind == ParamKind::RealList) text = "each in " + text;
+  return text;
+}
+
+const std::vector<ParamSpec>& parameter_table() {
+  static const std::vector<ParamSpec> table = build_table();
+  return table;
+}
+
+const ParamSpec* find_param(std::string_view full_name) {
+  for (const auto& p : parameter_table())
+    if (p.name() == full_name) return &p;
+  return nullptr;
+}
+
+std::string closest_param(std::string_view name) {
+  std::string best;
+  std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  for (const auto& p : parameter_table()) {
+    // Compare against the full name and against the bare key (a key put in the wrong section).
+    std::size_t d = std::min(edit_distance(name, p.name()),
+                             edit_distance(name.substr(name.find('.') + 1), p.key) + 1);
+    if (d < best_d) best_d = d, best = p.name();
+  }
+  return best;
+}
+
+ParamValue validate_value(const ParamSpec& spec, ParamValue value, const std::string& where) {
+  const std::string pre = where_prefix(where) + spec.name();
+  // Integers are accepted where reals are expected.
+  if (spec.kind == ParamKind::Real && std::holds_alternative<std::int64_t>(value))
+    value = static_cast<double>(std::get<std::int64_t>(value));
+  if (spec.kind == ParamKind::Int && std::holds_alternative<double>(value)) {
+    double d = std::get<double>(value);
+    if (std::floor(d) != d || std::abs(d) > 9.0e18)
+      throw Error(fmt::format("{}: expected an integer, got {}", pre, format_value(value)));
+    value = static_cast<std::int64_t>(d);
+  }
+  const bool kind_ok =
+      (spec.kind == ParamKind::Bool && std::holds_alternative<bool>(value)) ||
+      (spec.kind == ParamKind::Int && std::holds_alternative<std::int64_t>(value)) ||
+      (spec.kind == ParamKind::Real && std::holds_alternative<double>(value)) ||
+      (spec.kind == ParamKind::String && std::holds_alternative<std::string>(value)) ||
+      (spec.kind == ParamKind::RealList && std::holds_alternative<std::vector<double>>(value));
+  if (!kind_ok)
+    throw Error(fmt::format("{}: expected {}, got {}", pre, kind_name(spec.kind), format_value(value)));
+  auto check_number = [&](double v) {
+    bool ok = !std::isnan(v) && (spec.min_exclusive ? v > spec.min : v >= spec.min) &&
+              (spec.max_exclusive ? v < spec.max : v <= spec.max);
+    if (!ok)
+      throw Error(fmt::format("{}: value {} is out of range {}", pre, format_value(ParamValue{v}),
+                              spec.range_text()));
+  };
+  if (auto* d = std::get_if<double>(&value)) check_number(*d);
+  if (auto* i = std::get_if<std::int64_t>(&value)) check_number(static_cast<double>(*i));
+  if (auto* l = std::get_if<std::vector<double>>(&value))
+    for (double v : *l) check_number(v);
+  if (auto* s = std::get_if<std::string>(&value); s && !spec.choices.empty()) {
+    if (std::find(spec.choices.begin(), spec.choices.end(), *s) == spec.choices.end())
+      throw Error(fmt::format("{}: '{}' is not {}", pre, *s, spec.range_text()));
+  }
+  return value;
+}
+
+ParamSet::ParamSet() {
+  for (const auto& p : parameter_table()) {
+    values_[p.name()] = p.default_value;
+    explicit_[p.name()] = false;
+  }
+}
+
+void ParamSet::set(std::string_view name, ParamValue value, const std::string& where) {
+  const ParamSpec* spec = find_param(name);
+  if (!spec)
+    throw Error(fmt::format("{}unknown parameter '{}' (did you mean '{}'?)", where_prefix(where),
+                            name, closest_param(name)));
+  values_[spec->name()] = validate_value(*spec, std::move(value), where);
+  explicit_[spec->name()] = true;
+}
+
+void ParamSet::set_from_assignment(std::string_view assignment) {
+  auto eq = assignment.find('=');
+  if (eq == std::string_view::npos)
+    throw Error(fmt::format("--set '{}': expected section.key=value", assignment));
+  std::string name(assignment.substr(0, eq));
+  std::string raw(assignment.substr(eq + 1));
+  auto trim = [](std::string& s) {
+    s.erase(0, s.find_first_not_of(" \t"));
+    s.erase(s.find_last_not_of(" \t") + 1);
+  };
+  trim(name);
+  trim(raw);
+  const ParamSpec* spec = find_param(name);
+  if (!spec)
+    throw Error(fmt::format("--set: unknown parameter '{}' (did you mean '{}'?)", name,
+                            closest_param(name)));
+  set(name, parse_assignment_value(*spec, raw, "--set"), "--set");
+}
+
+ParamSet ParamSet::from_toml_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::error_code ec;
+  if (!in || !std::filesystem::is_regular_file(path, ec))
+    throw Error(fmt::format("cannot read configuration '{}': no such file or not readable",
+                            path.string()));
+  std::ostringstream text;
+  text << in.rdbuf();
+  return from_toml_string(text.str(), path.string());
+}
+
+ParamSet ParamSet::from_toml_string(std::string_view text, const std::string& source_name) {
+  toml::table doc;
+  try {
+    doc = toml::parse(text, source_name);
+  } catch (const toml::parse_error& e) {
+    throw Error(fmt::format("{}:{}: TOML syntax error: {}", source_name, e.source().begin.line,
+                            e.description()));
+  }
+  ParamSet set;
+  for (const auto& [section, node] : doc) {
+    const auto* table = node.as_table();
+    if (!table)
+      throw Error(fmt::format("{}: '{}' must be a section ([{}]) of key = value lines",
+                              source_line(node.source(), source_name), section.str(),
+                              section.str()));
+    for (const auto& [key, val] : *table) {
+      std::string name = std::string(section.str()) + "." + std::string(key.str());
+      std::string where = source_line(val.source(), source_name);
+      if (!find_param(name))
+        throw Error(fmt::format("{}: unknown parameter '{}' (did you mean '{}'?)", where, name,
+                                closest_param(name)));
+      set.set(name, toml_node_value(val, name, where), where);
+    }
+  }
+  return set;
+}
+
+const ParamValue& ParamSet::value(std::string_view name) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) throw std::logic_error("no parameter named " + std::string(name));
+  return it->second;
+}
+bool ParamSet::explicitly_set(std::string_view name) const {
+  auto it = explicit_.find(name);
+  return it != explicit_.end() && it->second;
+}
+bool ParamSet::boolean(std::string_view name) const { return std::get<bool>(value(name)); }
+std::int64_t ParamSet::integer(std::string_view name) const {
+  return std::get<std::int64_t>(value(name));
+}
+double ParamSet::real(std::string_view name) const { return std::get<double>(value(name)); }
+const std::string& ParamSet::string(std::string_view name) const {
+  return std::get<std::string>(value(name));
+}
+const std::vector<double>& ParamSet::real_list(std::string_view name) const {
+  return std::get<std::vector<double>>(value(name));
+}
+
+std::string ParamSet::to_toml() const {
+  std::string out = "# shields resolved configuration: every parameter, defaults included\n";
+  std::string section;
+  for (const auto& p : parameter_table()) {
+    if (p.section != section) {
+      section = p.section;
+      out += "\n[" + section + "]\n";
+    }
+    out += fmt::format("{} = {}\n", p.key, format_value(value(p.name())));
+  }
+  return out;
+}
+
+}  // namespace shields

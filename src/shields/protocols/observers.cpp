@@ -1,0 +1,114 @@
+#include "shields/protocols/observers.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace shields {
+
+namespace {
+
+std::size_t bin_index(double y, double bin) {
+  return y <= 0 ? 0 : static_cast<std::size_t>(y / bin);
+}
+
+}  // namespace
+
+double surface_height(const std::vector<double>& y, const std::vector<double>& phi, double bin) {
+  if (y.empty()) return 0.0;
+  const std::size_t nb = bin_index(*std::max_element(y.begin(), y.end()), bin) + 2;
+  std::vector<double> sum(nb, 0.0);
+  std::vector<int> count(nb, 0);
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    const std::size_t k = bin_index(y[i], bin);
+    sum[k] += phi[i];
+    ++count[k];
+  }
+  std::vector<double> mean(nb, 0.0);  // empty layers count as φ = 0
+  for (std::size_t k = 0; k < nb; ++k) mean[k] = count[k] ? sum[k] / count[k] : 0.0;
+  const std::size_t densest =
+      static_cast<std::size_t>(std::max_element(mean.begin(), mean.end()) - mean.begin());
+  if (mean[densest] < 0.5) return 0.0;
+  for (std::size_t k = densest + 1; k < nb; ++k) {
+    if (mean[k] < 0.5) {
+      const double y0 = (static_cast<double>(k) - 0.5) * bin, y1 = y0 + bin;
+      const double f = (mean[k - 1] - 0.5) / (mean[k - 1] - mean[k]);
+      return y0 + f * (y1 - y0);
+    }
+  }
+  return static_cast<double>(nb) * bin;
+}
+
+Profile measure_profile(Simulation& sim, double bin) {
+  const auto& phi = sim.phi();
+  const auto& u = sim.fluid_velocity();
+  const State& s = sim.state();
+  const Model& m = sim.model();
+  const auto moments = sim.grain_moments();
+  Profile p;
+  p.time = sim.time();
+  p.theta = m.theta;
+  p.surface_height = surface_height(s.y, phi);
+  const std::size_t nb = bin_index(*std::max_element(s.y.begin(), s.y.end()), bin) + 1;
+  p.layers.assign(nb, ProfileLayer{});
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    ProfileLayer& L = p.layers[bin_index(s.y[i], bin)];
+    const Species& sp = m.species[s.species[i]];
+    const auto& M = moments[i];
+    ++L.count;
+    L.phi += phi[i];
+    L.fluid_velocity += u[i];
+    L.grain_velocity += s.vx[i];
+    L.fluid_force += sp.drag * (u[i] - s.vx[i]);
+    L.pressure += -0.5 * (M[0] + M[3]);
+    // Σ_contacts F ⊗ branch = r_i M^i; compression positive.
+    const double r_i = 0.5 * sp.diameter;
+    L.stress_xx += -r_i * M[0];
+    L.stress_yy += -r_i * M[3];
+  }
+  const double area = bin * s.width;
+  for (std::size_t k = 0; k < nb; ++k) {
+    ProfileLayer& L = p.layers[k];
+    L.y = (static_cast<double>(k) + 0.5) * bin;
+    L.stress_xx /= area;
+    L.stress_yy /= area;
+    if (L.count) {
+      const double c = static_cast<double>(L.count);
+      L.phi /= c;
+      L.fluid_velocity /= c;
+      L.grain_velocity /= c;
+      L.fluid_force /= c;
+      L.pressure /= c;
+    }
+  }
+  return p;
+}
+
+std::string profile_csv_rows(const Profile& p, std::int64_t snapshot, bool header) {
+  std::string out;
+  if (header)
+    out += "snapshot,t,theta,y,depth,count,phi,fluid_velocity,grain_velocity,fluid_force,pressure,"
+           "stress_xx,stress_yy\n";
+  for (const auto& L : p.layers)
+    out += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g},{:.17g},{:.17g},{:.17g},"
+                       "{:.17g},{:.17g},{:.17g}\n",
+                       snapshot, p.time, p.theta, L.y, p.surface_height - L.y, L.count, L.phi,
+                       L.fluid_velocity, L.grain_velocity, L.fluid_force, L.pressure, L.stress_xx,
+                       L.stress_yy);
+  return out;
+}
+
+double failure_depth(Simulation& sim, double a_thresh, double bin) {
+  const auto& phi = sim.phi();
+  const State& s = sim.state();
+  const double ys = surface_height(s.y, phi, bin);
+  const auto& a2 = sim.accel2();
+  double sum = 0;
+  int count = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (a2[i] > a_thresh * a_thresh) sum += ys - s.y[i], ++count;
+  return count ? sum / count : std::nan("");
+}
+
+}  // namespace shields

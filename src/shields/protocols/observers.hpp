@@ -1,0 +1,39 @@
+#pragma once
+// Observers of a bed (MODEL.md §5): surface height, layer profiles, failure depth.
+#include <string>
+#include <vector>
+
+#include "shields/engine/simulation.hpp"
+
+namespace shields {
+
+// Height at which the layer-averaged φ_i (bins of height `bin`, grains binned by centre) falls
+// through 0.5, scanning upward from the densest layer; linear interpolation between bin centres.
+// 0 when no layer reaches 0.5 (no bed).
+double surface_height(const std::vector<double>& y, const std::vector<double>& phi, double bin = 1.0);
+
+struct ProfileLayer {
+  double y = 0;             // bin centre
+  std::int64_t count = 0;   // grains with centre in the bin
+  double phi = 0;           // mean φ_i
+  double fluid_velocity = 0;  // mean v0 f(φ_i)
+  double grain_velocity = 0;  // mean v_x
+  double fluid_force = 0;     // mean B_i (v0 f(φ_i) - v_x,i)
+  double pressure = 0;        // mean grain pressure -tr(M^i)/2 (force units, compression > 0)
+  double stress_xx = 0, stress_yy = 0;  // Love-Weber stress of the layer, compression > 0
+};
+
+struct Profile {
+  double time = 0, theta = 0, surface_height = 0;
+  std::vector<ProfileLayer> layers;
+};
+
+Profile measure_profile(Simulation& sim, double bin);
+
+// CSV: one row per layer and snapshot (tidy). `header` writes the column names first.
+std::string profile_csv_rows(const Profile& p, std::int64_t snapshot, bool header);
+
+// Mean depth y_surf - y_i of the grains whose |a_i| exceeds a_thresh now.
+double failure_depth(Simulation& sim, double a_thresh, double bin = 1.0);
+
+}  // namespace shields

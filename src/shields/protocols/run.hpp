@@ -1,0 +1,31 @@
+#pragma once
+// One run of a protocol (fixed Θ, A: cessation, B: onset) from a configuration to a directory of
+// results: config.toml, timeseries.csv, profiles.csv, events.csv (B), final_state.csv, summary.json.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+
+#include "shields/model/params.hpp"
+
+namespace shields {
+
+struct RunOptions {
+  std::filesystem::path out;
+  bool quiet = false;
+  bool force = false;                // allow writing into a non-empty directory
+  std::int64_t stop_at_step = -1;    // checkpoint and stop at this step (tests, job time limits)
+  double max_wall_seconds = 0;       // checkpoint and stop after this much wall time (0: none)
+};
+
+// Exit statuses of `shields run`.
+inline constexpr int exit_ok = 0;
+inline constexpr int exit_bad_input = 2;
+inline constexpr int exit_interrupted = 3;  // a checkpoint was written; --resume continues
+inline constexpr int exit_numerical = 4;
+
+// Starts a run. Validates everything before writing anything.
+int start_run(ParamSet params, const RunOptions& options);
+// Continues the run in options.out from its checkpoint.
+int resume_run(const RunOptions& options);
+
+}  // namespace shields

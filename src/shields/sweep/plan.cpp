@@ -1,0 +1,569 @@
+#include "shields/sweep/plan.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <toml++/toml.hpp>
+
+#include "shields/model/error.hpp"
+#include "shields/sweep/hash.hpp"
+
+namespace shields::sweep {
+
+namespace {
+
+const std::set<std::string> kParamSections = {"system", "model", "run", "output"};
+const std::vector<std::string> kTopLevelKeys = {"base", "sweep", "axis", "chain", "system",
+                                                "model", "run", "output"};
+
+std::string at(const std::string& file, const toml::node& node) {
+  const auto line = node.source().begin.line;
+  return line ? fmt::format("{}:{}", file, line) : file;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      std::size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string closest(std::string_view name, const std::vector<std::string>& choices) {
+  std::string best;
+  std::size_t best_d = ~std::size_t{0};
+  for (const auto& c : choices) {
+    auto d = edit_distance(name, c);
+    if (d < best_d) best_d = d, best = c;
+  }
+  return best;
+}
+
+void check_keys(const toml::table& table, const std::vector<std::string>& allowed,
+                const std::string& file, const std::string& context) {
+  for (const auto& [key, node] : table) {
+    std::string k(key.str());
+    if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
+      throw Error(fmt::format("{}: unknown key '{}' in {} (did you mean '{}'?)", at(file, node), k,
+                              context, closest(k, allowed)));
+  }
+}
+
+// A TOML value as a ParamValue; the kind is checked against the table by validate_value.
+ParamValue node_value(const toml::node& val, const std::string& where, const std::string& name) {
+  if (auto b = val.value_exact<bool>()) return *b;
+  if (auto i = val.value_exact<std::int64_t>()) return *i;
+  if (auto d = val.value_exact<double>()) return *d;
+  if (auto s = val.value_exact<std::string>()) return *s;
+  if (auto arr = val.as_array()) {
+    std::vector<double> list;
+    for (const auto& el : *arr) {
+      auto x = el.value<double>();
+      if (!x) throw Error(fmt::format("{}: {}: expected a list of numbers", where, name));
+      list.push_back(*x);
+    }
+    return list;
+  }
+  throw Error(fmt::format("{}: {}: unsupported value type", where, name));
+}
+
+double number(const toml::table& t, const char* key, const std::string& file,
+              const std::string& context) {
+  const toml::node* n = t.get(key);
+  if (!n) throw Error(fmt::format("{}: {} needs '{}'", at(file, t), context, key));
+  auto v = n->value<double>();
+  if (!v) throw Error(fmt::format("{}: {}.{} must be a number", at(file, *n), context, key));
+  return *v;
+}
+
+// Twelve significant digits: ranges give 0.2, not 0.20000000000000004, in every run id and table.
+double tidy(double v) { return std::stod(fmt::format("{:.12g}", v)); }
+
+std::vector<ParamValue> range_values(const toml::node& node, bool logarithmic,
+                                     const ParamSpec& spec, const std::string& file,
+                                     const std::string& context) {
+  const auto* t = node.as_table();
+  if (!t)
+    throw Error(fmt::format("{}: {} must be a table {{ from = .., to = .., count = .. }}",
+                            at(file, node), context));
+  check_keys(*t, {"from", "to", "count"}, file, context);
+  const double from = number(*t, "from", file, context);
+  const double to = number(*t, "to", file, context);
+  const double count_d = number(*t, "count", file, context);
+  if (count_d < 1 || std::floor(count_d) != count_d || count_d > 1e6)
+    throw Error(fmt::format("{}: {}.count must be a whole number >= 1", at(file, *t), context));
+  const auto count = static_cast<std::size_t>(count_d);
+  if (logarithmic && (from <= 0 || to <= 0))
+    throw Error(fmt::format("{}: {}: a log range needs from > 0 and to > 0", at(file, *t),
+                            context));
+  if (spec.kind != ParamKind::Real && spec.kind != ParamKind::Int)
+    throw Error(fmt::format("{}: {}: a range needs a numeric parameter, {} is {}", at(file, *t),
+                            context, spec.name(), kind_name(spec.kind)));
+  std::vector<ParamValue> out;
+  for (std::size_t i = 0; i < count; ++i) {
+    double v;
+    if (count == 1 || i == 0) {
+      v = from;
+    } else if (i + 1 == count) {
+      v = to;
+    } else {
+      const double s = static_cast<double>(i) / static_cast<double>(count - 1);
+      v = logarithmic ? std::exp(std::log(from) + s * (std::log(to) - std::log(from)))
+                      : from + s * (to - from);
+    }
+    if (spec.kind == ParamKind::Int)
+      out.emplace_back(static_cast<std::int64_t>(std::llround(v)));
+    else
+      out.emplace_back(tidy(v));
+  }
+  return out;
+}
+
+// The values of one [[axis]].
+Axis parse_axis(const toml::table& t, const std::string& file) {
+  Axis axis;
+  axis.where = at(file, t);
+  check_keys(t, {"param", "values", "linear", "log"}, file, "[[axis]]");
+  const toml::node* param = t.get("param");
+  if (!param || !param->is_string())
+    throw Error(fmt::format("{}: [[axis]] needs param = \"section.key\"", axis.where));
+  const std::string where = at(file, *param);
+  axis.param = resolve_param_name(*param->value<std::string>(), where + ": [[axis]] param");
+  const ParamSpec& spec = *find_param(axis.param);
+  const std::string context = "axis " + axis.param;
+
+  int forms = 0;
+  for (const char* k : {"values", "linear", "log"}) forms += t.contains(k) ? 1 : 0;
+  if (forms != 1)
+    throw Error(fmt::format("{}: {}: give exactly one of values = [..], linear = {{..}}, "
+                            "log = {{..}}",
+                            axis.where, context));
+  std::vector<std::pair<ParamValue, std::string>> raw;  // value, where
+  if (const toml::node* values = t.get("values")) {
+    const auto* arr = values->as_array();
+    if (!arr || arr->empty())
+      throw Error(fmt::format("{}: {}: values must be a non-empty array", at(file, *values),
+                              context));
+    for (const auto& el : *arr) {
+      std::string w = at(file, el);
+      if (el.source().begin.line == 0) w = at(file, *values);
+      raw.emplace_back(node_value(el, w, axis.param), w);
+    }
+  } else {
+    const bool log = t.contains("log");
+    const toml::node& r = *t.get(log ? "log" : "linear");
+    for (auto& v : range_values(r, log, spec, file, context + (log ? ".log" : ".linear")))
+      raw.emplace_back(std::move(v), at(file, r));
+  }
+  std::set<std::string> seen;
+  for (auto& [value, w] : raw) {
+    ParamValue v = validate_value(spec, value, w);
+    std::string text = format_value(v);
+    if (!seen.insert(text).second)
+      throw Error(fmt::format("{}: {}: value {} appears twice", w, context, text));
+    axis.values.push_back(std::move(v));
+  }
+  return axis;
+}
+
+// Parameter sections ([system], [model], ...) of a table, as (name, value, where) settings.
+void collect_settings(const toml::table& t, const std::string& file,
+                      std::vector<std::tuple<std::string, ParamValue, std::string>>& out) {
+  for (const auto& [section, node] : t) {
+    std::string s(section.str());
+    if (!kParamSections.count(s)) continue;
+    const auto* sec = node.as_table();
+    if (!sec)
+      throw Error(fmt::format("{}: '{}' must be a section of key = value lines", at(file, node),
+                              s));
+    for (const auto& [key, val] : *sec) {
+      std::string name = s + "." + std::string(key.str());
+      std::string where = at(file, val);
+      if (!find_param(name))
+        throw Error(fmt::format("{}: unknown parameter '{}' (did you mean '{}'?)", where, name,
+                                closest_param(name)));
+      out.emplace_back(name, node_value(val, where, name), where);
+    }
+  }
+}
+
+bool valid_step_name(const std::string& s) {
+  if (s.empty() || s.size() > 32) return false;
+  return std::all_of(s.begin(), s.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+  });
+}
+
+ChainStep parse_step(const toml::table& t, const std::string& file, const ParamSet& base,
+                     std::size_t index) {
+  ChainStep step;
+  step.where = at(file, t);
+  std::vector<std::string> allowed = {"name", "from", "when"};
+  allowed.insert(allowed.end(), kParamSections.begin(), kParamSections.end());
+  check_keys(t, allowed, file, "[[chain]]");
+  std::vector<std::tuple<std::string, ParamValue, std::string>> settings;
+  collect_settings(t, file, settings);
+  ParamSet probe = base;
+  for (auto& [name, value, where] : settings) {
+    probe.set(name, value, where);  // validates
+    step.settings.emplace_back(name, probe.value(name));
+  }
+  if (const toml::node* n = t.get("name")) {
+    if (!n->is_string())
+      throw Error(fmt::format("{}: [[chain]] name must be a string", at(file, *n)));
+    step.name = *n->value<std::string>();
+  } else {
+    step.name = probe.string("run.protocol");
+    if (index > 0) step.name += std::to_string(index);
+  }
+  if (!valid_step_name(step.name))
+    throw Error(fmt::format("{}: [[chain]] name '{}' must be 1-32 letters, digits or '_'",
+                            step.where, step.name));
+  if (const toml::node* n = t.get("from")) {
+    if (!n->is_string())
+      throw Error(fmt::format("{}: [[chain]] from must be the name of an earlier step",
+                              at(file, *n)));
+    step.from = *n->value<std::string>();
+  }
+  if (const toml::node* n = t.get("when")) {
+    const auto* arr = n->as_array();
+    if (!arr) throw Error(fmt::format("{}: [[chain]] when must be an array of strings", at(file, *n)));
+    for (const auto& el : *arr) {
+      auto s = el.value<std::string>();
+      if (!s) throw Error(fmt::format("{}: [[chain]] when must be an array of strings", at(file, *n)));
+      step.when.push_back(*s);
+    }
+    if (step.from.empty())
+      throw Error(fmt::format("{}: [[chain]] when needs from = \"<earlier step>\"", at(file, *n)));
+  }
+  return step;
+}
+
+std::string read_file(const std::filesystem::path& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  std::error_code ec;
+  if (!in || !std::filesystem::is_regular_file(path, ec))
+    throw Error(fmt::format("cannot read {} '{}': no such file or not readable", what,
+                            path.string()));
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+const char* seed_mode_name(SeedMode mode) {
+  switch (mode) {
+    case SeedMode::PerPoint: return "per_point";
+    case SeedMode::Shared: return "shared";
+    case SeedMode::Fixed: return "fixed";
+  }
+  return "?";
+}
+
+std::string resolve_param_name(std::string_view name, const std::string& where) {
+  if (find_param(name)) return std::string(name);
+  if (name.find('.') == std::string_view::npos) {
+    const ParamSpec* match = nullptr;
+    int count = 0;
+    for (const auto& p : parameter_table())
+      if (p.key == name) match = &p, ++count;
+    if (count == 1) return match->name();
+    if (count > 1)
+      throw Error(fmt::format("{}: '{}' is ambiguous: write section.key", where, name));
+  }
+  throw Error(fmt::format("{}: unknown parameter '{}' (did you mean '{}'?)", where, name,
+                          closest_param(name)));
+}
+
+Plan load_plan(const std::filesystem::path& path) {
+  return parse_plan(read_file(path, "plan"), path);
+}
+
+Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
+  Plan plan;
+  plan.source = source;
+  plan.text = std::string(text);
+  const std::string file = source.string();
+  toml::table doc;
+  try {
+    doc = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    throw Error(fmt::format("{}:{}: TOML syntax error: {}", file, e.source().begin.line,
+                            e.description()));
+  }
+  check_keys(doc, kTopLevelKeys, file, "the plan");
+
+  // Base configuration: an optional file, then the plan's own sections.
+  if (const toml::node* b = doc.get("base")) {
+    if (!b->is_string())
+      throw Error(fmt::format("{}: base must be the path of a configuration file", at(file, *b)));
+    std::filesystem::path p = *b->value<std::string>();
+    if (p.is_relative()) p = source.parent_path() / p;
+    try {
+      plan.base = ParamSet::from_toml_file(p);
+    } catch (const Error& e) {
+      throw Error(fmt::format("{}: base: {}", at(file, *b), e.what()));
+    }
+  }
+  {
+    std::vector<std::tuple<std::string, ParamValue, std::string>> settings;
+    collect_settings(doc, file, settings);
+    for (auto& [name, value, where] : settings) plan.base.set(name, value, where);
+  }
+
+  // [sweep]
+  plan.seed = static_cast<std::uint64_t>(plan.base.integer("system.seed"));
+  if (const toml::node* s = doc.get("sweep")) {
+    const auto* t = s->as_table();
+    if (!t) throw Error(fmt::format("{}: sweep must be a section [sweep]", at(file, *s)));
+    check_keys(*t, {"name", "replicas", "seed", "seeds"}, file, "[sweep]");
+    if (const toml::node* n = t->get("name")) {
+      if (!n->is_string()) throw Error(fmt::format("{}: [sweep] name must be a string", at(file, *n)));
+      plan.name = *n->value<std::string>();
+    }
+    if (const toml::node* n = t->get("replicas")) {
+      auto v = n->value_exact<std::int64_t>();
+      if (!v || *v < 1 || *v > 1000000)
+        throw Error(fmt::format("{}: [sweep] replicas must be a whole number in [1, 1000000]",
+                                at(file, *n)));
+      plan.replicas = static_cast<int>(*v);
+    }
+    if (const toml::node* n = t->get("seed")) {
+      auto v = n->value_exact<std::int64_t>();
+      if (!v || *v < 0)
+        throw Error(fmt::format("{}: [sweep] seed must be a whole number >= 0", at(file, *n)));
+      plan.seed = static_cast<std::uint64_t>(*v);
+    }
+    if (const toml::node* n = t->get("seeds")) {
+      auto v = n->value<std::string>();
+      if (v && *v == "per_point") plan.seed_mode = SeedMode::PerPoint;
+      else if (v && *v == "shared") plan.seed_mode = SeedMode::Shared;
+      else if (v && *v == "fixed") plan.seed_mode = SeedMode::Fixed;
+      else
+        throw Error(fmt::format("{}: [sweep] seeds must be one of: per_point, shared, fixed",
+                                at(file, *n)));
+      if (plan.seed_mode == SeedMode::Fixed && plan.replicas > 1)
+        throw Error(fmt::format("{}: [sweep] seeds = \"fixed\" gives every replica the same "
+                                "seed: use replicas = 1",
+                                at(file, *n)));
+    }
+  }
+
+  // [[axis]]
+  if (const toml::node* a = doc.get("axis")) {
+    const auto* arr = a->as_array();
+    if (!arr || !arr->is_array_of_tables())
+      throw Error(fmt::format("{}: axes are written as [[axis]] tables", at(file, *a)));
+    std::set<std::string> names;
+    for (const auto& el : *arr) {
+      Axis axis = parse_axis(*el.as_table(), file);
+      if (!names.insert(axis.param).second)
+        throw Error(fmt::format("{}: a second axis over {}", axis.where, axis.param));
+      plan.axes.push_back(std::move(axis));
+    }
+  }
+  for (const auto& axis : plan.axes) {
+    if (axis.param == "system.seed" && plan.replicas > 1)
+      throw Error(fmt::format("{}: an axis over system.seed needs replicas = 1 (replicas derive "
+                              "their own seeds)",
+                              axis.where));
+  }
+
+  // [[chain]]
+  if (const toml::node* c = doc.get("chain")) {
+    const auto* arr = c->as_array();
+    if (!arr || !arr->is_array_of_tables())
+      throw Error(fmt::format("{}: chain steps are written as [[chain]] tables", at(file, *c)));
+    for (const auto& el : *arr)
+      plan.chain.push_back(parse_step(*el.as_table(), file, plan.base, plan.chain.size()));
+  }
+  if (plan.chain.empty()) {
+    ChainStep step;
+    step.name = plan.base.string("run.protocol");
+    step.where = file;
+    plan.chain.push_back(step);
+  }
+  std::set<std::string> step_names;
+  for (const auto& step : plan.chain) {
+    if (!step.from.empty() && !step_names.count(step.from))
+      throw Error(fmt::format("{}: [[chain]] '{}': from = '{}' is not an earlier step", step.where,
+                              step.name, step.from));
+    if (!step_names.insert(step.name).second)
+      throw Error(fmt::format("{}: a second [[chain]] step named '{}'", step.where, step.name));
+    for (const auto& [name, value] : step.settings) {
+      for (const auto& axis : plan.axes)
+        if (axis.param == name)
+          throw Error(fmt::format("{}: [[chain]] '{}' sets {}, which is also an axis ({})",
+                                  step.where, step.name, name, axis.where));
+      if (name == "run.start_from" && !step.from.empty())
+        throw Error(fmt::format("{}: [[chain]] '{}' has both from and run.start_from",
+                                step.where, step.name));
+      if (name == "system.seed")
+        throw Error(fmt::format("{}: [[chain]] '{}' sets system.seed: seeds come from [sweep]",
+                                step.where, step.name));
+    }
+    if (!step.from.empty())
+      for (const auto& axis : plan.axes)
+        if (axis.param == "run.start_from")
+          throw Error(fmt::format("{}: [[chain]] '{}' has from, and run.start_from is an axis",
+                                  step.where, step.name));
+  }
+  return plan;
+}
+
+std::string point_key(const std::vector<std::pair<std::string, ParamValue>>& values) {
+  std::vector<std::pair<std::string, std::string>> items;
+  for (const auto& [name, v] : values) items.emplace_back(name, format_value(v));
+  std::sort(items.begin(), items.end());
+  std::string key;
+  for (const auto& [name, v] : items) key += name + "=" + v + "\n";
+  return key;
+}
+
+std::vector<PlannedRun> expand_plan(const Plan& plan) {
+  std::size_t n_points = 1;
+  for (const auto& axis : plan.axes) {
+    n_points *= axis.values.size();
+    if (n_points > 10'000'000) throw Error(fmt::format("{}: more than 1e7 points", plan.source.string()));
+  }
+  const bool seed_axis = std::any_of(plan.axes.begin(), plan.axes.end(),
+                                     [](const Axis& a) { return a.param == "system.seed"; });
+  std::vector<PlannedRun> runs;
+  runs.reserve(n_points * plan.replicas * plan.chain.size());
+  std::set<std::string> ids;
+  std::vector<std::size_t> digit(plan.axes.size(), 0);
+  for (std::size_t p = 0; p < n_points; ++p) {
+    // Mixed-radix digits, the first axis most significant (varies slowest).
+    std::size_t rest = p;
+    for (std::size_t a = plan.axes.size(); a-- > 0;) {
+      digit[a] = rest % plan.axes[a].values.size();
+      rest /= plan.axes[a].values.size();
+    }
+    std::vector<std::pair<std::string, ParamValue>> values;
+    for (std::size_t a = 0; a < plan.axes.size(); ++a)
+      values.emplace_back(plan.axes[a].param, plan.axes[a].values[digit[a]]);
+    const std::uint64_t hash = fnv1a64(point_key(values));
+    ParamSet point_config = plan.base;
+    for (std::size_t a = 0; a < plan.axes.size(); ++a)
+      point_config.set(values[a].first, values[a].second, plan.axes[a].where);
+
+    for (int r = 0; r < plan.replicas; ++r) {
+      std::uint64_t seed;
+      switch (plan.seed_mode) {
+        case SeedMode::PerPoint: seed = derive_seed(plan.seed, hash, r); break;
+        case SeedMode::Shared: seed = derive_seed(plan.seed, 0, r); break;
+        default: seed = plan.seed; break;
+      }
+      if (seed_axis) seed = static_cast<std::uint64_t>(point_config.integer("system.seed"));
+      for (std::size_t s = 0; s < plan.chain.size(); ++s) {
+        const ChainStep& step = plan.chain[s];
+        PlannedRun run;
+        run.index = runs.size();
+        run.point = p;
+        run.point_hash = hash;
+        run.replica = r;
+        run.step_index = s;
+        run.step = step.name;
+        run.point_values = values;
+        run.seed = seed;
+        run.id = fmt::format("p{:012x}-r{}-{}", hash >> 16, r, step.name);
+        if (!step.from.empty()) {
+          run.upstream = fmt::format("p{:012x}-r{}-{}", hash >> 16, r, step.from);
+          run.when = step.when;
+        }
+        run.config = point_config;
+        for (const auto& [name, value] : step.settings) run.config.set(name, value, step.where);
+        run.config.set("system.seed", static_cast<std::int64_t>(seed), plan.source.string());
+        if (!ids.insert(run.id).second)
+          throw Error(fmt::format("{}: two runs share the id {} (hash collision: change an axis "
+                                  "value slightly)",
+                                  plan.source.string(), run.id));
+        runs.push_back(std::move(run));
+      }
+    }
+  }
+  return runs;
+}
+
+std::string format_plan_table(const Plan& plan, const std::vector<PlannedRun>& runs) {
+  std::size_t points = runs.empty() ? 0 : runs.back().point + 1;
+  std::string out = fmt::format("# plan {}{}: {} points x {} replicas x {} steps = {} runs "
+                                "(seeds: {}, base seed {})\n",
+                                plan.source.string(), plan.name.empty() ? "" : " (" + plan.name + ")",
+                                points, plan.replicas, plan.chain.size(), runs.size(),
+                                seed_mode_name(plan.seed_mode), plan.seed);
+  std::vector<std::string> header = {"index", "id", "point", "replica", "step", "protocol", "seed",
+                                     "from"};
+  for (const auto& axis : plan.axes) header.push_back(axis.param);
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& run : runs) {
+    std::vector<std::string> row = {std::to_string(run.index),
+                                    run.id,
+                                    std::to_string(run.point),
+                                    std::to_string(run.replica),
+                                    run.step,
+                                    run.config.string("run.protocol"),
+                                    std::to_string(run.seed),
+                                    run.upstream.empty() ? "-" : run.upstream};
+    if (!run.when.empty()) {
+      std::string w;
+      for (const auto& s : run.when) w += (w.empty() ? "" : "|") + s;
+      row.back() += " if " + w;
+    }
+    for (const auto& [name, v] : run.point_values) row.push_back(format_value(v));
+    rows.push_back(std::move(row));
+  }
+  std::vector<std::size_t> width(header.size());
+  for (std::size_t c = 0; c < header.size(); ++c) width[c] = header[c].size();
+  for (const auto& row : rows)
+    for (std::size_t c = 0; c < row.size(); ++c) width[c] = std::max(width[c], row[c].size());
+  auto line = [&](const std::vector<std::string>& row) {
+    std::string s;
+    for (std::size_t c = 0; c < row.size(); ++c) {
+      s += row[c];
+      if (c + 1 < row.size()) s += std::string(width[c] - row[c].size() + 2, ' ');
+    }
+    return s + "\n";
+  };
+  out += line(header);
+  for (const auto& row : rows) out += line(row);
+  return out;
+}
+
+std::string format_plan_json(const Plan& plan, const std::vector<PlannedRun>& runs) {
+  std::string out;
+  (void)plan;
+  for (const auto& run : runs) {
+    nlohmann::ordered_json j;
+    j["index"] = run.index;
+    j["id"] = run.id;
+    j["point"] = run.point;
+    j["replica"] = run.replica;
+    j["step"] = run.step;
+    j["protocol"] = run.config.string("run.protocol");
+    j["seed"] = run.seed;
+    j["from"] = run.upstream.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(run.upstream);
+    j["when"] = run.when;
+    nlohmann::ordered_json params = nlohmann::ordered_json::object();
+    for (const auto& [name, v] : run.point_values)
+      std::visit([&](const auto& x) { params[name] = x; }, v);
+    j["params"] = params;
+    out += j.dump() + "\n";
+  }
+  return out;
+}
+
+}  // namespace shields::sweep

@@ -1,0 +1,85 @@
+#pragma once
+// Sweep plans: a base configuration, axes over parameters, replicas and a chain of protocol steps
+// per point, expanded into a flat, ordered list of runs. The format is documented in docs/sweep.md.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "shields/model/params.hpp"
+
+namespace shields::sweep {
+
+// How the seed of each run is derived from the plan's base seed.
+enum class SeedMode {
+  PerPoint,  // from (base seed, point, replica): every run has its own initial configuration
+  Shared,    // from (base seed, replica): the points of one replica share an initial configuration
+  Fixed,     // the base seed itself (only with replicas = 1)
+};
+
+struct Axis {
+  std::string param;                // full name, "section.key"
+  std::vector<ParamValue> values;   // validated against the parameter table
+  std::string where;                // "plan.toml:12"
+};
+
+// One step of the chain that every point runs, e.g. protocol A, then protocol B from A's end state.
+struct ChainStep {
+  std::string name;                 // unique, [A-Za-z0-9_]+; part of the run ids
+  std::string from;                 // an earlier step whose final state this one starts from
+  std::vector<std::string> when;    // run only if `from`'s protocol status is one of these
+  std::vector<std::pair<std::string, ParamValue>> settings;  // applied after the axes
+  std::string where;
+};
+
+struct Plan {
+  std::filesystem::path source;     // the plan file
+  std::string text;                 // its contents, stored in the catalog
+  std::string name;                 // [sweep] name (informational)
+  ParamSet base;                    // base file + the plan's inline sections
+  std::vector<Axis> axes;           // in file order; the first varies slowest
+  std::vector<ChainStep> chain;     // at least one step
+  int replicas = 1;
+  std::uint64_t seed = 1;
+  SeedMode seed_mode = SeedMode::PerPoint;
+};
+
+// One run of the expanded plan.
+struct PlannedRun {
+  std::string id;                   // stable: "p<12 hex of the point hash>-r<replica>-<step>"
+  std::size_t index = 0;            // position in the expanded plan
+  std::size_t point = 0;            // ordinal of the point (changes when points are added)
+  std::uint64_t point_hash = 0;     // identity of the point: a hash of its axis values
+  int replica = 0;
+  std::size_t step_index = 0;
+  std::string step;
+  std::string upstream;             // id of the run whose final state this one starts from
+  std::vector<std::string> when;    // required protocol status of the upstream run (empty: any)
+  std::vector<std::pair<std::string, ParamValue>> point_values;  // the axis assignments
+  std::uint64_t seed = 0;
+  ParamSet config;                  // the resolved configuration (start_from as planned)
+};
+
+// Parse and validate a plan. Every error is a shields::Error naming the file, line and key.
+Plan load_plan(const std::filesystem::path& path);
+Plan parse_plan(std::string_view text, const std::filesystem::path& source);
+
+// Expand into runs: points (cartesian product of the axes) x replicas x chain steps, in that
+// nesting order. Every run's configuration is validated here.
+std::vector<PlannedRun> expand_plan(const Plan& plan);
+
+// The canonical text of a point's assignments, the input of its hash.
+std::string point_key(const std::vector<std::pair<std::string, ParamValue>>& values);
+
+// `shields plan` output: a table of the expanded runs, or JSON lines.
+std::string format_plan_table(const Plan& plan, const std::vector<PlannedRun>& runs);
+std::string format_plan_json(const Plan& plan, const std::vector<PlannedRun>& runs);
+
+// Full parameter name for a plan key: "section.key", or a bare key that names exactly one
+// parameter ("theta" -> "model.theta"). Throws shields::Error naming `where` otherwise.
+std::string resolve_param_name(std::string_view name, const std::string& where);
+
+const char* seed_mode_name(SeedMode mode);
+
+}  // namespace shields::sweep

@@ -1,0 +1,33 @@
+#pragma once
+// One snapshot of the bed, as the engine hands it to the trajectory writers and as the importers
+// return it. Plain data, structure of arrays; all vectors have one entry per grain except fx, fy,
+// which are either empty (no forces recorded) or full.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace shields::trajectory {
+
+struct Frame {
+  double time = 0.0;    // in tau_s
+  double theta = 0.0;   // Shields number at this instant
+  double width = 0.0;   // horizontal period W, in D_s
+  std::int64_t step = 0;
+  std::vector<std::int64_t> id;
+  std::vector<double> x, y, vx, vy, diameter, phi, fx, fy;  // fx, fy may be empty
+};
+
+// Number of grains (the length of x).
+inline std::size_t grain_count(const Frame& frame) { return frame.x.size(); }
+
+// True when the frame carries contact+fluid forces (fx, fy non-empty).
+inline bool has_forces(const Frame& frame) { return !frame.fx.empty(); }
+
+// Throws shields::Error (a std::runtime_error) when the arrays disagree in length, fx/fy are
+// neither empty nor full, or the width is not positive. `context` prefixes the message.
+void check_frame(const Frame& frame, const char* context);
+
+// A frame of n grains with every array sized (zero-filled), ids 0..n-1, no forces.
+Frame make_frame(std::size_t n, double width);
+
+}  // namespace shields::trajectory

@@ -1,0 +1,47 @@
+#pragma once
+// Internal: the list of time-dependent H5MD elements shared by the writer and the reader.
+#include <string>
+#include <vector>
+
+#include "shields/trajectory/frame.hpp"
+#include "shields/trajectory/hdf5_util.hpp"
+
+namespace shields::trajectory::detail {
+
+enum class Quantity { kPosition, kVelocity, kId, kDiameter, kPhi, kForce, kTheta };
+
+struct ElementSpec {
+  Quantity quantity;
+  std::string path;                 // H5MD element group, e.g. /particles/all/position
+  std::vector<hsize_t> item_dims;   // per-frame shape: {n, 2}, {n} or {} (scalar)
+  bool is_integer;
+};
+
+// Elements in file order: position, velocity, id, diameter, phi, [force], theta.
+std::vector<ElementSpec> element_specs(hsize_t n, bool with_forces);
+
+inline const char* kParticles = "/particles/all";
+inline const char* kForcePath = "/particles/all/force";
+inline const char* kPositionPath = "/particles/all/position";
+
+// An opened element: its group and its step, time and value datasets.
+struct Element {
+  ElementSpec spec;
+  H5Handle group, step, time, value;
+};
+
+Element open_element(hid_t file, const ElementSpec& spec);
+
+// Row-major buffers holding one frame's data per quantity, for H5Dwrite/H5Dread.
+struct FrameRows {
+  std::vector<double> position, velocity, force, diameter, phi;
+  std::vector<std::int64_t> id;
+  double theta = 0.0;
+
+  void* data(Quantity quantity);
+  static FrameRows from_frame(const Frame& frame);
+  void to_frame(Frame& frame) const;
+  static FrameRows sized(std::size_t n, bool with_forces);
+};
+
+}  // namespace shields::trajectory::detail

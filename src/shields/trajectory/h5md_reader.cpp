@@ -1,0 +1,55 @@
+#include <fmt/format.h>
+
+#include "shields/model/error.hpp"
+#include "shields/trajectory/h5md.hpp"
+#include "shields/trajectory/h5md_layout.hpp"
+
+namespace shields::trajectory {
+
+using namespace detail;
+
+namespace {
+
+H5Handle open_for_reading(const std::filesystem::path& path) {
+  if (!std::filesystem::exists(path)) throw Error(path.string() + ": no such H5MD file");
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw Error(path.string() + ": not an HDF5 file");
+  H5Handle file = check_id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
+                           "cannot open " + path.string());
+  if (!link_exists(file.get(), kPositionPath)) {
+    throw Error(path.string() + ": no " + std::string(kPositionPath) + " element");
+  }
+  return file;
+}
+
+}  // namespace
+
+std::size_t h5md_frame_count(const std::filesystem::path& path) {
+  H5Handle file = open_for_reading(path);
+  H5Handle step = open_dataset(file.get(), std::string(kPositionPath) + "/step");
+  return dataset_dims(step.get())[0];
+}
+
+Frame read_h5md_frame(const std::filesystem::path& path, std::size_t index) {
+  H5Handle file = open_for_reading(path);
+  const Element position = open_element(file.get(), {Quantity::kPosition, kPositionPath, {}, false});
+  const auto dims = dataset_dims(position.value.get());
+  if (dims.size() != 3 || index >= dims[0]) {
+    throw Error(fmt::format("{}: no frame {} (file holds {})", path.string(), index, dims[0]));
+  }
+  const bool with_forces = link_exists(file.get(), kForcePath);
+  FrameRows rows = FrameRows::sized(dims[1], with_forces);
+  Frame frame;
+  read_row(position.step.get(), H5T_NATIVE_INT64, index, &frame.step);
+  read_row(position.time.get(), H5T_NATIVE_DOUBLE, index, &frame.time);
+  for (const auto& spec : element_specs(dims[1], with_forces)) {
+    const Element element = open_element(file.get(), spec);
+    read_row(element.value.get(), spec.is_integer ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE, index,
+             rows.data(spec.quantity));
+  }
+  rows.to_frame(frame);
+  H5Handle edges = open_dataset(file.get(), std::string(kParticles) + "/box/edges");
+  frame.width = read_all_doubles(edges.get()).at(0);
+  return frame;
+}
+
+}  // namespace shields::trajectory

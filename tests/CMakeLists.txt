@@ -1,0 +1,29 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test executable per layer: tests/<layer>/*.cpp -> test_<layer>.
+function(shields_tests layer lib)
+  file(GLOB files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
+  if(NOT files)
+    return()
+  endif()
+  add_executable(test_${layer} ${files})
+  target_link_libraries(test_${layer} PRIVATE ${lib} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(test_${layer} PRIVATE
+    SHIELDS_BINARY="$<TARGET_FILE:shields>"
+    SHIELDS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SHIELDS_PYTHON="/usr/bin/python3")
+  add_dependencies(test_${layer} shields)
+  gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;${layer}"
+                       TEST_PREFIX "${layer}.")
+endfunction()
+
+shields_tests(model shields_core)
+shields_tests(kernels shields_core)
+shields_tests(engine shields_core)
+shields_tests(protocols shields_core)
+shields_tests(io shields_core)
+shields_tests(trajectory shields_trajectory)
+shields_tests(analysis shields_analysis)
+shields_tests(sweep shields_sweep)
+shields_tests(cli shields_cli)
