@@ -144,6 +144,14 @@ def draw_profile(axes, profile, top):
     axes.grid(alpha=0.3)
 
 
+def align_vertically(figure, bed_axes, profile_axes):
+    """Gives the profile panel the bed's on-screen height, so equal y values line up."""
+    figure.canvas.draw()  # applies the bed's equal aspect
+    bed = bed_axes.get_position()
+    box = profile_axes.get_position()
+    profile_axes.set_position([box.x0, bed.y0, box.width, bed.height])
+
+
 def color_limits(frames, field):
     column = FIELDS[field][0]
     values = np.concatenate([frame[column] for frame in frames])
@@ -158,13 +166,18 @@ def render(frame, field, out, size, dpi, limits, profile=None):
     figure = plt.figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
     if profile is None:
         bed_axes = figure.add_subplot(1, 1, 1)
+        profile_axes = None
     else:
         grid = figure.add_gridspec(1, 2, width_ratios=[4, 1], wspace=0.35)
         bed_axes = figure.add_subplot(grid[0, 0])
-        top = max(bed_height(frame), float(np.max(profile[0])) if len(profile[0]) else 0.0)
-        draw_profile(figure.add_subplot(grid[0, 1]), profile, top)
+        profile_axes = figure.add_subplot(grid[0, 1])
     collection, label = draw_bed(bed_axes, frame, field, limits)
     figure.colorbar(collection, ax=bed_axes, label=label, fraction=0.046, pad=0.02)
+    if profile_axes is not None:
+        top = max(bed_height(frame), float(np.max(profile[0])) if len(profile[0]) else 0.0)
+        bed_axes.set_ylim(0.0, top)
+        draw_profile(profile_axes, profile, top)
+        align_vertically(figure, bed_axes, profile_axes)
     figure.savefig(out, dpi=dpi)
     plt.close(figure)
 

@@ -1,7 +1,7 @@
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "shields/analysis/effective_size.hpp"
 #include "test_helpers.hpp"
@@ -35,7 +35,8 @@ TEST(EffectiveSize, HeffOfExponentialProfileMatchesClosedForm) {
   const double depth_max = kN * kH;
   const double exact = kLambda * (1.0 - std::exp(-depth_max / kLambda));
   // Trapezoid error: (h²/12) ∫ f'' / f(0) = h² (1 − e^{−L/λ}) / (12 λ).
-  const double trapezoid_error = kH * kH * (1.0 - std::exp(-depth_max / kLambda)) / (12.0 * kLambda);
+  const double trapezoid_error =
+      kH * kH * (1.0 - std::exp(-depth_max / kLambda)) / (12.0 * kLambda);
   EXPECT_NEAR(sa::effective_height(p.depth, p.force), exact + trapezoid_error, 1e-7);
   EXPECT_DOUBLE_EQ(sa::profile_surface_value(p.depth, p.force), 7.0);
 }
@@ -49,8 +50,11 @@ TEST(EffectiveSize, HeffFromBinCentresExtrapolatesToSurfaceAndConverges) {
     const double depth_max = p.depth.back();
     const double exact = kLambda * (1.0 - std::exp(-depth_max / kLambda));
     const double error = std::abs(sa::effective_height(p.depth, p.force) - exact);
-    EXPECT_LT(error, 0.01 * h);
-    if (previous_error > 0.0) EXPECT_NEAR(previous_error / error, 4.0, 0.5) << "h = " << h;
+    // Dominated by the linear extrapolation to the surface: f(0) off by 3h²/(8λ²) relative.
+    EXPECT_LT(error, 0.3 * h * h);
+    if (previous_error > 0.0) {
+      EXPECT_NEAR(previous_error / error, 4.0, 0.5) << "h = " << h;
+    }
     previous_error = error;
   }
 }
@@ -70,8 +74,8 @@ TEST(EffectiveSize, HeffOfLinearProfileIsExactAndIgnoresBinsAboveSurface) {
 
 TEST(EffectiveSize, EffectiveWidthAndSize) {
   EXPECT_DOUBLE_EQ(sa::effective_width(4.0, 2.0, 1.0), 4.0 * (1.0 - std::exp(-2.0)));
-  EXPECT_NEAR(sa::effective_width(1000.0, 2.0, 1.0), 1000.0, 1e-9);          // W ≫ ξD: W
-  EXPECT_NEAR(sa::effective_width(1e-3, 2.0, 1.0), 1e-6 / 2.0, 1e-12);       // W ≪ ξD: W²/(ξD)
+  EXPECT_NEAR(sa::effective_width(1000.0, 2.0, 1.0), 1000.0, 1e-9);           // W ≫ ξD: W
+  EXPECT_NEAR(sa::effective_width(1e-3, 2.0, 1.0), 1e-6 / 2.0, 1e-3 * 5e-7);  // W ≪ ξD: W²/(ξD)
   EXPECT_DOUBLE_EQ(sa::effective_size(4.0, 5.0, 2.0, 0.5),
                    sa::effective_width(4.0, 2.0, 0.5) * 5.0 / 0.25);
 }

@@ -1,12 +1,12 @@
 #pragma once
 // Shared helpers for the analysis tests.
-#include <stdexcept>
-#include <string>
-#include <vector>
-
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace shields::analysis::testing {
 
@@ -22,17 +22,19 @@ std::string invalid_argument_message(F&& f) {
 }
 
 // EXPECT that f throws std::invalid_argument whose message contains `fragment`.
-#define EXPECT_INVALID_ARGUMENT(statement, fragment)                                     \
-  do {                                                                                   \
-    const std::string msg_ =                                                             \
+#define EXPECT_INVALID_ARGUMENT(statement, fragment)                                        \
+  do {                                                                                      \
+    const std::string msg_ =                                                                \
         ::shields::analysis::testing::invalid_argument_message([&] { (void)(statement); }); \
-    EXPECT_NE(msg_.find(fragment), std::string::npos) << "message: " << msg_;            \
+    EXPECT_NE(msg_.find(fragment), std::string::npos) << "message: " << msg_;               \
   } while (0)
 
 // A seeded GSL generator for synthetic data (same stream on every platform).
 class TestRng {
  public:
-  explicit TestRng(unsigned long seed) : r_(gsl_rng_alloc(gsl_rng_mt19937)) { gsl_rng_set(r_, seed); }
+  explicit TestRng(unsigned long seed) : r_(gsl_rng_alloc(gsl_rng_mt19937)) {
+    gsl_rng_set(r_, seed);
+  }
   ~TestRng() { gsl_rng_free(r_); }
   TestRng(const TestRng&) = delete;
   TestRng& operator=(const TestRng&) = delete;

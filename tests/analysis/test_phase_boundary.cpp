@@ -1,7 +1,7 @@
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "shields/analysis/phase_boundary.hpp"
 #include "test_helpers.hpp"

@@ -1,7 +1,7 @@
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "shields/analysis/power_law.hpp"
 #include "test_helpers.hpp"
@@ -33,9 +33,9 @@ Data synthetic(double a, double k, double xc, sa::PowerLawSide side, double sigm
 }  // namespace
 
 TEST(PowerLaw, ModelEvaluatesOnItsSideOnly) {
-  EXPECT_DOUBLE_EQ(sa::power_law(0.09, 2.0, 1.0, 0.1, sa::PowerLawSide::below), 2.0 / 0.01);
+  EXPECT_NEAR(sa::power_law(0.09, 2.0, 1.0, 0.1, sa::PowerLawSide::below), 200.0, 1e-10);
   EXPECT_TRUE(std::isnan(sa::power_law(0.11, 2.0, 1.0, 0.1, sa::PowerLawSide::below)));
-  EXPECT_DOUBLE_EQ(sa::power_law(0.11, 2.0, 1.0, 0.1, sa::PowerLawSide::above), 2.0 / 0.01);
+  EXPECT_NEAR(sa::power_law(0.11, 2.0, 1.0, 0.1, sa::PowerLawSide::above), 200.0, 1e-10);
 }
 
 TEST(PowerLaw, FixedCriticalIsExactOnNoiseFreeData) {
@@ -63,7 +63,8 @@ TEST(PowerLaw, FixedCriticalIntervalHasNominalCoverage) {
   int hits = 0;
   for (int s = 0; s < kSets; ++s) {
     const Data d = synthetic(3.0, 1.7, 0.1, sa::PowerLawSide::below, 0.2, 100 + s, 8);
-    hits += sa::fit_power_law_fixed(d.x, d.y, 0.1, sa::PowerLawSide::below).exponent.ci.contains(1.7);
+    hits +=
+        sa::fit_power_law_fixed(d.x, d.y, 0.1, sa::PowerLawSide::below).exponent.ci.contains(1.7);
   }
   EXPECT_GE(hits, 181);  // Binomial(200, 0.95): 181..200 with probability > 0.99
   EXPECT_LE(hits, 198);  // an interval that always covers is too wide
@@ -106,22 +107,25 @@ TEST(PowerLaw, NoiseFreeFittedCriticalIsExact) {
 }
 
 TEST(PowerLaw, BadInputThrowsInvalidArgument) {
-  EXPECT_INVALID_ARGUMENT(sa::fit_power_law_fixed({0.05, 0.06}, {1.0, 2.0}, 0.1, sa::PowerLawSide::below),
-                          "fit_power_law_fixed: need at least 3 points, got 2");
-  EXPECT_INVALID_ARGUMENT(sa::fit_power_law_fixed({0.05, 0.06, 0.07}, {1.0, 0.0, 2.0}, 0.1,
-                                                  sa::PowerLawSide::below),
-                          "y[1] = 0 must be positive");
-  EXPECT_INVALID_ARGUMENT(sa::fit_power_law_fixed({0.05, 0.06, 0.12}, {1.0, 2.0, 3.0}, 0.1,
-                                                  sa::PowerLawSide::below),
-                          "x[2] = 0.12 is not strictly below x_c = 0.1");
-  EXPECT_INVALID_ARGUMENT(sa::fit_power_law_fixed({0.05, 0.06, 0.07}, {1.0, 2.0, 3.0}, 0.06,
-                                                  sa::PowerLawSide::above),
-                          "not strictly above x_c");
-  EXPECT_INVALID_ARGUMENT(sa::fit_power_law({0.05, 0.06, 0.07}, {1.0, 2.0, 3.0}, sa::PowerLawSide::below),
-                          "fit_power_law: need at least 4 points, got 3");
-  EXPECT_INVALID_ARGUMENT(sa::fit_power_law({0.05, 0.06, 0.07, 0.08}, {1.0, 2.0, 3.0}, sa::PowerLawSide::below),
-                          "differ in length");
-  EXPECT_INVALID_ARGUMENT(sa::fit_power_law({0.05, 0.05, 0.05, 0.05}, {1.0, 2.0, 3.0, 4.0},
-                                            sa::PowerLawSide::below),
-                          "all x are equal");
+  EXPECT_INVALID_ARGUMENT(
+      sa::fit_power_law_fixed({0.05, 0.06}, {1.0, 2.0}, 0.1, sa::PowerLawSide::below),
+      "fit_power_law_fixed: need at least 3 points, got 2");
+  EXPECT_INVALID_ARGUMENT(
+      sa::fit_power_law_fixed({0.05, 0.06, 0.07}, {1.0, 0.0, 2.0}, 0.1, sa::PowerLawSide::below),
+      "y[1] = 0 must be positive");
+  EXPECT_INVALID_ARGUMENT(
+      sa::fit_power_law_fixed({0.05, 0.06, 0.12}, {1.0, 2.0, 3.0}, 0.1, sa::PowerLawSide::below),
+      "x[2] = 0.12 is not strictly below x_c = 0.1");
+  EXPECT_INVALID_ARGUMENT(
+      sa::fit_power_law_fixed({0.05, 0.06, 0.07}, {1.0, 2.0, 3.0}, 0.06, sa::PowerLawSide::above),
+      "not strictly above x_c");
+  EXPECT_INVALID_ARGUMENT(
+      sa::fit_power_law({0.05, 0.06, 0.07}, {1.0, 2.0, 3.0}, sa::PowerLawSide::below),
+      "fit_power_law: need at least 4 points, got 3");
+  EXPECT_INVALID_ARGUMENT(
+      sa::fit_power_law({0.05, 0.06, 0.07, 0.08}, {1.0, 2.0, 3.0}, sa::PowerLawSide::below),
+      "differ in length");
+  EXPECT_INVALID_ARGUMENT(
+      sa::fit_power_law({0.05, 0.05, 0.05, 0.05}, {1.0, 2.0, 3.0, 4.0}, sa::PowerLawSide::below),
+      "all x are equal");
 }

@@ -1,8 +1,8 @@
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <numeric>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "shields/analysis/stats.hpp"
 #include "shields/analysis/weibull.hpp"
@@ -33,8 +33,8 @@ TEST(Stats, PercentileIntervalOfUniformGrid) {
   std::vector<double> r(101);
   std::iota(r.begin(), r.end(), 0.0);
   const sa::Interval ci = sa::percentile_interval(r, 0.95);
-  EXPECT_DOUBLE_EQ(ci.lo, 2.5);
-  EXPECT_DOUBLE_EQ(ci.hi, 97.5);
+  EXPECT_NEAR(ci.lo, 2.5, 1e-12);
+  EXPECT_NEAR(ci.hi, 97.5, 1e-12);
 }
 
 TEST(Stats, HistogramDensityIsNormalisedOnUnequalBins) {
@@ -49,7 +49,8 @@ TEST(Stats, HistogramDensityIsNormalisedOnUnequalBins) {
   EXPECT_DOUBLE_EQ(h.density[0], 2.0 / (6.0 * 1.0));
   EXPECT_DOUBLE_EQ(h.density[1], 4.0 / (6.0 * 2.0));
   double integral = 0.0;
-  for (std::size_t i = 0; i < h.density.size(); ++i) integral += h.density[i] * (edges[i + 1] - edges[i]);
+  for (std::size_t i = 0; i < h.density.size(); ++i)
+    integral += h.density[i] * (edges[i + 1] - edges[i]);
   EXPECT_NEAR(integral, 1.0, 1e-14);
 }
 

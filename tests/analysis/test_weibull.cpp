@@ -1,9 +1,9 @@
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "shields/analysis/weibull.hpp"
 #include "test_helpers.hpp"
@@ -148,10 +148,15 @@ TEST(Weibull, BadInputThrowsInvalidArgument) {
                           "fit_weibull_fixed_location: need at least 3 samples, got 2");
   EXPECT_INVALID_ARGUMENT(sa::fit_weibull_fixed_location({0.1, 0.2, 0.05, 0.3}, 0.05),
                           "sample x[2] = 0.05 is not above the location 0.05");
-  EXPECT_INVALID_ARGUMENT(sa::fit_weibull_fixed_location({0.1, 0.1, 0.1}, 0.0), "all samples are equal");
-  EXPECT_INVALID_ARGUMENT(sa::fit_weibull({0.1, 0.2, 0.3, 0.4}), "fit_weibull: need at least 5 samples");
-  EXPECT_INVALID_ARGUMENT(sa::fit_weibull_fixed_location({0.1, 0.2, 0.3}, 0.0, {5, 1}), "n_boot = 5");
-  EXPECT_INVALID_ARGUMENT(sa::weibull_log_likelihood({0.1}, {1.0, 1.0, 0.2}), "not above the location");
-  EXPECT_INVALID_ARGUMENT(sa::weibull_cdf(1.0, {-1.0, 1.0, 0.0}), "alpha and beta must be positive");
+  EXPECT_INVALID_ARGUMENT(sa::fit_weibull_fixed_location({0.1, 0.1, 0.1}, 0.0),
+                          "all samples are equal");
+  EXPECT_INVALID_ARGUMENT(sa::fit_weibull({0.1, 0.2, 0.3, 0.4}),
+                          "fit_weibull: need at least 5 samples");
+  EXPECT_INVALID_ARGUMENT(sa::fit_weibull_fixed_location({0.1, 0.2, 0.3}, 0.0, {5, 1}),
+                          "n_boot = 5");
+  EXPECT_INVALID_ARGUMENT(sa::weibull_log_likelihood({0.1}, {1.0, 1.0, 0.2}),
+                          "not above the location");
+  EXPECT_INVALID_ARGUMENT(sa::weibull_cdf(1.0, {-1.0, 1.0, 0.0}),
+                          "alpha and beta must be positive");
   EXPECT_INVALID_ARGUMENT(sa::empirical_cdf({}), "need at least 1 samples");
 }

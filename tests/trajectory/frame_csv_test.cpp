@@ -1,6 +1,7 @@
+#include "shields/trajectory/frame_csv.hpp"
+
 #include <gtest/gtest.h>
 
-#include "shields/trajectory/frame_csv.hpp"
 #include "trajectory_test_support.hpp"
 
 namespace shields::trajectory {
@@ -89,15 +90,20 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadCsvCase{"MissingHeader", "# comment\n1,2,3\n", ":2: missing header line"},
         BadCsvCase{"EmptyFile", "# only a comment\n", ": missing header line"},
-        BadCsvCase{"MissingRequiredColumn", "x,y\n1,2\n", ":1: header lacks the required column 'diameter'"},
+        BadCsvCase{"MissingRequiredColumn", "x,y\n1,2\n",
+                   ":1: header lacks the required column 'diameter'"},
         BadCsvCase{"UnknownColumn", "x,y,diameter,colour\n", ":1: unknown column 'colour'"},
         BadCsvCase{"HalfAVelocity", "x,y,diameter,vx\n", ":1: header must have both vx and vy"},
-        BadCsvCase{"WrongColumnCount", "x,y,diameter\n1,2,1\n3,4\n", ":3: expected 3 columns, found 2"},
-        BadCsvCase{"NonNumericField", "x,y,diameter\n1,2,1\n1,two,1\n", ":3: y 'two' is not a finite number"},
-        BadCsvCase{"NonPositiveDiameter", "x,y,diameter\n1,2,-1\n", ":2: diameter -1 is not positive"},
+        BadCsvCase{"WrongColumnCount", "x,y,diameter\n1,2,1\n3,4\n",
+                   ":3: expected 3 columns, found 2"},
+        BadCsvCase{"NonNumericField", "x,y,diameter\n1,2,1\n1,two,1\n",
+                   ":3: y 'two' is not a finite number"},
+        BadCsvCase{"NonPositiveDiameter", "x,y,diameter\n1,2,-1\n",
+                   ":2: diameter -1 is not positive"},
         BadCsvCase{"DuplicateId", "id,x,y,diameter\n4,1,1,1\n4,2,2,1\n", ":3: duplicate id 4"},
         BadCsvCase{"NoGrains", "x,y,diameter\n", ": no grains after the header"},
-        BadCsvCase{"BadMetadata", "# step = soon\nx,y,diameter\n", ":1: step 'soon' is not an integer"}),
+        BadCsvCase{"BadMetadata", "# step = soon\nx,y,diameter\n",
+                   ":1: step 'soon' is not an integer"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(FrameCsv, WidthIsRequiredFromArgumentOrComment) {

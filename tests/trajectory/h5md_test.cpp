@@ -1,6 +1,7 @@
+#include "shields/trajectory/h5md.hpp"
+
 #include <gtest/gtest.h>
 
-#include "shields/trajectory/h5md.hpp"
 #include "shields/trajectory/hdf5_util.hpp"
 #include "trajectory_test_support.hpp"
 
@@ -133,7 +134,8 @@ TEST(H5md, CppReaderReturnsTheWrittenFrames) {
   for (const auto& frame : frames) writer.append(frame);
   writer.close();
   ASSERT_EQ(h5md_frame_count(path), 3u);
-  for (std::size_t k = 0; k < frames.size(); ++k) expect_same_frame(read_h5md_frame(path, k), frames[k]);
+  for (std::size_t k = 0; k < frames.size(); ++k)
+    expect_same_frame(read_h5md_frame(path, k), frames[k]);
   EXPECT_THROW(read_h5md_frame(path, 3), std::runtime_error);
 }
 
@@ -172,6 +174,9 @@ TEST(H5md, ResumedAppendEqualsUninterruptedWriting) {
     for (std::size_t k = 0; k < 4; ++k) crashed.append(frames[k]);
   }
   H5mdWriter resumed;
+  EXPECT_EQ(resumed.open_append(dir / "resumed.h5", frames[1].step), 2u);
+  resumed.close();  // the truncation alone must already leave a consistent two-frame file
+  EXPECT_EQ(h5md_frame_count(dir / "resumed.h5"), 2u);
   EXPECT_EQ(resumed.open_append(dir / "resumed.h5", frames[1].step), 2u);
   EXPECT_EQ(resumed.frame_count(), 2u);
   for (std::size_t k = 2; k < frames.size(); ++k) resumed.append(frames[k]);

@@ -123,8 +123,7 @@ INSTANTIATE_TEST_SUITE_P(
                     std::string(kGoodHeader) +
                         "Atoms # sphere\n\n1 1 1 1 1 1 0\n2 1 1 1 2 1 0\n\nVelocities\n\n7 0 0 0\n",
                     ":16: unknown atom-ID 7"},
-        BadDataCase{"WrongAtomStyle",
-                    std::string(kGoodHeader) + "Atoms # atomic\n\n1 1 1 1 1\n",
+        BadDataCase{"WrongAtomStyle", std::string(kGoodHeader) + "Atoms # atomic\n\n1 1 1 1 1\n",
                     ":9: unsupported atom style '# atomic'"},
         BadDataCase{"UnrecognisedHeaderLine", "title\n\n2 atoms\nfoo bar\n",
                     ":4: unrecognised header line 'foo bar'"}),
@@ -143,7 +142,8 @@ TEST(LammpsDump, WritesOvitoReadableFrames) {
       "12.345678901234567\n";
   EXPECT_EQ(text.substr(0, expected_start.size()), expected_start);
   EXPECT_NE(text.find("\n-0.5 0.5\nITEM: ATOMS id type x y z vx vy vz radius phi\n1 1 0 "),
-            std::string::npos) << text;
+            std::string::npos)
+      << text;
   std::istringstream lines(text);
   std::string line;
   int rows = 0;
@@ -171,7 +171,8 @@ TEST(LammpsDump, OpenAppendContinuesTheSameFileExactly) {
 
   const auto full = testing::read_text(dir / "straight.dump");
   // A crashed run: all four frames plus half of a fifth, resumed from the checkpoint at step 10.
-  testing::write_text(dir / "resumed.dump", full + "ITEM: TIMESTEP\n40\nITEM: NUMBER OF ATOMS\n5\n");
+  testing::write_text(dir / "resumed.dump",
+                      full + "ITEM: TIMESTEP\n40\nITEM: NUMBER OF ATOMS\n5\n");
   LammpsDumpWriter resumed;
   EXPECT_EQ(resumed.open_append(dir / "resumed.dump", 10), 2u);
   resumed.append(frames[2]);

@@ -11,7 +11,8 @@ namespace {
 
 using testing::ScratchDir;
 
-const std::string kRender = std::string(SHIELDS_PYTHON) + " " SHIELDS_SOURCE_DIR "/python/render.py";
+const std::string kRender =
+    std::string(SHIELDS_PYTHON) + " " SHIELDS_SOURCE_DIR "/python/render.py";
 
 struct PngSize {
   std::uint32_t width = 0, height = 0;
@@ -20,15 +21,18 @@ struct PngSize {
 // Width and height from the IHDR chunk, after checking the PNG signature.
 PngSize png_size(const std::filesystem::path& path) {
   const auto bytes = testing::read_text(path);
-  static constexpr std::array<unsigned char, 8> kSignature = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (bytes.size() < 24 || !std::equal(kSignature.begin(), kSignature.end(), bytes.begin(),
-                                       [](unsigned char a, char b) { return a == static_cast<unsigned char>(b); }) ||
+  static constexpr std::array<unsigned char, 8> kSignature = {0x89, 'P',  'N',  'G',
+                                                              '\r', '\n', 0x1a, '\n'};
+  if (bytes.size() < 24 ||
+      !std::equal(kSignature.begin(), kSignature.end(), bytes.begin(),
+                  [](unsigned char a, char b) { return a == static_cast<unsigned char>(b); }) ||
       bytes.substr(12, 4) != "IHDR") {
     return {};
   }
   auto big_endian = [&](std::size_t at) {
     std::uint32_t value = 0;
-    for (std::size_t k = 0; k < 4; ++k) value = (value << 8) | static_cast<unsigned char>(bytes[at + k]);
+    for (std::size_t k = 0; k < 4; ++k)
+      value = (value << 8) | static_cast<unsigned char>(bytes[at + k]);
     return value;
   };
   return {big_endian(16), big_endian(20)};
@@ -49,10 +53,12 @@ Frame small_bed() {
 TEST(Render, WritesPngOfRequestedSizeWithProfile) {
   ScratchDir dir;
   write_frame_csv(dir / "frame.csv", small_bed());
-  testing::write_text(dir / "profile.csv", "# fluid profile\ny,fluid_velocity\n0.5,0.1\n1.5,0.8\n9.5,3\n");
-  const auto result = render(dir, testing::quoted(dir / "frame.csv") + " --color phi --out " +
-                                      testing::quoted(dir / "bed.png") + " --size 640x360 --profile " +
-                                      testing::quoted(dir / "profile.csv"));
+  testing::write_text(dir / "profile.csv",
+                      "# fluid profile\ny,fluid_velocity\n0.5,0.1\n1.5,0.8\n9.5,3\n");
+  const auto result =
+      render(dir, testing::quoted(dir / "frame.csv") + " --color phi --out " +
+                      testing::quoted(dir / "bed.png") + " --size 640x360 --profile " +
+                      testing::quoted(dir / "profile.csv"));
   ASSERT_EQ(result.status, 0) << result.output;
   const PngSize size = png_size(dir / "bed.png");
   EXPECT_EQ(size.width, 640u);
@@ -73,11 +79,12 @@ TEST(Render, VelocityColouringDefaultSize) {
 TEST(Render, MalformedFrameIsAnInputError) {
   ScratchDir dir;
   testing::write_text(dir / "bad.csv", "# width = 4\nx,y,diameter\n1,2\n");
-  const auto result = render(dir, testing::quoted(dir / "bad.csv") + " --out " +
-                                      testing::quoted(dir / "bed.png"));
+  const auto result =
+      render(dir, testing::quoted(dir / "bad.csv") + " --out " + testing::quoted(dir / "bed.png"));
   ASSERT_TRUE(WIFEXITED(result.status)) << result.output;
   EXPECT_EQ(WEXITSTATUS(result.status), 2) << result.output;
-  EXPECT_NE(result.output.find("bad.csv:3: expected 3 columns"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("bad.csv:3: expected 3 columns"), std::string::npos)
+      << result.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "bed.png"));
 }
 

@@ -62,7 +62,7 @@ inline Frame synthetic_frame(std::size_t n, std::uint64_t seed, bool with_forces
       frame.fy.push_back((unit(random) - 0.5) * 100.0);
     }
   }
-  frame.x[0] = 0.0;                                    // both ends of [0, W)
+  frame.x[0] = 0.0;  // both ends of [0, W)
   frame.x[1] = std::nextafter(frame.width, 0.0);
   return frame;
 }
@@ -78,12 +78,19 @@ inline CommandResult run_command(const std::string& command) {
   if (pipe == nullptr) return result;
   char buffer[4096];
   std::size_t count = 0;
-  while ((count = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, count);
+  while ((count = std::fread(buffer, 1, sizeof buffer, pipe)) > 0)
+    result.output.append(buffer, count);
   result.status = ::pclose(pipe);
   return result;
 }
 
-inline std::string quoted(const std::filesystem::path& path) { return "'" + path.string() + "'"; }
+// Single-quoted for the shell (built by appending: GCC 12 warns falsely on "'" + string).
+inline std::string quoted(const std::filesystem::path& path) {
+  std::string text(1, '\'');
+  text += path.string();
+  text += '\'';
+  return text;
+}
 
 // Writes `script` into `dir` and runs it with SHIELDS_PYTHON and the given arguments.
 // `environment` is prepended to the command line ("NAME=value ...").
@@ -112,7 +119,9 @@ inline std::map<std::string, std::vector<std::string>> parse_keyed_lines(const s
 }
 
 // Python's float.hex() text back to the exact double.
-inline double from_hex(const std::string& text) { return std::strtod(text.c_str(), nullptr); }
+inline double from_hex(const std::string& text) {
+  return std::strtod(text.c_str(), nullptr);
+}
 
 inline std::string read_text(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

@@ -97,7 +97,8 @@ TEST(Vtk, CollectionIndexesEveryFrameByTimeAndResumes) {
     std::snprintf(hex, sizeof hex, "%a", frame.time);
     const auto name = series.frame_path(frame.step).filename().string();
     EXPECT_NE(result.output.find(std::string("dataset ") + hex + " " + name + " True"),
-              std::string::npos) << result.output;
+              std::string::npos)
+        << result.output;
   }
   EXPECT_EQ(series.frame_path(30).filename(), "bed_000000030.vtp");
 

@@ -29,7 +29,7 @@ struct BootstrapOptions {
   std::size_t n_boot = 1000;  // 0: skip the bootstrap, intervals are NaN
   std::uint64_t seed = 1;     // same seed, same data: identical intervals
   BootstrapKind kind = BootstrapKind::parametric;
-  double confidence = 0.95;   // two-sided percentile interval
+  double confidence = 0.95;  // two-sided percentile interval
 };
 
 }  // namespace shields::analysis

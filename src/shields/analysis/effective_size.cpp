@@ -1,11 +1,11 @@
 #include "shields/analysis/effective_size.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "shields/analysis/detail/least_squares.hpp"
 #include "shields/analysis/detail/support.hpp"
@@ -23,7 +23,8 @@ void require_profile(std::string_view where, const std::vector<double>& depth,
   for (std::size_t i = 1; i < depth.size(); ++i) {
     if (!(depth[i] > depth[i - 1])) detail::fail(where, "depths must be strictly increasing");
   }
-  if (!(depth.back() > 0.0)) detail::fail(where, "the deepest bin must lie below the surface (depth > 0)");
+  if (!(depth.back() > 0.0))
+    detail::fail(where, "the deepest bin must lie below the surface (depth > 0)");
 }
 
 // Linear interpolation on segment i (between bins i and i + 1), also beyond its ends.
@@ -51,7 +52,8 @@ void require_point(std::string_view where, const FiniteSizePoint& p, std::size_t
 }
 
 void require_positive_scalar(std::string_view where, double v, std::string_view name) {
-  if (!(v > 0.0 && std::isfinite(v))) detail::fail(where, fmt::format("{} = {} must be positive", name, v));
+  if (!(v > 0.0 && std::isfinite(v)))
+    detail::fail(where, fmt::format("{} = {} must be positive", name, v));
 }
 
 struct ScalingModel {
@@ -65,7 +67,9 @@ struct ScalingModel {
     return std::pow(w_eff * p.effective_height / (diameter * diameter), -1.0 / alpha);
   }
   double excess(std::size_t i) const { return (*points)[i].mean_failure - location; }
-  double weight(std::size_t i) const { return 1.0 / ((*points)[i].std_error * (*points)[i].std_error); }
+  double weight(std::size_t i) const {
+    return 1.0 / ((*points)[i].std_error * (*points)[i].std_error);
+  }
 };
 
 struct Start {
@@ -122,7 +126,8 @@ double effective_height(const std::vector<double>& depth, const std::vector<doub
   require_profile(where, depth, force);
   const double f0 = surface_value_unchecked(depth, force);
   if (!(f0 > 0.0)) {
-    detail::fail(where, fmt::format("the surface value of the profile is {}; it must be positive", f0));
+    detail::fail(where,
+                 fmt::format("the surface value of the profile is {}; it must be positive", f0));
   }
   double integral = 0.0;
   double prev_d = 0.0, prev_f = f0;
@@ -161,8 +166,10 @@ FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double
   const ScalingModel model{&points, alpha, location, diameter};
   const Start start = grid_start(model);
   if (!std::isfinite(start.log_xi)) {
-    throw std::runtime_error(fmt::format("{}: no positive prefactor C fits the data (are the mean "
-                                         "failure numbers above the location?)", where));
+    throw std::runtime_error(
+        fmt::format("{}: no positive prefactor C fits the data (are the mean "
+                    "failure numbers above the location?)",
+                    where));
   }
   const detail::Residuals residuals = [&](const std::vector<double>& p, std::vector<double>& r) {
     const double xi = std::exp(p[0]), c = std::exp(p[1]);
@@ -170,7 +177,8 @@ FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double
       r[i] = (model.excess(i) - c * model.shape(i, xi)) / points[i].std_error;
     }
   };
-  const auto ls = detail::nonlinear_least_squares(residuals, {start.log_xi, start.log_c}, points.size());
+  const auto ls =
+      detail::nonlinear_least_squares(residuals, {start.log_xi, start.log_c}, points.size());
   if (!ls) throw std::runtime_error(fmt::format("{}: the least-squares solver failed", where));
 
   FiniteSizeFit fit{};
@@ -178,8 +186,8 @@ FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double
   fit.dof = points.size() - 2;
   const double reduced = fit.chi2 / static_cast<double>(fit.dof);
   fit.error_scale = std::sqrt(std::max(1.0, reduced));
-  const double q = reduced > 1.0 ? detail::t_quantile(confidence, fit.dof)
-                                 : detail::normal_quantile(confidence);
+  const double q =
+      reduced > 1.0 ? detail::t_quantile(confidence, fit.dof) : detail::normal_quantile(confidence);
   const double se0 = fit.error_scale * std::sqrt(ls->covariance[0]);
   const double se1 = fit.error_scale * std::sqrt(ls->covariance[3]);
   fit.xi = log_estimate(ls->params[0], se0, q);

@@ -1,12 +1,12 @@
 #include "shields/analysis/phase_boundary.hpp"
 
+#include <fmt/format.h>
+#include <gsl/gsl_multimin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-
-#include <fmt/format.h>
-#include <gsl/gsl_multimin.h>
 
 #include "shields/analysis/detail/support.hpp"
 #include "shields/analysis/stats.hpp"
@@ -54,8 +54,9 @@ void require_input(const std::vector<double>& x, const std::vector<bool>& high_s
     detail::fail(kWhere, "all runs are at the same x: no boundary can be located");
   }
   if (r.high_max <= r.low_min) {
-    detail::fail(kWhere, "no true outcome lies above any false one: the outcomes decrease "
-                         "with x (swap the classes)");
+    detail::fail(kWhere,
+                 "no true outcome lies above any false one: the outcomes decrease "
+                 "with x (swap the classes)");
   }
 }
 
@@ -80,8 +81,12 @@ struct LogisticData {
   std::vector<double> y;  // 0 or 1
 };
 
-double softplus(double eta) { return eta > 0.0 ? eta + std::log1p(std::exp(-eta)) : std::log1p(std::exp(eta)); }
-double sigmoid(double eta) { return 1.0 / (1.0 + std::exp(-eta)); }
+double softplus(double eta) {
+  return eta > 0.0 ? eta + std::log1p(std::exp(-eta)) : std::log1p(std::exp(eta));
+}
+double sigmoid(double eta) {
+  return 1.0 / (1.0 + std::exp(-eta));
+}
 
 double nll(const gsl_vector* b, void* params) {
   const auto& d = *static_cast<const LogisticData*>(params);
@@ -155,7 +160,8 @@ Coefficients minimise_nll(LogisticData& data) {
   gsl_multimin_fdfminimizer_free(m);
   gsl_vector_free(start);
   if (!converged) {
-    throw std::runtime_error(fmt::format("{}: the logistic-regression fit did not converge", kWhere));
+    throw std::runtime_error(
+        fmt::format("{}: the logistic-regression fit did not converge", kWhere));
   }
   return c;
 }
@@ -188,9 +194,12 @@ void logistic_boundary(const std::vector<double>& x, const std::vector<bool>& hi
 
 const char* to_string(BoundaryMethod method) {
   switch (method) {
-    case BoundaryMethod::gap_midpoint: return "gap_midpoint";
-    case BoundaryMethod::tie: return "tie";
-    case BoundaryMethod::logistic: return "logistic";
+    case BoundaryMethod::gap_midpoint:
+      return "gap_midpoint";
+    case BoundaryMethod::tie:
+      return "tie";
+    case BoundaryMethod::logistic:
+      return "logistic";
   }
   return "unknown";
 }

@@ -1,12 +1,12 @@
 #include "shields/analysis/power_law.hpp"
 
+#include <fmt/format.h>
+#include <gsl/gsl_fit.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-
-#include <fmt/format.h>
-#include <gsl/gsl_fit.h>
 
 #include "shields/analysis/detail/least_squares.hpp"
 #include "shields/analysis/detail/support.hpp"
@@ -18,9 +18,13 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // +1 when the data lie below x_c, −1 when above: the distance is sign · (x_c − x) > 0.
-double side_sign(PowerLawSide side) { return side == PowerLawSide::below ? 1.0 : -1.0; }
+double side_sign(PowerLawSide side) {
+  return side == PowerLawSide::below ? 1.0 : -1.0;
+}
 
-const char* side_name(PowerLawSide side) { return side == PowerLawSide::below ? "below" : "above"; }
+const char* side_name(PowerLawSide side) {
+  return side == PowerLawSide::below ? "below" : "above";
+}
 
 struct LogLine {
   double intercept;  // ln A
@@ -53,7 +57,8 @@ std::vector<double> logs(const std::vector<double>& y) {
 
 Estimate exp_estimate(double log_value, double log_se, double t) {
   const double value = std::exp(log_value);
-  return {value, value * log_se, {std::exp(log_value - t * log_se), std::exp(log_value + t * log_se)}};
+  return {
+      value, value * log_se, {std::exp(log_value - t * log_se), std::exp(log_value + t * log_se)}};
 }
 
 Estimate linear_estimate(double value, double se, double t) {
@@ -118,8 +123,7 @@ double grid_start(const std::vector<double>& x, const std::vector<double>& log_y
 
 }  // namespace
 
-double power_law(double x, double amplitude, double exponent, double critical,
-                 PowerLawSide side) {
+double power_law(double x, double amplitude, double exponent, double critical, PowerLawSide side) {
   const double d = side_sign(side) * (critical - x);
   if (!(d > 0.0)) return kNaN;
   return amplitude * std::pow(d, -exponent);

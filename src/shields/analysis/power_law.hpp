@@ -23,7 +23,7 @@ struct PowerLawFit {
   PowerLawSide side;
   double log_residual_rms;  // sqrt(Σ r² / dof), r = residuals of ln y
   std::size_t n_points;
-  std::size_t dof;          // n_points − number of fitted parameters
+  std::size_t dof;  // n_points − number of fitted parameters
   double confidence;
 };
 

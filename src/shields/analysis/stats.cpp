@@ -1,11 +1,11 @@
 #include "shields/analysis/stats.hpp"
 
+#include <fmt/format.h>
+#include <gsl/gsl_statistics_double.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <fmt/format.h>
-#include <gsl/gsl_statistics_double.h>
 
 #include "shields/analysis/detail/support.hpp"
 

@@ -29,11 +29,11 @@ Interval percentile_interval(const std::vector<double>& replicates, double confi
 // density * width is 1 over the samples that fall inside [edges.front(), edges.back()].
 // Bins are [e_i, e_{i+1}) except the last, which also holds e_back (numpy's convention).
 struct Histogram {
-  std::vector<double> edges;         // n_bins + 1, strictly increasing
-  std::vector<std::size_t> counts;   // n_bins
-  std::vector<double> density;       // n_bins; counts / (n_inside * width)
+  std::vector<double> edges;        // n_bins + 1, strictly increasing
+  std::vector<std::size_t> counts;  // n_bins
+  std::vector<double> density;      // n_bins; counts / (n_inside * width)
   std::size_t n_inside = 0;
-  std::size_t n_outside = 0;         // samples outside the edges, not in the normalisation
+  std::size_t n_outside = 0;  // samples outside the edges, not in the normalisation
 };
 Histogram histogram_density(const std::vector<double>& x, const std::vector<double>& edges);
 

@@ -1,17 +1,17 @@
 #include "shields/analysis/weibull.hpp"
 
+#include <fmt/format.h>
+#include <gsl/gsl_min.h>
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_roots.h>
+#include <gsl/gsl_sf_gamma.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <optional>
 #include <stdexcept>
-
-#include <fmt/format.h>
-#include <gsl/gsl_min.h>
-#include <gsl/gsl_randist.h>
-#include <gsl/gsl_roots.h>
-#include <gsl/gsl_sf_gamma.h>
 
 #include "shields/analysis/detail/support.hpp"
 #include "shields/analysis/stats.hpp"
@@ -134,7 +134,9 @@ struct Profile {
   double scale;
 };
 
-double location_of(const Profile& p, double u) { return p.x_min - p.scale * std::exp(u); }
+double location_of(const Profile& p, double u) {
+  return p.x_min - p.scale * std::exp(u);
+}
 
 // −ℓ_p(u), as a gsl_function for the minimiser; +inf where no 2-parameter MLE exists.
 double negative_profile(double u, void* params) {
@@ -159,7 +161,9 @@ std::optional<int> best_interior_minimum(const std::vector<double>& f) {
   return best;
 }
 
-double grid_u(int i) { return kGridLo + (kGridHi - kGridLo) * i / (kGridN - 1); }
+double grid_u(int i) {
+  return kGridLo + (kGridHi - kGridLo) * i / (kGridN - 1);
+}
 
 // Brent refinement of the grid minimum at i; falls back to the grid point if GSL refuses the
 // bracket (e.g. equal values at the ends).
@@ -208,8 +212,7 @@ void require_params(std::string_view where, const WeibullParams& p) {
   }
 }
 
-void require_above_location(std::string_view where, const std::vector<double>& x,
-                            double location) {
+void require_above_location(std::string_view where, const std::vector<double>& x, double location) {
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!(x[i] - location > 0.0)) {
       detail::fail(where, fmt::format("sample x[{}] = {} is not above the location {}: samples "
@@ -249,7 +252,8 @@ void bootstrap(WeibullFit& fit, const std::vector<double>& x, const BootstrapOpt
                std::string_view where, Refit refit) {
   const Interval none{kNaN, kNaN};
   fit.alpha_ci = fit.beta_ci = none;
-  fit.location_ci = fit.location_fitted ? none : Interval{fit.estimate.location, fit.estimate.location};
+  fit.location_ci =
+      fit.location_fitted ? none : Interval{fit.estimate.location, fit.estimate.location};
   if (o.n_boot == 0) return;
   const detail::Rng rng(o.seed);
   std::vector<double> alphas, betas, locations;
@@ -266,9 +270,10 @@ void bootstrap(WeibullFit& fit, const std::vector<double>& x, const BootstrapOpt
   fit.n_boot_used = alphas.size();
   fit.n_boot_failed = o.n_boot - alphas.size();
   if (2 * fit.n_boot_used < o.n_boot) {
-    throw std::runtime_error(fmt::format("{}: only {} of {} bootstrap replicates gave an estimate; "
-                                         "the intervals would be meaningless",
-                                         where, fit.n_boot_used, o.n_boot));
+    throw std::runtime_error(
+        fmt::format("{}: only {} of {} bootstrap replicates gave an estimate; "
+                    "the intervals would be meaningless",
+                    where, fit.n_boot_used, o.n_boot));
   }
   fit.alpha_ci = percentile_interval(alphas, o.confidence);
   fit.beta_ci = percentile_interval(betas, o.confidence);
@@ -294,7 +299,12 @@ double weibull_cdf(double x, const WeibullParams& p) {
 
 double weibull_mean(const WeibullParams& p) {
   require_params("weibull_mean", p);
-  return p.location + p.beta * gsl_sf_gamma(1.0 + 1.0 / p.alpha);
+  const detail::GslErrorsAsCodes guard;  // Γ overflows for tiny α; report, do not abort
+  gsl_sf_result gamma;
+  if (gsl_sf_gamma_e(1.0 + 1.0 / p.alpha, &gamma) != GSL_SUCCESS) {
+    throw std::range_error(fmt::format("weibull_mean: Γ(1 + 1/α) overflows for α = {}", p.alpha));
+  }
+  return p.location + p.beta * gamma.val;
 }
 
 double weibull_log_likelihood(const std::vector<double>& samples, const WeibullParams& p) {

@@ -22,7 +22,7 @@ struct WeibullFit {
   double log_likelihood;  // at the estimate
   Interval alpha_ci;      // bootstrap percentile intervals at options.confidence
   Interval beta_ci;
-  Interval location_ci;   // [location, location] when the location was given
+  Interval location_ci;  // [location, location] when the location was given
   bool location_fitted;
   std::size_t n_samples;
   std::size_t n_boot_used;    // replicates that gave an estimate

@@ -23,7 +23,7 @@ void write_state_csv(const std::filesystem::path& path, const State& state, cons
   out += "id,species,diameter,x,y,vx,vy\n";
   for (std::size_t i = 0; i < s.size(); ++i)
     out += fmt::format("{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", s.id[i],
-                       s.species[i] ? "large" : "small", model.species[s.species[i]].diameter,
+                       static_cast<int>(s.species[i]), model.species[s.species[i]].diameter,
                        s.x[i], s.y[i], s.vx[i], s.vy[i]);
   std::ofstream f(path, std::ios::binary);
   f << out;

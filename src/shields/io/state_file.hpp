@@ -15,7 +15,7 @@ struct LoadedState {
   std::optional<double> time;
 };
 
-// Columns id,species,diameter,x,y,vx,vy; grains in id order; doubles in round-trip precision.
+// Columns id,species (0 small, 1 large),diameter,x,y,vx,vy; grains in id order; doubles in round-trip precision.
 void write_state_csv(const std::filesystem::path& path, const State& state, const Model& model,
                      double time);
 

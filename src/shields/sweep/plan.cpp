@@ -9,7 +9,7 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-#include <toml++/toml.hpp>
+#include <toml++/toml.h>
 
 #include "shields/model/error.hpp"
 #include "shields/sweep/hash.hpp"
@@ -18,9 +18,17 @@ namespace shields::sweep {
 
 namespace {
 
-const std::set<std::string> kParamSections = {"system", "model", "run", "output"};
-const std::vector<std::string> kTopLevelKeys = {"base", "sweep", "axis", "chain", "system",
-                                                "model", "run", "output"};
+// Function-local statics, not namespace-scope objects: plans may be parsed during static
+// initialisation (a driver started from a static initialiser, as in the tests).
+const std::set<std::string>& param_sections() {
+  static const std::set<std::string> s = {"system", "model", "run", "output"};
+  return s;
+}
+const std::vector<std::string>& top_level_keys() {
+  static const std::vector<std::string> k = {"base",   "sweep", "axis", "chain",
+                                             "system", "model", "run",  "output"};
+  return k;
+}
 
 std::string at(const std::string& file, const toml::node& node) {
   const auto line = node.source().begin.line;
@@ -183,7 +191,7 @@ void collect_settings(const toml::table& t, const std::string& file,
                       std::vector<std::tuple<std::string, ParamValue, std::string>>& out) {
   for (const auto& [section, node] : t) {
     std::string s(section.str());
-    if (!kParamSections.count(s)) continue;
+    if (!param_sections().count(s)) continue;
     const auto* sec = node.as_table();
     if (!sec)
       throw Error(fmt::format("{}: '{}' must be a section of key = value lines", at(file, node),
@@ -211,7 +219,7 @@ ChainStep parse_step(const toml::table& t, const std::string& file, const ParamS
   ChainStep step;
   step.where = at(file, t);
   std::vector<std::string> allowed = {"name", "from", "when"};
-  allowed.insert(allowed.end(), kParamSections.begin(), kParamSections.end());
+  allowed.insert(allowed.end(), param_sections().begin(), param_sections().end());
   check_keys(t, allowed, file, "[[chain]]");
   std::vector<std::tuple<std::string, ParamValue, std::string>> settings;
   collect_settings(t, file, settings);
@@ -304,7 +312,7 @@ Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
     throw Error(fmt::format("{}:{}: TOML syntax error: {}", file, e.source().begin.line,
                             e.description()));
   }
-  check_keys(doc, kTopLevelKeys, file, "the plan");
+  check_keys(doc, top_level_keys(), file, "the plan");
 
   // Base configuration: an optional file, then the plan's own sections.
   if (const toml::node* b = doc.get("base")) {

@@ -12,8 +12,8 @@ namespace {
 
 void check_length(const char* context, const char* name, std::size_t size, std::size_t n) {
   if (size != n) {
-    throw Error(fmt::format("{}: frame has {} grains but {} entries in '{}'", context, n, size,
-                            name));
+    throw Error(
+        fmt::format("{}: frame has {} grains but {} entries in '{}'", context, n, size, name));
   }
 }
 

@@ -9,19 +9,23 @@
 namespace shields::trajectory {
 
 struct Frame {
-  double time = 0.0;    // in tau_s
-  double theta = 0.0;   // Shields number at this instant
-  double width = 0.0;   // horizontal period W, in D_s
+  double time = 0.0;   // in tau_s
+  double theta = 0.0;  // Shields number at this instant
+  double width = 0.0;  // horizontal period W, in D_s
   std::int64_t step = 0;
   std::vector<std::int64_t> id;
   std::vector<double> x, y, vx, vy, diameter, phi, fx, fy;  // fx, fy may be empty
 };
 
 // Number of grains (the length of x).
-inline std::size_t grain_count(const Frame& frame) { return frame.x.size(); }
+inline std::size_t grain_count(const Frame& frame) {
+  return frame.x.size();
+}
 
 // True when the frame carries contact+fluid forces (fx, fy non-empty).
-inline bool has_forces(const Frame& frame) { return !frame.fx.empty(); }
+inline bool has_forces(const Frame& frame) {
+  return !frame.fx.empty();
+}
 
 // Throws shields::Error (a std::runtime_error) when the arrays disagree in length, fx/fy are
 // neither empty nor full, or the width is not positive. `context` prefixes the message.

@@ -15,9 +15,8 @@ using detail::LineReader;
 namespace {
 
 enum Column { kId, kX, kY, kVx, kVy, kDiameter, kPhi, kFx, kFy, kColumnCount };
-constexpr std::array<const char*, kColumnCount> kColumnNames = {"id", "x",        "y",
-                                                                "vx", "vy",       "diameter",
-                                                                "phi", "fx",      "fy"};
+constexpr std::array<const char*, kColumnCount> kColumnNames = {"id",       "x",   "y",  "vx", "vy",
+                                                                "diameter", "phi", "fx", "fy"};
 
 // Position of each known column in the file, or -1 when absent.
 using ColumnMap = std::array<int, kColumnCount>;
@@ -32,10 +31,10 @@ void append_metadata(std::string& out, const Frame& frame) {
 
 void append_row(std::string& out, const Frame& frame, std::size_t i) {
   using detail::format_double;
-  out += fmt::format("{},{},{},{},{},{},{}", frame.id[i], format_double(frame.x[i]),
-                     format_double(frame.y[i]), format_double(frame.vx[i]),
-                     format_double(frame.vy[i]), format_double(frame.diameter[i]),
-                     format_double(frame.phi[i]));
+  out +=
+      fmt::format("{},{},{},{},{},{},{}", frame.id[i], format_double(frame.x[i]),
+                  format_double(frame.y[i]), format_double(frame.vx[i]), format_double(frame.vy[i]),
+                  format_double(frame.diameter[i]), format_double(frame.phi[i]));
   if (has_forces(frame)) {
     out += fmt::format(",{},{}", format_double(frame.fx[i]), format_double(frame.fy[i]));
   }
@@ -56,8 +55,10 @@ ColumnMap parse_header(const LineReader& reader, std::string_view line) {
   for (std::size_t position = 0; position < names.size(); ++position) {
     const int c = column_index(names[position]);
     if (c < 0) {
-      reader.fail(fmt::format("unknown column '{}' in header (expected names among "
-                              "id,x,y,vx,vy,diameter,phi,fx,fy)", names[position]));
+      reader.fail(
+          fmt::format("unknown column '{}' in header (expected names among "
+                      "id,x,y,vx,vy,diameter,phi,fx,fy)",
+                      names[position]));
     }
     if (map[c] >= 0) reader.fail(fmt::format("duplicate column '{}' in header", names[position]));
     map[c] = static_cast<int>(position);

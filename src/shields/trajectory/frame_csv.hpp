@@ -20,7 +20,6 @@ void write_frame_csv(const std::filesystem::path& path, const Frame& frame);
 // Missing ids become 0..n-1, missing vx, vy, phi become 0.
 // Throws shields::Error "PATH:LINE: ..." on a missing header, unknown or duplicate column, wrong
 // column count, non-numeric field, non-positive diameter, duplicate id, or no grains.
-Frame read_frame_csv(const std::filesystem::path& path,
-                     std::optional<double> width = std::nullopt);
+Frame read_frame_csv(const std::filesystem::path& path, std::optional<double> width = std::nullopt);
 
 }  // namespace shields::trajectory

@@ -47,13 +47,20 @@ void split(const std::vector<double>& pairs, std::vector<double>& a, std::vector
 
 void* FrameRows::data(Quantity quantity) {
   switch (quantity) {
-    case Quantity::kPosition: return position.data();
-    case Quantity::kVelocity: return velocity.data();
-    case Quantity::kId: return id.data();
-    case Quantity::kDiameter: return diameter.data();
-    case Quantity::kPhi: return phi.data();
-    case Quantity::kForce: return force.data();
-    case Quantity::kTheta: return &theta;
+    case Quantity::kPosition:
+      return position.data();
+    case Quantity::kVelocity:
+      return velocity.data();
+    case Quantity::kId:
+      return id.data();
+    case Quantity::kDiameter:
+      return diameter.data();
+    case Quantity::kPhi:
+      return phi.data();
+    case Quantity::kForce:
+      return force.data();
+    case Quantity::kTheta:
+      return &theta;
   }
   return nullptr;
 }

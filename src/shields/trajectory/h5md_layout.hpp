@@ -12,8 +12,8 @@ enum class Quantity { kPosition, kVelocity, kId, kDiameter, kPhi, kForce, kTheta
 
 struct ElementSpec {
   Quantity quantity;
-  std::string path;                 // H5MD element group, e.g. /particles/all/position
-  std::vector<hsize_t> item_dims;   // per-frame shape: {n, 2}, {n} or {} (scalar)
+  std::string path;                // H5MD element group, e.g. /particles/all/position
+  std::vector<hsize_t> item_dims;  // per-frame shape: {n, 2}, {n} or {} (scalar)
   bool is_integer;
 };
 

@@ -31,7 +31,8 @@ std::size_t h5md_frame_count(const std::filesystem::path& path) {
 
 Frame read_h5md_frame(const std::filesystem::path& path, std::size_t index) {
   H5Handle file = open_for_reading(path);
-  const Element position = open_element(file.get(), {Quantity::kPosition, kPositionPath, {}, false});
+  const Element position =
+      open_element(file.get(), {Quantity::kPosition, kPositionPath, {}, false});
   const auto dims = dataset_dims(position.value.get());
   if (dims.size() != 3 || index >= dims[0]) {
     throw Error(fmt::format("{}: no frame {} (file holds {})", path.string(), index, dims[0]));

@@ -99,8 +99,8 @@ void H5mdWriter::open(const std::filesystem::path& path, std::size_t n, double w
   }
   auto state = std::make_unique<State>();
   state->path = path;
-  state->file = check_id(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                         H5Fclose, "cannot create " + path.string());
+  state->file = check_id(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+                         "cannot create " + path.string());
   write_provenance(state->file.get(), provenance);
   write_box(state->file.get(), width);
   for (const auto& spec : element_specs(n, with_forces)) {
@@ -115,7 +115,8 @@ void H5mdWriter::open(const std::filesystem::path& path, std::size_t n, double w
 
 std::size_t H5mdWriter::open_append(const std::filesystem::path& path, std::int64_t after_step) {
   close();
-  if (!std::filesystem::exists(path)) throw Error(path.string() + ": no such H5MD file to append to");
+  if (!std::filesystem::exists(path))
+    throw Error(path.string() + ": no such H5MD file to append to");
   if (H5Fis_hdf5(path.c_str()) <= 0) throw Error(path.string() + ": not an HDF5 file");
   auto state = std::make_unique<State>();
   state->path = path;
@@ -168,8 +169,12 @@ void H5mdWriter::close() {
   state_.reset();
 }
 
-bool H5mdWriter::is_open() const { return state_ != nullptr; }
+bool H5mdWriter::is_open() const {
+  return state_ != nullptr;
+}
 
-std::size_t H5mdWriter::frame_count() const { return state_ ? state_->frames : 0; }
+std::size_t H5mdWriter::frame_count() const {
+  return state_ ? state_->frames : 0;
+}
 
 }  // namespace shields::trajectory

@@ -36,8 +36,8 @@ void check_status(herr_t status, const std::string& what) {
 H5Handle create_group(hid_t parent, const std::string& path) {
   H5Handle links = check_id(H5Pcreate(H5P_LINK_CREATE), H5Pclose, "link property list");
   check_status(H5Pset_create_intermediate_group(links.get(), 1), "intermediate groups");
-  return check_id(H5Gcreate2(parent, path.c_str(), links.get(), H5P_DEFAULT, H5P_DEFAULT),
-                  H5Gclose, "cannot create group " + path);
+  return check_id(H5Gcreate2(parent, path.c_str(), links.get(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                  "cannot create group " + path);
 }
 
 H5Handle open_group(hid_t parent, const std::string& path) {
@@ -71,8 +71,9 @@ H5Handle string_type(std::size_t size) {
 
 void write_attribute(hid_t object, const std::string& name, hid_t type, hid_t space,
                      const void* data) {
-  H5Handle attribute = check_id(H5Acreate2(object, name.c_str(), type, space, H5P_DEFAULT,
-                                           H5P_DEFAULT), H5Aclose, "cannot create attribute " + name);
+  H5Handle attribute =
+      check_id(H5Acreate2(object, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+               "cannot create attribute " + name);
   check_status(H5Awrite(attribute.get(), type, data), "cannot write attribute " + name);
 }
 
@@ -115,8 +116,9 @@ void write_fixed_doubles(hid_t parent, const std::string& name, const std::vecto
   H5Handle dataset = check_id(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.get(),
                                          H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                               H5Dclose, "cannot create dataset " + name);
-  check_status(H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
-                        values.data()), "cannot write dataset " + name);
+  check_status(
+      H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+      "cannot write dataset " + name);
 }
 
 std::vector<hsize_t> dataset_dims(hid_t dataset) {
@@ -151,7 +153,8 @@ std::pair<H5Handle, H5Handle> select_row(hid_t dataset, hsize_t index) {
   count[0] = 1;
   H5Handle file_space = check_id(H5Dget_space(dataset), H5Sclose, "dataset space");
   check_status(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr,
-                                   count.data(), nullptr), "row selection");
+                                   count.data(), nullptr),
+               "row selection");
   H5Handle memory_space =
       check_id(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), H5Sclose,
                "row space");
@@ -179,12 +182,12 @@ H5Handle create_extensible(hid_t parent, const std::string& name, hid_t type,
     chunk.push_back(d);
   }
   const int rank = static_cast<int>(dims.size());
-  H5Handle space = check_id(H5Screate_simple(rank, dims.data(), max_dims.data()), H5Sclose,
-                            "extensible space");
+  H5Handle space =
+      check_id(H5Screate_simple(rank, dims.data(), max_dims.data()), H5Sclose, "extensible space");
   H5Handle properties = check_id(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "dataset properties");
   check_status(H5Pset_chunk(properties.get(), rank, chunk.data()), "chunk size");
-  return check_id(H5Dcreate2(parent, name.c_str(), type, space.get(), H5P_DEFAULT,
-                             properties.get(), H5P_DEFAULT),
+  return check_id(H5Dcreate2(parent, name.c_str(), type, space.get(), H5P_DEFAULT, properties.get(),
+                             H5P_DEFAULT),
                   H5Dclose, "cannot create dataset " + name);
 }
 
@@ -197,15 +200,17 @@ void set_rows(hid_t dataset, hsize_t rows) {
 void write_row(hid_t dataset, hid_t memory_type, hsize_t index, const void* data) {
   set_rows(dataset, index + 1);
   auto [file_space, memory_space] = select_row(dataset, index);
-  check_status(H5Dwrite(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT,
-                        data), "cannot write row");
+  check_status(
+      H5Dwrite(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, data),
+      "cannot write row");
 }
 
 void read_row(hid_t dataset, hid_t memory_type, hsize_t index, void* data) {
   if (index >= dataset_dims(dataset)[0]) throw Error("HDF5: row index past the end");
   auto [file_space, memory_space] = select_row(dataset, index);
-  check_status(H5Dread(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT,
-                       data), "cannot read row");
+  check_status(
+      H5Dread(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, data),
+      "cannot read row");
 }
 
 }  // namespace shields::trajectory::detail

@@ -91,9 +91,9 @@ class DataReader {
 
 bool is_section_keyword(std::string_view text) {
   static constexpr std::string_view kKeywords[] = {
-      "Atoms",  "Velocities",       "Masses",           "Ellipsoids",       "Lines",
-      "Triangles", "Bodies",        "Bonds",            "Angles",           "Dihedrals",
-      "Impropers", "Pair Coeffs",   "PairIJ Coeffs",    "Bond Coeffs",      "Angle Coeffs"};
+      "Atoms",     "Velocities",  "Masses",        "Ellipsoids",  "Lines",
+      "Triangles", "Bodies",      "Bonds",         "Angles",      "Dihedrals",
+      "Impropers", "Pair Coeffs", "PairIJ Coeffs", "Bond Coeffs", "Angle Coeffs"};
   for (auto keyword : kKeywords) {
     if (text.substr(0, keyword.size()) == keyword) return true;
   }
@@ -125,7 +125,8 @@ bool DataReader::parse_header_line(std::string_view text) {
   } else if (f.size() == 4 && f[2] == "xlo" && f[3] == "xhi") {
     x_low_ = detail::require_double(reader_, f[0], "xlo");
     frame_.width = detail::require_double(reader_, f[1], "xhi") - *x_low_;
-  } else if (f.size() == 4 && ((f[2] == "ylo" && f[3] == "yhi") || (f[2] == "zlo" && f[3] == "zhi"))) {
+  } else if (f.size() == 4 &&
+             ((f[2] == "ylo" && f[3] == "yhi") || (f[2] == "zlo" && f[3] == "zhi"))) {
     detail::require_double(reader_, f[0], f[2]);
     detail::require_double(reader_, f[1], f[3]);
   } else if (f.size() == 6 && f[3] == "xy") {
@@ -155,7 +156,8 @@ void DataReader::require_header() const {
   if (!atom_count_) reader_.fail("missing header line 'N atoms' before the first section");
   if (*atom_count_ <= 0) reader_.fail(fmt::format("atom count {} is not positive", *atom_count_));
   if (!x_low_) reader_.fail("missing header line 'xlo xhi' before the first section");
-  if (!(frame_.width > 0.0)) reader_.fail(fmt::format("box width {} is not positive", frame_.width));
+  if (!(frame_.width > 0.0))
+    reader_.fail(fmt::format("box width {} is not positive", frame_.width));
 }
 
 std::optional<std::string> DataReader::next_keyword() {
@@ -185,13 +187,17 @@ std::optional<std::string> DataReader::read_rows(const std::string& section, std
     ++done;
   }
   if (done < count) {
-    reader_.fail(fmt::format("atom count mismatch: header says {} but section '{}' has {} rows "
-                             "before the end of the file", count, section, done));
+    reader_.fail(
+        fmt::format("atom count mismatch: header says {} but section '{}' has {} rows "
+                    "before the end of the file",
+                    count, section, done));
   }
   auto keyword = next_keyword();
   if (!keyword) {
-    reader_.fail(fmt::format("atom count mismatch: section '{}' has more than the {} rows the "
-                             "header announces", section, count));
+    reader_.fail(
+        fmt::format("atom count mismatch: section '{}' has more than the {} rows the "
+                    "header announces",
+                    section, count));
   }
   return keyword;
 }
@@ -221,8 +227,10 @@ std::optional<std::string> DataReader::read_section(const std::string& keyword) 
 
 void DataReader::parse_atom(const std::vector<std::string_view>& f) {
   if (f.size() != 7 && f.size() != 10) {
-    reader_.fail(fmt::format("expected 7 columns (atom-ID atom-type diameter density x y z) or 10 "
-                             "(with image flags), found {}", f.size()));
+    reader_.fail(
+        fmt::format("expected 7 columns (atom-ID atom-type diameter density x y z) or 10 "
+                    "(with image flags), found {}",
+                    f.size()));
   }
   const auto atom_id = detail::require_int(reader_, f[0], "atom-ID");
   detail::require_int(reader_, f[1], "atom-type");
@@ -281,7 +289,8 @@ Frame DataReader::read() {
 
 std::vector<int> grain_types(const Frame& frame) {
   if (frame.diameter.empty()) return {};
-  const auto [smallest, largest] = std::minmax_element(frame.diameter.begin(), frame.diameter.end());
+  const auto [smallest, largest] =
+      std::minmax_element(frame.diameter.begin(), frame.diameter.end());
   const double threshold = 0.5 * (*smallest + *largest);
   std::vector<int> types;
   types.reserve(frame.diameter.size());
@@ -298,6 +307,8 @@ void write_lammps_data(const std::filesystem::path& path, const Frame& frame) {
   detail::write_file_atomically(path, out);
 }
 
-Frame read_lammps_data(const std::filesystem::path& path) { return DataReader(path).read(); }
+Frame read_lammps_data(const std::filesystem::path& path) {
+  return DataReader(path).read();
+}
 
 }  // namespace shields::trajectory

@@ -45,7 +45,8 @@ std::string frame_rows(const Frame& frame) {
 // Reads a dump line by line, knowing the byte offset just past the last line read.
 class DumpScanner {
  public:
-  explicit DumpScanner(const std::filesystem::path& path) : path_(path), in_(path, std::ios::binary) {
+  explicit DumpScanner(const std::filesystem::path& path)
+      : path_(path), in_(path, std::ios::binary) {
     if (!in_) detail::fail_file(path, "cannot open for reading");
   }
   bool next(std::string& line) {

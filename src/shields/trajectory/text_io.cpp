@@ -95,7 +95,9 @@ std::int64_t require_int(const LineReader& reader, std::string_view text, std::s
   return *value;
 }
 
-std::string format_double(double value) { return fmt::format("{:.17g}", value); }
+std::string format_double(double value) {
+  return fmt::format("{:.17g}", value);
+}
 
 void write_file_atomically(const std::filesystem::path& path, const std::string& content) {
   auto temporary = path;

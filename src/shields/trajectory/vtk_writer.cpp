@@ -32,7 +32,8 @@ std::string field_data(const Frame& frame) {
   auto scalar = [&](const char* type, const char* name, const std::string& value) {
     out += fmt::format(
         "      <DataArray type=\"{}\" Name=\"{}\" NumberOfTuples=\"1\" format=\"ascii\">{}"
-        "</DataArray>\n", type, name, value);
+        "</DataArray>\n",
+        type, name, value);
   };
   scalar("Float64", "TimeValue", format_double(frame.time));
   scalar("Int64", "step", std::to_string(frame.step));
@@ -98,7 +99,8 @@ void write_vtp(const std::filesystem::path& path, const Frame& frame) {
   out += field_data(frame);
   out += fmt::format(
       "    <Piece NumberOfPoints=\"{0}\" NumberOfVerts=\"{0}\" NumberOfLines=\"0\" "
-      "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", n);
+      "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
+      n);
   out += point_data(frame);
   out += points_and_verts(frame);
   out += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
@@ -140,7 +142,8 @@ std::size_t VtkSeriesWriter::open_append(const std::filesystem::path& directory,
     if (file.rfind(prefix, 0) != 0 || file.size() < prefix.size() + 9) {
       reader.fail(fmt::format("data set file '{}' is not named {}<step>.vtp", file, prefix));
     }
-    const auto step = detail::require_int(reader, file.substr(prefix.size(), 9), "step in file name");
+    const auto step =
+        detail::require_int(reader, file.substr(prefix.size(), 9), "step in file name");
     const auto time = detail::require_double(reader, attribute(line, "timestep"), "timestep");
     if (step <= after_step) {
       entries_.push_back({time, step});
@@ -162,7 +165,9 @@ std::filesystem::path VtkSeriesWriter::append(const Frame& frame) {
   return path;
 }
 
-void VtkSeriesWriter::close() { open_ = false; }
+void VtkSeriesWriter::close() {
+  open_ = false;
+}
 
 void VtkSeriesWriter::write_collection() const {
   std::string out =

@@ -1,9 +1,9 @@
 #include "shields/analysis/detail/least_squares.hpp"
 
-#include <cmath>
-
 #include <gsl/gsl_cdf.h>
 #include <gsl/gsl_multifit_nlinear.h>
+
+#include <cmath>
 
 #include "shields/analysis/detail/support.hpp"
 
@@ -39,7 +39,8 @@ LeastSquaresResult collect(gsl_multifit_nlinear_workspace* w, std::size_t n_para
   gsl_matrix* covar = gsl_matrix_alloc(n_params, n_params);
   gsl_multifit_nlinear_covar(gsl_multifit_nlinear_jac(w), 0.0, covar);
   for (std::size_t i = 0; i < n_params; ++i) {
-    for (std::size_t j = 0; j < n_params; ++j) out.covariance.push_back(gsl_matrix_get(covar, i, j));
+    for (std::size_t j = 0; j < n_params; ++j)
+      out.covariance.push_back(gsl_matrix_get(covar, i, j));
   }
   gsl_matrix_free(covar);
   return out;
@@ -85,6 +86,8 @@ double t_quantile(double confidence, std::size_t dof) {
   return gsl_cdf_tdist_Pinv(0.5 * (1.0 + confidence), static_cast<double>(dof));
 }
 
-double normal_quantile(double confidence) { return gsl_cdf_ugaussian_Pinv(0.5 * (1.0 + confidence)); }
+double normal_quantile(double confidence) {
+  return gsl_cdf_ugaussian_Pinv(0.5 * (1.0 + confidence));
+}
 
 }  // namespace shields::analysis::detail

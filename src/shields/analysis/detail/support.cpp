@@ -1,9 +1,9 @@
 #include "shields/analysis/detail/support.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 namespace shields::analysis::detail {
 
@@ -44,7 +44,9 @@ Rng::Rng(std::uint64_t seed) : rng_(gsl_rng_alloc(gsl_rng_mt19937)) {
   gsl_rng_set(rng_, static_cast<unsigned long>(seed ^ (seed >> 32)));
 }
 
-Rng::~Rng() { gsl_rng_free(rng_); }
+Rng::~Rng() {
+  gsl_rng_free(rng_);
+}
 
 std::vector<double> resample(const std::vector<double>& data, const Rng& rng) {
   std::vector<double> out(data.size());

@@ -1,14 +1,14 @@
 #pragma once
 // Internal helpers of shields::analysis: input checks and RAII wrappers around GSL state.
 // Not part of the public interface.
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_rng.h>
+
 #include <cstdint>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <gsl/gsl_errno.h>
-#include <gsl/gsl_rng.h>
 
 namespace shields::analysis::detail {
 

@@ -1,0 +1,235 @@
+// `shields bench [--json] [--quick] [--case NAME]`: particle-steps per second of
+// Simulation::step() on the reference cases (docs/performance.md).
+//
+// Every case starts from a settled bed: random placement, then a fixed number of steps at the
+// case's own parameters (t = 30 tau_s, t = 5 with --quick). The scaling cases tile the settled
+// 800-grain bed of width 50 side by side (the bed is periodic in x, so the copies join without
+// overlap) and settle the tiled bed for a few hundred steps more, instead of settling 51200 grains
+// from scratch. The measured block then runs whole steps until at least 2 s (0.3 s with --quick)
+// of steady_clock time have passed.
+#include <chrono>
+#include <ctime>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "shields/cli/commands.hpp"
+#include "shields/engine/placement.hpp"
+#include "shields/engine/simulation.hpp"
+#include "shields/model/error.hpp"
+#include "shields/model/model.hpp"
+#include "shields/model/params.hpp"
+
+namespace shields::cli {
+
+namespace {
+
+struct BenchCase {
+  std::string name;
+  std::int64_t n;
+  double width;
+  double b;
+  double theta;
+  double gamma;
+};
+
+struct BenchResult {
+  BenchCase c;
+  int threads = 1;
+  std::int64_t steps = 0;
+  double seconds = 0;
+  double rate = 0;  // particle-steps per second (steady_clock)
+  double cpu_seconds = 0;  // CPU time of this thread over the measured block
+  double cpu_rate = 0;     // particle-steps per CPU second: less sensitive to a loaded machine
+};
+
+constexpr std::int64_t base_n = 800;
+constexpr double base_width = 50.0;
+
+std::vector<BenchCase> reference_cases() {
+  std::vector<BenchCase> cases = {
+      {"full_static", base_n, base_width, 4.0, 0.3, 0.25},
+      {"full_mobile", base_n, base_width, 4.0, 1.0, 0.25},
+      {"contact_only", base_n, base_width, 0.0, 0.3, 0.25},
+  };
+  for (std::int64_t n : {800, 3200, 12800, 51200})
+    cases.push_back({"scaling_N", n, static_cast<double>(n) / 16.0, 4.0, 0.3, 0.25});
+  return cases;
+}
+
+Model make_model(const BenchCase& c) {
+  ParamSet p;
+  p.set("system.n", c.n);
+  p.set("system.width", c.width);
+  p.set("model.b", c.b);
+  p.set("model.theta", c.theta);
+  p.set("model.gamma", c.gamma);
+  return Model::from_params(p);
+}
+
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void run_for(Simulation& sim, std::int64_t steps) {
+  for (std::int64_t k = 0; k < steps; ++k) sim.step();
+}
+
+std::int64_t steps_for_time(const Model& m, double t) {
+  return static_cast<std::int64_t>(t / m.dt + 0.5);
+}
+
+// `copies` side-by-side copies of `bed` (a state of width w), as one state of width copies*w.
+State tile(const State& bed, int copies) {
+  State out;
+  const std::size_t n = bed.size();
+  out.width = bed.width * copies;
+  out.resize(n * copies);
+  for (int c = 0; c < copies; ++c)
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t k = c * n + i;
+      out.x[k] = bed.x[i] + c * bed.width;
+      out.y[k] = bed.y[i];
+      out.vx[k] = bed.vx[i];
+      out.vy[k] = bed.vy[i];
+      out.species[k] = bed.species[i];
+      out.id[k] = static_cast<std::int64_t>(c * n) + bed.id[i];
+    }
+  return out;
+}
+
+BenchResult measure(const Model& model, const State& settled, const BenchCase& c, double target_s) {
+  Simulation sim(model, settled);
+  // A few steps untimed so that caches and the neighbour list are warm.
+  run_for(sim, 20);
+  using clock = std::chrono::steady_clock;
+  const double cpu_start = thread_cpu_seconds();
+  const auto start = clock::now();
+  std::int64_t steps = 0;
+  double elapsed = 0;
+  do {
+    sim.step();
+    ++steps;
+    elapsed = std::chrono::duration<double>(clock::now() - start).count();
+  } while (elapsed < target_s);
+  const double cpu = thread_cpu_seconds() - cpu_start;
+  BenchResult r;
+  r.c = c;
+  r.steps = steps;
+  r.seconds = elapsed;
+  r.rate = static_cast<double>(c.n) * static_cast<double>(steps) / elapsed;
+  r.cpu_seconds = cpu;
+  r.cpu_rate = cpu > 0 ? static_cast<double>(c.n) * static_cast<double>(steps) / cpu : 0.0;
+  return r;
+}
+
+std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool progress) {
+  const double settle_t = quick ? 5.0 : 30.0;
+  const std::int64_t tiled_settle_steps = quick ? 50 : 300;
+  const double target_s = quick ? 0.3 : 2.0;
+
+  std::vector<BenchCase> cases;
+  for (const auto& c : reference_cases())
+    if (only.empty() || c.name == only) cases.push_back(c);
+  if (cases.empty())
+    throw Error(fmt::format(
+        "bench: no case '{}' (cases: full_static, full_mobile, contact_only, scaling_N)", only));
+
+  // Settled 800-grain beds, one per parameter set (full_static and scaling_N at n = 800 share one).
+  std::map<std::tuple<double, double, double>, State> settled800;
+  auto settled_base = [&](const BenchCase& c) -> const State& {
+    const auto key = std::make_tuple(c.b, c.theta, c.gamma);
+    auto it = settled800.find(key);
+    if (it != settled800.end()) return it->second;
+    BenchCase base = c;
+    base.n = base_n;
+    base.width = base_width;
+    const Model m = make_model(base);
+    if (progress)
+      std::fprintf(stderr, "bench: settling n=%lld b=%g theta=%g for t=%g ...\n",
+                   static_cast<long long>(base.n), base.b, base.theta, settle_t);
+    Simulation sim(m, random_placement(m));
+    run_for(sim, steps_for_time(m, settle_t));
+    return settled800.emplace(key, sim.state()).first->second;
+  };
+
+  std::vector<BenchResult> results;
+  for (const auto& c : cases) {
+    const Model model = make_model(c);
+    State start;
+    if (c.n == base_n && c.width == base_width) {
+      start = settled_base(c);
+    } else {
+      const std::int64_t copies = c.n / base_n;
+      if (copies * base_n != c.n || c.width != base_width * static_cast<double>(copies))
+        throw Error("bench: a scaling case must be a whole number of 800-grain, width-50 tiles");
+      if (progress)
+        std::fprintf(stderr, "bench: tiling %lld copies, settling %lld steps ...\n",
+                     static_cast<long long>(copies), static_cast<long long>(tiled_settle_steps));
+      Simulation sim(model, tile(settled_base(c), static_cast<int>(copies)));
+      run_for(sim, tiled_settle_steps);
+      start = sim.state();
+    }
+    if (progress)
+      std::fprintf(stderr, "bench: measuring %s n=%lld ...\n", c.name.c_str(),
+                   static_cast<long long>(c.n));
+    results.push_back(measure(model, start, c, target_s));
+  }
+  return results;
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  struct Args {
+    bool json = false, quick = false;
+    std::string only;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "measure particle-steps per second of the engine on the reference cases");
+  cmd->add_flag("--json", args->json, "print the results as JSON");
+  cmd->add_flag("--quick", args->quick, "short settling and 0.3 s measurements (a smoke test)");
+  cmd->add_option("--case", args->only,
+                  "run one case: full_static, full_mobile, contact_only or scaling_N");
+  cmd->callback([args] {
+    const auto results = run_cases(args->only, args->quick, /*progress=*/true);
+    if (args->json) {
+      nlohmann::json cases = nlohmann::json::array();
+      for (const auto& r : results)
+        cases.push_back({{"name", r.c.name},
+                         {"n", r.c.n},
+                         {"width", r.c.width},
+                         {"b", r.c.b},
+                         {"theta", r.c.theta},
+                         {"gamma", r.c.gamma},
+                         {"threads", r.threads},
+                         {"measured_steps", r.steps},
+                         {"measured_seconds", r.seconds},
+                         {"measured_cpu_seconds", r.cpu_seconds},
+                         {"particle_steps_per_second", r.rate},
+                         {"particle_steps_per_cpu_second", r.cpu_rate}});
+      nlohmann::json out = {{"cases", cases}};
+      std::puts(out.dump(2).c_str());
+    } else {
+      std::string text = fmt::format("{:<13} {:>6} {:>7} {:>4} {:>6} {:>6} {:>7} {:>7} {:>8} {:>14} {:>14}\n",
+                                     "case", "n", "width", "b", "theta", "gamma", "threads",
+                                     "steps", "seconds", "p-steps/s", "p-steps/cpu-s");
+      for (const auto& r : results)
+        text += fmt::format("{:<13} {:>6} {:>7g} {:>4g} {:>6g} {:>6g} {:>7} {:>7} {:>8.3f} {:>14.4e} {:>14.4e}\n",
+                            r.c.name, r.c.n, r.c.width, r.c.b, r.c.theta, r.c.gamma, r.threads,
+                            r.steps, r.seconds, r.rate, r.cpu_rate);
+      std::fputs(text.c_str(), stdout);
+    }
+    throw Exit{0};
+  });
+}
+
+}  // namespace shields::cli

@@ -1,0 +1,130 @@
+// `shields plan PLAN.toml`, `shields sweep PLAN.toml --out DIR [--jobs N]` (also under mpirun) and
+// `shields catalog DIR [--csv]`. The work is in src/shields/sweep/; docs in docs/sweep.md.
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "shields/cli/commands.hpp"
+#include "shields/model/error.hpp"
+#include "shields/sweep/catalog.hpp"
+#include "shields/sweep/plan.hpp"
+#include "shields/sweep/sweep.hpp"
+
+namespace shields::cli {
+
+namespace {
+
+std::string own_command_line() {
+  std::ifstream in("/proc/self/cmdline", std::ios::binary);
+  std::string raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string out;
+  for (char c : raw) out += c == '\0' ? ' ' : c;
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
+}  // namespace
+
+void add_plan_command(CLI::App& app) {
+  struct Args {
+    std::string plan, config;
+    bool json = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("plan", "print the runs a sweep plan expands to, without "
+                                             "running them");
+  cmd->add_option("plan", args->plan, "plan file (TOML; see docs/sweep.md)")->required();
+  cmd->add_flag("--json", args->json, "one JSON object per run instead of a table");
+  cmd->add_option("--config", args->config,
+                  "print the resolved configuration (TOML) of the run with this id");
+  cmd->callback([args] {
+    sweep::Plan plan = sweep::load_plan(args->plan);
+    std::vector<sweep::PlannedRun> runs = sweep::expand_plan(plan);
+    if (!args->config.empty()) {
+      for (const auto& run : runs)
+        if (run.id == args->config) {
+          std::string text = run.config.to_toml();
+          if (!run.upstream.empty())
+            text += fmt::format("\n# run.start_from is set by the sweep to DIR/runs/{}\n",
+                                run.upstream);
+          std::fputs(text.c_str(), stdout);
+          return;
+        }
+      throw Error(fmt::format("plan '{}' has no run '{}' (see `shields plan {}`)", args->plan,
+                              args->config, args->plan));
+    }
+    const std::string text = args->json ? sweep::format_plan_json(plan, runs)
+                                        : sweep::format_plan_table(plan, runs);
+    std::fputs(text.c_str(), stdout);
+  });
+}
+
+void add_sweep_command(CLI::App& app) {
+  struct Args {
+    std::string plan, out, executable;
+    int jobs = 0, threads = 1;
+    bool retry = false, quiet = false, no_mpi = false;
+    double interval = 5.0;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "sweep", "run every run of a plan on local cores (or over MPI ranks under mpirun), with a "
+               "catalog in DIR/catalog.sqlite; the same command again resumes");
+  cmd->add_option("plan", args->plan, "plan file (TOML; see docs/sweep.md)")->required();
+  cmd->add_option("--out,-o", args->out, "sweep directory (new, or one made by this plan)")
+      ->required();
+  cmd->add_option("--jobs,-j", args->jobs,
+                  "runs at a time (default: all cores; under MPI: per rank, default 1)")
+      ->check(CLI::Range(1, 1 << 20));
+  cmd->add_option("--threads-per-run", args->threads, "OpenMP threads of each run (default 1)")
+      ->check(CLI::Range(1, 4096));
+  cmd->add_flag("--retry-failed", args->retry, "run the failed and skipped runs again");
+  cmd->add_flag("--quiet,-q", args->quiet, "no progress lines");
+  cmd->add_option("--progress-interval", args->interval,
+                  "seconds between progress lines (default 5)")
+      ->check(CLI::Range(0.0, 1e6));
+  cmd->add_flag("--no-mpi", args->no_mpi, "never initialise MPI, even under mpirun");
+  cmd->add_option("--shields", args->executable,
+                  "the shields binary that runs each simulation (default: this one)");
+  cmd->callback([args] {
+    sweep::SweepOptions opt;
+    opt.plan = args->plan;
+    opt.out = args->out;
+    opt.jobs = args->jobs;
+    opt.threads_per_run = args->threads;
+    opt.retry_failed = args->retry;
+    opt.quiet = args->quiet;
+    opt.progress_interval = args->interval;
+    opt.executable = args->executable;
+    opt.mpi = args->no_mpi ? sweep::MpiMode::Off : sweep::MpiMode::Auto;
+    opt.command_line = own_command_line();
+    throw Exit{sweep::run_sweep(opt)};
+  });
+}
+
+void add_catalog_command(CLI::App& app) {
+  struct Args {
+    std::string dir;
+    bool csv = false, all = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("catalog", "summarise a sweep's catalog, or export it (--csv)");
+  cmd->add_option("dir", args->dir, "sweep directory (holds catalog.sqlite)")->required();
+  cmd->add_flag("--csv", args->csv, "print the runs table as CSV (one row per run)");
+  cmd->add_flag("--all-columns", args->all, "with --csv: also the config and summary columns");
+  cmd->callback([args] {
+    if (args->csv) {
+      std::ostringstream os;
+      sweep::export_csv(args->dir, os, args->all);
+      std::fputs(os.str().c_str(), stdout);
+    } else {
+      std::fputs(sweep::catalog_summary(args->dir).c_str(), stdout);
+    }
+  });
+}
+
+}  // namespace shields::cli

@@ -1,0 +1,639 @@
+#include "shields/sweep/catalog.hpp"
+
+#include <sqlite3.h>
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "shields/model/error.hpp"
+#include "shields/version.hpp"
+
+namespace shields::sweep {
+
+namespace {
+
+using nlohmann::json;
+
+bool is_param_section(const std::string& s) { return s == "system" || s == "model" || s == "run"; }
+
+std::vector<Column> build_columns() {
+  std::vector<Column> c = {
+      {"id", "TEXT", "run id: p<12 hex digits of the point hash>-r<replica>-<step>; also the "
+                     "directory name under runs/", ""},
+      {"plan_index", "INTEGER", "position in the expanded plan (points x replicas x steps)", ""},
+      {"point", "INTEGER", "ordinal of the point (cartesian product of the axes, first axis "
+                           "slowest); may change when points are added", ""},
+      {"point_hash", "TEXT", "64-bit FNV-1a hash of the point's axis assignments (hex)", ""},
+      {"replica", "INTEGER", "replica index, 0-based", ""},
+      {"step", "TEXT", "chain step name", ""},
+      {"step_index", "INTEGER", "position of the step in the chain", ""},
+      {"upstream", "TEXT", "id of the run whose final state this run starts from (NULL: none)", ""},
+      {"upstream_when", "TEXT", "required protocol status of the upstream run, '|'-separated "
+                                "(NULL: any)", ""},
+      {"axes", "TEXT", "the point's axis values, a JSON object keyed by parameter name", ""},
+  };
+  std::set<std::string> names;
+  for (const auto& col : c) names.insert(col.name);
+  const std::vector<std::string> fixed_later = {
+      "state", "status", "error", "exit_code", "t_stop", "theta_failure", "failure_depth",
+      "mobilization_time", "steps", "simulated_time", "reynolds", "final_mean_vx", "final_a_max",
+      "final_kinetic_energy", "final_contacts", "final_surface_height", "output", "wall_seconds",
+      "particle_steps_per_second", "elapsed_seconds", "attempts", "resumes", "started_at",
+      "finished_at", "host", "worker", "version", "config", "summary"};
+  names.insert(fixed_later.begin(), fixed_later.end());
+  for (const auto& p : parameter_table()) {
+    if (!is_param_section(p.section)) continue;
+    std::string name = p.key;
+    if (names.count(name)) name = p.section + "_" + p.key;
+    names.insert(name);
+    std::string type = "TEXT";
+    if (p.kind == ParamKind::Int || p.kind == ParamKind::Bool) type = "INTEGER";
+    if (p.kind == ParamKind::Real) type = "REAL";
+    std::string doc = "parameter " + p.name() + ": " + p.doc;
+    if (p.name() == "system.seed") doc = "parameter system.seed: the run's derived seed";
+    if (p.name() == "run.start_from")
+      doc = "parameter run.start_from as planned (a chained run's start is `upstream`)";
+    c.push_back({name, type, doc, p.name()});
+  }
+  const std::vector<Column> tail = {
+      {"state", "TEXT", "pending | running | done | failed | skipped", ""},
+      {"status", "TEXT", "the protocol's result from summary.json (fixed: completed; A: stopped, "
+                         "mobile; B: failed, theta_max, t_max); NULL unless done", ""},
+      {"error", "TEXT", "why a run failed or was skipped (the end of its stderr.log)", ""},
+      {"exit_code", "INTEGER", "exit status of the last `shields run` (0 finished, 2 bad input, "
+                               "3 interrupted, 4 numerical failure; 128+N killed by signal N)", ""},
+      {"t_stop", "REAL", "results.t_stop (tau_s)", ""},
+      {"theta_failure", "REAL", "results.theta_failure", ""},
+      {"failure_depth", "REAL", "results.failure_depth (D_s)", ""},
+      {"mobilization_time", "REAL", "results.mobilization_time (tau_s)", ""},
+      {"steps", "INTEGER", "time steps taken", ""},
+      {"simulated_time", "REAL", "simulated time (tau_s)", ""},
+      {"reynolds", "REAL", "particle Reynolds number Re_p from summary.json", ""},
+      {"final_mean_vx", "REAL", "final.mean_vx (V_s)", ""},
+      {"final_a_max", "REAL", "final.a_max (g')", ""},
+      {"final_kinetic_energy", "REAL", "final.kinetic_energy", ""},
+      {"final_contacts", "INTEGER", "final.contacts", ""},
+      {"final_surface_height", "REAL", "final.surface_height (D_s)", ""},
+      {"output", "TEXT", "the run directory, relative to DIR", ""},
+      {"wall_seconds", "REAL", "performance.wall_seconds of the run (all its segments)", ""},
+      {"particle_steps_per_second", "REAL", "performance.particle_steps_per_second", ""},
+      {"elapsed_seconds", "REAL", "wall seconds the sweep spent on the run, all attempts", ""},
+      {"attempts", "INTEGER", "times the run was handed to a worker", ""},
+      {"resumes", "INTEGER", "times it was resumed from a checkpoint", ""},
+      {"started_at", "TEXT", "UTC start of the last attempt (ISO 8601)", ""},
+      {"finished_at", "TEXT", "UTC end (ISO 8601)", ""},
+      {"host", "TEXT", "host name of the worker that ran it", ""},
+      {"worker", "TEXT", "worker: local.<slot> or rank<r>.<slot>", ""},
+      {"version", "TEXT", "shields version that ran it", ""},
+      {"config", "TEXT", "the resolved configuration (TOML, every parameter)", ""},
+      {"summary", "TEXT", "the run's summary.json", ""},
+  };
+  c.insert(c.end(), tail.begin(), tail.end());
+  return c;
+}
+
+// RAII prepared statement.
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const std::string& sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &s_, nullptr) != SQLITE_OK)
+      throw Error(fmt::format("catalog: {} (in: {})", sqlite3_errmsg(db), sql.substr(0, 120)));
+  }
+  ~Stmt() { sqlite3_finalize(s_); }
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+  sqlite3_stmt* get() { return s_; }
+  void bind(int i, const std::string& v) {
+    sqlite3_bind_text(s_, i, v.c_str(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+  }
+  void bind(int i, const char* v) { bind(i, std::string(v)); }
+  void bind(int i, double v) {
+    if (std::isfinite(v)) sqlite3_bind_double(s_, i, v);
+    else if (std::isnan(v)) sqlite3_bind_null(s_, i);
+    else sqlite3_bind_double(s_, i, v);  // SQLite stores +-Inf
+  }
+  void bind(int i, std::int64_t v) { sqlite3_bind_int64(s_, i, v); }
+  void bind(int i, int v) { sqlite3_bind_int64(s_, i, v); }
+  void bind_null(int i) { sqlite3_bind_null(s_, i); }
+  void bind_value(int i, const ParamValue& v) {
+    std::visit(
+        [&](const auto& x) {
+          using T = std::decay_t<decltype(x)>;
+          if constexpr (std::is_same_v<T, bool>) bind(i, std::int64_t{x ? 1 : 0});
+          else if constexpr (std::is_same_v<T, std::int64_t>) bind(i, x);
+          else if constexpr (std::is_same_v<T, double>) bind(i, x);
+          else if constexpr (std::is_same_v<T, std::string>) bind(i, x);
+          else bind(i, format_value(v));
+        },
+        v);
+  }
+  // Binds a JSON number or null.
+  void bind_json(int i, const json* j) {
+    if (!j || j->is_null()) bind_null(i);
+    else if (j->is_number_integer()) bind(i, j->get<std::int64_t>());
+    else if (j->is_number()) bind(i, j->get<double>());
+    else if (j->is_string()) bind(i, j->get<std::string>());
+    else bind(i, j->dump());
+  }
+  bool step() {
+    int rc = sqlite3_step(s_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    throw Error(fmt::format("catalog: {}", sqlite3_errmsg(db_)));
+  }
+  std::string text(int col) {
+    const unsigned char* t = sqlite3_column_text(s_, col);
+    return t ? reinterpret_cast<const char*>(t) : "";
+  }
+  bool null(int col) { return sqlite3_column_type(s_, col) == SQLITE_NULL; }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* s_ = nullptr;
+};
+
+class Transaction {
+ public:
+  explicit Transaction(sqlite3* db) : db_(db) { run("BEGIN IMMEDIATE"); }
+  ~Transaction() {
+    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+  void commit() {
+    run("COMMIT");
+    done_ = true;
+  }
+
+ private:
+  void run(const char* sql) {
+    char* err = nullptr;
+    if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+      std::string msg = err ? err : "?";
+      sqlite3_free(err);
+      throw Error(fmt::format("catalog: {}: {}", sql, msg));
+    }
+  }
+  sqlite3* db_;
+  bool done_ = false;
+};
+
+std::string json_axes(const PlannedRun& run) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  for (const auto& [name, v] : run.point_values) std::visit([&](const auto& x) { j[name] = x; }, v);
+  return j.dump();
+}
+
+std::string join_when(const std::vector<std::string>& when) {
+  std::string s;
+  for (const auto& w : when) s += (s.empty() ? "" : "|") + w;
+  return s;
+}
+
+// The first parameter whose value differs, as "name: old -> new"; empty if the same.
+std::string config_difference(const std::string& stored, const ParamSet& now,
+                              const std::string& id) {
+  if (stored == now.to_toml()) return "";
+  ParamSet old;
+  try {
+    old = ParamSet::from_toml_string(stored, "catalog config of " + id);
+  } catch (const Error& e) {
+    return fmt::format("its stored configuration no longer parses ({})", e.what());
+  }
+  for (const auto& p : parameter_table()) {
+    auto a = format_value(old.value(p.name()));
+    auto b = format_value(now.value(p.name()));
+    if (a != b) return fmt::format("{} was {}, the plan now gives {}", p.name(), a, b);
+  }
+  return "";
+}
+
+}  // namespace
+
+const std::vector<Column>& column_table() {
+  static const std::vector<Column> table = build_columns();
+  return table;
+}
+
+std::filesystem::path catalog_path(const std::filesystem::path& out_dir) {
+  return out_dir / "catalog.sqlite";
+}
+
+std::unique_ptr<Catalog> Catalog::open(const std::filesystem::path& file, bool create,
+                                       bool read_only) {
+  std::error_code ec;
+  const bool exists = std::filesystem::exists(file, ec);
+  if (!exists && !create)
+    throw Error(fmt::format("no catalog at '{}' (is this a sweep directory?)", file.string()));
+  sqlite3* db = nullptr;
+  int flags = read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  if (sqlite3_open_v2(file.c_str(), &db, flags, nullptr) != SQLITE_OK) {
+    std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    throw Error(fmt::format("cannot open catalog '{}': {}", file.string(), msg));
+  }
+  std::unique_ptr<Catalog> cat(new Catalog(db));
+  sqlite3_busy_timeout(db, 30000);
+  if (read_only) return cat;
+  cat->exec("PRAGMA journal_mode=WAL");
+  cat->exec("PRAGMA synchronous=NORMAL");
+  cat->exec("PRAGMA foreign_keys=ON");
+  cat->exec("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)");
+  cat->exec(
+      "CREATE TABLE IF NOT EXISTS sessions (session INTEGER PRIMARY KEY AUTOINCREMENT, "
+      "started_at TEXT, finished_at TEXT, host TEXT, ranks INTEGER, slots INTEGER, command TEXT, "
+      "version TEXT, outcome TEXT, done INTEGER, failed INTEGER)");
+  std::string create_runs = "CREATE TABLE IF NOT EXISTS runs (";
+  for (const auto& c : column_table()) {
+    create_runs += c.name + " " + c.type;
+    if (c.name == "id") create_runs += " PRIMARY KEY";
+    create_runs += ", ";
+  }
+  create_runs.resize(create_runs.size() - 2);
+  create_runs += ")";
+  cat->exec(create_runs);
+  cat->exec("CREATE INDEX IF NOT EXISTS runs_state ON runs(state)");
+  // A parameter added to the table since the catalog was made: add its column.
+  std::set<std::string> have;
+  {
+    Stmt s(db, "PRAGMA table_info(runs)");
+    while (s.step()) have.insert(s.text(1));
+  }
+  for (const auto& c : column_table())
+    if (!have.count(c.name)) cat->exec(fmt::format("ALTER TABLE runs ADD COLUMN {} {}", c.name, c.type));
+  {
+    Stmt s(db, "SELECT value FROM meta WHERE key='schema_version'");
+    if (s.step()) {
+      if (std::stoi(s.text(0)) > kCatalogSchemaVersion)
+        throw Error(fmt::format("catalog '{}' has schema version {}, newer than this shields ({})",
+                                file.string(), s.text(0), kCatalogSchemaVersion));
+    } else {
+      Stmt ins(db, "INSERT INTO meta(key, value) VALUES ('schema_version', ?), ('created_at', ?), "
+                   "('created_by', ?)");
+      ins.bind(1, std::to_string(kCatalogSchemaVersion));
+      ins.bind(2, utc_now());
+      ins.bind(3, std::string("shields ") + shields::version);
+      ins.step();
+    }
+  }
+  return cat;
+}
+
+Catalog::~Catalog() {
+  if (db_) sqlite3_close(db_);
+}
+
+void Catalog::exec(const std::string& sql) const {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string msg = err ? err : "?";
+    sqlite3_free(err);
+    throw Error(fmt::format("catalog: {} (in: {})", msg, sql.substr(0, 120)));
+  }
+}
+
+std::size_t Catalog::sync_plan(const Plan& plan, const std::vector<PlannedRun>& runs,
+                               const std::string& out_dir) {
+  Transaction tx(db_);
+  struct Existing {
+    std::string config, upstream, step;
+    bool seen = false;
+  };
+  std::map<std::string, Existing> existing;
+  {
+    Stmt s(db_, "SELECT id, config, upstream, step FROM runs");
+    while (s.step()) existing[s.text(0)] = {s.text(1), s.text(2), s.text(3)};
+  }
+  const std::string where = catalog_path(out_dir).string();
+  auto refuse = [&](const std::string& why) {
+    throw Error(fmt::format("{} was made by a different plan: {}. A plan may only add points, "
+                            "replicas or steps to an existing sweep; write to a new --out "
+                            "directory",
+                            where, why));
+  };
+  std::vector<const PlannedRun*> added;
+  for (const auto& run : runs) {
+    auto it = existing.find(run.id);
+    if (it == existing.end()) {
+      added.push_back(&run);
+      continue;
+    }
+    it->second.seen = true;
+    if (it->second.step != run.step) refuse(fmt::format("run {} changed its step", run.id));
+    if (it->second.upstream != run.upstream)
+      refuse(fmt::format("run {} now starts from '{}' instead of '{}'", run.id, run.upstream,
+                         it->second.upstream));
+    std::string diff = config_difference(it->second.config, run.config, run.id);
+    if (!diff.empty()) refuse(fmt::format("run {}: {}", run.id, diff));
+  }
+  std::size_t missing = 0;
+  std::string first_missing;
+  for (const auto& [id, e] : existing)
+    if (!e.seen) {
+      if (!missing) first_missing = id;
+      ++missing;
+    }
+  if (missing)
+    refuse(fmt::format("{} run(s) of the catalog are not in the plan (first: {})", missing,
+                       first_missing));
+
+  // Insert the new runs.
+  std::vector<std::string> cols = {"id", "plan_index", "point", "point_hash", "replica", "step",
+                                   "step_index", "upstream", "upstream_when", "axes", "state",
+                                   "output", "config", "attempts", "resumes", "elapsed_seconds"};
+  std::vector<std::pair<std::string, std::string>> param_cols;  // column, parameter
+  for (const auto& c : column_table())
+    if (!c.param.empty()) param_cols.emplace_back(c.name, c.param);
+  std::string sql = "INSERT INTO runs (";
+  std::string qs;
+  for (const auto& c : cols) sql += c + ", ", qs += "?, ";
+  for (const auto& [c, p] : param_cols) sql += c + ", ", qs += "?, ";
+  sql.resize(sql.size() - 2);
+  qs.resize(qs.size() - 2);
+  sql += ") VALUES (" + qs + ")";
+  Stmt ins(db_, sql);
+  for (const PlannedRun* run : added) {
+    sqlite3_reset(ins.get());
+    sqlite3_clear_bindings(ins.get());
+    int i = 1;
+    ins.bind(i++, run->id);
+    ins.bind(i++, static_cast<std::int64_t>(run->index));
+    ins.bind(i++, static_cast<std::int64_t>(run->point));
+    ins.bind(i++, fmt::format("{:016x}", run->point_hash));
+    ins.bind(i++, run->replica);
+    ins.bind(i++, run->step);
+    ins.bind(i++, static_cast<std::int64_t>(run->step_index));
+    if (run->upstream.empty()) ins.bind_null(i++); else ins.bind(i++, run->upstream);
+    if (run->when.empty()) ins.bind_null(i++); else ins.bind(i++, join_when(run->when));
+    ins.bind(i++, json_axes(*run));
+    ins.bind(i++, kPending);
+    ins.bind(i++, "runs/" + run->id);
+    ins.bind(i++, run->config.to_toml());
+    ins.bind(i++, 0);
+    ins.bind(i++, 0);
+    ins.bind(i++, 0.0);
+    for (const auto& [c, p] : param_cols) ins.bind_value(i++, run->config.value(p));
+    ins.step();
+  }
+  // Ordinals follow the current plan.
+  {
+    Stmt up(db_, "UPDATE runs SET plan_index=?, point=? WHERE id=?");
+    for (const auto& run : runs) {
+      sqlite3_reset(up.get());
+      up.bind(1, static_cast<std::int64_t>(run.index));
+      up.bind(2, static_cast<std::int64_t>(run.point));
+      up.bind(3, run.id);
+      up.step();
+    }
+  }
+  {
+    Stmt m(db_, "INSERT OR REPLACE INTO meta(key, value) VALUES ('plan_file', ?), ('plan_name', ?), "
+                "('plan_text', ?), ('plan_runs', ?), ('plan_updated_at', ?)");
+    m.bind(1, plan.source.string());
+    m.bind(2, plan.name);
+    m.bind(3, plan.text);
+    m.bind(4, std::to_string(runs.size()));
+    m.bind(5, utc_now());
+    m.step();
+  }
+  tx.commit();
+  return added.size();
+}
+
+std::size_t Catalog::reset_failed() {
+  Transaction tx(db_);
+  exec("UPDATE runs SET state='pending', error=NULL, exit_code=NULL, status=NULL "
+       "WHERE state IN ('failed', 'skipped')");
+  auto n = static_cast<std::size_t>(sqlite3_changes(db_));
+  tx.commit();
+  return n;
+}
+
+std::vector<RunState> Catalog::states() const {
+  std::vector<RunState> out;
+  Stmt s(db_, "SELECT id, state, status FROM runs ORDER BY plan_index");
+  while (s.step()) out.push_back({s.text(0), s.text(1), s.text(2)});
+  return out;
+}
+
+void Catalog::mark_running(const std::string& id, const std::string& host,
+                           const std::string& worker, const std::string& started_at) {
+  Stmt s(db_, "UPDATE runs SET state='running', host=?, worker=?, started_at=?, "
+              "attempts=COALESCE(attempts,0)+1 WHERE id=?");
+  s.bind(1, host);
+  s.bind(2, worker);
+  s.bind(3, started_at);
+  s.bind(4, id);
+  s.step();
+}
+
+void Catalog::mark_skipped(const std::string& id, const std::string& reason) {
+  Stmt s(db_, "UPDATE runs SET state='skipped', error=?, finished_at=? WHERE id=?");
+  s.bind(1, reason);
+  s.bind(2, utc_now());
+  s.bind(3, id);
+  s.step();
+}
+
+std::string Catalog::record(const Report& r) {
+  std::string status;
+  Transaction tx(db_);
+  if (r.outcome == Outcome::Interrupted) {
+    Stmt s(db_, "UPDATE runs SET state='pending', exit_code=?, host=?, worker=?, "
+                "elapsed_seconds=COALESCE(elapsed_seconds,0)+?, resumes=COALESCE(resumes,0)+? "
+                "WHERE id=?");
+    s.bind(1, r.exit_code);
+    s.bind(2, r.host);
+    s.bind(3, r.worker);
+    s.bind(4, r.elapsed);
+    s.bind(5, r.resumed);
+    s.bind(6, r.id);
+    s.step();
+  } else if (r.outcome == Outcome::Failed) {
+    Stmt s(db_, "UPDATE runs SET state='failed', status=NULL, error=?, exit_code=?, host=?, "
+                "worker=?, finished_at=?, version=?, "
+                "elapsed_seconds=COALESCE(elapsed_seconds,0)+?, resumes=COALESCE(resumes,0)+? "
+                "WHERE id=?");
+    s.bind(1, r.error);
+    s.bind(2, r.exit_code);
+    s.bind(3, r.host);
+    s.bind(4, r.worker);
+    s.bind(5, r.finished_at);
+    s.bind(6, shields::version);
+    s.bind(7, r.elapsed);
+    s.bind(8, r.resumed);
+    s.bind(9, r.id);
+    s.step();
+  } else {
+    json j;
+    try {
+      j = json::parse(r.summary);
+    } catch (const json::exception& e) {
+      throw Error(fmt::format("run {}: summary.json does not parse: {}", r.id, e.what()));
+    }
+    auto find_in = [](const json* node, std::initializer_list<const char*> path) -> const json* {
+      for (const char* k : path) {
+        if (!node->is_object()) return nullptr;
+        auto it = node->find(k);
+        if (it == node->end()) return nullptr;
+        node = &*it;
+      }
+      return node;
+    };
+    auto find = [&](std::initializer_list<const char*> path) -> const json* {
+      if (const json* n = find_in(&j, path)) return n;
+      // "final" may sit at the top level or inside "results".
+      if (*path.begin() == std::string_view("final")) {
+        const json* results = find_in(&j, {"results"});
+        if (results) return find_in(results, path);
+      }
+      return nullptr;
+    };
+    if (const json* st = find({"status"}); st && st->is_string()) status = st->get<std::string>();
+    Stmt s(db_,
+           "UPDATE runs SET state='done', status=?, error=NULL, exit_code=?, t_stop=?, "
+           "theta_failure=?, failure_depth=?, mobilization_time=?, steps=?, simulated_time=?, "
+           "reynolds=?, final_mean_vx=?, final_a_max=?, final_kinetic_energy=?, final_contacts=?, "
+           "final_surface_height=?, wall_seconds=?, particle_steps_per_second=?, host=?, worker=?, "
+           "finished_at=?, version=?, summary=?, elapsed_seconds=COALESCE(elapsed_seconds,0)+?, "
+           "resumes=COALESCE(resumes,0)+? WHERE id=?");
+    int i = 1;
+    s.bind_json(i++, find({"status"}));
+    if (r.exit_code < 0) s.bind_null(i++); else s.bind(i++, r.exit_code);
+    s.bind_json(i++, find({"results", "t_stop"}));
+    s.bind_json(i++, find({"results", "theta_failure"}));
+    s.bind_json(i++, find({"results", "failure_depth"}));
+    s.bind_json(i++, find({"results", "mobilization_time"}));
+    s.bind_json(i++, find({"steps"}));
+    s.bind_json(i++, find({"simulated_time"}));
+    s.bind_json(i++, find({"reynolds"}));
+    s.bind_json(i++, find({"final", "mean_vx"}));
+    s.bind_json(i++, find({"final", "a_max"}));
+    s.bind_json(i++, find({"final", "kinetic_energy"}));
+    s.bind_json(i++, find({"final", "contacts"}));
+    s.bind_json(i++, find({"final", "surface_height"}));
+    s.bind_json(i++, find({"performance", "wall_seconds"}));
+    s.bind_json(i++, find({"performance", "particle_steps_per_second"}));
+    s.bind(i++, r.host);
+    s.bind(i++, r.worker);
+    s.bind(i++, r.finished_at);
+    s.bind(i++, shields::version);
+    s.bind(i++, r.summary);
+    s.bind(i++, r.elapsed);
+    s.bind(i++, r.resumed);
+    s.bind(i++, r.id);
+    s.step();
+  }
+  tx.commit();
+  return status;
+}
+
+std::int64_t Catalog::begin_session(const std::string& host, int ranks, int slots,
+                                    const std::string& command) {
+  Stmt s(db_, "INSERT INTO sessions(started_at, host, ranks, slots, command, version, outcome) "
+              "VALUES (?, ?, ?, ?, ?, ?, 'running')");
+  s.bind(1, utc_now());
+  s.bind(2, host);
+  s.bind(3, ranks);
+  s.bind(4, slots);
+  s.bind(5, command);
+  s.bind(6, shields::version);
+  s.step();
+  return sqlite3_last_insert_rowid(db_);
+}
+
+void Catalog::end_session(std::int64_t session, const std::string& outcome, int done,
+                          int failed) {
+  Stmt s(db_, "UPDATE sessions SET finished_at=?, outcome=?, done=?, failed=? WHERE session=?");
+  s.bind(1, utc_now());
+  s.bind(2, outcome);
+  s.bind(3, done);
+  s.bind(4, failed);
+  s.bind(5, session);
+  s.step();
+}
+
+void export_csv(const std::filesystem::path& out_dir, std::ostream& os, bool with_blobs) {
+  auto cat = Catalog::open(catalog_path(out_dir), false, true);
+  std::vector<std::string> cols;
+  for (const auto& c : column_table())
+    if (with_blobs || (c.name != "config" && c.name != "summary")) cols.push_back(c.name);
+  std::string sql = "SELECT ";
+  for (const auto& c : cols) sql += c + ", ";
+  sql.resize(sql.size() - 2);
+  sql += " FROM runs ORDER BY plan_index";
+  Stmt s(cat->handle(), sql);
+  auto field = [](const std::string& v) {
+    if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
+    std::string q = "\"";
+    for (char c : v) {
+      if (c == '"') q += '"';
+      q += c;
+    }
+    return q + "\"";
+  };
+  for (std::size_t i = 0; i < cols.size(); ++i) os << (i ? "," : "") << cols[i];
+  os << "\n";
+  while (s.step()) {
+    for (std::size_t i = 0; i < cols.size(); ++i) {
+      if (i) os << ",";
+      const int c = static_cast<int>(i);
+      switch (sqlite3_column_type(s.get(), c)) {
+        case SQLITE_NULL: break;
+        case SQLITE_INTEGER: os << sqlite3_column_int64(s.get(), c); break;
+        case SQLITE_FLOAT: {
+          double v = sqlite3_column_double(s.get(), c);
+          if (std::isinf(v)) os << (v > 0 ? "inf" : "-inf");
+          else os << fmt::format("{}", v);
+          break;
+        }
+        default: os << field(s.text(c)); break;
+      }
+    }
+    os << "\n";
+  }
+}
+
+std::string catalog_summary(const std::filesystem::path& out_dir) {
+  auto cat = Catalog::open(catalog_path(out_dir), false, true);
+  std::string out = fmt::format("catalog {}\n", catalog_path(out_dir).string());
+  {
+    Stmt s(cat->handle(), "SELECT value FROM meta WHERE key='plan_file'");
+    if (s.step()) out += fmt::format("plan: {}\n", s.text(0));
+  }
+  int total = 0;
+  {
+    Stmt s(cat->handle(), "SELECT state, COUNT(*) FROM runs GROUP BY state ORDER BY state");
+    std::string line;
+    while (s.step()) {
+      int n = sqlite3_column_int(s.get(), 1);
+      total += n;
+      line += fmt::format("  {}: {}\n", s.text(0), n);
+    }
+    out += fmt::format("runs: {}\n{}", total, line);
+  }
+  {
+    Stmt s(cat->handle(), "SELECT step, protocol, status, COUNT(*) FROM runs WHERE state='done' "
+                          "GROUP BY step, protocol, status ORDER BY MIN(step_index), status");
+    bool any = false;
+    while (s.step()) {
+      if (!any) out += "done by step and status:\n", any = true;
+      out += fmt::format("  {} (protocol {}): {} {}\n", s.text(0), s.text(1), s.text(2),
+                         sqlite3_column_int(s.get(), 3));
+    }
+  }
+  {
+    Stmt s(cat->handle(), "SELECT id, state, error FROM runs WHERE state IN ('failed','skipped') "
+                          "ORDER BY plan_index LIMIT 20");
+    bool any = false;
+    while (s.step()) {
+      if (!any) out += "failed and skipped runs:\n", any = true;
+      out += fmt::format("  {} {}: {}\n", s.text(0), s.text(1), s.text(2));
+    }
+  }
+  return out;
+}
+
+}  // namespace shields::sweep

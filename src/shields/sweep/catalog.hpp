@@ -1,0 +1,96 @@
+#pragma once
+// DIR/catalog.sqlite: one row per run of the plan (table `runs`), written by one process only (the
+// local scheduler or MPI rank 0), in WAL mode, each change in its own transaction. The schema is
+// documented in docs/sweep.md; column_table() below is its single source.
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "shields/sweep/plan.hpp"
+#include "shields/sweep/report.hpp"
+
+struct sqlite3;
+
+namespace shields::sweep {
+
+inline constexpr int kCatalogSchemaVersion = 1;
+
+// Run states in the catalog.
+inline constexpr const char* kPending = "pending";
+inline constexpr const char* kRunning = "running";
+inline constexpr const char* kDone = "done";
+inline constexpr const char* kFailed = "failed";
+inline constexpr const char* kSkipped = "skipped";
+
+struct Column {
+  std::string name;
+  std::string type;  // SQLite type: TEXT, INTEGER, REAL
+  std::string doc;
+  std::string param;  // for parameter columns: the parameter's full name
+};
+
+// Every column of `runs`, in table order: identity, parameters ([system], [model], [run]),
+// state and results, bookkeeping.
+const std::vector<Column>& column_table();
+
+// The part of a catalog row the scheduler needs.
+struct RunState {
+  std::string id;
+  std::string state;
+  std::string status;  // the protocol's status, for done runs
+};
+
+class Catalog {
+ public:
+  // Opens DIR/catalog.sqlite; creates it (and the schema) when `create` is true and it is missing.
+  static std::unique_ptr<Catalog> open(const std::filesystem::path& file, bool create,
+                                       bool read_only = false);
+  ~Catalog();
+  Catalog(const Catalog&) = delete;
+  Catalog& operator=(const Catalog&) = delete;
+
+  // Records the plan: a new catalog gets every run as pending; an existing one must hold a subset
+  // of the plan's runs with identical configurations (the plan may only add runs), else
+  // shields::Error and nothing is changed. Returns the number of runs added.
+  std::size_t sync_plan(const Plan& plan, const std::vector<PlannedRun>& runs,
+                        const std::string& out_dir);
+
+  // Failed and skipped runs back to pending (--retry-failed). Returns how many.
+  std::size_t reset_failed();
+
+  std::vector<RunState> states() const;
+
+  void mark_running(const std::string& id, const std::string& host, const std::string& worker,
+                    const std::string& started_at);
+  // A finished attempt (Done, Failed or Interrupted -> pending). Returns the protocol status of a
+  // done run (summary.json "status"), else empty.
+  std::string record(const Report& report);
+  // A run that will not run because its upstream run failed or ended with another status.
+  void mark_skipped(const std::string& id, const std::string& reason);
+
+  // Session log (table `sessions`).
+  std::int64_t begin_session(const std::string& host, int ranks, int slots,
+                             const std::string& command);
+  void end_session(std::int64_t session, const std::string& outcome, int done, int failed);
+
+  sqlite3* handle() const { return db_; }
+
+ private:
+  explicit Catalog(sqlite3* db) : db_(db) {}
+  void exec(const std::string& sql) const;
+  sqlite3* db_ = nullptr;
+};
+
+// `shields catalog DIR --csv`: the runs table as CSV (header line; NULL as an empty field).
+void export_csv(const std::filesystem::path& out_dir, std::ostream& os, bool with_blobs);
+// `shields catalog DIR`: counts by state and status, and the failed runs with their errors.
+std::string catalog_summary(const std::filesystem::path& out_dir);
+
+// Path of the catalog in a sweep directory.
+std::filesystem::path catalog_path(const std::filesystem::path& out_dir);
+
+}  // namespace shields::sweep

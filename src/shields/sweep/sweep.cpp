@@ -1,0 +1,517 @@
+#include "shields/sweep/sweep.hpp"
+
+#include <fcntl.h>
+#include <sched.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <condition_variable>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "shields/model/error.hpp"
+#include "shields/sweep/catalog.hpp"
+#include "shields/sweep/graph.hpp"
+#include "shields/sweep/plan.hpp"
+#include "shields/sweep/runner.hpp"
+
+namespace shields::sweep {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+int available_cores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) {
+    int n = CPU_COUNT(&set);
+    if (n > 0) return n;
+  }
+  unsigned n = std::thread::hardware_concurrency();
+  return n ? static_cast<int>(n) : 1;
+}
+
+namespace {
+
+// ---- signals: the first SIGINT/SIGTERM/SIGHUP asks for a clean stop (runs checkpoint), a second
+// one ends the process at once.
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void on_stop_signal(int sig) {
+  if (g_signal) {
+    struct sigaction dfl {};
+    dfl.sa_handler = SIG_DFL;
+    sigaction(sig, &dfl, nullptr);
+    raise(sig);
+    return;
+  }
+  g_signal = sig;
+}
+
+class SignalGuard {
+ public:
+  SignalGuard() {
+    g_signal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &sa, &old_[i]);
+  }
+  ~SignalGuard() {
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &old_[i], nullptr);
+  }
+  static int caught() { return g_signal; }
+
+ private:
+  static constexpr int kSignals[3] = {SIGINT, SIGTERM, SIGHUP};
+  struct sigaction old_[3];
+};
+
+// ---- one sweep per directory at a time.
+class DirLock {
+ public:
+  explicit DirLock(const fs::path& dir) {
+    const fs::path file = dir / ".sweep.lock";
+    fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0)
+      throw Error(fmt::format("cannot create '{}': {}", file.string(), std::strerror(errno)));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      char buf[256] = {};
+      ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+      ::close(fd_);
+      fd_ = -1;
+      std::string who = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "?";
+      while (!who.empty() && who.back() == '\n') who.pop_back();
+      throw Error(fmt::format("another sweep is running on '{}' ({}); wait for it or stop it",
+                              dir.string(), who));
+    }
+    std::string me = fmt::format("pid {} on {}\n", ::getpid(), host_name());
+    if (::ftruncate(fd_, 0) == 0 && ::pwrite(fd_, me.data(), me.size(), 0) < 0) {
+    }
+  }
+  ~DirLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+
+ private:
+  int fd_ = -1;
+};
+
+// ---- worker threads of this process: each runs one task (one child process) at a time.
+class LocalPool {
+ public:
+  LocalPool(int slots, const RunnerOptions& options, ChildRegistry& children,
+            const std::string& prefix)
+      : options_(options), children_(children) {
+    for (int k = 0; k < slots; ++k)
+      threads_.emplace_back([this, name = fmt::format("{}.{}", prefix, k)] { work(name); });
+  }
+  ~LocalPool() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    task_cv_.notify_all();
+    for (auto& t : threads_) t.join();
+  }
+  int slots() const { return static_cast<int>(threads_.size()); }
+  int busy() const { return busy_; }
+  int free() const { return slots() - busy_; }
+
+  void submit(Task task) {
+    {
+      std::lock_guard lock(mutex_);
+      tasks_.push_back(std::move(task));
+    }
+    ++busy_;
+    task_cv_.notify_one();
+  }
+
+  // A finished task, waiting at most `timeout` for one.
+  std::optional<Report> wait(std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    if (done_.empty()) done_cv_.wait_for(lock, timeout, [this] { return !done_.empty(); });
+    if (done_.empty()) return std::nullopt;
+    Report r = std::move(done_.front());
+    done_.pop_front();
+    --busy_;
+    return r;
+  }
+
+ private:
+  void work(const std::string& name) {
+    for (;;) {
+      Task task;
+      {
+        std::unique_lock lock(mutex_);
+        task_cv_.wait(lock, [this] { return stop_ || !tasks_.empty(); });
+        if (tasks_.empty()) return;
+        task = std::move(tasks_.front());
+        tasks_.pop_front();
+      }
+      Report r = execute_task(task, options_, children_, name);
+      {
+        std::lock_guard lock(mutex_);
+        done_.push_back(std::move(r));
+      }
+      done_cv_.notify_all();
+    }
+  }
+
+  RunnerOptions options_;
+  ChildRegistry& children_;
+  std::vector<std::thread> threads_;
+  std::mutex mutex_;
+  std::condition_variable task_cv_, done_cv_;
+  std::deque<Task> tasks_;
+  std::deque<Report> done_;
+  bool stop_ = false;
+  int busy_ = 0;  // touched by the owning thread only
+};
+
+std::string clock_text(double seconds) {
+  if (!(seconds >= 0) || seconds > 1e9) return "?";
+  auto s = static_cast<long long>(seconds + 0.5);
+  if (s >= 86400) return fmt::format("{}d{:02}:{:02}:{:02}", s / 86400, s % 86400 / 3600, s % 3600 / 60, s % 60);
+  return fmt::format("{}:{:02}:{:02}", s / 3600, s % 3600 / 60, s % 60);
+}
+
+// ---- progress lines on stderr: counts and an estimate of the time left.
+class Progress {
+ public:
+  Progress(bool quiet, double interval) : quiet_(quiet), interval_(interval) {}
+
+  void finished_one(bool spawned) {
+    if (spawned) ++finished_this_session_;
+  }
+
+  void print(const RunGraph& g, std::size_t running, bool force) {
+    if (quiet_) return;
+    const auto now = Clock::now();
+    const double since = std::chrono::duration<double>(now - last_).count();
+    if (!force && printed_ && since < interval_) return;
+    last_ = now;
+    printed_ = true;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const std::size_t done = g.count(RunGraph::State::Done);
+    const std::size_t failed = g.count(RunGraph::State::Failed);
+    const std::size_t skipped = g.count(RunGraph::State::Skipped);
+    const std::size_t left = g.size() - done - failed - skipped;
+    std::string eta = "?";
+    if (left == 0) eta = "0:00:00";
+    else if (finished_this_session_ > 0)
+      eta = clock_text(elapsed / static_cast<double>(finished_this_session_) *
+                       static_cast<double>(left));
+    std::fprintf(stderr,
+                 "sweep: %zu/%zu done, %zu failed, %zu skipped, %zu running, %zu to go; "
+                 "elapsed %s, left ~%s\n",
+                 done, g.size(), failed, skipped, running, left - std::min(left, running),
+                 clock_text(elapsed).c_str(), eta.c_str());
+    std::fflush(stderr);
+  }
+
+  void note(const std::string& text) {
+    if (quiet_) return;
+    std::fprintf(stderr, "sweep: %s\n", text.c_str());
+    std::fflush(stderr);
+  }
+
+ private:
+  bool quiet_;
+  double interval_;
+  bool printed_ = false;
+  std::size_t finished_this_session_ = 0;
+  Clock::time_point start_ = Clock::now(), last_ = Clock::now();
+};
+
+RunnerOptions runner_options(const SweepOptions& opt) {
+  RunnerOptions ro;
+  ro.executable = opt.executable.empty() ? self_executable() : fs::absolute(opt.executable);
+  ro.threads_per_run = opt.threads_per_run;
+  return ro;
+}
+
+int local_slots(const SweepOptions& opt, const MpiSession& mpi) {
+  if (opt.jobs > 0) return opt.jobs;
+  if (mpi.active() && mpi.size() > 1) return 1;
+  return available_cores();
+}
+
+// ---- worker ranks: ask rank 0 for work, one request per free slot; report with the next request.
+int worker_main(const SweepOptions& opt, MpiSession& mpi) {
+  if (!mpi.broadcast(0)) return 2;  // rank 0 refused the plan and says why
+  const int slots = local_slots(opt, mpi);
+  mpi.gather(slots);
+  mpi.gather(host_name());
+  SignalGuard signals;
+  ChildRegistry children;
+  RunnerOptions ro = runner_options(opt);
+  LocalPool pool(slots, ro, children, fmt::format("rank{}", mpi.rank()));
+  int outstanding = 0, stopped = 0;
+  std::deque<Report> reports;
+  bool interrupted = false;
+  for (;;) {
+    if (SignalGuard::caught() && !interrupted) {
+      interrupted = true;
+      children.interrupt();
+    }
+    while (slots - pool.busy() - outstanding - stopped > 0) {
+      nlohmann::json req{{"interrupted", interrupted}};
+      if (!reports.empty()) {
+        req["report"] = to_json(reports.front());
+        reports.pop_front();
+      }
+      mpi.send(0, kTagRequest, req.dump());
+      ++outstanding;
+    }
+    while (auto m = mpi.poll()) {
+      if (m->tag == kTagWork) {
+        pool.submit(task_from_json(m->payload));
+        --outstanding;
+      } else if (m->tag == kTagStop) {
+        ++stopped;
+        --outstanding;
+      } else if (m->tag == kTagInterrupt && !interrupted) {
+        interrupted = true;
+        children.interrupt();
+      }
+    }
+    if (stopped == slots && pool.busy() == 0 && reports.empty()) break;
+    if (auto r = pool.wait(std::chrono::milliseconds(2))) reports.push_back(std::move(*r));
+  }
+  return 0;
+}
+
+struct Setup {
+  Plan plan;
+  std::vector<PlannedRun> runs;
+  fs::path out;
+  std::unique_ptr<DirLock> lock;
+  std::unique_ptr<Catalog> catalog;
+  std::size_t added = 0;
+  std::size_t reset = 0;
+};
+
+// Everything that can refuse the sweep, before any run starts. A bad plan writes nothing.
+Setup prepare(const SweepOptions& opt) {
+  Setup s;
+  s.plan = load_plan(opt.plan);
+  s.runs = expand_plan(s.plan);
+  if (opt.out.empty()) throw Error("sweep: --out DIR is required");
+  s.out = fs::absolute(opt.out).lexically_normal();
+  if (s.out.has_filename() == false) s.out = s.out.parent_path();
+  std::error_code ec;
+  if (fs::exists(s.out, ec) && !fs::is_directory(s.out, ec))
+    throw Error(fmt::format("--out '{}' exists and is not a directory", s.out.string()));
+  const bool fresh = !fs::exists(catalog_path(s.out), ec);
+  if (fresh && fs::exists(s.out, ec) && !fs::is_empty(s.out, ec))
+    throw Error(fmt::format("--out '{}' is not empty and holds no sweep catalog; choose an empty "
+                            "or new directory",
+                            s.out.string()));
+  fs::create_directories(s.out / "runs");
+  s.lock = std::make_unique<DirLock>(s.out);
+  s.catalog = Catalog::open(catalog_path(s.out), true);
+  s.added = s.catalog->sync_plan(s.plan, s.runs, s.out.string());
+  if (opt.retry_failed) s.reset = s.catalog->reset_failed();
+  std::ofstream(s.out / "plan.toml", std::ios::trunc) << s.plan.text;
+  return s;
+}
+
+int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
+  Setup s;
+  RunnerOptions ro;
+  try {
+    ro = runner_options(opt);
+    s = prepare(opt);
+  } catch (...) {
+    mpi.broadcast(0);
+    throw;
+  }
+  mpi.broadcast(1);
+  const int my_slots = local_slots(opt, mpi);
+  const std::vector<int> slots = mpi.gather(my_slots);
+  const std::vector<std::string> hosts = mpi.gather(host_name());
+  int remote_total = 0;
+  for (int r = 1; r < mpi.size(); ++r) remote_total += slots[static_cast<std::size_t>(r)];
+
+  Catalog& cat = *s.catalog;
+  RunGraph graph(s.runs, cat.states());
+  for (auto& [i, reason] : graph.take_skipped()) cat.mark_skipped(s.runs[i].id, reason);
+  const std::int64_t session =
+      cat.begin_session(host_name(), mpi.size(), my_slots + remote_total, opt.command_line);
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < s.runs.size(); ++i) index[s.runs[i].id] = i;
+
+  Progress progress(opt.quiet, opt.progress_interval);
+  {
+    const std::size_t finished = graph.count(RunGraph::State::Done) +
+                                 graph.count(RunGraph::State::Failed) +
+                                 graph.count(RunGraph::State::Skipped);
+    progress.note(fmt::format(
+        "{} runs in {} ({} new{}), {} already finished; {} slot(s) on {} rank(s)", s.runs.size(),
+        s.out.string(), s.added, s.reset ? fmt::format(", {} failed reset", s.reset) : "",
+        finished, my_slots + remote_total, mpi.size()));
+  }
+
+  SignalGuard signals;
+  ChildRegistry children;
+  std::size_t done_session = 0, failed_session = 0;
+  bool interrupted = false;
+  {
+    const std::string local_name = mpi.active() && mpi.size() > 1 ? "rank0" : "local";
+    LocalPool pool(my_slots, ro, children, local_name);
+    std::map<std::size_t, int> in_flight;  // run index -> rank
+    std::map<std::size_t, int> spontaneous;
+    std::deque<int> parked;  // ranks waiting for work, one entry per free slot
+    int remote_stopped = 0;
+
+    auto make_task = [&](std::size_t i) {
+      const PlannedRun& run = s.runs[i];
+      Task t;
+      t.id = run.id;
+      t.run_dir = (s.out / "runs" / run.id).string();
+      t.config_toml = run.config.to_toml();
+      if (!run.upstream.empty()) t.start_from = (s.out / "runs" / run.upstream).string();
+      return t;
+    };
+    auto handle = [&](Report rep) {
+      auto it = index.find(rep.id);
+      if (it == index.end()) return;
+      const std::size_t i = it->second;
+      in_flight.erase(i);
+      bool requeue = false;
+      if (rep.outcome == Outcome::Interrupted && !interrupted) {
+        // Exit status 3 without a signal from us: resume it, but not forever.
+        if (++spontaneous[i] <= 3) {
+          requeue = true;
+        } else {
+          rep.outcome = Outcome::Failed;
+          rep.error = "interrupted three times without a stop request: " + rep.error;
+        }
+      }
+      std::string status;
+      try {
+        status = cat.record(rep);
+      } catch (const Error& e) {
+        rep.outcome = Outcome::Failed;
+        rep.error = e.what();
+        cat.record(rep);
+      }
+      graph.complete(i, rep.outcome, status, requeue);
+      for (auto& [j, reason] : graph.take_skipped()) {
+        cat.mark_skipped(s.runs[j].id, reason);
+        progress.note(fmt::format("run {} skipped: {}", s.runs[j].id, reason));
+      }
+      if (rep.outcome == Outcome::Done) ++done_session;
+      if (rep.outcome == Outcome::Failed) {
+        ++failed_session;
+        progress.note(fmt::format("run {} failed: {}", rep.id, rep.error));
+      }
+      if (rep.outcome != Outcome::Interrupted) progress.finished_one(rep.spawned > 0);
+      progress.print(graph, in_flight.size(), false);
+    };
+    auto dispatch_local = [&](std::size_t i) {
+      cat.mark_running(s.runs[i].id, host_name(), local_name, utc_now());
+      in_flight[i] = 0;
+      pool.submit(make_task(i));
+    };
+    auto dispatch_remote = [&](int rank, std::size_t i) {
+      cat.mark_running(s.runs[i].id, hosts[static_cast<std::size_t>(rank)],
+                       fmt::format("rank{}", rank), utc_now());
+      in_flight[i] = rank;
+      mpi.send(rank, kTagWork, to_json(make_task(i)));
+    };
+
+    try {
+      for (;;) {
+        if (SignalGuard::caught() && !interrupted) {
+          interrupted = true;
+          children.interrupt();
+          for (int r = 1; r < mpi.size(); ++r) mpi.send(r, kTagInterrupt, "");
+          progress.note(fmt::format("stopping on signal {}: waiting for {} run(s) to checkpoint",
+                                    static_cast<int>(SignalGuard::caught()), in_flight.size()));
+        }
+        if (!interrupted) {
+          while (!parked.empty() && graph.has_ready()) {
+            dispatch_remote(parked.front(), *graph.take_ready());
+            parked.pop_front();
+          }
+          while (pool.free() > 0 && graph.has_ready()) dispatch_local(*graph.take_ready());
+        }
+        const bool no_more_work = interrupted || (!graph.has_ready() && in_flight.empty());
+        if (no_more_work) {
+          for (int r : parked) mpi.send(r, kTagStop, "");
+          remote_stopped += static_cast<int>(parked.size());
+          parked.clear();
+          if (in_flight.empty() && remote_stopped == remote_total) break;
+        }
+        while (auto m = mpi.poll()) {
+          if (m->tag != kTagRequest) continue;
+          auto req = nlohmann::json::parse(m->payload);
+          if (req.value("interrupted", false) && !interrupted) {
+            interrupted = true;
+            children.interrupt();
+            for (int r = 1; r < mpi.size(); ++r)
+              if (r != m->source) mpi.send(r, kTagInterrupt, "");
+            progress.note(fmt::format("rank {} was interrupted: stopping the sweep", m->source));
+          }
+          if (req.contains("report")) handle(report_from_json(req["report"].get<std::string>()));
+          parked.push_back(m->source);
+        }
+        const auto wait = std::chrono::milliseconds(remote_total > 0 ? 2 : 100);
+        if (auto r = pool.wait(wait)) handle(std::move(*r));
+        progress.print(graph, in_flight.size(), false);
+      }
+    } catch (const std::exception& e) {
+      if (mpi.active() && mpi.size() > 1) {
+        std::fprintf(stderr, "shields: sweep: internal error on rank 0: %s\n", e.what());
+        mpi.abort(1);
+      }
+      throw;
+    }
+  }
+  progress.print(graph, 0, true);
+  const bool complete = graph.finished();
+  const std::size_t failed =
+      graph.count(RunGraph::State::Failed) + graph.count(RunGraph::State::Skipped);
+  int code = kSweepComplete;
+  std::string outcome = "complete";
+  if (!complete) {
+    code = kSweepInterrupted;
+    outcome = "interrupted";
+    progress.note(fmt::format("interrupted; {} run(s) left: run the same command again to resume",
+                              s.runs.size() - graph.count(RunGraph::State::Done) - failed));
+  } else if (failed > 0) {
+    code = kSweepSomeFailed;
+    outcome = "some failed";
+    progress.note(fmt::format("finished; {} run(s) failed or skipped (see `shields catalog {}`)",
+                              failed, s.out.string()));
+  } else {
+    progress.note("finished: every run is done");
+  }
+  cat.end_session(session, outcome, static_cast<int>(done_session),
+                  static_cast<int>(failed_session));
+  return code;
+}
+
+}  // namespace
+
+int run_sweep(const SweepOptions& options) {
+  MpiSession mpi(options.mpi);
+  if (mpi.active() && mpi.rank() != 0) return worker_main(options, mpi);
+  return coordinator_main(options, mpi);
+}
+
+}  // namespace shields::sweep

@@ -1,0 +1,106 @@
+// The `shields` command: bad input, refusal to overwrite, reproducibility, `shields params`.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "../support/support.hpp"
+
+namespace fs = std::filesystem;
+using shields::test::fresh_dir;
+using shields::test::read_text;
+using shields::test::shields_cli;
+using shields::test::write_text;
+
+namespace {
+
+fs::path config_file(const std::string& name, const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / ("shields_cli_" + name + ".toml");
+  write_text(p, text);
+  return p;
+}
+
+const char* small = "[system]\nn = 60\nwidth = 10.0\n[model]\ntheta = 0.3\n[run]\nt_max = 3.0\n";
+
+}  // namespace
+
+TEST(Cli, MisspeltKeyIsRefusedWithFileLineAndSuggestion) {
+  const auto cfg = config_file("typo", "[system]\nn = 60\n\n[model]\nthetta = 0.3\n");
+  const fs::path out = fresh_dir("typo");
+  std::string err;
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --out " + out.string(), &err), 2);
+  EXPECT_NE(err.find(cfg.string() + ":5"), std::string::npos) << err;
+  EXPECT_NE(err.find("unknown parameter 'model.thetta'"), std::string::npos) << err;
+  EXPECT_NE(err.find("did you mean 'model.theta'"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, OutOfRangeWrongTypeAndMissingFileAreRefused) {
+  std::string err;
+  const fs::path out = fresh_dir("bad");
+  EXPECT_EQ(shields_cli("run " + config_file("neg", "[run]\ndt_fraction = -0.1\n").string() +
+                            " --out " + out.string(), &err),
+            2);
+  EXPECT_NE(err.find("run.dt_fraction"), std::string::npos) << err;
+  EXPECT_NE(err.find("out of range"), std::string::npos) << err;
+  EXPECT_EQ(shields_cli("run " + config_file("type", "[system]\nn = \"many\"\n").string() +
+                            " --out " + out.string(), &err),
+            2);
+  EXPECT_NE(err.find("system.n"), std::string::npos) << err;
+  EXPECT_EQ(shields_cli("run /nonexistent/x.toml --out " + out.string(), &err), 2);
+  EXPECT_NE(err.find("/nonexistent/x.toml"), std::string::npos) << err;
+  EXPECT_EQ(shields_cli("run " + config_file("choice", "[model]\nphi_wall = \"full\"\n").string() +
+                            " --out " + out.string(), &err),
+            2);
+  EXPECT_NE(err.find("empty exclude"), std::string::npos) << err;
+  EXPECT_EQ(shields_cli("run " + config_file("ok", small).string() + " --set model.gama=1 --out " +
+                            out.string(), &err),
+            2);
+  EXPECT_NE(err.find("did you mean 'model.gamma'"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, NonEmptyOutputDirectoryIsNeverOverwrittenWithoutForce) {
+  const fs::path out = fresh_dir("exists");
+  fs::create_directories(out);
+  write_text(out / "timeseries.csv", "precious");
+  std::string err;
+  const auto cfg = config_file("small", small);
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --quiet --out " + out.string(), &err), 2);
+  EXPECT_NE(err.find("--force"), std::string::npos) << err;
+  EXPECT_EQ(read_text(out / "timeseries.csv"), "precious");
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --quiet --force --out " + out.string()), 0);
+  EXPECT_NE(read_text(out / "timeseries.csv"), "precious");
+}
+
+TEST(Cli, SameConfigurationAndSeedGiveBitwiseIdenticalOutputs) {
+  const auto cfg = config_file("repro", small);
+  const fs::path a = fresh_dir("repro_a"), b = fresh_dir("repro_b"), c = fresh_dir("repro_c");
+  ASSERT_EQ(shields_cli("run " + cfg.string() + " --quiet --out " + a.string()), 0);
+  ASSERT_EQ(shields_cli("run " + cfg.string() + " --quiet --out " + b.string()), 0);
+  ASSERT_EQ(shields_cli("run " + cfg.string() + " --quiet --set system.seed=2 --out " + c.string()), 0);
+  for (const char* f : {"config.toml", "timeseries.csv", "profiles.csv", "final_state.csv"}) {
+    EXPECT_EQ(read_text(a / f), read_text(b / f)) << f;
+  }
+  EXPECT_NE(read_text(a / "final_state.csv"), read_text(c / "final_state.csv"));
+  auto sa = nlohmann::json::parse(read_text(a / "summary.json"));
+  auto sb = nlohmann::json::parse(read_text(b / "summary.json"));
+  EXPECT_GT(sa["performance"]["particle_steps_per_second"].get<double>(), 0.0);
+  sa.erase("performance");
+  sb.erase("performance");
+  EXPECT_EQ(sa.dump(), sb.dump());
+  // The resolved configuration re-reads to the same parameters and the same run.
+  const fs::path d = fresh_dir("repro_d");
+  EXPECT_EQ(shields_cli("run " + (a / "config.toml").string() + " --quiet --out " + d.string()), 0);
+  EXPECT_EQ(read_text(a / "final_state.csv"), read_text(d / "final_state.csv"));
+}
+
+TEST(Cli, ParamsListsEveryParameter) {
+  const fs::path out = fs::temp_directory_path() / "shields_params.txt";
+  ASSERT_EQ(shields_cli("params > " + out.string()), 0);
+  const std::string text = read_text(out);
+  for (const auto& p : shields::parameter_table()) {
+    EXPECT_NE(text.find(p.key), std::string::npos) << p.name();
+    EXPECT_FALSE(p.doc.empty()) << p.name();
+    EXPECT_FALSE(p.unit.empty()) << p.name();
+  }
+}

@@ -1,0 +1,80 @@
+#pragma once
+// Helpers shared by the tests: building small systems, running the shields binary.
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "shields/engine/placement.hpp"
+#include "shields/engine/simulation.hpp"
+#include "shields/model/model.hpp"
+#include "shields/model/params.hpp"
+
+namespace shields::test {
+
+inline ParamSet params_with(std::initializer_list<std::string> assignments) {
+  ParamSet p;
+  for (const auto& a : assignments) p.set_from_assignment(a);
+  return p;
+}
+
+inline Model model_with(std::initializer_list<std::string> assignments) {
+  return Model::from_params(params_with(assignments));
+}
+
+inline State make_state(double width, std::initializer_list<std::array<double, 5>> grains) {
+  // each grain: {x, y, vx, vy, species}
+  State s;
+  s.width = width;
+  for (const auto& g : grains) {
+    const std::size_t i = s.size();
+    s.resize(i + 1);
+    s.x[i] = g[0];
+    s.y[i] = g[1];
+    s.vx[i] = g[2];
+    s.vy[i] = g[3];
+    s.species[i] = static_cast<std::uint8_t>(g[4]);
+    s.id[i] = static_cast<std::int64_t>(i);
+  }
+  return s;
+}
+
+// A bed settled from random placement: `steps` steps at Θ = 0.
+inline State settled_bed(const Model& model, std::int64_t steps) {
+  Simulation sim(model, random_placement(model));
+  for (std::int64_t k = 0; k < steps; ++k) sim.step();
+  return sim.state();
+}
+
+inline std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+inline void write_text(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream(p, std::ios::binary) << text;
+}
+
+// Runs `shields ARGS`, stderr to a file; returns the exit status.
+inline int shields_cli(const std::string& args, std::string* stderr_text = nullptr) {
+  const auto err = std::filesystem::temp_directory_path() /
+                   ("shields_test_stderr_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(SHIELDS_BINARY) + " " + args + " 2>" + err.string();
+  const int rc = std::system(cmd.c_str());
+  if (stderr_text) *stderr_text = read_text(err);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+inline std::filesystem::path fresh_dir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("shields_test_" + name + "_" +
+                                                     std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+}  // namespace shields::test

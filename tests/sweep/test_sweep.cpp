@@ -1,0 +1,240 @@
+// End-to-end sweeps with the real `shields run` (SHIELDS_BINARY): same numbers with 1 job, 2 jobs
+// and 3 MPI ranks; SIGKILL and resume; a failing point; refused and accepted plan changes.
+#include <sys/file.h>
+
+#include <gtest/gtest.h>
+
+#include "helpers.hpp"
+#include "shields/model/error.hpp"
+#include "shields/sweep/sweep.hpp"
+
+using namespace shields;
+using namespace shields::sweep;
+using namespace sweep_test;
+
+namespace {
+
+// Catalog rows with results, every run of the plan present.
+Rows results(const fs::path& out) { return query_runs(out, result_columns()); }
+
+void expect_same_results(const Rows& a, const Rows& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (const auto& [id, row] : a) {
+    auto it = b.find(id);
+    ASSERT_NE(it, b.end()) << what << ": no run " << id;
+    for (const auto& [col, v] : row) EXPECT_EQ(v, it->second.at(col)) << what << ": " << id << "." << col;
+  }
+}
+
+}  // namespace
+
+TEST(SweepRun, TwelveRunsGiveTheSameCatalogWithOneTwoJobsAndThreeMpiRanks) {
+  TempDir dir("same");
+  write_file(dir / "plan.toml", twelve_run_plan());
+  EXPECT_EQ(run_sweep(options(dir / "plan.toml", dir / "j1", 1)), kSweepComplete);
+  EXPECT_EQ(run_sweep(options(dir / "plan.toml", dir / "j2", 2)), kSweepComplete);
+  const Rows one = results(dir / "j1");
+  ASSERT_EQ(one.size(), 12u);
+  // The runs really ran: every A run finished, and every B run that could start finished.
+  std::size_t done = count_state(one, "done");
+  EXPECT_GE(done, 8u);
+  EXPECT_EQ(done + count_state(one, "skipped"), 12u);
+  for (const auto& [id, row] : one)
+    if (row.at("state") == "done") {
+      EXPECT_NE(row.at("steps"), "NULL") << id;
+    }
+  expect_same_results(one, results(dir / "j2"), "2 jobs");
+
+  // Three MPI ranks: test_sweep itself is the driver (see driver.cpp).
+  const int rc = run_command(
+      [&] {
+        auto args = mpirun_prefix(3);
+        args.push_back(self_binary().string());
+        return args;
+      }(),
+      [&] {
+        auto env = mpi_env();
+        env.push_back("SHIELDS_SWEEP_TEST_DRIVER=" +
+                      driver_spec(dir / "plan.toml", dir / "mpi", 1, "auto"));
+        return env;
+      }(),
+      dir / "mpi.log");
+  ASSERT_EQ(rc, kSweepComplete) << read_file(dir / "mpi.log");
+  const Rows mpi = results(dir / "mpi");
+  expect_same_results(one, mpi, "mpirun -np 3");
+  // The work really was spread: more than one rank ran runs.
+  auto workers = query_runs(dir / "mpi", {"worker"});
+  std::set<std::string> ranks;
+  for (const auto& [id, row] : workers) ranks.insert(row.at("worker").substr(0, 5));
+  EXPECT_GE(ranks.size(), 2u) << read_file(dir / "mpi.log");
+  for (const auto& [id, row] : query_runs(dir / "mpi", {"host", "version"})) {
+    EXPECT_NE(row.at("host"), "NULL") << id;
+    EXPECT_NE(row.at("version"), "NULL") << id;
+  }
+}
+
+TEST(SweepRun, KilledSweepResumesAndEveryRunFinishesOnce) {
+  TempDir dir("kill");
+  write_file(dir / "plan.toml", twelve_run_plan());
+  // Reference: an uninterrupted sweep.
+  ASSERT_EQ(run_sweep(options(dir / "plan.toml", dir / "ref", 2)), kSweepComplete);
+  const Rows reference = results(dir / "ref");
+
+  // A sweep in its own process, SIGKILLed (with its whole process group) mid-way.
+  const fs::path out = dir / "out";
+  const pid_t pid = spawn({self_binary().string()},
+                          {"SHIELDS_SWEEP_TEST_DRIVER=" + driver_spec(dir / "plan.toml", out, 1, "off")},
+                          dir / "driver.log");
+  ASSERT_GT(pid, 0);
+  std::size_t done_at_kill = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "the sweep ended early:\n"
+                                                  << read_file(dir / "driver.log");
+    if (!fs::exists(out / "catalog.sqlite")) continue;
+    done_at_kill = count_state(query_runs(out, {"state"}), "done");
+    if (done_at_kill >= 3) break;
+  }
+  ::kill(-pid, SIGKILL);
+  EXPECT_EQ(wait_exit(pid), 128 + SIGKILL);
+  const Rows killed = query_runs(out, {"state", "finished_at", "summary", "attempts"});
+  ASSERT_EQ(killed.size(), 12u);
+  const std::size_t finished_before = count_state(killed, "done") + count_state(killed, "skipped");
+  ASSERT_GE(finished_before, 3u);
+  ASSERT_LT(finished_before, 12u) << "the sweep ended before it was killed: nothing to test";
+
+  // The same command again: only the unfinished runs run, each once.
+  ASSERT_EQ(run_sweep(options(dir / "plan.toml", out, 2)), kSweepComplete);
+  const Rows after = query_runs(out, {"state", "finished_at", "summary", "attempts"});
+  ASSERT_EQ(after.size(), 12u);
+  for (const auto& [id, row] : killed) {
+    if (row.at("state") != "done") continue;
+    EXPECT_EQ(after.at(id).at("finished_at"), row.at("finished_at")) << id << " ran again";
+    EXPECT_EQ(after.at(id).at("summary"), row.at("summary")) << id;
+    EXPECT_EQ(after.at(id).at("attempts"), "1") << id;
+  }
+  for (const auto& [id, row] : after) {
+    EXPECT_NE(row.at("state"), "pending") << id;
+    EXPECT_NE(row.at("state"), "running") << id;
+    // What the catalog holds is what the run directory holds.
+    if (row.at("state") == "done") {
+      EXPECT_EQ(row.at("summary"), read_file(out / "runs" / id / "summary.json")) << id;
+    }
+  }
+  expect_same_results(reference, results(out), "killed and resumed");
+  // A third invocation has nothing to do.
+  ASSERT_EQ(run_sweep(options(dir / "plan.toml", out, 2)), kSweepComplete);
+  expect_same_results(reference, results(out), "third invocation");
+  Rows expected;
+  for (const auto& [id, row] : after)
+    expected[id] = {{"finished_at", row.at("finished_at")}, {"attempts", row.at("attempts")}};
+  EXPECT_EQ(query_runs(out, {"finished_at", "attempts"}), expected);
+}
+
+TEST(SweepRun, FailingPointIsRecordedAndTheOthersFinish) {
+  TempDir dir("bad");
+  // theta = 1e7 passes validation but blows up numerically within a few steps.
+  write_file(dir / "plan.toml", twelve_run_plan("[0.02, 1.0e7, 0.05]"));
+  ASSERT_EQ(run_sweep(options(dir / "plan.toml", dir / "out", 2)), kSweepSomeFailed);
+  const Rows rows = query_runs(dir / "out", {"state", "theta", "step", "error", "exit_code",
+                                             "status"});
+  ASSERT_EQ(rows.size(), 12u);
+  std::size_t failed = 0, skipped = 0, done = 0;
+  for (const auto& [id, row] : rows) {
+    const bool bad = std::stod(row.at("theta")) > 1e6;
+    if (bad && row.at("step") == "A") {
+      EXPECT_EQ(row.at("state"), "failed") << id;
+      EXPECT_EQ(row.at("exit_code"), "4") << id;
+      EXPECT_NE(row.at("error").find("numerical"), std::string::npos) << row.at("error");
+      ++failed;
+    } else if (bad) {
+      EXPECT_EQ(row.at("state"), "skipped") << id;
+      EXPECT_NE(row.at("error").find("failed"), std::string::npos) << row.at("error");
+      ++skipped;
+    } else {
+      EXPECT_NE(row.at("state"), "failed") << id << ": " << row.at("error");
+      done += row.at("state") == "done";
+    }
+  }
+  EXPECT_EQ(failed, 2u);
+  EXPECT_EQ(skipped, 2u);
+  EXPECT_GE(done, 6u);
+  // Run again: failed runs stay failed (not retried) unless asked.
+  ASSERT_EQ(run_sweep(options(dir / "plan.toml", dir / "out", 2)), kSweepSomeFailed);
+  auto attempts = query_runs(dir / "out", {"attempts", "state"});
+  for (const auto& [id, row] : attempts)
+    if (row.at("state") == "failed") {
+      EXPECT_EQ(row.at("attempts"), "1") << id;
+    }
+  auto retry = options(dir / "plan.toml", dir / "out", 2);
+  retry.retry_failed = true;
+  ASSERT_EQ(run_sweep(retry), kSweepSomeFailed);
+  attempts = query_runs(dir / "out", {"attempts", "state"});
+  for (const auto& [id, row] : attempts)
+    if (row.at("state") == "failed") {
+      EXPECT_EQ(row.at("attempts"), "2") << id;
+    }
+}
+
+TEST(SweepRun, BadPlanWritesNothingChangedPlanIsRefusedAddedPointsRun) {
+  TempDir dir("change");
+  // A typo: an error naming the file, line and key; no directory made.
+  write_file(dir / "typo.toml", tiny_base() + "\n[[axis]]\nparam = \"model.gama\"\n"
+                                                        "values = [1.0, 2.0]\n");
+  try {
+    run_sweep(options(dir / "typo.toml", dir / "out", 1));
+    ADD_FAILURE() << "a typo must be an error";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("typo.toml:"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("model.gama"), std::string::npos) << msg;
+  }
+  EXPECT_FALSE(fs::exists(dir / "out"));
+
+  // Two thetas, A only.
+  auto plan = [&](const std::string& thetas, const std::string& gamma) {
+    return tiny_base() + "[sweep]\nseed = 3\n[[axis]]\nparam = \"model.theta\"\n"
+                                    "values = " + thetas + "\n[[axis]]\nparam = \"model.gamma\"\n"
+                                    "values = [" + gamma + "]\n";
+  };
+  write_file(dir / "p.toml", plan("[0.02, 0.05]", "2.0"));
+  ASSERT_EQ(run_sweep(options(dir / "p.toml", dir / "out", 2)), kSweepComplete);
+  const Rows first = query_runs(dir / "out", {"finished_at", "summary"});
+  ASSERT_EQ(first.size(), 2u);
+
+  // Changing a value of an existing point is refused, and nothing changes.
+  write_file(dir / "p.toml", plan("[0.02, 0.06]", "2.0"));
+  EXPECT_THROW(run_sweep(options(dir / "p.toml", dir / "out", 2)), Error);
+  EXPECT_EQ(query_runs(dir / "out", {"finished_at", "summary"}), first);
+
+  // Adding points runs only the new ones.
+  write_file(dir / "p.toml", plan("[0.01, 0.02, 0.05]", "2.0, 1.5"));
+  ASSERT_EQ(run_sweep(options(dir / "p.toml", dir / "out", 2)), kSweepComplete);
+  const Rows grown = query_runs(dir / "out", {"finished_at", "summary", "state"});
+  ASSERT_EQ(grown.size(), 6u);
+  for (const auto& [id, row] : first) {
+    EXPECT_EQ(grown.at(id).at("finished_at"), row.at("finished_at")) << id;
+    EXPECT_EQ(grown.at(id).at("summary"), row.at("summary")) << id;
+  }
+  EXPECT_EQ(count_state(grown, "done"), 6u);
+
+  // A second sweep on a directory in use is refused (the lock), and a non-empty non-sweep
+  // directory too.
+  {
+    const int fd = ::open((dir / "out" / ".sweep.lock").c_str(), O_RDWR);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+    try {
+      run_sweep(options(dir / "p.toml", dir / "out", 1));
+      ADD_FAILURE() << "a locked directory must be refused";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("another sweep"), std::string::npos) << e.what();
+    }
+    ::close(fd);
+  }
+  fs::create_directories(dir / "other");
+  write_file(dir / "other" / "x.txt", "x");
+  EXPECT_THROW(run_sweep(options(dir / "p.toml", dir / "other", 1)), Error);
+}
