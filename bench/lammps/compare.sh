@@ -29,7 +29,7 @@ rm -rf "$work/settle"
   -log "$work/log.lammps" -screen none
 loop=$(grep -E '^Loop time of' "$work/log.lammps" | tail -1)
 [ -n "$loop" ] || { echo "compare.sh: no 'Loop time' line in $work/log.lammps" >&2; exit 1; }
-cpu_pct=$(grep -E '% CPU use' "$work/log.lammps" | tail -1 | awk '{print $1}' | tr -d '%')
+cpu_pct=$(grep -E '% CPU use' "$work/log.lammps" | tail -1 | awk '{print $1}' | tr -d '%' || true)
 # (d) shields
 "$shields" bench --json --case contact_only > "$work/shields_bench.json"
 

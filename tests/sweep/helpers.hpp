@@ -188,13 +188,15 @@ inline int run_command(const std::vector<std::string>& args,
 // One row per run: column -> text (NULL as "NULL"), keyed by run id.
 using Rows = std::map<std::string, std::map<std::string, std::string>>;
 
-inline Rows query_runs(const fs::path& out, const std::vector<std::string>& columns) {
+// `quiet`: an unreadable catalog (not made yet) gives no rows instead of a test failure.
+inline Rows query_runs(const fs::path& out, const std::vector<std::string>& columns,
+                       bool quiet = false) {
   Rows rows;
   sqlite3* db = nullptr;
   const fs::path file = out / "catalog.sqlite";
   if (sqlite3_open_v2(file.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
     sqlite3_close(db);
-    ADD_FAILURE() << "cannot open " << file;
+    if (!quiet) ADD_FAILURE() << "cannot open " << file;
     return rows;
   }
   sqlite3_busy_timeout(db, 10000);
@@ -203,7 +205,7 @@ inline Rows query_runs(const fs::path& out, const std::vector<std::string>& colu
   sql += " FROM runs";
   sqlite3_stmt* st = nullptr;
   if (sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr) != SQLITE_OK) {
-    ADD_FAILURE() << sqlite3_errmsg(db) << " in " << sql;
+    if (!quiet) ADD_FAILURE() << sqlite3_errmsg(db) << " in " << sql;
     sqlite3_close(db);
     return rows;
   }

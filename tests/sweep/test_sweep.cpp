@@ -75,7 +75,8 @@ TEST(SweepRun, TwelveRunsGiveTheSameCatalogWithOneTwoJobsAndThreeMpiRanks) {
 
 TEST(SweepRun, KilledSweepResumesAndEveryRunFinishesOnce) {
   TempDir dir("kill");
-  write_file(dir / "plan.toml", twelve_run_plan());
+  // Checkpoints every 20 ms of wall time, so that runs in flight at the kill usually have one.
+  write_file(dir / "plan.toml", twelve_run_plan("[0.02, 0.05, 0.1]", "checkpoint_interval = 0.02"));
   // Reference: an uninterrupted sweep.
   ASSERT_EQ(run_sweep(options(dir / "plan.toml", dir / "ref", 2)), kSweepComplete);
   const Rows reference = results(dir / "ref");
@@ -94,7 +95,7 @@ TEST(SweepRun, KilledSweepResumesAndEveryRunFinishesOnce) {
     ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "the sweep ended early:\n"
                                                   << read_file(dir / "driver.log");
     if (!fs::exists(out / "catalog.sqlite")) continue;
-    done_at_kill = count_state(query_runs(out, {"state"}), "done");
+    done_at_kill = count_state(query_runs(out, {"state"}, true), "done");
     if (done_at_kill >= 3) break;
   }
   ::kill(-pid, SIGKILL);
@@ -237,4 +238,50 @@ TEST(SweepRun, BadPlanWritesNothingChangedPlanIsRefusedAddedPointsRun) {
   fs::create_directories(dir / "other");
   write_file(dir / "other" / "x.txt", "x");
   EXPECT_THROW(run_sweep(options(dir / "p.toml", dir / "other", 1)), Error);
+}
+
+// A run that was in flight when its sweep died, with a checkpoint on disk: the next sweep resumes
+// it from the checkpoint (not from scratch) and gets the numbers of an uninterrupted run. A run
+// that finished just before the sweep died (summary.json written, catalog still "running") is
+// taken as it is, without running again.
+TEST(SweepRun, UnfinishedRunResumesFromItsCheckpointWithTheSameNumbers) {
+  TempDir dir("resume");
+  write_file(dir / "plan.toml", tiny_base() + "[sweep]\nseed = 5\n[[axis]]\nparam = \"model.theta\"\n"
+                                              "values = [0.02, 0.05, 0.1]\n");
+  ASSERT_EQ(run_sweep(options(dir / "plan.toml", dir / "ref", 2)), kSweepComplete);
+  const fs::path out = dir / "out";
+  ASSERT_EQ(run_sweep(options(dir / "plan.toml", out, 2)), kSweepComplete);
+  const Rows before = query_runs(out, {"finished_at", "attempts"});
+  ASSERT_EQ(before.size(), 3u);
+  const std::string resumed_id = before.begin()->first;
+  const std::string ingested_id = std::next(before.begin())->first;
+  const fs::path run_dir = out / "runs" / resumed_id;
+
+  // Put resumed_id back in the middle of its run: a checkpoint at step 3000, no summary.
+  ASSERT_EQ(run_command({shields_binary().string(), "run", (run_dir / "sweep-config.toml").string(),
+                         "--out", run_dir.string(), "--quiet", "--force", "--stop-at-step", "3000"},
+                        {}, dir / "stop.log"),
+            3)
+      << read_file(dir / "stop.log");
+  ASSERT_TRUE(fs::exists(run_dir / "checkpoint.bin"));
+  ASSERT_FALSE(fs::exists(run_dir / "summary.json"));
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open((out / "catalog.sqlite").c_str(), &db), SQLITE_OK);
+    const std::string sql = "UPDATE runs SET state='running' WHERE id IN ('" + resumed_id +
+                            "', '" + ingested_id + "')";
+    ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  ASSERT_EQ(run_sweep(options(dir / "plan.toml", out, 2)), kSweepComplete);
+  expect_same_results(results(dir / "ref"), results(out), "resumed");
+  const Rows after = query_runs(out, {"finished_at", "attempts", "resumes", "state"});
+  EXPECT_EQ(after.at(resumed_id).at("resumes"), "1");
+  EXPECT_NE(read_file(run_dir / "stderr.log").find("resume on"), std::string::npos);
+  EXPECT_FALSE(fs::exists(run_dir / "checkpoint.bin"));
+  EXPECT_EQ(after.at(ingested_id).at("resumes"), "0");
+  EXPECT_EQ(after.at(ingested_id).at("state"), "done");
+  // Not started again: its log holds one start only.
+  const std::string log = read_file(out / "runs" / ingested_id / "stderr.log");
+  EXPECT_EQ(log.find("== sweep"), log.rfind("== sweep")) << log;
 }

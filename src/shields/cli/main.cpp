@@ -12,6 +12,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   shields::cli::add_run_command(app);
   shields::cli::add_params_command(app);
+  shields::cli::add_plan_command(app);
+  shields::cli::add_sweep_command(app);
+  shields::cli::add_catalog_command(app);
+  shields::cli::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -10,6 +10,7 @@
 
 #include "shields/io/checkpoint.hpp"
 #include "shields/model/error.hpp"
+#include "shields/trajectory/lammps_data.hpp"
 
 namespace shields::io {
 
@@ -109,6 +110,31 @@ LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio)
   return out;
 }
 
+LoadedState read_lammps_state(const std::filesystem::path& path, double size_ratio) {
+  const trajectory::Frame f = trajectory::read_lammps_data(path);
+  LoadedState out;
+  out.state.width = f.width;
+  out.theta = f.theta;
+  out.time = f.time;
+  const std::size_t n = f.x.size();
+  out.state.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double d = f.diameter[i];
+    if (std::abs(d - 1.0) < 1e-9) out.state.species[i] = 0;
+    else if (std::abs(d - size_ratio) < 1e-9) out.state.species[i] = 1;
+    else
+      throw Error(fmt::format("{}: atom {} has diameter {}, neither 1 (small) nor "
+                              "system.size_ratio = {}",
+                              path.string(), f.id[i] + 1, d, size_ratio));
+    out.state.x[i] = f.x[i];
+    out.state.y[i] = f.y[i];
+    out.state.vx[i] = f.vx.empty() ? 0.0 : f.vx[i];
+    out.state.vy[i] = f.vy.empty() ? 0.0 : f.vy[i];
+    out.state.id[i] = f.id[i];
+  }
+  return out;
+}
+
 LoadedState load_start_state(const std::string& start_from, double size_ratio) {
   namespace fs = std::filesystem;
   fs::path p(start_from);
@@ -122,6 +148,7 @@ LoadedState load_start_state(const std::string& start_from, double size_ratio) {
                               start_from));
   }
   if (!fs::exists(p, ec)) throw Error(fmt::format("run.start_from = '{}': no such file", start_from));
+  if (p.extension() == ".data" || p.extension() == ".lmp") return read_lammps_state(p, size_ratio);
   if (p.extension() == ".bin") {
     Checkpoint c = read_checkpoint(p);
     LoadedState out;

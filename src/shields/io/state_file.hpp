@@ -23,7 +23,11 @@ void write_state_csv(const std::filesystem::path& path, const State& state, cons
 // inferred from diameters, which must equal 1 (small) or model.size_ratio (large).
 LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio);
 
-// Resolves run.start_from: a run directory (its final_state.csv), a checkpoint (.bin), or a CSV.
+// Reads a LAMMPS data file (atom_style sphere) written by shields or LAMMPS.
+LoadedState read_lammps_state(const std::filesystem::path& path, double size_ratio);
+
+// Resolves run.start_from: a run directory (its final_state.csv), a checkpoint (.bin), a LAMMPS
+// data file (.data, .lmp), or a CSV.: a run directory (its final_state.csv), a checkpoint (.bin), or a CSV.
 LoadedState load_start_state(const std::string& start_from, double size_ratio);
 
 }  // namespace shields::io

@@ -17,6 +17,7 @@
 #include "shields/engine/simulation.hpp"
 #include "shields/io/checkpoint.hpp"
 #include "shields/io/state_file.hpp"
+#include "shields/io/trajectory_output.hpp"
 #include "shields/model/error.hpp"
 #include "shields/protocols/observers.hpp"
 #include "shields/version.hpp"
@@ -38,7 +39,8 @@ class NumericalError : public Error {
 // Files a run owns in its directory (removed by --force, never anything else).
 const char* const owned_files[] = {"config.toml",  "timeseries.csv", "profiles.csv",
                                    "events.csv",   "final_state.csv", "summary.json",
-                                   "checkpoint.bin", "checkpoint.bin.tmp", "trajectory.h5"};
+                                   "checkpoint.bin", "checkpoint.bin.tmp", "trajectory.h5",
+                                   "trajectory.dump", "trajectory.pvd"};
 
 enum class BMode : std::int32_t { Ramp = 0, Hold = 1 };
 enum EventKind : std::int32_t { rearrangement = 0, temporary = 1, permanent = 2, open_event = -1 };
@@ -100,6 +102,7 @@ class RunDriver {
         1, std::llround(params_.real("run.check_window") * sim_.model().collision_time / dt));
     sample_every_ = std::max<std::int64_t>(1, std::llround(0.01 / dt));
     t_max_ = params_.real("run.t_max");
+    trajectory_every_ = steps_for(params_.real("output.trajectory_interval"), dt);
     bin_ = params_.real("output.profile_bin");
     progress_ = !opt_.quiet && isatty(STDERR_FILENO);
   }
@@ -110,6 +113,9 @@ class RunDriver {
     ts_.open(opt_.out / "timeseries.csv");
     profiles_.open(opt_.out / "profiles.csv");
     ts_.write("t,theta,mean_vx,a_max,max_speed,kinetic_energy,contacts,surface_height\n");
+    if (trajectory_every_)
+      trajectory_.open(opt_.out, params_.string("output.trajectory_format"), sim_.state().size(),
+                       sim_.state().width, params_.boolean("output.trajectory_forces"));
     b_window_end_ = sim_.step_count() + window_steps_;
     outputs_after_step();
   }
@@ -119,6 +125,9 @@ class RunDriver {
     truncate_or_create(opt_.out / "profiles.csv", c.profiles_bytes);
     ts_.open(opt_.out / "timeseries.csv");
     profiles_.open(opt_.out / "profiles.csv");
+    if (trajectory_every_)
+      trajectory_.open_append(opt_.out, params_.string("output.trajectory_format"), c.step,
+                              params_.boolean("output.trajectory_forces"));
     profile_snapshots_ = c.profile_snapshots;
     next_profile_time_ = c.next_profile_time;
     wall_before_ = c.wall_seconds;
@@ -316,6 +325,11 @@ class RunDriver {
       ++next_profile_time_;
     }
     if (profile || ended_) write_profile();
+    if (trajectory_every_ && (step % trajectory_every_ == 0 || ended_) &&
+        last_frame_step_ != step) {
+      last_frame_step_ = step;
+      trajectory_.append(sim_);
+    }
   }
 
   void write_timeseries_row() {
@@ -455,6 +469,8 @@ class RunDriver {
   RunOptions opt_;
   Simulation sim_;
   Protocol protocol_ = Protocol::Fixed;
+  std::int64_t trajectory_every_ = 0, last_frame_step_ = -1;
+  io::TrajectoryOutput trajectory_;
   std::int64_t ts_every_ = 0, profile_every_ = 0, window_steps_ = 1, sample_every_ = 1;
   std::vector<double> profile_times_;
   std::size_t next_profile_time_ = 0;
@@ -485,6 +501,7 @@ void prepare_directory(const fs::path& out, bool force) {
                                 "--force to replace its results, or --resume to continue)",
                                 out.string()));
       for (const char* f : owned_files) fs::remove(out / f, ec);
+      for (const char* d : {"trajectory", "frames"}) fs::remove_all(out / d, ec);
     }
   }
   fs::create_directories(out, ec);

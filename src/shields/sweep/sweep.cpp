@@ -5,6 +5,8 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
@@ -201,13 +203,18 @@ class Progress {
     if (quiet_) return;
     const auto now = Clock::now();
     const double since = std::chrono::duration<double>(now - last_).count();
-    if (!force && printed_ && since < interval_) return;
-    last_ = now;
-    printed_ = true;
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
     const std::size_t done = g.count(RunGraph::State::Done);
     const std::size_t failed = g.count(RunGraph::State::Failed);
     const std::size_t skipped = g.count(RunGraph::State::Skipped);
+    const std::array<std::size_t, 4> counts = {done, failed, skipped, running};
+    // A line when the counts change (at most one per interval), else a heartbeat every minute.
+    if (!force && printed_ &&
+        (since < interval_ || (counts == last_counts_ && since < std::max(interval_, 60.0))))
+      return;
+    last_ = now;
+    last_counts_ = counts;
+    printed_ = true;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
     const std::size_t left = g.size() - done - failed - skipped;
     std::string eta = "?";
     if (left == 0) eta = "0:00:00";
@@ -233,6 +240,7 @@ class Progress {
   double interval_;
   bool printed_ = false;
   std::size_t finished_this_session_ = 0;
+  std::array<std::size_t, 4> last_counts_ = {0, 0, 0, 0};
   Clock::time_point start_ = Clock::now(), last_ = Clock::now();
 };
 

@@ -1,0 +1,34 @@
+#pragma once
+// Trajectory frames of a run (output.trajectory_interval, output.trajectory_format), written with the
+// writers of src/shields/trajectory/; resumable at a checkpoint's step.
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "shields/engine/simulation.hpp"
+#include "shields/trajectory/frame.hpp"
+
+namespace shields::io {
+
+// The current state as a trajectory frame, grains in id order.
+trajectory::Frame make_frame(Simulation& sim, bool with_forces);
+
+class TrajectoryOutput {
+ public:
+  TrajectoryOutput();
+  ~TrajectoryOutput();
+  // format: h5md (trajectory.h5), vtk (trajectory/*.vtp + trajectory.pvd), lammps (trajectory.dump),
+  // csv (frames/frame_<step>.csv).
+  void open(const std::filesystem::path& dir, const std::string& format, std::size_t n,
+            double width, bool with_forces);
+  // Continues after a checkpoint: keeps the frames up to and including `after_step`.
+  void open_append(const std::filesystem::path& dir, const std::string& format,
+                   std::int64_t after_step, bool with_forces);
+  void append(Simulation& sim);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace shields::io
