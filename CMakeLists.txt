@@ -70,7 +70,7 @@ function(shields_module name)
   endif()
 endfunction()
 
-shields_module(shields_analysis DIRS analysis DEPS GSL::gsl fmt::fmt nlohmann_json::nlohmann_json)
+shields_module(shields_analysis DIRS analysis DEPS GSL::gsl fmt::fmt nlohmann_json::nlohmann_json SQLite::SQLite3)
 shields_module(shields_trajectory DIRS trajectory DEPS hdf5::hdf5 fmt::fmt)
 set(core_deps PkgConfig::TOMLPP fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
 if(SHIELDS_OPENMP)
@@ -91,7 +91,8 @@ if(SHIELDS_MPI)
   set(sweep_defs SHIELDS_HAVE_MPI=1)
 endif()
 shields_module(shields_sweep DIRS sweep DEPS ${sweep_deps} DEFS ${sweep_defs})
-shields_module(shields_cli DIRS cli DEPS shields_sweep shields_analysis shields_core)
+shields_module(shields_cli DIRS cli DEPS shields_sweep shields_analysis shields_core
+               DEFS SHIELDS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(shields ${SRC}/shields/cli/main.cpp)
 target_link_libraries(shields PRIVATE shields_cli)

@@ -8,10 +8,11 @@ PACKAGES=(
   libsqlite3-dev libgsl-dev libhdf5-dev
   libopenmpi-dev openmpi-bin
   python3-matplotlib python3-numpy python3-scipy python3-h5py
+  ffmpeg
 )
-# Optional extras (LAMMPS for the side-by-side benchmark, ffmpeg for movies) with SHIELDS_SETUP_EXTRAS=1.
+# Optional extra (LAMMPS for the side-by-side benchmark, bench/lammps/) with SHIELDS_SETUP_EXTRAS=1.
 if [ "${SHIELDS_SETUP_EXTRAS:-0}" = "1" ]; then
-  PACKAGES+=(lammps ffmpeg)
+  PACKAGES+=(lammps)
 fi
 missing=()
 for p in "${PACKAGES[@]}"; do

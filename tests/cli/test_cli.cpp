@@ -104,3 +104,38 @@ TEST(Cli, ParamsListsEveryParameter) {
     EXPECT_FALSE(p.unit.empty()) << p.name();
   }
 }
+
+namespace {
+// Width and height from a PNG's IHDR chunk.
+std::pair<int, int> png_size(const fs::path& p) {
+  const std::string b = read_text(p);
+  if (b.size() < 24 || b.compare(1, 3, "PNG") != 0) return {0, 0};
+  auto be32 = [&](std::size_t o) {
+    return (int(static_cast<unsigned char>(b[o])) << 24) |
+           (int(static_cast<unsigned char>(b[o + 1])) << 16) |
+           (int(static_cast<unsigned char>(b[o + 2])) << 8) | int(static_cast<unsigned char>(b[o + 3]));
+  };
+  return {be32(16), be32(20)};
+}
+}  // namespace
+
+TEST(Cli, RenderWritesAnImageOfTheExpectedSizeAndAMovie) {
+  const auto cfg = config_file("render", std::string(small) +
+                                             "[output]\ntrajectory_interval = 0.5\n"
+                                             "trajectory_format = \"csv\"\nprofile_interval = 1.0\n");
+  const fs::path run = fresh_dir("render");
+  ASSERT_EQ(shields_cli("run " + cfg.string() + " --quiet --out " + run.string()), 0);
+  const fs::path png = run / "bed.png", png2 = run / "bed2.png";
+  ASSERT_EQ(shields_cli("render " + run.string() + " --color phi --out " + png.string()), 0);
+  EXPECT_EQ(png_size(png), std::make_pair(1200, 500));
+  ASSERT_EQ(shields_cli("render " + run.string() + " --frame 2 --size 640x360 --out " + png2.string()), 0);
+  EXPECT_EQ(png_size(png2), std::make_pair(640, 360));
+  std::string err;
+  EXPECT_EQ(shields_cli("render " + run.string() + " --frame 999 --out " + png2.string(), &err), 2);
+  EXPECT_NE(err.find("trajectory frames"), std::string::npos) << err;
+  if (std::system("command -v ffmpeg >/dev/null 2>&1") == 0) {
+    const fs::path movie = run / "bed.mp4";
+    ASSERT_EQ(shields_cli("render " + run.string() + " --size 320x200 --movie " + movie.string()), 0);
+    EXPECT_GT(fs::file_size(movie), 1000u);
+  }
+}

@@ -1,6 +1,7 @@
 // End-to-end sweeps with the real `shields run` (SHIELDS_BINARY): same numbers with 1 job, 2 jobs
 // and 3 MPI ranks; SIGKILL and resume; a failing point; refused and accepted plan changes.
-#include <sys/file.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -224,16 +225,34 @@ TEST(SweepRun, BadPlanWritesNothingChangedPlanIsRefusedAddedPointsRun) {
   // A second sweep on a directory in use is refused (the lock), and a non-empty non-sweep
   // directory too.
   {
-    const int fd = ::open((dir / "out" / ".sweep.lock").c_str(), O_RDWR);
-    ASSERT_GE(fd, 0);
-    ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+    // Another process holds the lock, as a running sweep would.
+    int ready[2];
+    ASSERT_EQ(::pipe(ready), 0);
+    const pid_t holder = ::fork();
+    ASSERT_GE(holder, 0);
+    if (holder == 0) {
+      const int fd = ::open((dir / "out" / ".sweep.lock").c_str(), O_RDWR);
+      struct flock fl {};
+      fl.l_type = F_WRLCK;
+      fl.l_whence = SEEK_SET;
+      const char ok = (fd >= 0 && ::fcntl(fd, F_SETLK, &fl) == 0) ? 'y' : 'n';
+      if (::write(ready[1], &ok, 1) != 1) std::_Exit(1);
+      ::pause();
+      std::_Exit(0);
+    }
+    char ok = 0;
+    ASSERT_EQ(::read(ready[0], &ok, 1), 1);
+    EXPECT_EQ(ok, 'y');
     try {
       run_sweep(options(dir / "p.toml", dir / "out", 1));
       ADD_FAILURE() << "a locked directory must be refused";
     } catch (const Error& e) {
       EXPECT_NE(std::string(e.what()).find("another sweep"), std::string::npos) << e.what();
     }
-    ::close(fd);
+    ::kill(holder, SIGKILL);
+    wait_exit(holder);
+    ::close(ready[0]);
+    ::close(ready[1]);
   }
   fs::create_directories(dir / "other");
   write_file(dir / "other" / "x.txt", "x");

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   shields::cli::add_sweep_command(app);
   shields::cli::add_catalog_command(app);
   shields::cli::add_bench_command(app);
+  shields::cli::add_render_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

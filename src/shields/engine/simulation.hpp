@@ -16,6 +16,7 @@
 
 #include "shields/engine/neighbors.hpp"
 #include "shields/engine/state.hpp"
+#include "shields/kernels/lens_table.hpp"
 #include "shields/model/model.hpp"
 
 namespace shields {
@@ -73,14 +74,19 @@ class Simulation {
   void setup_species_tables();
   void rebuild_list(bool sort);
   void compute_forces();
-  template <bool WithPhi, PhiWall Wall>
+  template <bool WithPhi, PhiWall Wall, bool Table>
   void compute_forces_impl();
+  double lens_pair(int si, int sj, double r2) const;  // A(R_si, D_sj/2, sqrt(r2))
   void compute_phi_brute_list();
   void update_fluid_velocity();
   void relax_toward_fluid();
   void kick(double half_dt);
   void drift(double dt);
   void measure();
+  // Fused per-grain passes of step(): O(dt/2) B(dt/2) A(dt) plus the list displacement test
+  // (returns whether the list is stale), and u_i, B(dt/2), O(dt/2) plus the observables.
+  bool first_half_and_drift(double dt);
+  void second_half_and_measure(double dt);
 
   Model model_;
   State state_;
@@ -98,6 +104,11 @@ class Simulation {
   double mass_[2], inv_mass_[2], drag_rate_[2], relax_[2], diameter_[2], phi_radius_[2],
       phi_area_[2];
   double pair_d_[4], pair_phi2_[4];
+  // Fast lens areas (kernels/lens_table.hpp), table [s_i * 2 + s_j] for A(R_si, D_sj/2, d);
+  // unused when SHIELDS_LENS=exact is set in the environment (or SHIELDS_EXACT_LENS at build
+  // time), or when a table misses its accuracy target: then the closed form kernels::lens_area.
+  std::array<kernels::LensTable, 4> lens_table_;
+  bool use_lens_table_ = true;
 
   // Scratch for the spatial sort.
   std::vector<std::uint32_t> order_;

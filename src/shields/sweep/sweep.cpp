@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <sched.h>
-#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -89,7 +88,12 @@ class DirLock {
     fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd_ < 0)
       throw Error(fmt::format("cannot create '{}': {}", file.string(), std::strerror(errno)));
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    // A POSIX record lock: owned by this process alone (a child that has not yet exec'd a run
+    // does not share it, unlike flock), released when the process dies, and honoured over NFS.
+    struct flock fl {};
+    fl.l_type = F_WRLCK;
+    fl.l_whence = SEEK_SET;
+    if (::fcntl(fd_, F_SETLK, &fl) != 0) {
       char buf[256] = {};
       ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
       ::close(fd_);

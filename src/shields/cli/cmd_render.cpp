@@ -1,0 +1,180 @@
+// `shields render DIR [--frame N|last] [--color velocity|phi] --out bed.png [--movie out.mp4]`:
+// draws a run's bed to scale (python/render.py, matplotlib) with the fluid-velocity profile beside
+// it. Frames come from the run's trajectory (H5MD or CSV frames) or, for `last`, its final state.
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "shields/cli/commands.hpp"
+#include "shields/engine/simulation.hpp"
+#include "shields/io/state_file.hpp"
+#include "shields/io/trajectory_output.hpp"
+#include "shields/model/error.hpp"
+#include "shields/trajectory/frame_csv.hpp"
+#include "shields/trajectory/h5md.hpp"
+
+namespace shields::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string env_or(const char* name, const std::string& fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? v : fallback;
+}
+
+std::vector<fs::path> csv_frames(const fs::path& dir) {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  if (!fs::is_directory(dir / "frames", ec)) return files;
+  for (const auto& e : fs::directory_iterator(dir / "frames"))
+    if (e.path().extension() == ".csv") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::size_t frame_count(const fs::path& dir) {
+  if (fs::exists(dir / "trajectory.h5")) return trajectory::h5md_frame_count(dir / "trajectory.h5");
+  return csv_frames(dir).size();
+}
+
+trajectory::Frame trajectory_frame(const fs::path& dir, std::size_t index) {
+  if (fs::exists(dir / "trajectory.h5"))
+    return trajectory::read_h5md_frame(dir / "trajectory.h5", index);
+  return trajectory::read_frame_csv(csv_frames(dir).at(index));
+}
+
+// The final state with φ computed by the engine from the run's own configuration.
+trajectory::Frame final_frame(const fs::path& dir) {
+  if (!fs::exists(dir / "final_state.csv") || !fs::exists(dir / "config.toml"))
+    throw Error(fmt::format("'{}' holds no finished run (final_state.csv and config.toml)",
+                            dir.string()));
+  ParamSet params = ParamSet::from_toml_file(dir / "config.toml");
+  Model model = Model::from_params(params);
+  io::LoadedState s = io::read_state_csv(dir / "final_state.csv", model.size_ratio);
+  if (s.theta) model.set_theta(*s.theta);
+  Simulation sim(model, s.state, 0.0, 0);
+  trajectory::Frame f = io::make_frame(sim, false);
+  f.time = s.time.value_or(0.0);
+  return f;
+}
+
+// y, fluid_velocity of the profile snapshot closest in time to t (empty path if none).
+fs::path profile_for(const fs::path& dir, double t, const fs::path& tmp) {
+  std::ifstream in(dir / "profiles.csv");
+  if (!in) return {};
+  std::string line;
+  std::getline(in, line);
+  std::map<std::string, int> col;
+  {
+    std::stringstream ss(line);
+    std::string c;
+    int k = 0;
+    while (std::getline(ss, c, ',')) col[c] = k++;
+  }
+  if (!col.count("t") || !col.count("y") || !col.count("fluid_velocity")) return {};
+  std::map<double, std::vector<std::pair<double, double>>> snapshots;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    if (cells.size() < col.size()) continue;
+    snapshots[std::stod(cells[col["t"]])].push_back(
+        {std::stod(cells[col["y"]]), std::stod(cells[col["fluid_velocity"]])});
+  }
+  if (snapshots.empty()) return {};
+  auto best = snapshots.begin();
+  for (auto it = snapshots.begin(); it != snapshots.end(); ++it)
+    if (std::abs(it->first - t) < std::abs(best->first - t)) best = it;
+  const fs::path out = tmp / "profile.csv";
+  std::ofstream f(out);
+  f << "y,fluid_velocity\n";
+  for (auto [y, u] : best->second) f << fmt::format("{:.17g},{:.17g}\n", y, u);
+  return out;
+}
+
+int run_python(const std::string& args) {
+  const std::string script =
+      env_or("SHIELDS_PYTHON_DIR", std::string(SHIELDS_SOURCE_DIR) + "/python") + "/render.py";
+  if (!fs::exists(script))
+    throw Error(fmt::format("render script '{}' not found (set SHIELDS_PYTHON_DIR)", script));
+  const std::string cmd = env_or("SHIELDS_PYTHON", "/usr/bin/python3") + " " + script + " " + args;
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
+}
+
+std::string shell_quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+
+}  // namespace
+
+void add_render_command(CLI::App& app) {
+  struct Args {
+    std::string dir, frame = "last", color = "velocity", out, movie, size;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("render", "draw a run's bed (a frame, or a movie of its trajectory)");
+  cmd->add_option("dir", a->dir, "run directory")->required();
+  cmd->add_option("--frame", a->frame, "trajectory frame index, or 'last' (default)");
+  cmd->add_option("--color", a->color, "colour by: velocity (v_x) or phi")
+      ->check(CLI::IsMember({"velocity", "phi"}));
+  cmd->add_option("--out", a->out, "output PNG");
+  cmd->add_option("--movie", a->movie, "output movie (e.g. bed.mp4) of the whole trajectory");
+  cmd->add_option("--size", a->size, "image size WIDTHxHEIGHT in pixels (default 1200x500)");
+  cmd->callback([a] {
+    const fs::path dir(a->dir);
+    if (!fs::is_directory(dir)) throw Error(fmt::format("'{}' is not a run directory", a->dir));
+    if (a->out.empty() && a->movie.empty()) throw Error("render: give --out bed.png or --movie bed.mp4");
+    const fs::path tmp = fs::temp_directory_path() / fmt::format("shields_render_{}", ::getpid());
+    fs::create_directories(tmp);
+    const std::string size = a->size.empty() ? "" : " --size " + a->size;
+    int rc = 0;
+    if (!a->movie.empty()) {
+      const std::size_t n = frame_count(dir);
+      if (n == 0)
+        throw Error(fmt::format("'{}' has no trajectory: run it with output.trajectory_interval > 0 "
+                                "and trajectory_format h5md or csv", a->dir));
+      fs::create_directories(tmp / "frames");
+      for (std::size_t k = 0; k < n; ++k)
+        trajectory::write_frame_csv(tmp / "frames" / fmt::format("frame_{:08d}.csv", k),
+                                    trajectory_frame(dir, k));
+      rc = run_python(fmt::format("--movie {} --frames-dir {} --color {}{}", shell_quoted(a->movie),
+                                  shell_quoted(tmp / "frames"), a->color, size));
+    }
+    if (!a->out.empty()) {
+      trajectory::Frame f;
+      if (a->frame == "last") {
+        f = frame_count(dir) ? trajectory_frame(dir, frame_count(dir) - 1) : final_frame(dir);
+      } else {
+        std::size_t index = 0;
+        try {
+          index = std::stoul(a->frame);
+        } catch (const std::exception&) {
+          throw Error(fmt::format("--frame '{}': give a frame index or 'last'", a->frame));
+        }
+        const std::size_t n = frame_count(dir);
+        if (index >= n)
+          throw Error(fmt::format("--frame {}: the run has {} trajectory frames", index, n));
+        f = trajectory_frame(dir, index);
+      }
+      trajectory::write_frame_csv(tmp / "frame.csv", f);
+      const fs::path profile = profile_for(dir, f.time, tmp);
+      rc = run_python(fmt::format("{} --color {} --out {}{}{}", shell_quoted(tmp / "frame.csv"), a->color,
+                                  shell_quoted(a->out), profile.empty() ? "" : " --profile " + shell_quoted(profile),
+                                  size));
+    }
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    if (rc != 0) throw Exit{rc == 2 ? 2 : 1};
+  });
+}
+
+}  // namespace shields::cli
