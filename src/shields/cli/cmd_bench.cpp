@@ -36,6 +36,7 @@ struct BenchCase {
   double b;
   double theta;
   double gamma;
+  int threads = 0;  // Simulation::set_threads: 0 = the default (SHIELDS_THREADS, OMP_NUM_THREADS)
 };
 
 struct BenchResult {
@@ -46,6 +47,10 @@ struct BenchResult {
   double rate = 0;  // particle-steps per second (steady_clock)
   double cpu_seconds = 0;  // CPU time of this thread over the measured block
   double cpu_rate = 0;     // particle-steps per CPU second: less sensitive to a loaded machine
+  double process_cpu_seconds = 0;  // CPU time of all threads of the process over the block
+  double process_cpu_rate = 0;
+  std::int64_t list_builds = 0;  // neighbour-list builds during the measured block
+  double speedup = 0;  // threads_* cases: wall rate over the 1-thread rate of the same case
 };
 
 constexpr std::int64_t base_n = 800;
@@ -59,6 +64,8 @@ std::vector<BenchCase> reference_cases() {
   };
   for (std::int64_t n : {800, 3200, 12800, 51200})
     cases.push_back({"scaling_N", n, static_cast<double>(n) / 16.0, 4.0, 0.3, 0.25});
+  // The same n = 51200 bed with one and with two threads (the speed-up of the threaded engine).
+  for (int t : {1, 2}) cases.push_back({"threads_51200", 51200, 3200.0, 4.0, 0.3, 0.25, t});
   return cases;
 }
 
@@ -75,6 +82,12 @@ Model make_model(const BenchCase& c) {
 double thread_cpu_seconds() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
@@ -105,12 +118,16 @@ State tile(const State& bed, int copies) {
   return out;
 }
 
-BenchResult measure(const Model& model, const State& settled, const BenchCase& c, double target_s) {
+BenchResult measure(const Model& model, const State& settled, const BenchCase& c, double target_s,
+                    int threads) {
   Simulation sim(model, settled);
+  sim.set_threads(c.threads > 0 ? c.threads : threads);
   // A few steps untimed so that caches and the neighbour list are warm.
   run_for(sim, 20);
   using clock = std::chrono::steady_clock;
+  const std::int64_t builds_start = sim.neighbor_list().builds();
   const double cpu_start = thread_cpu_seconds();
+  const double pcpu_start = process_cpu_seconds();
   const auto start = clock::now();
   std::int64_t steps = 0;
   double elapsed = 0;
@@ -120,8 +137,13 @@ BenchResult measure(const Model& model, const State& settled, const BenchCase& c
     elapsed = std::chrono::duration<double>(clock::now() - start).count();
   } while (elapsed < target_s);
   const double cpu = thread_cpu_seconds() - cpu_start;
+  const double pcpu = process_cpu_seconds() - pcpu_start;
   BenchResult r;
   r.c = c;
+  r.threads = sim.threads();
+  r.list_builds = sim.neighbor_list().builds() - builds_start;
+  r.process_cpu_seconds = pcpu;
+  r.process_cpu_rate = pcpu > 0 ? static_cast<double>(c.n) * static_cast<double>(steps) / pcpu : 0.0;
   r.steps = steps;
   r.seconds = elapsed;
   r.rate = static_cast<double>(c.n) * static_cast<double>(steps) / elapsed;
@@ -130,7 +152,8 @@ BenchResult measure(const Model& model, const State& settled, const BenchCase& c
   return r;
 }
 
-std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool progress) {
+std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool progress,
+                                   int threads) {
   const double settle_t = quick ? 5.0 : 30.0;
   const std::int64_t tiled_settle_steps = quick ? 50 : 300;
   const double target_s = quick ? 0.3 : 2.0;
@@ -140,7 +163,9 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
     if (only.empty() || c.name == only) cases.push_back(c);
   if (cases.empty())
     throw Error(fmt::format(
-        "bench: no case '{}' (cases: full_static, full_mobile, contact_only, scaling_N)", only));
+        "bench: no case '{}' (cases: full_static, full_mobile, contact_only, scaling_N, "
+        "threads_51200)",
+        only));
 
   // Settled 800-grain beds, one per parameter set (full_static and scaling_N at n = 800 share one).
   std::map<std::tuple<double, double, double>, State> settled800;
@@ -160,10 +185,13 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
     return settled800.emplace(key, sim.state()).first->second;
   };
 
+  // Settled tiled beds, one per size and parameter set (the threads_* cases share one).
+  std::map<std::tuple<std::int64_t, double, double, double>, State> tiled;
   std::vector<BenchResult> results;
   for (const auto& c : cases) {
     const Model model = make_model(c);
     State start;
+    const auto tiled_key = std::make_tuple(c.n, c.b, c.theta, c.gamma);
     if (c.n == base_n && c.width == base_width) {
       start = settled_base(c);
     } else {
@@ -173,14 +201,24 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
       if (progress)
         std::fprintf(stderr, "bench: tiling %lld copies, settling %lld steps ...\n",
                      static_cast<long long>(copies), static_cast<long long>(tiled_settle_steps));
-      Simulation sim(model, tile(settled_base(c), static_cast<int>(copies)));
-      run_for(sim, tiled_settle_steps);
-      start = sim.state();
+      if (auto it = tiled.find(tiled_key); it != tiled.end()) {
+        start = it->second;
+      } else {
+        Simulation sim(model, tile(settled_base(c), static_cast<int>(copies)));
+        sim.set_threads(threads);
+        run_for(sim, tiled_settle_steps);
+        start = sim.state();
+        tiled.emplace(tiled_key, start);
+      }
     }
     if (progress)
       std::fprintf(stderr, "bench: measuring %s n=%lld ...\n", c.name.c_str(),
                    static_cast<long long>(c.n));
-    results.push_back(measure(model, start, c, target_s));
+    results.push_back(measure(model, start, c, target_s, threads));
+    BenchResult& r = results.back();
+    if (c.name.rfind("threads_", 0) == 0 && c.threads != 1)
+      for (const auto& q : results)
+        if (q.c.name == c.name && q.c.threads == 1 && q.rate > 0) r.speedup = r.rate / q.rate;
   }
   return results;
 }
@@ -191,6 +229,7 @@ void add_bench_command(CLI::App& app) {
   struct Args {
     bool json = false, quick = false;
     std::string only;
+    int threads = 0;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -198,9 +237,12 @@ void add_bench_command(CLI::App& app) {
   cmd->add_flag("--json", args->json, "print the results as JSON");
   cmd->add_flag("--quick", args->quick, "short settling and 0.3 s measurements (a smoke test)");
   cmd->add_option("--case", args->only,
-                  "run one case: full_static, full_mobile, contact_only or scaling_N");
+                  "run one case: full_static, full_mobile, contact_only, scaling_N or threads_51200");
+  cmd->add_option("--threads", args->threads,
+                  "threads per run (0: SHIELDS_THREADS or OMP_NUM_THREADS; runs below 4000 grains "
+                  "use one; the threads_* cases set their own)");
   cmd->callback([args] {
-    const auto results = run_cases(args->only, args->quick, /*progress=*/true);
+    const auto results = run_cases(args->only, args->quick, /*progress=*/true, args->threads);
     if (args->json) {
       nlohmann::json cases = nlohmann::json::array();
       for (const auto& r : results)
@@ -213,9 +255,13 @@ void add_bench_command(CLI::App& app) {
                          {"threads", r.threads},
                          {"measured_steps", r.steps},
                          {"measured_seconds", r.seconds},
+                         {"measured_list_builds", r.list_builds},
                          {"measured_cpu_seconds", r.cpu_seconds},
                          {"particle_steps_per_second", r.rate},
-                         {"particle_steps_per_cpu_second", r.cpu_rate}});
+                         {"particle_steps_per_cpu_second", r.cpu_rate},
+                         {"measured_process_cpu_seconds", r.process_cpu_seconds},
+                         {"particle_steps_per_process_cpu_second", r.process_cpu_rate},
+                         {"speedup_vs_1_thread", r.speedup}});
       nlohmann::json out = {{"cases", cases}};
       std::puts(out.dump(2).c_str());
     } else {

@@ -1,8 +1,13 @@
 #include "shields/engine/neighbors.hpp"
+#include "shields/engine/periodic.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace shields {
 
@@ -46,7 +51,7 @@ void NeighborList::cell_order(const std::vector<double>& x, const std::vector<do
 
 void NeighborList::build(const std::vector<double>& x, const std::vector<double>& y,
                          const std::vector<std::uint8_t>& species, double width,
-                         const PairRange& range) {
+                         const PairRange& range, int threads) {
   const Grid grid(width, range.cell_size);
   const std::size_t n = x.size();
   keys_.resize(n);
@@ -63,39 +68,76 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
   }
   cell_begin_.push_back(static_cast<std::uint32_t>(n));
 
-  // Neighbour columns: c-1, c, c+1 with wrap, each visited once even on narrow grids.
+  // Rows [i0, i1) appended to `out`; start_[i] is set relative to out's size at entry.
   const std::int64_t ncol = grid.ncol;
-  start_.resize(n + 1);
-  neighbors_.clear();
   const double inv_w = 1.0 / width;
-  for (std::size_t i = 0; i < n; ++i) {
-    start_[i] = static_cast<std::uint32_t>(neighbors_.size());
-    const std::int64_t row = keys_[i] / ncol, col = keys_[i] % ncol;
-    std::int64_t cols[3];
-    int ncols = 0;
-    for (std::int64_t dc = -1; dc <= 1; ++dc) {
-      const std::int64_t c = ((col + dc) % ncol + ncol) % ncol;
-      if (std::find(cols, cols + ncols, c) == cols + ncols) cols[ncols++] = c;
-    }
-    for (std::int64_t dr = -1; dr <= 1; ++dr) {
-      for (int k = 0; k < ncols; ++k) {
-        const std::int64_t key = (row + dr) * ncol + cols[k];
-        auto it = std::lower_bound(cell_key_.begin(), cell_key_.end(), key);
-        if (it == cell_key_.end() || *it != key) continue;
-        const auto cell = static_cast<std::size_t>(it - cell_key_.begin());
-        const std::uint32_t jb = std::max<std::uint32_t>(cell_begin_[cell],
-                                                          static_cast<std::uint32_t>(i + 1));
-        for (std::uint32_t j = jb; j < cell_begin_[cell + 1]; ++j) {
-          double dx = x[i] - x[j];
-          dx -= width * std::nearbyint(dx * inv_w);
-          const double dy = y[i] - y[j];
-          if (dx * dx + dy * dy < range.cutoff2[species[i] * 2 + species[j]])
-            neighbors_.push_back(j);
+  auto build_rows = [&](std::size_t i0, std::size_t i1, std::vector<std::uint32_t>& out) {
+    for (std::size_t i = i0; i < i1; ++i) {
+      const std::size_t row_begin = out.size();
+      start_[i] = static_cast<std::uint32_t>(row_begin);
+      // Neighbour columns: c-1, c, c+1 with wrap, each visited once even on narrow grids.
+      const std::int64_t row = keys_[i] / ncol, col = keys_[i] % ncol;
+      std::int64_t cols[3];
+      int ncols = 0;
+      for (std::int64_t dc = -1; dc <= 1; ++dc) {
+        const std::int64_t c = ((col + dc) % ncol + ncol) % ncol;
+        if (std::find(cols, cols + ncols, c) == cols + ncols) cols[ncols++] = c;
+      }
+      for (std::int64_t dr = -1; dr <= 1; ++dr) {
+        for (int k = 0; k < ncols; ++k) {
+          const std::int64_t key = (row + dr) * ncol + cols[k];
+          auto it = std::lower_bound(cell_key_.begin(), cell_key_.end(), key);
+          if (it == cell_key_.end() || *it != key) continue;
+          const auto cell = static_cast<std::size_t>(it - cell_key_.begin());
+          const std::uint32_t jb = std::max<std::uint32_t>(cell_begin_[cell],
+                                                            static_cast<std::uint32_t>(i + 1));
+          for (std::uint32_t j = jb; j < cell_begin_[cell + 1]; ++j) {
+            double dx = x[i] - x[j];
+            dx = min_image(dx, width, inv_w);
+            const double dy = y[i] - y[j];
+            if (dx * dx + dy * dy < range.cutoff2[species[i] * 2 + species[j]])
+              out.push_back(j);
+          }
         }
       }
+      // Ascending j within a row of the list: memory order for the force loop.
+      std::sort(out.begin() + static_cast<std::ptrdiff_t>(row_begin), out.end());
     }
-    // Ascending j within a row of the list: memory order for the force loop.
-    std::sort(neighbors_.begin() + start_[i], neighbors_.end());
+  };
+
+  start_.resize(n + 1);
+  const int T = std::max(1, std::min<int>(threads, static_cast<int>(n / 1000)));
+  if (T <= 1) {
+    neighbors_.clear();
+    build_rows(0, n, neighbors_);
+  } else {
+    parts_.resize(T);
+    std::vector<std::size_t> offset(T + 1, 0);
+    auto lo = [&](int b) { return n * static_cast<std::size_t>(b) / static_cast<std::size_t>(T); };
+#pragma omp parallel num_threads(T)
+    {
+#ifdef _OPENMP
+      const int rank = omp_get_thread_num(), size = omp_get_num_threads();
+#else
+      const int rank = 0, size = 1;
+#endif
+      for (int b = rank; b < T; b += size) {
+        parts_[b].clear();
+        build_rows(lo(b), lo(b + 1), parts_[b]);
+      }
+#pragma omp barrier
+#pragma omp single
+      {
+        for (int b = 0; b < T; ++b) offset[b + 1] = offset[b] + parts_[b].size();
+        neighbors_.resize(offset[T]);
+      }
+      for (int b = rank; b < T; b += size) {
+        std::copy(parts_[b].begin(), parts_[b].end(),
+                  neighbors_.begin() + static_cast<std::ptrdiff_t>(offset[b]));
+        const auto off = static_cast<std::uint32_t>(offset[b]);
+        for (std::size_t i = lo(b); i < lo(b + 1); ++i) start_[i] += off;
+      }
+    }
   }
   start_[n] = static_cast<std::uint32_t>(neighbors_.size());
   x_ref_ = x;
@@ -110,7 +152,7 @@ bool NeighborList::stale(const std::vector<double>& x, const std::vector<double>
   const double inv_w = 1.0 / width;
   for (std::size_t i = 0; i < x.size(); ++i) {
     double dx = x[i] - x_ref_[i];
-    dx -= width * std::nearbyint(dx * inv_w);
+    dx = min_image(dx, width, inv_w);
     const double dy = y[i] - y_ref_[i];
     if (dx * dx + dy * dy > limit2) return true;
   }

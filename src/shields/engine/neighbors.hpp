@@ -22,9 +22,11 @@ class NeighborList {
                          std::vector<std::int64_t>& keys_scratch);
 
   // Builds the half list (each pair once, j > i) of grains already sorted by cell. Positions are
-  // remembered for the displacement test.
+  // remembered for the displacement test. With threads > 1 (OpenMP) contiguous blocks of rows
+  // are built in parallel and joined: the list is the same, element for element, for any count.
   void build(const std::vector<double>& x, const std::vector<double>& y,
-             const std::vector<std::uint8_t>& species, double width, const PairRange& range);
+             const std::vector<std::uint8_t>& species, double width, const PairRange& range,
+             int threads = 1);
 
   // True once some grain moved more than half the skin since the last build.
   bool stale(const std::vector<double>& x, const std::vector<double>& y, double width,
@@ -44,6 +46,7 @@ class NeighborList {
   std::vector<std::int64_t> cell_key_;    // occupied cells, ascending
   std::vector<std::uint32_t> cell_begin_; // first grain of each occupied cell (+ end sentinel)
   std::int64_t builds_ = 0;
+  std::vector<std::vector<std::uint32_t>> parts_;  // per-block rows of a threaded build
 };
 
 }  // namespace shields

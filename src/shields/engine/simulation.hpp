@@ -70,6 +70,23 @@ class Simulation {
   // For tests: switch gravity off (its acceleration in units of g').
   void set_gravity(double g);
 
+  // OpenMP threads within this run (docs/performance.md, "Issue 6: OpenMP threads"). `t` <= 0
+  // selects the default, default_threads(): the environment variable SHIELDS_THREADS (read once
+  // per process) if it is a positive integer, else omp_get_max_threads() if OMP_NUM_THREADS is
+  // set, else 1 (threads are opt-in); 1 without OpenMP. Runs with fewer than `parallel_min_n`
+  // grains always use one thread and the serial code, bit for bit as before; at most one thread
+  // per 1000 grains. Results are bitwise reproducible for a given thread count; different counts
+  // add the pair forces in a different order (round-off differences, ~1e-14 relative after a few
+  // hundred steps). The neighbour list is the same for any count. Changing the count recomputes
+  // the forces, φ and observables at the current positions, so a restored run that sets the count
+  // after construction continues bit for bit like the run it resumes (same count).
+  void set_threads(int t);
+  int threads() const { return threads_; }  // threads actually used by step() (1 below the threshold)
+  int requested_threads() const { return requested_threads_; }
+  static int default_threads();
+  static constexpr std::size_t parallel_min_n = 4000;
+  static constexpr int max_threads = 256;
+
  private:
   void setup_species_tables();
   void rebuild_list(bool sort);
@@ -88,6 +105,33 @@ class Simulation {
   bool first_half_and_drift(double dt);
   void second_half_and_measure(double dt);
 
+  // Threaded engine: grains split into threads_ contiguous blocks [block_[t], block_[t+1]).
+  struct Partial {
+    double a2max = 0, v2max = 0, sum_vx = 0, ke = 0;
+    std::int64_t contacts = 0;
+    char pad[24];  // keep two threads' partials off one cache line
+  };
+  void update_partition();
+  void init_threads();
+  int effective_threads(int requested) const;
+  template <bool WithPhi, PhiWall Wall, bool Table, bool Split>
+  std::int64_t force_rows(std::size_t i0, std::size_t i1, std::size_t own_end,
+                          std::size_t defer_end, double* sfx, double* sfy, double* sphi);
+  template <bool WithPhi, PhiWall Wall>
+  void finalize_grain(std::size_t i, std::int64_t& contacts);
+  template <bool WithPhi, PhiWall Wall>
+  std::int64_t finalize_rows(std::size_t i0, std::size_t i1, std::size_t b);
+  template <bool WithPhi, PhiWall Wall, bool Table>
+  void threaded_forces(bool then_second_half, double dt);
+  void threaded_forces_dispatch(bool then_second_half, double dt);
+  bool threaded_first_half(double dt);
+  void threaded_second_half(double dt);
+  double first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref);
+  void second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& p);
+  void measure_rows(std::size_t i0, std::size_t i1, Partial& p);
+  void combine_observables(const Partial* parts, int count);
+  bool parallel() const { return threads_ > 1; }
+
   Model model_;
   State state_;
   std::int64_t step_ = 0;
@@ -99,6 +143,16 @@ class Simulation {
 
   std::vector<double> fx_, fy_, phi_, fluid_u_, accel2_;
   StepObservables obs_;
+
+  int requested_threads_ = 0;  // 0: default_threads()
+  int threads_ = 1;
+  std::vector<std::size_t> block_;       // threads_ + 1 block bounds
+  std::vector<std::size_t> reach_;       // per block: 1 + the largest j its rows write (>= block end)
+  std::vector<std::size_t> defer_end_;   // per block: rows below it get earlier blocks' spill
+  std::vector<std::size_t> spill_off_;   // per block: offset of its spill in spill_*_
+  std::vector<double> spill_fx_, spill_fy_, spill_phi_;
+  std::vector<Partial> partial_;
+  std::int64_t partition_builds_ = -1;   // list_.builds() the partition was made for
 
   // Species tables.
   double mass_[2], inv_mass_[2], drag_rate_[2], relax_[2], diameter_[2], phi_radius_[2],

@@ -1,6 +1,9 @@
 #include "shields/kernels/lens_table.hpp"
 
+#include <deque>
+#include <mutex>
 #include <numbers>
+#include <tuple>
 
 namespace shields::kernels {
 
@@ -41,11 +44,31 @@ LensTable::LensTable(double R, double r, double abs_tol) : R_(R), r_(r) {
   hi2_ = hi * hi;
   const double small = std::min(R, r);
   full_ = std::numbers::pi * small * small;
+  // Double the pieces until the target is met, or until doubling stops paying (the rounding
+  // floor of the arithmetic, e.g. where long double is no wider than double).
+  double previous = 0;
   for (int pieces = 16;; pieces *= 2) {
     fit(pieces);
     max_error_ = check();
     if (max_error_ <= abs_tol * full_ || pieces >= 4096) break;
+    if (pieces >= 64 && max_error_ > 0.5 * previous) {
+      fit(pieces / 2);  // the previous fit was as good: keep the smaller table
+      max_error_ = check();
+      break;
+    }
+    previous = max_error_;
   }
+}
+
+const LensTable& LensTable::cached(double R, double r, double abs_tol) {
+  static std::mutex mutex;
+  static std::deque<std::pair<std::tuple<double, double, double>, LensTable>> cache;  // stable refs
+  const std::lock_guard<std::mutex> lock(mutex);
+  const auto key = std::make_tuple(R, r, abs_tol);
+  for (const auto& [k, table] : cache)
+    if (k == key) return table;
+  cache.emplace_back(key, LensTable(R, r, abs_tol));
+  return cache.back().second;
 }
 
 void LensTable::fit(int pieces) {

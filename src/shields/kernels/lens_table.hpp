@@ -28,6 +28,8 @@ class LensTable {
   LensTable() = default;
   // Fits the table for radii R and r. abs_tol is relative to the small circle's area.
   LensTable(double R, double r, double abs_tol = 2e-16);
+  // The same table, fitted once per process for each (R, r, abs_tol) (a fit takes ~5 ms).
+  static const LensTable& cached(double R, double r, double abs_tol = 2e-16);
 
   // Lens area at squared distance r2 (= lens_area(R, r, sqrt(r2)) to the fitted accuracy).
   double operator()(double r2) const {
