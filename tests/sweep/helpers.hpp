@@ -22,6 +22,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "shields/sweep/mpi.hpp"
 #include "shields/sweep/sweep.hpp"
 
 extern char** environ;
@@ -247,9 +248,21 @@ inline std::size_t count_state(const Rows& rows, const std::string& state) {
   return n;
 }
 
-inline std::vector<std::string> mpirun_prefix(int np) {
-  return {"mpirun", "--oversubscribe", "-np", std::to_string(np), "-x",
-          "SHIELDS_SWEEP_TEST_DRIVER"};
+inline std::vector<std::string> mpirun_prefix(int np, bool export_driver = false) {
+  std::vector<std::string> args = {"mpirun", "--oversubscribe", "-np", std::to_string(np)};
+  if (export_driver) args.insert(args.end(), {"-x", "SHIELDS_SWEEP_TEST_DRIVER"});
+  return args;
+}
+
+// MPI tests need a build with MPI and an mpirun on PATH; the build without MPI skips them.
+inline bool mpi_testable() {
+  if (!shields::sweep::mpi_available()) return false;
+  const char* path = std::getenv("PATH");
+  std::istringstream dirs(path ? path : "");
+  std::string d;
+  while (std::getline(dirs, d, ':'))
+    if (!d.empty() && ::access((fs::path(d) / "mpirun").c_str(), X_OK) == 0) return true;
+  return false;
 }
 
 inline const std::vector<std::string>& mpi_env() {

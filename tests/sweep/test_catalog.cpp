@@ -1,5 +1,6 @@
 // The run graph (dependencies, skips) and the SQLite catalog (plan sync, results, CSV), without
 // running any simulation.
+#include <set>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -202,4 +203,13 @@ TEST(SweepCatalog, ColumnsAreUniqueAndCoverTheParameters) {
                             [&](const Column& c) { return c.param == p; }))
         << p;
   }
+}
+
+// docs/sweep.md documents the schema: every column of the runs table is named there.
+TEST(SweepCatalog, EveryColumnIsDocumented) {
+  const std::string doc =
+      sweep_test::read_file(std::filesystem::path(SHIELDS_SOURCE_DIR) / "docs" / "sweep.md");
+  ASSERT_FALSE(doc.empty());
+  for (const auto& c : column_table())
+    EXPECT_NE(doc.find("`" + c.name + "`"), std::string::npos) << c.name << " is not in docs/sweep.md";
 }

@@ -47,9 +47,10 @@ TEST(SweepRun, TwelveRunsGiveTheSameCatalogWithOneTwoJobsAndThreeMpiRanks) {
   expect_same_results(one, results(dir / "j2"), "2 jobs");
 
   // Three MPI ranks: test_sweep itself is the driver (see driver.cpp).
+  if (!mpi_testable()) GTEST_SKIP() << "built without MPI or no mpirun: the MPI part is skipped";
   const int rc = run_command(
       [&] {
-        auto args = mpirun_prefix(3);
+        auto args = mpirun_prefix(3, true);
         args.push_back(self_binary().string());
         return args;
       }(),

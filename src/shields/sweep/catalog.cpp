@@ -298,13 +298,13 @@ std::size_t Catalog::sync_plan(const Plan& plan, const std::vector<PlannedRun>& 
                                const std::string& out_dir) {
   Transaction tx(db_);
   struct Existing {
-    std::string config, upstream, step;
+    std::string config, upstream, step, when;
     bool seen = false;
   };
   std::map<std::string, Existing> existing;
   {
-    Stmt s(db_, "SELECT id, config, upstream, step FROM runs");
-    while (s.step()) existing[s.text(0)] = {s.text(1), s.text(2), s.text(3)};
+    Stmt s(db_, "SELECT id, config, upstream, step, upstream_when FROM runs");
+    while (s.step()) existing[s.text(0)] = {s.text(1), s.text(2), s.text(3), s.text(4)};
   }
   const std::string where = catalog_path(out_dir).string();
   auto refuse = [&](const std::string& why) {
@@ -325,6 +325,9 @@ std::size_t Catalog::sync_plan(const Plan& plan, const std::vector<PlannedRun>& 
     if (it->second.upstream != run.upstream)
       refuse(fmt::format("run {} now starts from '{}' instead of '{}'", run.id, run.upstream,
                          it->second.upstream));
+    if (it->second.when != join_when(run.when))
+      refuse(fmt::format("run {} now requires upstream status '{}' instead of '{}'", run.id,
+                         join_when(run.when), it->second.when));
     std::string diff = config_difference(it->second.config, run.config, run.id);
     if (!diff.empty()) refuse(fmt::format("run {}: {}", run.id, diff));
   }

@@ -13,6 +13,13 @@
 
 namespace shields::sweep {
 
+struct MpiSession::Pending {
+  std::string data;
+#ifdef SHIELDS_HAVE_MPI
+  MPI_Request request = MPI_REQUEST_NULL;
+#endif
+};
+
 bool launched_by_mpi() {
   for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE",
                         "MPI_LOCALNRANKS"})
@@ -54,6 +61,7 @@ MpiSession::MpiSession(MpiMode mode) {
 MpiSession::~MpiSession() {
 #ifdef SHIELDS_HAVE_MPI
   if (active_) {
+    flush();
     int finalized = 0;
     MPI_Finalized(&finalized);
     if (!finalized) MPI_Finalize();
@@ -102,17 +110,36 @@ std::vector<std::string> MpiSession::gather(const std::string& value) {
 void MpiSession::send(int dest, int tag, const std::string& payload) {
 #ifdef SHIELDS_HAVE_MPI
   if (active_) {
-    MPI_Send(payload.data(), static_cast<int>(payload.size()), MPI_CHAR, dest, tag,
-             MPI_COMM_WORLD);
+    auto p = std::make_unique<Pending>();
+    p->data = payload;
+    MPI_Isend(p->data.data(), static_cast<int>(p->data.size()), MPI_CHAR, dest, tag,
+              MPI_COMM_WORLD, &p->request);
+    pending_.push_back(std::move(p));
     return;
   }
 #endif
   (void)dest, (void)tag, (void)payload;
 }
 
+void MpiSession::flush() {
+#ifdef SHIELDS_HAVE_MPI
+  for (auto& p : pending_) MPI_Wait(&p->request, MPI_STATUS_IGNORE);
+#endif
+  pending_.clear();
+}
+
 std::optional<MpiMessage> MpiSession::poll() {
 #ifdef SHIELDS_HAVE_MPI
   if (active_) {
+    for (std::size_t i = 0; i < pending_.size();) {
+      int done = 0;
+      MPI_Test(&pending_[i]->request, &done, MPI_STATUS_IGNORE);
+      if (done) {
+        pending_.erase(pending_.begin() + static_cast<std::ptrdiff_t>(i));
+      } else {
+        ++i;
+      }
+    }
     int flag = 0;
     MPI_Status status;
     MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &status);

@@ -3,6 +3,7 @@
 // and the worker ranks. Without SHIELDS_HAVE_MPI it is a single-rank stub. MPI is initialised only
 // when the process was started by an MPI launcher (mpirun, srun), so a plain `shields sweep` never
 // touches MPI.
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,13 +46,19 @@ class MpiSession {
   std::vector<int> gather(int value);
   std::vector<std::string> gather(const std::string& value);
 
+  // Non-blocking: the message is buffered until it is delivered (two ranks sending each other
+  // large messages at once must not deadlock). poll() progresses pending sends.
   void send(int dest, int tag, const std::string& payload);
   // A waiting message (from any rank), without blocking.
   std::optional<MpiMessage> poll();
+  // Waits until every message sent has been delivered.
+  void flush();
   // Ends every rank (after an internal error on one of them).
   [[noreturn]] void abort(int code);
 
  private:
+  struct Pending;
+  std::vector<std::unique_ptr<Pending>> pending_;
   bool active_ = false;
   int rank_ = 0;
   int size_ = 1;

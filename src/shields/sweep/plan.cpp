@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
+#include "shields/model/params_toml.hpp"
+
 #include "shields/model/error.hpp"
 #include "shields/sweep/hash.hpp"
 
@@ -67,24 +69,6 @@ void check_keys(const toml::table& table, const std::vector<std::string>& allowe
       throw Error(fmt::format("{}: unknown key '{}' in {} (did you mean '{}'?)", at(file, node), k,
                               context, closest(k, allowed)));
   }
-}
-
-// A TOML value as a ParamValue; the kind is checked against the table by validate_value.
-ParamValue node_value(const toml::node& val, const std::string& where, const std::string& name) {
-  if (auto b = val.value_exact<bool>()) return *b;
-  if (auto i = val.value_exact<std::int64_t>()) return *i;
-  if (auto d = val.value_exact<double>()) return *d;
-  if (auto s = val.value_exact<std::string>()) return *s;
-  if (auto arr = val.as_array()) {
-    std::vector<double> list;
-    for (const auto& el : *arr) {
-      auto x = el.value<double>();
-      if (!x) throw Error(fmt::format("{}: {}: expected a list of numbers", where, name));
-      list.push_back(*x);
-    }
-    return list;
-  }
-  throw Error(fmt::format("{}: {}: unsupported value type", where, name));
 }
 
 double number(const toml::table& t, const char* key, const std::string& file,
@@ -167,7 +151,7 @@ Axis parse_axis(const toml::table& t, const std::string& file) {
     for (const auto& el : *arr) {
       std::string w = at(file, el);
       if (el.source().begin.line == 0) w = at(file, *values);
-      raw.emplace_back(node_value(el, w, axis.param), w);
+      raw.emplace_back(param_value_from_toml(el, axis.param, w), w);
     }
   } else {
     const bool log = t.contains("log");
@@ -202,7 +186,7 @@ void collect_settings(const toml::table& t, const std::string& file,
       if (!find_param(name))
         throw Error(fmt::format("{}: unknown parameter '{}' (did you mean '{}'?)", where, name,
                                 closest_param(name)));
-      out.emplace_back(name, node_value(val, where, name), where);
+      out.emplace_back(name, param_value_from_toml(val, name, where), where);
     }
   }
 }

@@ -90,32 +90,54 @@ bool process_alive(pid_t pid) {
   return true;
 }
 
-// A run of an earlier sweep (killed itself) may still be running on this host: stop it, so that
-// two processes never write one run directory.
-void stop_orphan(const fs::path& dir) {
-  const fs::path pid_file = dir / kRunPidFile;
+// The processes of this host that run `shields run ... <dir> ...` (a start with --out DIR or a
+// --resume DIR), found through /proc: a sweep killed with SIGKILL leaves its runs running (they
+// have their own process groups), and one killed between a spawn and writing the pid file leaves
+// no other trace.
+std::vector<pid_t> processes_running(const fs::path& dir) {
+  std::vector<pid_t> out;
   std::error_code ec;
-  if (!fs::exists(pid_file, ec)) return;
-  std::istringstream in(read_text(pid_file));
-  std::string host;
-  pid_t pid = 0;
-  in >> host >> pid;
-  if (host == host_name() && process_alive(pid)) {
-    std::string cmdline = read_text("/proc/" + std::to_string(pid) + "/cmdline");
-    for (char& c : cmdline)
-      if (c == '\0') c = ' ';
-    if (cmdline.find(dir.string()) != std::string::npos) {
-      ::kill(pid, SIGTERM);
-      auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-      while (process_alive(pid) && std::chrono::steady_clock::now() < deadline)
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      if (process_alive(pid)) {
-        ::kill(pid, SIGKILL);
-        while (process_alive(pid)) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const std::string target = dir.string();
+  const pid_t self = ::getpid();
+  for (const auto& e : fs::directory_iterator("/proc", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(name));
+    if (pid == self) continue;
+    const std::string cmdline = read_text(e.path() / "cmdline");
+    std::vector<std::string> args;
+    std::string arg;
+    for (char ch : cmdline) {
+      if (ch == '\0') args.push_back(arg), arg.clear();
+      else arg += ch;
+    }
+    if (!arg.empty()) args.push_back(arg);
+    if (args.size() < 3 || args[1] != "run") continue;
+    for (std::size_t i = 2; i + 1 < args.size(); ++i)
+      if ((args[i] == "--out" || args[i] == "-o" || args[i] == "--resume") && args[i + 1] == target &&
+          process_alive(pid)) {
+        out.push_back(pid);
+        break;
       }
+  }
+  return out;
+}
+
+// Stops what an earlier, killed sweep left running in `dir` (SIGTERM: the run checkpoints), so
+// that two processes never write one run directory.
+void stop_orphan(const fs::path& dir) {
+  std::error_code ec;
+  for (pid_t pid : processes_running(dir)) {
+    ::kill(pid, SIGTERM);
+    auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (process_alive(pid) && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (process_alive(pid)) {
+      ::kill(pid, SIGKILL);
+      while (process_alive(pid)) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
-  fs::remove(pid_file, ec);
+  fs::remove(dir / kRunPidFile, ec);
 }
 
 // The end of this attempt's log: the last error line, else the last few lines.

@@ -28,7 +28,7 @@ struct RunnerOptions {
 // The children in flight of one process, so that an interruption reaches them all.
 class ChildRegistry {
  public:
-  // Registers a child unless the registry is already interrupted (then returns false).
+  // Registers a child; called with spawn_mutex() held, after checking interrupted().
   bool add(pid_t pid);
   void remove(pid_t pid);
   // Stops new spawns and sends SIGTERM to every child (each writes a checkpoint and exits 3).

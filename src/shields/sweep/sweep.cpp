@@ -212,9 +212,8 @@ class Progress {
     const std::size_t skipped = g.count(RunGraph::State::Skipped);
     const std::array<std::size_t, 4> counts = {done, failed, skipped, running};
     // A line when the counts change (at most one per interval), else a heartbeat every minute.
-    if (!force && printed_ &&
-        (since < interval_ || (counts == last_counts_ && since < std::max(interval_, 60.0))))
-      return;
+    if (printed_ && counts == last_counts_ && (force || since < std::max(interval_, 60.0))) return;
+    if (!force && printed_ && since < interval_) return;
     last_ = now;
     last_counts_ = counts;
     printed_ = true;
@@ -328,7 +327,17 @@ Setup prepare(const SweepOptions& opt) {
   if (fs::exists(s.out, ec) && !fs::is_directory(s.out, ec))
     throw Error(fmt::format("--out '{}' exists and is not a directory", s.out.string()));
   const bool fresh = !fs::exists(catalog_path(s.out), ec);
-  if (fresh && fs::exists(s.out, ec) && !fs::is_empty(s.out, ec))
+  auto holds_other_files = [&] {
+    // What a sweep killed before its catalog existed leaves behind is fine.
+    for (const auto& e : fs::directory_iterator(s.out, ec)) {
+      const std::string name = e.path().filename().string();
+      if (name == ".sweep.lock" || name == "sweep-plan.toml") continue;
+      if (name == "runs" && fs::is_directory(e.path(), ec) && fs::is_empty(e.path(), ec)) continue;
+      return true;
+    }
+    return false;
+  };
+  if (fresh && fs::exists(s.out, ec) && holds_other_files())
     throw Error(fmt::format("--out '{}' is not empty and holds no sweep catalog; choose an empty "
                             "or new directory",
                             s.out.string()));
@@ -337,7 +346,7 @@ Setup prepare(const SweepOptions& opt) {
   s.catalog = Catalog::open(catalog_path(s.out), true);
   s.added = s.catalog->sync_plan(s.plan, s.runs, s.out.string());
   if (opt.retry_failed) s.reset = s.catalog->reset_failed();
-  std::ofstream(s.out / "plan.toml", std::ios::trunc) << s.plan.text;
+  std::ofstream(s.out / "sweep-plan.toml", std::ios::trunc) << s.plan.text;
   return s;
 }
 
@@ -356,7 +365,17 @@ int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
   const std::vector<int> slots = mpi.gather(my_slots);
   const std::vector<std::string> hosts = mpi.gather(host_name());
   int remote_total = 0;
-  for (int r = 1; r < mpi.size(); ++r) remote_total += slots[static_cast<std::size_t>(r)];
+  std::vector<int> remote_active(static_cast<std::size_t>(mpi.size()), 0);  // slots not stopped
+  for (int r = 1; r < mpi.size(); ++r) {
+    remote_total += slots[static_cast<std::size_t>(r)];
+    remote_active[static_cast<std::size_t>(r)] = slots[static_cast<std::size_t>(r)];
+  }
+  // Only ranks that still listen get the interruption (every message must be received).
+  auto interrupt_ranks = [&](int except) {
+    for (int r = 1; r < mpi.size(); ++r)
+      if (r != except && remote_active[static_cast<std::size_t>(r)] > 0)
+        mpi.send(r, kTagInterrupt, "");
+  };
 
   Catalog& cat = *s.catalog;
   RunGraph graph(s.runs, cat.states());
@@ -432,7 +451,6 @@ int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
         progress.note(fmt::format("run {} failed: {}", rep.id, rep.error));
       }
       if (rep.outcome != Outcome::Interrupted) progress.finished_one(rep.spawned > 0);
-      progress.print(graph, in_flight.size(), false);
     };
     auto dispatch_local = [&](std::size_t i) {
       cat.mark_running(s.runs[i].id, host_name(), local_name, utc_now());
@@ -451,7 +469,7 @@ int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
         if (SignalGuard::caught() && !interrupted) {
           interrupted = true;
           children.interrupt();
-          for (int r = 1; r < mpi.size(); ++r) mpi.send(r, kTagInterrupt, "");
+          interrupt_ranks(0);
           progress.note(fmt::format("stopping on signal {}: waiting for {} run(s) to checkpoint",
                                     static_cast<int>(SignalGuard::caught()), in_flight.size()));
         }
@@ -462,9 +480,13 @@ int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
           }
           while (pool.free() > 0 && graph.has_ready()) dispatch_local(*graph.take_ready());
         }
+        progress.print(graph, in_flight.size(), false);
         const bool no_more_work = interrupted || (!graph.has_ready() && in_flight.empty());
         if (no_more_work) {
-          for (int r : parked) mpi.send(r, kTagStop, "");
+          for (int r : parked) {
+            mpi.send(r, kTagStop, "");
+            --remote_active[static_cast<std::size_t>(r)];
+          }
           remote_stopped += static_cast<int>(parked.size());
           parked.clear();
           if (in_flight.empty() && remote_stopped == remote_total) break;
@@ -475,8 +497,7 @@ int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
           if (req.value("interrupted", false) && !interrupted) {
             interrupted = true;
             children.interrupt();
-            for (int r = 1; r < mpi.size(); ++r)
-              if (r != m->source) mpi.send(r, kTagInterrupt, "");
+            interrupt_ranks(m->source);
             progress.note(fmt::format("rank {} was interrupted: stopping the sweep", m->source));
           }
           if (req.contains("report")) handle(report_from_json(req["report"].get<std::string>()));
@@ -484,7 +505,6 @@ int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
         }
         const auto wait = std::chrono::milliseconds(remote_total > 0 ? 2 : 100);
         if (auto r = pool.wait(wait)) handle(std::move(*r));
-        progress.print(graph, in_flight.size(), false);
       }
     } catch (const std::exception& e) {
       if (mpi.active() && mpi.size() > 1) {
@@ -496,22 +516,27 @@ int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
   }
   progress.print(graph, 0, true);
   const bool complete = graph.finished();
-  const std::size_t failed =
-      graph.count(RunGraph::State::Failed) + graph.count(RunGraph::State::Skipped);
+  // Runs skipped by a `when` condition are part of the design; failures are not.
+  const std::size_t failed = graph.count(RunGraph::State::Failed);
+  const std::size_t skipped = graph.count(RunGraph::State::Skipped);
   int code = kSweepComplete;
   std::string outcome = "complete";
   if (!complete) {
     code = kSweepInterrupted;
     outcome = "interrupted";
     progress.note(fmt::format("interrupted; {} run(s) left: run the same command again to resume",
-                              s.runs.size() - graph.count(RunGraph::State::Done) - failed));
+                              s.runs.size() - graph.count(RunGraph::State::Done) - failed -
+                                  skipped));
   } else if (failed > 0) {
     code = kSweepSomeFailed;
     outcome = "some failed";
-    progress.note(fmt::format("finished; {} run(s) failed or skipped (see `shields catalog {}`)",
-                              failed, s.out.string()));
+    progress.note(fmt::format("finished; {} run(s) failed, {} skipped (see `shields catalog {}`)",
+                              failed, skipped, s.out.string()));
   } else {
-    progress.note("finished: every run is done");
+    progress.note(skipped ? fmt::format("finished: every run is done or skipped by its `when` "
+                                        "({} skipped)",
+                                        skipped)
+                          : std::string("finished: every run is done"));
   }
   cat.end_session(session, outcome, static_cast<int>(done_session),
                   static_cast<int>(failed_session));

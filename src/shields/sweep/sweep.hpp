@@ -10,9 +10,9 @@
 namespace shields::sweep {
 
 // Exit statuses of `shields sweep`.
-inline constexpr int kSweepComplete = 0;     // every run of the plan is done
+inline constexpr int kSweepComplete = 0;     // every run is done (or skipped by its `when`)
 inline constexpr int kSweepInterrupted = 3;  // stopped by a signal; run it again to resume
-inline constexpr int kSweepSomeFailed = 4;   // every run ended, some failed or were skipped
+inline constexpr int kSweepSomeFailed = 4;   // every run ended, some failed
 
 struct SweepOptions {
   std::filesystem::path plan;

@@ -1,0 +1,128 @@
+// The commands as users type them: `shields plan`, `shields sweep` (locally and under mpirun with
+// the real binary) and `shields catalog --csv`.
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "helpers.hpp"
+#include "shields/sweep/plan.hpp"
+
+using namespace sweep_test;
+
+namespace {
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream s(text);
+  std::string line;
+  while (std::getline(s, line)) out.push_back(line);
+  return out;
+}
+
+// The CSV without the columns that differ between invocations (timings, hosts, workers, dates).
+std::map<std::string, std::string> deterministic_csv(const std::string& csv) {
+  auto lines = lines_of(csv);
+  std::map<std::string, std::string> rows;
+  if (lines.empty()) return rows;
+  std::vector<std::string> header;
+  {
+    std::istringstream h(lines[0]);
+    std::string col;
+    while (std::getline(h, col, ',')) header.push_back(col);
+  }
+  const std::set<std::string> drop = {"wall_seconds", "particle_steps_per_second",
+                                      "elapsed_seconds", "started_at", "finished_at", "host",
+                                      "worker", "plan_index", "point", "axes", "upstream_when"};
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    // Fields are plain here except the JSON `axes` (dropped): split on commas outside quotes.
+    std::vector<std::string> fields;
+    std::string f;
+    bool quoted = false;
+    for (char c : lines[i]) {
+      if (c == '"') quoted = !quoted;
+      if (c == ',' && !quoted) {
+        fields.push_back(f);
+        f.clear();
+      } else {
+        f += c;
+      }
+    }
+    fields.push_back(f);
+    std::string key, kept;
+    for (std::size_t c = 0; c < header.size() && c < fields.size(); ++c) {
+      if (header[c] == "id") key = fields[c];
+      if (!drop.count(header[c])) kept += header[c] + "=" + fields[c] + ";";
+    }
+    rows[key] = kept;
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST(SweepCli, PlanPrintsRunsAndRejectsTyposWithExit2) {
+  TempDir dir("cli-plan");
+  write_file(dir / "plan.toml", twelve_run_plan());
+  ASSERT_EQ(run_command({shields_binary().string(), "plan", (dir / "plan.toml").string()}, {},
+                        dir / "plan.out"),
+            0);
+  const std::string table = read_file(dir / "plan.out");
+  const auto runs =
+      shields::sweep::expand_plan(shields::sweep::load_plan(dir / "plan.toml"));
+  for (const auto& r : runs) EXPECT_NE(table.find(r.id), std::string::npos) << r.id;
+  EXPECT_EQ(lines_of(table).size(), 2u + runs.size());  // title, header, runs
+
+  write_file(dir / "typo.toml", tiny_base() + "[[axis]]\nparam = \"model.gamma\"\nvalues = [1.0]\n"
+                                              "[sweep]\nreplica = 3\n");
+  EXPECT_EQ(run_command({shields_binary().string(), "plan", (dir / "typo.toml").string()}, {},
+                        dir / "typo.out"),
+            2);
+  const std::string err = read_file(dir / "typo.out");
+  EXPECT_NE(err.find("typo.toml:"), std::string::npos) << err;
+  EXPECT_NE(err.find("replica"), std::string::npos) << err;
+  EXPECT_EQ(run_command({shields_binary().string(), "sweep", (dir / "typo.toml").string(),
+                         "--out", (dir / "out").string()},
+                        {}, dir / "typo.out"),
+            2);
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST(SweepCli, SweepLocallyAndUnderMpirunGiveTheSameCsv) {
+  TempDir dir("cli-sweep");
+  write_file(dir / "plan.toml", twelve_run_plan());
+  const std::string bin = shields_binary().string();
+  ASSERT_EQ(run_command({bin, "sweep", (dir / "plan.toml").string(), "--out",
+                         (dir / "local").string(), "--jobs", "2", "--progress-interval", "0"},
+                        {}, dir / "local.log"),
+            0)
+      << read_file(dir / "local.log");
+  const std::string log = read_file(dir / "local.log");
+  EXPECT_NE(log.find("12/12 done"), std::string::npos) << log;  // progress lines
+  EXPECT_NE(log.find("left ~"), std::string::npos) << log;
+
+  ASSERT_EQ(run_command({bin, "catalog", (dir / "local").string(), "--csv"}, {},
+                        dir / "local.csv"),
+            0);
+  const std::string csv = read_file(dir / "local.csv");
+  EXPECT_EQ(lines_of(csv).size(), 13u) << csv;
+  EXPECT_EQ(csv.rfind("id,", 0), 0u);
+  ASSERT_EQ(run_command({bin, "catalog", (dir / "local").string()}, {}, dir / "summary.txt"), 0);
+  EXPECT_NE(read_file(dir / "summary.txt").find("runs: 12"), std::string::npos);
+
+  // The real binary under mpirun: rank 0 schedules, every rank runs.
+  if (!mpi_testable()) GTEST_SKIP() << "built without MPI or no mpirun: the MPI part is skipped";
+  auto args = mpirun_prefix(3);
+  args.insert(args.end(), {bin, "sweep", (dir / "plan.toml").string(), "--out",
+                           (dir / "mpi").string(), "--quiet"});
+  ASSERT_EQ(run_command(args, mpi_env(), dir / "mpi.log"), 0) << read_file(dir / "mpi.log");
+  ASSERT_EQ(run_command({bin, "catalog", (dir / "mpi").string(), "--csv"}, {}, dir / "mpi.csv"),
+            0);
+  const auto local_rows = deterministic_csv(csv);
+  const auto mpi_rows = deterministic_csv(read_file(dir / "mpi.csv"));
+  ASSERT_EQ(local_rows.size(), 12u);
+  EXPECT_EQ(local_rows, mpi_rows);
+  const Rows workers = query_runs(dir / "mpi", {"worker"});
+  std::set<std::string> ranks;
+  for (const auto& [id, row] : workers) ranks.insert(row.at("worker").substr(0, 5));
+  EXPECT_GE(ranks.size(), 2u);
+}
