@@ -1,0 +1,450 @@
+#!/usr/bin/python3
+"""Draw the figures of docs/reproduction.md from the tidy tables of `shields analyze`.
+
+    make_figures.py --tables DIR --out DIR [FIGURE ...]
+
+FIGURE is one of profiles, phase, flow, forces, failure, weibull, finite_size (default: all).
+Each figure is written as FIGURE.png (150 dpi) and FIGURE.pdf. The script reads only the CSV
+tables written by `shields analyze` (docs/analysis.md §6); a panel whose table has no rows says so
+in the panel instead of drawing anything. Exit status: 0 on success, 2 on bad input.
+"""
+
+import argparse
+import csv
+import math
+import os
+import sys
+import textwrap
+from collections import defaultdict
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
+
+FIGURES = ["profiles", "phase", "flow", "forces", "failure", "weibull", "finite_size"]
+MAX_SYSTEMS = 6  # curves per panel; the rest are left out (and the panel says so)
+
+
+class InputError(Exception):
+    pass
+
+
+def read(tables, name):
+    path = os.path.join(tables, name)
+    if not os.path.exists(path):
+        raise InputError(f"missing table {path} (run `shields analyze` first)")
+    with open(path, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    out = []
+    for r in rows:
+        d = {}
+        for k, v in r.items():
+            if v is None:
+                d[k] = v
+                continue
+            try:
+                d[k] = float(v) if v != "" else math.nan
+            except ValueError:
+                d[k] = v
+        out.append(d)
+    return out
+
+
+def finite(*v):
+    return all(isinstance(x, float) and math.isfinite(x) for x in v)
+
+
+def by(rows, *keys):
+    g = defaultdict(list)
+    for r in rows:
+        g[tuple(r[k] for k in keys)].append(r)
+    return dict(sorted(g.items(), key=lambda kv: tuple(str(x) for x in kv[0])))
+
+
+def no_data(ax, why):
+    lines = [textwrap.fill(part, 48) for part in why.replace("; ", "\n").split("\n")]
+    ax.text(0.5, 0.5, "no data:\n" + "\n".join(lines), ha="center", va="center",
+            transform=ax.transAxes, fontsize=8, color="0.4", clip_on=True)
+
+
+def system_label(r):
+    return f"Γ={r['gamma']:g}, b={r['b']:g}, N={r['n']:g}, W={r['width']:g}"
+
+
+def limit(groups, ax):
+    items = list(groups.items())
+    if len(items) > MAX_SYSTEMS:
+        ax.text(0.01, 0.01, f"{len(items) - MAX_SYSTEMS} more systems not drawn", fontsize=7,
+                transform=ax.transAxes, color="0.4")
+    return items[:MAX_SYSTEMS]
+
+
+def save(fig, out, name):
+    for ax in fig.axes:  # crowded minor-tick labels of short log axes
+        for axis, scale, lim in ((ax.xaxis, ax.get_xscale(), ax.get_xlim()),
+                                 (ax.yaxis, ax.get_yscale(), ax.get_ylim())):
+            if scale == "log" and max(lim) > 10 * min(lim) > 0:  # keep them on short axes
+                axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    fig.tight_layout()
+    for ext in ("png", "pdf"):
+        fig.savefig(os.path.join(out, f"{name}.{ext}"), dpi=150)
+    plt.close(fig)
+
+
+def fig_profiles(t, out):
+    rows = read(t, "profiles.csv")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 4.5), sharey=True)
+    # Static and mobile beds of protocol A (the cessation sweep) when there are any, else of B;
+    # up to three systems, each with both states.
+    proto = "A" if any(r["protocol"] == "A" for r in rows) else "B"
+    rows = [r for r in rows if r["protocol"] == proto]
+    keep = sorted({r["system"] for r in rows})[:3]
+    rows = [r for r in rows if r["system"] in keep]
+    groups = by(rows, "system", "state", "protocol")
+    if not rows:
+        no_data(a1, "profiles.csv is empty")
+        no_data(a2, "profiles.csv is empty")
+    for (_, state, proto), rs in limit(groups, a1):
+        rs = [r for r in rs if r["count"] > 0]
+        if not rs:
+            continue
+        ls = "-" if state == "static" else "--"
+        lab = f"{system_label(rs[0])}, {state} ({proto}, Θ={rs[0]['theta']:.3g})"
+        line, = a1.plot([r["fluid_velocity"] for r in rs], [r["y"] for r in rs], ls, marker=".",
+                        label=lab)
+        a2.plot([r["grain_velocity"] for r in rs], [r["y"] for r in rs], ls, marker=".",
+                color=line.get_color(), label=lab)
+    a1.set_xlabel(r"fluid velocity $v_0 f(\phi)$ / $V_s$")
+    a2.set_xlabel(r"grain velocity $\langle v_x \rangle$ / $V_s$")
+    a1.set_ylabel(r"height $y$ / $D_s$")
+    a1.set_title("fluid velocity (layer means)")
+    a2.set_title("grain velocity (layer means)")
+    if rows:
+        a1.legend(fontsize=6, loc="best")
+    save(fig, out, "profiles")
+
+
+def fig_phase(t, out):
+    marks = read(t, "phase_marks.csv")
+    bounds = read(t, "boundaries.csv")
+    bs = sorted({r["b"] for r in marks} | {r["b"] for r in bounds if finite(r["b"])})
+    n = max(1, len(bs))
+    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 4.3), squeeze=False)
+    style = {"stopped": ("o", "tab:blue", "A: stopped"), "mobile": ("x", "tab:red", "A: never stopped"),
+             "temporary": ("^", "tab:orange", "B: temporary motion"),
+             "permanent": ("s", "k", "B: permanent motion (Θ_f)")}
+    if not bs:
+        no_data(axes[0][0], "no runs")
+    for ax, b in zip(axes[0], bs):
+        for kind, (m, c, lab) in style.items():
+            pts = [r for r in marks if r["b"] == b and r["kind"] == kind and finite(r["re_p"], r["theta"])
+                   and r["theta"] > 0 and r["re_p"] > 0]
+            if pts:
+                ax.scatter([r["re_p"] for r in pts], [r["theta"] for r in pts], marker=m,
+                           facecolors="none" if m in "os^" else c, edgecolors=c if m in "os^" else None,
+                           color=c, s=22, alpha=0.7, label=lab)
+        for q, c, lab in (("theta_c", "tab:blue", r"$\Theta_c$ (protocol A)"),
+                          ("theta_0", "tab:green", r"$\Theta_0$ (protocol B)")):
+            # the largest system of each Γ
+            best = {}
+            for r in bounds:
+                if r["b"] != b or r["quantity"] != q or not finite(r["value"], r["re_p"]):
+                    continue
+                k = r["gamma"]
+                if k not in best or (r["n"], r["width"]) > (best[k]["n"], best[k]["width"]):
+                    best[k] = r
+            pts = sorted(best.values(), key=lambda r: r["re_p"])
+            if pts:
+                lo = [max(r["value"] - r["ci_lo"], 0) if finite(r["ci_lo"]) else 0 for r in pts]
+                hi = [max(r["ci_hi"] - r["value"], 0) if finite(r["ci_hi"]) else 0 for r in pts]
+                ax.errorbar([r["re_p"] for r in pts], [r["value"] for r in pts], yerr=[lo, hi],
+                            color=c, lw=2, capsize=3, marker="D", ms=5, label=lab)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(r"$\mathrm{Re}_p$ = rep_factor $\Theta/\Gamma^2$")
+        ax.set_ylabel(r"Shields number $\Theta$")
+        ax.set_title(f"b = {b:g}")
+        ax.legend(fontsize=7, loc="best")
+    save(fig, out, "phase")
+
+
+def fig_flow(t, out):
+    flow = read(t, "flow_curves.csv")
+    runs = read(t, "runs.csv")
+    pls = read(t, "power_laws.csv")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.3))
+    if not flow:
+        no_data(a1, "no protocol-A runs at Θ > 0")
+    cmap = plt.get_cmap("viridis")
+    markers = "osD^v<>"
+    for si, ((sysname,), rs) in enumerate(limit(by(flow, "system"), a1)):
+        times = sorted({r["t"] for r in rs})
+        for i, tt in enumerate(times):
+            pts = sorted([r for r in rs if r["t"] == tt], key=lambda r: r["theta"])
+            # mean over replicas at each Θ
+            th = sorted({r["theta"] for r in pts})
+            q = [sum(r["q"] for r in pts if r["theta"] == x) / sum(1 for r in pts if r["theta"] == x)
+                 for x in th]
+            a1.plot(th, q, marker=markers[si % len(markers)], ms=4,
+                    ls=["-", "--", ":", "-."][si % 4], color=cmap(i / max(1, len(times) - 1)),
+                    label=f"{system_label(rs[0])}, t = {tt:g} τ_s")
+    a1.set_xlabel(r"Shields number $\Theta$")
+    a1.set_ylabel(r"$\bar v_g N D / W$  (flux per width, $V_s$)")
+    a1.set_title("protocol A flow curves")
+    if flow:
+        a1.legend(fontsize=6)
+    ex = [r for r in runs if r["protocol"] == "A" and finite(r["t_stop_excess"], r["theta"])
+          and r["theta"] > 0]
+    if not ex:
+        no_data(a2, "no stopped runs with a Θ = 0 reference")
+    for (g, b, n, w), rs in limit(by(ex, "gamma", "b", "n", "width"), a2):
+        lab = f"Γ={g:g}, b={b:g}, N={n:g}, W={w:g}"
+        pos = [r for r in rs if r["t_stop_excess"] > 0]
+        neg = [r for r in rs if r["t_stop_excess"] <= 0]
+        pts = a2.plot([r["theta"] for r in pos], [r["t_stop_excess"] for r in pos], "o", label=lab)
+        if neg:
+            a2.plot([r["theta"] for r in neg], [abs(r["t_stop_excess"]) or 1e-3 for r in neg], "v",
+                    mfc="none", color=pts[0].get_color(), label=lab + r": $t_s \leq t_{s0}$ (|value|)")
+        for f in pls:
+            if (f["quantity"] == "t_stop_excess" and f["critical_kind"] == "fitted"
+                    and f["gamma"] == g and f["b"] == b and f["n"] == n and f["width"] == w
+                    and finite(f["exponent"], f["critical"], f["amplitude"])):
+                xs = sorted(r["theta"] for r in pos)
+                grid = [xs[0] + (f["critical"] - xs[0]) * k / 200 for k in range(200)]
+                ymax = 10 * max(r["t_stop_excess"] for r in pos)  # the curve up to 10x the data
+                curve = [(x, f["amplitude"] * (f["critical"] - x) ** (-f["exponent"])) for x in grid]
+                curve = [(x, y) for x, y in curve if y <= ymax]
+                a2.plot([c[0] for c in curve], [c[1] for c in curve],
+                        "-", color=pts[0].get_color(),
+                        label=rf"fit: $\Theta_c$={f['critical']:.3g}, x={f['exponent']:.2f} "
+                              rf"[{f['exponent_lo']:.2f}, {f['exponent_hi']:.2f}]")
+    a2.set_yscale("log")
+    a2.set_xlabel(r"Shields number $\Theta$")
+    a2.set_ylabel(r"$t_s - t_{s0}$ / $\tau_s$")
+    a2.set_title("stopping times (protocol A)")
+    if ex:
+        a2.legend(fontsize=6)
+    save(fig, out, "flow")
+
+
+def fig_forces(t, out):
+    rows = [r for r in read(t, "profiles.csv") if r["state"] == "static" and r["count"] > 0]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 4.5), sharey=True)
+    if not rows:
+        no_data(a1, "no static-bed profile")
+        no_data(a2, "no static-bed profile")
+    for (_, proto), rs in limit(by(rows, "system", "protocol"), a1):
+        lab = f"{system_label(rs[0])} ({proto}, Θ={rs[0]['theta']:.3g})"
+        line, = a1.plot([r["fluid_force"] for r in rs], [r["depth"] for r in rs], "-o", ms=3, label=lab)
+        a2.plot([r["pressure"] for r in rs], [r["depth"] for r in rs], "-o", ms=3,
+                color=line.get_color(), label=lab)
+    for a in (a1, a2):
+        a.axhline(0, color="0.6", lw=0.8, ls=":")
+    a1.invert_yaxis()
+    a1.set_ylabel(r"depth below the surface $y_{surf} - y$ / $D_s$")
+    a1.set_xlabel(r"fluid force per grain $B(v_0 f(\phi) - v_x)$ / $m_s g'$")
+    a2.set_xlabel(r"grain pressure $-\mathrm{tr}\,M/2$ / $m_s g'$")
+    a1.set_title("fluid-force profile (static beds)")
+    a2.set_title("pressure profile (static beds)")
+    if rows:
+        a1.legend(fontsize=6)
+    save(fig, out, "forces")
+
+
+def fig_failure(t, out):
+    hist = read(t, "failure_depth.csv")
+    prof = [r for r in read(t, "profiles.csv") if r["state"] == "static" and r["protocol"] == "B"
+            and r["count"] > 0 and finite(r["fluid_force_norm"])]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 4.5), sharey=True)
+    if not hist:
+        no_data(a1, "no failure depths (protocol B)")
+    for (sysname,), rs in limit(by(hist, "system"), a1):
+        lo = [r["bin_lo"] for r in rs]
+        wd = [r["bin_hi"] - r["bin_lo"] for r in rs]
+        a1.barh(lo, [r["density"] for r in rs], height=wd, align="edge", alpha=0.45,
+                label=f"{system_label(rs[0])} ({int(rs[0]['n_inside'])} runs)")
+    a1.set_xlabel(r"$p_f(y_f)$ / $D_s^{-1}$")
+    a1.set_ylabel(r"failure depth $y_f$ / $D_s$")
+    a1.set_title("failure-depth distribution")
+    if not prof:
+        no_data(a2, "no static protocol-B profile")
+    for (sysname,), rs in limit(by(prof, "system"), a2):
+        a2.plot([r["fluid_force_norm"] for r in rs], [r["depth"] for r in rs], "-o", ms=3,
+                label=system_label(rs[0]))
+    a2.set_xlabel(r"fluid force / its surface value $f(y)/f(0)$")
+    a2.set_title("fluid-force profile")
+    a1.invert_yaxis()
+    for a in (a1, a2):
+        a.axhline(0, color="0.6", lw=0.8, ls=":")
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=6)
+    save(fig, out, "failure")
+
+
+def preferred_fits(rows):
+    """Per system, the collapse rows of one location kind: theta_c, else theta_0, else fitted."""
+    out = {}
+    for (sysname,), rs in by(rows, "system").items():
+        for kind in ("theta_c", "theta_0", "fitted"):
+            sel = [r for r in rs if r["location_kind"] == kind]
+            if sel:
+                out[sysname] = (kind, sel)
+                break
+    return out
+
+
+def fig_weibull(t, out):
+    col = read(t, "weibull_collapse.csv")
+    wt = read(t, "weibull.csv")
+    es = read(t, "effective_size.csv")
+    pts = [r for r in read(t, "power_law_points.csv") if r["quantity"] == "mobilization_time"]
+    pls = read(t, "power_laws.csv")
+    bounds = read(t, "boundaries.csv")
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8.5))
+    (a1, a2), (a3, a4) = axes
+    fits = preferred_fits(col)
+    if not fits:
+        no_data(a1, "no Weibull fit")
+        no_data(a2, "no Weibull fit")
+    for sysname, (kind, rs) in list(fits.items())[:MAX_SYSTEMS]:
+        rs = sorted(rs, key=lambda r: r["theta_f"])
+        w = [f for f in wt if f["system"] == sysname and f["location_kind"] == kind][0]
+        p = a1.plot([r["theta_f"] for r in rs], [r["empirical_cdf"] for r in rs], "o", ms=4,
+                    label=f"{system_label(rs[0])}")
+        lo, hi = w["location"], max(r["theta_f"] for r in rs) * 1.3
+        grid = [lo + (hi - lo) * k / 200 for k in range(1, 201)]
+        a1.plot(grid, [1 - math.exp(-(((x - w["location"]) / w["beta"]) ** w["alpha"])) for x in grid],
+                "-", color=p[0].get_color(),
+                label=rf"ML fit, $\Theta_{{loc}}$={w['location']:.3g} ({kind}), "
+                      rf"$\alpha$={w['alpha']:.2f} [{w['alpha_lo']:.2f}, {w['alpha_hi']:.2f}]")
+        a2.plot([r["scaled_pow_alpha"] for r in rs], [r["minus_log_survival"] for r in rs], "o",
+                ms=4, color=p[0].get_color(), label=system_label(rs[0]))
+    a1.set_xlabel(r"failure Shields number $\Theta_f$")
+    a1.set_ylabel(r"$C(\Theta_f)$ (median ranks)")
+    a1.set_title("Weibull distributions of Θ_f")
+    if fits:
+        a1.legend(fontsize=6)
+        xs = [r["scaled_pow_alpha"] for _, rs in fits.values() for r in rs if r["scaled_pow_alpha"] > 0]
+        if xs:
+            g = [min(xs) * 0.8, max(xs) * 1.25]
+            a2.plot(g, g, "k--", lw=1, label="Weibull: $-\\ln(1-C) = z^\\alpha$")
+        a2.set_xscale("log")
+        a2.set_yscale("log")
+        a2.legend(fontsize=6)
+    a2.set_xlabel(r"$((\Theta_f - \Theta_{loc})/\beta)^\alpha$")
+    a2.set_ylabel(r"$-\ln(1 - C)$")
+    a2.set_title("collapse")
+    good = [r for r in es if finite(r["m_eff"], r["excess"]) and r["excess"] > 0]
+    if not good:
+        why = {r["note"] for r in es if isinstance(r.get("note"), str) and r["note"]}
+        no_data(a3, "; ".join(sorted(why)) or "no effective size (needs a ξ fit)")
+    for (g, b), rs in by(good, "gamma", "b").items():
+        rs = sorted(rs, key=lambda r: r["m_eff"])
+        p = a3.errorbar([r["m_eff"] for r in rs], [r["excess"] for r in rs],
+                        yerr=[r["theta_f_se"] if finite(r["theta_f_se"]) else 0 for r in rs], fmt="o",
+                        capsize=3, label=rf"Γ={g:g}, b={b:g}, $\Theta_{{loc}}$ = {rs[0]['location_kind']}")
+        a3.plot([r["m_eff"] for r in rs], [r["model_excess"] for r in rs], "-", color=p[0].get_color(),
+                label=rf"$C M_{{eff}}^{{-1/\alpha}}$, $\alpha$={rs[0]['alpha']:.2f}")
+    if good:
+        a3.set_xscale("log")
+        a3.set_yscale("log")
+        a3.legend(fontsize=6)
+    a3.set_xlabel(r"$M_{eff} = W_{eff} H_{eff} / D^2$")
+    a3.set_ylabel(r"$\bar\Theta_f - \Theta_{loc}$")
+    a3.set_title("effective-size scaling")
+    theta0 = {r["system"]: r["value"] for r in bounds if r["quantity"] == "theta_0"}
+    tm = [r for r in pts if finite(theta0.get(r["system"], math.nan)) and r["x"] > theta0[r["system"]]]
+    if not tm:
+        no_data(a4, "no t_m above Θ_0")
+    for (sysname,), rs in limit(by(tm, "system"), a4):
+        t0 = theta0[sysname]
+        p = a4.plot([r["x"] - t0 for r in rs], [r["y"] for r in rs], "o", ms=4, label=system_label(rs[0]))
+        for f in pls:
+            if (f["system"] == sysname and f["quantity"] == "mobilization_time"
+                    and f["critical_kind"] == "theta_0" and finite(f["exponent"])):
+                xs = sorted(r["x"] - t0 for r in rs)
+                grid = [xs[0] * (xs[-1] / xs[0]) ** (k / 50) for k in range(51)]
+                a4.plot(grid, [f["amplitude"] * x ** (-f["exponent"]) for x in grid], "-",
+                        color=p[0].get_color(),
+                        label=rf"fit: exponent {f['exponent']:.2f} [{f['exponent_lo']:.2f}, {f['exponent_hi']:.2f}]")
+    if tm:
+        a4.set_xscale("log")
+        a4.set_yscale("log")
+        a4.legend(fontsize=6)
+    a4.set_xlabel(r"$\Theta_f - \Theta_0$")
+    a4.set_ylabel(r"mobilisation time $t_m$ / $\tau_s$")
+    a4.set_title("divergence of t_m")
+    save(fig, out, "weibull")
+
+
+def fig_finite_size(t, out):
+    es = read(t, "effective_size.csv")
+    fs = read(t, "finite_size_fit.csv")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.3))
+    good = [r for r in es if finite(r["mean_theta_f"], r["location"]) and r["mean_theta_f"] > r["location"]]
+    if not good:
+        no_data(a1, "no system with Θ̄_f above Θ_loc")
+        no_data(a2, "no system with Θ̄_f above Θ_loc")
+    notes = []
+    for (g, b), rs in by(good, "gamma", "b").items():
+        rs = sorted(rs, key=lambda r: r["width"])
+        se = [r["theta_f_se"] if finite(r["theta_f_se"]) else 0 for r in rs]
+        raw = [r["width"] * r["h_eff"] for r in rs]
+        p = a1.errorbar(raw, [r["mean_theta_f"] - r["location"] for r in rs], yerr=se, fmt="o",
+                        capsize=3, label=rf"Γ={g:g}, b={b:g}")
+        for r, x in zip(rs, raw):
+            a1.annotate(f"W={r['width']:g}", (x, r["mean_theta_f"] - r["location"]), fontsize=6)
+        fit = [f for f in fs if f["gamma"] == g and f["b"] == b]
+        if any(finite(r["m_eff"]) for r in rs) and fit and finite(fit[0]["xi"]):
+            f = fit[0]
+            a2.errorbar([r["m_eff"] for r in rs], [r["mean_theta_f"] - r["location"] for r in rs],
+                        yerr=se, fmt="o", capsize=3, color=p[0].get_color(), label=rf"Γ={g:g}, b={b:g}")
+            ms = sorted(r["m_eff"] for r in rs)
+            grid = [ms[0] * (ms[-1] / ms[0]) ** (k / 50) for k in range(51)] if ms[-1] > ms[0] else ms
+            a2.plot(grid, [f["prefactor"] * m ** (-1 / f["alpha"]) for m in grid], "-",
+                    color=p[0].get_color(),
+                    label=rf"fit: $\xi$={f['xi']:.3g} [{f['xi_lo']:.3g}, {f['xi_hi']:.3g}], "
+                          rf"$\alpha$={f['alpha']:.2f}, $\Theta_{{loc}}$={f['location_kind']}")
+        else:
+            note = fit[0]["note"] if fit else "no fit"
+            notes.append(f"ξ not fitted for Γ={g:g}, b={b:g}:\n{note}")
+    if good and not a2.get_legend_handles_labels()[0]:
+        no_data(a2, "\n".join(notes))
+    for a in (a1, a2):
+        if a.get_legend_handles_labels()[0]:
+            a.set_xscale("log")
+            a.set_yscale("log")
+            a.legend(fontsize=6)
+        a.set_ylabel(r"$\bar\Theta_f - \Theta_{loc}$")
+    a1.set_xlabel(r"$W H_{eff} / D^2$ (no width correction)")
+    a2.set_xlabel(r"$M_{eff} = W (1 - e^{-W/\xi D}) H_{eff} / D^2$")
+    a1.set_title("mean failure Θ against bed size")
+    a2.set_title("finite-size collapse with the fitted ξ")
+    save(fig, out, "finite_size")
+
+
+def main(argv):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--tables", required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("figures", nargs="*", default=[])
+    a = p.parse_args(argv)
+    names = a.figures or FIGURES
+    for n in names:
+        if n not in FIGURES:
+            raise InputError(f"unknown figure '{n}' (one of {', '.join(FIGURES)})")
+    os.makedirs(a.out, exist_ok=True)
+    for n in names:
+        globals()["fig_" + n](a.tables, a.out)
+        print(f"figure {n}: {os.path.join(a.out, n)}.png, .pdf")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except InputError as e:
+        print(f"make_figures.py: error: {e}", file=sys.stderr)
+        sys.exit(2)

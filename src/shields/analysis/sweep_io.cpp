@@ -1,0 +1,181 @@
+// Reading sweep catalogs and run files for sweep_analysis.cpp.
+#include <sqlite3.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "shields/analysis/sweep_analysis.hpp"
+#include "shields/analysis/sweep_io.hpp"
+
+namespace shields::analysis {
+
+namespace fs = std::filesystem;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::vector<RunRecord> read_catalog(const fs::path& sweep_dir) {
+  const fs::path file = sweep_dir / "catalog.sqlite";
+  std::error_code ec;
+  if (!fs::exists(file, ec))
+    throw std::runtime_error(
+        fmt::format("read_catalog: no catalog at '{}' (is this a sweep directory?)", file.string()));
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(file.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    throw std::runtime_error(fmt::format("read_catalog: cannot open '{}': {}", file.string(), msg));
+  }
+  sqlite3_busy_timeout(db, 30000);
+  const char* sql =
+      "SELECT id, step, protocol, status, upstream, output, reference_diameter, replica, seed, n, "
+      "width, theta, gamma, b, rep_factor, t_max, ramp_fraction, theta_start, t_stop, "
+      "theta_failure, failure_depth, mobilization_time, simulated_time, reynolds, wall_seconds "
+      "FROM runs WHERE state = 'done' ORDER BY plan_index";
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db, sql, -1, &st, nullptr) != SQLITE_OK) {
+    std::string msg = sqlite3_errmsg(db);
+    sqlite3_close(db);
+    throw std::runtime_error(
+        fmt::format("read_catalog: '{}' has no readable runs table: {}", file.string(), msg));
+  }
+  auto text = [&](int c) {
+    const unsigned char* t = sqlite3_column_text(st, c);
+    return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
+  };
+  auto real = [&](int c) {
+    return sqlite3_column_type(st, c) == SQLITE_NULL ? kNaN : sqlite3_column_double(st, c);
+  };
+  std::vector<RunRecord> out;
+  int rc;
+  while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+    RunRecord r;
+    r.sweep = sweep_dir.string();
+    r.id = text(0);
+    r.step = text(1);
+    r.protocol = text(2);
+    r.status = text(3);
+    r.upstream = text(4);
+    r.dir = sweep_dir / text(5);
+    r.reference_diameter = text(6);
+    r.replica = sqlite3_column_int(st, 7);
+    r.seed = sqlite3_column_int64(st, 8);
+    r.n = sqlite3_column_int64(st, 9);
+    r.width = real(10);
+    r.theta = real(11);
+    r.gamma = real(12);
+    r.b = real(13);
+    r.rep_factor = real(14);
+    r.t_max = real(15);
+    r.ramp_fraction = real(16);
+    r.theta_start = real(17);
+    r.t_stop = real(18);
+    r.theta_failure = real(19);
+    r.failure_depth = real(20);
+    r.mobilization_time = real(21);
+    r.simulated_time = real(22);
+    r.reynolds = real(23);
+    r.wall_seconds = real(24);
+    out.push_back(std::move(r));
+  }
+  sqlite3_finalize(st);
+  if (rc != SQLITE_DONE) {
+    std::string msg = sqlite3_errmsg(db);
+    sqlite3_close(db);
+    throw std::runtime_error(fmt::format("read_catalog: reading '{}': {}", file.string(), msg));
+  }
+  sqlite3_close(db);
+  return out;
+}
+
+namespace detail {
+
+CsvTable read_csv(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(fmt::format("cannot read '{}'", path.string()));
+  CsvTable t;
+  std::string line;
+  auto split = [](const std::string& s) {
+    std::vector<std::string> f;
+    std::string cur;
+    for (char c : s) {
+      if (c == ',') {
+        f.push_back(cur);
+        cur.clear();
+      } else if (c != '\r') {
+        cur += c;
+      }
+    }
+    f.push_back(cur);
+    return f;
+  };
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (t.header.empty()) {
+      t.header = split(line);
+      continue;
+    }
+    auto f = split(line);
+    f.resize(t.header.size());
+    t.rows.push_back(std::move(f));
+  }
+  if (t.header.empty()) throw std::runtime_error(fmt::format("'{}' has no header", path.string()));
+  return t;
+}
+
+int CsvTable::column(const std::string& name) const {
+  for (std::size_t i = 0; i < header.size(); ++i)
+    if (header[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+double CsvTable::number(std::size_t row, int col) const {
+  if (col < 0) return kNaN;
+  const std::string& s = rows[row][static_cast<std::size_t>(col)];
+  if (s.empty()) return kNaN;
+  try {
+    return std::stod(s);
+  } catch (...) {
+    return kNaN;
+  }
+}
+
+std::vector<double> CsvTable::numbers(const std::string& name) const {
+  const int c = column(name);
+  std::vector<double> v(rows.size(), kNaN);
+  for (std::size_t i = 0; i < rows.size(); ++i) v[i] = number(i, c);
+  return v;
+}
+
+std::string format_number(double v) {
+  if (std::isnan(v)) return "";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return fmt::format("{:.12g}", v);
+}
+
+void Table::write(const fs::path& path) const {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(fmt::format("cannot write '{}'", path.string()));
+  for (std::size_t i = 0; i < columns.size(); ++i) out << (i ? "," : "") << columns[i];
+  out << '\n';
+  for (const auto& r : rows) {
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      std::string cell = r[i];
+      if (cell.find_first_of(",\"\n") != std::string::npos) {
+        std::string q = "\"";
+        for (char c : cell) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+        cell = q + "\"";
+      }
+      out << (i ? "," : "") << cell;
+    }
+    out << '\n';
+  }
+  if (!out) throw std::runtime_error(fmt::format("error writing '{}'", path.string()));
+}
+
+}  // namespace detail
+}  // namespace shields::analysis

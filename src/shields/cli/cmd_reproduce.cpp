@@ -1,0 +1,277 @@
+// `shields reproduce FIGURE|all --scale smoke|small|paper --out DIR`: runs the sweep plans of the
+// figures (examples/reproduce/<scale>/<plan>.toml, listed in examples/reproduce/figures.toml)
+// through the sweep engine (so a second call resumes), analyses them together (`shields analyze`)
+// and draws the figures with python/figures/make_figures.py. See docs/reproduction.md.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <toml++/toml.h>
+
+#include "shields/analysis/sweep_analysis.hpp"
+#include "shields/cli/commands.hpp"
+#include "shields/model/error.hpp"
+#include "shields/sweep/mpi.hpp"
+#include "shields/sweep/sweep.hpp"
+
+namespace shields::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct FigureSpec {
+  std::string name, title;
+  std::vector<std::string> plans;
+};
+
+// examples/reproduce: --plans, $SHIELDS_REPRODUCE_DIR, next to the binary (build/bin/../../), or
+// under the working directory.
+fs::path find_plans_dir(const std::string& given) {
+  std::vector<fs::path> tries;
+  if (!given.empty()) tries.push_back(given);
+  if (const char* e = std::getenv("SHIELDS_REPRODUCE_DIR")) tries.push_back(e);
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    tries.push_back(exe.parent_path() / "../../examples/reproduce");
+    tries.push_back(exe.parent_path() / "../examples/reproduce");
+    tries.push_back(exe.parent_path() / "../share/shields/examples/reproduce");
+  }
+  tries.push_back(fs::current_path() / "examples/reproduce");
+  for (const auto& t : tries)
+    if (fs::exists(t / "figures.toml", ec)) return fs::weakly_canonical(t, ec);
+  std::string list;
+  for (const auto& t : tries) list += "\n  " + t.string();
+  throw Error("cannot find examples/reproduce/figures.toml (give --plans DIR); looked in:" + list);
+}
+
+std::vector<FigureSpec> read_manifest(const fs::path& file) {
+  toml::table doc;
+  try {
+    doc = toml::parse_file(file.string());
+  } catch (const toml::parse_error& e) {
+    throw Error(fmt::format("{}:{}: {}", file.string(), e.source().begin.line, e.description()));
+  }
+  std::vector<FigureSpec> out;
+  const auto* figs = doc["figures"].as_table();
+  if (!figs) throw Error(fmt::format("{}: needs [figures.<name>] tables", file.string()));
+  for (const auto& [name, node] : *figs) {
+    FigureSpec f;
+    f.name = std::string(name.str());
+    const auto* t = node.as_table();
+    if (!t) throw Error(fmt::format("{}: figures.{} must be a table", file.string(), f.name));
+    f.title = t->get("title") ? t->get("title")->value_or(std::string()) : "";
+    if (const auto* arr = t->get("plans") ? t->get("plans")->as_array() : nullptr)
+      for (const auto& el : *arr)
+        if (auto s = el.value<std::string>()) f.plans.push_back(*s);
+    if (f.plans.empty())
+      throw Error(fmt::format("{}: figures.{} needs plans = [..]", file.string(), f.name));
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+int mpi_rank_from_environment() {
+  for (const char* v : {"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK", "SLURM_PROCID"})
+    if (const char* e = std::getenv(v)) return std::atoi(e);
+  return 0;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Runs argv (no shell); returns the exit status (127 if it could not start).
+int run_process(const std::vector<std::string>& argv) {
+  std::fflush(stdout);
+  std::fflush(stderr);
+  pid_t pid = fork();
+  if (pid < 0) return 127;
+  if (pid == 0) {
+    std::vector<char*> a;
+    for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
+    a.push_back(nullptr);
+    execv(a[0], a.data());
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+}  // namespace
+
+void add_reproduce_command(CLI::App& app) {
+  struct Args {
+    std::string figure, scale = "smoke", out, plans, python = "/usr/bin/python3", script;
+    int jobs = 0;
+    std::size_t n_boot = 1000;
+    bool no_figures = false, quiet = false, list = false, retry = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "reproduce", "run the sweeps of a figure (or all), analyse them and draw the figures "
+                   "(docs/reproduction.md)");
+  cmd->add_option("figure", args->figure, "figure name (see --list) or all");
+  cmd->add_option("--scale", args->scale, "smoke (minutes), small (about an hour on 2 cores) or "
+                                          "paper (published sizes, for a cluster)")
+      ->check(CLI::IsMember({"smoke", "small", "paper"}));
+  cmd->add_option("--out,-o", args->out, "output directory: sweeps/, tables/, figures/, "
+                                         "reproduce.json");
+  cmd->add_option("--jobs,-j", args->jobs, "runs at a time (default: all cores)")
+      ->check(CLI::Range(1, 1 << 20));
+  cmd->add_option("--plans", args->plans, "the examples/reproduce directory (default: found "
+                                          "next to the binary or in the working directory)");
+  cmd->add_option("--python", args->python, "python interpreter with matplotlib (default "
+                                            "/usr/bin/python3)");
+  cmd->add_option("--figures-script", args->script,
+                  "the figure script (default: python/figures/make_figures.py of the source tree)");
+  cmd->add_option("--n-boot", args->n_boot, "bootstrap replicates of each Weibull fit")
+      ->check(CLI::Range(std::size_t{0}, std::size_t{1000000}));
+  cmd->add_flag("--no-figures", args->no_figures, "run and analyse, do not draw");
+  cmd->add_flag("--retry-failed", args->retry, "run the failed and skipped runs of the sweeps again");
+  cmd->add_flag("--list", args->list, "list the figures and their plans, and exit");
+  cmd->add_flag("--quiet,-q", args->quiet, "no progress lines from the sweeps");
+  cmd->callback([args] {
+    const auto t_start = std::chrono::steady_clock::now();
+    const fs::path plans_dir = find_plans_dir(args->plans);
+    const auto figures = read_manifest(plans_dir / "figures.toml");
+    if (args->list) {
+      for (const auto& f : figures) {
+        std::string p;
+        for (const auto& s : f.plans) p += (p.empty() ? "" : ", ") + s;
+        std::printf("%-12s %s  (plans: %s)\n", f.name.c_str(), f.title.c_str(), p.c_str());
+      }
+      return;
+    }
+    if (args->figure.empty()) throw Error("reproduce: give a figure name or all (see --list)");
+    if (args->out.empty()) throw Error("reproduce: --out DIR is required");
+    std::vector<const FigureSpec*> chosen;
+    for (const auto& f : figures)
+      if (args->figure == "all" || f.name == args->figure) chosen.push_back(&f);
+    if (chosen.empty()) {
+      std::string names;
+      for (const auto& f : figures) names += " " + f.name;
+      throw Error(fmt::format("reproduce: no figure '{}'; figures:{} (or all)", args->figure, names));
+    }
+    std::vector<std::string> plans;
+    for (const auto* f : chosen)
+      for (const auto& p : f->plans)
+        if (std::find(plans.begin(), plans.end(), p) == plans.end()) plans.push_back(p);
+    for (const auto& p : plans)
+      if (!fs::exists(plans_dir / args->scale / (p + ".toml")))
+        throw Error(fmt::format("reproduce: plan {} is missing",
+                                (plans_dir / args->scale / (p + ".toml")).string()));
+
+    const bool mpi = sweep::launched_by_mpi();
+    if (mpi && plans.size() > 1) {
+      std::string cmds;
+      for (const auto& p : plans)
+        cmds += fmt::format("\n  mpirun ... shields sweep {} --out {}",
+                            (plans_dir / args->scale / (p + ".toml")).string(),
+                            (fs::path(args->out) / "sweeps" / p).string());
+      throw Error(fmt::format(
+          "reproduce under an MPI launcher runs one sweep per call (MPI starts once per process); "
+          "run{}\nthen `shields reproduce {} --scale {} --out {}` without mpirun to analyse and "
+          "draw",
+          cmds, args->figure, args->scale, args->out));
+    }
+
+    const fs::path out = args->out;
+    fs::create_directories(out / "sweeps");
+    nlohmann::ordered_json record;
+    record["figure"] = args->figure;
+    record["scale"] = args->scale;
+    record["jobs"] = args->jobs > 0 ? args->jobs : sweep::available_cores();
+    record["sweeps"] = nlohmann::ordered_json::object();
+    std::vector<fs::path> sweep_dirs;
+    int worst = 0;
+    for (const auto& p : plans) {
+      sweep::SweepOptions opt;
+      opt.plan = plans_dir / args->scale / (p + ".toml");
+      opt.out = out / "sweeps" / p;
+      opt.jobs = args->jobs;
+      opt.quiet = args->quiet;
+      opt.retry_failed = args->retry;
+      opt.command_line = fmt::format("shields reproduce {} --scale {} --out {}", args->figure,
+                                     args->scale, args->out);
+      if (!args->quiet) std::fprintf(stderr, "reproduce: sweep %s -> %s\n", opt.plan.c_str(),
+                                     opt.out.c_str());
+      const auto t0 = std::chrono::steady_clock::now();
+      const int rc = sweep::run_sweep(opt);
+      record["sweeps"][p] = {{"plan", opt.plan.string()}, {"exit", rc},
+                             {"wall_seconds", seconds_since(t0)}};
+      if (rc == sweep::kSweepInterrupted) {
+        std::fprintf(stderr, "reproduce: interrupted; run the same command again to resume\n");
+        throw Exit{rc};
+      }
+      if (rc != sweep::kSweepComplete && rc != sweep::kSweepSomeFailed) throw Exit{rc};
+      if (rc == sweep::kSweepSomeFailed)
+        std::fprintf(stderr, "reproduce: some runs of %s failed or were skipped (see `shields "
+                             "catalog %s`); analysing the others\n",
+                     p.c_str(), opt.out.c_str());
+      worst = std::max(worst, rc);
+      sweep_dirs.push_back(opt.out);
+    }
+    if (mpi && mpi_rank_from_environment() != 0) return;  // rank 0 analyses and draws
+
+    const auto t_an = std::chrono::steady_clock::now();
+    analysis::SweepAnalysisOptions aopt;
+    aopt.n_boot = args->n_boot;
+    analysis::SweepAnalysisResult res;
+    try {
+      res = analysis::analyze_sweeps(sweep_dirs, out / "tables", aopt);
+    } catch (const std::runtime_error& e) {
+      throw Error(e.what());
+    }
+    record["analysis"] = {{"done_runs", res.runs}, {"wall_seconds", seconds_since(t_an)}};
+    std::printf("reproduce: analysed %zu runs; tables in %s\n", res.runs,
+                (out / "tables").c_str());
+    for (const auto& l : res.lines) std::printf("  %s\n", l.c_str());
+
+    int fig_rc = 0;
+    if (!args->no_figures) {
+      fs::path script = args->script.empty()
+                            ? plans_dir / "../../python/figures/make_figures.py"
+                            : fs::path(args->script);
+      if (!fs::exists(script))
+        throw Error(fmt::format("reproduce: figure script {} not found (--figures-script)",
+                                script.string()));
+      std::vector<std::string> argv = {args->python, fs::weakly_canonical(script).string(),
+                                       "--tables", (out / "tables").string(), "--out",
+                                       (out / "figures").string()};
+      for (const auto* f : chosen) argv.push_back(f->name);
+      const auto t_fig = std::chrono::steady_clock::now();
+      fig_rc = run_process(argv);
+      record["figures"] = {{"exit", fig_rc}, {"wall_seconds", seconds_since(t_fig)}};
+      if (fig_rc == 127)
+        throw Error(fmt::format("reproduce: cannot run {}", args->python));
+    }
+    record["total_wall_seconds"] = seconds_since(t_start);
+    {
+      std::ofstream js(out / "reproduce.json");
+      js << record.dump(2) << '\n';
+    }
+    std::printf("reproduce: %s at scale %s in %.1f s; record in %s\n", args->figure.c_str(),
+                args->scale.c_str(), seconds_since(t_start), (out / "reproduce.json").c_str());
+    if (fig_rc != 0) throw Exit{fig_rc == 2 ? 2 : 1};
+    if (worst != 0) throw Exit{worst};
+  });
+}
+
+}  // namespace shields::cli

@@ -1,0 +1,102 @@
+// `shields reproduce all --scale smoke`: the whole chain (sweeps, analysis, figures) on tiny beds,
+// from the built binary (SHIELDS_BINARY) with the Debian python (SHIELDS_PYTHON). Every figure of
+// examples/reproduce/figures.toml must come out as a real PNG of sensible size and a PDF.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Figure names: the [figures.<name>] headers of the manifest.
+std::vector<std::string> manifest_figures() {
+  const std::string text = slurp(fs::path(SHIELDS_SOURCE_DIR) / "examples/reproduce/figures.toml");
+  std::vector<std::string> out;
+  const std::regex re(R"(^\[figures\.([A-Za-z0-9_]+)\])");
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::smatch m;
+    if (std::regex_search(line, m, re)) out.push_back(m[1]);
+  }
+  return out;
+}
+
+std::uint32_t be32(const std::string& s, std::size_t at) {
+  return (std::uint32_t(std::uint8_t(s[at])) << 24) | (std::uint32_t(std::uint8_t(s[at + 1])) << 16) |
+         (std::uint32_t(std::uint8_t(s[at + 2])) << 8) | std::uint32_t(std::uint8_t(s[at + 3]));
+}
+
+}  // namespace
+
+TEST(ReproduceSmoke, WritesEveryFigure) {
+  const auto figures = manifest_figures();
+  ASSERT_GE(figures.size(), 7u) << "examples/reproduce/figures.toml lists too few figures";
+  const fs::path out = fs::temp_directory_path() / fmt::format("shields_reproduce_smoke_{}", getpid());
+  fs::remove_all(out);
+  const std::string log = (out.string() + ".log");
+  const std::string cmd = fmt::format(
+      "cd '{}' && '{}' reproduce all --scale smoke --out '{}' --jobs 2 --quiet --python '{}' "
+      "--plans '{}/examples/reproduce' > '{}' 2>&1",
+      SHIELDS_SOURCE_DIR, SHIELDS_BINARY, out.string(), SHIELDS_PYTHON, SHIELDS_SOURCE_DIR, log);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int status = std::system(cmd.c_str());
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << "shields reproduce failed (main.cpp must register "
+                                       "add_reproduce_command); its output:\n" << slurp(log);
+  EXPECT_LT(seconds, 300.0) << "the smoke scale should take well under 3 minutes on 2 cores";
+
+  for (const auto& name : figures) {
+    SCOPED_TRACE(name);
+    const fs::path png = out / "figures" / (name + ".png");
+    const fs::path pdf = out / "figures" / (name + ".pdf");
+    ASSERT_TRUE(fs::exists(png));
+    ASSERT_TRUE(fs::exists(pdf));
+    const std::string p = slurp(png);
+    ASSERT_GT(p.size(), 24u);
+    EXPECT_EQ(p.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+    EXPECT_EQ(p.substr(12, 4), "IHDR");
+    const std::uint32_t w = be32(p, 16), h = be32(p, 20);
+    EXPECT_GE(w, 600u);
+    EXPECT_GE(h, 400u);
+    EXPECT_LE(w, 4000u);
+    EXPECT_LE(h, 4000u);
+    EXPECT_GT(p.size(), 15000u) << "a near-empty image";
+    EXPECT_EQ(slurp(pdf).substr(0, 5), "%PDF-");
+  }
+  for (const char* t : {"runs.csv", "boundaries.csv", "weibull.csv", "power_laws.csv",
+                        "effective_size.csv", "profiles.csv", "failure_depth.csv",
+                        "flow_curves.csv", "phase_marks.csv", "velocity_ratios.csv",
+                        "re_p_crossing.csv", "analysis.json"})
+    EXPECT_TRUE(fs::exists(out / "tables" / t)) << t;
+
+  // Real runs went into the tables: protocol A and B runs, and a located Θ_c or Θ_0.
+  auto rec = nlohmann::json::parse(slurp(out / "reproduce.json"));
+  EXPECT_GT(rec["analysis"]["done_runs"].get<int>(), 20);
+  const std::string bounds = slurp(out / "tables" / "boundaries.csv");
+  EXPECT_NE(bounds.find(",theta_0,0."), std::string::npos) << bounds;
+  fs::remove_all(out);
+  fs::remove(log);
+}

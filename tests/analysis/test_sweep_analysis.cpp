@@ -1,0 +1,210 @@
+// analyze_sweeps on a synthetic sweep directory: a hand-made catalog.sqlite and run files with
+// known answers (the boundary gap, the lowest mobilising Θ, Weibull samples of known shape, an
+// exponential fluid-force profile with a closed-form H_eff, failure depths).
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "shields/analysis/sweep_analysis.hpp"
+#include "shields/analysis/weibull.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct FakeRun {
+  std::string id, step, protocol, status;
+  double theta = 0, gamma = 1, b = 4, width = 10;
+  long n = 100, seed = 1;
+  double t_stop = NAN, theta_failure = NAN, failure_depth = NAN, t_m = NAN;
+};
+
+void exec(sqlite3* db, const std::string& sql) {
+  char* err = nullptr;
+  ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err), SQLITE_OK) << (err ? err : "");
+}
+
+std::string sql_num(double v) { return std::isnan(v) ? "NULL" : fmt::format("{:.17g}", v); }
+
+std::vector<std::map<std::string, std::string>> read_rows(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  auto split = [](const std::string& s) {
+    std::vector<std::string> f;
+    std::string cur;
+    bool q = false;
+    for (char c : s) {
+      if (c == '"') q = !q;
+      else if (c == ',' && !q) f.push_back(cur), cur.clear();
+      else cur += c;
+    }
+    f.push_back(cur);
+    return f;
+  };
+  auto head = split(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    auto f = split(line);
+    std::map<std::string, std::string> r;
+    for (std::size_t i = 0; i < head.size() && i < f.size(); ++i) r[head[i]] = f[i];
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+class SweepAnalysis : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           fmt::format("shields_sweep_analysis_{}", ::testing::UnitTest::GetInstance()->random_seed() + getpid());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "runs");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  void write_catalog(const std::vector<FakeRun>& runs) {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open((dir_ / "catalog.sqlite").c_str(), &db), SQLITE_OK);
+    exec(db,
+         "CREATE TABLE runs (id TEXT PRIMARY KEY, plan_index INTEGER, state TEXT, step TEXT, "
+         "protocol TEXT, status TEXT, upstream TEXT, output TEXT, reference_diameter TEXT, "
+         "replica INTEGER, seed INTEGER, n INTEGER, width REAL, theta REAL, gamma REAL, b REAL, "
+         "rep_factor REAL, t_max REAL, ramp_fraction REAL, theta_start REAL, t_stop REAL, "
+         "theta_failure REAL, failure_depth REAL, mobilization_time REAL, simulated_time REAL, "
+         "reynolds REAL, wall_seconds REAL)");
+    int i = 0;
+    for (const auto& r : runs) {
+      exec(db, fmt::format("INSERT INTO runs VALUES ('{}', {}, 'done', '{}', '{}', '{}', NULL, "
+                           "'runs/{}', 'small', 0, {}, {}, {}, {}, {}, {}, 1.0, 100.0, 0.02, 0.05, "
+                           "{}, {}, {}, {}, 100.0, 0, 1.0)",
+                           r.id, i++, r.step, r.protocol, r.status, r.id, r.seed, r.n, r.width,
+                           r.theta, r.gamma, r.b, sql_num(r.t_stop), sql_num(r.theta_failure),
+                           sql_num(r.failure_depth), sql_num(r.t_m)));
+      fs::create_directories(dir_ / "runs" / r.id);
+    }
+    // A run that is not done must be ignored.
+    exec(db, "INSERT INTO runs (id, plan_index, state, protocol) VALUES ('x', 999, 'failed', 'A')");
+    sqlite3_close(db);
+  }
+  fs::path dir_;
+};
+
+}  // namespace
+
+TEST_F(SweepAnalysis, RecoversKnownBoundariesFitsAndProfiles) {
+  std::vector<FakeRun> runs;
+  // Protocol A: t_s0 = 10 (Θ = 0, seed 1); runs stop below Θ = 0.45 with
+  // t_s − t_s0 = 2 (0.6 − Θ)^−1.5 (so the divergence points at x_c = 0.6 beyond the boundary).
+  runs.push_back({"a0", "A", "A", "stopped", 0.0});
+  runs.back().t_stop = 10;
+  for (double th : {0.1, 0.2, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7}) {
+    FakeRun r{fmt::format("a{}", th), "A", "A", th < 0.45 ? "stopped" : "mobile", th};
+    if (th < 0.45) r.t_stop = 10 + 2 * std::pow(0.6 - th, -1.5);
+    runs.push_back(r);
+  }
+  // Protocol B: 200 Θ_f samples from Weibull(α = 3, β = 0.2, Θ_loc = 0.3) and a first temporary
+  // event below each; the lowest is at Θ = 0.31.
+  const auto samples = shields::analysis::sample_weibull({3.0, 0.2, 0.3}, 200, 7);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    FakeRun r{fmt::format("b{}", i), "onset", "B", "failed"};
+    r.theta_failure = samples[i];
+    r.failure_depth = 1.0 + static_cast<double>(i % 4);  // 1, 2, 3, 4 equally often
+    r.t_m = 5.0 * std::pow(samples[i] - 0.3, -0.5);
+    runs.push_back(r);
+  }
+  write_catalog(runs);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    std::ofstream ev(dir_ / "runs" / fmt::format("b{}", i) / "events.csv");
+    const double first = i == 17 ? 0.31 : 0.31 + 0.001 * static_cast<double>(i % 50 + 1);
+    ev << "index,theta,start,end,kind,first_mobile,failure_depth\n"
+       << "0,0.2,1,2,rearrangement,,1\n"
+       << fmt::format("1,{},3,4,temporary,3.5,2\n", first)
+       << fmt::format("2,{},5,60,permanent,5.5,{}\n", samples[i], 1.0 + double(i % 4));
+    // Static profile at the ramp start: fluid force f = exp(−depth / 2) in layers of 0.25 (the
+    // surface value is extrapolated), so H_eff = ∫ f / f(0) → 2 (1 − e^{−depth_max/2}).
+    std::ofstream pr(dir_ / "runs" / fmt::format("b{}", i) / "profiles.csv");
+    pr << "snapshot,t,theta,y,depth,count,phi,fluid_velocity,grain_velocity,fluid_force,pressure,"
+          "stress_xx,stress_yy\n";
+    for (int k = 0; k < 80; ++k) {
+      const double depth = 20.0 - 0.125 - 0.25 * k;  // layers from the wall up to the surface
+      const double y = 0.125 + 0.25 * k;
+      const bool occupied = depth > 0;
+      pr << fmt::format("0,0.2,0.05,{},{},{},0.8,0.01,0,{},1,1,1\n", y, depth, occupied ? 3 : 0,
+                        occupied ? std::exp(-depth / 2) : 0.0);
+    }
+  }
+  shields::analysis::SweepAnalysisOptions opt;
+  opt.n_boot = 200;
+  auto res = shields::analysis::analyze_sweeps({dir_}, dir_ / "analysis", opt);
+  EXPECT_EQ(res.runs, runs.size());
+
+  std::map<std::string, std::map<std::string, std::string>> b;
+  for (auto& r : read_rows(dir_ / "analysis" / "boundaries.csv")) b[r["quantity"]] = r;
+  EXPECT_DOUBLE_EQ(std::stod(b["theta_c"]["value"]), 0.45);
+  EXPECT_DOUBLE_EQ(std::stod(b["theta_c"]["std_error"]), 0.05);
+  EXPECT_EQ(b["theta_c"]["method"], "gap_midpoint");
+  EXPECT_NEAR(std::stod(b["theta_c_power_law"]["value"]), 0.6, 1e-6);
+  EXPECT_DOUBLE_EQ(std::stod(b["theta_0"]["value"]), 0.31);
+  EXPECT_NEAR(std::stod(b["theta_0"]["ci_lo"]), 0.31 / 1.02, 1e-12);
+
+  bool saw_fitted_ts = false, saw_tm = false;
+  for (auto& r : read_rows(dir_ / "analysis" / "power_laws.csv")) {
+    if (r["quantity"] == "t_stop_excess" && r["critical_kind"] == "fitted") {
+      saw_fitted_ts = true;
+      EXPECT_NEAR(std::stod(r["exponent"]), 1.5, 1e-5);
+    }
+    if (r["quantity"] == "mobilization_time" && r["critical_kind"] == "theta_0") {
+      // Fixed at Θ_0 = 0.31 instead of the true 0.3: only the points above 0.31, exponent off.
+      saw_tm = true;
+      EXPECT_FALSE(r["exponent"].empty()) << r["note"];
+    }
+  }
+  EXPECT_TRUE(saw_fitted_ts);
+  EXPECT_TRUE(saw_tm);
+
+  bool saw_fitted = false;
+  for (auto& r : read_rows(dir_ / "analysis" / "weibull.csv")) {
+    if (r["location_kind"] != "fitted") continue;
+    saw_fitted = true;
+    ASSERT_FALSE(r["alpha"].empty()) << r["note"];
+    EXPECT_LE(std::stod(r["alpha_lo"]), 3.0);
+    EXPECT_GE(std::stod(r["alpha_hi"]), 3.0);
+    EXPECT_NEAR(std::stod(r["location"]), 0.3, 0.03);
+    EXPECT_EQ(r["n_samples"], "200");
+  }
+  EXPECT_TRUE(saw_fitted);
+
+  auto es = read_rows(dir_ / "analysis" / "effective_size.csv");
+  ASSERT_EQ(es.size(), 1u);
+  // Layers of h = 0.25 over an exponential of decay length λ = 2: the surface value extrapolated
+  // from the first two bins is low by 3h²/(8λ²) (docs/analysis.md §4), so H_eff is high by as much.
+  EXPECT_NEAR(std::stod(es[0]["h_eff"]), 2 * (1 + 3 * 0.0625 / 32), 2e-3);
+
+  double total = 0;
+  for (auto& r : read_rows(dir_ / "analysis" / "failure_depth.csv"))
+    total += std::stod(r["density"]) * (std::stod(r["bin_hi"]) - std::stod(r["bin_lo"]));
+  EXPECT_NEAR(total, 1.0, 1e-12);
+
+  std::ifstream js(dir_ / "analysis" / "analysis.json");
+  auto j = nlohmann::json::parse(js);
+  EXPECT_EQ(j["done_runs"], runs.size());
+  EXPECT_DOUBLE_EQ(j["systems"]["G1_b4_n100_W10"]["theta_c"]["value"].get<double>(), 0.45);
+}
+
+TEST_F(SweepAnalysis, NoDoneRunsIsAnError) {
+  write_catalog({});
+  EXPECT_THROW(shields::analysis::analyze_sweeps({dir_}, dir_ / "analysis"), std::runtime_error);
+  EXPECT_THROW(shields::analysis::read_catalog(dir_ / "nowhere"), std::runtime_error);
+}
