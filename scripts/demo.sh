@@ -15,6 +15,8 @@ if /usr/bin/python3 -c "import matplotlib" 2>/dev/null; then
   /usr/bin/python3 python/render.py "$out/onset/final_state.csv" --color velocity \
     --out "$out/onset/bed.png" >/dev/null && echo "demo: picture of the failed bed: $out/onset/bed.png"
 fi
+echo "demo: the smoke-scale reproduction (sweeps, analysis, figures) -> $out/reproduce"
+"$shields" reproduce all --scale smoke --out "$out/reproduce"
 echo
 echo "demo results:"
 for d in settle onset mobile; do
@@ -29,4 +31,5 @@ print(f"  {sys.argv[1]}: protocol {s['protocol']}, status {s['status']}, t={s['s
       f"{s['performance']['particle_steps_per_second']:.3g} particle-steps/s")
 PY
 done
+echo "figures: $out/reproduce/figures/ (PNG and PDF); tables: $out/reproduce/tables/"
 echo "files: timeseries.csv, profiles.csv, events.csv (B), final_state.csv, summary.json in each directory (docs/formats.md)"

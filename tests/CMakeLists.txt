@@ -14,7 +14,7 @@ function(shields_tests layer lib)
     SHIELDS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SHIELDS_PYTHON="/usr/bin/python3")
   add_dependencies(test_${layer} shields)
-  gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;${layer}"
+  gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${layer}"
                        TEST_PREFIX "${layer}.")
 endfunction()
 

@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   shields::cli::add_catalog_command(app);
   shields::cli::add_bench_command(app);
   shields::cli::add_render_command(app);
+  shields::cli::add_analyze_command(app);
+  shields::cli::add_reproduce_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

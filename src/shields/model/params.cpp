@@ -1,4 +1,5 @@
 #include "shields/model/params.hpp"
+#include "shields/model/params_toml.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -104,6 +105,10 @@ std::vector<ParamSpec> build_table() {
   t.push_back(real("run", "skin", 0.3, "D_s", 0, 5, true,
                    "neighbour-list skin (performance only; results do not depend on it)",
                    "docs/model.md"));
+  t.push_back(integer("run", "threads", 1, 0, 256,
+                      "OpenMP threads inside one run (used from 4000 grains; results are bitwise "
+                      "reproducible for a given count); 0: SHIELDS_THREADS or OMP_NUM_THREADS",
+                      "docs/performance.md"));
   t.push_back(text("run", "start_from", "",
                    "protocol B (or any run): a run directory or a state file to start from; "
                    "empty: random placement",
@@ -211,9 +216,21 @@ std::string source_line(const toml::source_region& src, const std::string& sourc
   return fmt::format("{}:{}", source_name, src.begin.line);
 }
 
-// A TOML value as a ParamValue (kind checked later against the table).
-ParamValue toml_node_value(const toml::node& val, const std::string& name,
-                           const std::string& where) {
+}  // namespace
+
+const char* kind_name(ParamKind kind) {
+  switch (kind) {
+    case ParamKind::Bool: return "boolean";
+    case ParamKind::Int: return "integer";
+    case ParamKind::Real: return "real";
+    case ParamKind::String: return "string";
+    case ParamKind::RealList: return "list of reals";
+  }
+  return "?";
+}
+
+ParamValue param_value_from_toml(const toml::node& val, const std::string& name,
+                                 const std::string& where) {
   if (auto b = val.value_exact<bool>()) return *b;
   if (auto i = val.value_exact<std::int64_t>()) return *i;
   if (auto d = val.value_exact<double>()) return *d;
@@ -228,19 +245,6 @@ ParamValue toml_node_value(const toml::node& val, const std::string& name,
     return list;
   }
   throw Error(fmt::format("{}: {}: unsupported value type", where, name));
-}
-
-}  // namespace
-
-const char* kind_name(ParamKind kind) {
-  switch (kind) {
-    case ParamKind::Bool: return "boolean";
-    case ParamKind::Int: return "integer";
-    case ParamKind::Real: return "real";
-    case ParamKind::String: return "string";
-    case ParamKind::RealList: return "list of reals";
-  }
-  return "?";
 }
 
 std::string format_value(const ParamValue& value) {
@@ -416,7 +420,7 @@ ParamSet ParamSet::from_toml_string(std::string_view text, const std::string& so
       if (!find_param(name))
         throw Error(fmt::format("{}: unknown parameter '{}' (did you mean '{}'?)", where, name,
                                 closest_param(name)));
-      set.set(name, toml_node_value(val, name, where), where);
+      set.set(name, param_value_from_toml(val, name, where), where);
     }
   }
   return set;

@@ -553,6 +553,7 @@ int start_run(ParamSet params, const RunOptions& options) {
     initial = random_placement(model);
   }
   Simulation sim(model, std::move(initial));
+  sim.set_threads(static_cast<int>(params.integer("run.threads")));
   prepare_directory(options.out, options.force);
   RunDriver driver(std::move(params), options, std::move(sim));
   driver.fresh_start();
@@ -574,6 +575,7 @@ int resume_run(const RunOptions& options) {
   if (c.state.size() != static_cast<std::size_t>(model.n) || c.dt != model.dt)
     throw Error(fmt::format("checkpoint '{}' does not match its own configuration", ckpt.string()));
   Simulation sim(model, c.state, c.list_x, c.list_y, c.step);
+  sim.set_threads(static_cast<int>(params.integer("run.threads")));
   RunDriver driver(std::move(params), options, std::move(sim));
   driver.restore(c);
   return run_guarded(driver);
