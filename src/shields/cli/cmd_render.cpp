@@ -61,7 +61,7 @@ trajectory::Frame final_frame(const fs::path& dir) {
   Model model = Model::from_params(params);
   io::LoadedState s = io::read_state_csv(dir / "final_state.csv", model.size_ratio);
   if (s.theta) model.set_theta(*s.theta);
-  Simulation sim(model, s.state, 0.0, 0);
+  Simulation sim(model, s.state);
   trajectory::Frame f = io::make_frame(sim, false);
   f.time = s.time.value_or(0.0);
   return f;

@@ -34,9 +34,8 @@ void permute(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::ve
 
 }  // namespace
 
-Simulation::Simulation(const Model& model, State initial, double time, std::int64_t step)
-    : model_(model), state_(std::move(initial)), step_(step) {
-  (void)time;  // time is step * dt; the argument documents the call site only
+Simulation::Simulation(const Model& model, State initial)
+    : model_(model), state_(std::move(initial)) {
   setup_species_tables();
   init_threads();
   rebuild_list(true);

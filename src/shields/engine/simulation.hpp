@@ -35,7 +35,7 @@ using GrainMoment = std::array<double, 4>;
 
 class Simulation {
  public:
-  Simulation(const Model& model, State initial, double time = 0.0, std::int64_t step = 0);
+  Simulation(const Model& model, State initial);
   // Restores a checkpointed simulation bit for bit: state in internal order plus the positions at
   // which the neighbour list was last built.
   Simulation(const Model& model, State internal_state, std::vector<double> list_x,

@@ -36,29 +36,6 @@ std::vector<Column> build_columns() {
                                 "(NULL: any)", ""},
       {"axes", "TEXT", "the point's axis values, a JSON object keyed by parameter name", ""},
   };
-  std::set<std::string> names;
-  for (const auto& col : c) names.insert(col.name);
-  const std::vector<std::string> fixed_later = {
-      "state", "status", "error", "exit_code", "t_stop", "theta_failure", "failure_depth",
-      "mobilization_time", "steps", "simulated_time", "reynolds", "final_mean_vx", "final_a_max",
-      "final_kinetic_energy", "final_contacts", "final_surface_height", "output", "wall_seconds",
-      "particle_steps_per_second", "elapsed_seconds", "attempts", "resumes", "started_at",
-      "finished_at", "host", "worker", "version", "config", "summary"};
-  names.insert(fixed_later.begin(), fixed_later.end());
-  for (const auto& p : parameter_table()) {
-    if (!is_param_section(p.section)) continue;
-    std::string name = p.key;
-    if (names.count(name)) name = p.section + "_" + p.key;
-    names.insert(name);
-    std::string type = "TEXT";
-    if (p.kind == ParamKind::Int || p.kind == ParamKind::Bool) type = "INTEGER";
-    if (p.kind == ParamKind::Real) type = "REAL";
-    std::string doc = "parameter " + p.name() + ": " + p.doc;
-    if (p.name() == "system.seed") doc = "parameter system.seed: the run's derived seed";
-    if (p.name() == "run.start_from")
-      doc = "parameter run.start_from as planned (a chained run's start is `upstream`)";
-    c.push_back({name, type, doc, p.name()});
-  }
   const std::vector<Column> tail = {
       {"state", "TEXT", "pending | running | done | failed | skipped", ""},
       {"status", "TEXT", "the protocol's result from summary.json (fixed: completed; A: stopped, "
@@ -92,6 +69,24 @@ std::vector<Column> build_columns() {
       {"config", "TEXT", "the resolved configuration (TOML, every parameter)", ""},
       {"summary", "TEXT", "the run's summary.json", ""},
   };
+  // Parameter columns take the bare key unless it is taken by a fixed column.
+  std::set<std::string> names;
+  for (const auto& col : c) names.insert(col.name);
+  for (const auto& col : tail) names.insert(col.name);
+  for (const auto& p : parameter_table()) {
+    if (!is_param_section(p.section)) continue;
+    std::string name = p.key;
+    if (names.count(name)) name = p.section + "_" + p.key;
+    names.insert(name);
+    std::string type = "TEXT";
+    if (p.kind == ParamKind::Int || p.kind == ParamKind::Bool) type = "INTEGER";
+    if (p.kind == ParamKind::Real) type = "REAL";
+    std::string doc = "parameter " + p.name() + ": " + p.doc;
+    if (p.name() == "system.seed") doc = "parameter system.seed: the run's derived seed";
+    if (p.name() == "run.start_from")
+      doc = "parameter run.start_from as planned (a chained run's start is `upstream`)";
+    c.push_back({name, type, doc, p.name()});
+  }
   c.insert(c.end(), tail.begin(), tail.end());
   return c;
 }
