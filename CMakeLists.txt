@@ -17,6 +17,8 @@ option(SHIELDS_BUILD_TESTS "Build the tests" ON)
 option(SHIELDS_BUILD_BENCH "Build the benchmarks" ON)
 
 add_compile_options(-Wall -Wextra)
+# No errno from libm: std::sqrt is one instruction (results are unchanged; nothing reads errno).
+add_compile_options(-fno-math-errno)
 if(SHIELDS_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -71,33 +71,47 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
   // Rows [i0, i1) appended to `out`; start_[i] is set relative to out's size at entry.
   const std::int64_t ncol = grid.ncol;
   const double inv_w = 1.0 / width;
+  // The cells that can hold a partner j > i of a grain in cell `key`: grains are sorted by key
+  // (row-major), so the row below and the cell to the left hold only j < i, except the left cell
+  // across the periodic seam; each cell is taken once even on grids narrower than three columns.
+  // Found once per occupied cell, not once per grain.
+  struct Span {
+    std::uint32_t begin, end;
+  };
+  auto later_cells = [&](std::int64_t key, Span* spans) {
+    const std::int64_t row = key / ncol, col = key % ncol;
+    std::int64_t keys[6];
+    int nkeys = 0;
+    for (std::int64_t dr = 0; dr <= 1; ++dr)
+      for (std::int64_t dc = -1; dc <= 1; ++dc) {
+        const std::int64_t k = (row + dr) * ncol + ((col + dc) % ncol + ncol) % ncol;
+        if (k >= key && std::find(keys, keys + nkeys, k) == keys + nkeys) keys[nkeys++] = k;
+      }
+    int count = 0;
+    for (int k = 0; k < nkeys; ++k) {
+      auto it = std::lower_bound(cell_key_.begin(), cell_key_.end(), keys[k]);
+      if (it == cell_key_.end() || *it != keys[k]) continue;
+      const auto cell = static_cast<std::size_t>(it - cell_key_.begin());
+      spans[count++] = {cell_begin_[cell], cell_begin_[cell + 1]};
+    }
+    return count;
+  };
   auto build_rows = [&](std::size_t i0, std::size_t i1, std::vector<std::uint32_t>& out) {
+    Span spans[6];
+    int nspans = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       const std::size_t row_begin = out.size();
       start_[i] = static_cast<std::uint32_t>(row_begin);
-      // Neighbour columns: c-1, c, c+1 with wrap, each visited once even on narrow grids.
-      const std::int64_t row = keys_[i] / ncol, col = keys_[i] % ncol;
-      std::int64_t cols[3];
-      int ncols = 0;
-      for (std::int64_t dc = -1; dc <= 1; ++dc) {
-        const std::int64_t c = ((col + dc) % ncol + ncol) % ncol;
-        if (std::find(cols, cols + ncols, c) == cols + ncols) cols[ncols++] = c;
-      }
-      for (std::int64_t dr = -1; dr <= 1; ++dr) {
-        for (int k = 0; k < ncols; ++k) {
-          const std::int64_t key = (row + dr) * ncol + cols[k];
-          auto it = std::lower_bound(cell_key_.begin(), cell_key_.end(), key);
-          if (it == cell_key_.end() || *it != key) continue;
-          const auto cell = static_cast<std::size_t>(it - cell_key_.begin());
-          const std::uint32_t jb = std::max<std::uint32_t>(cell_begin_[cell],
-                                                            static_cast<std::uint32_t>(i + 1));
-          for (std::uint32_t j = jb; j < cell_begin_[cell + 1]; ++j) {
-            double dx = x[i] - x[j];
-            dx = min_image(dx, width, inv_w);
-            const double dy = y[i] - y[j];
-            if (dx * dx + dy * dy < range.cutoff2[species[i] * 2 + species[j]])
-              out.push_back(j);
-          }
+      if (i == i0 || keys_[i] != keys_[i - 1]) nspans = later_cells(keys_[i], spans);
+      const double xi = x[i], yi = y[i];
+      const double* cut2 = range.cutoff2 + species[i] * 2;
+      for (int c = 0; c < nspans; ++c) {
+        const std::uint32_t jb = std::max<std::uint32_t>(spans[c].begin,
+                                                          static_cast<std::uint32_t>(i + 1));
+        for (std::uint32_t j = jb; j < spans[c].end; ++j) {
+          const double dx = min_image(xi - x[j], width, inv_w);
+          const double dy = yi - y[j];
+          if (dx * dx + dy * dy < cut2[species[j]]) out.push_back(j);
         }
       }
       // Ascending j within a row of the list: memory order for the force loop.

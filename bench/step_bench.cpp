@@ -1,0 +1,170 @@
+// bench_step: a developer's micro-benchmark of Simulation::step() on one settled bed, for
+// profiling and for best-of-k timing on a noisy machine (docs/performance.md).
+//
+//   bench_step [--case full_static|full_mobile|contact_only] [--copies C] [--steps S]
+//              [--repeat R] [--threads T] [--cache DIR]
+//
+// The bed is the one of `shields bench` (n = 800, width 50, Γ = 0.25, settled for t = 30 τ_s from
+// the default random placement; --copies tiles it side by side as the scaling cases do). The
+// settled state is cached in DIR (default /tmp) as raw doubles, so a profile measures the
+// stepping only. Under valgrind (callgrind with --collect-atstart=no) only the timed steps are
+// collected. Prints every repeat's particle-steps per second and the best and median.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#define SHIELDS_BENCH_CALLGRIND 1
+#endif
+
+#include "shields/engine/placement.hpp"
+#include "shields/engine/simulation.hpp"
+#include "shields/model/model.hpp"
+#include "shields/model/params.hpp"
+
+using namespace shields;
+
+namespace {
+
+struct Options {
+  std::string name = "full_static";
+  int copies = 1;
+  long steps = 2000;
+  int repeat = 5;
+  int threads = 1;
+  std::string cache = "/tmp";
+};
+
+[[noreturn]] void usage(const char* why) {
+  std::fprintf(stderr,
+               "bench_step: %s\nusage: bench_step [--case full_static|full_mobile|contact_only] "
+               "[--copies C] [--steps S] [--repeat R] [--threads T] [--cache DIR]\n",
+               why);
+  std::exit(2);
+}
+
+Model make_model(const Options& o, int copies) {
+  ParamSet p;
+  double b = 4.0, theta = 0.3;
+  if (o.name == "full_mobile") theta = 1.0;
+  else if (o.name == "contact_only") b = 0.0;
+  else if (o.name != "full_static") usage("unknown case");
+  p.set("system.n", static_cast<std::int64_t>(800 * copies));
+  p.set("system.width", 50.0 * copies);
+  p.set("model.b", b);
+  p.set("model.theta", theta);
+  p.set("model.gamma", 0.25);
+  return Model::from_params(p);
+}
+
+template <class T>
+void put(std::ofstream& f, const std::vector<T>& v) {
+  f.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+}
+template <class T>
+bool get(std::ifstream& f, std::vector<T>& v, std::size_t n) {
+  v.resize(n);
+  f.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+  return static_cast<bool>(f);
+}
+
+State settled_base(const Options& o) {
+  const auto path = std::filesystem::path(o.cache) / ("shields_bench_step_" + o.name + ".bin");
+  State s;
+  std::ifstream in(path, std::ios::binary);
+  std::uint64_t n = 0;
+  if (in && in.read(reinterpret_cast<char*>(&n), sizeof n) && n == 800 &&
+      in.read(reinterpret_cast<char*>(&s.width), sizeof s.width) && get(in, s.x, n) &&
+      get(in, s.y, n) && get(in, s.vx, n) && get(in, s.vy, n) && get(in, s.species, n) &&
+      get(in, s.id, n))
+    return s;
+  const Model m = make_model(o, 1);
+  std::fprintf(stderr, "bench_step: settling %s for t = 30 (cached in %s)\n", o.name.c_str(),
+               path.c_str());
+  Simulation sim(m, random_placement(m));
+  const long settle = static_cast<long>(30.0 / m.dt + 0.5);
+  for (long k = 0; k < settle; ++k) sim.step();
+  s = sim.state();
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  n = s.size();
+  out.write(reinterpret_cast<const char*>(&n), sizeof n);
+  out.write(reinterpret_cast<const char*>(&s.width), sizeof s.width);
+  put(out, s.x), put(out, s.y), put(out, s.vx), put(out, s.vy), put(out, s.species), put(out, s.id);
+  return s;
+}
+
+State tile(const State& bed, int copies) {
+  State out;
+  const std::size_t n = bed.size();
+  out.width = bed.width * copies;
+  out.resize(n * copies);
+  for (int c = 0; c < copies; ++c)
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t k = c * n + i;
+      out.x[k] = bed.x[i] + c * bed.width;
+      out.y[k] = bed.y[i];
+      out.vx[k] = bed.vx[i];
+      out.vy[k] = bed.vy[i];
+      out.species[k] = bed.species[i];
+      out.id[k] = static_cast<std::int64_t>(c * n) + bed.id[i];
+    }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int k = 1; k < argc; ++k) {
+    auto next = [&]() -> const char* {
+      if (k + 1 >= argc) usage("missing value");
+      return argv[++k];
+    };
+    if (!std::strcmp(argv[k], "--case")) o.name = next();
+    else if (!std::strcmp(argv[k], "--copies")) o.copies = std::atoi(next());
+    else if (!std::strcmp(argv[k], "--steps")) o.steps = std::atol(next());
+    else if (!std::strcmp(argv[k], "--repeat")) o.repeat = std::atoi(next());
+    else if (!std::strcmp(argv[k], "--threads")) o.threads = std::atoi(next());
+    else if (!std::strcmp(argv[k], "--cache")) o.cache = next();
+    else usage("unknown option");
+  }
+  if (o.copies < 1 || o.steps < 1 || o.repeat < 1) usage("counts must be positive");
+  const State base = settled_base(o);
+  const Model model = make_model(o, o.copies);
+  const State start = o.copies == 1 ? base : tile(base, o.copies);
+  std::vector<double> rates;
+  for (int r = 0; r < o.repeat; ++r) {
+    Simulation sim(model, start);
+    sim.set_threads(o.threads);
+    for (int k = 0; k < 20; ++k) sim.step();
+    const auto builds = sim.neighbor_list().builds();
+#ifdef SHIELDS_BENCH_CALLGRIND
+    CALLGRIND_TOGGLE_COLLECT;
+#endif
+    const auto t0 = std::chrono::steady_clock::now();
+    for (long k = 0; k < o.steps; ++k) sim.step();
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+#ifdef SHIELDS_BENCH_CALLGRIND
+    CALLGRIND_TOGGLE_COLLECT;
+#endif
+    const double rate = static_cast<double>(start.size()) * static_cast<double>(o.steps) / s;
+    rates.push_back(rate);
+    std::printf(
+        "%s n=%zu threads=%d steps=%ld builds=%lld pairs/grain=%.2f contacts/grain=%.2f: "
+        "%.4e particle-steps/s\n",
+        o.name.c_str(), start.size(), sim.threads(), o.steps,
+        static_cast<long long>(sim.neighbor_list().builds() - builds),
+        static_cast<double>(sim.neighbor_list().pair_count()) / static_cast<double>(start.size()),
+        static_cast<double>(sim.observables().contacts) / static_cast<double>(start.size()), rate);
+  }
+  std::sort(rates.begin(), rates.end());
+  std::printf("best %.4e  median %.4e particle-steps/s\n", rates.back(), rates[rates.size() / 2]);
+  return 0;
+}
