@@ -1,6 +1,9 @@
 #!/bin/bash
-# Contact-only throughput, shields against LAMMPS, on the same settled 800-grain bed, one thread each.
+# Contact-only throughput, shields against LAMMPS, on the same settled 800-grain bed, one thread
+# each, and the full model (shields bench full_static: φ every step) against the same LAMMPS figure.
 #   bench/lammps/compare.sh SHIELDS_BINARY [NSTEPS] [WORKDIR]
+# ROUNDS=3 (default) runs LAMMPS, shields contact_only and shields full_static in turn that many
+# times and compares the best of each: on a shared host slow phases then hit all three alike.
 # LAMMPS_INPUT=in.contact_only_granhooke picks the gran/hooke variant (default in.contact_only).
 # Builds nothing. Needs `lmp` (or lmp_serial) on PATH and /usr/bin/python3.
 # Prints particle-steps per second (wall and CPU) of both and the ratio shields / LAMMPS.
@@ -25,28 +28,37 @@ rm -rf "$work/settle"
 # (b) the data file
 /usr/bin/python3 "$here/make_data.py" "$work/settle/final_state.csv" "$work/bed.data"
 # (c) LAMMPS
-"$lmp" -in "$here/${LAMMPS_INPUT:-in.contact_only}" -var data "$work/bed.data" -var nsteps "$nsteps" \
-  -log "$work/log.lammps" -screen none
-loop=$(grep -E '^Loop time of' "$work/log.lammps" | tail -1)
-[ -n "$loop" ] || { echo "compare.sh: no 'Loop time' line in $work/log.lammps" >&2; exit 1; }
-cpu_pct=$(grep -E '% CPU use' "$work/log.lammps" | tail -1 | awk '{print $1}' | tr -d '%' || true)
-# (d) shields
-"$shields" bench --json --case contact_only > "$work/shields_bench.json"
+rounds=${ROUNDS:-3}
+loops=()
+for ((r = 1; r <= rounds; ++r)); do
+  "$lmp" -in "$here/${LAMMPS_INPUT:-in.contact_only}" -var data "$work/bed.data" -var nsteps "$nsteps" \
+    -log "$work/log.lammps" -screen none
+  loop=$(grep -E '^Loop time of' "$work/log.lammps" | tail -1)
+  [ -n "$loop" ] || { echo "compare.sh: no 'Loop time' line in $work/log.lammps" >&2; exit 1; }
+  loops+=("$loop")
+  "$shields" bench --json --case contact_only > "$work/contact_$r.json"
+  "$shields" bench --json --case full_static > "$work/full_$r.json"
+done
 
-/usr/bin/python3 - "$loop" "${cpu_pct:-100}" "$work/shields_bench.json" <<'PY'
+/usr/bin/python3 - "$work" "$rounds" "${loops[@]}" <<'PY'
 import json, re, sys
-loop, cpu_pct, path = sys.argv[1], float(sys.argv[2]), sys.argv[3]
-m = re.match(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", loop)
-if not m:
-    sys.exit(f"cannot parse: {loop}")
-t, procs, steps, atoms = float(m[1]), int(m[2]), int(m[3]), int(m[4])
-lmp_wall = atoms * steps / t
-lmp_cpu = atoms * steps / (t * cpu_pct / 100.0)
-case = json.load(open(path))["cases"][0]
-sh_wall = case["particle_steps_per_second"]
-sh_cpu = case.get("particle_steps_per_cpu_second", float("nan"))
-print(f"LAMMPS : {atoms} atoms, {steps} steps in {t:.3f} s on {procs} proc ({cpu_pct:.1f}% CPU)")
-print(f"LAMMPS  particle-steps/s: wall {lmp_wall:.4e}   cpu {lmp_cpu:.4e}")
-print(f"shields particle-steps/s: wall {sh_wall:.4e}   cpu {sh_cpu:.4e}")
-print(f"ratio shields/LAMMPS    : wall {sh_wall / lmp_wall:.3f}   cpu {sh_cpu / lmp_cpu:.3f}")
+work, rounds, loops = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
+lmp = []
+for loop in loops:
+    m = re.match(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", loop)
+    if not m:
+        sys.exit(f"cannot parse: {loop}")
+    t, steps, atoms = float(m[1]), int(m[3]), int(m[4])
+    lmp.append(atoms * steps / t)
+def rates(kind):
+    return [json.load(open(f"{work}/{kind}_{r}.json"))["cases"][0]["particle_steps_per_second"]
+            for r in range(1, rounds + 1)]
+contact, full = rates("contact"), rates("full")
+fmt = lambda v: " ".join(f"{x:.3e}" for x in v)
+print(f"rounds {rounds}, {atoms} atoms, {steps} LAMMPS steps per round (particle-steps/s, wall)")
+print(f"LAMMPS contact-only  : {fmt(lmp)}  best {max(lmp):.4e}")
+print(f"shields contact_only : {fmt(contact)}  best {max(contact):.4e}")
+print(f"shields full_static  : {fmt(full)}  best {max(full):.4e}")
+print(f"ratio contact_only / LAMMPS (best): {max(contact) / max(lmp):.2f}   (target >= 4)")
+print(f"ratio full_static / LAMMPS (best) : {max(full) / max(lmp):.2f}   (target >= 2)")
 PY
