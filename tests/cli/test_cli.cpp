@@ -139,3 +139,29 @@ TEST(Cli, RenderWritesAnImageOfTheExpectedSizeAndAMovie) {
     EXPECT_GT(fs::file_size(movie), 1000u);
   }
 }
+
+// `shields bench`: the JSON of the issue (cases with name, n, width, b, theta, gamma, threads and
+// particle_steps_per_second), measured `--repeat` times; bad values refused.
+TEST(Cli, BenchPrintsTheJsonOfEveryCaseAndRefusesBadOptions) {
+  const fs::path out = fresh_dir("bench") += ".json";
+  ASSERT_EQ(shields_cli("bench --quick --case contact_only --repeat 2 --json > " + out.string()), 0);
+  const auto j = nlohmann::json::parse(read_text(out));
+  ASSERT_EQ(j["cases"].size(), 1u);
+  const auto& c = j["cases"][0];
+  EXPECT_EQ(c["name"], "contact_only");
+  EXPECT_EQ(c["n"], 800);
+  EXPECT_EQ(c["width"], 50.0);
+  EXPECT_EQ(c["b"], 0.0);
+  EXPECT_EQ(c["theta"], 0.3);
+  EXPECT_EQ(c["gamma"], 0.25);
+  EXPECT_EQ(c["threads"], 1);
+  EXPECT_EQ(c["best_of"], 2);
+  EXPECT_GT(c["particle_steps_per_second"].get<double>(), 1e5);
+  EXPECT_GT(c["measured_steps"].get<long>(), 0);
+  std::string err;
+  EXPECT_EQ(shields_cli("bench --quick --repeat 0", &err), 2);
+  EXPECT_NE(err.find("--repeat"), std::string::npos) << err;
+  EXPECT_EQ(shields_cli("bench --quick --case nonesuch", &err), 2);
+  EXPECT_NE(err.find("no case 'nonesuch'"), std::string::npos) << err;
+  fs::remove(out);
+}

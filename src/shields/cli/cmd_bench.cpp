@@ -51,6 +51,7 @@ struct BenchResult {
   double process_cpu_rate = 0;
   std::int64_t list_builds = 0;  // neighbour-list builds during the measured block
   double speedup = 0;  // threads_* cases: wall rate over the 1-thread rate of the same case
+  int rounds = 1;      // measurements the figures are the best of
 };
 
 constexpr std::int64_t base_n = 800;
@@ -153,7 +154,7 @@ BenchResult measure(const Model& model, const State& settled, const BenchCase& c
 }
 
 std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool progress,
-                                   int threads) {
+                                   int threads, int repeat) {
   const double settle_t = quick ? 5.0 : 30.0;
   const std::int64_t tiled_settle_steps = quick ? 50 : 300;
   const double target_s = quick ? 0.3 : 2.0;
@@ -187,7 +188,7 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
 
   // Settled tiled beds, one per size and parameter set (the threads_* cases share one).
   std::map<std::tuple<std::int64_t, double, double, double>, State> tiled;
-  std::vector<BenchResult> results;
+  std::vector<State> starts;
   for (const auto& c : cases) {
     const Model model = make_model(c);
     State start;
@@ -198,12 +199,12 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
       const std::int64_t copies = c.n / base_n;
       if (copies * base_n != c.n || c.width != base_width * static_cast<double>(copies))
         throw Error("bench: a scaling case must be a whole number of 800-grain, width-50 tiles");
-      if (progress)
-        std::fprintf(stderr, "bench: tiling %lld copies, settling %lld steps ...\n",
-                     static_cast<long long>(copies), static_cast<long long>(tiled_settle_steps));
       if (auto it = tiled.find(tiled_key); it != tiled.end()) {
         start = it->second;
       } else {
+        if (progress)
+          std::fprintf(stderr, "bench: tiling %lld copies, settling %lld steps ...\n",
+                       static_cast<long long>(copies), static_cast<long long>(tiled_settle_steps));
         Simulation sim(model, tile(settled_base(c), static_cast<int>(copies)));
         sim.set_threads(threads);
         run_for(sim, tiled_settle_steps);
@@ -211,15 +212,27 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
         tiled.emplace(tiled_key, start);
       }
     }
-    if (progress)
-      std::fprintf(stderr, "bench: measuring %s n=%lld ...\n", c.name.c_str(),
-                   static_cast<long long>(c.n));
-    results.push_back(measure(model, start, c, target_s, threads));
-    BenchResult& r = results.back();
-    if (c.name.rfind("threads_", 0) == 0 && c.threads != 1)
-      for (const auto& q : results)
-        if (q.c.name == c.name && q.c.threads == 1 && q.rate > 0) r.speedup = r.rate / q.rate;
+    starts.push_back(std::move(start));
   }
+  // Rounds: every case once per round, in turn, keeping each case's fastest measurement, so that
+  // the slow phases of a shared machine hit every case alike (docs/performance.md).
+  std::vector<BenchResult> results(cases.size());
+  for (int round = 0; round < repeat; ++round) {
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+      const BenchCase& c = cases[k];
+      if (progress)
+        std::fprintf(stderr, "bench: measuring %s n=%lld (round %d of %d) ...\n", c.name.c_str(),
+                     static_cast<long long>(c.n), round + 1, repeat);
+      BenchResult r = measure(make_model(c), starts[k], c, target_s, threads);
+      r.rounds = round + 1;
+      if (round == 0 || r.rate > results[k].rate) results[k] = r;
+      results[k].rounds = round + 1;
+    }
+  }
+  for (auto& r : results)
+    if (r.c.name.rfind("threads_", 0) == 0 && r.c.threads != 1)
+      for (const auto& q : results)
+        if (q.c.name == r.c.name && q.c.threads == 1 && q.rate > 0) r.speedup = r.rate / q.rate;
   return results;
 }
 
@@ -230,6 +243,7 @@ void add_bench_command(CLI::App& app) {
     bool json = false, quick = false;
     std::string only;
     int threads = 0;
+    int repeat = 1;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -241,8 +255,13 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--threads", args->threads,
                   "threads per run (0: SHIELDS_THREADS or OMP_NUM_THREADS; runs below 4000 grains "
                   "use one; the threads_* cases set their own)");
+  cmd->add_option("--repeat", args->repeat,
+                  "measure every case this many times, in turn, and report each case's best "
+                  "(for noisy, shared machines)")
+      ->check(CLI::Range(1, 1000));
   cmd->callback([args] {
-    const auto results = run_cases(args->only, args->quick, /*progress=*/true, args->threads);
+    const auto results =
+        run_cases(args->only, args->quick, /*progress=*/true, args->threads, args->repeat);
     if (args->json) {
       nlohmann::json cases = nlohmann::json::array();
       for (const auto& r : results)
@@ -261,7 +280,8 @@ void add_bench_command(CLI::App& app) {
                          {"particle_steps_per_cpu_second", r.cpu_rate},
                          {"measured_process_cpu_seconds", r.process_cpu_seconds},
                          {"particle_steps_per_process_cpu_second", r.process_cpu_rate},
-                         {"speedup_vs_1_thread", r.speedup}});
+                         {"speedup_vs_1_thread", r.speedup},
+                         {"best_of", r.rounds}});
       nlohmann::json out = {{"cases", cases}};
       std::puts(out.dump(2).c_str());
     } else {
