@@ -19,6 +19,9 @@ option(SHIELDS_BUILD_BENCH "Build the benchmarks" ON)
 add_compile_options(-Wall -Wextra)
 # No errno from libm: std::sqrt is one instruction (results are unchanged; nothing reads errno).
 add_compile_options(-fno-math-errno)
+# No FMA contraction, also in -march=native builds and in the engine's AVX2 clones: every build
+# and every CPU gives the same bits.
+add_compile_options(-ffp-contract=off)
 if(SHIELDS_NATIVE)
   add_compile_options(-march=native)
 endif()

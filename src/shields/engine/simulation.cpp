@@ -14,6 +14,12 @@
 #include <omp.h>
 #endif
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(SHIELDS_NO_CLONES)
+#define SHIELDS_CLONES_AVX2 __attribute__((target_clones("avx2", "default")))
+#else
+#define SHIELDS_CLONES_AVX2
+#endif
+
 namespace shields {
 
 namespace {
@@ -258,6 +264,14 @@ void Simulation::compute_forces_impl() {
   if constexpr (WithPhi) phi_current_ = true;
 }
 
+// The default full model (φ every step, lens tables, empty wall), serial: compiled for the x86-64
+// baseline and, on x86-64 with GCC, for AVX2 as well, picked at load time by the CPU (flatten
+// inlines the whole pair loop into each version). Without FMA contraction (CMakeLists.txt:
+// -ffp-contract=off) both give the same bits.
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_full_tabulated() {
+  compute_forces_impl<true, PhiWall::Empty, true>();
+}
+
 void Simulation::compute_forces() {
   phi_current_ = false;
   if (parallel()) {
@@ -267,7 +281,7 @@ void Simulation::compute_forces() {
   if (phi_every_step_) {
     const bool empty = model_.phi_wall == PhiWall::Empty;
     if (use_lens_table_) {
-      if (empty) compute_forces_impl<true, PhiWall::Empty, true>();
+      if (empty) forces_full_tabulated();
       else compute_forces_impl<true, PhiWall::Exclude, true>();
     } else {
       if (empty) compute_forces_impl<true, PhiWall::Empty, false>();

@@ -91,6 +91,7 @@ class Simulation {
   void setup_species_tables();
   void rebuild_list(bool sort);
   void compute_forces();
+  void forces_full_tabulated();  // compute_forces_impl<true, PhiWall::Empty, true>, per ISA
   template <bool WithPhi, PhiWall Wall, bool Table>
   void compute_forces_impl();
   double lens_pair(int si, int sj, double r2) const;  // A(R_si, D_sj/2, sqrt(r2))
