@@ -59,6 +59,10 @@ print(f"rounds {rounds}, {atoms} atoms, {steps} LAMMPS steps per round (particle
 print(f"LAMMPS contact-only  : {fmt(lmp)}  best {max(lmp):.4e}")
 print(f"shields contact_only : {fmt(contact)}  best {max(contact):.4e}")
 print(f"shields full_static  : {fmt(full)}  best {max(full):.4e}")
+rc = [c / l for c, l in zip(contact, lmp)]
+rf = [f / l for f, l in zip(full, lmp)]
+print(f"per round contact_only / LAMMPS: {' '.join(f'{x:.2f}' for x in rc)}")
+print(f"per round full_static / LAMMPS : {' '.join(f'{x:.2f}' for x in rf)}")
 print(f"ratio contact_only / LAMMPS (best): {max(contact) / max(lmp):.2f}   (target >= 4)")
 print(f"ratio full_static / LAMMPS (best) : {max(full) / max(lmp):.2f}   (target >= 2)")
 PY
