@@ -100,23 +100,6 @@ State settled_base(const Options& o) {
   return s;
 }
 
-State tile(const State& bed, int copies) {
-  State out;
-  const std::size_t n = bed.size();
-  out.width = bed.width * copies;
-  out.resize(n * copies);
-  for (int c = 0; c < copies; ++c)
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t k = c * n + i;
-      out.x[k] = bed.x[i] + c * bed.width;
-      out.y[k] = bed.y[i];
-      out.vx[k] = bed.vx[i];
-      out.vy[k] = bed.vy[i];
-      out.species[k] = bed.species[i];
-      out.id[k] = static_cast<std::int64_t>(c * n) + bed.id[i];
-    }
-  return out;
-}
 
 }  // namespace
 
@@ -138,7 +121,7 @@ int main(int argc, char** argv) {
   if (o.copies < 1 || o.steps < 1 || o.repeat < 1) usage("counts must be positive");
   const State base = settled_base(o);
   const Model model = make_model(o, o.copies);
-  const State start = o.copies == 1 ? base : tile(base, o.copies);
+  const State start = o.copies == 1 ? base : tile_side_by_side(base, o.copies);
   std::vector<double> rates;
   for (int r = 0; r < o.repeat; ++r) {
     Simulation sim(model, start);

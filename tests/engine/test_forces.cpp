@@ -124,3 +124,30 @@ TEST(NeighborList, HoldsEveryInteractingPairAfterManyStepsOfAShearedBed) {
               m.phi_range(s.species[i], s.species[j]) + 2 * m.skin);
   }
 }
+
+// tile_side_by_side (the benchmarks' large beds): copies of a periodic bed join without seams, so
+// every grain of every copy feels the force and sees the φ of its original.
+TEST(Placement, SideBySideCopiesOfAPeriodicBedFeelTheOriginalsForces) {
+  const Model m = test::model_with({"system.n=200", "system.width=12"});
+  Simulation base(m, random_placement(m));
+  for (int k = 0; k < 3000; ++k) base.step();
+  const State bed = base.state().sorted_by_id();
+  const int copies = 3;
+  const State tiled = tile_side_by_side(bed, copies);
+  ASSERT_EQ(tiled.size(), bed.size() * copies);
+  EXPECT_DOUBLE_EQ(tiled.width, bed.width * copies);
+  const Model mt = test::model_with({"system.n=600", "system.width=36"});
+  Simulation one(m, bed), three(mt, tiled);
+  const State& s1 = one.state();
+  const State& s3 = three.state();
+  std::vector<std::size_t> where1(bed.size());
+  for (std::size_t k = 0; k < s1.size(); ++k) where1[static_cast<std::size_t>(s1.id[k])] = k;
+  auto phi1 = one.phi();
+  auto phi3 = three.phi();
+  for (std::size_t k = 0; k < s3.size(); ++k) {
+    const std::size_t i = where1[static_cast<std::size_t>(s3.id[k]) % bed.size()];
+    EXPECT_NEAR(three.force_x()[k], one.force_x()[i], 1e-9) << k;
+    EXPECT_NEAR(three.force_y()[k], one.force_y()[i], 1e-9) << k;
+    EXPECT_NEAR(phi3[k], phi1[i], 1e-13) << k;
+  }
+}

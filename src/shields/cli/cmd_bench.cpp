@@ -101,23 +101,6 @@ std::int64_t steps_for_time(const Model& m, double t) {
 }
 
 // `copies` side-by-side copies of `bed` (a state of width w), as one state of width copies*w.
-State tile(const State& bed, int copies) {
-  State out;
-  const std::size_t n = bed.size();
-  out.width = bed.width * copies;
-  out.resize(n * copies);
-  for (int c = 0; c < copies; ++c)
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t k = c * n + i;
-      out.x[k] = bed.x[i] + c * bed.width;
-      out.y[k] = bed.y[i];
-      out.vx[k] = bed.vx[i];
-      out.vy[k] = bed.vy[i];
-      out.species[k] = bed.species[i];
-      out.id[k] = static_cast<std::int64_t>(c * n) + bed.id[i];
-    }
-  return out;
-}
 
 BenchResult measure(const Model& model, const State& settled, const BenchCase& c, double target_s,
                     int threads) {
@@ -205,7 +188,7 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
         if (progress)
           std::fprintf(stderr, "bench: tiling %lld copies, settling %lld steps ...\n",
                        static_cast<long long>(copies), static_cast<long long>(tiled_settle_steps));
-        Simulation sim(model, tile(settled_base(c), static_cast<int>(copies)));
+        Simulation sim(model, tile_side_by_side(settled_base(c), static_cast<int>(copies)));
         sim.set_threads(threads);
         run_for(sim, tiled_settle_steps);
         start = sim.state();

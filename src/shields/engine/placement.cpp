@@ -98,4 +98,22 @@ State random_placement(const Model& model) {
   return s;
 }
 
+State tile_side_by_side(const State& bed, int copies) {
+  State out;
+  const std::size_t n = bed.size();
+  out.width = bed.width * copies;
+  out.resize(n * copies);
+  for (int c = 0; c < copies; ++c)
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t k = c * n + i;
+      out.x[k] = bed.x[i] + c * bed.width;
+      out.y[k] = bed.y[i];
+      out.vx[k] = bed.vx[i];
+      out.vy[k] = bed.vy[i];
+      out.species[k] = bed.species[i];
+      out.id[k] = static_cast<std::int64_t>(c * n) + bed.id[i];
+    }
+  return out;
+}
+
 }  // namespace shields

@@ -17,4 +17,9 @@ double uniform01(Engine& rng) {
 // fraction model.initial_fraction; zero velocities. Depends only on the system parameters and seed.
 State random_placement(const Model& model);
 
+// `copies` side-by-side copies of `bed` (a state of width w), as one state of width copies * w:
+// the bed is periodic in x, so the copies join without overlap (the benchmarks' large beds).
+// Ids of copy c are c * n + the original id.
+State tile_side_by_side(const State& bed, int copies);
+
 }  // namespace shields
