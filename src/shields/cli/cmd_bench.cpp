@@ -100,8 +100,6 @@ std::int64_t steps_for_time(const Model& m, double t) {
   return static_cast<std::int64_t>(t / m.dt + 0.5);
 }
 
-// `copies` side-by-side copies of `bed` (a state of width w), as one state of width copies*w.
-
 BenchResult measure(const Model& model, const State& settled, const BenchCase& c, double target_s,
                     int threads) {
   Simulation sim(model, settled);
@@ -207,7 +205,6 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
         std::fprintf(stderr, "bench: measuring %s n=%lld (round %d of %d) ...\n", c.name.c_str(),
                      static_cast<long long>(c.n), round + 1, repeat);
       BenchResult r = measure(make_model(c), starts[k], c, target_s, threads);
-      r.rounds = round + 1;
       if (round == 0 || r.rate > results[k].rate) results[k] = r;
       results[k].rounds = round + 1;
     }
