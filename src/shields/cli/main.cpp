@@ -4,6 +4,7 @@
 
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
+#include "shields/protocols/run.hpp"
 #include "shields/version.hpp"
 
 int main(int argc, char** argv) {
@@ -22,15 +23,15 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    return app.exit(e) == 0 ? shields::exit_ok : shields::exit_bad_input;
   } catch (const shields::cli::Exit& e) {
     return e.code;
   } catch (const shields::Error& e) {
     std::fprintf(stderr, "shields: error: %s\n", e.what());
-    return 2;
+    return shields::exit_bad_input;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "shields: internal error: %s\n", e.what());
-    return 1;
+    return shields::exit_internal_error;
   }
-  return 0;
+  return shields::exit_ok;
 }

@@ -150,11 +150,12 @@ LoadedState load_start_state(const std::string& start_from, double size_ratio) {
   if (!fs::exists(p, ec)) throw Error(fmt::format("run.start_from = '{}': no such file", start_from));
   if (p.extension() == ".data" || p.extension() == ".lmp") return read_lammps_state(p, size_ratio);
   if (p.extension() == ".bin") {
-    Checkpoint c = read_checkpoint(p);
+    const Checkpoint c = read_checkpoint(p);
+    const RunInfo run = get_run(c);
     LoadedState out;
-    out.state = c.state.sorted_by_id();
-    out.theta = c.theta;
-    out.time = static_cast<double>(c.step) * c.dt;
+    out.state = get_state(c).state.sorted_by_id();
+    out.theta = run.theta;
+    out.time = static_cast<double>(run.step) * run.dt;
     return out;
   }
   return read_state_csv(p, size_ratio);

@@ -12,7 +12,6 @@ namespace shields {
 
 enum class ReferenceDiameter { Small, Mean };
 enum class PhiWall { Empty, Exclude };
-enum class Protocol { Fixed, A, B };
 
 inline constexpr int small_species = 0;
 inline constexpr int large_species = 1;

@@ -102,12 +102,15 @@ std::string profile_csv_rows(const Profile& p, std::int64_t snapshot, bool heade
 double failure_depth(Simulation& sim, double a_thresh, double bin) {
   const auto& phi = sim.phi();
   const State& s = sim.state();
-  const double ys = surface_height(s.y, phi, bin);
-  const auto& a2 = sim.accel2();
+  return failure_depth(s.y, sim.accel2(), surface_height(s.y, phi, bin), a_thresh);
+}
+
+double failure_depth(const std::vector<double>& y, const std::vector<double>& a2, double y_surf,
+                     double a_thresh) {
   double sum = 0;
   int count = 0;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (a2[i] > a_thresh * a_thresh) sum += ys - s.y[i], ++count;
+  for (std::size_t i = 0; i < y.size(); ++i)
+    if (a2[i] > a_thresh * a_thresh) sum += y_surf - y[i], ++count;
   return count ? sum / count : std::nan("");
 }
 

@@ -33,7 +33,10 @@ Profile measure_profile(Simulation& sim, double bin);
 // CSV: one row per layer and snapshot (tidy). `header` writes the column names first.
 std::string profile_csv_rows(const Profile& p, std::int64_t snapshot, bool header);
 
-// Mean depth y_surf - y_i of the grains whose |a_i| exceeds a_thresh now.
+// Mean depth y_surf - y_i of the grains whose |a_i| exceeds a_thresh now; NaN when there are none.
 double failure_depth(Simulation& sim, double a_thresh, double bin = 1.0);
+// The same from heights y_i, squared accelerations a2_i and the surface height.
+double failure_depth(const std::vector<double>& y, const std::vector<double>& a2, double y_surf,
+                     double a_thresh);
 
 }  // namespace shields

@@ -3,7 +3,6 @@
 // results: config.toml, timeseries.csv, profiles.csv, events.csv (B), final_state.csv, summary.json.
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 
 #include "shields/model/params.hpp"
 
@@ -17,11 +16,14 @@ struct RunOptions {
   double max_wall_seconds = 0;       // checkpoint and stop after this much wall time (0: none)
 };
 
-// Exit statuses of `shields run`.
+// Exit statuses of `shields run` (and, for 0, 1 and 2, of every subcommand).
 inline constexpr int exit_ok = 0;
+inline constexpr int exit_internal_error = 1;  // a bug: an unexpected exception
 inline constexpr int exit_bad_input = 2;
 inline constexpr int exit_interrupted = 3;  // a checkpoint was written; --resume continues
 inline constexpr int exit_numerical = 4;
+// Stopped by signal `sig` (SIGINT, SIGTERM) after writing a checkpoint: the shell's 128 + N.
+inline constexpr int exit_signalled(int sig) { return 128 + sig; }
 
 // Starts a run. Validates everything before writing anything.
 int start_run(ParamSet params, const RunOptions& options);

@@ -18,6 +18,7 @@
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
+#include "shields/protocols/run.hpp"
 
 extern char** environ;
 
@@ -251,7 +252,7 @@ SpawnResult spawn_and_wait(const std::vector<std::string>& args, const RunnerOpt
   } else if (WIFSIGNALED(status)) {
     result.signaled = true;
     result.signal = WTERMSIG(status);
-    result.exit_code = 128 + result.signal;
+    result.exit_code = exit_signalled(result.signal);
   }
   return result;
 }
@@ -315,7 +316,7 @@ Report execute_task(const Task& task, const RunnerOptions& options, ChildRegistr
       if (resume) ++r.resumed;
       r.exit_code = s.exit_code;
       const std::string tail = log_tail(log, offset);
-      if (s.exit_code == 0) {
+      if (s.exit_code == exit_ok) {
         if (fs::exists(dir / kSummaryFile)) {
           r.outcome = Outcome::Done;
           r.summary = read_text(dir / kSummaryFile);
@@ -324,13 +325,14 @@ Report execute_task(const Task& task, const RunnerOptions& options, ChildRegistr
           r.outcome = Outcome::Failed;
           r.error = "shields run exited 0 but wrote no summary.json";
         }
-      } else if (s.exit_code == 3 || s.exit_code == 128 + SIGINT || s.exit_code == 128 + SIGTERM ||
+      } else if (s.exit_code == exit_interrupted || s.exit_code == exit_signalled(SIGINT) ||
+                 s.exit_code == exit_signalled(SIGTERM) ||
                  (s.signaled && children.interrupted())) {
         // `shields run` stops on SIGINT/SIGTERM (exit 130/143) or its own limits (3) after
         // writing a checkpoint.
         r.outcome = Outcome::Interrupted;
         r.error = "interrupted";
-      } else if (s.exit_code == 2) {
+      } else if (s.exit_code == exit_bad_input) {
         r.outcome = Outcome::Failed;
         r.error = "bad input: " + tail;
         if (resume) {  // an unreadable checkpoint: start again from scratch
@@ -338,7 +340,7 @@ Report execute_task(const Task& task, const RunnerOptions& options, ChildRegistr
           fresh_only = true;
           continue;
         }
-      } else if (s.exit_code == 4) {
+      } else if (s.exit_code == exit_numerical) {
         r.outcome = Outcome::Failed;
         r.error = "numerical failure: " + tail;
       } else if (s.signaled) {

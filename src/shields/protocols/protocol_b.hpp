@@ -1,0 +1,73 @@
+#pragma once
+// Protocol B (MODEL.md §7): onset. From a bed at rest, Θ is raised by a factor (1 + ramp_fraction)
+// after every check window in which the bed stays at rest. When a window ends with the bed not at
+// rest, Θ is held: the hold ends when the bed is at rest again (an event: "rearrangement", or
+// "temporary" if it turned mobile on the way) or when it has stayed mobile for t_hold_max
+// ("permanent": the run ends "failed" at Θ_failure). The run also ends at theta_max ("theta_max")
+// and t_max ("t_max").
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "shields/protocols/protocol.hpp"
+
+namespace shields {
+
+struct OnsetSettings {
+  double a_thresh = 0.1;           // model.a_thresh, g'
+  std::int64_t window_steps = 1;   // run.check_window in steps
+  std::int64_t sample_every = 1;   // steps between samples of v̄_g during a hold
+  double t_max = 0, t_hold_max = 0, ramp_fraction = 0, theta_max = 0;
+  // A hold turns mobile when a_max > mobile_accel_ratio a_thresh and v̄_g > mobile_speed.
+  double mobile_accel_ratio = 10.0, mobile_speed = 0.04;
+
+  static OnsetSettings from(const ParamSet& params, const Model& model);
+};
+
+struct OnsetEvent {
+  enum Kind : std::int32_t { rearrangement = 0, temporary = 1, permanent = 2, open = -1 };
+  double theta = 0, start = 0, end = -1, failure_depth = 0, first_mobile = -1;
+  std::int32_t kind = open;
+};
+const char* event_kind_name(std::int32_t kind);
+
+class ProtocolB final : public Protocol {
+ public:
+  explicit ProtocolB(const OnsetSettings& s) : s_(s) {}
+  std::string name() const override { return "B"; }
+  void start(Bed& bed) override;
+  void update(Bed& bed) override;
+  void save(io::CheckpointSection& section) const override;
+  void load(const io::CheckpointSection& section) override;
+  void results(nlohmann::json& r) const override;
+  void write_files(const std::filesystem::path& dir) const override;
+  bool bounded_by_t_max() const override { return false; }
+
+  // For tests and the summary.
+  bool holding() const { return mode_ == Mode::Hold; }
+  const std::vector<OnsetEvent>& events() const { return events_; }
+  double theta_failure() const { return theta_failure_; }
+  double failure_depth() const { return failure_depth_; }
+  double mobilization_time() const { return mobilization_time_; }
+  std::string events_csv() const;
+
+ private:
+  enum class Mode : std::int32_t { Ramp = 0, Hold = 1 };
+  void ramp(Bed& bed);
+  void hold(Bed& bed);
+  void raise_theta(Bed& bed);
+  double time_to_mobilize() const;
+
+  OnsetSettings s_;
+  Mode mode_ = Mode::Ramp;
+  std::int64_t window_end_ = 0;
+  bool crossed_ = false;  // a_max has crossed a_thresh since the bed was last at rest
+  double cross_time_ = 0, cross_depth_ = 0;
+  std::vector<OnsetEvent> events_;
+  OnsetEvent event_;  // the open hold
+  std::vector<double> sample_t_, sample_v_;
+  double theta_failure_ = NAN, failure_depth_ = NAN, mobilization_time_ = NAN;
+};
+
+}  // namespace shields

@@ -1,0 +1,52 @@
+#include "shields/protocols/run_checkpoint.hpp"
+
+#include <fmt/format.h>
+
+#include "shields/model/error.hpp"
+
+namespace shields {
+
+std::string protocol_section(const Protocol& protocol) { return "protocol." + protocol.name(); }
+
+void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& params,
+                          const Simulation& sim, double wall_seconds, RunOutputs& outputs,
+                          const Protocol& protocol) {
+  io::Checkpoint c;
+  io::RunInfo run;
+  run.config_toml = params.to_toml();
+  run.step = sim.step_count();
+  run.dt = sim.model().dt;
+  run.theta = sim.model().theta;
+  run.wall_seconds = wall_seconds;
+  io::put_run(c, run);
+  io::put_state(c, sim.state(), sim.neighbor_list().x_ref(), sim.neighbor_list().y_ref());
+  outputs.save(c);
+  protocol.save(c.section(protocol_section(protocol)));
+  io::write_checkpoint(path, c);
+}
+
+namespace {
+
+Simulation restored_simulation(const io::Checkpoint& c, const io::RunInfo& run,
+                               const ParamSet& params) {
+  Model model = Model::from_params(params);
+  model.set_theta(run.theta);
+  io::StateRecord s = io::get_state(c);
+  if (s.state.size() != static_cast<std::size_t>(model.n) || run.dt != model.dt)
+    throw Error(fmt::format("checkpoint '{}' does not match its own configuration", c.source));
+  Simulation sim(model, std::move(s.state), std::move(s.list_x), std::move(s.list_y), run.step);
+  sim.set_threads(static_cast<int>(params.integer("run.threads")));
+  return sim;
+}
+
+}  // namespace
+
+CheckpointedRun read_run_checkpoint(const std::filesystem::path& path) {
+  io::Checkpoint c = io::read_checkpoint(path);
+  const io::RunInfo run = io::get_run(c);
+  ParamSet params = ParamSet::from_toml_string(run.config_toml, path.string() + " (configuration)");
+  Simulation sim = restored_simulation(c, run, params);
+  return CheckpointedRun{std::move(c), std::move(params), std::move(sim), run.wall_seconds};
+}
+
+}  // namespace shields

@@ -1,0 +1,31 @@
+#pragma once
+// checkpoint.bin of a run (io/checkpoint.hpp): the sections "run" and "state" (this unit),
+// "outputs" (RunOutputs) and "protocol.<name>" (the protocol).
+#include <filesystem>
+#include <string>
+
+#include "shields/engine/simulation.hpp"
+#include "shields/io/checkpoint.hpp"
+#include "shields/model/params.hpp"
+#include "shields/protocols/protocol.hpp"
+#include "shields/protocols/run_outputs.hpp"
+
+namespace shields {
+
+// "protocol.<name>".
+std::string protocol_section(const Protocol& protocol);
+
+void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& params,
+                          const Simulation& sim, double wall_seconds, RunOutputs& outputs,
+                          const Protocol& protocol);
+
+// A checkpointed run, read back and checked against its own configuration.
+struct CheckpointedRun {
+  io::Checkpoint checkpoint;
+  ParamSet params;
+  Simulation sim;
+  double wall_seconds = 0;
+};
+CheckpointedRun read_run_checkpoint(const std::filesystem::path& path);
+
+}  // namespace shields

@@ -1,0 +1,133 @@
+#include "shields/protocols/run_loop.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+
+#include <fmt/format.h>
+
+#include "shields/model/error.hpp"
+#include "shields/protocols/observers.hpp"
+#include "shields/protocols/run_checkpoint.hpp"
+#include "shields/protocols/run_summary.hpp"
+#include "shields/protocols/signals.hpp"
+
+namespace shields {
+
+namespace fs = std::filesystem;
+
+namespace {
+class NumericalError : public Error {
+ public:
+  using Error::Error;
+};
+}  // namespace
+
+double SimulationBed::failure_depth(double a_thresh) {
+  return shields::failure_depth(sim_, a_thresh, 1.0);
+}
+
+RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation sim)
+    : params_(std::move(params)),
+      opt_(options),
+      sim_(std::move(sim)),
+      bed_(sim_),
+      protocol_(make_protocol(params_, sim_.model())),
+      outputs_(params_, opt_.out, sim_.model()),
+      progress_(!opt_.quiet) {}
+
+void RunLoop::start() {
+  write_whole_file(opt_.out / "config.toml", params_.to_toml());
+  outputs_.start(sim_);
+  protocol_->start(bed_);
+}
+
+void RunLoop::restore(const io::Checkpoint& c, double wall_seconds) {
+  outputs_.restore(c, sim_.step_count());
+  protocol_->load(c.section(protocol_section(*protocol_)));
+  wall_before_ = wall_seconds;
+}
+
+int RunLoop::execute() {
+  try {
+    return loop();
+  } catch (const NumericalError& e) {
+    std::fprintf(stderr, "\nshields: error: %s\n", e.what());
+    return exit_numerical;
+  }
+}
+
+int RunLoop::loop() {
+  install_stop_signals();
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  auto last_checkpoint = t0, last_progress = t0;
+  const double ckpt_interval = params_.real("output.checkpoint_interval");
+  const double t_max = protocol_->bounded_by_t_max() ? params_.real("run.t_max") : 0.0;
+  const std::int64_t start_step = sim_.step_count();
+  while (!protocol_->ended()) {
+    sim_.step();
+    check_numerics();
+    protocol_->update(bed_);
+    outputs_.after_step(sim_, protocol_->ended());
+    if ((sim_.step_count() & 127) != 0 && !protocol_->ended()) continue;
+    const auto now = clock::now();
+    const double since_start = std::chrono::duration<double>(now - t0).count();
+    const int sig = stop_signal();
+    const bool stop_requested =
+        sig != 0 || (opt_.stop_at_step >= 0 && sim_.step_count() >= opt_.stop_at_step) ||
+        (opt_.max_wall_seconds > 0 && since_start >= opt_.max_wall_seconds);
+    if (stop_requested && !protocol_->ended()) {
+      write_checkpoint(wall_before_ + since_start);
+      progress_.clear();
+      std::fprintf(stderr,
+                   "shields: stopped at t = %.6g (step %lld); checkpoint written. Continue with: "
+                   "shields run --resume %s\n",
+                   sim_.time(), static_cast<long long>(sim_.step_count()), opt_.out.c_str());
+      return sig != 0 ? exit_signalled(sig) : exit_interrupted;
+    }
+    if (ckpt_interval > 0 &&
+        std::chrono::duration<double>(now - last_checkpoint).count() >= ckpt_interval) {
+      write_checkpoint(wall_before_ + since_start);
+      last_checkpoint = now;
+    }
+    if (std::chrono::duration<double>(now - last_progress).count() > 0.5) {
+      progress_.show(sim_, since_start, sim_.step_count() - start_step, t_max);
+      last_progress = now;
+    }
+  }
+  progress_.clear();
+  finish(sim_.step_count() - start_step, std::chrono::duration<double>(clock::now() - t0).count());
+  return exit_ok;
+}
+
+void RunLoop::check_numerics() const {
+  const auto& o = sim_.observables();
+  if (!std::isfinite(o.a_max) || !std::isfinite(o.kinetic_energy) || o.max_speed > 1e6)
+    throw NumericalError(fmt::format(
+        "numerical blow-up at t = {:.6g} (step {}): a_max = {}, max speed = {}; reduce "
+        "run.dt_fraction or check the stiffness",
+        sim_.time(), sim_.step_count(), o.a_max, o.max_speed));
+}
+
+void RunLoop::write_checkpoint(double wall_seconds) {
+  write_run_checkpoint(opt_.out / "checkpoint.bin", params_, sim_, wall_seconds, outputs_,
+                       *protocol_);
+}
+
+void RunLoop::finish(std::int64_t steps_this_session, double session_wall) {
+  outputs_.finish(sim_);
+  protocol_->write_files(opt_.out);
+  const RunPerformance perf{wall_before_ + session_wall, steps_this_session, session_wall};
+  write_whole_file(opt_.out / "summary.json",
+                   run_summary(params_, sim_, *protocol_, perf).dump(2) + "\n");
+  std::error_code ec;
+  fs::remove(opt_.out / "checkpoint.bin", ec);
+  if (!opt_.quiet)
+    std::fprintf(stderr, "shields: %s at t = %.6g after %lld steps; results in %s\n",
+                 protocol_->status().c_str(), sim_.time(),
+                 static_cast<long long>(sim_.step_count()), opt_.out.c_str());
+}
+
+}  // namespace shields

@@ -1,0 +1,61 @@
+#pragma once
+// The run loop of `shields run`: steps the bed, lets the protocol act after every step, writes the
+// outputs due, checkpoints on request (signals, --stop-at-step, --max-wall-seconds, the checkpoint
+// interval), shows progress, and writes the results at the end.
+#include <cstdint>
+#include <memory>
+
+#include "shields/engine/simulation.hpp"
+#include "shields/io/checkpoint.hpp"
+#include "shields/model/params.hpp"
+#include "shields/protocols/progress.hpp"
+#include "shields/protocols/protocol.hpp"
+#include "shields/protocols/run.hpp"
+#include "shields/protocols/run_outputs.hpp"
+
+namespace shields {
+
+// A Simulation seen as a protocol's Bed.
+class SimulationBed final : public Bed {
+ public:
+  explicit SimulationBed(Simulation& sim) : sim_(sim) {}
+  double time() const override { return sim_.time(); }
+  std::int64_t step() const override { return sim_.step_count(); }
+  double theta() const override { return sim_.model().theta; }
+  void set_theta(double theta) override { sim_.set_theta(theta); }
+  double a_max() const override { return sim_.observables().a_max; }
+  double mean_vx() const override { return sim_.observables().mean_vx; }
+  bool at_rest() const override { return sim_.at_rest(); }
+  double failure_depth(double a_thresh) override;
+
+ private:
+  Simulation& sim_;
+};
+
+class RunLoop {
+ public:
+  RunLoop(ParamSet params, const RunOptions& options, Simulation sim);
+  // A fresh run: config.toml, empty output files, the protocol's start.
+  void start();
+  // A resumed run: outputs and protocol as the checkpoint left them.
+  void restore(const io::Checkpoint& c, double wall_seconds);
+  // Runs to the end or to a stop request; returns the exit status (run.hpp).
+  int execute();
+
+ private:
+  int loop();
+  void check_numerics() const;
+  void write_checkpoint(double wall_seconds);
+  void finish(std::int64_t steps_this_session, double session_wall);
+
+  ParamSet params_;
+  RunOptions opt_;
+  Simulation sim_;
+  SimulationBed bed_;
+  std::unique_ptr<Protocol> protocol_;
+  RunOutputs outputs_;
+  Progress progress_;
+  double wall_before_ = 0;
+};
+
+}  // namespace shields

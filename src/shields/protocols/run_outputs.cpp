@@ -1,0 +1,141 @@
+#include "shields/protocols/run_outputs.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "shields/io/state_file.hpp"
+#include "shields/model/error.hpp"
+#include "shields/protocols/observers.hpp"
+
+namespace shields {
+
+namespace fs = std::filesystem;
+
+void write_whole_file(const fs::path& p, const std::string& text) {
+  std::ofstream f(p, std::ios::binary);
+  f << text;
+  if (!f) throw Error(fmt::format("cannot write '{}'", p.string()));
+}
+
+Appender::~Appender() {
+  if (f_) std::fclose(f_);
+}
+
+void Appender::open(const fs::path& p) {
+  if (f_) std::fclose(f_);
+  f_ = std::fopen(p.string().c_str(), "ab");
+  if (!f_) throw Error(fmt::format("cannot open '{}' for writing", p.string()));
+}
+
+void Appender::write(const std::string& s) {
+  if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) throw Error("write failed (disk full?)");
+}
+
+std::uint64_t Appender::flush_and_size() {
+  std::fflush(f_);
+  return static_cast<std::uint64_t>(std::ftell(f_));
+}
+
+namespace {
+
+std::int64_t steps_for(double interval, double dt) {
+  return interval > 0 ? std::max<std::int64_t>(1, std::llround(interval / dt)) : 0;
+}
+
+void truncate_or_create(const fs::path& p, std::uint64_t bytes) {
+  std::error_code ec;
+  if (!fs::exists(p, ec)) std::ofstream(p).close();
+  fs::resize_file(p, bytes, ec);
+  if (ec)
+    throw Error(fmt::format("cannot restore '{}' to its checkpointed size: {}", p.string(),
+                            ec.message()));
+}
+
+}  // namespace
+
+RunOutputs::RunOutputs(const ParamSet& params, fs::path dir, const Model& model)
+    : dir_(std::move(dir)) {
+  ts_every_ = steps_for(params.real("output.timeseries_interval"), model.dt);
+  profile_every_ = steps_for(params.real("output.profile_interval"), model.dt);
+  trajectory_every_ = steps_for(params.real("output.trajectory_interval"), model.dt);
+  profile_times_ = params.real_list("output.profile_times");
+  std::sort(profile_times_.begin(), profile_times_.end());
+  bin_ = params.real("output.profile_bin");
+  trajectory_format_ = params.string("output.trajectory_format");
+  trajectory_forces_ = params.boolean("output.trajectory_forces");
+}
+
+void RunOutputs::start(Simulation& sim) {
+  for (const char* f : {"timeseries.csv", "profiles.csv"}) truncate_or_create(dir_ / f, 0);
+  ts_.open(dir_ / "timeseries.csv");
+  profiles_.open(dir_ / "profiles.csv");
+  ts_.write("t,theta,mean_vx,a_max,max_speed,kinetic_energy,contacts,surface_height\n");
+  if (trajectory_every_)
+    trajectory_.open(dir_, trajectory_format_, sim.state().size(), sim.state().width,
+                     trajectory_forces_);
+  after_step(sim, false);
+}
+
+void RunOutputs::restore(const io::Checkpoint& c, std::int64_t step) {
+  const io::CheckpointSection& s = c.section("outputs");
+  truncate_or_create(dir_ / "timeseries.csv", s.get<std::uint64_t>("timeseries_bytes"));
+  truncate_or_create(dir_ / "profiles.csv", s.get<std::uint64_t>("profiles_bytes"));
+  ts_.open(dir_ / "timeseries.csv");
+  profiles_.open(dir_ / "profiles.csv");
+  if (trajectory_every_) trajectory_.open_append(dir_, trajectory_format_, step, trajectory_forces_);
+  profile_snapshots_ = s.get<std::int64_t>("profile_snapshots");
+  next_profile_time_ = s.get<std::uint64_t>("next_profile_time");
+}
+
+void RunOutputs::save(io::Checkpoint& c) {
+  io::CheckpointSection& s = c.section("outputs");
+  s.put("timeseries_bytes", ts_.flush_and_size());
+  s.put("profiles_bytes", profiles_.flush_and_size());
+  s.put("profile_snapshots", profile_snapshots_);
+  s.put<std::uint64_t>("next_profile_time", next_profile_time_);
+}
+
+void RunOutputs::after_step(Simulation& sim, bool ended) {
+  const std::int64_t step = sim.step_count();
+  if ((ts_every_ && step % ts_every_ == 0) || ended) timeseries_row(sim);
+  bool due = profile_every_ && step % profile_every_ == 0;
+  while (next_profile_time_ < profile_times_.size() &&
+         sim.time() >= profile_times_[next_profile_time_] - 1e-12) {
+    due = true;
+    ++next_profile_time_;
+  }
+  if (due || ended) profile(sim);
+  if (trajectory_every_ && (step % trajectory_every_ == 0 || ended) && last_frame_step_ != step) {
+    last_frame_step_ = step;
+    trajectory_.append(sim);
+  }
+}
+
+void RunOutputs::timeseries_row(Simulation& sim) {
+  if (last_ts_step_ == sim.step_count()) return;
+  last_ts_step_ = sim.step_count();
+  const auto& o = sim.observables();
+  const double ys = surface_height(sim.state().y, sim.phi(), 1.0);
+  ts_.write(fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g}\n", sim.time(),
+                        sim.model().theta, o.mean_vx, o.a_max, o.max_speed, o.kinetic_energy,
+                        o.contacts, ys));
+}
+
+void RunOutputs::profile(Simulation& sim) {
+  if (last_profile_step_ == sim.step_count()) return;
+  last_profile_step_ = sim.step_count();
+  const Profile p = measure_profile(sim, bin_);
+  profiles_.write(profile_csv_rows(p, profile_snapshots_, profile_snapshots_ == 0));
+  ++profile_snapshots_;
+}
+
+void RunOutputs::finish(Simulation& sim) {
+  ts_.flush_and_size();
+  profiles_.flush_and_size();
+  io::write_state_csv(dir_ / "final_state.csv", sim.state(), sim.model(), sim.time());
+}
+
+}  // namespace shields

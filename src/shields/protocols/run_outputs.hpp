@@ -1,0 +1,66 @@
+#pragma once
+// The files a run appends to while it runs (docs/formats.md): timeseries.csv, profiles.csv and the
+// trajectory, with their bookkeeping in the checkpoint section "outputs"; and final_state.csv at
+// the end.
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "shields/engine/simulation.hpp"
+#include "shields/io/checkpoint.hpp"
+#include "shields/io/trajectory_output.hpp"
+#include "shields/model/params.hpp"
+
+namespace shields {
+
+// Writes `text` as the whole of `path`; throws naming the file on failure.
+void write_whole_file(const std::filesystem::path& path, const std::string& text);
+
+// A file opened for appending, whose size can be taken at a checkpoint.
+class Appender {
+ public:
+  Appender() = default;
+  Appender(const Appender&) = delete;
+  Appender& operator=(const Appender&) = delete;
+  ~Appender();
+  void open(const std::filesystem::path& p);
+  void write(const std::string& s);
+  std::uint64_t flush_and_size();
+
+ private:
+  std::FILE* f_ = nullptr;
+};
+
+class RunOutputs {
+ public:
+  RunOutputs(const ParamSet& params, std::filesystem::path dir, const Model& model);
+  // A fresh run: empty files with their headers, and the rows of the starting state.
+  void start(Simulation& sim);
+  // A resumed run: files cut back to their sizes at the checkpoint and reopened for appending.
+  void restore(const io::Checkpoint& c, std::int64_t step);
+  void save(io::Checkpoint& c);
+  // After every step: the rows due at this step (`ended`: the last rows, whatever the intervals).
+  void after_step(Simulation& sim, bool ended);
+  // At the end: flushes the appended files and writes final_state.csv.
+  void finish(Simulation& sim);
+
+ private:
+  void timeseries_row(Simulation& sim);
+  void profile(Simulation& sim);
+
+  std::filesystem::path dir_;
+  std::int64_t ts_every_ = 0, profile_every_ = 0, trajectory_every_ = 0;
+  std::vector<double> profile_times_;
+  double bin_ = 1;
+  std::string trajectory_format_;
+  bool trajectory_forces_ = false;
+  std::size_t next_profile_time_ = 0;
+  std::int64_t profile_snapshots_ = 0, last_ts_step_ = -1, last_profile_step_ = -1,
+               last_frame_step_ = -1;
+  Appender ts_, profiles_;
+  io::TrajectoryOutput trajectory_;
+};
+
+}  // namespace shields

@@ -1,0 +1,23 @@
+#pragma once
+// summary.json (docs/formats.md): what a finished run reports.
+#include <cstdint>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "shields/engine/simulation.hpp"
+#include "shields/model/params.hpp"
+#include "shields/protocols/protocol.hpp"
+
+namespace shields {
+
+struct RunPerformance {
+  double wall_seconds = 0;             // whole run, all sessions
+  std::int64_t steps_this_session = 0;
+  double session_wall_seconds = 0;
+};
+
+nlohmann::json run_summary(const ParamSet& params, Simulation& sim, const Protocol& protocol,
+                           const RunPerformance& perf);
+
+}  // namespace shields

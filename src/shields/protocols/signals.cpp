@@ -1,0 +1,21 @@
+#include "shields/protocols/signals.hpp"
+
+#include <atomic>
+#include <csignal>
+
+namespace shields {
+
+namespace {
+std::atomic<int> g_signal{0};
+extern "C" void on_signal(int s) { g_signal.store(s); }
+}  // namespace
+
+void install_stop_signals() {
+  g_signal.store(0);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+}
+
+int stop_signal() { return g_signal.load(); }
+
+}  // namespace shields

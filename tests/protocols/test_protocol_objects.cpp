@@ -1,0 +1,295 @@
+// The protocols as objects (protocols/protocol.hpp) on scripted beds: no engine, every observable
+// set by the test step by step. Mostly protocol B's state machine (MODEL.md §7).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "../support/support.hpp"
+#include "shields/protocols/observers.hpp"
+#include "shields/protocols/protocol_b.hpp"
+
+using shields::Bed;
+using shields::OnsetEvent;
+using shields::OnsetSettings;
+using shields::ProtocolB;
+
+namespace {
+
+// A bed whose observables are whatever the test last set. Two grains, at heights 8 and 4 under a
+// surface at 10; `a2` their squared accelerations.
+class ScriptedBed final : public Bed {
+ public:
+  double time() const override { return static_cast<double>(step_) * dt; }
+  std::int64_t step() const override { return step_; }
+  double theta() const override { return theta_; }
+  void set_theta(double t) override {
+    theta_ = t;
+    ++theta_changes;
+  }
+  double a_max() const override { return a_max_; }
+  double mean_vx() const override { return mean_vx_; }
+  bool at_rest() const override { return at_rest_; }
+  double failure_depth(double a_thresh) override {
+    ++depth_calls;
+    return shields::failure_depth(y, a2, 10.0, a_thresh);
+  }
+
+  // The observables of the next steps: at rest, or moving with a_max and v̄_g.
+  void rest() { a_max_ = 0.01, mean_vx_ = 0, at_rest_ = true; }
+  void move(double a_max, double mean_vx) { a_max_ = a_max, mean_vx_ = mean_vx, at_rest_ = false; }
+  // Runs `n` steps of protocol `p` (stops early if it ends).
+  void run(shields::Protocol& p, int n) {
+    for (int k = 0; k < n && !p.ended(); ++k) {
+      ++step_;
+      p.update(*this);
+    }
+  }
+
+  static constexpr double dt = 0.1;
+  std::vector<double> y{8.0, 4.0}, a2{1.0, 0.0};  // only the upper grain accelerates
+  int theta_changes = 0, depth_calls = 0;
+
+ private:
+  std::int64_t step_ = 0;
+  double theta_ = 0.1, a_max_ = 0.01, mean_vx_ = 0;
+  bool at_rest_ = true;
+};
+
+OnsetSettings settings() {
+  OnsetSettings s;
+  s.a_thresh = 0.1;
+  s.window_steps = 10;  // 1 τ
+  s.sample_every = 1;
+  s.t_max = 1000;
+  s.t_hold_max = 2.0;
+  s.ramp_fraction = 0.1;
+  s.theta_max = 1.0;
+  return s;  // mobile: a_max > 1 and v̄_g > 0.04
+}
+
+}  // namespace
+
+TEST(ProtocolB, AQuietWindowRaisesThetaByTheRampFraction) {
+  ScriptedBed bed;
+  ProtocolB p(settings());
+  p.start(bed);
+  bed.run(p, 9);
+  EXPECT_EQ(bed.theta_changes, 0);
+  bed.run(p, 1);  // the end of the first window
+  EXPECT_EQ(bed.theta_changes, 1);
+  EXPECT_DOUBLE_EQ(bed.theta(), 0.1 * 1.1);
+  bed.run(p, 10);
+  EXPECT_DOUBLE_EQ(bed.theta(), 0.1 * 1.1 * 1.1);
+  EXPECT_FALSE(p.holding());
+  EXPECT_TRUE(p.events().empty());
+}
+
+TEST(ProtocolB, MotionThatStopsWithoutTurningMobileIsARearrangement) {
+  ScriptedBed bed;
+  ProtocolB p(settings());
+  p.start(bed);
+  bed.run(p, 4);
+  bed.move(0.5, 0.01);  // above a_thresh, far below the mobile criterion
+  bed.run(p, 1);        // the crossing, at t = 0.5
+  EXPECT_EQ(bed.depth_calls, 1);
+  bed.run(p, 5);  // the window ends in motion: Θ is held
+  EXPECT_TRUE(p.holding());
+  EXPECT_EQ(bed.theta_changes, 0);
+  bed.run(p, 3);
+  bed.rest();
+  bed.run(p, 1);  // at rest at t = 1.4
+  EXPECT_FALSE(p.holding());
+  ASSERT_EQ(p.events().size(), 1u);
+  const OnsetEvent& e = p.events()[0];
+  EXPECT_EQ(e.kind, OnsetEvent::rearrangement);
+  EXPECT_DOUBLE_EQ(e.theta, 0.1);
+  EXPECT_DOUBLE_EQ(e.start, 0.5);  // from the first crossing, not the end of the window
+  EXPECT_DOUBLE_EQ(e.end, 1.4);
+  EXPECT_DOUBLE_EQ(e.failure_depth, 2.0);  // the upper grain, 2 below the surface
+  EXPECT_LT(e.first_mobile, 0);
+  EXPECT_DOUBLE_EQ(bed.theta(), 0.11);  // the ramp goes on
+  EXPECT_FALSE(p.ended());
+}
+
+TEST(ProtocolB, MotionThatTurnsMobileAndStopsIsTemporary) {
+  ScriptedBed bed;
+  ProtocolB p(settings());
+  p.start(bed);
+  bed.move(0.5, 0.01);
+  bed.run(p, 10);  // crossing at t = 0.1, hold from the end of the window
+  ASSERT_TRUE(p.holding());
+  bed.move(2.0, 0.03);  // a_max beyond 10 a_thresh but v̄_g below 0.04: not mobile
+  bed.run(p, 2);
+  bed.move(2.0, 0.05);  // mobile from t = 1.3
+  bed.run(p, 5);
+  bed.rest();
+  bed.run(p, 1);
+  ASSERT_EQ(p.events().size(), 1u);
+  EXPECT_EQ(p.events()[0].kind, OnsetEvent::temporary);
+  EXPECT_DOUBLE_EQ(p.events()[0].first_mobile, 1.3);
+  EXPECT_DOUBLE_EQ(p.events()[0].start, 0.1);
+  EXPECT_FALSE(p.ended());
+}
+
+TEST(ProtocolB, MotionMobileForTHoldMaxIsPermanentFailure) {
+  ScriptedBed bed;
+  ProtocolB p(settings());
+  p.start(bed);
+  bed.run(p, 10);  // Θ = 0.11
+  bed.move(2.0, 0.05);
+  bed.run(p, 1);  // crossing and mobile at t = 1.1, window ends at step 20
+  bed.run(p, 9);
+  ASSERT_TRUE(p.holding());  // the hold opened at the end of the window, t = 2.0
+  // v̄_g climbs from 0.15 by 0.1 per step (mobile from t = 2.1), then stays at 1.0: the late-time
+  // mean (t >= 2.1 + t_hold_max / 2) is 1.0, and 90 % of it is first reached at t = 2.9.
+  for (int k = 1; k <= 10; ++k) {
+    bed.move(2.0, 0.1 * k + 0.05);
+    bed.run(p, 1);
+  }
+  bed.move(2.0, 1.0);
+  bed.run(p, 20);
+  ASSERT_TRUE(p.ended());
+  EXPECT_EQ(p.status(), "failed");
+  ASSERT_EQ(p.events().size(), 1u);
+  const OnsetEvent& e = p.events()[0];
+  EXPECT_EQ(e.kind, OnsetEvent::permanent);
+  EXPECT_DOUBLE_EQ(e.first_mobile, 2.1);
+  EXPECT_NEAR(e.end, 4.1, 1e-12);  // t_hold_max = 2 after turning mobile
+  EXPECT_EQ(bed.step(), 41);
+  EXPECT_DOUBLE_EQ(p.theta_failure(), 0.1 * 1.1);
+  EXPECT_DOUBLE_EQ(p.failure_depth(), 2.0);
+  // The event started at the crossing, t = 1.1.
+  EXPECT_NEAR(p.mobilization_time(), 1.8, 1e-12);
+  nlohmann::json r;
+  p.results(r);
+  EXPECT_DOUBLE_EQ(r["theta_failure"].get<double>(), 0.1 * 1.1);
+  EXPECT_EQ(r["events"].size(), 1u);
+  EXPECT_EQ(r["events"][0]["kind"], "permanent");
+}
+
+TEST(ProtocolB, ReachingThetaMaxEndsTheRunWithoutSettingIt) {
+  ScriptedBed bed;
+  OnsetSettings s = settings();
+  s.theta_max = 0.125;  // 0.1 -> 0.11 -> 0.121 -> (0.1331 >= 0.125)
+  ProtocolB p(s);
+  p.start(bed);
+  bed.run(p, 100);
+  EXPECT_TRUE(p.ended());
+  EXPECT_EQ(p.status(), "theta_max");
+  EXPECT_EQ(bed.theta_changes, 2);
+  EXPECT_DOUBLE_EQ(bed.theta(), 0.1 * 1.1 * 1.1);
+  EXPECT_EQ(bed.step(), 30);
+  nlohmann::json r;
+  p.results(r);
+  EXPECT_TRUE(r["theta_failure"].is_null());
+}
+
+TEST(ProtocolB, TMaxEndsARunThatNeverFails) {
+  ScriptedBed bed;
+  OnsetSettings s = settings();
+  s.t_max = 3.0;
+  ProtocolB p(s);
+  p.start(bed);
+  bed.move(0.5, 0.01);  // moving, never mobile, never at rest: one endless hold
+  bed.run(p, 1000);
+  EXPECT_TRUE(p.ended());
+  EXPECT_EQ(p.status(), "t_max");
+  EXPECT_EQ(bed.step(), 30);
+  EXPECT_TRUE(p.events().empty());  // the open hold is no event
+}
+
+TEST(ProtocolB, CheckpointedMidHoldItContinuesLikeTheUninterruptedOne) {
+  auto script = [](ScriptedBed& bed, ProtocolB& p, int from, int to) {
+    for (int k = from; k < to && !p.ended(); ++k) {
+      if (k < 5) bed.rest();
+      else if (k < 25) bed.move(0.5, 0.01);
+      else bed.move(2.0, 0.05 + 0.01 * (k - 25));
+      bed.run(p, 1);
+    }
+  };
+  ScriptedBed whole_bed;
+  ProtocolB whole(settings());
+  whole.start(whole_bed);
+  script(whole_bed, whole, 0, 200);
+  ASSERT_EQ(whole.status(), "failed");
+
+  ScriptedBed bed;
+  ProtocolB first(settings());
+  first.start(bed);
+  script(bed, first, 0, 30);
+  ASSERT_TRUE(first.holding());
+  // Through a checkpoint file, as a run writes it.
+  const auto dir = shields::test::fresh_dir("protocol_b_ckpt");
+  std::filesystem::create_directories(dir);
+  const auto path = dir / "checkpoint.bin";
+  shields::io::Checkpoint c;
+  first.save(c.section("protocol.B"));
+  shields::io::write_checkpoint(path, c);
+  ProtocolB second(settings());
+  second.load(shields::io::read_checkpoint(path).section("protocol.B"));
+  EXPECT_TRUE(second.holding());
+  script(bed, second, 30, 200);
+  ASSERT_EQ(second.status(), "failed");
+  EXPECT_EQ(second.events_csv(), whole.events_csv());
+  EXPECT_EQ(second.mobilization_time(), whole.mobilization_time());
+  EXPECT_EQ(bed.theta(), whole_bed.theta());
+}
+
+TEST(ProtocolObjects, EveryChoiceOfRunProtocolHasAnImplementationAndNoOther) {
+  std::vector<std::string> choices;
+  for (const auto& spec : shields::parameter_table())
+    if (spec.section == "run" && spec.key == "protocol") choices = spec.choices;
+  std::vector<std::string> registered;
+  for (const auto& e : shields::protocol_registry()) registered.emplace_back(e.name);
+  EXPECT_EQ(registered, choices);
+  for (const auto& name : registered) {
+    shields::ParamSet p = shields::test::params_with({"run.protocol=" + name});
+    EXPECT_EQ(shields::make_protocol(p, shields::Model::from_params(p))->name(), name);
+  }
+}
+
+namespace {
+// The registered protocol `name`, with t_max = 2.
+std::unique_ptr<shields::Protocol> protocol_named(const std::string& name) {
+  const shields::ParamSet params = shields::test::params_with({"run.protocol=" + name, "run.t_max=2.0"});
+  return shields::make_protocol(params, shields::Model::from_params(params));
+}
+// Its result fields.
+nlohmann::json results_of(const shields::Protocol& p) {
+  nlohmann::json r;
+  p.results(r);
+  return r;
+}
+}  // namespace
+
+TEST(ProtocolObjects, FixedEndsAtTMax) {
+  ScriptedBed bed;
+  auto p = protocol_named("fixed");
+  bed.move(5.0, 3.0);
+  bed.run(*p, 19);
+  EXPECT_FALSE(p->ended());
+  bed.run(*p, 1);
+  EXPECT_EQ(p->status(), "completed");
+  EXPECT_TRUE(results_of(*p).empty());  // no result fields of its own
+}
+
+TEST(ProtocolObjects, AStopsAtTheFirstStepAtRestAndReportsItsTime) {
+  ScriptedBed bed;
+  auto p = protocol_named("A");
+  bed.move(5.0, 3.0);
+  bed.run(*p, 7);
+  bed.rest();
+  bed.run(*p, 5);
+  EXPECT_EQ(p->status(), "stopped");
+  EXPECT_EQ(bed.step(), 8);
+  EXPECT_DOUBLE_EQ(results_of(*p)["t_stop"].get<double>(), 0.8);
+  // Still moving at t_max: "mobile", no t_stop.
+  ScriptedBed moving;
+  auto q = protocol_named("A");
+  moving.move(5.0, 3.0);
+  moving.run(*q, 100);
+  EXPECT_EQ(q->status(), "mobile");
+  EXPECT_EQ(moving.step(), 20);
+  EXPECT_FALSE(results_of(*q).contains("t_stop"));
+}
