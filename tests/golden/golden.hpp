@@ -1,0 +1,308 @@
+#pragma once
+// Golden outputs of the engine (issue 11, part 3): forces, φ, energies and grain moments of fixed
+// configurations, and final states of short fixed-Θ runs of the full model (≤ 2 τ_s, where the
+// chaotic dynamics still amplify a round-off difference only to ~1e-11).
+//
+// The files under tests/golden/data/ hold each case's values as hexadecimal floats (exact bits).
+// test_golden recomputes every case and compares (bitwise unless the case states a tolerance);
+// make_golden rewrites them on purpose:
+//   build/bin/make_golden tests/golden/data            (keeps the stored input bed)
+//   build/bin/make_golden tests/golden/data --new-bed  (also settles and stores a new input bed)
+// The input bed (dense_bed.txt) is made by the engine but read back as data, so the force cases
+// test the force evaluation of the stored positions only.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "../support/support.hpp"
+
+namespace shields::golden {
+
+// Named fields of values, in a fixed order.
+using Table = std::map<std::string, std::vector<double>>;
+
+inline std::string format_table(const Table& t) {
+  std::string out;
+  char buf[64];
+  for (const auto& [name, v] : t) {
+    out += name + " " + std::to_string(v.size()) + "\n";
+    for (double x : v) {
+      std::snprintf(buf, sizeof buf, "%a\n", x);
+      out += buf;
+    }
+  }
+  return out;
+}
+
+inline Table parse_table(const std::string& text) {
+  Table t;
+  std::istringstream in(text);
+  std::string name;
+  std::size_t count;
+  while (in >> name >> count) {
+    std::vector<double>& v = t[name];
+    v.resize(count);
+    std::string word;
+    for (std::size_t k = 0; k < count; ++k) {
+      if (!(in >> word)) throw std::runtime_error("golden file: truncated field " + name);
+      v[k] = std::strtod(word.c_str(), nullptr);
+    }
+  }
+  return t;
+}
+
+inline Table read_table(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  if (!in) throw std::runtime_error("cannot read golden file " + p.string());
+  std::ostringstream os;
+  os << in.rdbuf();
+  return parse_table(os.str());
+}
+
+// ---- configurations ------------------------------------------------------------------------
+
+inline Model bed_model(std::initializer_list<std::string> extra = {}) {
+  ParamSet p = test::params_with({"system.n=400", "system.width=30"});
+  for (const auto& a : extra) p.set_from_assignment(a);
+  return Model::from_params(p);
+}
+
+// The dense input bed: 400 grains of both species settled for 40 τ_s at Θ = 0.
+inline State settle_bed() {
+  const Model m = bed_model({"model.theta=0"});
+  Simulation sim(m, random_placement(m));
+  const auto steps = std::llround(40.0 / m.dt);
+  for (long k = 0; k < steps; ++k) sim.step();
+  return sim.state().sorted_by_id();
+}
+
+inline Table state_table(const State& s) {
+  Table t;
+  t["x"] = s.x;
+  t["y"] = s.y;
+  t["vx"] = s.vx;
+  t["vy"] = s.vy;
+  t["species"].assign(s.species.begin(), s.species.end());
+  t["width"] = {s.width};
+  return t;
+}
+
+inline State table_state(const Table& t) {
+  State s;
+  s.width = t.at("width")[0];
+  s.resize(t.at("x").size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    s.x[i] = t.at("x")[i];
+    s.y[i] = t.at("y")[i];
+    s.vx[i] = t.at("vx")[i];
+    s.vy[i] = t.at("vy")[i];
+    s.species[i] = static_cast<std::uint8_t>(t.at("species")[i]);
+    s.id[i] = static_cast<std::int64_t>(i);
+  }
+  return s;
+}
+
+// Pairs over the whole range of centre distances of the lens tables (and of contact), one pair
+// per column, the columns far enough apart not to interact: for each species pair (small-small,
+// small-large, large-large) distances from 0.01 to past D_ij + D_l, at varied angles.
+inline State pair_sweep(double size_ratio) {
+  const int per_kind = 240;
+  const double col = 10.0;
+  State s;
+  s.width = col * 3 * per_kind;
+  const int kinds[3][2] = {{0, 0}, {0, 1}, {1, 1}};
+  for (int k = 0; k < 3; ++k) {
+    const double di = kinds[k][0] ? size_ratio : 1.0, dj = kinds[k][1] ? size_ratio : 1.0;
+    const double dmax = 0.5 * (di + dj) + size_ratio + 0.2;
+    for (int q = 0; q < per_kind; ++q) {
+      const double d = 0.01 + (dmax - 0.01) * q / (per_kind - 1);
+      const double a = 0.7 * q;  // angles spread over the circle
+      const double x0 = col * (k * per_kind + q) + 2.0, y0 = 6.0;
+      const std::size_t i = s.size();
+      s.resize(i + 2);
+      s.x[i] = x0;
+      s.y[i] = y0;
+      s.x[i + 1] = x0 + d * std::cos(a);
+      s.y[i + 1] = y0 + d * std::sin(a);
+      s.species[i] = static_cast<std::uint8_t>(kinds[k][0]);
+      s.species[i + 1] = static_cast<std::uint8_t>(kinds[k][1]);
+      for (std::size_t g = i; g < i + 2; ++g) s.vx[g] = s.vy[g] = 0, s.id[g] = static_cast<std::int64_t>(g);
+    }
+  }
+  return s;
+}
+
+// Grains at the wall: both species at heights from 0.02 to past D/2, alone, plus touching pairs at
+// the wall (grain-grain and grain-wall contacts at once), with horizontal velocities (the wall
+// rule sets them to zero).
+inline State wall_grains(double size_ratio) {
+  State s;
+  s.width = 400.0;
+  double x = 2.0;
+  auto add = [&](double gx, double gy, int sp, double vx) {
+    const std::size_t i = s.size();
+    s.resize(i + 1);
+    s.x[i] = gx;
+    s.y[i] = gy;
+    s.vx[i] = vx;
+    s.vy[i] = -0.1;
+    s.species[i] = static_cast<std::uint8_t>(sp);
+    s.id[i] = static_cast<std::int64_t>(i);
+  };
+  for (int sp = 0; sp < 2; ++sp) {
+    const double d = sp ? size_ratio : 1.0;
+    for (int q = 0; q < 20; ++q, x += 6.0) add(x, 0.02 + 0.6 * d * q / 19.0, sp, 0.3);
+  }
+  for (int q = 0; q < 10; ++q, x += 9.0) {
+    add(x, 0.3 + 0.02 * q, q % 2, 0.2);
+    add(x + 0.9 + 0.03 * q, 0.45 + 0.01 * q, (q / 2) % 2, -0.2);
+    add(x + 0.4, 1.2, 1, 0.0);
+  }
+  return s;
+}
+
+// ---- evaluations ---------------------------------------------------------------------------
+
+// Per-grain vectors of the simulation, put back in id order.
+inline void put_by_id(Table& t, const std::string& name, const Simulation& sim,
+                      const std::vector<double>& v) {
+  std::vector<double>& out = t[name];
+  out.assign(v.size(), 0.0);
+  for (std::size_t k = 0; k < v.size(); ++k) out[static_cast<std::size_t>(sim.state().id[k])] = v[k];
+}
+
+// Forces, φ, u, |a|², energies, grain moments and contacts of `s` under `m` (threads T).
+inline Table evaluate(const Model& m, const State& s, int threads = 1) {
+  Simulation sim(m, s);
+  if (threads > 1) sim.set_threads(threads);
+  Table t;
+  put_by_id(t, "fx", sim, sim.force_x());
+  put_by_id(t, "fy", sim, sim.force_y());
+  put_by_id(t, "phi", sim, sim.phi());
+  put_by_id(t, "fluid_u", sim, sim.fluid_velocity());
+  put_by_id(t, "accel2", sim, sim.accel2());
+  const auto moments = sim.grain_moments();
+  for (int c = 0; c < 4; ++c) {
+    std::vector<double> mc(moments.size());
+    for (std::size_t k = 0; k < mc.size(); ++k) mc[k] = moments[k][static_cast<std::size_t>(c)];
+    put_by_id(t, "moment" + std::to_string(c), sim, mc);
+  }
+  t["potential_energy"] = {sim.potential_energy()};
+  const StepObservables& o = sim.observables();
+  t["observables"] = {o.a_max, o.mean_vx, o.max_speed, o.kinetic_energy,
+                      static_cast<double>(o.contacts), static_cast<double>(sim.threads())};
+  return t;
+}
+
+// Final state and observables after `tau` τ_s at fixed Θ from `s`.
+inline Table run(const Model& m, const State& s, double tau, int threads = 1) {
+  Simulation sim(m, s);
+  if (threads > 1) sim.set_threads(threads);
+  const auto steps = std::llround(tau / m.dt);
+  for (long k = 0; k < steps; ++k) sim.step();
+  Table t = state_table(sim.state().sorted_by_id());
+  put_by_id(t, "phi", sim, sim.phi());
+  put_by_id(t, "fx", sim, sim.force_x());
+  t["potential_energy"] = {sim.potential_energy()};
+  const StepObservables& o = sim.observables();
+  t["observables"] = {o.a_max, o.mean_vx, o.max_speed, o.kinetic_energy,
+                      static_cast<double>(o.contacts), static_cast<double>(steps),
+                      static_cast<double>(sim.neighbor_list().builds()),
+                      static_cast<double>(sim.threads())};
+  return t;
+}
+
+// Runs f with SHIELDS_LENS=exact in the environment (the closed-form lens instead of the tables).
+inline Table with_exact_lens(const std::function<Table()>& f) {
+  ::setenv("SHIELDS_LENS", "exact", 1);
+  Table t = f();
+  ::unsetenv("SHIELDS_LENS");
+  return t;
+}
+
+struct Case {
+  std::string name;
+  std::function<Table(const State& bed)> make;
+};
+
+// Every golden case; `bed` is the stored dense input bed.
+inline std::vector<Case> cases() {
+  const double ratio = bed_model().size_ratio;
+  std::vector<Case> c;
+  auto forces = [](std::initializer_list<std::string> extra) {
+    const std::vector<std::string> e(extra);
+    return [e](const State& bed) {
+      ParamSet p = test::params_with({"system.n=400", "system.width=30"});
+      for (const auto& a : e) p.set_from_assignment(a);
+      return evaluate(Model::from_params(p), bed);
+    };
+  };
+  c.push_back({"forces_bed", forces({})});
+  c.push_back({"forces_bed_exclude", forces({"model.phi_wall=exclude"})});
+  c.push_back({"forces_bed_contact_only", forces({"model.b=0"})});
+  c.push_back({"forces_bed_mean_reference", forces({"model.reference_diameter=mean"})});
+  c.push_back({"forces_bed_exact_lens", [](const State& bed) {
+                 return with_exact_lens([&] { return evaluate(bed_model(), bed); });
+               }});
+  c.push_back({"forces_bed_tiled_threads3", [](const State& bed) {
+                 const Model m = Model::from_params(
+                     test::params_with({"system.n=4000", "system.width=300"}));
+                 return evaluate(m, tile_side_by_side(bed, 10), 3);
+               }});
+  c.push_back({"forces_pairs", [ratio](const State&) {
+                 const State s = pair_sweep(ratio);
+                 return evaluate(bed_model({"system.n=1440", "system.width=7200"}), s);
+               }});
+  c.push_back({"forces_pairs_exact_lens", [ratio](const State&) {
+                 const State s = pair_sweep(ratio);
+                 return with_exact_lens(
+                     [&] { return evaluate(bed_model({"system.n=1440", "system.width=7200"}), s); });
+               }});
+  c.push_back({"forces_wall", [ratio](const State&) {
+                 return evaluate(bed_model({"system.n=70", "system.width=400"}), wall_grains(ratio));
+               }});
+  c.push_back({"forces_wall_exclude", [ratio](const State&) {
+                 return evaluate(bed_model({"system.n=70", "system.width=400", "model.phi_wall=exclude"}),
+                                 wall_grains(ratio));
+               }});
+  c.push_back({"run_wall_3steps", [ratio](const State&) {
+                 const Model m = bed_model({"system.n=70", "system.width=400", "model.theta=0.5"});
+                 return run(m, wall_grains(ratio), 3 * m.dt);
+               }});
+  c.push_back({"run_bed_theta0.6_2tau", [](const State& bed) {
+                 return run(bed_model({"model.theta=0.6"}), bed, 2.0);
+               }});
+  c.push_back({"run_bed_exclude_1tau", [](const State& bed) {
+                 return run(bed_model({"model.theta=0.6", "model.phi_wall=exclude"}), bed, 1.0);
+               }});
+  c.push_back({"run_bed_contact_only_1tau", [](const State& bed) {
+                 return run(bed_model({"model.theta=0.6", "model.b=0"}), bed, 1.0);
+               }});
+  c.push_back({"run_bed_mean_reference_1tau", [](const State& bed) {
+                 return run(bed_model({"model.theta=0.4", "model.gamma=0.5",
+                                       "model.reference_diameter=mean"}), bed, 1.0);
+               }});
+  c.push_back({"run_bed_exact_lens_1tau", [](const State& bed) {
+                 return with_exact_lens(
+                     [&] { return run(bed_model({"model.theta=0.6"}), bed, 1.0); });
+               }});
+  c.push_back({"run_fall_2tau", [](const State&) {
+                 const Model m = Model::from_params(test::params_with({"model.theta=0.3"}));
+                 return run(m, random_placement(m), 2.0);
+               }});
+  c.push_back({"run_tiled_threads2_0.5tau", [](const State& bed) {
+                 const Model m = Model::from_params(
+                     test::params_with({"system.n=4000", "system.width=300", "model.theta=0.6"}));
+                 return run(m, tile_side_by_side(bed, 10), 0.5, 2);
+               }});
+  return c;
+}
+
+}  // namespace shields::golden

@@ -1,0 +1,66 @@
+// The engine reproduces its golden outputs (tests/golden/golden.hpp): bit for bit unless a case
+// lists a tolerance below.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "golden.hpp"
+
+using namespace shields;
+
+namespace {
+
+const std::filesystem::path data_dir = std::filesystem::path(SHIELDS_SOURCE_DIR) / "tests/golden/data";
+
+// Relative tolerance per case (relative to the largest magnitude of each field); 0: bitwise.
+double tolerance(const std::string&) { return 0.0; }
+
+class Golden : public ::testing::TestWithParam<golden::Case> {};
+
+TEST_P(Golden, ReproducesStoredValues) {
+  const golden::Case& c = GetParam();
+  const State bed = golden::table_state(golden::read_table(data_dir / "dense_bed.txt"));
+  const golden::Table want = golden::read_table(data_dir / (c.name + ".txt"));
+  const golden::Table got = c.make(bed);
+  const double tol = tolerance(c.name);
+  ASSERT_EQ(want.size(), got.size());
+  for (const auto& [name, w] : want) {
+    ASSERT_TRUE(got.count(name)) << name;
+    const std::vector<double>& g = got.at(name);
+    ASSERT_EQ(w.size(), g.size()) << name;
+    double scale = 0;
+    for (double v : w) scale = std::max(scale, std::abs(v));
+    std::size_t bad = 0, first = w.size();
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      const bool same = tol == 0 ? std::memcmp(&w[k], &g[k], sizeof(double)) == 0
+                                 : std::abs(w[k] - g[k]) <= tol * scale;
+      if (!same && bad++ == 0) first = k;
+    }
+    EXPECT_EQ(bad, 0u) << c.name << ": field " << name << " differs in " << bad << " of "
+                       << w.size() << " values, first [" << first << "]: stored "
+                       << (first < w.size() ? w[first] : 0.0) << ", now "
+                       << (first < w.size() ? g[first] : 0.0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, Golden, ::testing::ValuesIn(golden::cases()),
+                         [](const auto& info) {
+                           std::string n = info.param.name;
+                           std::replace(n.begin(), n.end(), '.', '_');
+                           return n;
+                         });
+
+// The comparison itself can fail: a one-ulp change of one stored value is caught.
+TEST(GoldenFormat, HexRoundTripAndOneUlpChangeIsSeen) {
+  golden::Table t{{"a", {0.1, -3.5e-300, 1e300, 0.0}}};
+  const golden::Table back = golden::parse_table(golden::format_table(t));
+  ASSERT_EQ(back.at("a").size(), 4u);
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_EQ(back.at("a")[k], t.at("a")[k]);
+  golden::Table changed = back;
+  changed.at("a")[0] = std::nextafter(changed.at("a")[0], 1.0);
+  EXPECT_NE(changed.at("a")[0], t.at("a")[0]);
+}
+
+}  // namespace
