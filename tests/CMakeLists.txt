@@ -28,6 +28,7 @@ shields_tests(trajectory shields_trajectory)
 shields_tests(analysis shields_analysis)
 shields_tests(sweep shields_sweep)
 shields_tests(cli shields_cli)
+shields_tests(friction shields_core)
 
 # make_golden: rewrites tests/golden/data on purpose (tests/golden/golden.hpp).
 add_executable(make_golden golden/gen/make_golden.cpp)
