@@ -24,6 +24,7 @@ State State::sorted_by_id() const {
     out.y[k] = y[i];
     out.vx[k] = vx[i];
     out.vy[k] = vy[i];
+    out.omega[k] = i < omega.size() ? omega[i] : 0.0;
     out.species[k] = species[i];
     out.id[k] = id[i];
   }
@@ -110,6 +111,7 @@ State tile_side_by_side(const State& bed, int copies) {
       out.y[k] = bed.y[i];
       out.vx[k] = bed.vx[i];
       out.vy[k] = bed.vy[i];
+      out.omega[k] = i < bed.omega.size() ? bed.omega[i] : 0.0;
       out.species[k] = bed.species[i];
       out.id[k] = static_cast<std::int64_t>(c * n) + bed.id[i];
     }

@@ -8,6 +8,7 @@ namespace shields {
 struct State {
   double width = 0;
   std::vector<double> x, y, vx, vy;
+  std::vector<double> omega;          // angular velocity (counter-clockwise positive), rad / tau_s
   std::vector<std::uint8_t> species;  // 0 small, 1 large
   std::vector<std::int64_t> id;       // stable identity (internal order changes with spatial sorting)
 
@@ -17,6 +18,7 @@ struct State {
     y.resize(n);
     vx.resize(n);
     vy.resize(n);
+    omega.resize(n);
     species.resize(n);
     id.resize(n);
   }

@@ -31,6 +31,7 @@ void check_frame(const Frame& frame, const char* context) {
     check_length(context, "fx", frame.fx.size(), n);
     check_length(context, "fy", frame.fy.size(), n);
   }
+  if (has_spin(frame)) check_length(context, "omega", frame.omega.size(), n);
   if (!(frame.width > 0.0) || !std::isfinite(frame.width)) {
     throw Error(fmt::format("{}: frame width {} is not a positive number", context, frame.width));
   }

@@ -15,6 +15,7 @@ struct Frame {
   std::int64_t step = 0;
   std::vector<std::int64_t> id;
   std::vector<double> x, y, vx, vy, diameter, phi, fx, fy;  // fx, fy may be empty
+  std::vector<double> omega;  // angular velocity; empty for frictionless runs (no rotation)
 };
 
 // Number of grains (the length of x).
@@ -25,6 +26,11 @@ inline std::size_t grain_count(const Frame& frame) {
 // True when the frame carries contact+fluid forces (fx, fy non-empty).
 inline bool has_forces(const Frame& frame) {
   return !frame.fx.empty();
+}
+
+// True when the frame carries angular velocities (frictional runs).
+inline bool has_spin(const Frame& frame) {
+  return !frame.omega.empty();
 }
 
 // Throws shields::Error (a std::runtime_error) when the arrays disagree in length, fx/fy are

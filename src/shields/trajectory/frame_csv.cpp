@@ -14,9 +14,9 @@ using detail::LineReader;
 
 namespace {
 
-enum Column { kId, kX, kY, kVx, kVy, kDiameter, kPhi, kFx, kFy, kColumnCount };
-constexpr std::array<const char*, kColumnCount> kColumnNames = {"id",       "x",   "y",  "vx", "vy",
-                                                                "diameter", "phi", "fx", "fy"};
+enum Column { kId, kX, kY, kVx, kVy, kDiameter, kPhi, kFx, kFy, kOmega, kColumnCount };
+constexpr std::array<const char*, kColumnCount> kColumnNames = {
+    "id", "x", "y", "vx", "vy", "diameter", "phi", "fx", "fy", "omega"};
 
 // Position of each known column in the file, or -1 when absent.
 using ColumnMap = std::array<int, kColumnCount>;
@@ -38,6 +38,10 @@ void append_row(std::string& out, const Frame& frame, std::size_t i) {
   if (has_forces(frame)) {
     out += fmt::format(",{},{}", format_double(frame.fx[i]), format_double(frame.fy[i]));
   }
+  if (has_spin(frame)) {
+    out += ',';
+    out += format_double(frame.omega[i]);
+  }
   out += '\n';
 }
 
@@ -57,7 +61,7 @@ ColumnMap parse_header(const LineReader& reader, std::string_view line) {
     if (c < 0) {
       reader.fail(
           fmt::format("unknown column '{}' in header (expected names among "
-                      "id,x,y,vx,vy,diameter,phi,fx,fy)",
+                      "id,x,y,vx,vy,diameter,phi,fx,fy,omega)",
                       names[position]));
     }
     if (map[c] >= 0) reader.fail(fmt::format("duplicate column '{}' in header", names[position]));
@@ -111,6 +115,7 @@ void parse_row(const LineReader& reader, std::string_view line, const ColumnMap&
     frame.fx.push_back(number(kFx, 0.0));
     frame.fy.push_back(number(kFy, 0.0));
   }
+  if (map[kOmega] >= 0) frame.omega.push_back(number(kOmega, 0.0));
   if (!(frame.diameter.back() > 0.0)) {
     reader.fail(fmt::format("diameter {} is not positive", frame.diameter.back()));
   }
@@ -131,7 +136,8 @@ void write_frame_csv(const std::filesystem::path& path, const Frame& frame) {
   check_frame(frame, path.string().c_str());
   std::string out;
   append_metadata(out, frame);
-  out += has_forces(frame) ? "id,x,y,vx,vy,diameter,phi,fx,fy\n" : "id,x,y,vx,vy,diameter,phi\n";
+  out += has_forces(frame) ? "id,x,y,vx,vy,diameter,phi,fx,fy" : "id,x,y,vx,vy,diameter,phi";
+  out += has_spin(frame) ? ",omega\n" : "\n";
   for (std::size_t i = 0; i < grain_count(frame); ++i) append_row(out, frame, i);
   detail::write_file_atomically(path, out);
 }

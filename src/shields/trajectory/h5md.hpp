@@ -28,13 +28,14 @@ class H5mdWriter {
   H5mdWriter& operator=(const H5mdWriter&) = delete;
 
   // Creates (or truncates) `path` for n grains in a box of period `width`. With `with_forces`,
-  // every appended frame must carry fx, fy and a /particles/all/force element is written.
+  // every appended frame must carry fx, fy and a /particles/all/force element is written; with
+  // `with_spin`, every frame carries omega, written to /particles/all/angular_velocity.
   void open(const std::filesystem::path& path, std::size_t n, double width,
-            const H5mdProvenance& provenance, bool with_forces = false);
+            const H5mdProvenance& provenance, bool with_forces = false, bool with_spin = false);
 
   // Re-opens a file this class wrote, keeps the frames with step <= after_step (and, after a
   // crash, only frames complete in every element), discards the rest, and positions the writer
-  // after them. n, width and the force flag are taken from the file. Returns the frames kept.
+  // after them. n, width and the force and spin flags are taken from the file. Returns the frames kept.
   std::size_t open_append(const std::filesystem::path& path, std::int64_t after_step);
 
   // Adds one frame to every element and flushes the file. The frame must match n, width and the

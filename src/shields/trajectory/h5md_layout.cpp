@@ -2,7 +2,7 @@
 
 namespace shields::trajectory::detail {
 
-std::vector<ElementSpec> element_specs(hsize_t n, bool with_forces) {
+std::vector<ElementSpec> element_specs(hsize_t n, bool with_forces, bool with_spin) {
   std::vector<ElementSpec> specs = {
       {Quantity::kPosition, kPositionPath, {n, 2}, false},
       {Quantity::kVelocity, "/particles/all/velocity", {n, 2}, false},
@@ -11,6 +11,7 @@ std::vector<ElementSpec> element_specs(hsize_t n, bool with_forces) {
       {Quantity::kPhi, "/particles/all/phi", {n}, false},
   };
   if (with_forces) specs.push_back({Quantity::kForce, kForcePath, {n, 2}, false});
+  if (with_spin) specs.push_back({Quantity::kAngularVelocity, kSpinPath, {n}, false});
   specs.push_back({Quantity::kTheta, "/observables/theta", {}, false});
   return specs;
 }
@@ -59,6 +60,8 @@ void* FrameRows::data(Quantity quantity) {
       return phi.data();
     case Quantity::kForce:
       return force.data();
+    case Quantity::kAngularVelocity:
+      return angular_velocity.data();
     case Quantity::kTheta:
       return &theta;
   }
@@ -73,15 +76,17 @@ FrameRows FrameRows::from_frame(const Frame& frame) {
   rows.id = frame.id;
   rows.diameter = frame.diameter;
   rows.phi = frame.phi;
+  rows.angular_velocity = frame.omega;
   rows.theta = frame.theta;
   return rows;
 }
 
-FrameRows FrameRows::sized(std::size_t n, bool with_forces) {
+FrameRows FrameRows::sized(std::size_t n, bool with_forces, bool with_spin) {
   FrameRows rows;
   rows.position.resize(2 * n);
   rows.velocity.resize(2 * n);
   if (with_forces) rows.force.resize(2 * n);
+  if (with_spin) rows.angular_velocity.resize(n);
   rows.id.resize(n);
   rows.diameter.resize(n);
   rows.phi.resize(n);
@@ -95,6 +100,7 @@ void FrameRows::to_frame(Frame& frame) const {
   frame.id = id;
   frame.diameter = diameter;
   frame.phi = phi;
+  frame.omega = angular_velocity;
   frame.theta = theta;
 }
 

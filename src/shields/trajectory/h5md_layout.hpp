@@ -8,7 +8,7 @@
 
 namespace shields::trajectory::detail {
 
-enum class Quantity { kPosition, kVelocity, kId, kDiameter, kPhi, kForce, kTheta };
+enum class Quantity { kPosition, kVelocity, kId, kDiameter, kPhi, kForce, kAngularVelocity, kTheta };
 
 struct ElementSpec {
   Quantity quantity;
@@ -17,11 +17,13 @@ struct ElementSpec {
   bool is_integer;
 };
 
-// Elements in file order: position, velocity, id, diameter, phi, [force], theta.
-std::vector<ElementSpec> element_specs(hsize_t n, bool with_forces);
+// Elements in file order: position, velocity, id, diameter, phi, [force], [angular velocity],
+// theta.
+std::vector<ElementSpec> element_specs(hsize_t n, bool with_forces, bool with_spin);
 
 inline const char* kParticles = "/particles/all";
 inline const char* kForcePath = "/particles/all/force";
+inline const char* kSpinPath = "/particles/all/angular_velocity";
 inline const char* kPositionPath = "/particles/all/position";
 
 // An opened element: its group and its step, time and value datasets.
@@ -34,14 +36,14 @@ Element open_element(hid_t file, const ElementSpec& spec);
 
 // Row-major buffers holding one frame's data per quantity, for H5Dwrite/H5Dread.
 struct FrameRows {
-  std::vector<double> position, velocity, force, diameter, phi;
+  std::vector<double> position, velocity, force, diameter, phi, angular_velocity;
   std::vector<std::int64_t> id;
   double theta = 0.0;
 
   void* data(Quantity quantity);
   static FrameRows from_frame(const Frame& frame);
   void to_frame(Frame& frame) const;
-  static FrameRows sized(std::size_t n, bool with_forces);
+  static FrameRows sized(std::size_t n, bool with_forces, bool with_spin);
 };
 
 }  // namespace shields::trajectory::detail

@@ -38,11 +38,12 @@ Frame read_h5md_frame(const std::filesystem::path& path, std::size_t index) {
     throw Error(fmt::format("{}: no frame {} (file holds {})", path.string(), index, dims[0]));
   }
   const bool with_forces = link_exists(file.get(), kForcePath);
-  FrameRows rows = FrameRows::sized(dims[1], with_forces);
+  const bool with_spin = link_exists(file.get(), kSpinPath);
+  FrameRows rows = FrameRows::sized(dims[1], with_forces, with_spin);
   Frame frame;
   read_row(position.step.get(), H5T_NATIVE_INT64, index, &frame.step);
   read_row(position.time.get(), H5T_NATIVE_DOUBLE, index, &frame.time);
-  for (const auto& spec : element_specs(dims[1], with_forces)) {
+  for (const auto& spec : element_specs(dims[1], with_forces, with_spin)) {
     const Element element = open_element(file.get(), spec);
     read_row(element.value.get(), spec.is_integer ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE, index,
              rows.data(spec.quantity));

@@ -19,6 +19,7 @@ struct H5mdWriter::State {
   std::size_t n = 0;
   double width = 0.0;
   bool with_forces = false;
+  bool with_spin = false;
   hsize_t frames = 0;
 };
 
@@ -67,7 +68,7 @@ hsize_t frames_to_keep(const Element& element, std::int64_t after_step) {
 }
 
 void check_matches(const Frame& frame, std::size_t n, double width, bool with_forces,
-                   const std::filesystem::path& path) {
+                   bool with_spin, const std::filesystem::path& path) {
   check_frame(frame, path.string().c_str());
   if (grain_count(frame) != n) {
     throw Error(fmt::format("{}: frame has {} grains, file was opened for {}", path.string(),
@@ -81,6 +82,11 @@ void check_matches(const Frame& frame, std::size_t n, double width, bool with_fo
     throw Error(fmt::format("{}: frame {} forces but the file was opened {} them", path.string(),
                             has_forces(frame) ? "has" : "lacks", with_forces ? "with" : "without"));
   }
+  if (has_spin(frame) != with_spin) {
+    throw Error(fmt::format("{}: frame {} angular velocities but the file was opened {} them",
+                            path.string(), has_spin(frame) ? "has" : "lacks",
+                            with_spin ? "with" : "without"));
+  }
 }
 
 }  // namespace
@@ -91,7 +97,7 @@ H5mdWriter::H5mdWriter(H5mdWriter&&) noexcept = default;
 H5mdWriter& H5mdWriter::operator=(H5mdWriter&&) noexcept = default;
 
 void H5mdWriter::open(const std::filesystem::path& path, std::size_t n, double width,
-                      const H5mdProvenance& provenance, bool with_forces) {
+                      const H5mdProvenance& provenance, bool with_forces, bool with_spin) {
   close();
   if (n == 0) throw Error(path.string() + ": H5MD file needs at least one grain");
   if (!(width > 0.0) || !std::isfinite(width)) {
@@ -103,12 +109,13 @@ void H5mdWriter::open(const std::filesystem::path& path, std::size_t n, double w
                          "cannot create " + path.string());
   write_provenance(state->file.get(), provenance);
   write_box(state->file.get(), width);
-  for (const auto& spec : element_specs(n, with_forces)) {
+  for (const auto& spec : element_specs(n, with_forces, with_spin)) {
     state->elements.push_back(create_element(state->file.get(), spec));
   }
   state->n = n;
   state->width = width;
   state->with_forces = with_forces;
+  state->with_spin = with_spin;
   check_status(H5Fflush(state->file.get(), H5F_SCOPE_GLOBAL), "flush " + path.string());
   state_ = std::move(state);
 }
@@ -133,8 +140,9 @@ std::size_t H5mdWriter::open_append(const std::filesystem::path& path, std::int6
   state->n = dims[1];
   state->width = read_all_doubles(edges.get()).at(0);
   state->with_forces = link_exists(file, kForcePath);
+  state->with_spin = link_exists(file, kSpinPath);
   hsize_t kept = std::numeric_limits<hsize_t>::max();
-  for (const auto& spec : element_specs(state->n, state->with_forces)) {
+  for (const auto& spec : element_specs(state->n, state->with_forces, state->with_spin)) {
     state->elements.push_back(open_element(file, spec));
     kept = std::min(kept, frames_to_keep(state->elements.back(), after_step));
   }
@@ -152,7 +160,7 @@ std::size_t H5mdWriter::open_append(const std::filesystem::path& path, std::int6
 void H5mdWriter::append(const Frame& frame) {
   if (!state_) throw Error("H5MD writer: append() before open()");
   State& s = *state_;
-  check_matches(frame, s.n, s.width, s.with_forces, s.path);
+  check_matches(frame, s.n, s.width, s.with_forces, s.with_spin, s.path);
   FrameRows rows = FrameRows::from_frame(frame);
   for (auto& element : s.elements) {
     write_row(element.step.get(), H5T_NATIVE_INT64, s.frames, &frame.step);

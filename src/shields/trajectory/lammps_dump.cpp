@@ -24,9 +24,9 @@ std::string frame_header(const Frame& frame) {
   using detail::format_double;
   return fmt::format(
       "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS pp ff pp\n0 {}\n{} {}\n"
-      "-0.5 0.5\nITEM: ATOMS id type x y z vx vy vz radius phi\n",
+      "-0.5 0.5\nITEM: ATOMS id type x y z vx vy vz radius phi{}\n",
       frame.step, grain_count(frame), format_double(frame.width), format_double(y_low),
-      format_double(y_high));
+      format_double(y_high), has_spin(frame) ? " omegax omegay omegaz" : "");
 }
 
 std::string frame_rows(const Frame& frame) {
@@ -38,6 +38,10 @@ std::string frame_rows(const Frame& frame) {
                        format_double(frame.x[i]), format_double(frame.y[i]),
                        format_double(frame.vx[i]), format_double(frame.vy[i]),
                        format_double(0.5 * frame.diameter[i]), format_double(frame.phi[i]));
+    if (has_spin(frame)) {
+      out.pop_back();
+      out += " 0 0 " + format_double(frame.omega[i]) + "\n";
+    }
   }
   return out;
 }

@@ -61,6 +61,9 @@ std::string point_data(const Frame& frame) {
   out += data_array("Int64", "id", 1, n,
                     [&](std::size_t i, int) { return std::to_string(frame.id[i]); });
   if (has_forces(frame)) out += data_array("Float64", "force", 3, n, vector3(frame.fx, frame.fy));
+  if (has_spin(frame))
+    out += data_array("Float64", "angular_velocity", 1, n,
+                      [&](std::size_t i, int) { return format_double(frame.omega[i]); });
   return out + "      </PointData>\n";
 }
 
