@@ -59,7 +59,11 @@ struct Model {
 
   // Changes Θ (protocol B) and the fluid velocity scale v0 with it.
   void set_theta(double new_theta);
-  double reynolds() const { return rep_factor * theta / (gamma * gamma); }
+  // Particle Reynolds number Re_p = rep_factor Θ / Γ² (MODEL.md §2), here and for the analysis.
+  static double particle_reynolds(double rep_factor, double theta, double gamma) {
+    return rep_factor * theta / (gamma * gamma);
+  }
+  double reynolds() const { return particle_reynolds(rep_factor, theta, gamma); }
   // Largest distance at which two grains interact through φ: D_ij + D_l for the pair.
   double phi_range(int si, int sj) const {
     return 0.5 * (species[si].diameter + species[sj].diameter) + species[large_species].diameter;

@@ -1,0 +1,128 @@
+#pragma once
+// The steps of analyze_sweeps (sweep_analysis.hpp), each callable on its own (internal; tests use
+// them): group the runs into systems, the per-run tables, the phase boundaries Θ_c (protocol A)
+// and Θ_0 (protocol B), protocol-A profiles, the per-system protocol-B analysis (samples and
+// profiles, power laws of t_m, Weibull fits of Θ_f, failure depths), effective sizes and ξ, the
+// Re_p crossing, flow curves. Every step appends rows to the tables of a Report and keys to its
+// JSON summary.
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "shields/analysis/power_law.hpp"
+#include "shields/analysis/sweep_analysis.hpp"
+#include "shields/analysis/sweep_io.hpp"
+
+namespace shields::analysis::steps {
+
+using json = nlohmann::ordered_json;
+using detail::Table;
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+inline std::string num(double v) { return detail::format_number(v); }
+inline std::string num(std::size_t v) { return std::to_string(v); }
+inline json jnum(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+// Re_p at Θ of a system with drag rate Γ (Model::particle_reynolds).
+double re_p(double rep_factor, double theta, double gamma);
+
+// A system: the parameters that define one set of comparable runs.
+struct Key {
+  double gamma, b;
+  std::int64_t n;
+  double width;
+  bool operator<(const Key& o) const {
+    return std::tie(gamma, b, n, width) < std::tie(o.gamma, o.b, o.n, o.width);
+  }
+  std::string label() const;
+};
+Key key_of(const RunRecord& r);
+
+// Protocol B events of a run: the lowest Θ of a temporary or permanent event, and every mark.
+struct BEvents {
+  double first_mobile_theta = kNaN;
+  std::string first_mobile_kind;
+  std::vector<std::pair<double, std::string>> marks;  // (Θ, temporary | permanent)
+};
+BEvents read_events(const std::filesystem::path& dir);
+
+struct RunGroups {
+  // t_s0: the Θ = 0 protocol-A run with the same system and seed (plans use seeds = "shared").
+  std::map<std::tuple<Key, std::int64_t>, double> ts0;
+  std::map<Key, std::vector<const RunRecord*>> a;  // protocol A at Θ > 0
+  std::map<Key, std::vector<const RunRecord*>> b;  // protocol B
+  std::map<const RunRecord*, BEvents> events;      // of every protocol-B run (events.csv)
+};
+RunGroups group_runs(const std::vector<RunRecord>& runs);
+
+struct BoundaryRow {
+  double value = kNaN, se = kNaN, lo = kNaN, hi = kNaN;
+  std::string method, note;
+  std::size_t n = 0;
+};
+
+// What a protocol-B system contributes to the effective-size fit.
+struct SizeData {
+  Key k;
+  double h_eff = kNaN, h_eff_se = kNaN, mean_f = kNaN, se_f = kNaN;
+  std::size_t n_f = 0, n_h = 0;
+};
+
+// The tables and the JSON summary being written.
+class Report {
+ public:
+  Report(const std::vector<std::filesystem::path>& sweeps, std::size_t done_runs,
+         double confidence);
+  json summary;
+  Table boundaries, power_laws, power_law_points, weibull, weibull_collapse, failure_depth,
+      profiles, velocity_ratios, effective_height;
+  json& system(const Key& k);  // summary["systems"][label], created with the key's parameters
+  void add_boundary(const Key& k, const std::string& quantity, const BoundaryRow& b, double re_p);
+  void add_power_law(const Key& k, const std::string& quantity, const std::string& kind,
+                     const std::optional<PowerLawFit>& f, const std::string& note);
+};
+
+// Column lists and rows that start with the system's key columns.
+std::vector<std::string> cols(std::vector<std::string> extra);
+std::vector<std::string> row(const Key& k, std::vector<std::string> extra);
+
+// Interval half-width factor at `confidence` (normal quantile).
+double normal_quantile(double confidence);
+
+// runs.csv and phase_marks.csv.
+std::pair<Table, Table> run_tables(const std::vector<RunRecord>& runs, const RunGroups& g);
+// Θ_c of every protocol-A system (classification), with the power laws of t_s − t_s0.
+std::map<Key, BoundaryRow> theta_c_step(const RunGroups& g, double confidence, Report& rep);
+// Θ_0 of every protocol-B system: the lowest Θ at which a bed was ever mobilised.
+std::map<Key, BoundaryRow> theta_0_step(const RunGroups& g, double confidence, Report& rep);
+// Θ_c for a protocol-B system: that of the A system with the same Γ and b, the largest n (then W).
+std::optional<std::pair<Key, BoundaryRow>> theta_c_for(const std::map<Key, BoundaryRow>& theta_c,
+                                                       const Key& kb);
+// Static and mobile final profiles and velocity ratios of the protocol-A systems.
+void profiles_a_step(const RunGroups& g, Report& rep);
+// Per protocol-B system: profiles, power laws of t_m, Weibull fits of Θ_f, failure depths, H_eff.
+std::vector<SizeData> systems_b_step(const RunGroups& g, const std::map<Key, BoundaryRow>& theta_c,
+                                     const std::map<Key, BoundaryRow>& theta_0,
+                                     const SweepAnalysisOptions& options, Report& rep);
+// Effective sizes and ξ per (Γ, b) family: effective_size.csv, finite_size_fit.csv.
+std::pair<Table, Table> finite_size_step(const std::vector<SizeData>& sizes, const RunGroups& g,
+                                         const std::map<Key, BoundaryRow>& theta_c,
+                                         const std::map<Key, BoundaryRow>& theta_0,
+                                         double confidence, Report& rep,
+                                         std::vector<std::string>& lines);
+// Re_p where Θ_0 = Θ_c, per b: re_p_crossing.csv.
+Table re_p_crossing_step(const std::vector<RunRecord>& runs,
+                         const std::map<Key, BoundaryRow>& theta_c,
+                         const std::map<Key, BoundaryRow>& theta_0, Report& rep);
+// Flow curves of the protocol-A runs: flow_curves.csv.
+Table flow_curves_step(const RunGroups& g, std::size_t flow_times);
+
+}  // namespace shields::analysis::steps

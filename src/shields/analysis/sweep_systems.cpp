@@ -1,0 +1,513 @@
+// Steps of analyze_sweeps (sweep_steps.hpp): profiles and velocity ratios, the per-system
+// protocol-B analysis (power laws of t_m, Weibull fits of Θ_f, failure depths, H_eff), and the
+// effective sizes with ξ.
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "shields/analysis/effective_size.hpp"
+#include "shields/analysis/stats.hpp"
+#include "shields/analysis/sweep_steps.hpp"
+#include "shields/analysis/weibull.hpp"
+
+namespace shields::analysis::steps {
+
+namespace fs = std::filesystem;
+using detail::CsvTable;
+
+namespace {
+
+std::string what(const std::exception& ex) { return ex.what(); }
+
+// One profile snapshot of profiles.csv, layers in file order (y increasing).
+struct Snapshot {
+  double t = kNaN, theta = kNaN;
+  std::vector<double> y, depth, count, phi, fluid_velocity, grain_velocity, fluid_force, pressure;
+  bool empty() const { return y.empty(); }
+};
+
+// The first (first = true) or last snapshot of a run's profiles.csv; empty if there is none.
+Snapshot read_snapshot(const fs::path& dir, bool first) {
+  Snapshot s;
+  std::error_code ec;
+  if (!fs::exists(dir / "profiles.csv", ec)) return s;
+  CsvTable t = detail::read_csv(dir / "profiles.csv");
+  if (t.rows.empty()) return s;
+  const auto snap = t.numbers("snapshot");
+  double want = first ? *std::min_element(snap.begin(), snap.end())
+                      : *std::max_element(snap.begin(), snap.end());
+  const int c_t = t.column("t"), c_th = t.column("theta"), c_y = t.column("y"),
+            c_d = t.column("depth"), c_n = t.column("count"), c_phi = t.column("phi"),
+            c_u = t.column("fluid_velocity"), c_v = t.column("grain_velocity"),
+            c_f = t.column("fluid_force"), c_p = t.column("pressure");
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    if (snap[i] != want) continue;
+    s.t = t.number(i, c_t);
+    s.theta = t.number(i, c_th);
+    s.y.push_back(t.number(i, c_y));
+    s.depth.push_back(t.number(i, c_d));
+    s.count.push_back(t.number(i, c_n));
+    s.phi.push_back(t.number(i, c_phi));
+    s.fluid_velocity.push_back(t.number(i, c_u));
+    s.grain_velocity.push_back(t.number(i, c_v));
+    s.fluid_force.push_back(t.number(i, c_f));
+    s.pressure.push_back(t.number(i, c_p));
+  }
+  return s;
+}
+
+// Occupied layers ordered by increasing depth, for the effective_size.hpp functions.
+void by_depth(const Snapshot& s, const std::vector<double>& field, std::vector<double>& depth,
+              std::vector<double>& value) {
+  std::vector<std::pair<double, double>> p;
+  for (std::size_t i = 0; i < s.y.size(); ++i)
+    if (s.count[i] > 0 && std::isfinite(field[i]) && std::isfinite(s.depth[i]))
+      p.emplace_back(s.depth[i], field[i]);
+  std::sort(p.begin(), p.end());
+  depth.clear();
+  value.clear();
+  for (auto& [d, v] : p) depth.push_back(d), value.push_back(v);
+}
+
+void add_profile(Report& rep, const Key& k, const std::string& state, const RunRecord& r,
+                 const Snapshot& s) {
+  std::vector<double> d, f;
+  by_depth(s, s.fluid_force, d, f);
+  double f0 = kNaN;
+  try {
+    f0 = profile_surface_value(d, f);
+  } catch (...) {
+  }
+  for (std::size_t i = 0; i < s.y.size(); ++i)
+    rep.profiles.rows.push_back(row(
+        k, {state, r.protocol, r.id, num(s.t), num(s.theta), num(s.y[i]), num(s.depth[i]),
+            num(s.count[i]), num(s.phi[i]), num(s.fluid_velocity[i]), num(s.grain_velocity[i]),
+            num(s.fluid_force[i]), num(f0 > 0 ? s.fluid_force[i] / f0 : kNaN),
+            num(s.pressure[i])}));
+}
+
+// Velocity ratios from a static profile: u_above = v0 f(φ = 0) = (Θ/Γ) e^{b/2} (the fluid above
+// the bed, where φ → 0), u_surface = the layer fluid velocity interpolated to depth 0, u_bulk =
+// the mean layer fluid velocity over layers at depth >= 3 D_s and y >= 1.5 D_s.
+struct Ratios {
+  std::vector<double> above, surface, bulk, phis, phib;
+};
+
+void add_ratio(Ratios& acc, const RunRecord& r, const Snapshot& s) {
+  if (r.reference_diameter != "small" || !(s.theta > 0)) return;
+  std::vector<double> d, u, dp, ph;
+  by_depth(s, s.fluid_velocity, d, u);
+  by_depth(s, s.phi, dp, ph);
+  double us, ps;
+  try {
+    us = profile_surface_value(d, u);
+    ps = profile_surface_value(dp, ph);
+  } catch (...) {
+    return;
+  }
+  double sum = 0, sp = 0;
+  int cnt = 0;
+  for (std::size_t i = 0; i < s.y.size(); ++i)
+    if (s.count[i] > 0 && s.depth[i] >= 3 && s.y[i] >= 1.5 && std::isfinite(s.fluid_velocity[i]))
+      sum += s.fluid_velocity[i], sp += s.phi[i], ++cnt;
+  if (!cnt) return;
+  acc.above.push_back(s.theta / r.gamma * std::exp(r.b / 2));
+  acc.surface.push_back(us);
+  acc.bulk.push_back(sum / cnt);
+  acc.phis.push_back(ps);
+  acc.phib.push_back(sp / cnt);
+}
+
+void write_ratio(Report& rep, const Key& k, const std::string& source, const Ratios& a) {
+  if (a.above.empty()) {
+    rep.velocity_ratios.rows.push_back(
+        row(k, {source, "0", "", "", "", "", "", "", "", "",
+                "no static profile with layers at depth >= 3 (or reference diameter not small)"}));
+    return;
+  }
+  // Ratios per profile, then averaged (each profile has its own Θ).
+  std::vector<double> sa, ba, bs;
+  for (std::size_t i = 0; i < a.above.size(); ++i) {
+    sa.push_back(a.surface[i] / a.above[i]);
+    ba.push_back(a.bulk[i] / a.above[i]);
+    bs.push_back(a.bulk[i] / a.surface[i]);
+  }
+  rep.velocity_ratios.rows.push_back(
+      row(k, {source, num(a.above.size()), num(mean(a.above)), num(mean(a.surface)),
+              num(mean(a.bulk)), num(mean(sa)), num(mean(ba)), num(mean(bs)), num(mean(a.phis)),
+              num(mean(a.phib)),
+              "u_above = (Θ/Γ) exp(b/2) = v0 f(φ→0); velocities at the mean Θ of the profiles; "
+              "ratios averaged over profiles"}));
+  rep.system(k)["velocity_ratios_" + source] =
+      json{{"surface_over_above", mean(sa)}, {"bulk_over_above", mean(ba)},
+           {"bulk_over_surface", mean(bs)}, {"n_profiles", a.above.size()}};
+}
+
+// The Θ_f samples of a protocol-B system and what goes with them.
+struct SystemSamples {
+  std::vector<double> tx, ty;  // (Θ_f, t_m) of the failed runs with t_m > 0
+  std::vector<double> theta_f, depths, heffs;
+};
+
+// The samples, the static (initial) and mobile (final) profiles, the velocity ratios and H_eff of
+// each run's initial profile.
+SystemSamples collect_samples(const Key& k, const std::vector<const RunRecord*>& rs, Report& rep) {
+  SystemSamples s;
+  Ratios rb;
+  const RunRecord* rep_static = nullptr;
+  const RunRecord* rep_mobile = nullptr;
+  for (const RunRecord* r : rs) {
+    if (r->status == "failed" && std::isfinite(r->theta_failure)) {
+      s.theta_f.push_back(r->theta_failure);
+      if (std::isfinite(r->failure_depth)) s.depths.push_back(r->failure_depth);
+      if (std::isfinite(r->mobilization_time) && r->mobilization_time > 0) {
+        s.tx.push_back(r->theta_failure), s.ty.push_back(r->mobilization_time);
+        rep.power_law_points.rows.push_back(row(
+            k, {"mobilization_time", num(r->theta_failure), num(r->mobilization_time), r->id}));
+      }
+      if (!rep_mobile) rep_mobile = r;
+    }
+    Snapshot s0 = read_snapshot(r->dir, true);
+    if (s0.empty()) continue;
+    if (!rep_static) rep_static = r;
+    add_ratio(rb, *r, s0);
+    std::vector<double> d, f;
+    by_depth(s0, s0.fluid_force, d, f);
+    try {
+      const double h = effective_height(d, f);
+      s.heffs.push_back(h);
+      rep.effective_height.rows.push_back(row(k, {r->id, num(h), num(profile_surface_value(d, f))}));
+    } catch (const std::exception&) {
+    }
+  }
+  if (rep_static) add_profile(rep, k, "static", *rep_static, read_snapshot(rep_static->dir, true));
+  if (rep_mobile) add_profile(rep, k, "mobile", *rep_mobile, read_snapshot(rep_mobile->dir, false));
+  write_ratio(rep, k, "B_initial", rb);
+  return s;
+}
+
+// t_m = A (Θ − x_c)^-k above Θ_0: fitted, and with x_c = Θ_0.
+void mobilization_power_laws(const Key& k, const SystemSamples& s, const BoundaryRow& b0,
+                             double conf, Report& rep) {
+  std::optional<PowerLawFit> f;
+  std::string note;
+  try {
+    f = fit_power_law(s.tx, s.ty, PowerLawSide::above, conf);
+  } catch (const std::exception& ex) {
+    note = "not fitted: " + what(ex);
+  }
+  rep.add_power_law(k, "mobilization_time", "fitted", f, note);
+  std::optional<PowerLawFit> g;
+  note.clear();
+  if (std::isfinite(b0.value)) {
+    std::vector<double> gx, gy;
+    for (std::size_t i = 0; i < s.tx.size(); ++i)
+      if (s.tx[i] > b0.value) gx.push_back(s.tx[i]), gy.push_back(s.ty[i]);
+    try {
+      g = fit_power_law_fixed(gx, gy, b0.value, PowerLawSide::above, conf);
+    } catch (const std::exception& ex) {
+      note = "not fitted: " + what(ex);
+    }
+  } else {
+    note = "not fitted: no Θ_0";
+  }
+  rep.add_power_law(k, "mobilization_time", "theta_0", g, note);
+}
+
+// The Weibull locations: Θ_c (of the matching A system), Θ_0, and a fitted one.
+std::vector<std::tuple<std::string, double, std::string>> weibull_locations(
+    const Key& k, const std::vector<double>& samples, const std::map<Key, BoundaryRow>& theta_c,
+    const BoundaryRow& b0) {
+  std::vector<std::tuple<std::string, double, std::string>> locs;
+  auto tc = theta_c_for(theta_c, k);
+  locs.emplace_back("theta_c", tc ? tc->second.value : kNaN,
+                    tc ? "Θ_c of " + tc->first.label() : "no Θ_c for this Γ and b");
+  // Θ_0 is the Θ of some run's first mobilisation, so it can equal that run's Θ_f (a first
+  // mobilisation that was permanent); the location must lie below every sample, so then the
+  // lower end of Θ_0's interval (the ramp step below, which did not mobilise) is used.
+  double l0 = b0.value;
+  std::string why0 = std::isfinite(l0) ? "" : "no Θ_0";
+  if (std::isfinite(l0) && !samples.empty() &&
+      *std::min_element(samples.begin(), samples.end()) <= l0) {
+    l0 = b0.lo;
+    why0 = "Θ_0 equals the smallest Θ_f: location at the lower end of its interval (the ramp "
+           "step below)";
+  }
+  locs.emplace_back("theta_0", l0, why0);
+  locs.emplace_back("fitted", kNaN, "");
+  return locs;
+}
+
+// One Weibull fit of the samples at a location kind; a bootstrap that fails (tiny samples) still
+// leaves the point estimate. `note` says what happened.
+std::optional<WeibullFit> weibull_fit(const std::vector<double>& samples, const std::string& kind,
+                                      double loc, const std::string& why,
+                                      const BootstrapOptions& bo, std::string& note) {
+  note = why;
+  if (kind != "fitted" && !std::isfinite(loc)) {
+    note = "not fitted: " + why;
+    return std::nullopt;
+  }
+  auto fit = [&](const BootstrapOptions& o) {
+    return kind == "fitted" ? fit_weibull(samples, o) : fit_weibull_fixed_location(samples, loc, o);
+  };
+  try {
+    return fit(bo);
+  } catch (const std::exception& ex) {
+    note = (why.empty() ? "" : why + "; ") + "not fitted: " + what(ex);
+    if (bo.n_boot > 0) {
+      try {
+        BootstrapOptions nb = bo;
+        nb.n_boot = 0;
+        std::optional<WeibullFit> f = fit(nb);
+        note = (why.empty() ? "" : why + "; ") + "no bootstrap intervals: " + what(ex);
+        return f;
+      } catch (const std::exception&) {
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+// Weibull fits of Θ_f at each location: weibull.csv, weibull_collapse.csv.
+void weibull_fits(const Key& k, const std::vector<double>& samples, const SizeData& sd,
+                  const std::map<Key, BoundaryRow>& theta_c, const BoundaryRow& b0,
+                  const SweepAnalysisOptions& options, Report& rep) {
+  BootstrapOptions bo;
+  bo.n_boot = options.n_boot;
+  bo.seed = options.seed;
+  bo.confidence = options.confidence;
+  auto ecdf = samples.size() ? empirical_cdf(samples) : EmpiricalCdf{};
+  for (const auto& [kind, loc, why] : weibull_locations(k, samples, theta_c, b0)) {
+    std::string note;
+    const std::optional<WeibullFit> f = weibull_fit(samples, kind, loc, why, bo, note);
+    if (!f) {
+      rep.weibull.rows.push_back(row(k, {kind, num(loc), "", "", "", "", "", "", "", "", "",
+                                         num(sd.mean_f), num(sd.se_f), num(samples.size()), "",
+                                         "", "", "", note}));
+      rep.system(k)["weibull"][kind] = json{{"note", note}};
+      continue;
+    }
+    const WeibullParams& p = f->estimate;
+    rep.weibull.rows.push_back(row(
+        k, {kind, num(p.location), num(p.alpha), num(f->alpha_ci.lo), num(f->alpha_ci.hi),
+            num(p.beta), num(f->beta_ci.lo), num(f->beta_ci.hi), num(f->location_ci.lo),
+            num(f->location_ci.hi), num(weibull_mean(p)), num(sd.mean_f), num(sd.se_f),
+            num(samples.size()), num(ks_statistic(samples, p)), num(f->log_likelihood),
+            num(f->n_boot_used), num(f->n_boot_failed), note}));
+    rep.system(k)["weibull"][kind] =
+        json{{"location", p.location}, {"alpha", p.alpha},
+             {"alpha_ci", {jnum(f->alpha_ci.lo), jnum(f->alpha_ci.hi)}}, {"beta", p.beta},
+             {"beta_ci", {jnum(f->beta_ci.lo), jnum(f->beta_ci.hi)}},
+             {"n_samples", samples.size()}, {"note", note}};
+    for (std::size_t i = 0; i < ecdf.x.size(); ++i) {
+      const double sc = (ecdf.x[i] - p.location) / p.beta;
+      rep.weibull_collapse.rows.push_back(
+          row(k, {kind, num(ecdf.x[i]), num(ecdf.probability[i]), num(sc),
+                  num(std::pow(sc, p.alpha)), num(-std::log(1 - ecdf.probability[i])),
+                  num(weibull_cdf(ecdf.x[i], p))}));
+    }
+  }
+}
+
+// Histogram of the failure depths in bins of `bin` from 0 (or below 0 when a grain above the
+// surface, depth < 0, started a failure): failure_depth.csv.
+void failure_depth_histogram(const Key& k, const std::vector<double>& depths, double bin,
+                             Report& rep) {
+  if (depths.empty()) return;
+  const double top = std::max(
+      bin, std::ceil(*std::max_element(depths.begin(), depths.end()) / bin) * bin);
+  const double bottom =
+      std::min(0.0, std::floor(*std::min_element(depths.begin(), depths.end()) / bin) * bin);
+  std::vector<double> edges;
+  for (int i = 0; bottom + i * bin <= top + 1e-9; ++i) edges.push_back(bottom + i * bin);
+  if (edges.size() < 2) edges.push_back(bin);
+  Histogram h = histogram_density(depths, edges);
+  for (std::size_t i = 0; i + 1 < h.edges.size(); ++i)
+    rep.failure_depth.rows.push_back(row(k, {num(h.edges[i]), num(h.edges[i + 1]),
+                                             num(h.counts[i]), num(h.density[i]),
+                                             num(h.n_inside), num(h.n_outside)}));
+  rep.system(k)["failure_depth"] = json{{"mean", mean(depths)}, {"n", depths.size()}};
+}
+
+}  // namespace
+
+// A systems: static (stopped, largest Θ) and mobile (mobile, largest Θ) final profiles.
+void profiles_a_step(const RunGroups& g, Report& rep) {
+  for (const auto& [k, rs] : g.a) {
+    const RunRecord* st = nullptr;
+    const RunRecord* mo = nullptr;
+    Ratios ra;
+    for (const RunRecord* r : rs) {
+      if (r->status == "stopped" && (!st || r->theta > st->theta)) st = r;
+      if (r->status == "mobile" && (!mo || r->theta > mo->theta)) mo = r;
+      if (r->status == "stopped") add_ratio(ra, *r, read_snapshot(r->dir, false));
+    }
+    if (st) add_profile(rep, k, "static", *st, read_snapshot(st->dir, false));
+    if (mo) add_profile(rep, k, "mobile", *mo, read_snapshot(mo->dir, false));
+    write_ratio(rep, k, "A_stopped", ra);
+  }
+}
+
+std::vector<SizeData> systems_b_step(const RunGroups& g, const std::map<Key, BoundaryRow>& theta_c,
+                                     const std::map<Key, BoundaryRow>& theta_0,
+                                     const SweepAnalysisOptions& options, Report& rep) {
+  std::vector<SizeData> sizes;
+  for (const auto& [k, rs] : g.b) {
+    const SystemSamples s = collect_samples(k, rs, rep);
+    const BoundaryRow& b0 = theta_0.at(k);
+    mobilization_power_laws(k, s, b0, options.confidence, rep);
+    SizeData sd;
+    sd.k = k;
+    sd.n_f = s.theta_f.size();
+    if (s.theta_f.size() >= 1) sd.mean_f = mean(s.theta_f);
+    if (s.theta_f.size() >= 2) sd.se_f = standard_error(s.theta_f);
+    weibull_fits(k, s.theta_f, sd, theta_c, b0, options, rep);
+    failure_depth_histogram(k, s.depths, options.depth_bin, rep);
+    if (!s.heffs.empty()) {
+      sd.h_eff = mean(s.heffs);
+      sd.n_h = s.heffs.size();
+      if (s.heffs.size() >= 2) sd.h_eff_se = standard_error(s.heffs);
+      rep.system(k)["h_eff"] = json{{"mean", sd.h_eff}, {"std_error", jnum(sd.h_eff_se)},
+                                    {"n_profiles", s.heffs.size()}};
+    }
+    sizes.push_back(sd);
+  }
+  return sizes;
+}
+
+namespace {
+
+// The Θ_f samples of the failed runs of a protocol-B system.
+std::vector<double> failure_samples(const std::vector<const RunRecord*>& rs) {
+  std::vector<double> smp;
+  for (const RunRecord* r : rs)
+    if (r->status == "failed" && std::isfinite(r->theta_failure)) smp.push_back(r->theta_failure);
+  return smp;
+}
+
+// The common Weibull location of a (Γ, b) family: Θ_c if below every Θ_f of the family, else the
+// smallest Θ_0 (its interval's lower end if a Θ_f equals it). `kind` names it ("" if none).
+double family_location(const std::vector<const SizeData*>& members, const RunGroups& g,
+                       const std::map<Key, BoundaryRow>& theta_c,
+                       const std::map<Key, BoundaryRow>& theta_0, std::string& kind) {
+  double loc = kNaN;
+  const auto tc = theta_c_for(theta_c, members.front()->k);
+  double min_f = kNaN;  // the smallest Θ_f of the family
+  for (const SizeData* s : members)
+    for (const RunRecord* r : g.b.at(s->k))
+      if (r->status == "failed" && !(r->theta_failure >= min_f)) min_f = r->theta_failure;
+  if (tc.has_value() && min_f > tc->second.value) {
+    kind = "theta_c";
+    return tc->second.value;
+  }
+  for (const SizeData* s : members) {
+    const double t0 = theta_0.at(s->k).value;
+    if (std::isfinite(t0) && !(t0 >= loc)) loc = t0;
+  }
+  if (std::isfinite(loc) && !(min_f > loc)) {  // as for the per-system fits
+    loc = kNaN;
+    for (const SizeData* s : members) {
+      const double t0 = theta_0.at(s->k).lo;
+      if (std::isfinite(t0) && !(t0 >= loc)) loc = t0;
+    }
+  }
+  if (std::isfinite(loc)) kind = "theta_0";
+  return loc;
+}
+
+// α at the common location: each size refitted with Θ_loc = loc, weighted by sample size.
+double family_alpha(const std::vector<const SizeData*>& members, const RunGroups& g, double loc) {
+  double asum = 0, an = 0;
+  for (const SizeData* s : members) {
+    const std::vector<double> smp = failure_samples(g.b.at(s->k));
+    try {
+      BootstrapOptions nb;
+      nb.n_boot = 0;
+      WeibullFit f = fit_weibull_fixed_location(smp, loc, nb);
+      asum += f.estimate.alpha * static_cast<double>(smp.size());
+      an += static_cast<double>(smp.size());
+    } catch (const std::exception&) {
+    }
+  }
+  return an > 0 ? asum / an : kNaN;
+}
+
+}  // namespace
+
+// Per (Γ, b) family of protocol-B systems: Θ_loc (family_location), α at it, and the fit of
+// mean Θ_f − Θ_loc against the effective size (effective_size.hpp).
+std::pair<Table, Table> finite_size_step(const std::vector<SizeData>& sizes, const RunGroups& g,
+                                         const std::map<Key, BoundaryRow>& theta_c,
+                                         const std::map<Key, BoundaryRow>& theta_0, double conf,
+                                         Report& rep, std::vector<std::string>& lines) {
+  Table es_t{cols({"h_eff", "h_eff_se", "n_profiles", "mean_theta_f", "theta_f_se", "n_samples",
+                   "location_kind", "location", "alpha", "xi", "w_eff", "m_eff", "excess",
+                   "model_excess", "note"}),
+             {}};
+  Table fs_t{{"gamma", "b", "location_kind", "location", "alpha", "n_sizes", "xi", "xi_se",
+              "xi_lo", "xi_hi", "prefactor", "prefactor_lo", "prefactor_hi", "chi2", "dof",
+              "error_scale", "note"},
+             {}};
+  rep.summary["finite_size"] = json::array();
+  std::map<std::pair<double, double>, std::vector<const SizeData*>> families;
+  for (const auto& s : sizes) families[{s.k.gamma, s.k.b}].push_back(&s);
+  for (const auto& [gb, members] : families) {
+    std::string kind;
+    const double loc = family_location(members, g, theta_c, theta_0, kind);
+    bool loc_ok = std::isfinite(loc);
+    for (const SizeData* s : members)
+      if (loc_ok && !(s->mean_f > loc)) loc_ok = false;
+    const double alpha = loc_ok ? family_alpha(members, g, loc) : kNaN;
+    std::vector<FiniteSizePoint> pts;
+    for (const SizeData* s : members)
+      if (std::isfinite(s->h_eff) && std::isfinite(s->se_f) && s->se_f > 0 && loc_ok)
+        pts.push_back({s->k.width, s->h_eff, s->mean_f, s->se_f});
+    std::optional<FiniteSizeFit> fit;
+    std::string note;
+    if (!loc_ok) {
+      note = "no location below every mean Θ_f";
+    } else if (!std::isfinite(alpha)) {
+      note = "no Weibull α at the location";
+    } else {
+      try {
+        fit = fit_finite_size(pts, alpha, loc, 1.0, conf);
+      } catch (const std::exception& ex) {
+        note = "not fitted: " + what(ex);
+      }
+    }
+    const double xi = fit ? fit->xi.value : kNaN;
+    for (const SizeData* s : members) {
+      const double we = fit ? effective_width(s->k.width, xi, 1.0) : kNaN;
+      const double me =
+          fit && std::isfinite(s->h_eff) ? effective_size(s->k.width, s->h_eff, xi, 1.0) : kNaN;
+      const double model = fit ? fit->prefactor.value * std::pow(me, -1 / alpha) : kNaN;
+      es_t.rows.push_back(row(s->k, {num(s->h_eff), num(s->h_eff_se), num(s->n_h), num(s->mean_f),
+                                     num(s->se_f), num(s->n_f), kind, num(loc), num(alpha),
+                                     num(xi), num(we), num(me), num(s->mean_f - loc), num(model),
+                                     note}));
+    }
+    fs_t.rows.push_back({num(gb.first), num(gb.second), kind, num(loc), num(alpha),
+                         num(pts.size()), num(xi), num(fit ? fit->xi.std_error : kNaN),
+                         num(fit ? fit->xi.ci.lo : kNaN), num(fit ? fit->xi.ci.hi : kNaN),
+                         num(fit ? fit->prefactor.value : kNaN),
+                         num(fit ? fit->prefactor.ci.lo : kNaN),
+                         num(fit ? fit->prefactor.ci.hi : kNaN), num(fit ? fit->chi2 : kNaN),
+                         num(fit ? fit->dof : 0), num(fit ? fit->error_scale : kNaN), note});
+    rep.summary["finite_size"].push_back(
+        json{{"gamma", gb.first}, {"b", gb.second}, {"location_kind", kind},
+             {"location", jnum(loc)}, {"alpha", jnum(alpha)}, {"n_sizes", pts.size()},
+             {"xi", jnum(xi)},
+             {"xi_ci", {jnum(fit ? fit->xi.ci.lo : kNaN), jnum(fit ? fit->xi.ci.hi : kNaN)}},
+             {"prefactor", jnum(fit ? fit->prefactor.value : kNaN)}, {"note", note}});
+    lines.push_back(fit ? fmt::format("Γ={} b={}: ξ = {:.4g} [{:.4g}, {:.4g}] from {} sizes",
+                                      gb.first, gb.second, xi, fit->xi.ci.lo, fit->xi.ci.hi,
+                                      pts.size())
+                        : fmt::format("Γ={} b={}: ξ not fitted ({})", gb.first, gb.second, note));
+  }
+  return {es_t, fs_t};
+}
+
+}  // namespace shields::analysis::steps
