@@ -1,10 +1,10 @@
 // `shields reproduce all --scale smoke`: the whole chain (sweeps, analysis, figures) on tiny beds,
 // from the built binary (SHIELDS_BINARY) with the Debian python (SHIELDS_PYTHON). Every figure of
-// examples/reproduce/figures.toml must come out as a real PNG of sensible size and a PDF.
+// examples/reproduce/figures.toml must come out as a real PNG of sensible size and a PDF. (How
+// long it takes is measured by bench/reproduce/smoke.sh, not here.)
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -60,13 +60,10 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
       "cd '{}' && '{}' reproduce all --scale smoke --out '{}' --jobs 2 --quiet --python '{}' "
       "--plans '{}/examples/reproduce' > '{}' 2>&1",
       SHIELDS_SOURCE_DIR, SHIELDS_BINARY, out.string(), SHIELDS_PYTHON, SHIELDS_SOURCE_DIR, log);
-  const auto t0 = std::chrono::steady_clock::now();
   const int status = std::system(cmd.c_str());
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(WIFEXITED(status));
   ASSERT_EQ(WEXITSTATUS(status), 0) << "shields reproduce failed (main.cpp must register "
                                        "add_reproduce_command); its output:\n" << slurp(log);
-  EXPECT_LT(seconds, 300.0) << "the smoke scale should take well under 3 minutes on 2 cores";
 
   for (const auto& name : figures) {
     SCOPED_TRACE(name);

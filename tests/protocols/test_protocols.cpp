@@ -73,7 +73,9 @@ fs::path Protocols::settled;
 void expect_same_outputs(const fs::path& a, const fs::path& b) {
   for (const char* f : {"timeseries.csv", "profiles.csv", "final_state.csv", "config.toml"})
     EXPECT_EQ(read_text(a / f), read_text(b / f)) << f;
-  if (fs::exists(a / "events.csv")) EXPECT_EQ(read_text(a / "events.csv"), read_text(b / "events.csv"));
+  if (fs::exists(a / "events.csv")) {
+    EXPECT_EQ(read_text(a / "events.csv"), read_text(b / "events.csv"));
+  }
   auto sa = summary(a), sb = summary(b);
   sa.erase("performance");
   sb.erase("performance");
@@ -182,7 +184,9 @@ TEST_F(Protocols, ContactStressOfAStaticBedCarriesTheWeightAbove) {
     ys.push_back(y);
     syy.push_back(std::stod(L.at("stress_yy")));
     weight.push_back(w);
-    if (y > 1.0 && y < surface - 1.0) EXPECT_GT(std::stod(L.at("pressure")), 0.0) << y;
+    if (y > 1.0 && y < surface - 1.0) {
+      EXPECT_GT(std::stod(L.at("pressure")), 0.0) << y;
+    }
   }
   int compared = 0;
   double total_s = 0, total_w = 0;
