@@ -22,7 +22,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "shields/model/error.hpp"
 #include "shields/sweep/mpi.hpp"
+#include "shields/sweep/plan.hpp"
 #include "shields/sweep/sweep.hpp"
 
 extern char** environ;
@@ -240,6 +242,32 @@ inline const std::vector<std::string>& result_columns() {
       "final_mean_vx", "final_a_max", "final_kinetic_energy", "final_contacts",
       "final_surface_height", "config"};
   return cols;
+}
+
+// A plan from text (errors name "plan.toml"), and the error its expansion throws ("" if none).
+inline shields::sweep::Plan parse(const std::string& text) {
+  return shields::sweep::parse_plan(text, "plan.toml");
+}
+inline std::string error_of(const std::string& text) {
+  try {
+    shields::sweep::expand_plan(parse(text));
+  } catch (const shields::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Catalog rows with results, every run of the plan present.
+inline Rows results(const fs::path& out) { return query_runs(out, result_columns()); }
+
+inline void expect_same_results(const Rows& a, const Rows& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (const auto& [id, row] : a) {
+    auto it = b.find(id);
+    ASSERT_NE(it, b.end()) << what << ": no run " << id;
+    for (const auto& [col, v] : row)
+      EXPECT_EQ(v, it->second.at(col)) << what << ": " << id << "." << col;
+  }
 }
 
 inline std::size_t count_state(const Rows& rows, const std::string& state) {

@@ -13,16 +13,8 @@ using namespace shields::sweep;
 
 namespace {
 
-Plan parse(const std::string& text) { return parse_plan(text, "plan.toml"); }
-
-std::string error_of(const std::string& text) {
-  try {
-    expand_plan(parse(text));
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using sweep_test::error_of;
+using sweep_test::parse;
 
 }  // namespace
 

@@ -13,21 +13,6 @@ using namespace shields;
 using namespace shields::sweep;
 using namespace sweep_test;
 
-namespace {
-
-// Catalog rows with results, every run of the plan present.
-Rows results(const fs::path& out) { return query_runs(out, result_columns()); }
-
-void expect_same_results(const Rows& a, const Rows& b, const std::string& what) {
-  ASSERT_EQ(a.size(), b.size()) << what;
-  for (const auto& [id, row] : a) {
-    auto it = b.find(id);
-    ASSERT_NE(it, b.end()) << what << ": no run " << id;
-    for (const auto& [col, v] : row) EXPECT_EQ(v, it->second.at(col)) << what << ": " << id << "." << col;
-  }
-}
-
-}  // namespace
 
 TEST(SweepRun, TwelveRunsGiveTheSameCatalogWithOneTwoJobsAndThreeMpiRanks) {
   TempDir dir("same");

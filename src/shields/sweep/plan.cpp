@@ -123,18 +123,116 @@ std::vector<ParamValue> range_values(const toml::node& node, bool logarithmic,
   return out;
 }
 
+// The parameter names of one [[axis]]: param = "..." or params = ["...", ...].
+std::vector<std::string> axis_names(const toml::table& t, const std::string& file,
+                                    const std::string& where) {
+  const toml::node* param = t.get("param");
+  const toml::node* params = t.get("params");
+  if ((param != nullptr) == (params != nullptr))
+    throw Error(fmt::format("{}: [[axis]] needs param = \"section.key\" or params = "
+                            "[\"section.key\", ...] (one of them)",
+                            where));
+  std::vector<std::string> names;
+  if (param) {
+    if (!param->is_string())
+      throw Error(fmt::format("{}: [[axis]] needs param = \"section.key\"", at(file, *param)));
+    names.push_back(resolve_param_name(*param->value<std::string>(),
+                                       at(file, *param) + ": [[axis]] param"));
+    return names;
+  }
+  const auto* arr = params->as_array();
+  if (!arr || arr->size() < 2)
+    throw Error(fmt::format("{}: [[axis]] params must be an array of two or more parameter "
+                            "names (one parameter: param = \"...\")",
+                            at(file, *params)));
+  for (const auto& el : *arr) {
+    auto s = el.value<std::string>();
+    if (!s)
+      throw Error(fmt::format("{}: [[axis]] params must be an array of strings", at(file, *params)));
+    std::string name = resolve_param_name(*s, at(file, *params) + ": [[axis]] params");
+    if (std::find(names.begin(), names.end(), name) != names.end())
+      throw Error(fmt::format("{}: [[axis]] params names {} twice", at(file, *params), name));
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
+// values = [[a1, b1], [a2, b2], ...] of an axis over params = ["a", "b"]: one tuple per point.
+std::vector<std::vector<std::pair<ParamValue, std::string>>> tuple_values(
+    const toml::node& values, const std::vector<std::string>& names, const std::string& file,
+    const std::string& context) {
+  const auto* arr = values.as_array();
+  if (!arr || arr->empty())
+    throw Error(fmt::format("{}: {}: values must be a non-empty array of [{}] tuples",
+                            at(file, values), context, names.size()));
+  std::vector<std::vector<std::pair<ParamValue, std::string>>> out;
+  for (const auto& el : *arr) {
+    std::string w = el.source().begin.line ? at(file, el) : at(file, values);
+    const auto* tuple = el.as_array();
+    if (!tuple || tuple->size() != names.size())
+      throw Error(fmt::format("{}: {}: every value must be an array of {} values, one for each "
+                              "of params (in that order)",
+                              w, context, names.size()));
+    std::vector<std::pair<ParamValue, std::string>> row;
+    for (std::size_t k = 0; k < names.size(); ++k)
+      row.emplace_back(param_value_from_toml(*tuple->get(k), names[k], w), w);
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
+// derive = { param = "system.n", factor = 8.0 } (or an array of such tables): a parameter set to
+// factor x the axis's value at each point, e.g. N proportional to W for beds of one depth.
+void derive_values(const toml::node& node, Axis& axis, const std::string& file) {
+  std::vector<const toml::table*> tables;
+  if (const auto* t = node.as_table()) tables.push_back(t);
+  else if (const auto* a = node.as_array(); a && a->is_array_of_tables())
+    for (const auto& el : *a) tables.push_back(el.as_table());
+  if (tables.empty())
+    throw Error(fmt::format("{}: axis {}: derive must be {{ param = \"section.key\", factor = .. "
+                            "}} or an array of such tables",
+                            at(file, node), axis.param));
+  const ParamSpec& lead = *find_param(axis.param);
+  if (lead.kind != ParamKind::Real && lead.kind != ParamKind::Int)
+    throw Error(fmt::format("{}: axis {}: derive needs a numeric axis, {} is {}", at(file, node),
+                            axis.param, axis.param, kind_name(lead.kind)));
+  for (const toml::table* t : tables) {
+    const std::string where = at(file, *t);
+    const std::string context = "axis " + axis.param + " derive";
+    check_keys(*t, {"param", "factor"}, file, context);
+    const toml::node* p = t->get("param");
+    if (!p || !p->is_string())
+      throw Error(fmt::format("{}: {} needs param = \"section.key\"", where, context));
+    LinkedParam linked;
+    linked.param = resolve_param_name(*p->value<std::string>(), at(file, *p) + ": " + context);
+    const ParamSpec& spec = *find_param(linked.param);
+    if (spec.kind != ParamKind::Real && spec.kind != ParamKind::Int)
+      throw Error(fmt::format("{}: {}: {} is {}, not a number", where, context, linked.param,
+                              kind_name(spec.kind)));
+    const double factor = number(*t, "factor", file, context);
+    for (const auto& v : axis.values) {
+      const double x = factor * (lead.kind == ParamKind::Int
+                                     ? static_cast<double>(std::get<std::int64_t>(v))
+                                     : std::get<double>(v));
+      ParamValue d = spec.kind == ParamKind::Int
+                         ? ParamValue(static_cast<std::int64_t>(std::llround(x)))
+                         : ParamValue(tidy(x));
+      linked.values.push_back(validate_value(spec, std::move(d), where));
+    }
+    axis.linked.push_back(std::move(linked));
+  }
+}
+
 // The values of one [[axis]].
 Axis parse_axis(const toml::table& t, const std::string& file) {
   Axis axis;
   axis.where = at(file, t);
-  check_keys(t, {"param", "values", "linear", "log"}, file, "[[axis]]");
-  const toml::node* param = t.get("param");
-  if (!param || !param->is_string())
-    throw Error(fmt::format("{}: [[axis]] needs param = \"section.key\"", axis.where));
-  const std::string where = at(file, *param);
-  axis.param = resolve_param_name(*param->value<std::string>(), where + ": [[axis]] param");
+  check_keys(t, {"param", "params", "values", "linear", "log", "derive"}, file, "[[axis]]");
+  const std::vector<std::string> names = axis_names(t, file, axis.where);
+  axis.param = names[0];
   const ParamSpec& spec = *find_param(axis.param);
-  const std::string context = "axis " + axis.param;
+  std::string context = "axis " + axis.param;
+  for (std::size_t k = 1; k < names.size(); ++k) context += "+" + names[k];
 
   int forms = 0;
   for (const char* k : {"values", "linear", "log"}) forms += t.contains(k) ? 1 : 0;
@@ -142,31 +240,47 @@ Axis parse_axis(const toml::table& t, const std::string& file) {
     throw Error(fmt::format("{}: {}: give exactly one of values = [..], linear = {{..}}, "
                             "log = {{..}}",
                             axis.where, context));
-  std::vector<std::pair<ParamValue, std::string>> raw;  // value, where
+  if (names.size() > 1 && !t.contains("values"))
+    throw Error(fmt::format("{}: {}: an axis over several params takes values = [[..], ..]",
+                            axis.where, context));
+  if (names.size() > 1 && t.contains("derive"))
+    throw Error(fmt::format("{}: {}: derive goes with param = \"..\", not with params",
+                            axis.where, context));
+  std::vector<std::vector<std::pair<ParamValue, std::string>>> raw;  // per point: value, where
   if (const toml::node* values = t.get("values")) {
-    const auto* arr = values->as_array();
-    if (!arr || arr->empty())
-      throw Error(fmt::format("{}: {}: values must be a non-empty array", at(file, *values),
-                              context));
-    for (const auto& el : *arr) {
-      std::string w = at(file, el);
-      if (el.source().begin.line == 0) w = at(file, *values);
-      raw.emplace_back(param_value_from_toml(el, axis.param, w), w);
+    if (names.size() > 1) {
+      raw = tuple_values(*values, names, file, context);
+    } else {
+      const auto* arr = values->as_array();
+      if (!arr || arr->empty())
+        throw Error(fmt::format("{}: {}: values must be a non-empty array", at(file, *values),
+                                context));
+      for (const auto& el : *arr) {
+        std::string w = at(file, el);
+        if (el.source().begin.line == 0) w = at(file, *values);
+        raw.push_back({{param_value_from_toml(el, axis.param, w), w}});
+      }
     }
   } else {
     const bool log = t.contains("log");
     const toml::node& r = *t.get(log ? "log" : "linear");
     for (auto& v : range_values(r, log, spec, file, context + (log ? ".log" : ".linear")))
-      raw.emplace_back(std::move(v), at(file, r));
+      raw.push_back({{std::move(v), at(file, r)}});
   }
+  for (std::size_t k = 1; k < names.size(); ++k) axis.linked.push_back({names[k], {}});
   std::set<std::string> seen;
-  for (auto& [value, w] : raw) {
-    ParamValue v = validate_value(spec, value, w);
-    std::string text = format_value(v);
+  for (auto& row : raw) {
+    std::string text;
+    for (std::size_t k = 0; k < row.size(); ++k) {
+      ParamValue v = validate_value(*find_param(names[k]), row[k].first, row[k].second);
+      text += (k ? ", " : "") + format_value(v);
+      (k == 0 ? axis.values : axis.linked[k - 1].values).push_back(std::move(v));
+    }
     if (!seen.insert(text).second)
-      throw Error(fmt::format("{}: {}: value {} appears twice", w, context, text));
-    axis.values.push_back(std::move(v));
+      throw Error(fmt::format("{}: {}: value {}{}{} appears twice", row[0].second, context,
+                              row.size() > 1 ? "[" : "", text, row.size() > 1 ? "]" : ""));
   }
+  if (const toml::node* d = t.get("derive")) derive_values(*d, axis, file);
   return axis;
 }
 
@@ -255,6 +369,18 @@ std::string read_file(const std::filesystem::path& path, const std::string& what
 }
 
 }  // namespace
+
+std::vector<std::string> Axis::params() const {
+  std::vector<std::string> names = {param};
+  for (const auto& l : linked) names.push_back(l.param);
+  return names;
+}
+
+std::vector<std::pair<std::string, ParamValue>> Axis::assignments(std::size_t i) const {
+  std::vector<std::pair<std::string, ParamValue>> out = {{param, values.at(i)}};
+  for (const auto& l : linked) out.emplace_back(l.param, l.values.at(i));
+  return out;
+}
 
 const char* seed_mode_name(SeedMode mode) {
   switch (mode) {
@@ -362,13 +488,15 @@ Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
     std::set<std::string> names;
     for (const auto& el : *arr) {
       Axis axis = parse_axis(*el.as_table(), file);
-      if (!names.insert(axis.param).second)
-        throw Error(fmt::format("{}: a second axis over {}", axis.where, axis.param));
+      for (const auto& name : axis.params())
+        if (!names.insert(name).second)
+          throw Error(fmt::format("{}: a second axis over {}", axis.where, name));
       plan.axes.push_back(std::move(axis));
     }
   }
   for (const auto& axis : plan.axes) {
-    if (axis.param == "system.seed" && plan.replicas > 1)
+    const auto names = axis.params();
+    if (std::find(names.begin(), names.end(), "system.seed") != names.end() && plan.replicas > 1)
       throw Error(fmt::format("{}: an axis over system.seed needs replicas = 1 (replicas derive "
                               "their own seeds)",
                               axis.where));
@@ -397,9 +525,10 @@ Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
       throw Error(fmt::format("{}: a second [[chain]] step named '{}'", step.where, step.name));
     for (const auto& [name, value] : step.settings) {
       for (const auto& axis : plan.axes)
-        if (axis.param == name)
-          throw Error(fmt::format("{}: [[chain]] '{}' sets {}, which is also an axis ({})",
-                                  step.where, step.name, name, axis.where));
+        for (const auto& axis_param : axis.params())
+          if (axis_param == name)
+              throw Error(fmt::format("{}: [[chain]] '{}' sets {}, which is also an axis ({})",
+                                    step.where, step.name, name, axis.where));
       if (name == "run.start_from" && !step.from.empty())
         throw Error(fmt::format("{}: [[chain]] '{}' has both from and run.start_from",
                                 step.where, step.name));
@@ -409,9 +538,10 @@ Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
     }
     if (!step.from.empty())
       for (const auto& axis : plan.axes)
-        if (axis.param == "run.start_from")
-          throw Error(fmt::format("{}: [[chain]] '{}' has from, and run.start_from is an axis",
-                                  step.where, step.name));
+        for (const auto& axis_param : axis.params())
+          if (axis_param == "run.start_from")
+            throw Error(fmt::format("{}: [[chain]] '{}' has from, and run.start_from is an axis",
+                                    step.where, step.name));
   }
   return plan;
 }
@@ -431,8 +561,10 @@ std::vector<PlannedRun> expand_plan(const Plan& plan) {
     n_points *= axis.values.size();
     if (n_points > 10'000'000) throw Error(fmt::format("{}: more than 1e7 points", plan.source.string()));
   }
-  const bool seed_axis = std::any_of(plan.axes.begin(), plan.axes.end(),
-                                     [](const Axis& a) { return a.param == "system.seed"; });
+  const bool seed_axis = std::any_of(plan.axes.begin(), plan.axes.end(), [](const Axis& a) {
+    const auto names = a.params();
+    return std::find(names.begin(), names.end(), "system.seed") != names.end();
+  });
   std::vector<PlannedRun> runs;
   runs.reserve(n_points * plan.replicas * plan.chain.size());
   std::set<std::string> ids;
@@ -445,12 +577,13 @@ std::vector<PlannedRun> expand_plan(const Plan& plan) {
       rest /= plan.axes[a].values.size();
     }
     std::vector<std::pair<std::string, ParamValue>> values;
-    for (std::size_t a = 0; a < plan.axes.size(); ++a)
-      values.emplace_back(plan.axes[a].param, plan.axes[a].values[digit[a]]);
-    const std::uint64_t hash = fnv1a64(point_key(values));
     ParamSet point_config = plan.base;
     for (std::size_t a = 0; a < plan.axes.size(); ++a)
-      point_config.set(values[a].first, values[a].second, plan.axes[a].where);
+      for (auto& [name, value] : plan.axes[a].assignments(digit[a])) {
+        point_config.set(name, value, plan.axes[a].where);
+        values.emplace_back(std::move(name), std::move(value));
+      }
+    const std::uint64_t hash = fnv1a64(point_key(values));
 
     for (int r = 0; r < plan.replicas; ++r) {
       std::uint64_t seed;
@@ -499,7 +632,8 @@ std::string format_plan_table(const Plan& plan, const std::vector<PlannedRun>& r
                                 seed_mode_name(plan.seed_mode), plan.seed);
   std::vector<std::string> header = {"index", "id", "point", "replica", "step", "protocol", "seed",
                                      "from"};
-  for (const auto& axis : plan.axes) header.push_back(axis.param);
+  for (const auto& axis : plan.axes)
+    for (const auto& name : axis.params()) header.push_back(name);
   std::vector<std::vector<std::string>> rows;
   for (const auto& run : runs) {
     std::vector<std::string> row = {std::to_string(run.index),
@@ -518,6 +652,11 @@ std::string format_plan_table(const Plan& plan, const std::vector<PlannedRun>& r
     for (const auto& [name, v] : run.point_values) row.push_back(format_value(v));
     rows.push_back(std::move(row));
   }
+  return out + format_text_table(header, rows, false);
+}
+
+std::string format_text_table(const std::vector<std::string>& header,
+                              const std::vector<std::vector<std::string>>& rows, bool right_align) {
   std::vector<std::size_t> width(header.size());
   for (std::size_t c = 0; c < header.size(); ++c) width[c] = header[c].size();
   for (const auto& row : rows)
@@ -525,12 +664,15 @@ std::string format_plan_table(const Plan& plan, const std::vector<PlannedRun>& r
   auto line = [&](const std::vector<std::string>& row) {
     std::string s;
     for (std::size_t c = 0; c < row.size(); ++c) {
-      s += row[c];
-      if (c + 1 < row.size()) s += std::string(width[c] - row[c].size() + 2, ' ');
+      const std::string pad(width[c] - row[c].size(), ' ');
+      const bool last = c + 1 == row.size();
+      if (right_align && c > 0) s += pad + row[c];
+      else s += row[c] + (last ? "" : pad);
+      if (!last) s += "  ";
     }
     return s + "\n";
   };
-  out += line(header);
+  std::string out = line(header);
   for (const auto& row : rows) out += line(row);
   return out;
 }

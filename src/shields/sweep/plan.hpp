@@ -18,10 +18,23 @@ enum class SeedMode {
   Fixed,     // the base seed itself (only with replicas = 1)
 };
 
-struct Axis {
+// A parameter set together with an axis's leading parameter: values[i] goes with the axis's
+// values[i] (from `params = [..]` with tuple values, or from `derive = ..`).
+struct LinkedParam {
   std::string param;                // full name, "section.key"
+  std::vector<ParamValue> values;   // one per value of the axis, validated
+};
+
+struct Axis {
+  std::string param;                // full name, "section.key" (the first of `params`)
   std::vector<ParamValue> values;   // validated against the parameter table
+  std::vector<LinkedParam> linked;  // parameters that vary together with `param` (often none)
   std::string where;                // "plan.toml:12"
+
+  // Every parameter this axis sets: param, then the linked ones.
+  std::vector<std::string> params() const;
+  // The assignments of value i: (param, values[i]), then each linked parameter's.
+  std::vector<std::pair<std::string, ParamValue>> assignments(std::size_t i) const;
 };
 
 // One step of the chain that every point runs, e.g. protocol A, then protocol B from A's end state.
@@ -75,6 +88,11 @@ std::string point_key(const std::vector<std::pair<std::string, ParamValue>>& val
 // `shields plan` output: a table of the expanded runs, or JSON lines.
 std::string format_plan_table(const Plan& plan, const std::vector<PlannedRun>& runs);
 std::string format_plan_json(const Plan& plan, const std::vector<PlannedRun>& runs);
+
+// Aligned columns, two spaces apart: left-aligned, or (right_align) the first column left and the
+// others right.
+std::string format_text_table(const std::vector<std::string>& header,
+                              const std::vector<std::vector<std::string>>& rows, bool right_align);
 
 // Full parameter name for a plan key: "section.key", or a bare key that names exactly one
 // parameter ("theta" -> "model.theta"). Throws shields::Error naming `where` otherwise.
