@@ -31,7 +31,8 @@ std::map<std::string, std::string> deterministic_csv(const std::string& csv) {
     while (std::getline(h, col, ',')) header.push_back(col);
   }
   const std::set<std::string> drop = {"wall_seconds", "particle_steps_per_second",
-                                      "elapsed_seconds", "started_at", "finished_at", "host",
+                                      "elapsed_seconds", "cpu_seconds", "started_at",
+                                      "finished_at", "host",
                                       "worker", "plan_index", "point", "axes", "upstream_when"};
   for (std::size_t i = 1; i < lines.size(); ++i) {
     // Fields are plain here except the JSON `axes` (dropped): split on commas outside quotes.
@@ -70,7 +71,31 @@ TEST(SweepCli, PlanPrintsRunsAndRejectsTyposWithExit2) {
   const auto runs =
       shields::sweep::expand_plan(shields::sweep::load_plan(dir / "plan.toml"));
   for (const auto& r : runs) EXPECT_NE(table.find(r.id), std::string::npos) << r.id;
-  EXPECT_EQ(lines_of(table).size(), 2u + runs.size());  // title, header, runs
+  // Title, header, runs, then the cost estimate: two comment lines, a header, the plan's line
+  // and a closing comment.
+  const auto lines = lines_of(table);
+  ASSERT_EQ(lines.size(), 2u + runs.size() + 5u) << table;
+  EXPECT_EQ(lines[2 + runs.size()].rfind("# cost estimate", 0), 0u) << table;
+  const std::string& plan_line = lines[2 + runs.size() + 3];
+  EXPECT_EQ(plan_line.rfind((dir / "plan.toml").string() + " ", 0), 0u) << table;
+  EXPECT_NE(plan_line.find(" 12 "), std::string::npos) << table;
+
+  // --cost alone, for two plans: a line each and the total, at the given rates and core counts.
+  ASSERT_EQ(run_command({shields_binary().string(), "plan", "--cost", (dir / "plan.toml").string(),
+                         (dir / "plan.toml").string(), "--rates", "1e6,2e6", "--cores", "2,64"},
+                        {}, dir / "cost.out"),
+            0);
+  const std::string cost = read_file(dir / "cost.out");
+  EXPECT_EQ(lines_of(cost).size(), 7u) << cost;
+  EXPECT_NE(cost.find("given: --rates 1e6,2e6"), std::string::npos) << cost;
+  EXPECT_NE(cost.find("wall on 64 cores (h)"), std::string::npos) << cost;
+  EXPECT_NE(cost.find("\ntotal "), std::string::npos) << cost;
+  for (const char* bad : {"1e6", "0,1e6"})
+    EXPECT_EQ(run_command({shields_binary().string(), "plan", (dir / "plan.toml").string(),
+                           "--rates", bad},
+                          {}, dir / "bad-rates.out"),
+              2)
+        << bad;
 
   write_file(dir / "typo.toml", tiny_base() + "[[axis]]\nparam = \"model.gamma\"\nvalues = [1.0]\n"
                                               "[sweep]\nreplica = 3\n");
@@ -126,3 +151,4 @@ TEST(SweepCli, SweepLocallyAndUnderMpirunGiveTheSameCsv) {
   for (const auto& [id, row] : workers) ranks.insert(row.at("worker").substr(0, 5));
   EXPECT_GE(ranks.size(), 2u);
 }
+

@@ -29,37 +29,79 @@ std::string own_command_line() {
 
 }  // namespace
 
+void add_cost_options(CLI::App& cmd, CostOptions& options) {
+  cmd.add_option("--rates", options.rates,
+                 "throughput for the cost estimate: STATIC,MOBILE particle-steps per core-second "
+                 "(default: the recorded rates, docs/sweep.md)");
+  cmd.add_option("--rates-from", options.rates_from,
+                 "take the throughput from `shields bench --json` output saved in this file");
+  cmd.add_option("--cores", options.cores,
+                 "estimate the wall time on these core counts (local --jobs P or P MPI ranks; "
+                 "default: this machine's cores)")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 1 << 24));
+}
+
+sweep::Throughput cost_throughput(const CostOptions& options) {
+  if (!options.rates.empty() && !options.rates_from.empty())
+    throw Error("give --rates or --rates-from, not both");
+  if (!options.rates.empty()) return sweep::parse_throughput(options.rates);
+  if (!options.rates_from.empty()) return sweep::throughput_from_bench_json(options.rates_from);
+  return sweep::recorded_throughput();
+}
+
+std::vector<int> cost_cores(const CostOptions& options) {
+  if (!options.cores.empty()) return options.cores;
+  return {sweep::available_cores()};
+}
+
 void add_plan_command(CLI::App& app) {
   struct Args {
-    std::string plan, config;
-    bool json = false;
+    std::vector<std::string> plans;
+    std::string config;
+    bool json = false, cost_only = false;
+    CostOptions cost;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("plan", "print the runs a sweep plan expands to, without "
-                                             "running them");
-  cmd->add_option("plan", args->plan, "plan file (TOML; see docs/sweep.md)")->required();
-  cmd->add_flag("--json", args->json, "one JSON object per run instead of a table");
+  CLI::App* cmd = app.add_subcommand("plan", "print the runs sweep plans expand to and what they "
+                                             "will cost, without running them");
+  cmd->add_option("plan", args->plans, "plan files (TOML; see docs/sweep.md)")->required();
+  cmd->add_flag("--json", args->json, "one JSON object per run instead of a table (no costs)");
+  cmd->add_flag("--cost", args->cost_only, "print only the cost estimate (per plan and in total)");
   cmd->add_option("--config", args->config,
                   "print the resolved configuration (TOML) of the run with this id");
+  add_cost_options(*cmd, args->cost);
   cmd->callback([args] {
-    sweep::Plan plan = sweep::load_plan(args->plan);
-    std::vector<sweep::PlannedRun> runs = sweep::expand_plan(plan);
-    if (!args->config.empty()) {
-      for (const auto& run : runs)
-        if (run.id == args->config) {
-          std::string text = run.config.to_toml();
-          if (!run.upstream.empty())
-            text += fmt::format("\n# run.start_from is set by the sweep to DIR/runs/{}\n",
-                                run.upstream);
-          std::fputs(text.c_str(), stdout);
-          return;
-        }
-      throw Error(fmt::format("plan '{}' has no run '{}' (see `shields plan {}`)", args->plan,
-                              args->config, args->plan));
+    if (!args->config.empty() && args->plans.size() != 1)
+      throw Error("plan --config ID takes one plan file");
+    std::vector<sweep::PlanCost> costs;
+    const bool want_cost = !args->json && args->config.empty();
+    const sweep::Throughput rates = want_cost ? cost_throughput(args->cost) : sweep::Throughput{};
+    for (const auto& file : args->plans) {
+      sweep::Plan plan = sweep::load_plan(file);
+      std::vector<sweep::PlannedRun> runs = sweep::expand_plan(plan);
+      if (!args->config.empty()) {
+        for (const auto& run : runs)
+          if (run.id == args->config) {
+            std::string text = run.config.to_toml();
+            if (!run.upstream.empty())
+              text += fmt::format("\n# run.start_from is set by the sweep to DIR/runs/{}\n",
+                                  run.upstream);
+            std::fputs(text.c_str(), stdout);
+            return;
+          }
+        throw Error(fmt::format("plan '{}' has no run '{}' (see `shields plan {}`)", file,
+                                args->config, file));
+      }
+      if (!args->cost_only) {
+        const std::string text = args->json ? sweep::format_plan_json(plan, runs)
+                                            : sweep::format_plan_table(plan, runs);
+        std::fputs(text.c_str(), stdout);
+      }
+      if (want_cost) costs.push_back(sweep::estimate_plan(file, runs, rates));
     }
-    const std::string text = args->json ? sweep::format_plan_json(plan, runs)
-                                        : sweep::format_plan_table(plan, runs);
-    std::fputs(text.c_str(), stdout);
+    if (want_cost)
+      std::fputs(sweep::format_costs(costs, rates, cost_cores(args->cost)).c_str(), stdout);
   });
 }
 

@@ -2,7 +2,12 @@
 // Each subcommand lives in its own cli/cmd_<name>.cpp and registers itself on the top-level app.
 // A subcommand's callback returns through shields::cli::Exit (an exit code) so that main() decides
 // how the process ends; errors are reported as shields::Error (see model/error.hpp).
+#include <string>
+#include <vector>
+
 #include <CLI/CLI.hpp>
+
+#include "shields/sweep/cost.hpp"
 
 namespace shields::cli {
 
@@ -10,6 +15,15 @@ namespace shields::cli {
 struct Exit {
   int code;
 };
+
+// Options of the cost estimate, shared by `shields plan` and `shields reproduce --dry-run`.
+struct CostOptions {
+  std::string rates, rates_from;
+  std::vector<int> cores;
+};
+void add_cost_options(CLI::App& cmd, CostOptions& options);
+sweep::Throughput cost_throughput(const CostOptions& options);
+std::vector<int> cost_cores(const CostOptions& options);  // the given ones, or this machine's
 
 void add_run_command(CLI::App& app);
 void add_params_command(CLI::App& app);

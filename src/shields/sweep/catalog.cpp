@@ -59,6 +59,8 @@ std::vector<Column> build_columns() {
       {"wall_seconds", "REAL", "performance.wall_seconds of the run (all its segments)", ""},
       {"particle_steps_per_second", "REAL", "performance.particle_steps_per_second", ""},
       {"elapsed_seconds", "REAL", "wall seconds the sweep spent on the run, all attempts", ""},
+      {"cpu_seconds", "REAL", "CPU seconds (user + system) of the run's `shields run` processes, "
+                              "all attempts: its actual cost in core-seconds", ""},
       {"attempts", "INTEGER", "times the run was handed to a worker", ""},
       {"resumes", "INTEGER", "times it was resumed from a checkpoint", ""},
       {"started_at", "TEXT", "UTC start of the last attempt (ISO 8601)", ""},
@@ -340,7 +342,8 @@ std::size_t Catalog::sync_plan(const Plan& plan, const std::vector<PlannedRun>& 
   // Insert the new runs.
   std::vector<std::string> cols = {"id", "plan_index", "point", "point_hash", "replica", "step",
                                    "step_index", "upstream", "upstream_when", "axes", "state",
-                                   "output", "config", "attempts", "resumes", "elapsed_seconds"};
+                                   "output", "config", "attempts", "resumes", "elapsed_seconds",
+                                   "cpu_seconds"};
   std::vector<std::pair<std::string, std::string>> param_cols;  // column, parameter
   for (const auto& c : column_table())
     if (!c.param.empty()) param_cols.emplace_back(c.name, c.param);
@@ -371,6 +374,7 @@ std::size_t Catalog::sync_plan(const Plan& plan, const std::vector<PlannedRun>& 
     ins.bind(i++, run->config.to_toml());
     ins.bind(i++, 0);
     ins.bind(i++, 0);
+    ins.bind(i++, 0.0);
     ins.bind(i++, 0.0);
     for (const auto& [c, p] : param_cols) ins.bind_value(i++, run->config.value(p));
     ins.step();
@@ -440,20 +444,21 @@ std::string Catalog::record(const Report& r) {
   Transaction tx(db_);
   if (r.outcome == Outcome::Interrupted) {
     Stmt s(db_, "UPDATE runs SET state='pending', exit_code=?, host=?, worker=?, "
-                "elapsed_seconds=COALESCE(elapsed_seconds,0)+?, resumes=COALESCE(resumes,0)+? "
-                "WHERE id=?");
+                "elapsed_seconds=COALESCE(elapsed_seconds,0)+?, resumes=COALESCE(resumes,0)+?, "
+                "cpu_seconds=COALESCE(cpu_seconds,0)+? WHERE id=?");
     s.bind(1, r.exit_code);
     s.bind(2, r.host);
     s.bind(3, r.worker);
     s.bind(4, r.elapsed);
     s.bind(5, r.resumed);
-    s.bind(6, r.id);
+    s.bind(6, r.cpu_seconds);
+    s.bind(7, r.id);
     s.step();
   } else if (r.outcome == Outcome::Failed) {
     Stmt s(db_, "UPDATE runs SET state='failed', status=NULL, error=?, exit_code=?, host=?, "
                 "worker=?, finished_at=?, version=?, "
-                "elapsed_seconds=COALESCE(elapsed_seconds,0)+?, resumes=COALESCE(resumes,0)+? "
-                "WHERE id=?");
+                "elapsed_seconds=COALESCE(elapsed_seconds,0)+?, resumes=COALESCE(resumes,0)+?, "
+                "cpu_seconds=COALESCE(cpu_seconds,0)+? WHERE id=?");
     s.bind(1, r.error);
     s.bind(2, r.exit_code);
     s.bind(3, r.host);
@@ -462,7 +467,8 @@ std::string Catalog::record(const Report& r) {
     s.bind(6, shields::version);
     s.bind(7, r.elapsed);
     s.bind(8, r.resumed);
-    s.bind(9, r.id);
+    s.bind(9, r.cpu_seconds);
+    s.bind(10, r.id);
     s.step();
   } else {
     json j;
@@ -496,7 +502,7 @@ std::string Catalog::record(const Report& r) {
            "reynolds=?, final_mean_vx=?, final_a_max=?, final_kinetic_energy=?, final_contacts=?, "
            "final_surface_height=?, wall_seconds=?, particle_steps_per_second=?, host=?, worker=?, "
            "finished_at=?, version=?, summary=?, elapsed_seconds=COALESCE(elapsed_seconds,0)+?, "
-           "resumes=COALESCE(resumes,0)+? WHERE id=?");
+           "resumes=COALESCE(resumes,0)+?, cpu_seconds=COALESCE(cpu_seconds,0)+? WHERE id=?");
     int i = 1;
     s.bind_json(i++, find({"status"}));
     if (r.exit_code < 0) s.bind_null(i++); else s.bind(i++, r.exit_code);
@@ -521,6 +527,7 @@ std::string Catalog::record(const Report& r) {
     s.bind(i++, r.summary);
     s.bind(i++, r.elapsed);
     s.bind(i++, r.resumed);
+    s.bind(i++, r.cpu_seconds);
     s.bind(i++, r.id);
     s.step();
   }

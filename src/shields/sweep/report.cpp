@@ -44,6 +44,7 @@ std::string to_json(const Report& r) {
               {"error", r.error},
               {"summary", r.summary},
               {"elapsed", r.elapsed},
+              {"cpu_seconds", r.cpu_seconds},
               {"spawned", r.spawned},
               {"resumed", r.resumed},
               {"host", r.host},
@@ -62,6 +63,7 @@ Report report_from_json(const std::string& text) {
   r.error = j.at("error").get<std::string>();
   r.summary = j.at("summary").get<std::string>();
   r.elapsed = j.at("elapsed").get<double>();
+  r.cpu_seconds = j.at("cpu_seconds").get<double>();
   r.spawned = j.at("spawned").get<int>();
   r.resumed = j.at("resumed").get<int>();
   r.host = j.at("host").get<std::string>();

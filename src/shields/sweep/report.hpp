@@ -25,6 +25,7 @@ struct Report {
   std::string error;        // for Failed (and a note for Interrupted)
   std::string summary;      // summary.json text, for Done
   double elapsed = 0;       // wall seconds spent by this attempt
+  double cpu_seconds = 0;   // CPU seconds (user + system) of the processes it started
   int spawned = 0;          // processes started (0: already finished on disk)
   int resumed = 0;          // of which resumed from a checkpoint
   std::string host;

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -184,6 +185,7 @@ struct SpawnResult {
   int exit_code = -1;    // 128+N for signal N
   bool signaled = false;
   int signal = 0;
+  double cpu_seconds = 0;  // user + system CPU time of the process (all its threads)
 };
 
 SpawnResult spawn_and_wait(const std::vector<std::string>& args, const RunnerOptions& options,
@@ -241,9 +243,12 @@ SpawnResult spawn_and_wait(const std::vector<std::string>& args, const RunnerOpt
   } catch (...) {
   }
   int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
+  struct rusage usage {};
+  while (::wait4(pid, &status, 0, &usage) < 0) {
     if (errno != EINTR) break;
   }
+  result.cpu_seconds = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                       1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
   children.remove(pid);
   std::error_code ec;
   fs::remove(dir / kRunPidFile, ec);
@@ -314,6 +319,7 @@ Report execute_task(const Task& task, const RunnerOptions& options, ChildRegistr
       }
       ++r.spawned;
       if (resume) ++r.resumed;
+      r.cpu_seconds += s.cpu_seconds;
       r.exit_code = s.exit_code;
       const std::string tail = log_tail(log, offset);
       if (s.exit_code == exit_ok) {

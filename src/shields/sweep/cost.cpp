@@ -1,0 +1,179 @@
+#include "shields/sweep/cost.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <tuple>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "shields/model/error.hpp"
+#include "shields/model/model.hpp"
+
+namespace shields::sweep {
+
+namespace {
+
+// Simulated time of one run at the static and at the mobile rate (see RunCost).
+std::pair<double, double> protocol_times(const ParamSet& config, const Model& model) {
+  const std::string protocol = config.string("run.protocol");
+  const double t_max = config.real("run.t_max");
+  if (protocol != "B") return {0.0, t_max};
+  double theta0 = config.real("run.theta_start");
+  if (theta0 <= 0) theta0 = config.real("model.theta");
+  const double theta_max = config.real("run.theta_max");
+  const double ramp = config.real("run.ramp_fraction");
+  if (theta0 <= 0 || theta0 >= theta_max) return {t_max, 0.0};  // never raised: t_max at rest
+  const double levels = std::ceil(std::log(theta_max / theta0) / std::log1p(ramp));
+  const double t_ramp = levels * config.real("run.check_window") * model.collision_time;
+  const double t_hold = config.real("run.t_hold_max");
+  const double static_time = std::min(t_ramp, t_max);
+  return {static_time, std::min(t_hold, t_max - static_time)};
+}
+
+std::string hours(double seconds) { return fmt::format("{:.3g}", seconds / 3600.0); }
+
+}  // namespace
+
+RunCost estimate_run(const ParamSet& config, const Throughput& rates) {
+  if (!(rates.static_rate > 0) || !(rates.mobile_rate > 0))
+    throw Error("cost estimate: the throughput must be > 0 particle-steps per core-second");
+  const Model model = Model::from_params(config);
+  const auto [t_static, t_mobile] = protocol_times(config, model);
+  const double n = static_cast<double>(config.integer("system.n"));
+  RunCost c;
+  c.static_time = t_static;
+  c.mobile_time = t_mobile;
+  const double s_static = std::ceil(t_static / model.dt), s_mobile = std::ceil(t_mobile / model.dt);
+  c.steps = s_static + s_mobile;
+  c.particle_steps = n * c.steps;
+  c.core_seconds = n * s_static / rates.static_rate + n * s_mobile / rates.mobile_rate;
+  return c;
+}
+
+PlanCost estimate_plan(const std::string& name, const std::vector<PlannedRun>& runs,
+                       const Throughput& rates) {
+  PlanCost p;
+  p.name = name;
+  p.runs = runs.size();
+  std::map<std::pair<std::uint64_t, int>, double> chains;  // (point, replica) -> core-seconds
+  for (const auto& run : runs) {
+    const RunCost c = estimate_run(run.config, rates);
+    p.particle_steps += c.particle_steps;
+    p.core_seconds += c.core_seconds;
+    chains[{run.point_hash, run.replica}] += c.core_seconds;
+  }
+  for (const auto& [key, s] : chains) p.longest_chain_seconds = std::max(p.longest_chain_seconds, s);
+  return p;
+}
+
+double wall_seconds_on(const PlanCost& cost, int cores) {
+  if (cores < 1) throw Error("cost estimate: the number of cores must be >= 1");
+  return std::max(cost.core_seconds / cores, cost.longest_chain_seconds);
+}
+
+Throughput recorded_throughput() {
+  // Whole `shields run` processes (observers and outputs included), CPU time from /usr/bin/time,
+  // Release build, the 2-core development container shared with other builds; b = 4, Γ = 0.25,
+  // N = 400, W = 50: protocol A at Θ = 1 for 30 τ_s from a random placement (38198 steps in 1.34
+  // CPU s), and protocol B ramping a settled bed from Θ = 0.005 to 0.05 with 10 t_c windows
+  // (93135 steps in 2.95 CPU s). docs/sweep.md, Costs.
+  return {1.26e7, 1.14e7,
+          "recorded: whole shields run processes on the development container (docs/sweep.md, "
+          "Costs); --rates or --rates-from for another machine"};
+}
+
+Throughput parse_throughput(const std::string& text) {
+  const auto comma = text.find(',');
+  Throughput t;
+  try {
+    if (comma == std::string::npos) throw std::invalid_argument("no comma");
+    std::size_t used1 = 0, used2 = 0;
+    t.static_rate = std::stod(text.substr(0, comma), &used1);
+    t.mobile_rate = std::stod(text.substr(comma + 1), &used2);
+    if (used1 != comma || used2 != text.size() - comma - 1) throw std::invalid_argument("tail");
+  } catch (const std::exception&) {
+    throw Error(fmt::format("--rates '{}': give STATIC,MOBILE in particle-steps per core-second, "
+                            "e.g. 1.2e7,9e6",
+                            text));
+  }
+  if (!(t.static_rate > 0) || !(t.mobile_rate > 0) || !std::isfinite(t.static_rate) ||
+      !std::isfinite(t.mobile_rate))
+    throw Error(fmt::format("--rates '{}': both rates must be finite and > 0", text));
+  t.source = "given: --rates " + text;
+  return t;
+}
+
+Throughput throughput_from_bench_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(fmt::format("--rates-from '{}': cannot read the file", path));
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const std::exception& e) {
+    throw Error(fmt::format("--rates-from '{}': not JSON ({})", path, e.what()));
+  }
+  Throughput t;
+  if (j.is_object() && j.contains("cases") && j["cases"].is_array())
+    for (const auto& c : j["cases"]) {
+      if (!c.is_object() || !c.contains("name") || !c.contains("particle_steps_per_cpu_second"))
+        continue;
+      const auto& rate = c["particle_steps_per_cpu_second"];
+      if (!rate.is_number()) continue;
+      if (c["name"] == "full_static") t.static_rate = rate.get<double>();
+      if (c["name"] == "full_mobile") t.mobile_rate = rate.get<double>();
+    }
+  if (!(t.static_rate > 0) || !(t.mobile_rate > 0))
+    throw Error(fmt::format("--rates-from '{}': needs the full_static and full_mobile cases of "
+                            "`shields bench --json` (particle_steps_per_cpu_second > 0)",
+                            path));
+  t.source = "measured: shields bench --json in " + path;
+  return t;
+}
+
+std::string format_costs(const std::vector<PlanCost>& plans, const Throughput& rates,
+                         const std::vector<int>& cores) {
+  std::string out = fmt::format(
+      "# cost estimate: protocol A runs for t_max (an upper bound: beds that stop end earlier), "
+      "protocol B ramps from theta_start to theta_max and holds once for t_hold_max (temporary "
+      "holds not counted)\n# throughput {:.3g} (static) and {:.3g} (mobile) particle-steps per "
+      "core-second; {}\n",
+      rates.static_rate, rates.mobile_rate, rates.source);
+  std::vector<std::string> header = {"plan", "runs", "particle-steps", "core-hours",
+                                     "longest chain (h)"};
+  for (int p : cores) header.push_back(fmt::format("wall on {} cores (h)", p));
+  std::vector<std::vector<std::string>> rows;
+  auto row = [&](const PlanCost& c, const std::vector<double>& walls) {
+    std::vector<std::string> r = {c.name, std::to_string(c.runs),
+                                  fmt::format("{:.3g}", c.particle_steps), hours(c.core_seconds),
+                                  hours(c.longest_chain_seconds)};
+    for (double w : walls) r.push_back(hours(w));
+    rows.push_back(std::move(r));
+  };
+  PlanCost total;
+  total.name = "total";
+  std::vector<double> total_walls(cores.size(), 0.0);
+  for (const auto& c : plans) {
+    std::vector<double> walls;
+    for (std::size_t k = 0; k < cores.size(); ++k) {
+      walls.push_back(wall_seconds_on(c, cores[k]));
+      total_walls[k] += walls.back();  // the plans one after another
+    }
+    row(c, walls);
+    total.runs += c.runs;
+    total.particle_steps += c.particle_steps;
+    total.core_seconds += c.core_seconds;
+    total.longest_chain_seconds = std::max(total.longest_chain_seconds, c.longest_chain_seconds);
+  }
+  if (plans.size() > 1) row(total, total_walls);
+  out += format_text_table(header, rows, true);
+  if (!cores.empty())
+    out += "# wall on P cores: max(core-hours / P, longest chain) of each plan (local --jobs P or "
+           "P MPI ranks); the total runs the plans one after another\n";
+  return out;
+}
+
+}  // namespace shields::sweep
