@@ -152,3 +152,26 @@ TEST(SweepCli, SweepLocallyAndUnderMpirunGiveTheSameCsv) {
   EXPECT_GE(ranks.size(), 2u);
 }
 
+// `shields reproduce --dry-run`: the plans a reproduction needs, with their costs; nothing runs.
+TEST(SweepCli, ReproduceDryRunPrintsEachPlansCostAndTheTotal) {
+  TempDir dir("cli-dry-run");
+  const std::string plans = std::string(SHIELDS_SOURCE_DIR) + "/examples/reproduce";
+  ASSERT_EQ(run_command({shields_binary().string(), "reproduce", "all", "--scale", "medium",
+                         "--dry-run", "--plans", plans, "--cores", "2"},
+                        {}, dir / "medium.out"),
+            0)
+      << read_file(dir / "medium.out");
+  const std::string out = read_file(dir / "medium.out");
+  for (const char* p : {"medium/cessation ", "medium/stopping ", "medium/onset ", "medium/size ",
+                        "\ntotal ", "wall on 2 cores (h)"})
+    EXPECT_NE(out.find(p), std::string::npos) << p << "\n" << out;
+  // The flow figure alone needs cessation and, where the scale has it, stopping.
+  ASSERT_EQ(run_command({shields_binary().string(), "reproduce", "flow", "--scale", "small",
+                         "--dry-run", "--plans", plans},
+                        {}, dir / "small.out"),
+            0);
+  const std::string small = read_file(dir / "small.out");
+  EXPECT_NE(small.find("small/cessation "), std::string::npos) << small;
+  EXPECT_EQ(small.find("stopping"), std::string::npos) << small;
+  EXPECT_EQ(small.find("\ntotal "), std::string::npos) << small;  // one plan: no total line
+}

@@ -24,6 +24,7 @@
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
 #include "shields/sweep/mpi.hpp"
+#include "shields/sweep/plan.hpp"
 #include "shields/sweep/sweep.hpp"
 
 namespace shields::cli {
@@ -34,7 +35,8 @@ namespace fs = std::filesystem;
 
 struct FigureSpec {
   std::string name, title;
-  std::vector<std::string> plans;
+  std::vector<std::string> plans;     // needed at every scale
+  std::vector<std::string> optional;  // run where the scale has them (e.g. paper's stopping.toml)
 };
 
 // examples/reproduce: --plans, $SHIELDS_REPRODUCE_DIR, next to the binary (build/bin/../../), or
@@ -74,9 +76,10 @@ std::vector<FigureSpec> read_manifest(const fs::path& file) {
     const auto* t = node.as_table();
     if (!t) throw Error(fmt::format("{}: figures.{} must be a table", file.string(), f.name));
     f.title = t->get("title") ? t->get("title")->value_or(std::string()) : "";
-    if (const auto* arr = t->get("plans") ? t->get("plans")->as_array() : nullptr)
-      for (const auto& el : *arr)
-        if (auto s = el.value<std::string>()) f.plans.push_back(*s);
+    for (auto [key, list] : {std::pair{"plans", &f.plans}, std::pair{"optional", &f.optional}})
+      if (const auto* arr = t->get(key) ? t->get(key)->as_array() : nullptr)
+        for (const auto& el : *arr)
+          if (auto s = el.value<std::string>()) list->push_back(*s);
     if (f.plans.empty())
       throw Error(fmt::format("{}: figures.{} needs plans = [..]", file.string(), f.name));
     out.push_back(std::move(f));
@@ -114,6 +117,21 @@ int run_process(const std::vector<std::string>& argv) {
   return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
 }
 
+// `reproduce --dry-run`: each plan's runs and the cost estimate, per plan and in total.
+void print_dry_run(const fs::path& dir, const std::vector<std::string>& plans,
+                   const CostOptions& cost) {
+  const sweep::Throughput rates = cost_throughput(cost);
+  std::vector<sweep::PlanCost> costs;
+  for (const auto& p : plans) {
+    const fs::path file = dir / (p + ".toml");
+    const sweep::Plan plan = sweep::load_plan(file);
+    const auto runs = sweep::expand_plan(plan);
+    std::printf("reproduce: plan %s: %zu runs\n", file.c_str(), runs.size());
+    costs.push_back(sweep::estimate_plan(dir.filename().string() + "/" + p, runs, rates));
+  }
+  std::fputs(sweep::format_costs(costs, rates, cost_cores(cost)).c_str(), stdout);
+}
+
 }  // namespace
 
 void add_reproduce_command(CLI::App& app) {
@@ -121,16 +139,18 @@ void add_reproduce_command(CLI::App& app) {
     std::string figure, scale = "smoke", out, plans, python = "/usr/bin/python3", script;
     int jobs = 0;
     std::size_t n_boot = 1000;
-    bool no_figures = false, quiet = false, list = false, retry = false;
+    bool no_figures = false, quiet = false, list = false, retry = false, dry_run = false;
+    CostOptions cost;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
       "reproduce", "run the sweeps of a figure (or all), analyse them and draw the figures "
                    "(docs/reproduction.md)");
   cmd->add_option("figure", args->figure, "figure name (see --list) or all");
-  cmd->add_option("--scale", args->scale, "smoke (minutes), small (about an hour on 2 cores) or "
-                                          "paper (published sizes, for a cluster)")
-      ->check(CLI::IsMember({"smoke", "small", "paper"}));
+  cmd->add_option("--scale", args->scale,
+                  "smoke (a minute), small (a quarter of an hour on 2 cores), medium (about 2 "
+                  "hours on 2 cores) or paper (the study's conditions, for a cluster)")
+      ->check(CLI::IsMember({"smoke", "small", "medium", "paper"}));
   cmd->add_option("--out,-o", args->out, "output directory: sweeps/, tables/, figures/, "
                                          "reproduce.json");
   cmd->add_option("--jobs,-j", args->jobs, "runs at a time (default: all cores)")
@@ -146,6 +166,9 @@ void add_reproduce_command(CLI::App& app) {
   cmd->add_flag("--no-figures", args->no_figures, "run and analyse, do not draw");
   cmd->add_flag("--retry-failed", args->retry, "run the failed and skipped runs of the sweeps again");
   cmd->add_flag("--list", args->list, "list the figures and their plans, and exit");
+  cmd->add_flag("--dry-run", args->dry_run,
+                "print the plans the figures need and their estimated cost, run nothing");
+  add_cost_options(*cmd, args->cost);
   cmd->add_flag("--quiet,-q", args->quiet, "no progress lines from the sweeps");
   cmd->callback([args] {
     const auto t_start = std::chrono::steady_clock::now();
@@ -155,12 +178,13 @@ void add_reproduce_command(CLI::App& app) {
       for (const auto& f : figures) {
         std::string p;
         for (const auto& s : f.plans) p += (p.empty() ? "" : ", ") + s;
+        for (const auto& s : f.optional) p += ", " + s + " (where the scale has it)";
         std::printf("%-12s %s  (plans: %s)\n", f.name.c_str(), f.title.c_str(), p.c_str());
       }
       return;
     }
     if (args->figure.empty()) throw Error("reproduce: give a figure name or all (see --list)");
-    if (args->out.empty()) throw Error("reproduce: --out DIR is required");
+    if (args->out.empty() && !args->dry_run) throw Error("reproduce: --out DIR is required");
     std::vector<const FigureSpec*> chosen;
     for (const auto& f : figures)
       if (args->figure == "all" || f.name == args->figure) chosen.push_back(&f);
@@ -170,13 +194,22 @@ void add_reproduce_command(CLI::App& app) {
       throw Error(fmt::format("reproduce: no figure '{}'; figures:{} (or all)", args->figure, names));
     }
     std::vector<std::string> plans;
-    for (const auto* f : chosen)
-      for (const auto& p : f->plans)
-        if (std::find(plans.begin(), plans.end(), p) == plans.end()) plans.push_back(p);
+    auto add = [&](const std::string& p) {
+      if (std::find(plans.begin(), plans.end(), p) == plans.end()) plans.push_back(p);
+    };
+    for (const auto* f : chosen) {
+      for (const auto& p : f->plans) add(p);
+      for (const auto& p : f->optional)
+        if (fs::exists(plans_dir / args->scale / (p + ".toml"))) add(p);
+    }
     for (const auto& p : plans)
       if (!fs::exists(plans_dir / args->scale / (p + ".toml")))
         throw Error(fmt::format("reproduce: plan {} is missing",
                                 (plans_dir / args->scale / (p + ".toml")).string()));
+    if (args->dry_run) {
+      print_dry_run(plans_dir / args->scale, plans, args->cost);
+      return;
+    }
 
     const bool mpi = sweep::launched_by_mpi();
     if (mpi && plans.size() > 1) {
