@@ -28,7 +28,7 @@ TEST(Dynamics, IsolatedGrainReachesTerminalVelocity) {
   for (std::size_t i = 0; i < 2; ++i) {
     const Species& sp = m.species[s.species[i]];
     const double vy = -sp.mass / sp.drag;
-    const double vx = m.v0 * kernels::fluid_profile(m.fluid_profile, phi[i], m.b);
+    const double vx = m.v0 * m.fluid_f(phi[i]);
     EXPECT_NEAR(s.vy[i], vy, 1e-6 * std::abs(vy)) << "species " << int(s.species[i]);
     EXPECT_NEAR(s.vx[i], vx, 1e-6 * vx) << "species " << int(s.species[i]);
   }

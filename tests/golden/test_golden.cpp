@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "golden.hpp"
@@ -14,8 +15,13 @@ namespace {
 
 const std::filesystem::path data_dir = std::filesystem::path(SHIELDS_SOURCE_DIR) / "tests/golden/data";
 
-// Relative tolerance per case (relative to the largest magnitude of each field); 0: bitwise.
-double tolerance(const std::string&) { return 0.0; }
+// Relative tolerance per field (relative to the largest magnitude of the field); 0: bitwise.
+// Everything is bitwise but the grain force moments: they take the contact force from the force
+// pass's formula K (1/r - 1/D_ij) (one formula for the force and its moments) where the stored
+// values used K (1 - r/D_ij) / r, a round-off change of ~1e-14 relative.
+double tolerance(const std::string& field) {
+  return field.rfind("moment", 0) == 0 ? 1e-12 : 0.0;
+}
 
 class Golden : public ::testing::TestWithParam<golden::Case> {};
 
@@ -24,20 +30,25 @@ TEST_P(Golden, ReproducesStoredValues) {
   const State bed = golden::table_state(golden::read_table(data_dir / "dense_bed.txt"));
   const golden::Table want = golden::read_table(data_dir / (c.name + ".txt"));
   const golden::Table got = c.make(bed);
-  const double tol = tolerance(c.name);
   ASSERT_EQ(want.size(), got.size());
   for (const auto& [name, w] : want) {
+    const double tol = tolerance(name);
     ASSERT_TRUE(got.count(name)) << name;
     const std::vector<double>& g = got.at(name);
     ASSERT_EQ(w.size(), g.size()) << name;
     double scale = 0;
     for (double v : w) scale = std::max(scale, std::abs(v));
     std::size_t bad = 0, first = w.size();
+    double worst = 0;
     for (std::size_t k = 0; k < w.size(); ++k) {
+      if (scale > 0) worst = std::max(worst, std::abs(w[k] - g[k]) / scale);
       const bool same = tol == 0 ? std::memcmp(&w[k], &g[k], sizeof(double)) == 0
                                  : std::abs(w[k] - g[k]) <= tol * scale;
       if (!same && bad++ == 0) first = k;
     }
+    if (tol > 0 && worst > 0)
+      std::printf("%s %s: largest difference %.2e of the field's largest magnitude\n",
+                  c.name.c_str(), name.c_str(), worst);
     EXPECT_EQ(bad, 0u) << c.name << ": field " << name << " differs in " << bad << " of "
                        << w.size() << " values, first [" << first << "]: stored "
                        << (first < w.size() ? w[first] : 0.0) << ", now "

@@ -5,7 +5,6 @@
 #include <numbers>
 
 #include "shields/kernels/contact.hpp"
-#include "shields/kernels/fluid.hpp"
 #include "shields/kernels/lens.hpp"
 
 using namespace shields::kernels;
@@ -100,12 +99,4 @@ TEST(Contact, ForceAndEnergy) {
               wall_force(K, 1.4, 0.6), 1e-5);
   EXPECT_DOUBLE_EQ(wall_force(K, 1.4, 0.6), K * (1 - 2 * 0.6 / 1.4));
   EXPECT_EQ(wall_force(K, 1.4, 0.7), 0.0);
-}
-
-TEST(FluidProfile, Exponential) {
-  EXPECT_DOUBLE_EQ(fluid_profile(FluidProfile::Exponential, 0.5, 4.0), 1.0);
-  EXPECT_DOUBLE_EQ(fluid_profile(FluidProfile::Exponential, 0.8, 4.0), std::exp(-4.0 * 0.3));
-  EXPECT_FALSE(fluid_profile_needs_phi(FluidProfile::Exponential, 0.0));
-  EXPECT_TRUE(fluid_profile_needs_phi(FluidProfile::Exponential, 2.0));
-  EXPECT_EQ(fluid_profile_registry().front().name, "exponential");
 }

@@ -159,18 +159,4 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
   ++builds_;
 }
 
-bool NeighborList::stale(const std::vector<double>& x, const std::vector<double>& y, double width,
-                         double skin) const {
-  if (x_ref_.size() != x.size()) return true;
-  const double limit2 = 0.25 * skin * skin;
-  const double inv_w = 1.0 / width;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    double dx = x[i] - x_ref_[i];
-    dx = min_image(dx, width, inv_w);
-    const double dy = y[i] - y_ref_[i];
-    if (dx * dx + dy * dy > limit2) return true;
-  }
-  return false;
-}
-
 }  // namespace shields

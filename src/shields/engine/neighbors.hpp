@@ -28,10 +28,6 @@ class NeighborList {
              const std::vector<std::uint8_t>& species, double width, const PairRange& range,
              int threads = 1);
 
-  // True once some grain moved more than half the skin since the last build.
-  bool stale(const std::vector<double>& x, const std::vector<double>& y, double width,
-             double skin) const;
-
   const std::vector<std::uint32_t>& start() const { return start_; }
   const std::vector<std::uint32_t>& neighbors() const { return neighbors_; }
   std::size_t pair_count() const { return neighbors_.size(); }

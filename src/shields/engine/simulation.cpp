@@ -1,14 +1,14 @@
 #include "shields/engine/simulation.hpp"
-#include "shields/engine/periodic.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <numbers>
+#include <variant>
 
-#include "shields/kernels/contact.hpp"
 #include "shields/kernels/lens.hpp"
+#include "shields/kernels/wall.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -38,7 +38,116 @@ void permute(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::ve
   v.swap(scratch);
 }
 
+inline int team_rank() {
+#ifdef _OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+inline int team_size() {
+#ifdef _OPENMP
+  return omp_get_num_threads();
+#else
+  return 1;
+#endif
+}
+
+// The energy pass: contact energies of every pair, then the wall and gravitational energy of the
+// row's grain.
+struct EnergyPass {
+  const kernels::HarmonicContact& contact;
+  const std::uint8_t* species;
+  const double* y;
+  const double* diameter;
+  const double* mass;
+  double gravity;
+  double u = 0;
+  void begin_row(std::size_t, int) {}
+  void pair(const kernels::PairGeometry& g) { u += contact.energy(g); }
+  void end_row(std::size_t i) {
+    const int s = species[i];
+    u += kernels::wall_energy(contact.K, diameter[s], y[i]);
+    u += mass[s] * gravity * y[i];
+  }
+};
+
+// The force-moment pass: M^i += (1/r_i) F^ij ⊗ r^ij for every contact, the wall contact at the end
+// of the row.
+struct MomentPass {
+  const kernels::HarmonicContact& contact;
+  const std::uint8_t* species;
+  const double* y;
+  const double* diameter;
+  GrainMoment* m;
+  void begin_row(std::size_t, int) {}
+  void pair(const kernels::PairGeometry& g) {
+    if (!contact.touching(g)) return;
+    const double f = contact.scale(g);  // F^ij = f (dx, dy)
+    const double fx = f * g.dx, fy = f * g.dy;
+    // Contact point divides the centre line in the ratio of the radii.
+    const double wi = diameter[g.si] / (diameter[g.si] + diameter[g.sj]);
+    const double wj = 1.0 - wi;
+    const double bix = -wi * g.dx, biy = -wi * g.dy;  // branch vector of i
+    const double bjx = wj * g.dx, bjy = wj * g.dy;    // branch vector of j (force on j is -F)
+    const double inv_ri = 2.0 / diameter[g.si], inv_rj = 2.0 / diameter[g.sj];
+    GrainMoment& mi = m[g.i];
+    GrainMoment& mj = m[g.j];
+    mi[0] += inv_ri * fx * bix;
+    mi[1] += inv_ri * fx * biy;
+    mi[2] += inv_ri * fy * bix;
+    mi[3] += inv_ri * fy * biy;
+    mj[0] += inv_rj * (-fx) * bjx;
+    mj[1] += inv_rj * (-fx) * bjy;
+    mj[2] += inv_rj * (-fy) * bjx;
+    mj[3] += inv_rj * (-fy) * bjy;
+  }
+  void end_row(std::size_t i) {
+    // Wall: the contact point is y = 0 (midway to the mirror image), straight below the centre.
+    const double d = diameter[species[i]];
+    const double fw = kernels::wall_force(contact.K, d, y[i]);
+    if (fw > 0) m[i][3] += (2.0 / d) * fw * (-y[i]);
+  }
+};
+
+// The φ pass on demand: lens areas of every pair within the φ range.
+template <bool Table>
+struct PhiPass {
+  const kernels::LensPhi<Table>& lens;
+  double* acc;
+  void begin_row(std::size_t, int) {}
+  void pair(const kernels::PairGeometry& g) {
+    double ai, aj;
+    lens.areas(g, ai, aj);
+    acc[g.i] += ai;
+    acc[g.j] += aj;
+  }
+  void end_row(std::size_t) {}
+};
+
 }  // namespace
+
+template <bool WithPhi, PhiWall Wall>
+struct Simulation::GrainFinish {
+  static constexpr bool with_phi = WithPhi;
+  const Simulation& sim;
+  const double* y;
+  const std::uint8_t* species;
+  double* fy;
+  double* phi;
+  int operator()(std::size_t i) const {
+    const int s = species[i];
+    const double yi = y[i], d = sim.diameter_[s];
+    int contacts = 0;
+    if (kernels::touches_wall(d, yi)) {
+      fy[i] += kernels::wall_force(sim.contact_.K, d, yi);
+      contacts = 1;
+    }
+    fy[i] -= sim.mass_[s] * sim.gravity_;
+    if constexpr (WithPhi) phi[i] = sim.normalised_phi(Wall, phi[i], s, yi);
+    return contacts;
+  }
+};
 
 Simulation::Simulation(const Model& model, State initial)
     : model_(model), state_(std::move(initial)) {
@@ -70,19 +179,21 @@ void Simulation::setup_species_tables() {
     mass_[s] = sp.mass;
     inv_mass_[s] = 1.0 / sp.mass;
     drag_rate_[s] = sp.drag_rate;
+    drag_[s] = sp.drag;
     relax_[s] = std::exp(-sp.drag_rate * 0.5 * model_.dt);
     diameter_[s] = sp.diameter;
     phi_radius_[s] = sp.phi_radius;
     phi_area_[s] = sp.phi_area;
+    own_area_[s] = 0.25 * std::numbers::pi * sp.diameter * sp.diameter;
   }
+  contact_ = kernels::HarmonicContact(model_.stiffness, diameter_);
   double largest = 0;
   for (int si = 0; si < 2; ++si)
     for (int sj = 0; sj < 2; ++sj) {
       const int p = si * 2 + sj;
-      pair_d_[p] = 0.5 * (diameter_[si] + diameter_[sj]);
       const double phi_range = model_.phi_range(si, sj);
       pair_phi2_[p] = phi_range * phi_range;
-      const double cut = (phi_every_step_ ? phi_range : pair_d_[p]) + model_.skin;
+      const double cut = (phi_every_step_ ? phi_range : contact_.d[p]) + model_.skin;
       range_.cutoff2[p] = cut * cut;
       largest = std::max(largest, cut);
     }
@@ -105,12 +216,27 @@ void Simulation::setup_species_tables() {
         if (t.max_fit_error() > 1e-14 * std::numbers::pi * small * small) use_lens_table_ = false;
       }
   }
+  select_laws();
   const std::size_t n = state_.size();
   fx_.assign(n, 0.0);
   fy_.assign(n, 0.0);
   phi_.assign(n, 0.0);
   fluid_u_.assign(n, 0.0);
   accel2_.assign(n, 0.0);
+}
+
+// The fused per-grain passes for the model's fluid profile and drag law (every law on the same
+// fast path: a law added to a registry is instantiated here by std::visit).
+void Simulation::select_laws() {
+  std::visit(
+      [this](const auto& fluid, const auto& drag) {
+        using F = std::decay_t<decltype(fluid)>;
+        using D = std::decay_t<decltype(drag)>;
+        first_half_ = &Simulation::first_half_rows<D>;
+        second_half_ = &Simulation::second_half_rows<F, D>;
+        measure_rows_ = &Simulation::measure_rows<D>;
+      },
+      model_.fluid_profile, model_.drag_law);
 }
 
 void Simulation::set_gravity(double g) {
@@ -138,130 +264,83 @@ void Simulation::rebuild_list(bool sort) {
   list_.build(state_.x, state_.y, state_.species, state_.width, range_, threads_);
 }
 
-double Simulation::lens_pair(int si, int sj, double r2) const {
-  if (use_lens_table_) return lens_table_[si * 2 + sj](r2);
-  return kernels::lens_area(phi_radius_[si], 0.5 * diameter_[sj], std::sqrt(r2));
+PairSource Simulation::pair_source() const {
+  return PairSource{state_.x.data(),        state_.y.data(),
+                    state_.species.data(),  list_.start().data(),
+                    list_.neighbors().data(), state_.width,
+                    1.0 / state_.width};
 }
 
-// Pair loop over rows [i0, i1) of the half list. Split = false: the serial engine (one block, every
-// row finalised in place). Split = true: one block of the threaded engine; pair contributions to
-// grains j >= own_end (the next blocks) go to the spill arrays sfx/sfy/sphi (indexed j - own_end),
-// and rows below defer_end (which may still receive spill from earlier blocks) are not finalised
-// here but in finalize_rows, after every block's pair loop.
-template <bool WithPhi, PhiWall Wall, bool Table, bool Split>
-std::int64_t Simulation::force_rows(std::size_t i0, std::size_t i1, std::size_t own_end,
-                                    std::size_t defer_end, double* sfx, double* sfy,
-                                    double* sphi) {
-  const double* x = state_.x.data();
-  const double* y = state_.y.data();
-  const std::uint8_t* sp = state_.species.data();
-  const std::uint32_t* start = list_.start().data();
-  const std::uint32_t* nb = list_.neighbors().data();
-  double* fx = fx_.data();
-  double* fy = fy_.data();
-  double* phi = phi_.data();
-  const double W = state_.width, inv_w = 1.0 / W, K = model_.stiffness;
-  std::int64_t contacts = 0;
-  (void)own_end, (void)defer_end, (void)sfx, (void)sfy, (void)sphi;
+// φ_i from the lens sum of grain i (MODEL.md §4): (own disk + lenses) / area of its φ circle, the
+// wall region counted as empty or excluded from the area.
+double Simulation::normalised_phi(PhiWall wall, double lens_sum, int s, double y) const {
+  const double area = wall == PhiWall::Empty
+                          ? phi_area_[s]
+                          : kernels::circle_area_above_wall(phi_radius_[s], y);
+  return (lens_sum + own_area_[s]) / area;
+}
 
-  for (std::size_t i = i0; i < i1; ++i) {
-    const double xi = x[i], yi = y[i];
-    const int si = sp[i];
-    double fxi = 0, fyi = 0, phii = 0;
-    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-      const std::uint32_t j = nb[k];
-      const int sj = sp[j];
-      const int p = si * 2 + sj;
-      double dx = xi - x[j];
-      dx = min_image(dx, W, inv_w);
-      const double dy = yi - y[j];
-      const double r2 = dx * dx + dy * dy;
-      const double dij = pair_d_[p];
-      if (r2 < dij * dij) {
-        const double r = std::sqrt(r2);
-        const double f = K * (1.0 / r - 1.0 / dij);  // K (1 - r/D_ij) / r
-        fxi += f * dx;
-        fyi += f * dy;
-        if constexpr (Split) {
-          if (j < own_end) {
-            fx[j] -= f * dx;
-            fy[j] -= f * dy;
-          } else {
-            sfx[j - own_end] -= f * dx;
-            sfy[j - own_end] -= f * dy;
-          }
-        } else {
-          fx[j] -= f * dx;
-          fy[j] -= f * dy;
-        }
-        ++contacts;
-      }
-      if constexpr (WithPhi) {
-        if (r2 < pair_phi2_[p]) {
-          // For two grains of the same species both circles see the same lens: compute it once.
-          double ai, aj;
-          if constexpr (Table) {
-            ai = lens_table_[p](r2);
-            aj = si == sj ? ai : lens_table_[sj * 2 + si](r2);
-          } else {
-            const double r = std::sqrt(r2);
-            ai = kernels::lens_area(phi_radius_[si], 0.5 * diameter_[sj], r);
-            aj = si == sj ? ai : kernels::lens_area(phi_radius_[sj], 0.5 * diameter_[si], r);
-          }
-          phii += ai;
-          if constexpr (Split) {
-            if (j < own_end) phi[j] += aj;
-            else sphi[j - own_end] += aj;
-          } else {
-            phi[j] += aj;
-          }
-        }
-      }
-    }
-    fx[i] += fxi;
-    fy[i] += fyi;
-    // Row i of the half list is the last to touch grain i (later rows only touch j > their own
-    // index), so its totals are final here: wall, gravity and the φ normalisation in the same pass.
-    if constexpr (Split) {
-      if (i < defer_end) {
-        if constexpr (WithPhi) phi[i] += phii;
-        continue;
-      }
-    }
-    if constexpr (WithPhi) phi[i] += phii;
-    finalize_grain<WithPhi, Wall>(i, contacts);
+// The lens evaluator over this simulation's tables (made per pass: it points into *this, which
+// may move).
+template <bool Table>
+kernels::LensPhi<Table> Simulation::lens_phi() const {
+  kernels::LensPhi<Table> lens;
+  lens.table = &lens_table_;
+  for (int s = 0; s < 2; ++s) {
+    lens.radius[s] = phi_radius_[s];
+    lens.half_d[s] = 0.5 * diameter_[s];
   }
-  return contacts;
+  for (int p = 0; p < 4; ++p) lens.range2[p] = pair_phi2_[p];
+  return lens;
 }
 
-// Wall force, gravity and the φ normalisation of grain i, once every pair has been added.
 template <bool WithPhi, PhiWall Wall>
-inline void Simulation::finalize_grain(std::size_t i, std::int64_t& contacts) {
-  const int si = state_.species[i];
-  const double yi = state_.y[i];
-  const double d = diameter_[si];
-  if (yi < 0.5 * d) {
-    fy_[i] += kernels::wall_force(model_.stiffness, d, yi);
-    ++contacts;
-  }
-  fy_[i] -= mass_[si] * gravity_;
-  if constexpr (WithPhi) {
-    const double own = 0.25 * std::numbers::pi * d * d;
-    const double area = Wall == PhiWall::Empty
-                            ? phi_area_[si]
-                            : kernels::circle_area_above_wall(phi_radius_[si], yi);
-    phi_[i] = (phi_[i] + own) / area;
+Simulation::GrainFinish<WithPhi, Wall> Simulation::grain_finish() {
+  return GrainFinish<WithPhi, Wall>{*this, state_.y.data(), state_.species.data(), fy_.data(),
+                                    phi_.data()};
+}
+
+// Calls fn(PairConfig<...>{}) for the pair laws this model runs.
+template <class Fn>
+void Simulation::with_pair_config(Fn&& fn) {
+  if (!phi_every_step_) return fn(PairConfig<false, PhiWall::Empty, false>{});
+  const bool empty = model_.phi_wall == PhiWall::Empty;
+  if (use_lens_table_) {
+    if (empty) fn(PairConfig<true, PhiWall::Empty, true>{});
+    else fn(PairConfig<true, PhiWall::Exclude, true>{});
+  } else {
+    if (empty) fn(PairConfig<true, PhiWall::Empty, false>{});
+    else fn(PairConfig<true, PhiWall::Exclude, false>{});
   }
 }
 
-template <bool WithPhi, PhiWall Wall, bool Table>
-void Simulation::compute_forces_impl() {
-  const std::size_t n = state_.size();
+// Calls fn(pass) with the force pass of Config: the normal contact, the lens areas of φ when φ is
+// needed every step, and the per-grain operators. New pair laws join the law list here.
+template <class Config, class Sink, class Fn>
+void Simulation::with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn) {
+  const auto finish = grain_finish<Config::with_phi, Config::wall>();
+  if constexpr (Config::with_phi) {
+    const auto lens = lens_phi<Config::table>();
+    ForcePass pass(sink, finish, defer_end, contact_, lens);
+    fn(pass);
+  } else {
+    ForcePass pass(sink, finish, defer_end, contact_);
+    fn(pass);
+  }
+}
+
+template <class Config>
+void Simulation::serial_forces() {
   std::fill(fx_.begin(), fx_.end(), 0.0);
   std::fill(fy_.begin(), fy_.end(), 0.0);
-  if constexpr (WithPhi) std::fill(phi_.begin(), phi_.end(), 0.0);
-  obs_.contacts = force_rows<WithPhi, Wall, Table, false>(0, n, n, 0, nullptr, nullptr, nullptr);
-  if constexpr (WithPhi) phi_current_ = true;
+  if constexpr (Config::with_phi) std::fill(phi_.begin(), phi_.end(), 0.0);
+  const PairSource src = pair_source();
+  with_force_pass<Config>(DirectSink{{fx_.data(), fy_.data(), phi_.data(), nullptr}}, 0,
+                          [&](auto& pass) {
+                            for_each_row(src, 0, state_.size(), pass);
+                            obs_.contacts = pass.contacts;
+                          });
+  if constexpr (Config::with_phi) phi_current_ = true;
 }
 
 // The default full model (φ every step, lens tables, empty wall), serial: compiled for the x86-64
@@ -269,7 +348,7 @@ void Simulation::compute_forces_impl() {
 // inlines the whole pair loop into each version). Without FMA contraction (CMakeLists.txt:
 // -ffp-contract=off) both give the same bits.
 SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_full_tabulated() {
-  compute_forces_impl<true, PhiWall::Empty, true>();
+  serial_forces<PairConfig<true, PhiWall::Empty, true>>();
 }
 
 void Simulation::compute_forces() {
@@ -278,22 +357,16 @@ void Simulation::compute_forces() {
     threaded_forces_dispatch(false, 0.0);
     return;
   }
-  if (phi_every_step_) {
-    const bool empty = model_.phi_wall == PhiWall::Empty;
-    if (use_lens_table_) {
-      if (empty) forces_full_tabulated();
-      else compute_forces_impl<true, PhiWall::Exclude, true>();
-    } else {
-      if (empty) compute_forces_impl<true, PhiWall::Empty, false>();
-      else compute_forces_impl<true, PhiWall::Exclude, false>();
-    }
-  } else {
-    compute_forces_impl<false, PhiWall::Empty, false>();
-  }
+  with_pair_config([this](auto config) {
+    using C = decltype(config);
+    if constexpr (C::with_phi && C::table && C::wall == PhiWall::Empty) forces_full_tabulated();
+    else serial_forces<C>();
+  });
 }
 
 // φ on demand when the fluid law does not need it every step: a separate list with the φ range.
-void Simulation::compute_phi_brute_list() {
+template <bool Table>
+void Simulation::compute_phi_on_demand() {
   PairRange r = range_;
   double largest = 0;
   for (int p = 0; p < 4; ++p) {
@@ -317,120 +390,221 @@ void Simulation::compute_phi_brute_list() {
   NeighborList phi_list;
   phi_list.build(xs, ys, ss, state_.width, r);
   std::vector<double> acc(n, 0.0);
-  const double W = state_.width, inv_w = 1.0 / W;
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::uint32_t k = phi_list.start()[i]; k < phi_list.start()[i + 1]; ++k) {
-      const std::uint32_t j = phi_list.neighbors()[k];
-      double dx = xs[i] - xs[j];
-      dx = min_image(dx, W, inv_w);
-      const double dy = ys[i] - ys[j];
-      const double r2 = dx * dx + dy * dy;
-      const double ai = lens_pair(ss[i], ss[j], r2);
-      acc[i] += ai;
-      acc[j] += ss[i] == ss[j] ? ai : lens_pair(ss[j], ss[i], r2);
-    }
-  }
-  for (std::size_t k = 0; k < n; ++k) {
-    const int s = ss[k];
-    const double d = diameter_[s];
-    const double area = model_.phi_wall == PhiWall::Empty
-                            ? phi_area_[s]
-                            : kernels::circle_area_above_wall(phi_radius_[s], ys[k]);
-    phi_[order[k]] = (acc[k] + 0.25 * std::numbers::pi * d * d) / area;
-  }
+  const PairSource src{xs.data(), ys.data(), ss.data(), phi_list.start().data(),
+                       phi_list.neighbors().data(), state_.width, 1.0 / state_.width};
+  const auto lens = lens_phi<Table>();
+  PhiPass<Table> pass{lens, acc.data()};
+  for_each_row(src, 0, n, pass);
+  for (std::size_t k = 0; k < n; ++k)
+    phi_[order[k]] = normalised_phi(model_.phi_wall, acc[k], ss[k], ys[k]);
   phi_current_ = true;
 }
 
 const std::vector<double>& Simulation::phi() {
-  if (!phi_current_) compute_phi_brute_list();
+  if (!phi_current_) {
+    if (use_lens_table_) compute_phi_on_demand<true>();
+    else compute_phi_on_demand<false>();
+  }
   return phi_;
 }
 
 const std::vector<double>& Simulation::fluid_velocity() { return fluid_u_; }
 
 void Simulation::update_fluid_velocity() {
-  const std::size_t n = state_.size();
-  const double v0 = model_.v0, b = model_.b;
-  if (!phi_every_step_) {
-    // The law does not depend on φ here (e.g. b = 0): f is the same for every grain.
-    const double u = v0 * kernels::fluid_profile(model_.fluid_profile, 0.5, b);
-    std::fill(fluid_u_.begin(), fluid_u_.end(), u);
-    return;
-  }
-  switch (model_.fluid_profile) {
-    case kernels::FluidProfile::Exponential:
-      for (std::size_t i = 0; i < n; ++i)
-        fluid_u_[i] = v0 * kernels::fluid_profile<kernels::FluidProfile::Exponential>(phi_[i], b);
-      break;
+  const double v0 = model_.v0;
+  std::visit(
+      [&](const auto& f) {
+        if (!phi_every_step_) {
+          // The law does not depend on φ here (e.g. b = 0): f is the same for every grain.
+          std::fill(fluid_u_.begin(), fluid_u_.end(), v0 * f(0.5));
+          return;
+        }
+        for (std::size_t i = 0; i < state_.size(); ++i) fluid_u_[i] = v0 * f(phi_[i]);
+      },
+      model_.fluid_profile);
+}
+
+double Simulation::drag_force_x(std::size_t i) const {
+  const int s = state_.species[i];
+  const double wx = fluid_u_[i] - state_.vx[i], wy = -state_.vy[i];
+  return std::visit(
+      [&](const auto& drag) { return drag_[s] * drag.factor(s, wx * wx + wy * wy) * wx; },
+      model_.drag_law);
+}
+
+// O(h) for one grain: relaxation of (vx, vy) toward (u, 0) under the drag law (header).
+template <class Drag>
+inline void Simulation::relax(const Drag& drag, int s, double u, bool wall, double h, double& vx,
+                              double& vy) const {
+  if constexpr (Drag::linear) {
+    const double e = relax_[s];  // e^{-(B_i/m_i) dt/2}
+    (void)drag, (void)h;
+    vx = wall ? 0.0 : u + (vx - u) * e;
+    vy *= e;
+  } else {
+    const double wx = vx - u, wy = vy, w2 = wx * wx + wy * wy, g = drag_rate_[s] * h;
+    const double e_half = std::exp(-0.5 * g * drag.factor(s, w2));
+    const double e = std::exp(-g * drag.factor(s, w2 * e_half * e_half));
+    vx = wall ? 0.0 : u + wx * e;
+    vy = wy * e;
   }
 }
 
-void Simulation::relax_toward_fluid() {
-  const std::size_t n = state_.size();
-  double* vx = state_.vx.data();
-  double* vy = state_.vy.data();
-  const double* y = state_.y.data();
-  const std::uint8_t* sp = state_.species.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    const int s = sp[i];
-    const double e = relax_[s], u = fluid_u_[i];
-    vx[i] = y[i] < 0.5 * diameter_[s] ? 0.0 : u + (vx[i] - u) * e;
-    vy[i] *= e;
-  }
-}
-
-void Simulation::kick(double h) {
-  const std::size_t n = state_.size();
-  double* vx = state_.vx.data();
-  double* vy = state_.vy.data();
-  const double* y = state_.y.data();
-  const std::uint8_t* sp = state_.species.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    const int s = sp[i];
-    const double c = inv_mass_[s] * h;
-    vx[i] = y[i] < 0.5 * diameter_[s] ? 0.0 : vx[i] + fx_[i] * c;
-    vy[i] += fy_[i] * c;
-  }
-}
-
-void Simulation::drift(double dt) {
-  const std::size_t n = state_.size();
-  const double W = state_.width;
+template <class Drag>
+double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref) {
+  const Drag& drag = std::get<Drag>(model_.drag_law);
   double* x = state_.x.data();
   double* y = state_.y.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    double xi = x[i] + state_.vx[i] * dt;
+  double* vx = state_.vx.data();
+  double* vy = state_.vy.data();
+  const std::uint8_t* sp = state_.species.data();
+  const double* fx = fx_.data();
+  const double* fy = fy_.data();
+  const double* fu = fluid_u_.data();
+  const double W = state_.width, inv_w = 1.0 / W, h = 0.5 * dt;
+  const double* xr = list_.x_ref().data();
+  const double* yr = list_.y_ref().data();
+  double d2max = 0;
+  for (std::size_t i = i0; i < i1; ++i) {
+    const int s = sp[i];
+    const bool wall = kernels::touches_wall(diameter_[s], y[i]);
+    // O(dt/2).
+    double vxi = vx[i], vyi = vy[i];
+    relax(drag, s, fu[i], wall, h, vxi, vyi);
+    // B(dt/2).
+    const double c = inv_mass_[s] * h;
+    vxi = wall ? 0.0 : vxi + fx[i] * c;
+    vyi += fy[i] * c;
+    vx[i] = vxi;
+    vy[i] = vyi;
+    // A(dt): drift, x wrapped into [0, W).
+    double xi = x[i] + vxi * dt;
     if (xi >= W) xi -= W;
     else if (xi < 0.0) xi += W;
     x[i] = xi;
-    y[i] += state_.vy[i] * dt;
+    const double yi = y[i] + vyi * dt;
+    y[i] = yi;
+    // Displacement since the last list build.
+    if (have_ref) {
+      const double dx = min_image(xi - xr[i], W, inv_w);
+      const double dy = yi - yr[i];
+      d2max = std::max(d2max, dx * dx + dy * dy);
+    }
+  }
+  return d2max;
+}
+
+bool Simulation::first_half_and_drift(double dt) {
+  const bool have_ref = list_.x_ref().size() == state_.size();
+  const double d2max = (this->*first_half_)(0, state_.size(), dt, have_ref);
+  return !have_ref || d2max > 0.25 * model_.skin * model_.skin;
+}
+
+namespace {
+
+// The observables' partial sums over a range of grains.
+struct ObservableSums {
+  double a2max = 0, v2max = 0, sum_vx = 0, ke = 0;
+  // One grain: acceleration (a_x counts as zero on the wall), velocity, mass.
+  void add(double ax, double ay, bool wall, double vx, double vy, double mass, double& a2_out) {
+    if (wall) ax = 0.0;
+    const double a2 = ax * ax + ay * ay;
+    a2_out = a2;
+    a2max = std::max(a2max, a2);
+    const double v2 = vx * vx + vy * vy;
+    v2max = std::max(v2max, v2);
+    sum_vx += vx;
+    ke += 0.5 * mass * v2;
+  }
+  template <class P>
+  void store(P& p) const {
+    p.a2max = a2max;
+    p.v2max = v2max;
+    p.sum_vx = sum_vx;
+    p.ke = ke;
+  }
+};
+
+}  // namespace
+
+// Drag acceleration of grain i, (B_i/m_i) c (u - v_x, -v_y), returned as (dax, g c v_y).
+template <class Drag>
+inline void Simulation::drag_acceleration(const Drag& drag, int s, double u, double vx, double vy,
+                                          double& dax, double& day) const {
+  const double g = drag_rate_[s];
+  if constexpr (Drag::linear) {
+    (void)drag;
+    dax = g * (u - vx);
+    day = g * vy;
+  } else {
+    const double wx = u - vx, gc = g * drag.factor(s, wx * wx + vy * vy);
+    dax = gc * wx;
+    day = gc * vy;
   }
 }
 
+template <class Fluid, class Drag>
+void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& part) {
+  const Fluid& fluid = std::get<Fluid>(model_.fluid_profile);
+  const Drag& drag = std::get<Drag>(model_.drag_law);
+  double* vx = state_.vx.data();
+  double* vy = state_.vy.data();
+  const double* y = state_.y.data();
+  const std::uint8_t* sp = state_.species.data();
+  const double* fx = fx_.data();
+  const double* fy = fy_.data();
+  const double* phi = phi_.data();
+  double* fu = fluid_u_.data();
+  double* acc2 = accel2_.data();
+  const double h = 0.5 * dt, v0 = model_.v0;
+  // Only a law that depends on φ changes u_i from step to step (update_fluid_velocity).
+  const bool phi_law = phi_every_step_;
+  ObservableSums sums;
+  for (std::size_t i = i0; i < i1; ++i) {
+    const int s = sp[i];
+    const bool wall = kernels::touches_wall(diameter_[s], y[i]);
+    double u;
+    if (phi_law) {
+      u = v0 * fluid(phi[i]);
+      fu[i] = u;
+    } else {
+      u = fu[i];
+    }
+    // B(dt/2) then O(dt/2).
+    const double c = inv_mass_[s] * h;
+    double vxi = wall ? 0.0 : vx[i] + fx[i] * c;
+    double vyi = vy[i] + fy[i] * c;
+    relax(drag, s, u, wall, h, vxi, vyi);
+    vx[i] = vxi;
+    vy[i] = vyi;
+    double dax, day;
+    drag_acceleration(drag, s, u, vxi, vyi, dax, day);
+    sums.add(fx[i] * inv_mass_[s] + dax, fy[i] * inv_mass_[s] - day, wall, vxi, vyi, mass_[s],
+             acc2[i]);
+  }
+  sums.store(part);
+}
+
+template <class Drag>
 void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
+  const Drag& drag = std::get<Drag>(model_.drag_law);
   const double* vx = state_.vx.data();
   const double* vy = state_.vy.data();
   const double* y = state_.y.data();
   const std::uint8_t* sp = state_.species.data();
-  double a2max = 0, v2max = 0, sum_vx = 0, ke = 0;
+  const double* fx = fx_.data();
+  const double* fy = fy_.data();
+  double* acc2 = accel2_.data();
+  ObservableSums sums;
   for (std::size_t i = i0; i < i1; ++i) {
     const int s = sp[i];
-    const double g = drag_rate_[s];
-    double ax = fx_[i] * inv_mass_[s] + g * (fluid_u_[i] - vx[i]);
-    const double ay = fy_[i] * inv_mass_[s] - g * vy[i];
-    if (y[i] < 0.5 * diameter_[s]) ax = 0.0;
-    const double a2 = ax * ax + ay * ay;
-    accel2_[i] = a2;
-    a2max = std::max(a2max, a2);
-    const double v2 = vx[i] * vx[i] + vy[i] * vy[i];
-    v2max = std::max(v2max, v2);
-    sum_vx += vx[i];
-    ke += 0.5 * mass_[s] * v2;
+    const bool wall = kernels::touches_wall(diameter_[s], y[i]);
+    double dax, day;
+    drag_acceleration(drag, s, fluid_u_[i], vx[i], vy[i], dax, day);
+    sums.add(fx[i] * inv_mass_[s] + dax, fy[i] * inv_mass_[s] - day, wall, vx[i], vy[i],
+             mass_[s], acc2[i]);
   }
-  part.a2max = a2max;
-  part.v2max = v2max;
-  part.sum_vx = sum_vx;
-  part.ke = ke;
+  sums.store(part);
 }
 
 // The observables of the current state. Threaded runs sum each block separately and add the
@@ -438,7 +612,7 @@ void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
 void Simulation::measure() {
   if (!parallel()) {
     Partial p;
-    measure_rows(0, state_.size(), p);
+    (this->*measure_rows_)(0, state_.size(), p);
     combine_observables(&p, 1);
     return;
   }
@@ -446,7 +620,7 @@ void Simulation::measure() {
   const std::int64_t contacts = obs_.contacts;
   for (int b = 0; b < threads_; ++b) {
     partial_[b] = Partial{};
-    measure_rows(block_[b], block_[b + 1], partial_[b]);
+    (this->*measure_rows_)(block_[b], block_[b + 1], partial_[b]);
   }
   combine_observables(partial_.data(), threads_);
   obs_.contacts = contacts;
@@ -467,147 +641,33 @@ void Simulation::combine_observables(const Partial* parts, int count) {
   obs_.kinetic_energy = ke;
 }
 
-double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref) {
-  double* x = state_.x.data();
-  double* y = state_.y.data();
-  double* vx = state_.vx.data();
-  double* vy = state_.vy.data();
-  const std::uint8_t* sp = state_.species.data();
-  const double* fx = fx_.data();
-  const double* fy = fy_.data();
-  const double* fu = fluid_u_.data();
-  const double W = state_.width, inv_w = 1.0 / W, h = 0.5 * dt;
-  const double* xr = list_.x_ref().data();
-  const double* yr = list_.y_ref().data();
-  double d2max = 0;
-  for (std::size_t i = i0; i < i1; ++i) {
-    const int s = sp[i];
-    const bool wall = y[i] < 0.5 * diameter_[s];
-    // O(dt/2): exact relaxation toward the fluid (relax_toward_fluid).
-    const double e = relax_[s], u = fu[i];
-    double vxi = wall ? 0.0 : u + (vx[i] - u) * e;
-    double vyi = vy[i] * e;
-    // B(dt/2): half kick (kick).
-    const double c = inv_mass_[s] * h;
-    vxi = wall ? 0.0 : vxi + fx[i] * c;
-    vyi += fy[i] * c;
-    vx[i] = vxi;
-    vy[i] = vyi;
-    // A(dt): drift, x wrapped into [0, W).
-    double xi = x[i] + vxi * dt;
-    if (xi >= W) xi -= W;
-    else if (xi < 0.0) xi += W;
-    x[i] = xi;
-    const double yi = y[i] + vyi * dt;
-    y[i] = yi;
-    // Displacement since the last list build (NeighborList::stale).
-    if (have_ref) {
-      double dx = xi - xr[i];
-      dx = min_image(dx, W, inv_w);
-      const double dy = yi - yr[i];
-      d2max = std::max(d2max, dx * dx + dy * dy);
-    }
-  }
-  return d2max;
-}
-
-bool Simulation::first_half_and_drift(double dt) {
-  const bool have_ref = list_.x_ref().size() == state_.size();
-  const double d2max = first_half_rows(0, state_.size(), dt, have_ref);
-  return !have_ref || d2max > 0.25 * model_.skin * model_.skin;
-}
-
-void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& part) {
-  double* vx = state_.vx.data();
-  double* vy = state_.vy.data();
-  const double* y = state_.y.data();
-  const std::uint8_t* sp = state_.species.data();
-  const double* fx = fx_.data();
-  const double* fy = fy_.data();
-  const double* phi = phi_.data();
-  double* fu = fluid_u_.data();
-  double* acc2 = accel2_.data();
-  const double h = 0.5 * dt, v0 = model_.v0, b = model_.b;
-  // update_fluid_velocity: only the laws that depend on φ change u_i from step to step.
-  const bool phi_law = phi_every_step_ && model_.fluid_profile == kernels::FluidProfile::Exponential;
-  double a2max = 0, v2max = 0, sum_vx = 0, ke = 0;
-  for (std::size_t i = i0; i < i1; ++i) {
-    const int s = sp[i];
-    const bool wall = y[i] < 0.5 * diameter_[s];
-    double u;
-    if (phi_law) {
-      u = v0 * kernels::fluid_profile<kernels::FluidProfile::Exponential>(phi[i], b);
-      fu[i] = u;
-    } else {
-      u = fu[i];
-    }
-    // B(dt/2) then O(dt/2).
-    const double c = inv_mass_[s] * h;
-    double vxi = wall ? 0.0 : vx[i] + fx[i] * c;
-    double vyi = vy[i] + fy[i] * c;
-    const double e = relax_[s];
-    vxi = wall ? 0.0 : u + (vxi - u) * e;
-    vyi *= e;
-    vx[i] = vxi;
-    vy[i] = vyi;
-    // measure().
-    const double g = drag_rate_[s];
-    double ax = fx[i] * inv_mass_[s] + g * (u - vxi);
-    const double ay = fy[i] * inv_mass_[s] - g * vyi;
-    if (wall) ax = 0.0;
-    const double a2 = ax * ax + ay * ay;
-    acc2[i] = a2;
-    a2max = std::max(a2max, a2);
-    const double v2 = vxi * vxi + vyi * vyi;
-    v2max = std::max(v2max, v2);
-    sum_vx += vxi;
-    ke += 0.5 * mass_[s] * v2;
-  }
-  part.a2max = a2max;
-  part.v2max = v2max;
-  part.sum_vx = sum_vx;
-  part.ke = ke;
-}
-
-
 void Simulation::second_half_and_measure(double dt) {
   Partial p;
-  second_half_rows(0, state_.size(), dt, p);
+  (this->*second_half_)(0, state_.size(), dt, p);
   combine_observables(&p, 1);
 }
 
 void Simulation::step() {
-  // The same operations as relax_toward_fluid, kick, drift, stale, rebuild, compute_forces,
-  // update_fluid_velocity, kick, relax_toward_fluid, measure, in two fused per-grain passes.
   const double dt = model_.dt;
-  const bool separate_u =
-      phi_every_step_ && model_.fluid_profile != kernels::FluidProfile::Exponential;
   if (parallel()) {
     if (threaded_first_half(dt)) rebuild_list(true);
-    if (separate_u) {
-      compute_forces();
-      update_fluid_velocity();
-      threaded_second_half(dt);
-    } else {
-      phi_current_ = false;
-      threaded_forces_dispatch(true, dt);
-    }
+    phi_current_ = false;
+    threaded_forces_dispatch(true, dt);
     ++step_;
     return;
   }
   if (first_half_and_drift(dt)) rebuild_list(true);
   compute_forces();
-  if (separate_u) update_fluid_velocity();
   second_half_and_measure(dt);
   ++step_;
 }
 
 // ---------------------------------------------------------------------------------------------
-// Threads. The grains (in list order) are cut into threads_ contiguous blocks. A block's rows of
-// the half list write to its own grains and to grains of later blocks (j > i); the latter go to a
-// private spill buffer, added in block order once every pair loop is done. Blocks, spill extents
-// and the order of every sum depend only on n, the list and threads_, never on scheduling: the
-// results are bitwise reproducible for a given thread count.
+// Threaded policy. The grains (in list order) are cut into threads_ contiguous blocks. A block's
+// rows of the half list write to its own grains and to grains of later blocks (j > i); the latter
+// go to a private spill buffer, added in block order once every pair loop is done. Blocks, spill
+// extents and the order of every sum depend only on n, the list and threads_, never on
+// scheduling: the results are bitwise reproducible for a given thread count.
 
 int Simulation::default_threads() {
   // Threads are opt-in: SHIELDS_THREADS, else OMP_NUM_THREADS when it is set explicitly (then
@@ -708,8 +768,9 @@ void Simulation::update_partition() {
 }
 
 // Rows [i0, i1) of block b that may have received spill: add it in block order, then finalise.
-template <bool WithPhi, PhiWall Wall>
+template <class Config>
 std::int64_t Simulation::finalize_rows(std::size_t i0, std::size_t i1, std::size_t b) {
+  const auto finish = grain_finish<Config::with_phi, Config::wall>();
   std::int64_t contacts = 0;
   for (std::size_t i = i0; i < i1; ++i) {
     double sx = 0, sy = 0, sphi = 0;
@@ -718,40 +779,24 @@ std::int64_t Simulation::finalize_rows(std::size_t i0, std::size_t i1, std::size
       const std::size_t k = spill_off_[t] + (i - block_[t + 1]);
       sx += spill_fx_[k];
       sy += spill_fy_[k];
-      if constexpr (WithPhi) sphi += spill_phi_[k];
+      if constexpr (Config::with_phi) sphi += spill_phi_[k];
     }
     fx_[i] += sx;
     fy_[i] += sy;
-    if constexpr (WithPhi) phi_[i] += sphi;
-    finalize_grain<WithPhi, Wall>(i, contacts);
+    if constexpr (Config::with_phi) phi_[i] += sphi;
+    contacts += finish(i);
   }
   return contacts;
 }
 
-namespace {
-inline int team_rank() {
-#ifdef _OPENMP
-  return omp_get_thread_num();
-#else
-  return 0;
-#endif
-}
-inline int team_size() {
-#ifdef _OPENMP
-  return omp_get_num_threads();
-#else
-  return 1;
-#endif
-}
-}  // namespace
-
 // Forces and φ with threads_ blocks; with then_second_half also u_i, B(dt/2), O(dt/2) and the
 // observables of each block (its grains are final once its own deferred rows are done).
 // Blocks are dealt to the team round-robin, so a smaller team than asked for gives the same bits.
-template <bool WithPhi, PhiWall Wall, bool Table>
+template <class Config>
 void Simulation::threaded_forces(bool then_second_half, double dt) {
   update_partition();
   const int T = threads_;
+  const PairSource src = pair_source();
 #pragma omp parallel num_threads(T)
   {
     const int rank = team_rank(), size = team_size();
@@ -759,42 +804,39 @@ void Simulation::threaded_forces(bool then_second_half, double dt) {
       const std::size_t lo = block_[b], hi = block_[b + 1];
       std::fill(fx_.begin() + lo, fx_.begin() + hi, 0.0);
       std::fill(fy_.begin() + lo, fy_.begin() + hi, 0.0);
-      if constexpr (WithPhi) std::fill(phi_.begin() + lo, phi_.begin() + hi, 0.0);
+      if constexpr (Config::with_phi) std::fill(phi_.begin() + lo, phi_.begin() + hi, 0.0);
       const std::size_t so = spill_off_[b], se = spill_off_[b + 1];
       std::fill(spill_fx_.begin() + so, spill_fx_.begin() + se, 0.0);
       std::fill(spill_fy_.begin() + so, spill_fy_.begin() + se, 0.0);
-      if constexpr (WithPhi) std::fill(spill_phi_.begin() + so, spill_phi_.begin() + se, 0.0);
+      if constexpr (Config::with_phi)
+        std::fill(spill_phi_.begin() + so, spill_phi_.begin() + se, 0.0);
       partial_[b] = Partial{};
-      partial_[b].contacts = force_rows<WithPhi, Wall, Table, true>(
-          lo, hi, hi, defer_end_[b], spill_fx_.data() + so, spill_fy_.data() + so,
-          spill_phi_.data() + so);
+      const SpillSink sink{{fx_.data(), fy_.data(), phi_.data(), nullptr},
+                           {spill_fx_.data() + so, spill_fy_.data() + so, spill_phi_.data() + so,
+                            nullptr},
+                           hi};
+      with_force_pass<Config>(sink, defer_end_[b], [&](auto& pass) {
+        for_each_row(src, lo, hi, pass);
+        partial_[b].contacts = pass.contacts;
+      });
     }
 #pragma omp barrier
     for (int b = rank; b < T; b += size) {
-      partial_[b].contacts += finalize_rows<WithPhi, Wall>(block_[b], defer_end_[b], b);
-      if (then_second_half) second_half_rows(block_[b], block_[b + 1], dt, partial_[b]);
+      partial_[b].contacts += finalize_rows<Config>(block_[b], defer_end_[b], b);
+      if (then_second_half) (this->*second_half_)(block_[b], block_[b + 1], dt, partial_[b]);
     }
   }
   std::int64_t contacts = 0;
   for (int b = 0; b < T; ++b) contacts += partial_[b].contacts;
   if (then_second_half) combine_observables(partial_.data(), T);
   obs_.contacts = contacts;
-  if constexpr (WithPhi) phi_current_ = true;
+  if constexpr (Config::with_phi) phi_current_ = true;
 }
 
 void Simulation::threaded_forces_dispatch(bool then_second_half, double dt) {
-  if (phi_every_step_) {
-    const bool empty = model_.phi_wall == PhiWall::Empty;
-    if (use_lens_table_) {
-      if (empty) threaded_forces<true, PhiWall::Empty, true>(then_second_half, dt);
-      else threaded_forces<true, PhiWall::Exclude, true>(then_second_half, dt);
-    } else {
-      if (empty) threaded_forces<true, PhiWall::Empty, false>(then_second_half, dt);
-      else threaded_forces<true, PhiWall::Exclude, false>(then_second_half, dt);
-    }
-  } else {
-    threaded_forces<false, PhiWall::Empty, false>(then_second_half, dt);
-  }
+  with_pair_config([&](auto config) {
+    threaded_forces<decltype(config)>(then_second_half, dt);
+  });
 }
 
 bool Simulation::threaded_first_half(double dt) {
@@ -805,85 +847,24 @@ bool Simulation::threaded_first_half(double dt) {
 #pragma omp parallel num_threads(T)
   {
     const int rank = team_rank(), size = team_size();
-    for (int b = rank; b < T; b += size) d2[b] = first_half_rows(block_[b], block_[b + 1], dt, have_ref);
+    for (int b = rank; b < T; b += size)
+      d2[b] = (this->*first_half_)(block_[b], block_[b + 1], dt, have_ref);
   }
   double d2max = 0;
   for (int b = 0; b < T; ++b) d2max = std::max(d2max, d2[b]);
   return !have_ref || d2max > 0.25 * model_.skin * model_.skin;
 }
 
-void Simulation::threaded_second_half(double dt) {
-  update_partition();
-  const int T = threads_;
-#pragma omp parallel num_threads(T)
-  {
-    const int rank = team_rank(), size = team_size();
-    for (int b = rank; b < T; b += size) {
-      const std::int64_t c = partial_[b].contacts;
-      partial_[b] = Partial{};
-      partial_[b].contacts = c;
-      second_half_rows(block_[b], block_[b + 1], dt, partial_[b]);
-    }
-  }
-  combine_observables(partial_.data(), T);
-}
-
 double Simulation::potential_energy() const {
-  const std::size_t n = state_.size();
-  const double W = state_.width, K = model_.stiffness;
-  double u = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::uint32_t k = list_.start()[i]; k < list_.start()[i + 1]; ++k) {
-      const std::uint32_t j = list_.neighbors()[k];
-      double dx = state_.x[i] - state_.x[j];
-      dx -= W * std::nearbyint(dx / W);
-      const double dy = state_.y[i] - state_.y[j];
-      u += kernels::contact_energy(K, pair_d_[state_.species[i] * 2 + state_.species[j]],
-                                   std::sqrt(dx * dx + dy * dy));
-    }
-    const int s = state_.species[i];
-    u += kernels::wall_energy(K, diameter_[s], state_.y[i]);
-    u += mass_[s] * gravity_ * state_.y[i];
-  }
-  return u;
+  EnergyPass pass{contact_, state_.species.data(), state_.y.data(), diameter_, mass_, gravity_};
+  for_each_row(pair_source(), 0, state_.size(), pass);
+  return pass.u;
 }
 
 std::vector<GrainMoment> Simulation::grain_moments() const {
-  const std::size_t n = state_.size();
-  const double W = state_.width, K = model_.stiffness;
-  std::vector<GrainMoment> m(n, GrainMoment{0, 0, 0, 0});
-  for (std::size_t i = 0; i < n; ++i) {
-    const int si = state_.species[i];
-    for (std::uint32_t k = list_.start()[i]; k < list_.start()[i + 1]; ++k) {
-      const std::uint32_t j = list_.neighbors()[k];
-      const int sj = state_.species[j];
-      double dx = state_.x[i] - state_.x[j];
-      dx -= W * std::nearbyint(dx / W);
-      const double dy = state_.y[i] - state_.y[j];
-      const double r = std::sqrt(dx * dx + dy * dy);
-      const double dij = pair_d_[si * 2 + sj];
-      if (r >= dij) continue;
-      const double f = kernels::contact_force(K, dij, r) / r;  // F^ij = f (dx, dy)
-      const double fx = f * dx, fy = f * dy;
-      // Contact point divides the centre line in the ratio of the radii.
-      const double wi = diameter_[si] / (diameter_[si] + diameter_[sj]);
-      const double wj = 1.0 - wi;
-      const double bix = -wi * dx, biy = -wi * dy;  // branch vector of i
-      const double bjx = wj * dx, bjy = wj * dy;    // branch vector of j (force on j is -F)
-      const double inv_ri = 2.0 / diameter_[si], inv_rj = 2.0 / diameter_[sj];
-      m[i][0] += inv_ri * fx * bix;
-      m[i][1] += inv_ri * fx * biy;
-      m[i][2] += inv_ri * fy * bix;
-      m[i][3] += inv_ri * fy * biy;
-      m[j][0] += inv_rj * (-fx) * bjx;
-      m[j][1] += inv_rj * (-fx) * bjy;
-      m[j][2] += inv_rj * (-fy) * bjx;
-      m[j][3] += inv_rj * (-fy) * bjy;
-    }
-    // Wall: the contact point is y = 0 (midway to the mirror image), straight below the centre.
-    const double fw = kernels::wall_force(K, diameter_[si], state_.y[i]);
-    if (fw > 0) m[i][3] += (2.0 / diameter_[si]) * fw * (-state_.y[i]);
-  }
+  std::vector<GrainMoment> m(state_.size(), GrainMoment{0, 0, 0, 0});
+  MomentPass pass{contact_, state_.species.data(), state_.y.data(), diameter_, m.data()};
+  for_each_row(pair_source(), 0, state_.size(), pass);
   return m;
 }
 

@@ -2,20 +2,33 @@
 // Simulation: the state of one bed and the engine that advances it (MODEL.md §3-§5).
 //
 // One step (Strang splitting, second order and time-reversible for the conservative part):
-//   O(dt/2)  exact relaxation of v toward the fluid velocity, v <- u + (v - u) e^{-(B_i/m_i) dt/2}
+//   O(dt/2)  drag relaxation of v toward the fluid velocity u (below)
 //   B(dt/2)  half kick with contact + wall + gravity forces
 //   A(dt)    drift
 //            forces and φ_i at the new positions
 //   B(dt/2)  half kick
-//   O(dt/2)  exact relaxation with the new φ_i
-// Grains touching the wall (y_i < D_i/2) have v_x set to zero after every velocity update, and
-// their horizontal acceleration counts as zero (MODEL.md §1).
+//   O(dt/2)  drag relaxation with the new u_i = v0 f(φ_i)
+// The O step solves dv/dt = (B_i/m_i) c(|u - v|) (u - v) at fixed u. The integrator asks the drag
+// law (kernels/drag.hpp) whether it is linear (c = 1): then exactly, v <- u + (v - u) e^{-(B_i/m_i) h};
+// otherwise with the exponential midpoint rule: w = v - u keeps its direction, its length
+// follows d|w|/dt = -(B_i/m_i) c(|w|) |w|, and w <- w e^{-(B_i/m_i) c(|w*|) h} with |w*| the
+// length after a first-order half step, |w| e^{-(B_i/m_i) c(|w|) h/2}: second order (local error
+// O(h³)), unconditionally stable, and exact again when c is constant.
+// Grains touching the wall (kernels::touches_wall) have v_x set to zero after every velocity
+// update, and their horizontal acceleration counts as zero (MODEL.md §1).
+//
+// Where the physics lives: pair laws (normal contact, lens areas of φ) and per-grain operators
+// (wall, fluid profiles, drag laws) in kernels/; the one neighbour loop and its serial and
+// threaded policies in engine/pair_loop.hpp; the fused per-grain passes of the step below.
 #include <array>
 #include <cstdint>
 #include <vector>
 
 #include "shields/engine/neighbors.hpp"
+#include "shields/engine/pair_loop.hpp"
 #include "shields/engine/state.hpp"
+#include "shields/kernels/contact.hpp"
+#include "shields/kernels/lens_phi.hpp"
 #include "shields/kernels/lens_table.hpp"
 #include "shields/model/model.hpp"
 
@@ -60,6 +73,8 @@ class Simulation {
   const std::vector<double>& accel2() const { return accel2_; }
   const std::vector<double>& force_x() const { return fx_; }  // contact + wall + gravity
   const std::vector<double>& force_y() const { return fy_; }
+  // Horizontal fluid (drag) force on grain i by the model's drag law: B_i c (u_i - v_i).
+  double drag_force_x(std::size_t i) const;
 
   // Contact + wall elastic energy plus gravitational energy (gravity as configured).
   double potential_energy() const;
@@ -70,16 +85,16 @@ class Simulation {
   // For tests: switch gravity off (its acceleration in units of g').
   void set_gravity(double g);
 
-  // OpenMP threads within this run (docs/performance.md, "Issue 6: OpenMP threads"). `t` <= 0
-  // selects the default, default_threads(): the environment variable SHIELDS_THREADS (read once
-  // per process) if it is a positive integer, else omp_get_max_threads() if OMP_NUM_THREADS is
-  // set, else 1 (threads are opt-in); 1 without OpenMP. Runs with fewer than `parallel_min_n`
-  // grains always use one thread and the serial code, bit for bit as before; at most one thread
-  // per 1000 grains. Results are bitwise reproducible for a given thread count; different counts
-  // add the pair forces in a different order (round-off differences, ~1e-14 relative after a few
-  // hundred steps). The neighbour list is the same for any count. Changing the count recomputes
-  // the forces, φ and observables at the current positions, so a restored run that sets the count
-  // after construction continues bit for bit like the run it resumes (same count).
+  // OpenMP threads within this run (docs/performance.md, "OpenMP threads"). `t` <= 0 selects the
+  // default, default_threads(): the environment variable SHIELDS_THREADS (read once per process)
+  // if it is a positive integer, else omp_get_max_threads() if OMP_NUM_THREADS is set, else 1
+  // (threads are opt-in); 1 without OpenMP. Runs with fewer than `parallel_min_n` grains always
+  // use one thread (the serial policy); at most one thread per 1000 grains. Results are bitwise
+  // reproducible for a given thread count; different counts add the pair forces in a different
+  // order (round-off differences, ~1e-14 relative after a few hundred steps). The neighbour list
+  // is the same for any count. Changing the count recomputes the forces, φ and observables at the
+  // current positions, so a restored run that sets the count after construction continues bit
+  // for bit like the run it resumes (same count).
   void set_threads(int t);
   int threads() const { return threads_; }  // threads actually used by step() (1 below the threshold)
   int requested_threads() const { return requested_threads_; }
@@ -88,48 +103,78 @@ class Simulation {
   static constexpr int max_threads = 256;
 
  private:
-  void setup_species_tables();
-  void rebuild_list(bool sort);
-  void compute_forces();
-  void forces_full_tabulated();  // compute_forces_impl<true, PhiWall::Empty, true>, per ISA
-  template <bool WithPhi, PhiWall Wall, bool Table>
-  void compute_forces_impl();
-  double lens_pair(int si, int sj, double r2) const;  // A(R_si, D_sj/2, sqrt(r2))
-  void compute_phi_brute_list();
-  void update_fluid_velocity();
-  void relax_toward_fluid();
-  void kick(double half_dt);
-  void drift(double dt);
-  void measure();
-  // Fused per-grain passes of step(): O(dt/2) B(dt/2) A(dt) plus the list displacement test
-  // (returns whether the list is stale), and u_i, B(dt/2), O(dt/2) plus the observables.
-  bool first_half_and_drift(double dt);
-  void second_half_and_measure(double dt);
-
-  // Threaded engine: grains split into threads_ contiguous blocks [block_[t], block_[t+1]).
   struct Partial {
     double a2max = 0, v2max = 0, sum_vx = 0, ke = 0;
     std::int64_t contacts = 0;
     char pad[24];  // keep two threads' partials off one cache line
   };
+  // The per-grain operators that end a grain's row of the force pass: wall force, gravity and
+  // the φ normalisation (MODEL.md §3-§4).
+  template <bool WithPhi, PhiWall Wall>
+  struct GrainFinish;
+  // Which pair laws a force pass runs: φ every step or not, the φ wall rule, tables or closed form.
+  template <bool WithPhi, PhiWall Wall, bool Table>
+  struct PairConfig {
+    static constexpr bool with_phi = WithPhi, table = Table;
+    static constexpr PhiWall wall = Wall;
+  };
+
+  void setup_species_tables();
+  void select_laws();
+  void rebuild_list(bool sort);
+  PairSource pair_source() const;
+  template <class Fn>
+  void with_pair_config(Fn&& fn);
+  template <class Config, class Sink, class Fn>
+  void with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn);
+  template <bool WithPhi, PhiWall Wall>
+  GrainFinish<WithPhi, Wall> grain_finish();
+  template <bool Table>
+  kernels::LensPhi<Table> lens_phi() const;
+  double normalised_phi(PhiWall wall, double lens_sum, int s, double y) const;
+
+  void compute_forces();
+  void forces_full_tabulated();  // serial_forces<PairConfig<true, PhiWall::Empty, true>>, per ISA
+  template <class Config>
+  void serial_forces();
+  template <bool Table>
+  void compute_phi_on_demand();
+  void update_fluid_velocity();
+  void measure();
+
+  // The fused per-grain passes of step(), instantiated per fluid profile and drag law:
+  // O(dt/2) B(dt/2) A(dt) plus the list displacement test (returns the largest squared
+  // displacement), and u_i, B(dt/2), O(dt/2) plus the observables.
+  template <class Drag>
+  void relax(const Drag& drag, int s, double u, bool wall, double h, double& vx, double& vy) const;
+  template <class Drag>
+  void drag_acceleration(const Drag& drag, int s, double u, double vx, double vy, double& dax,
+                         double& day) const;
+  template <class Drag>
+  double first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref);
+  template <class Fluid, class Drag>
+  void second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& p);
+  template <class Drag>
+  void measure_rows(std::size_t i0, std::size_t i1, Partial& p);
+  using FirstHalf = double (Simulation::*)(std::size_t, std::size_t, double, bool);
+  using SecondHalf = void (Simulation::*)(std::size_t, std::size_t, double, Partial&);
+  using MeasureRows = void (Simulation::*)(std::size_t, std::size_t, Partial&);
+  FirstHalf first_half_ = nullptr;
+  SecondHalf second_half_ = nullptr;
+  MeasureRows measure_rows_ = nullptr;
+  bool first_half_and_drift(double dt);
+  void second_half_and_measure(double dt);
+
+  // Threaded policy: grains split into threads_ contiguous blocks [block_[t], block_[t+1]).
   void update_partition();
   void init_threads();
   int effective_threads(int requested) const;
-  template <bool WithPhi, PhiWall Wall, bool Table, bool Split>
-  std::int64_t force_rows(std::size_t i0, std::size_t i1, std::size_t own_end,
-                          std::size_t defer_end, double* sfx, double* sfy, double* sphi);
-  template <bool WithPhi, PhiWall Wall>
-  void finalize_grain(std::size_t i, std::int64_t& contacts);
-  template <bool WithPhi, PhiWall Wall>
+  template <class Config>
   std::int64_t finalize_rows(std::size_t i0, std::size_t i1, std::size_t b);
-  template <bool WithPhi, PhiWall Wall, bool Table>
+  template <class Config>
   void threaded_forces(bool then_second_half, double dt);
   void threaded_forces_dispatch(bool then_second_half, double dt);
   bool threaded_first_half(double dt);
-  void threaded_second_half(double dt);
-  double first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref);
-  void second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& p);
-  void measure_rows(std::size_t i0, std::size_t i1, Partial& p);
   void combine_observables(const Partial* parts, int count);
   bool parallel() const { return threads_ > 1; }
 
@@ -156,9 +201,11 @@ class Simulation {
   std::int64_t partition_builds_ = -1;   // list_.builds() the partition was made for
 
   // Species tables.
-  double mass_[2], inv_mass_[2], drag_rate_[2], relax_[2], diameter_[2], phi_radius_[2],
-      phi_area_[2];
-  double pair_d_[4], pair_phi2_[4];
+  double mass_[2], inv_mass_[2], drag_rate_[2], drag_[2], relax_[2], diameter_[2], phi_radius_[2],
+      phi_area_[2], own_area_[2];
+  double pair_phi2_[4];
+  // The pair laws.
+  kernels::HarmonicContact contact_;
   // Fast lens areas (kernels/lens_table.hpp), table [s_i * 2 + s_j] for A(R_si, D_sj/2, d);
   // unused when SHIELDS_LENS=exact is set in the environment (or SHIELDS_EXACT_LENS at build
   // time), or when a table misses its accuracy target: then the closed form kernels::lens_area.

@@ -2,12 +2,41 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <string_view>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "shields/model/error.hpp"
 
 namespace shields {
+
+namespace {
+
+// The value of a choice parameter from its table of variants; an unknown choice is an error.
+template <class T>
+T lookup(const ParamSet& p, const char* name,
+         std::initializer_list<std::pair<std::string_view, T>> rows) {
+  const std::string& v = p.string(name);
+  for (const auto& [key, value] : rows)
+    if (v == key) return value;
+  throw Error(fmt::format("{} = '{}' is not a known choice", name, v));
+}
+
+// The law of a registry (kernels/law_list.hpp) named by a choice parameter.
+template <class Registry>
+typename Registry::Variant make_law(const ParamSet& p, const char* name) {
+  const std::string& v = p.string(name);
+  try {
+    return Registry::make(v, p);
+  } catch (const std::invalid_argument&) {
+    throw Error(fmt::format("{} = '{}' is not a known law (known: {})", name, v,
+                            fmt::join(Registry::names(), ", ")));
+  }
+}
+
+}  // namespace
 
 Model Model::from_params(const ParamSet& p) {
   Model m;
@@ -23,11 +52,13 @@ Model Model::from_params(const ParamSet& p) {
   m.gamma = p.real("model.gamma");
   m.b = p.real("model.b");
   m.stiffness = p.real("model.stiffness");
-  m.reference = p.string("model.reference_diameter") == "mean" ? ReferenceDiameter::Mean
-                                                                 : ReferenceDiameter::Small;
-  m.phi_wall = p.string("model.phi_wall") == "exclude" ? PhiWall::Exclude : PhiWall::Empty;
-  for (const auto& e : kernels::fluid_profile_registry())
-    if (e.name == p.string("model.fluid_profile")) m.fluid_profile = e.kind;
+  m.reference = lookup<ReferenceDiameter>(p, "model.reference_diameter",
+                                          {{"small", ReferenceDiameter::Small},
+                                           {"mean", ReferenceDiameter::Mean}});
+  m.phi_wall = lookup<PhiWall>(p, "model.phi_wall",
+                               {{"empty", PhiWall::Empty}, {"exclude", PhiWall::Exclude}});
+  m.fluid_profile = make_law<kernels::FluidProfiles>(p, "model.fluid_profile");
+  m.drag_law = make_law<kernels::DragLaws>(p, "model.drag_law");
   m.a_thresh = p.real("model.a_thresh");
   m.v_thresh = p.real("model.v_thresh");
   m.rep_factor = p.real("model.rep_factor");

@@ -4,7 +4,9 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <variant>
 
+#include "shields/kernels/drag.hpp"
 #include "shields/kernels/fluid.hpp"
 #include "shields/model/params.hpp"
 
@@ -41,7 +43,8 @@ struct Model {
   double stiffness = 0;
   ReferenceDiameter reference = ReferenceDiameter::Small;
   PhiWall phi_wall = PhiWall::Empty;
-  kernels::FluidProfile fluid_profile = kernels::FluidProfile::Exponential;
+  kernels::FluidProfile fluid_profile;  // registry kernels/fluid.hpp (model.fluid_profile)
+  kernels::DragLaw drag_law;           // registry kernels/drag.hpp (model.drag_law)
   double a_thresh = 0;
   double v_thresh = 0;
   double rep_factor = 1;
@@ -72,7 +75,11 @@ struct Model {
   // Smallest width the minimum-image convention allows for these grain sizes and skin.
   double min_width() const { return 2.0 * (2.0 * largest_diameter() + skin); }
   bool needs_phi_every_step() const {
-    return kernels::fluid_profile_needs_phi(fluid_profile, b);
+    return std::visit([](const auto& f) { return f.needs_phi(); }, fluid_profile);
+  }
+  // The fluid profile f(φ) of the model's law.
+  double fluid_f(double phi) const {
+    return std::visit([phi](const auto& f) { return f(phi); }, fluid_profile);
   }
 };
 

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "shields/kernels/drag.hpp"
 #include "shields/kernels/fluid.hpp"
 #include "shields/model/error.hpp"
 
@@ -45,11 +46,6 @@ ParamSpec real_list(std::string section, std::string key, std::string unit, doub
                    std::move(unit), lo, inf, false, false, {}, std::move(doc), std::move(ref)};
 }
 
-std::vector<std::string> fluid_profile_names() {
-  std::vector<std::string> names;
-  for (const auto& e : kernels::fluid_profile_registry()) names.emplace_back(e.name);
-  return names;
-}
 
 std::vector<ParamSpec> build_table() {
   std::vector<ParamSpec> t;
@@ -83,8 +79,23 @@ std::vector<ParamSpec> build_table() {
   t.push_back(choice("model", "phi_wall", "empty", {"empty", "exclude"},
                      "wall region inside the φ circle: counted as empty, or excluded from its area",
                      "MODEL.md §4"));
-  t.push_back(choice("model", "fluid_profile", "exponential", fluid_profile_names(),
-                     "fluid-velocity law f(φ)", "MODEL.md §3"));
+  t.push_back(choice("model", "fluid_profile", "exponential", kernels::FluidProfiles::names(),
+                     "fluid-velocity law f(φ): exponential (MODEL.md §3) or smooth_step",
+                     "docs/model.md"));
+  t.push_back(real("model", "step_in_bed", 0.1, "1", 0, 1, false,
+                   "smooth_step profile: f inside the bed, as a fraction of v0", "docs/model.md"));
+  t.push_back(real("model", "step_phi", 0.5, "1", 0, 1, true,
+                   "smooth_step profile: packing fraction φ_c of the step's centre",
+                   "docs/model.md"));
+  t.push_back(real("model", "step_width", 0.05, "1", 0, 1, true,
+                   "smooth_step profile: width w of the step in φ", "docs/model.md"));
+  t.push_back(choice("model", "drag_law", "linear", kernels::DragLaws::names(),
+                     "drag law: linear B_i (u - v) (MODEL.md §3) or dallavalle (C_D(Re))",
+                     "docs/model.md"));
+  t.push_back(real("model", "drag_reynolds", 1.0, "1", 0, 1e6, true,
+                   "dallavalle drag: V_s D_s / ν, the Reynolds number of a small grain at "
+                   "relative speed sqrt(g' D_s)",
+                   "docs/model.md"));
   t.push_back(real("model", "a_thresh", 0.1, "g'", 0, inf, true,
                    "rest threshold on the largest net acceleration a_max", "MODEL.md §6.3"));
   t.push_back(real("model", "v_thresh", 0.01, "V_s", 0, inf, true,

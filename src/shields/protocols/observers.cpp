@@ -60,7 +60,7 @@ Profile measure_profile(Simulation& sim, double bin) {
     L.phi += phi[i];
     L.fluid_velocity += u[i];
     L.grain_velocity += s.vx[i];
-    L.fluid_force += sp.drag * (u[i] - s.vx[i]);
+    L.fluid_force += sim.drag_force_x(i);
     L.pressure += -0.5 * (M[0] + M[3]);
     // Σ_contacts F ⊗ branch = r_i M^i; compression positive.
     const double r_i = 0.5 * sp.diameter;
