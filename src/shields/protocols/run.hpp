@@ -14,6 +14,7 @@ struct RunOptions {
   bool force = false;                // allow writing into a non-empty directory
   std::int64_t stop_at_step = -1;    // checkpoint and stop at this step (tests, job time limits)
   double max_wall_seconds = 0;       // checkpoint and stop after this much wall time (0: none)
+  bool throw_numerical = false;      // a blow-up throws NumericalError instead of returning 4
 };
 
 // Exit statuses of `shields run` (and, for 0, 1 and 2, of every subcommand).

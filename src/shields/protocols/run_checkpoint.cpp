@@ -8,9 +8,8 @@ namespace shields {
 
 std::string protocol_section(const Protocol& protocol) { return "protocol." + protocol.name(); }
 
-void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& params,
-                          const Simulation& sim, double wall_seconds, RunOutputs& outputs,
-                          const Protocol& protocol) {
+io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& sim,
+                                     double wall_seconds) {
   io::Checkpoint c;
   io::RunInfo run;
   run.config_toml = params.to_toml();
@@ -20,6 +19,13 @@ void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& par
   run.wall_seconds = wall_seconds;
   io::put_run(c, run);
   io::put_state(c, sim.state(), sim.neighbor_list().x_ref(), sim.neighbor_list().y_ref());
+  return c;
+}
+
+void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& params,
+                          const Simulation& sim, double wall_seconds, RunOutputs& outputs,
+                          const Protocol& protocol) {
+  io::Checkpoint c = simulation_checkpoint(params, sim, wall_seconds);
   outputs.save(c);
   protocol.save(c.section(protocol_section(protocol)));
   io::write_checkpoint(path, c);

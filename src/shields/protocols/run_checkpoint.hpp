@@ -15,6 +15,11 @@ namespace shields {
 // "protocol.<name>".
 std::string protocol_section(const Protocol& protocol);
 
+// The sections "run" and "state" alone: a Simulation's own checkpoint (the Python module's
+// Simulation.checkpoint), which read_run_checkpoint reads back.
+io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& sim,
+                                     double wall_seconds);
+
 void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& params,
                           const Simulation& sim, double wall_seconds, RunOutputs& outputs,
                           const Protocol& protocol);

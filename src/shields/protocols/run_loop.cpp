@@ -10,19 +10,13 @@
 #include "shields/model/error.hpp"
 #include "shields/protocols/observers.hpp"
 #include "shields/protocols/run_checkpoint.hpp"
+#include "shields/protocols/run_setup.hpp"
 #include "shields/protocols/run_summary.hpp"
 #include "shields/protocols/signals.hpp"
 
 namespace shields {
 
 namespace fs = std::filesystem;
-
-namespace {
-class NumericalError : public Error {
- public:
-  using Error::Error;
-};
-}  // namespace
 
 double SimulationBed::failure_depth(double a_thresh) {
   return shields::failure_depth(sim_, a_thresh, 1.0);
@@ -53,6 +47,7 @@ int RunLoop::execute() {
   try {
     return loop();
   } catch (const NumericalError& e) {
+    if (opt_.throw_numerical) throw;
     std::fprintf(stderr, "\nshields: error: %s\n", e.what());
     return exit_numerical;
   }
@@ -68,7 +63,7 @@ int RunLoop::loop() {
   const std::int64_t start_step = sim_.step_count();
   while (!protocol_->ended()) {
     sim_.step();
-    check_numerics();
+    check_numerics(sim_);
     protocol_->update(bed_);
     outputs_.after_step(sim_, protocol_->ended());
     if ((sim_.step_count() & 127) != 0 && !protocol_->ended()) continue;
@@ -100,15 +95,6 @@ int RunLoop::loop() {
   progress_.clear();
   finish(sim_.step_count() - start_step, std::chrono::duration<double>(clock::now() - t0).count());
   return exit_ok;
-}
-
-void RunLoop::check_numerics() const {
-  const auto& o = sim_.observables();
-  if (!std::isfinite(o.a_max) || !std::isfinite(o.kinetic_energy) || o.max_speed > 1e6)
-    throw NumericalError(fmt::format(
-        "numerical blow-up at t = {:.6g} (step {}): a_max = {}, max speed = {}; reduce "
-        "run.dt_fraction or check the stiffness",
-        sim_.time(), sim_.step_count(), o.a_max, o.max_speed));
 }
 
 void RunLoop::write_checkpoint(double wall_seconds) {

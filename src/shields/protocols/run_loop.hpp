@@ -44,7 +44,6 @@ class RunLoop {
 
  private:
   int loop();
-  void check_numerics() const;
   void write_checkpoint(double wall_seconds);
   void finish(std::int64_t steps_this_session, double session_wall);
 
