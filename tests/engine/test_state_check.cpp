@@ -1,0 +1,88 @@
+// check_state (engine/state_check.hpp) against an O(N²) search over explicit periodic images.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "../support/support.hpp"
+#include "shields/engine/state_check.hpp"
+#include "shields/model/error.hpp"
+
+using namespace shields;
+
+namespace {
+
+// Whether any grain reaches through the wall or any pair overlaps beyond the tolerance.
+bool brute_violation(const State& s, const Model& m, double tol) {
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double di = m.species[s.species[i]].diameter;
+    if (s.y[i] < (1 - tol) * di / 2) return true;
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      const double dij = (di + m.species[s.species[j]].diameter) / 2;
+      for (int image = -1; image <= 1; ++image)
+        if (std::hypot(s.x[j] + image * s.width - s.x[i], s.y[j] - s.y[i]) < (1 - tol) * dij)
+          return true;
+    }
+  }
+  return false;
+}
+
+bool throws(const State& s, const Model& m, double tol) {
+  try {
+    check_state(s, m, tol);
+    return false;
+  } catch (const Error&) {
+    return true;
+  }
+}
+
+}  // namespace
+
+TEST(StateCheck, AgreesWithBruteForceOnRandomConfigurations) {
+  std::mt19937_64 rng(11);
+  int violations = 0, clean = 0;
+  for (double width : {3.5, 12.0, 30.0}) {  // check_state reads the state's width; 3.5: two cells
+    for (int trial = 0; trial < 150; ++trial) {
+      const std::size_t n = 3 + static_cast<std::size_t>(trial % 12);
+      const Model m = test::model_with({"system.n=" + std::to_string(n), "system.width=12"});
+      State s;
+      s.width = width;
+      s.resize(n);
+      std::uniform_real_distribution<double> ux(0, width), uy(0.3, 14.0);
+      for (std::size_t i = 0; i < n; ++i) {
+        s.x[i] = ux(rng);
+        s.y[i] = uy(rng);
+        s.species[i] = static_cast<std::uint8_t>(i % 2);
+        s.id[i] = static_cast<std::int64_t>(i);
+      }
+      const bool expected = brute_violation(s, m, 0.1);
+      EXPECT_EQ(throws(s, m, 0.1), expected) << "width " << width << " trial " << trial;
+      (expected ? violations : clean) += 1;
+    }
+  }
+  EXPECT_GT(violations, 50);  // both outcomes are exercised
+  EXPECT_GT(clean, 50);
+  std::printf("%d configurations refused, %d accepted\n", violations, clean);
+}
+
+TEST(StateCheck, NamesThePairAcrossThePeriodicBoundaryAndTheWall) {
+  const Model m = test::model_with({"system.n=3", "system.width=12"});
+  // Grains 0 and 2 touch across x = 0 with 5 % overlap (allowed), 1 is far away.
+  State s = test::make_state(12.0, {{0.2, 5, 0, 0, 0}, {6, 5, 0, 0, 0}, {11.25, 5, 0, 0, 0}});
+  EXPECT_NO_THROW(check_state(s, m, 0.1));
+  s.x[2] = 11.6;  // 0.6 apart: 40 % overlap
+  try {
+    check_state(s, m, 0.1);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("grains 0 and 2 overlap"), std::string::npos) << e.what();
+  }
+  s.x[2] = 9;
+  s.y[1] = 0.44;  // radius 0.5, 12 % into the wall
+  EXPECT_THROW(check_state(s, m, 0.1), Error);
+  s.y[1] = 0.46;
+  EXPECT_NO_THROW(check_state(s, m, 0.1));
+  s.vx[1] = NAN;
+  EXPECT_THROW(check_state(s, m, 0.1), Error);
+}
