@@ -15,6 +15,7 @@ option(SHIELDS_MPI "Build the MPI sweep driver" ON)
 option(SHIELDS_OPENMP "Use OpenMP threads inside one run" ON)
 option(SHIELDS_BUILD_TESTS "Build the tests" ON)
 option(SHIELDS_BUILD_BENCH "Build the benchmarks" ON)
+option(SHIELDS_PYTHON "Build the Python module (import shields; needs pybind11 and /usr/bin/python3)" ON)
 
 add_compile_options(-Wall -Wextra)
 # No errno from libm: std::sqrt is one instruction (results are unchanged; nothing reads errno).
@@ -28,6 +29,28 @@ endif()
 if(SHIELDS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+# The Python module (python/): pybind11 for /usr/bin/python3 (Debian's numpy, pandas, pytest), not
+# whichever python3 comes first on PATH. Its static libraries are linked into a shared module, so
+# everything is compiled position-independent (-fno-semantic-interposition keeps the inlining of a
+# non-PIC build).
+if(SHIELDS_PYTHON)
+  if(NOT DEFINED PYTHON_EXECUTABLE)
+    set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the shields module")
+  endif()
+  set(Python_EXECUTABLE ${PYTHON_EXECUTABLE})
+  if(EXISTS ${PYTHON_EXECUTABLE})
+    find_package(pybind11 2.6 CONFIG QUIET)
+  endif()
+  if(NOT pybind11_FOUND)
+    message(STATUS "pybind11 or ${PYTHON_EXECUTABLE} not found: building without the Python module")
+    set(SHIELDS_PYTHON OFF)
+  endif()
+endif()
+if(SHIELDS_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
 endif()
 
 find_package(PkgConfig REQUIRED)
@@ -102,6 +125,12 @@ shields_module(shields_cli DIRS cli DEPS shields_sweep shields_analysis shields_
 add_executable(shields ${SRC}/shields/cli/main.cpp)
 target_link_libraries(shields PRIVATE shields_cli)
 set_target_properties(shields PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+include(GNUInstallDirs)
+install(TARGETS shields RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(SHIELDS_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(SHIELDS_BUILD_TESTS)
   enable_testing()

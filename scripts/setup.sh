@@ -8,6 +8,7 @@ PACKAGES=(
   libsqlite3-dev libgsl-dev libhdf5-dev
   libopenmpi-dev openmpi-bin
   python3-matplotlib python3-numpy python3-scipy python3-h5py
+  pybind11-dev python3-pybind11 python3-dev python3-pandas python3-pytest
   ffmpeg
 )
 # Optional extra (LAMMPS for the side-by-side benchmark, bench/lammps/) with SHIELDS_SETUP_EXTRAS=1.

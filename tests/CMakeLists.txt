@@ -35,3 +35,17 @@ add_executable(make_golden golden/gen/make_golden.cpp)
 target_link_libraries(make_golden PRIVATE shields_core)
 target_compile_definitions(make_golden PRIVATE SHIELDS_BINARY="$<TARGET_FILE:shields>")
 set_target_properties(make_golden PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# The Python module (python/shields): pytest files tests/python/test_*.py, one CTest test each,
+# label `python`, with the module of this build tree on PYTHONPATH.
+if(SHIELDS_PYTHON)
+  file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(t ${python_tests})
+    get_filename_component(name ${t} NAME_WE)
+    add_test(NAME python.${name}
+             COMMAND ${PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(python.${name} PROPERTIES LABELS python ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SHIELDS_SOURCE_DIR=${PROJECT_SOURCE_DIR};SHIELDS_BINARY=${PROJECT_BINARY_DIR}/bin/shields;SHIELDS_BUILD_DIR=${PROJECT_BINARY_DIR};SHIELDS_PYTHON_INSTALL_DIR=${SHIELDS_PYTHON_INSTALL_DIR};CMAKE_COMMAND=${CMAKE_COMMAND}")
+  endforeach()
+endif()

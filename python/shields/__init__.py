@@ -1,0 +1,262 @@
+"""shields from Python: the engine, runs, sweeps and their results (docs/python.md).
+
+A thin layer over the C++ library (the compiled extension ``shields._core``): every run, step,
+sweep, catalog export and analysis is the library's own code, as the ``shields`` command runs it;
+this package only turns arguments into the library's types and results into dicts, numpy arrays
+and pandas DataFrames.
+
+    import shields
+    r = shields.run("examples/fixed.toml", out="runs/m", set={"model.theta": 0.5})
+    r.summary["results"], r.timeseries.tail()
+    sim = shields.Simulation("examples/fixed.toml", set={"system.n": 400})
+    sim.step(1000); sim.positions, sim.phi
+"""
+
+import io as _io
+import json as _json
+import os as _os
+import signal as _signal
+import sys as _sys
+import warnings as _warnings
+
+from . import _build_info, _core
+from ._simulation import Simulation, StateArray
+
+__version__ = _core.version
+__all__ = ["Error", "NumericalError", "Simulation", "StateArray", "Run", "SweepResult", "Tables",
+           "params", "resolved_config", "run", "resume", "sweep", "catalog", "catalog_summary",
+           "analyze", "executable"]
+
+Error = _core.Error
+"""Bad input (unknown key, value out of range, unreadable file, ...): the CLI's message, exit 2."""
+NumericalError = _core.NumericalError
+"""A numerical blow-up (the CLI's exit status 4). A subclass of Error."""
+
+# Exit statuses of `shields run` (protocols/run.hpp) and `shields sweep` (sweep/sweep.hpp).
+_RUN_OK, _RUN_STOPPED, _RUN_NUMERICAL, _RUN_SIGINT, _RUN_SIGTERM = 0, 3, 4, 130, 143
+_SWEEP_COMPLETE, _SWEEP_INTERRUPTED, _SWEEP_SOME_FAILED = 0, 3, 4
+
+
+def _pandas():
+    import pandas  # imported on first use: `import shields` works without pandas
+
+    return pandas
+
+
+def _read_csv(source, **kw):
+    # The files hold doubles in round-trip precision: read them back to the same bits.
+    return _pandas().read_csv(source, float_precision="round_trip", **kw)
+
+
+def _path(p):
+    return None if p is None else _os.fspath(p)
+
+
+def params():
+    """The parameter table (`shields params`) as a DataFrame, one row per parameter, with columns
+    name, section, key, kind, default, unit, range, doc, reference."""
+    return _pandas().DataFrame(_core.params())
+
+
+def resolved_config(config=None, set=None):
+    """The resolved configuration (every parameter) as TOML text, as a run's config.toml."""
+    return _core.resolved_config(_path(config), set)
+
+
+def executable():
+    """The `shields` binary that runs a sweep's runs: $SHIELDS_EXECUTABLE if set, else the binary
+    of the build this package belongs to (installed: the one installed with it)."""
+    return _os.environ.get("SHIELDS_EXECUTABLE") or _os.path.normpath(
+        _os.path.join(_os.path.dirname(_os.path.abspath(__file__)), _build_info.EXECUTABLE))
+
+
+class Run:
+    """A run directory (`docs/formats.md`) and how the call that ran it ended.
+
+    exit_code is `shields run`'s status (0 done, 3 stopped with a checkpoint by stop_at_step or
+    max_wall). summary is summary.json as a dict (None until the run has finished); timeseries,
+    profiles, events and final_state read the CSV files into DataFrames on each access."""
+
+    def __init__(self, directory, exit_code=0):
+        self.dir = _os.fspath(directory)
+        self.exit_code = exit_code
+
+    def __repr__(self):
+        return f"shields.Run({self.dir!r}, exit_code={self.exit_code})"
+
+    def _file(self, name):
+        return _os.path.join(self.dir, name)
+
+    @property
+    def completed(self):
+        return _os.path.exists(self._file("summary.json"))
+
+    @property
+    def checkpoint(self):
+        """DIR/checkpoint.bin when the run stopped before its end (continue with resume), else None."""
+        p = self._file("checkpoint.bin")
+        return p if _os.path.exists(p) else None
+
+    @property
+    def summary(self):
+        if not self.completed:
+            return None
+        with open(self._file("summary.json")) as f:
+            return _json.load(f)
+
+    @property
+    def config(self):
+        with open(self._file("config.toml")) as f:
+            return f.read()
+
+    def _csv(self, name, **kw):
+        p = self._file(name)
+        if not _os.path.exists(p):
+            return None
+        return _read_csv(p, **kw)
+
+    @property
+    def timeseries(self):
+        return self._csv("timeseries.csv")
+
+    @property
+    def profiles(self):
+        return self._csv("profiles.csv")
+
+    @property
+    def events(self):
+        return self._csv("events.csv")
+
+    @property
+    def final_state(self):
+        return self._csv("final_state.csv", comment="#")
+
+
+def _finish_run(out, code):
+    if code == _RUN_SIGINT:
+        raise KeyboardInterrupt(f"run stopped; checkpoint written to {out}/checkpoint.bin "
+                                f"(continue with shields.resume({out!r}))")
+    if code == _RUN_SIGTERM:
+        # Stopped with its checkpoint by SIGTERM: the signal goes on to this process's own
+        # disposition (the default ends it, as it ends `shields run` with status 143).
+        _signal.raise_signal(_signal.SIGTERM)
+    return Run(out, code)
+
+
+def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=None,
+        max_wall=None):
+    """`shields run CONFIG --out OUT --set k=v ...`: runs to the end and returns a Run.
+
+    config: a TOML file (None: every parameter at its default). set: {"section.key": value} (or
+    (name, value) pairs), applied in order; a str value is parsed as the command line parses it.
+    force, quiet, stop_at_step, max_wall: the CLI's --force, --quiet, --stop-at-step, --max-wall.
+    The GIL is released while it runs. Ctrl-C (SIGINT) writes OUT/checkpoint.bin, as the CLI does,
+    and raises KeyboardInterrupt; resume(OUT) continues it bit for bit. Bad input raises Error
+    (nothing written), a numerical blow-up NumericalError."""
+    if out is None:
+        raise Error("run: give out=DIR")
+    out = _os.fspath(out)
+    code = _core.run(_path(config), set, out, force, quiet,
+                     -1 if stop_at_step is None else int(stop_at_step),
+                     0.0 if max_wall is None else float(max_wall))
+    return _finish_run(out, code)
+
+
+def resume(out, quiet=False, stop_at_step=None, max_wall=None):
+    """`shields run --resume OUT`: continues an interrupted run from OUT/checkpoint.bin."""
+    out = _os.fspath(out)
+    code = _core.resume(out, quiet, -1 if stop_at_step is None else int(stop_at_step),
+                        0.0 if max_wall is None else float(max_wall))
+    return _finish_run(out, code)
+
+
+class SweepResult:
+    """A sweep directory and how the call ended: exit_code 0 (every run done or skipped by its
+    `when`) or 4 (every run ended, some failed). catalog is `catalog(dir)`."""
+
+    def __init__(self, directory, exit_code):
+        self.dir = directory
+        self.exit_code = exit_code
+
+    def __repr__(self):
+        return f"shields.SweepResult({self.dir!r}, exit_code={self.exit_code})"
+
+    @property
+    def catalog(self):
+        return catalog(self.dir)
+
+
+def sweep(plan, out, jobs=None, threads_per_run=None, retry_failed=False, quiet=False,
+          progress_interval=None):
+    """`shields sweep PLAN --out OUT [--jobs N ...]` on this machine (never MPI): every run of the
+    plan, `jobs` at a time, each a `shields` process (executable()); calling it again resumes.
+
+    Ctrl-C asks every run to checkpoint, waits for them and raises KeyboardInterrupt; the same call
+    again continues the sweep."""
+    out = _os.fspath(out)
+    options = {"retry_failed": bool(retry_failed), "quiet": bool(quiet)}
+    if jobs is not None:
+        options["jobs"] = int(jobs)
+    if threads_per_run is not None:
+        options["threads_per_run"] = int(threads_per_run)
+    if progress_interval is not None:
+        options["progress_interval"] = float(progress_interval)
+    command = f"python: shields.sweep({_os.fspath(plan)!r}, out={out!r})"
+    code = _core.sweep(_os.fspath(plan), out, executable(), options, command)
+    if code == _SWEEP_INTERRUPTED:
+        raise KeyboardInterrupt(f"sweep stopped, its runs checkpointed; call shields.sweep on "
+                                f"{out!r} again to resume")
+    if code == _SWEEP_SOME_FAILED:
+        _warnings.warn(f"shields.sweep: some runs in {out} failed (see shields.catalog_summary)",
+                       RuntimeWarning, stacklevel=2)
+    return SweepResult(out, code)
+
+
+def catalog(directory, all_columns=False):
+    """The runs table of DIR/catalog.sqlite as a DataFrame: the rows and columns of
+    `shields catalog DIR --csv` (with all_columns: --all-columns), parsed by pandas.read_csv (floats to the bit)."""
+    text = _core.catalog_csv(_os.fspath(directory), bool(all_columns))
+    return _read_csv(_io.StringIO(text))
+
+
+def catalog_summary(directory):
+    """`shields catalog DIR`: counts by state and status, and the failed runs with their errors."""
+    return _core.catalog_summary(_os.fspath(directory))
+
+
+class Tables(dict):
+    """analyze()'s tables: {name: DataFrame}, name being the CSV file's stem; .dir is where the
+    files are, .runs the number of done runs analysed, .lines the CLI's summary lines, .json the
+    other results (analysis.json) when written."""
+
+
+def analyze(dirs, out=None, n_boot=None, seed=None, confidence=None, flow_times=None,
+            depth_bin=None, quiet=True):
+    """`shields analyze DIR... --out OUT`: writes the tidy tables of docs/analysis.md into OUT
+    (default FIRST_DIR/analysis) and returns them as DataFrames (Tables)."""
+    if isinstance(dirs, (str, bytes, _os.PathLike)):
+        dirs = [dirs]
+    dirs = [_os.fspath(d) for d in dirs]
+    if not dirs:
+        raise Error("analyze: give at least one sweep directory")
+    out = _os.path.join(dirs[0], "analysis") if out is None else _os.fspath(out)
+    options = {k: v for k, v in dict(n_boot=n_boot, seed=seed, confidence=confidence,
+                                     flow_times=flow_times, depth_bin=depth_bin).items()
+               if v is not None}
+    res = _core.analyze(dirs, out, options)
+    tables = Tables()
+    tables.dir, tables.runs, tables.lines, tables.json = out, res["runs"], res["lines"], None
+    for f in res["files"]:
+        f = _os.fspath(f)
+        stem, ext = _os.path.splitext(_os.path.basename(f))
+        if ext == ".csv":
+            tables[stem] = _read_csv(f)
+        elif ext == ".json":
+            with open(f) as fh:
+                tables.json = _json.load(fh)
+    if not quiet:
+        print(f"analysed {res['runs']} done runs from {len(dirs)} sweep(s); tables in {out}",
+              file=_sys.stdout)
+        for line in res["lines"]:
+            print(f"  {line}", file=_sys.stdout)
+    return tables

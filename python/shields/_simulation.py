@@ -1,0 +1,231 @@
+"""shields.Simulation: one bed and the engine that advances it (engine/simulation.hpp)."""
+
+import os
+
+import numpy as np
+
+from . import _core
+
+
+class StateArray(np.ndarray):
+    """A copy of Simulation.positions or Simulation.velocities that writes back.
+
+    Item assignment (``a[...] = v``, ``a[k, 1] = y``, also through a slice of it) and in-place
+    arithmetic (``a += d``) change the copy and then set the simulation's state with
+    Simulation.set_state (validated: on refusal the copy is restored and Error raised). A copy
+    taken before a step() refuses to write back (take the property again). Anything computed from
+    it (``a * 2``) is a plain numpy array."""
+
+    def __array_finalize__(self, obj):
+        binding = getattr(obj, "_binding", None)
+        # Views of a bound array stay bound; new arrays (results, copies) are not.
+        if binding is not None and not (self.base is not None and np.may_share_memory(self, obj)):
+            binding = None
+        self._binding = binding
+
+    def _write(self, do):
+        b = self._binding
+        if b is None:
+            return do()
+        owner, field, root, step = b
+        if owner.step_count != step:
+            raise _core.Error(f"this copy of Simulation.{field} was taken at step {step}; the "
+                              f"simulation is at step {owner.step_count}: take it again")
+        plain = root.view(np.ndarray)
+        before = plain.copy()
+        result = do()
+        try:
+            owner.set_state(**{field: plain})
+        except BaseException:
+            plain[...] = before
+            raise
+        plain[...] = getattr(owner._core, field)  # positions wrapped into [0, W)
+        return result
+
+    def __setitem__(self, key, value):
+        self._write(lambda: np.ndarray.__setitem__(self, key, value))
+
+    def __array_ufunc__(self, ufunc, method, *inputs, out=None, **kwargs):
+        plain_inputs = [x.view(np.ndarray) if isinstance(x, StateArray) else x for x in inputs]
+        if out is None:
+            return getattr(ufunc, method)(*plain_inputs, **kwargs)
+        bound = [o for o in out if isinstance(o, StateArray)]
+        kwargs["out"] = tuple(o.view(np.ndarray) if isinstance(o, StateArray) else o for o in out)
+
+        def do():
+            return getattr(ufunc, method)(*plain_inputs, **kwargs)
+
+        if bound:
+            bound[0]._write(do)
+        else:
+            do()
+        return out[0] if len(out) == 1 else out
+
+
+def _bound(owner, field):
+    values = getattr(owner._core, field)
+    a = values.view(StateArray)
+    a._binding = (owner, field, a, owner.step_count)
+    return a
+
+
+def _readonly(a):
+    a.flags.writeable = False
+    return a
+
+
+class Simulation:
+    """One bed, set up from a configuration exactly as `shields run` sets up its runs.
+
+        Simulation(config=None, set=None, start_from=None, threads=None,
+                   interrupt_checkpoint=None)
+
+    config: a TOML file (None: defaults); set: {"section.key": value} as in shields.run;
+    start_from: a run directory, state file (CSV, LAMMPS data) or checkpoint whose grains to start
+    from (run.start_from); threads: run.threads. from_checkpoint(path) continues a checkpoint (of a
+    Simulation or of a `shields run`) bit for bit.
+
+    Arrays are copies, rows in grain-id order (``ids``), taken at each access: the engine's own
+    order changes whenever its neighbour list re-sorts the grains, so no view into it is given.
+    positions and velocities are StateArrays (writing into them sets the state); the others are
+    read-only. step(n) releases the GIL; Ctrl-C stops it between two steps, writes
+    interrupt_checkpoint (when set) and raises KeyboardInterrupt, leaving the bed at that step."""
+
+    def __init__(self, config=None, set=None, start_from=None, threads=None,
+                 interrupt_checkpoint=None, _core_sim=None):
+        if _core_sim is None:
+            _core_sim = _core.Simulation(None if config is None else os.fspath(config), set,
+                                         None if start_from is None else os.fspath(start_from),
+                                         threads)
+        self._core = _core_sim
+        self.interrupt_checkpoint = interrupt_checkpoint
+
+    @classmethod
+    def from_checkpoint(cls, path, interrupt_checkpoint=None):
+        """The simulation of a checkpoint file (Simulation.checkpoint, or a run's checkpoint.bin)."""
+        return cls(_core_sim=_core.Simulation.from_checkpoint(os.fspath(path)),
+                   interrupt_checkpoint=interrupt_checkpoint)
+
+    def __repr__(self):
+        return (f"shields.Simulation(n={self.n}, width={self.width}, theta={self.theta}, "
+                f"t={self.time}, step={self.step_count})")
+
+    @property
+    def interrupt_checkpoint(self):
+        return self._core.interrupt_checkpoint or None
+
+    @interrupt_checkpoint.setter
+    def interrupt_checkpoint(self, path):
+        self._core.interrupt_checkpoint = "" if path is None else os.fspath(path)
+
+    def step(self, steps=1):
+        """Advances `steps` time steps (MODEL.md §3, the step `shields run` takes)."""
+        self._core.step(int(steps))
+
+    def checkpoint(self, path):
+        """Writes the bed and engine to `path` (the checkpoint format of docs/formats.md)."""
+        self._core.checkpoint(os.fspath(path))
+
+    def write_state(self, path):
+        """Writes the grains as a state CSV (the final_state.csv format), usable as start_from."""
+        self._core.write_state(os.fspath(path))
+
+    def set_state(self, positions=None, velocities=None, max_overlap=0.1):
+        """Replaces positions and/or velocities ((n, 2) arrays, rows in grain-id order).
+
+        Refused with Error (and nothing changed) when a value is not finite, a grain reaches
+        through the wall (centre below (1 - max_overlap) D_i / 2) or two grains overlap by more
+        than max_overlap of their contact distance. x is wrapped into [0, W); step and Θ are kept
+        and forces and φ are recomputed at the new positions."""
+        def arr(a):
+            return None if a is None else np.ascontiguousarray(a, dtype=np.float64)
+
+        self._core.set_state(arr(positions), arr(velocities), float(max_overlap))
+
+    @property
+    def positions(self):
+        """(n, 2) x, y of every grain (D_s), id order; a StateArray."""
+        return _bound(self, "positions")
+
+    @positions.setter
+    def positions(self, value):
+        self.set_state(positions=value)
+
+    @property
+    def velocities(self):
+        """(n, 2) v_x, v_y (V_s = sqrt(g' D_s)), id order; a StateArray."""
+        return _bound(self, "velocities")
+
+    @velocities.setter
+    def velocities(self, value):
+        self.set_state(velocities=value)
+
+    @property
+    def forces(self):
+        """(n, 2) contact + wall + gravity force on every grain (m_s g'), id order (no drag)."""
+        return _readonly(self._core.forces)
+
+    @property
+    def ids(self):
+        """(n,) grain ids, ascending: row k of every array is grain ids[k]."""
+        return _readonly(self._core.ids)
+
+    @property
+    def species(self):
+        """(n,) 0 small, 1 large."""
+        return _readonly(self._core.species)
+
+    @property
+    def diameters(self):
+        """(n,) D_i (D_s)."""
+        return _readonly(self._core.diameters)
+
+    @property
+    def phi(self):
+        """(n,) local packing fraction φ_i (MODEL.md §4) at the current positions."""
+        return _readonly(self._core.phi)
+
+    @property
+    def fluid_velocity(self):
+        """(n,) fluid velocity u_i = v0 f(φ_i) at each grain (V_s)."""
+        return _readonly(self._core.fluid_velocity)
+
+    @property
+    def theta(self):
+        """The Shields number Θ; setting it between steps changes v0 (as protocol B does)."""
+        return self._core.theta
+
+    @theta.setter
+    def theta(self, value):
+        self._core.theta = float(value)
+
+    time = property(lambda self: self._core.time, doc="simulated time (tau_s)")
+    step_count = property(lambda self: self._core.step_count, doc="steps taken since t = 0")
+    dt = property(lambda self: self._core.dt, doc="time step (tau_s)")
+    n = property(lambda self: self._core.n, doc="number of grains")
+    width = property(lambda self: self._core.width, doc="horizontal period W (D_s)")
+    threads = property(lambda self: self._core.threads, doc="OpenMP threads step() uses")
+    config = property(lambda self: self._core.config,
+                      doc="the resolved configuration (TOML), as a run's config.toml")
+    neighbor_list_builds = property(lambda self: self._core.neighbor_list_builds)
+
+    @property
+    def observables(self):
+        """a_max, mean_vx, max_speed, kinetic_energy, contacts of the last step, and at_rest."""
+        return self._core.observables
+
+    @property
+    def at_rest(self):
+        return self._core.observables["at_rest"]
+
+    def surface_height(self):
+        """Height where the layer-averaged φ falls through 0.5 (D_s)."""
+        return self._core.surface_height()
+
+    def profile(self, bin=1.0):
+        """The layer profile now (the columns of profiles.csv) as a DataFrame."""
+        import io
+
+        from . import _read_csv
+
+        return _read_csv(io.StringIO(self._core.profile_csv(float(bin))))

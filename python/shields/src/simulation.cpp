@@ -1,0 +1,257 @@
+// shields._core.Simulation: one bed and its engine (engine/simulation.hpp), set up from a
+// configuration by protocols/run_setup.hpp as `shields run` sets up its runs. Arrays cross into
+// Python as copies in grain-id order (the engine's internal order changes when its neighbour list
+// re-sorts the grains).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <cmath>
+#include <numeric>
+
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include "common.hpp"
+#include "shields/engine/state_check.hpp"
+#include "shields/io/checkpoint.hpp"
+#include "shields/io/state_file.hpp"
+#include "shields/protocols/observers.hpp"
+#include "shields/protocols/run_checkpoint.hpp"
+#include "shields/protocols/run_setup.hpp"
+
+namespace shields::python {
+
+namespace {
+
+using Array = py::array_t<double>;
+
+class PySimulation {
+ public:
+  explicit PySimulation(RunSetup setup) : setup_(std::move(setup)) {}
+
+  static std::unique_ptr<PySimulation> create(std::optional<std::string> config, py::object sets,
+                             std::optional<std::string> start_from, std::optional<int> threads) {
+    ParamSet params = make_params(config, sets);
+    if (start_from) params.set("run.start_from", *start_from, "start_from");
+    if (threads) params.set("run.threads", static_cast<std::int64_t>(*threads), "threads");
+    py::gil_scoped_release release;
+    return std::make_unique<PySimulation>(setup_run(std::move(params)));
+  }
+  static std::unique_ptr<PySimulation> from_checkpoint(const std::string& path) {
+    py::gil_scoped_release release;
+    CheckpointedRun c = read_run_checkpoint(path);
+    return std::make_unique<PySimulation>(RunSetup{std::move(c.params), std::move(c.sim)});
+  }
+
+  // Advances `steps` steps with the GIL released, looking for signals (Ctrl-C) every ~20 ms
+  // between two steps: a pending KeyboardInterrupt first writes `interrupt_checkpoint` (if set).
+  void step(std::int64_t steps) {
+    if (steps < 0) throw Error("step: the number of steps must be >= 0");
+    Busy busy(*this);
+    auto last_check = std::chrono::steady_clock::now();
+    for (std::int64_t k = 0; k < steps;) {
+      {
+        py::gil_scoped_release release;
+        for (; k < steps; ++k) {
+          setup_.sim.step();
+          check_numerics(setup_.sim);
+          if ((k & 15) == 15) {
+            const auto now = std::chrono::steady_clock::now();
+            if (now - last_check > std::chrono::milliseconds(20)) {
+              last_check = now;
+              ++k;
+              break;
+            }
+          }
+        }
+      }
+      if (PyErr_CheckSignals() != 0) {
+        if (!interrupt_checkpoint_.empty()) {
+          py::error_scope pending;  // the KeyboardInterrupt, set again at the end of the scope
+          write_checkpoint(interrupt_checkpoint_);
+          PySys_WriteStderr("shields: stopped at t = %.6g (step %lld); checkpoint written to %s\n",
+                            setup_.sim.time(), static_cast<long long>(setup_.sim.step_count()),
+                            interrupt_checkpoint_.c_str());
+        }
+        throw py::error_already_set();
+      }
+    }
+  }
+
+  void write_checkpoint(const std::string& path) const {
+    io::write_checkpoint(path, simulation_checkpoint(setup_.params, setup_.sim, 0.0));
+  }
+  void write_state(const std::string& path) const {
+    io::write_state_csv(path, setup_.sim.state(), setup_.sim.model(), setup_.sim.time());
+  }
+
+  // Grain-id order: internal index of each row.
+  std::vector<std::size_t> order() const {
+    const auto& id = setup_.sim.state().id;
+    std::vector<std::size_t> o(id.size());
+    std::iota(o.begin(), o.end(), std::size_t{0});
+    std::sort(o.begin(), o.end(), [&](std::size_t a, std::size_t b) { return id[a] < id[b]; });
+    return o;
+  }
+  Array pairs(const std::vector<double>& a, const std::vector<double>& b) const {
+    const auto o = order();
+    Array out({static_cast<py::ssize_t>(o.size()), py::ssize_t{2}});
+    auto r = out.mutable_unchecked<2>();
+    for (std::size_t k = 0; k < o.size(); ++k) {
+      r(k, 0) = a[o[k]];
+      r(k, 1) = b[o[k]];
+    }
+    return out;
+  }
+  template <class T, class F>
+  py::array_t<T> column(F value) const {
+    const auto o = order();
+    py::array_t<T> out(static_cast<py::ssize_t>(o.size()));
+    auto r = out.template mutable_unchecked<1>();
+    for (std::size_t k = 0; k < o.size(); ++k) r(k) = value(o[k]);
+    return out;
+  }
+
+  Array positions() const { return pairs(state().x, state().y); }
+  Array velocities() const { return pairs(state().vx, state().vy); }
+  Array forces() const { return pairs(setup_.sim.force_x(), setup_.sim.force_y()); }
+  py::array_t<std::int64_t> ids() const {
+    return column<std::int64_t>([&](std::size_t i) { return state().id[i]; });
+  }
+  py::array_t<std::uint8_t> species() const {
+    return column<std::uint8_t>([&](std::size_t i) { return state().species[i]; });
+  }
+  Array diameters() const {
+    const Model& m = setup_.sim.model();
+    return column<double>([&](std::size_t i) { return m.species[state().species[i]].diameter; });
+  }
+  Array phi() {
+    const std::vector<double>& p = setup_.sim.phi();
+    return column<double>([&](std::size_t i) { return p[i]; });
+  }
+  Array fluid_velocity() {
+    const std::vector<double>& u = setup_.sim.fluid_velocity();
+    return column<double>([&](std::size_t i) { return u[i]; });
+  }
+
+  // New positions and/or velocities, rows in grain-id order (as the getters give them). Checked
+  // (engine/state_check.hpp), then the engine restarts from them at the same step and Θ.
+  void set_state(std::optional<Array> positions, std::optional<Array> velocities,
+                 double max_overlap) {
+    Busy busy(*this);
+    if (!(max_overlap >= 0 && max_overlap < 1))
+      throw Error("set_state: max_overlap must be in [0, 1)");
+    State s = state();
+    const auto o = order();
+    auto take = [&](const std::optional<Array>& a, std::vector<double>& u, std::vector<double>& v,
+                    const char* what) {
+      if (!a) return;
+      if (a->ndim() != 2 || a->shape(1) != 2 || static_cast<std::size_t>(a->shape(0)) != o.size())
+        throw Error(fmt_shape(what, *a));
+      auto r = a->unchecked<2>();
+      for (std::size_t k = 0; k < o.size(); ++k) u[o[k]] = r(k, 0), v[o[k]] = r(k, 1);
+    };
+    take(positions, s.x, s.y, "positions");
+    take(velocities, s.vx, s.vy, "velocities");
+    for (auto& x : s.x) x -= s.width * std::floor(x / s.width);
+    py::gil_scoped_release release;
+    check_state(s, setup_.sim.model(), max_overlap);
+    restart(std::move(s));
+  }
+
+  double theta() const { return setup_.sim.model().theta; }
+  void set_theta(double theta) {
+    Busy busy(*this);
+    ParamSet check = setup_.params;  // validates Θ as the configuration would
+    check.set("model.theta", theta, "theta");
+    Model::from_params(check);
+    setup_.sim.set_theta(theta);
+  }
+
+  py::dict observables() const {
+    const auto& o = setup_.sim.observables();
+    py::dict d;
+    d["a_max"] = o.a_max;
+    d["mean_vx"] = o.mean_vx;
+    d["max_speed"] = o.max_speed;
+    d["kinetic_energy"] = o.kinetic_energy;
+    d["contacts"] = o.contacts;
+    d["at_rest"] = setup_.sim.at_rest();
+    return d;
+  }
+  std::string profile_csv(double bin) {
+    Busy busy(*this);
+    return profile_csv_rows(measure_profile(setup_.sim, bin), 0, true);
+  }
+  double surface() { return surface_height(state().y, setup_.sim.phi(), 1.0); }
+
+  const State& state() const { return setup_.sim.state(); }
+  const Simulation& sim() const { return setup_.sim; }
+  std::string config() const { return setup_.params.to_toml(); }
+  std::string interrupt_checkpoint_;
+
+ private:
+  // One call at a time: another Python thread may not read or change the bed while it steps.
+  struct Busy {
+    explicit Busy(PySimulation& s) : s_(s) {
+      if (s_.busy_.exchange(true))
+        throw std::runtime_error("this Simulation is busy in another thread");
+    }
+    ~Busy() { s_.busy_ = false; }
+    PySimulation& s_;
+  };
+  static std::string fmt_shape(const char* what, const Array& a) {
+    std::string shape = "(";
+    for (py::ssize_t d = 0; d < a.ndim(); ++d) shape += (d ? ", " : "") + std::to_string(a.shape(d));
+    return std::string("set_state: ") + what + " must have shape (n, 2), got " + shape + ")";
+  }
+  void restart(State s) {
+    const Simulation& old = setup_.sim;
+    std::vector<double> lx = s.x, ly = s.y;  // the list is built at the new positions
+    Simulation fresh(old.model(), std::move(s), std::move(lx), std::move(ly), old.step_count());
+    fresh.set_threads(old.requested_threads());
+    setup_.sim = std::move(fresh);
+  }
+
+  RunSetup setup_;
+  std::atomic<bool> busy_{false};
+};
+
+}  // namespace
+
+void bind_simulation(py::module_& m) {
+  py::class_<PySimulation>(m, "Simulation")
+      .def(py::init(&PySimulation::create), py::arg("config"), py::arg("sets"),
+           py::arg("start_from"), py::arg("threads"))
+      .def_static("from_checkpoint", &PySimulation::from_checkpoint)
+      .def("step", &PySimulation::step)
+      .def("checkpoint", &PySimulation::write_checkpoint)
+      .def("write_state", &PySimulation::write_state)
+      .def("set_state", &PySimulation::set_state, py::arg("positions"), py::arg("velocities"),
+           py::arg("max_overlap"))
+      .def_readwrite("interrupt_checkpoint", &PySimulation::interrupt_checkpoint_)
+      .def_property_readonly("positions", &PySimulation::positions)
+      .def_property_readonly("velocities", &PySimulation::velocities)
+      .def_property_readonly("forces", &PySimulation::forces)
+      .def_property_readonly("ids", &PySimulation::ids)
+      .def_property_readonly("species", &PySimulation::species)
+      .def_property_readonly("diameters", &PySimulation::diameters)
+      .def_property_readonly("phi", &PySimulation::phi)
+      .def_property_readonly("fluid_velocity", &PySimulation::fluid_velocity)
+      .def_property("theta", &PySimulation::theta, &PySimulation::set_theta)
+      .def_property_readonly("time", [](const PySimulation& s) { return s.sim().time(); })
+      .def_property_readonly("step_count", [](const PySimulation& s) { return s.sim().step_count(); })
+      .def_property_readonly("dt", [](const PySimulation& s) { return s.sim().model().dt; })
+      .def_property_readonly("n", [](const PySimulation& s) { return s.state().size(); })
+      .def_property_readonly("width", [](const PySimulation& s) { return s.state().width; })
+      .def_property_readonly("threads", [](const PySimulation& s) { return s.sim().threads(); })
+      .def_property_readonly("neighbor_list_builds",
+                             [](const PySimulation& s) { return s.sim().neighbor_list().builds(); })
+      .def_property_readonly("observables", &PySimulation::observables)
+      .def_property_readonly("config", &PySimulation::config)
+      .def("profile_csv", &PySimulation::profile_csv)
+      .def("surface_height", &PySimulation::surface);
+}
+
+}  // namespace shields::python

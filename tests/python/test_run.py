@@ -1,0 +1,83 @@
+"""shields.run / shields.resume: the same runs as `shields run`, bit for bit."""
+import json
+import os
+
+import pandas as pd
+import pytest
+
+import shields
+from conftest import assert_same_run, cli, cli_error, example
+
+
+def test_version_and_params():
+    assert shields.__version__ == cli("--version").stdout.strip().split()[-1]
+    table = shields.params()
+    assert list(table.columns) == ["name", "section", "key", "kind", "default", "unit", "range",
+                                   "doc", "reference"]
+    # Row for row the table of `shields params --markdown` (the same parameter table).
+    markdown = cli("params", "--markdown").stdout.splitlines()
+    assert len(table) > 30
+    for row in table.itertuples():
+        line = (f"| `{row.key}` | {row.kind} | `{row.default}` | {row.unit} | {row.range} | "
+                f"{row.doc} | {row.reference} |")
+        assert line in markdown, line
+    theta = table.set_index("name").loc["model.theta"]
+    assert theta["section"] == "model" and theta["range"] == "[0.0, inf)"
+
+
+def test_python_run_equals_cli_run(tmp_path):
+    sets = {"model.theta": 0.5, "system.seed": 3, "run.t_max": 4.0}
+    r = shields.run(example("fixed.toml"), out=tmp_path / "py", set=sets)
+    cli("run", example("fixed.toml"), "--set", "model.theta=0.5", "--set", "system.seed=3",
+        "--set", "run.t_max=4", "--out", tmp_path / "cli", "--quiet")
+    assert_same_run(tmp_path / "py", tmp_path / "cli")
+    assert r.exit_code == 0 and r.completed and r.checkpoint is None
+    with open(tmp_path / "py" / "summary.json") as f:
+        assert r.summary == json.load(f)
+    assert r.summary["results"]["final"]["contacts"] > 0
+    ts = pd.read_csv(tmp_path / "cli" / "timeseries.csv", float_precision="round_trip")
+    pd.testing.assert_frame_equal(r.timeseries, ts)
+    assert list(r.timeseries.columns)[:3] == ["t", "theta", "mean_vx"]
+    assert (r.timeseries["theta"] == 0.5).all()
+    assert r.profiles is not None and "phi" in r.profiles.columns
+    assert len(r.final_state) == 200 and {"id", "x", "y"} <= set(r.final_state.columns)
+    assert r.events is None  # protocol fixed writes no events.csv
+
+
+def test_protocols_a_then_b_equal_cli(tmp_path, small_config):
+    a = {"run.protocol": "A", "run.t_max": 4.0, "model.theta": 0.0}
+    shields.run(small_config, out=tmp_path / "pyA", set=a, quiet=True)
+    cli("run", small_config, "--set", "run.protocol=A", "--set", "run.t_max=4", "--set",
+        "model.theta=0", "--out", tmp_path / "cliA", "-q")
+    assert_same_run(tmp_path / "pyA", tmp_path / "cliA")
+    b = [("run.protocol", "B"), ("run.start_from", str(tmp_path / "pyA")),
+         ("run.theta_start", 0.2), ("run.t_max", 3.0), ("run.check_window", 0.5)]
+    rb = shields.run(small_config, out=tmp_path / "pyB", set=b, quiet=True)
+    cli("run", small_config, "--set", "run.protocol=B", "--set",
+        f"run.start_from={tmp_path / 'pyA'}", "--set", "run.theta_start=0.2", "--set",
+        "run.t_max=3", "--set", "run.check_window=0.5", "--out", tmp_path / "cliB", "-q")
+    # config.toml differs only in run.start_from's directory, written as given.
+    assert_same_run(tmp_path / "pyB", tmp_path / "cliB",
+                    files=("timeseries.csv", "profiles.csv", "final_state.csv", "events.csv"))
+    assert rb.summary["protocol"] == "B" and rb.events is not None
+
+
+def test_stop_and_resume_equal_uninterrupted(tmp_path, small_config):
+    r = shields.run(small_config, out=tmp_path / "py", stop_at_step=1024, quiet=True)
+    assert r.exit_code == 3 and not r.completed and r.summary is None
+    assert os.path.exists(r.checkpoint)
+    r2 = shields.resume(tmp_path / "py", quiet=True)
+    assert r2.exit_code == 0 and r2.completed
+    cli("run", small_config, "--out", tmp_path / "cli", "-q")
+    assert_same_run(tmp_path / "py", tmp_path / "cli")
+
+
+def test_existing_directory_refused_as_by_the_cli(tmp_path, small_config):
+    shields.run(small_config, out=tmp_path / "r", quiet=True, set={"run.t_max": 0.5})
+    before = (tmp_path / "r" / "summary.json").read_bytes()
+    with pytest.raises(shields.Error) as e:
+        shields.run(small_config, out=tmp_path / "r", quiet=True)
+    assert str(e.value) == cli_error("run", small_config, "--out", tmp_path / "r")
+    assert (tmp_path / "r" / "summary.json").read_bytes() == before
+    shields.run(small_config, out=tmp_path / "r", quiet=True, force=True, set={"run.t_max": 0.25})
+    assert shields.Run(tmp_path / "r").summary["simulated_time"] == pytest.approx(0.25, abs=1e-3)
