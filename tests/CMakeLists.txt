@@ -29,6 +29,8 @@ shields_tests(analysis shields_analysis)
 shields_tests(sweep shields_sweep)
 shields_tests(cli shields_cli)
 shields_tests(friction shields_core)
+# Hostile input, locks, exit statuses (issue 13); files named after where each fix lives.
+shields_tests(reliability shields_cli)
 
 # make_golden: rewrites tests/golden/data on purpose (tests/golden/golden.hpp).
 add_executable(make_golden golden/gen/make_golden.cpp)

@@ -101,6 +101,7 @@ std::vector<ParamSpec> build_table() {
   t.push_back(real("model", "v_thresh", 0.01, "V_s", 0, inf, true,
                    "rest threshold on every grain's speed (inf: bare a_max criterion)",
                    "MODEL.md §6.3"));
+  t.back().allows_inf = true;
   t.push_back(real("model", "rep_factor", 1.0, "1", 0, inf, true,
                    "Re_p = rep_factor * Θ / Γ² (axes and tables only)", "MODEL.md §2"));
   // [run] MODEL.md §5-§7
@@ -298,7 +299,7 @@ std::string ParamSpec::range_text() const {
   if (kind == ParamKind::Bool) return "true or false";
   auto num = [](double v) { return format_value(ParamValue{v}); };
   std::string lo = min_exclusive ? "(" : "[";
-  std::string hi = (max_exclusive || std::isinf(max)) ? ")" : "]";
+  std::string hi = (max_exclusive || (std::isinf(max) && !allows_inf)) ? ")" : "]";
   std::string text = lo + num(min) + ", " + num(max) + hi;
   if (kind == ParamKind::RealList) text = "each in " + text;
   return text;
@@ -347,6 +348,9 @@ ParamValue validate_value(const ParamSpec& spec, ParamValue value, const std::st
   if (!kind_ok)
     throw Error(fmt::format("{}: expected {}, got {}", pre, kind_name(spec.kind), format_value(value)));
   auto check_number = [&](double v) {
+    if (std::isinf(v) && !spec.allows_inf)
+      throw Error(fmt::format("{}: value {} is out of range {}: this parameter must be finite", pre,
+                              format_value(ParamValue{v}), spec.range_text()));
     bool ok = !std::isnan(v) && (spec.min_exclusive ? v > spec.min : v >= spec.min) &&
               (spec.max_exclusive ? v < spec.max : v <= spec.max);
     if (!ok)
@@ -381,6 +385,10 @@ void ParamSet::set(std::string_view name, ParamValue value, const std::string& w
 }
 
 void ParamSet::set_from_assignment(std::string_view assignment) {
+  // One assignment per --set: a second line would be parsed as TOML and silently dropped.
+  if (assignment.find_first_of("\n\r") != std::string_view::npos)
+    throw Error(fmt::format("--set '{}': one section.key=value per --set (the value spans lines)",
+                            assignment));
   auto eq = assignment.find('=');
   if (eq == std::string_view::npos)
     throw Error(fmt::format("--set '{}': expected section.key=value", assignment));

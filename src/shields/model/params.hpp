@@ -29,6 +29,9 @@ struct ParamSpec {
   std::vector<std::string> choices;  // allowed values of a String backed by a registry (empty: any)
   std::string doc;
   std::string reference;    // where MODEL.md or the docs define it
+  // Finite-only unless set: a numeric value of +-inf is refused even where the range is unbounded
+  // (the range then prints "inf)"); an inf-allowing parameter prints "inf]".
+  bool allows_inf = false;
 
   std::string name() const { return section + "." + key; }
   std::string range_text() const;  // "(0, inf)", "one of: small, mean", ...
