@@ -43,10 +43,20 @@ State random_placement(const Model& model) {
 
   // Grid of cells at least one large diameter wide: overlap tests look at 3x3 cells.
   const double cell = model.largest_diameter();
-  const int ncol = std::max(1, static_cast<int>(W / cell));
-  const int nrow = static_cast<int>(height / cell) + 1;
+  if (!std::isfinite(W) || !std::isfinite(height) || !(W > 0))
+    throw Error(fmt::format("random placement: width {} and box height {} must be finite and "
+                            "positive",
+                            W, height));
+  // At most about 8n cells (wider or taller cells are still correct, only slower): the grid stays
+  // bounded whatever the width or the box height; ordinary boxes keep cells of side `cell`.
+  const double max_cells = 4.0 * static_cast<double>(n) + 3.0;
+  const int ncol = static_cast<int>(std::clamp(std::floor(W / cell), 1.0, max_cells));
+  const double rows = std::floor(height / cell), max_rows = std::max(3.0, max_cells / ncol);
+  const double cell_h = rows > max_rows ? height / max_rows : cell;  // rows at least `cell` high
+  const int nrow = static_cast<int>(std::min(rows, max_rows)) + 1;
   const double cw = W / ncol;
-  std::vector<std::vector<std::size_t>> grid(static_cast<std::size_t>(ncol * nrow));
+  std::vector<std::vector<std::size_t>> grid(static_cast<std::size_t>(ncol) *
+                                                static_cast<std::size_t>(nrow));
 
   std::mt19937_64 rng(model.seed);
   State s;
@@ -62,7 +72,7 @@ State random_placement(const Model& model) {
       const double x = uniform01(rng) * W;
       const double y = 0.5 * d + uniform01(rng) * (height - d);
       const int c = std::min(ncol - 1, static_cast<int>(x / cw));
-      const int r = std::min(nrow - 1, static_cast<int>(y / cell));
+      const int r = std::min(nrow - 1, static_cast<int>(y / cell_h));
       bool overlap = false;
       for (int dr = -1; dr <= 1 && !overlap; ++dr) {
         if (r + dr < 0 || r + dr >= nrow) continue;

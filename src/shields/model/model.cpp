@@ -94,7 +94,29 @@ Model Model::from_params(const ParamSet& p) {
         "system.width = {} is too narrow: with size_ratio = {} and run.skin = {} the periodic "
         "minimum-image rule needs width >= {:.4g}",
         m.width, m.size_ratio, m.skin, m.min_width()));
+  check_time_step(m, p.real("run.t_max"));
   return m;
+}
+
+void Model::check_time_step(const Model& m, double t_max) {
+  // t_c against the gravitational time tau_s = sqrt(D_s/g') = 1: contacts this soft let a grain
+  // sink through the one below it under its own weight (overlap m g'/K > D).
+  constexpr double max_collision_time = 10.0;
+  if (!(m.collision_time <= max_collision_time))
+    throw Error(fmt::format(
+        "model.stiffness = {}: the collision time t_c = {:.4g} tau_s is {:.3g} times the "
+        "gravitational time tau_s = sqrt(D_s/g') (at most {} allowed): contacts this soft do not "
+        "hold a grain up against its own weight; raise model.stiffness (results are "
+        "stiffness-independent above ~3e3)",
+        m.stiffness, m.collision_time, m.collision_time, max_collision_time));
+  if (!(m.dt > 0) || !std::isfinite(m.dt))
+    throw Error(fmt::format("time step dt = {} (run.dt_fraction x t_c) is not a positive number",
+                            m.dt));
+  if (m.dt > t_max)
+    throw Error(fmt::format(
+        "time step dt = {:.4g} tau_s (run.dt_fraction x t_c) is longer than run.t_max = {}: the "
+        "run would be a single step; lower run.dt_fraction or raise run.t_max",
+        m.dt, t_max));
 }
 
 void Model::set_theta(double new_theta) {

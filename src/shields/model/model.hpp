@@ -59,6 +59,9 @@ struct Model {
   std::array<Species, 2> species{};
 
   static Model from_params(const ParamSet& params);
+  // Refuses a time step that cannot resolve the run: a collision time far longer than the
+  // gravitational time, or dt > t_max (shields::Error saying which).
+  static void check_time_step(const Model& m, double t_max);
 
   // Changes Θ (protocol B) and the fluid velocity scale v0 with it.
   void set_theta(double new_theta);
