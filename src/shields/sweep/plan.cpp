@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
@@ -94,8 +95,9 @@ std::vector<ParamValue> range_values(const toml::node& node, bool logarithmic,
   const double from = number(*t, "from", file, context);
   const double to = number(*t, "to", file, context);
   const double count_d = number(*t, "count", file, context);
-  if (count_d < 1 || std::floor(count_d) != count_d || count_d > 1e6)
-    throw Error(fmt::format("{}: {}.count must be a whole number >= 1", at(file, *t), context));
+  if (count_d < 1 || std::floor(count_d) != count_d || count_d > max_axis_count)
+    throw Error(fmt::format("{}: {}.count must be a whole number in [1, {}], got {}", at(file, *t),
+                            context, max_axis_count, count_d));
   const auto count = static_cast<std::size_t>(count_d);
   if (logarithmic && (from <= 0 || to <= 0))
     throw Error(fmt::format("{}: {}: a log range needs from > 0 and to > 0", at(file, *t),
@@ -349,6 +351,9 @@ ChainStep parse_step(const toml::table& t, const std::string& file, const ParamS
     for (const auto& el : *arr) {
       auto s = el.value<std::string>();
       if (!s) throw Error(fmt::format("{}: [[chain]] when must be an array of strings", at(file, *n)));
+      if (std::find(std::begin(run_statuses), std::end(run_statuses), *s) == std::end(run_statuses))
+        throw Error(fmt::format("{}: [[chain]] when: '{}' is not a run status (one of: {})",
+                                at(file, *n), *s, fmt::join(run_statuses, ", ")));
       step.when.push_back(*s);
     }
     if (step.from.empty())
@@ -556,11 +561,18 @@ std::string point_key(const std::vector<std::pair<std::string, ParamValue>>& val
 }
 
 std::vector<PlannedRun> expand_plan(const Plan& plan) {
+  // Counted in floating point before anything is allocated: every run holds its resolved
+  // configuration in memory (a few kB) and becomes a catalog row.
+  double n_runs = static_cast<double>(plan.replicas) * static_cast<double>(plan.chain.size());
+  for (const auto& axis : plan.axes) n_runs *= static_cast<double>(axis.values.size());
+  if (n_runs > static_cast<double>(max_plan_runs))
+    throw Error(fmt::format("{}: the plan expands to {:.4g} runs (points x replicas x chain "
+                            "steps), more than the {} a plan may hold (each run is a resolved "
+                            "configuration in memory and a catalog row): split it into several "
+                            "plans",
+                            plan.source.string(), n_runs, max_plan_runs));
   std::size_t n_points = 1;
-  for (const auto& axis : plan.axes) {
-    n_points *= axis.values.size();
-    if (n_points > 10'000'000) throw Error(fmt::format("{}: more than 1e7 points", plan.source.string()));
-  }
+  for (const auto& axis : plan.axes) n_points *= axis.values.size();
   const bool seed_axis = std::any_of(plan.axes.begin(), plan.axes.end(), [](const Axis& a) {
     const auto names = a.params();
     return std::find(names.begin(), names.end(), "system.seed") != names.end();

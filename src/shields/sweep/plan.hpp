@@ -74,6 +74,13 @@ struct PlannedRun {
   ParamSet config;                  // the resolved configuration (start_from as planned)
 };
 
+// Bounds on what a plan may ask for (memory: every planned run holds its configuration).
+inline constexpr std::size_t max_plan_runs = 100'000;
+inline constexpr double max_axis_count = 1e6;
+// The statuses a run's summary.json can hold (protocols/run.cpp), the values of a chain's `when`.
+inline constexpr const char* run_statuses[] = {"completed", "stopped", "mobile",
+                                               "failed",    "theta_max", "t_max"};
+
 // Parse and validate a plan. Every error is a shields::Error naming the file, line and key.
 Plan load_plan(const std::filesystem::path& path);
 Plan parse_plan(std::string_view text, const std::filesystem::path& source);

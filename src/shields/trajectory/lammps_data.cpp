@@ -155,6 +155,15 @@ std::optional<std::string> DataReader::read_header() {
 void DataReader::require_header() const {
   if (!atom_count_) reader_.fail("missing header line 'N atoms' before the first section");
   if (*atom_count_ <= 0) reader_.fail(fmt::format("atom count {} is not positive", *atom_count_));
+  // Bound the allocation by what the file can hold before allocating: an Atoms row has at least
+  // 7 one-character fields and their separators.
+  constexpr std::int64_t min_row_bytes = 14;
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(reader_.path(), ec);
+  if (!ec && *atom_count_ > static_cast<std::int64_t>(bytes / min_row_bytes))
+    reader_.fail(fmt::format("header says {} atoms, but a file of {} bytes holds at most {} Atoms "
+                             "rows ({} bytes or more each): refusing to allocate for them",
+                             *atom_count_, bytes, bytes / min_row_bytes, min_row_bytes));
   if (!x_low_) reader_.fail("missing header line 'xlo xhi' before the first section");
   if (!(frame_.width > 0.0))
     reader_.fail(fmt::format("box width {} is not positive", frame_.width));

@@ -1,0 +1,58 @@
+// sweep/plan.cpp: bounded expansion, `when` statuses, axis counts.
+#include <gtest/gtest.h>
+
+#include "reliability.hpp"
+#include "shields/sweep/plan.hpp"
+
+using namespace shields;
+using shields::test::contains;
+using shields::test::error_of;
+
+namespace {
+
+std::string plan_error(const std::string& text) {
+  return error_of([&] { sweep::expand_plan(sweep::parse_plan(text, "plan.toml")); });
+}
+
+}  // namespace
+
+TEST(ReliabilityPlan, ExpansionBeyondTheCapIsRefusedBeforeAllocating) {
+  // 10 theta x 100000 replicas once grew past 7 GB.
+  const std::string err = plan_error(
+      "[sweep]\nreplicas = 100000\n[[axis]]\nparam = \"model.theta\"\n"
+      "linear = { from = 0.1, to = 1.0, count = 10 }\n");
+  EXPECT_TRUE(contains(err, "expands to 1e+06 runs")) << err;
+  EXPECT_TRUE(contains(err, std::to_string(sweep::max_plan_runs))) << err;
+  EXPECT_TRUE(contains(err, "in memory")) << err;
+  // Three axes of 1000 values: 1e9 runs, refused just as fast.
+  std::string axes;
+  for (const char* p : {"model.theta", "model.gamma", "model.b"})
+    axes += std::string("[[axis]]\nparam = \"") + p +
+            "\"\nlinear = { from = 0.1, to = 1.0, count = 1000 }\n";
+  EXPECT_TRUE(contains(plan_error(axes), "expands to 1e+09 runs")) << plan_error(axes);
+  EXPECT_EQ(plan_error("[sweep]\nreplicas = 1000\n[[axis]]\nparam = \"model.theta\"\n"
+                       "values = [0.1, 0.2]\n"),
+            "");
+}
+
+TEST(ReliabilityPlan, AxisCountAboveTheLimitNamesTheLimit) {
+  const std::string err = plan_error(
+      "[[axis]]\nparam = \"model.theta\"\nlinear = { from = 0.1, to = 1.0, count = 2000000 }\n");
+  EXPECT_TRUE(contains(err, "count must be a whole number in [1, 1000000], got 2000000")) << err;
+}
+
+TEST(ReliabilityPlan, WhenWithAnUnknownStatusIsRefused) {
+  const std::string chain =
+      "[[chain]]\nname = \"A\"\n[chain.run]\nprotocol = \"A\"\n"
+      "[[chain]]\nname = \"B\"\nfrom = \"A\"\nwhen = [\"%s\"]\n[chain.run]\nprotocol = \"B\"\n";
+  auto with = [&](const std::string& status) {
+    std::string t = chain;
+    t.replace(t.find("%s"), 2, status);
+    return t;
+  };
+  const std::string err = plan_error(with("Stopped"));
+  EXPECT_TRUE(contains(err, "'Stopped' is not a run status")) << err;
+  EXPECT_TRUE(contains(err, "stopped")) << err;
+  EXPECT_TRUE(contains(err, "plan.toml:")) << err;
+  for (const char* s : sweep::run_statuses) EXPECT_EQ(plan_error(with(s)), "") << s;
+}
