@@ -413,6 +413,28 @@ std::size_t Catalog::reset_failed() {
   return n;
 }
 
+std::vector<std::string> Catalog::reset_missing(const std::filesystem::path& runs_dir) {
+  std::vector<std::string> missing;
+  {
+    Stmt s(db_, "SELECT id FROM runs WHERE state='done' ORDER BY plan_index");
+    std::error_code ec;
+    while (s.step())
+      if (!std::filesystem::exists(runs_dir / s.text(0) / "summary.json", ec))
+        missing.push_back(s.text(0));
+  }
+  if (missing.empty()) return missing;
+  Transaction tx(db_);
+  Stmt up(db_, "UPDATE runs SET state='pending', error=NULL, exit_code=NULL, status=NULL "
+               "WHERE id=?");
+  for (const auto& id : missing) {
+    up.bind(1, id);
+    up.step();
+    sqlite3_reset(up.get());
+  }
+  tx.commit();
+  return missing;
+}
+
 std::vector<RunState> Catalog::states() const {
   std::vector<RunState> out;
   Stmt s(db_, "SELECT id, state, status FROM runs ORDER BY plan_index");

@@ -61,6 +61,9 @@ class Catalog {
 
   // Failed and skipped runs back to pending (--retry-failed). Returns how many.
   std::size_t reset_failed();
+  // Done runs whose <runs_dir>/<id>/summary.json is gone back to pending: a run is finished iff
+  // its summary.json exists (docs/sweep.md), whatever the catalog says. Returns their ids.
+  std::vector<std::string> reset_missing(const std::filesystem::path& runs_dir);
 
   std::vector<RunState> states() const;
 

@@ -313,6 +313,7 @@ struct Setup {
   std::unique_ptr<Catalog> catalog;
   std::size_t added = 0;
   std::size_t reset = 0;
+  std::vector<std::string> missing;  // done in the catalog, summary.json gone: rerun
 };
 
 // Everything that can refuse the sweep, before any run starts. A bad plan writes nothing.
@@ -346,6 +347,7 @@ Setup prepare(const SweepOptions& opt) {
   s.catalog = Catalog::open(catalog_path(s.out), true);
   s.added = s.catalog->sync_plan(s.plan, s.runs, s.out.string());
   if (opt.retry_failed) s.reset = s.catalog->reset_failed();
+  s.missing = s.catalog->reset_missing(s.out / "runs");
   std::ofstream(s.out / "sweep-plan.toml", std::ios::trunc) << s.plan.text;
   return s;
 }
@@ -386,6 +388,10 @@ int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
   for (std::size_t i = 0; i < s.runs.size(); ++i) index[s.runs[i].id] = i;
 
   Progress progress(opt.quiet, opt.progress_interval);
+  if (!s.missing.empty())
+    progress.note(fmt::format("{} run(s) marked done have no summary.json (first: {}): running "
+                              "them again",
+                              s.missing.size(), s.missing.front()));
   {
     const std::size_t finished = graph.count(RunGraph::State::Done) +
                                  graph.count(RunGraph::State::Failed) +
