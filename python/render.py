@@ -38,6 +38,12 @@ FIELDS = {
 }
 
 
+MAX_SIDE = 10000  # pixels; matplotlib's Agg canvas and the memory of one RGBA image bound it
+
+# Exit statuses, as the shields command's (README "Failure behaviour").
+EXIT_BAD_INPUT, EXIT_IO_FAILURE, EXIT_OUT_OF_MEMORY = 2, 5, 6
+
+
 class InputError(Exception):
     """A problem with the user's files or options (exit status 2)."""
 
@@ -211,6 +217,9 @@ def parse_size(text):
         raise argparse.ArgumentTypeError(f"size '{text}' is not WIDTHxHEIGHT") from error
     if width <= 0 or height <= 0:
         raise argparse.ArgumentTypeError(f"size '{text}' is not positive")
+    if width > MAX_SIDE or height > MAX_SIDE:
+        raise argparse.ArgumentTypeError(
+            f"size '{text}': at most {MAX_SIDE} pixels a side (the image is held in memory)")
     return width, height
 
 
@@ -248,7 +257,13 @@ def main(argv):
             render(frame, args.color, args.out, args.size, args.dpi, limits, profile)
     except InputError as error:
         print(f"render.py: error: {error}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
+    except OSError as error:
+        print(f"render.py: I/O failure: {error}", file=sys.stderr)
+        return EXIT_IO_FAILURE
+    except MemoryError:
+        print("render.py: out of memory", file=sys.stderr)
+        return EXIT_OUT_OF_MEMORY
     return 0
 
 

@@ -23,7 +23,7 @@ void add_analyze_command(CLI::App& app) {
     double confidence = 0.95;
     std::size_t flow_times = 4;
     double depth_bin = 1.0;
-    bool quiet = false;
+    bool quiet = false, force = false;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -45,12 +45,19 @@ void add_analyze_command(CLI::App& app) {
   cmd->add_option("--depth-bin", args->depth_bin, "failure-depth histogram bin (D_s, default 1)")
       ->check(CLI::Range(1e-3, 1e3));
   cmd->add_flag("--quiet,-q", args->quiet, "print nothing");
+  cmd->add_flag("--force", args->force, "write into a non-empty --out (replacing its tables)");
   cmd->callback([args] {
     if (args->n_boot > 0 && args->n_boot < 20)
       throw Error(fmt::format("--n-boot {}: use 0 (no bootstrap) or at least 20", args->n_boot));
     std::vector<std::filesystem::path> dirs(args->dirs.begin(), args->dirs.end());
     std::filesystem::path out =
         args->out.empty() ? dirs.front() / "analysis" : std::filesystem::path(args->out);
+    std::error_code ec;
+    if (!args->force && std::filesystem::exists(out, ec) &&
+        (!std::filesystem::is_directory(out, ec) || !std::filesystem::is_empty(out, ec)))
+      throw Error(fmt::format("--out '{}' exists and is not an empty directory: refusing to write "
+                              "into it (--force replaces the tables there)",
+                              out.string()));
     analysis::SweepAnalysisOptions opt;
     opt.n_boot = args->n_boot;
     opt.seed = args->seed;

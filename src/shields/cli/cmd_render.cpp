@@ -46,6 +46,51 @@ std::size_t frame_count(const fs::path& dir) {
   return csv_frames(dir).size();
 }
 
+// Why a run has no frames render can read: it wrote none, or wrote them as VTK or LAMMPS.
+std::string no_frames_reason(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir / "trajectory.pvd", ec) || fs::is_directory(dir / "trajectory", ec))
+    return "its trajectory is VTK (trajectory.pvd), which render does not read; use "
+           "output.trajectory_format = \"h5md\" or \"csv\"";
+  if (fs::exists(dir / "trajectory.dump", ec))
+    return "its trajectory is a LAMMPS dump (trajectory.dump), which render does not read; use "
+           "output.trajectory_format = \"h5md\" or \"csv\"";
+  return "it has no trajectory: run it with output.trajectory_interval > 0 and "
+         "trajectory_format h5md or csv";
+}
+
+// A frame index: digits only (no sign, no "0x"), below the run's frame count.
+std::size_t parse_frame_index(const std::string& text, const fs::path& dir) {
+  const bool digits = !text.empty() && text.size() <= 18 &&
+                      std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+  if (!digits)
+    throw Error(fmt::format("--frame '{}': give a frame index (0, 1, ...) or 'last'", text));
+  const std::size_t index = std::stoull(text);
+  const std::size_t n = frame_count(dir);
+  if (n == 0) throw Error(fmt::format("--frame {}: '{}' has no frames: {}", index, dir.string(),
+                                      no_frames_reason(dir)));
+  if (index >= n)
+    throw Error(fmt::format("--frame {}: the run has {} trajectory frames (0 to {})", index, n,
+                            n - 1));
+  return index;
+}
+
+// An output file render can write: not a directory, with an extension (matplotlib would add
+// ".png" silently), in an existing directory.
+void check_output_path(const std::string& option, const fs::path& out) {
+  std::error_code ec;
+  if (fs::is_directory(out, ec))
+    throw Error(fmt::format("{} '{}' is a directory: give a file name, e.g. '{}'", option,
+                            out.string(), (out / "bed.png").string()));
+  if (!out.has_extension())
+    throw Error(fmt::format("{} '{}' has no extension: give e.g. '{}.png'", option, out.string(),
+                            out.string()));
+  const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
+  if (!fs::is_directory(parent, ec))
+    throw Error(fmt::format("{} '{}': directory '{}' does not exist", option, out.string(),
+                            parent.string()));
+}
+
 trajectory::Frame trajectory_frame(const fs::path& dir, std::size_t index) {
   if (fs::exists(dir / "trajectory.h5"))
     return trajectory::read_h5md_frame(dir / "trajectory.h5", index);
@@ -133,15 +178,24 @@ void add_render_command(CLI::App& app) {
     const fs::path dir(a->dir);
     if (!fs::is_directory(dir)) throw Error(fmt::format("'{}' is not a run directory", a->dir));
     if (a->out.empty() && a->movie.empty()) throw Error("render: give --out bed.png or --movie bed.mp4");
+    if (!a->out.empty()) check_output_path("--out", a->out);
+    if (!a->movie.empty()) check_output_path("--movie", a->movie);
     const fs::path tmp = fs::temp_directory_path() / fmt::format("shields_render_{}", ::getpid());
     fs::create_directories(tmp);
+    struct RemoveOnExit {  // also when a frame fails to read or render.py fails
+      fs::path dir;
+      ~RemoveOnExit() {
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+      }
+    } remove_tmp{tmp};
     const std::string size = a->size.empty() ? "" : " --size " + a->size;
     int rc = 0;
     if (!a->movie.empty()) {
       const std::size_t n = frame_count(dir);
       if (n == 0)
-        throw Error(fmt::format("'{}' has no trajectory: run it with output.trajectory_interval > 0 "
-                                "and trajectory_format h5md or csv", a->dir));
+        throw Error(fmt::format("--movie: '{}' has no frames render can read: {}", a->dir,
+                                no_frames_reason(dir)));
       fs::create_directories(tmp / "frames");
       for (std::size_t k = 0; k < n; ++k)
         trajectory::write_frame_csv(tmp / "frames" / fmt::format("frame_{:08d}.csv", k),
@@ -154,16 +208,7 @@ void add_render_command(CLI::App& app) {
       if (a->frame == "last") {
         f = frame_count(dir) ? trajectory_frame(dir, frame_count(dir) - 1) : final_frame(dir);
       } else {
-        std::size_t index = 0;
-        try {
-          index = std::stoul(a->frame);
-        } catch (const std::exception&) {
-          throw Error(fmt::format("--frame '{}': give a frame index or 'last'", a->frame));
-        }
-        const std::size_t n = frame_count(dir);
-        if (index >= n)
-          throw Error(fmt::format("--frame {}: the run has {} trajectory frames", index, n));
-        f = trajectory_frame(dir, index);
+        f = trajectory_frame(dir, parse_frame_index(a->frame, dir));
       }
       trajectory::write_frame_csv(tmp / "frame.csv", f);
       const fs::path profile = profile_for(dir, f.time, tmp);
@@ -171,9 +216,11 @@ void add_render_command(CLI::App& app) {
                                   shell_quoted(a->out), profile.empty() ? "" : " --profile " + shell_quoted(profile),
                                   size));
     }
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    if (rc != 0) throw Exit{rc == 2 ? 2 : 1};
+    // render.py exits with the statuses of the shields command (2, 5, 6); anything else is a bug.
+    if (rc != 0)
+      throw Exit{rc == exit_bad_input || rc == exit_io_failure || rc == exit_out_of_memory
+                     ? rc
+                     : exit_internal_error};
   });
 }
 

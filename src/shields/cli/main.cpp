@@ -1,6 +1,8 @@
 // The `shields` command: subcommands are registered from cli/cmd_*.cpp.
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <new>
 
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
@@ -26,9 +28,21 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? shields::exit_ok : shields::exit_bad_input;
   } catch (const shields::cli::Exit& e) {
     return e.code;
+  } catch (const shields::NumericalError& e) {
+    std::fprintf(stderr, "shields: error: %s\n", e.what());
+    return shields::exit_numerical;
+  } catch (const shields::IoError& e) {
+    std::fprintf(stderr, "shields: I/O failure: %s\n", e.what());
+    return shields::exit_io_failure;
   } catch (const shields::Error& e) {
     std::fprintf(stderr, "shields: error: %s\n", e.what());
     return shields::exit_bad_input;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::fprintf(stderr, "shields: I/O failure: %s\n", e.what());
+    return shields::exit_io_failure;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "shields: out of memory\n");
+    return shields::exit_out_of_memory;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "shields: internal error: %s\n", e.what());
     return shields::exit_internal_error;

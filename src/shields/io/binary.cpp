@@ -1,6 +1,8 @@
 #include "shields/io/binary.hpp"
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 
 #include <fmt/format.h>
@@ -22,9 +24,10 @@ std::uint64_t fnv1a64(const void* data, std::size_t size) {
 void BinaryWriter::write_file(const std::filesystem::path& path, const char magic[8],
                               std::uint32_t version) const {
   const auto tmp = path.string() + ".tmp";
+  std::error_code ec;
   {
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw Error(fmt::format("cannot write '{}'", tmp));
+    if (!f) throw IoError(fmt::format("cannot write '{}': {}", tmp, std::strerror(errno)));
     const std::uint64_t size = buf_.size(), sum = fnv1a64(buf_.data(), buf_.size());
     bool ok = std::fwrite(magic, 1, 8, f) == 8 && std::fwrite(&version, sizeof version, 1, f) == 1 &&
               std::fwrite(&size, sizeof size, 1, f) == 1 &&
@@ -32,9 +35,17 @@ void BinaryWriter::write_file(const std::filesystem::path& path, const char magi
               std::fwrite(&sum, sizeof sum, 1, f) == 1;
     ok = (std::fflush(f) == 0) && ok;
     ok = (std::fclose(f) == 0) && ok;
-    if (!ok) throw Error(fmt::format("writing '{}' failed (disk full?)", tmp));
+    if (!ok) {
+      const int err = errno;
+      std::filesystem::remove(tmp, ec);
+      throw IoError(fmt::format("writing '{}' failed: {}", tmp, std::strerror(err)));
+    }
   }
-  std::filesystem::rename(tmp, path);
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw IoError(fmt::format("cannot replace '{}': {}", path.string(), ec.message()));
+  }
 }
 
 BinaryReader::BinaryReader(const std::filesystem::path& path, const char magic[8],

@@ -13,6 +13,8 @@ struct LoadedState {
   State state;                  // width may be 0 if the file does not say (then use the config)
   std::optional<double> theta;  // Θ of the run that produced it, when known
   std::optional<double> time;
+  std::vector<int> lines;       // the file line of each grain, where the format has lines (CSV)
+  std::string file;             // the file it was read from
 };
 
 // Columns id,species (0 small, 1 large),diameter,x,y,vx,vy; grains in id order; doubles in round-trip precision.
@@ -27,7 +29,12 @@ LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio)
 LoadedState read_lammps_state(const std::filesystem::path& path, double size_ratio);
 
 // Resolves run.start_from: a run directory (its final_state.csv), a checkpoint (.bin), a LAMMPS
-// data file (.data, .lmp), or a CSV.: a run directory (its final_state.csv), a checkpoint (.bin), or a CSV.
+// data file (.data, .lmp), or a CSV.
 LoadedState load_start_state(const std::string& start_from, double size_ratio);
+
+// Refuses (shields::Error naming the file, the grain's id and line) a start state the engine cannot
+// run: a centre below the wall (y < 0), x outside [0, W], two grains at one position, an overlap
+// deeper than half the contact distance, a duplicate id. state.width must be set.
+void check_start_state(const LoadedState& loaded, double size_ratio);
 
 }  // namespace shields::io

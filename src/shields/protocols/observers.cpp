@@ -5,6 +5,8 @@
 
 #include <fmt/format.h>
 
+#include "shields/model/error.hpp"
+
 namespace shields {
 
 namespace {
@@ -90,12 +92,16 @@ std::string profile_csv_rows(const Profile& p, std::int64_t snapshot, bool heade
   if (header)
     out += "snapshot,t,theta,y,depth,count,phi,fluid_velocity,grain_velocity,fluid_force,pressure,"
            "stress_xx,stress_yy\n";
-  for (const auto& L : p.layers)
+  for (const auto& L : p.layers) {
+    require_finite({p.time, p.theta, L.y, p.surface_height, L.phi, L.fluid_velocity,
+                    L.grain_velocity, L.fluid_force, L.pressure, L.stress_xx, L.stress_yy},
+                   [&] { return fmt::format("profiles.csv (t = {}, layer y = {})", p.time, L.y); });
     out += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g},{:.17g},{:.17g},{:.17g},"
                        "{:.17g},{:.17g},{:.17g}\n",
                        snapshot, p.time, p.theta, L.y, p.surface_height - L.y, L.count, L.phi,
                        L.fluid_velocity, L.grain_velocity, L.fluid_force, L.pressure, L.stress_xx,
                        L.stress_yy);
+  }
   return out;
 }
 

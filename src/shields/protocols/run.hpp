@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 
+#include "shields/model/error.hpp"
 #include "shields/model/params.hpp"
 
 namespace shields {
@@ -17,14 +18,7 @@ struct RunOptions {
   bool throw_numerical = false;      // a blow-up throws NumericalError instead of returning 4
 };
 
-// Exit statuses of `shields run` (and, for 0, 1 and 2, of every subcommand).
-inline constexpr int exit_ok = 0;
-inline constexpr int exit_internal_error = 1;  // a bug: an unexpected exception
-inline constexpr int exit_bad_input = 2;
-inline constexpr int exit_interrupted = 3;  // a checkpoint was written; --resume continues
-inline constexpr int exit_numerical = 4;
-// Stopped by signal `sig` (SIGINT, SIGTERM) after writing a checkpoint: the shell's 128 + N.
-inline constexpr int exit_signalled(int sig) { return 128 + sig; }
+// Exit statuses of `shields run`: exit_ok, exit_bad_input, ... in model/error.hpp.
 
 // Starts a run. Validates everything before writing anything.
 int start_run(ParamSet params, const RunOptions& options);

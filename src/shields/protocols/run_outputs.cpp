@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 void write_whole_file(const fs::path& p, const std::string& text) {
   std::ofstream f(p, std::ios::binary);
   f << text;
-  if (!f) throw Error(fmt::format("cannot write '{}'", p.string()));
+  if (!f) throw IoError(fmt::format("cannot write '{}' (disk full or no permission?)", p.string()));
 }
 
 Appender::~Appender() {
@@ -27,15 +27,15 @@ Appender::~Appender() {
 void Appender::open(const fs::path& p) {
   if (f_) std::fclose(f_);
   f_ = std::fopen(p.string().c_str(), "ab");
-  if (!f_) throw Error(fmt::format("cannot open '{}' for writing", p.string()));
+  if (!f_) throw IoError(fmt::format("cannot open '{}' for writing", p.string()));
 }
 
 void Appender::write(const std::string& s) {
-  if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) throw Error("write failed (disk full?)");
+  if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) throw IoError("write failed (disk full?)");
 }
 
 std::uint64_t Appender::flush_and_size() {
-  std::fflush(f_);
+  if (std::fflush(f_) != 0) throw IoError("write failed (disk full?)");
   return static_cast<std::uint64_t>(std::ftell(f_));
 }
 
@@ -50,7 +50,7 @@ void truncate_or_create(const fs::path& p, std::uint64_t bytes) {
   if (!fs::exists(p, ec)) std::ofstream(p).close();
   fs::resize_file(p, bytes, ec);
   if (ec)
-    throw Error(fmt::format("cannot restore '{}' to its checkpointed size: {}", p.string(),
+    throw IoError(fmt::format("cannot restore '{}' to its checkpointed size: {}", p.string(),
                             ec.message()));
 }
 
@@ -119,6 +119,9 @@ void RunOutputs::timeseries_row(Simulation& sim) {
   last_ts_step_ = sim.step_count();
   const auto& o = sim.observables();
   const double ys = surface_height(sim.state().y, sim.phi(), 1.0);
+  require_finite(
+      {sim.time(), sim.model().theta, o.mean_vx, o.a_max, o.max_speed, o.kinetic_energy, ys},
+      [&] { return fmt::format("timeseries.csv (t = {}, step {})", sim.time(), sim.step_count()); });
   ts_.write(fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g}\n", sim.time(),
                         sim.model().theta, o.mean_vx, o.a_max, o.max_speed, o.kinetic_energy,
                         o.contacts, ys));

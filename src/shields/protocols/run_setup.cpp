@@ -18,6 +18,7 @@ State start_state(ParamSet& params, const Model& model) {
   const bool protocol_b = params.string("run.protocol") == "B";
   io::LoadedState loaded = io::load_start_state(start_from, model.size_ratio);
   if (loaded.state.width <= 0) loaded.state.width = model.width;
+  io::check_start_state(loaded, model.size_ratio);
   std::int64_t n_large = 0;
   for (auto s : loaded.state.species) n_large += s;
   params.set("system.n", static_cast<std::int64_t>(loaded.state.size()), "run.start_from");

@@ -9,12 +9,7 @@
 
 namespace shields {
 
-// A numerical blow-up (non-finite accelerations or energies, runaway speeds): exit status 4.
-class NumericalError : public Error {
- public:
-  using Error::Error;
-};
-
+// A numerical blow-up throws NumericalError (model/error.hpp): exit status 4.
 struct RunSetup {
   ParamSet params;  // as given, plus what the start state sets (system.n, width, ...; model.theta)
   Simulation sim;

@@ -75,7 +75,11 @@ void write_text(const fs::path& path, const std::string& text) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out << text;
     out.close();
-    if (!out) throw Error(fmt::format("cannot write '{}'", tmp.string()));
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw IoError(fmt::format("cannot write '{}' (disk full or no permission?)", tmp.string()));
+    }
   }
   fs::rename(tmp, path);
 }

@@ -105,8 +105,9 @@ void H5mdWriter::open(const std::filesystem::path& path, std::size_t n, double w
   }
   auto state = std::make_unique<State>();
   state->path = path;
-  state->file = check_id(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
-                         "cannot create " + path.string());
+  const H5Handle creation = untimed(H5P_FILE_CREATE);
+  state->file = check_id(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, creation.get(), H5P_DEFAULT),
+                         H5Fclose, "cannot create " + path.string());
   write_provenance(state->file.get(), provenance);
   write_box(state->file.get(), width);
   for (const auto& spec : element_specs(n, with_forces, with_spin)) {

@@ -33,11 +33,18 @@ void check_status(herr_t status, const std::string& what) {
   if (status < 0) throw Error("HDF5: " + what);
 }
 
+H5Handle untimed(hid_t property_class) {
+  H5Handle properties = check_id(H5Pcreate(property_class), H5Pclose, "creation properties");
+  check_status(H5Pset_obj_track_times(properties.get(), 0), "object times");
+  return properties;
+}
+
 H5Handle create_group(hid_t parent, const std::string& path) {
   H5Handle links = check_id(H5Pcreate(H5P_LINK_CREATE), H5Pclose, "link property list");
   check_status(H5Pset_create_intermediate_group(links.get(), 1), "intermediate groups");
-  return check_id(H5Gcreate2(parent, path.c_str(), links.get(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                  "cannot create group " + path);
+  H5Handle properties = untimed(H5P_GROUP_CREATE);
+  return check_id(H5Gcreate2(parent, path.c_str(), links.get(), properties.get(), H5P_DEFAULT),
+                  H5Gclose, "cannot create group " + path);
 }
 
 H5Handle open_group(hid_t parent, const std::string& path) {
@@ -113,8 +120,9 @@ void write_int_attribute(hid_t object, const std::string& name, const std::vecto
 void write_fixed_doubles(hid_t parent, const std::string& name, const std::vector<double>& values) {
   const hsize_t count = values.size();
   H5Handle space = check_id(H5Screate_simple(1, &count, nullptr), H5Sclose, "array space");
+  H5Handle properties = untimed(H5P_DATASET_CREATE);
   H5Handle dataset = check_id(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.get(),
-                                         H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                                         H5P_DEFAULT, properties.get(), H5P_DEFAULT),
                               H5Dclose, "cannot create dataset " + name);
   check_status(
       H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
@@ -184,7 +192,7 @@ H5Handle create_extensible(hid_t parent, const std::string& name, hid_t type,
   const int rank = static_cast<int>(dims.size());
   H5Handle space =
       check_id(H5Screate_simple(rank, dims.data(), max_dims.data()), H5Sclose, "extensible space");
-  H5Handle properties = check_id(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "dataset properties");
+  H5Handle properties = untimed(H5P_DATASET_CREATE);
   check_status(H5Pset_chunk(properties.get(), rank, chunk.data()), "chunk size");
   return check_id(H5Dcreate2(parent, name.c_str(), type, space.get(), H5P_DEFAULT, properties.get(),
                              H5P_DEFAULT),

@@ -32,6 +32,9 @@ class H5Handle {
 H5Handle check_id(hid_t id, H5Handle::Closer closer, const std::string& what);
 void check_status(herr_t status, const std::string& what);
 
+// Object-creation properties (H5P_FILE_CREATE, H5P_GROUP_CREATE, H5P_DATASET_CREATE) without
+// modification times in the object headers, so that two identical runs write identical bytes.
+H5Handle untimed(hid_t property_class);
 H5Handle create_group(hid_t parent, const std::string& path);
 H5Handle open_group(hid_t parent, const std::string& path);
 H5Handle open_dataset(hid_t parent, const std::string& path);

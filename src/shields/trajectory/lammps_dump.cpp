@@ -141,7 +141,7 @@ void LammpsDumpWriter::append(const Frame& frame) {
   check_frame(frame, path_.string().c_str());
   out_ << frame_header(frame) << frame_rows(frame);
   out_.flush();
-  if (!out_) detail::fail_file(path_, "write failed");
+  if (!out_) throw IoError(path_.string() + ": write failed (disk full?)");
 }
 
 void LammpsDumpWriter::close() {

@@ -102,16 +102,23 @@ std::string format_double(double value) {
 void write_file_atomically(const std::filesystem::path& path, const std::string& content) {
   auto temporary = path;
   temporary += ".tmp";
+  std::error_code ec;
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) fail_file(temporary, "cannot open for writing");
+    if (!out) throw IoError(fmt::format("{}: cannot open for writing", temporary.string()));
     out << content;
     out.flush();
-    if (!out) fail_file(temporary, "write failed");
+    if (!out) {
+      out.close();
+      std::filesystem::remove(temporary, ec);
+      throw IoError(fmt::format("{}: write failed (disk full?)", temporary.string()));
+    }
   }
-  std::error_code ec;
   std::filesystem::rename(temporary, path, ec);
-  if (ec) fail_file(path, "cannot replace: " + ec.message());
+  if (ec) {
+    std::filesystem::remove(temporary, ec);
+    throw IoError(fmt::format("{}: cannot replace: {}", path.string(), ec.message()));
+  }
 }
 
 double wrap_periodic(double x, double width) {

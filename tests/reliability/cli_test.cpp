@@ -1,0 +1,114 @@
+// cli: exit statuses (I/O failures, numerical blow-ups), render and analyze refusals.
+#include <gtest/gtest.h>
+
+#include "reliability.hpp"
+
+namespace fs = std::filesystem;
+using namespace shields;
+using shields::test::contains;
+using shields::test::shields_cli;
+
+namespace {
+
+// A finished small run (with a trajectory in `format`), made once per format.
+fs::path finished_run(const std::string& format) {
+  const fs::path out = fs::temp_directory_path() /
+                       ("shields_rel_run_" + format + "_" + std::to_string(::getpid()));
+  if (fs::exists(out / "summary.json")) return out;
+  fs::remove_all(out);
+  const auto cfg = test::write_config("run_" + format, test::small_config);
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --quiet --out " + out.string() +
+                        " --set output.trajectory_interval=0.5 --set output.trajectory_format=" +
+                        format),
+            0);
+  return out;
+}
+
+}  // namespace
+
+TEST(ReliabilityCli, CheckpointThatIsADirectoryIsAnIoFailureLeavingNoTemporaryFile) {
+  const auto cfg = test::write_config("ckdir", test::small_config);
+  const fs::path out = test::fresh_dir("ckdir");
+  fs::create_directories(out / "checkpoint.bin" / "x");
+  std::string err;
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --quiet --force --stop-at-step 10 --out " +
+                            out.string(), &err),
+            exit_io_failure);
+  EXPECT_TRUE(contains(err, "I/O failure")) << err;
+  EXPECT_TRUE(contains(err, "checkpoint.bin")) << err;
+  EXPECT_FALSE(fs::exists(out / "checkpoint.bin.tmp"));
+}
+
+TEST(ReliabilityCli, FullDiskIsAnIoFailure) {
+  // A file-size limit makes every write past 8 kB fail with EFBIG, as a full disk would.
+  const auto cfg = test::write_config("full", test::small_config);
+  const fs::path out = test::fresh_dir("full");
+  const std::string cmd = "sh -c 'trap \"\" XFSZ; ulimit -f 16; exec " + std::string(SHIELDS_BINARY) +
+                          " run " + cfg.string() + " --quiet --out " + out.string() +
+                          " --set output.timeseries_interval=0.001'";
+  const int rc = std::system((cmd + " 2>" + out.string() + ".err").c_str());
+  ASSERT_TRUE(WIFEXITED(rc));
+  EXPECT_EQ(WEXITSTATUS(rc), exit_io_failure);
+  EXPECT_TRUE(contains(test::read_text(out.string() + ".err"), "I/O failure"));
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_NE(e.path().extension(), ".tmp") << e.path();
+}
+
+TEST(ReliabilityCli, RenderRefusesDirectoryOutputNegativeFramesAndHugeSizes) {
+  const fs::path run = finished_run("h5md");
+  std::string err;
+  const fs::path adir = test::fresh_dir("adir");
+  fs::create_directories(adir);
+  EXPECT_EQ(shields_cli("render " + run.string() + " --out " + adir.string(), &err), 2);
+  EXPECT_TRUE(contains(err, "is a directory")) << err;
+  EXPECT_FALSE(fs::exists(adir.string() + ".png"));
+  EXPECT_EQ(shields_cli("render " + run.string() + " --out " + adir.string() + "/bed", &err), 2);
+  EXPECT_TRUE(contains(err, "has no extension")) << err;
+  EXPECT_EQ(shields_cli("render " + run.string() + " --frame -1 --out x.png", &err), 2);
+  EXPECT_TRUE(contains(err, "--frame '-1': give a frame index")) << err;
+  EXPECT_FALSE(contains(err, "18446744073709551615")) << err;
+  EXPECT_EQ(shields_cli("render " + run.string() + " --frame 999 --out x.png", &err), 2);
+  EXPECT_TRUE(contains(err, "the run has 5 trajectory frames (0 to 4)")) << err;
+  EXPECT_EQ(shields_cli("render " + run.string() + " --out /nonexistent/x.png", &err), 2);
+  EXPECT_TRUE(contains(err, "directory '/nonexistent' does not exist")) << err;
+  EXPECT_EQ(shields_cli("render " + run.string() + " --size 100000x100000 --out " +
+                            (adir / "big.png").string(), &err),
+            2);
+  EXPECT_TRUE(contains(err, "at most 10000 pixels")) << err;
+  EXPECT_FALSE(contains(err, "Traceback")) << err;
+}
+
+TEST(ReliabilityCli, RenderNamesVtkAndLammpsTrajectories) {
+  std::string err;
+  EXPECT_EQ(shields_cli("render " + finished_run("vtk").string() + " --frame 0 --out x.png", &err),
+            2);
+  EXPECT_TRUE(contains(err, "VTK")) << err;
+  EXPECT_EQ(shields_cli("render " + finished_run("lammps").string() + " --movie x.mp4", &err), 2);
+  EXPECT_TRUE(contains(err, "LAMMPS dump")) << err;
+}
+
+TEST(ReliabilityCli, AnalyzeRefusesANonEmptyOut) {
+  const fs::path out = test::fresh_dir("analyze_out");
+  fs::create_directories(out);
+  test::write_text(out / "notes.txt", "mine\n");
+  std::string err;
+  EXPECT_EQ(shields_cli("analyze /nonexistent --out " + out.string(), &err), 2);
+  EXPECT_TRUE(contains(err, "not an empty directory")) << err;
+  EXPECT_EQ(test::read_text(out / "notes.txt"), "mine\n");
+}
+
+TEST(ReliabilityCli, IdenticalRunsWriteByteIdenticalH5md) {
+  const auto cfg = test::write_config("h5same", test::small_config);
+  std::string bytes[2];
+  for (int k = 0; k < 2; ++k) {
+    const fs::path out = test::fresh_dir("h5same" + std::to_string(k));
+    ASSERT_EQ(shields_cli("run " + cfg.string() + " --quiet --out " + out.string() +
+                          " --set output.trajectory_interval=0.5"),
+              0);
+    bytes[k] = test::read_text(out / "trajectory.h5");
+    if (k == 0) ::sleep(1);  // object-header times would differ by a second
+  }
+  EXPECT_GT(bytes[0].size(), 1000u);
+  EXPECT_TRUE(bytes[0] == bytes[1]);
+}
