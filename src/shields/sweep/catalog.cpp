@@ -179,7 +179,11 @@ class Transaction {
 
 std::string json_axes(const PlannedRun& run) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
-  for (const auto& [name, v] : run.point_values) std::visit([&](const auto& x) { j[name] = x; }, v);
+  // Not a structured binding: clang 14 (the fuzz build) cannot capture one in a lambda.
+  for (const auto& assignment : run.point_values) {
+    const std::string& name = assignment.first;
+    std::visit([&](const auto& x) { j[name] = x; }, assignment.second);
+  }
   return j.dump();
 }
 
