@@ -11,8 +11,7 @@
 
 namespace shields::io {
 
-std::uint64_t fnv1a64(const void* data, std::size_t size) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
+std::uint64_t fnv1a64(const void* data, std::size_t size, std::uint64_t h) {
   const auto* p = static_cast<const unsigned char*>(data);
   for (std::size_t i = 0; i < size; ++i) {
     h ^= p[i];

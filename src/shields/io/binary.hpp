@@ -11,7 +11,9 @@
 
 namespace shields::io {
 
-std::uint64_t fnv1a64(const void* data, std::size_t size);
+inline constexpr std::uint64_t fnv1a64_basis = 0xcbf29ce484222325ull;
+// FNV-1a of `size` bytes, continuing from `h` (the hash of what came before; the basis for none).
+std::uint64_t fnv1a64(const void* data, std::size_t size, std::uint64_t h = fnv1a64_basis);
 
 class BinaryWriter {
  public:

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "shields/io/binary.hpp"
 #include "shields/io/state_file.hpp"
 #include "shields/model/error.hpp"
 #include "shields/protocols/observers.hpp"
@@ -24,13 +25,17 @@ Appender::~Appender() {
   if (f_) std::fclose(f_);
 }
 
-void Appender::open(const fs::path& p) {
+void Appender::open(const fs::path& p) { open_at(p, io::fnv1a64_basis); }
+
+void Appender::open_at(const fs::path& p, std::uint64_t checksum) {
   if (f_) std::fclose(f_);
   f_ = std::fopen(p.string().c_str(), "ab");
   if (!f_) throw IoError(fmt::format("cannot open '{}' for writing", p.string()));
+  hash_ = checksum;
 }
 
 void Appender::write(const std::string& s) {
+  hash_ = io::fnv1a64(s.data(), s.size(), hash_);
   if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) throw IoError("write failed (disk full?)");
 }
 
@@ -52,6 +57,34 @@ void truncate_or_create(const fs::path& p, std::uint64_t bytes) {
   if (ec)
     throw IoError(fmt::format("cannot restore '{}' to its checkpointed size: {}", p.string(),
                             ec.message()));
+}
+
+// Refuses to resume onto an appended file that is not what the run wrote up to the checkpoint:
+// shorter, missing, or with other bytes in its checkpointed prefix (another writer, an edit).
+void check_prefix(const fs::path& p, std::uint64_t bytes, std::uint64_t checksum) {
+  std::error_code ec;
+  const auto size = fs::file_size(p, ec);
+  if (ec)
+    throw Error(fmt::format("cannot resume: '{}' is missing or unreadable, but the checkpoint "
+                            "recorded {} bytes of it",
+                            p.string(), bytes));
+  if (size < bytes)
+    throw Error(fmt::format("cannot resume: '{}' holds {} bytes, fewer than the {} the checkpoint "
+                            "recorded (truncated after the checkpoint?)",
+                            p.string(), size, bytes));
+  std::ifstream in(p, std::ios::binary);
+  std::vector<char> buf(1 << 16);
+  std::uint64_t h = io::fnv1a64_basis, left = bytes;
+  while (left > 0 && in) {
+    const auto n = static_cast<std::streamsize>(std::min<std::uint64_t>(left, buf.size()));
+    in.read(buf.data(), n);
+    h = io::fnv1a64(buf.data(), static_cast<std::size_t>(in.gcount()), h);
+    left -= static_cast<std::uint64_t>(in.gcount());
+  }
+  if (left > 0 || h != checksum)
+    throw Error(fmt::format("cannot resume: the first {} bytes of '{}' are not what the run wrote "
+                            "before its checkpoint (checksum differs): the file was changed",
+                            bytes, p.string()));
 }
 
 }  // namespace
@@ -81,10 +114,23 @@ void RunOutputs::start(Simulation& sim) {
 
 void RunOutputs::restore(const io::Checkpoint& c, std::int64_t step) {
   const io::CheckpointSection& s = c.section("outputs");
-  truncate_or_create(dir_ / "timeseries.csv", s.get<std::uint64_t>("timeseries_bytes"));
-  truncate_or_create(dir_ / "profiles.csv", s.get<std::uint64_t>("profiles_bytes"));
-  ts_.open(dir_ / "timeseries.csv");
-  profiles_.open(dir_ / "profiles.csv");
+  struct Appended {
+    Appender& file;
+    const char* name;
+    std::uint64_t bytes, checksum;
+  };
+  Appended files[] = {{ts_, "timeseries", 0, 0}, {profiles_, "profiles", 0, 0}};
+  // Every file is checked before any is cut back.
+  for (auto& f : files) {
+    f.bytes = s.get<std::uint64_t>(std::string(f.name) + "_bytes");
+    f.checksum = s.get<std::uint64_t>(std::string(f.name) + "_checksum");
+    check_prefix(dir_ / (std::string(f.name) + ".csv"), f.bytes, f.checksum);
+  }
+  for (auto& f : files) {
+    const fs::path p = dir_ / (std::string(f.name) + ".csv");
+    truncate_or_create(p, f.bytes);
+    f.file.open_at(p, f.checksum);
+  }
   if (trajectory_every_) trajectory_.open_append(dir_, trajectory_format_, step, trajectory_forces_);
   profile_snapshots_ = s.get<std::int64_t>("profile_snapshots");
   next_profile_time_ = s.get<std::uint64_t>("next_profile_time");
@@ -93,7 +139,9 @@ void RunOutputs::restore(const io::Checkpoint& c, std::int64_t step) {
 void RunOutputs::save(io::Checkpoint& c) {
   io::CheckpointSection& s = c.section("outputs");
   s.put("timeseries_bytes", ts_.flush_and_size());
+  s.put("timeseries_checksum", ts_.checksum());
   s.put("profiles_bytes", profiles_.flush_and_size());
+  s.put("profiles_checksum", profiles_.checksum());
   s.put("profile_snapshots", profile_snapshots_);
   s.put<std::uint64_t>("next_profile_time", next_profile_time_);
 }

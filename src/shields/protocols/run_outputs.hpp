@@ -18,19 +18,25 @@ namespace shields {
 // Writes `text` as the whole of `path`; throws naming the file on failure.
 void write_whole_file(const std::filesystem::path& path, const std::string& text);
 
-// A file opened for appending, whose size can be taken at a checkpoint.
+// A file opened for appending, whose size and checksum (FNV-1a of every byte so far) can be
+// taken at a checkpoint.
 class Appender {
  public:
   Appender() = default;
   Appender(const Appender&) = delete;
   Appender& operator=(const Appender&) = delete;
   ~Appender();
+  // Opens an empty (or new) file.
   void open(const std::filesystem::path& p);
+  // Opens a file to continue it; `checksum` is that of what it holds.
+  void open_at(const std::filesystem::path& p, std::uint64_t checksum);
   void write(const std::string& s);
   std::uint64_t flush_and_size();
+  std::uint64_t checksum() const { return hash_; }
 
  private:
   std::FILE* f_ = nullptr;
+  std::uint64_t hash_ = 0;
 };
 
 class RunOutputs {
