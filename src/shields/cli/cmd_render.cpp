@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -17,6 +18,7 @@
 #include "shields/io/state_file.hpp"
 #include "shields/io/trajectory_output.hpp"
 #include "shields/model/error.hpp"
+#include "shields/protocols/run_lock.hpp"
 #include "shields/trajectory/frame_csv.hpp"
 #include "shields/trajectory/h5md.hpp"
 
@@ -180,6 +182,14 @@ void add_render_command(CLI::App& app) {
     if (a->out.empty() && a->movie.empty()) throw Error("render: give --out bed.png or --movie bed.mp4");
     if (!a->out.empty()) check_output_path("--out", a->out);
     if (!a->movie.empty()) check_output_path("--movie", a->movie);
+    // Writing into a run directory: hold its lock, as every writer of one does.
+    std::vector<std::unique_ptr<RunDirLock>> locks;
+    for (const std::string& o : {a->out, a->movie}) {
+      const fs::path d = fs::path(o).parent_path().empty() ? fs::path(".") : fs::path(o).parent_path();
+      std::error_code ec;
+      if (!o.empty() && locks.empty() && fs::exists(d / run_lock_file, ec))
+        locks.push_back(std::make_unique<RunDirLock>(d, "shields render"));
+    }
     const fs::path tmp = fs::temp_directory_path() / fmt::format("shields_render_{}", ::getpid());
     fs::create_directories(tmp);
     struct RemoveOnExit {  // also when a frame fails to read or render.py fails

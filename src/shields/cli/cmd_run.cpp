@@ -1,4 +1,7 @@
 // `shields run CONFIG.toml [--set section.key=value ...] --out DIR` and `shields run --resume DIR`.
+#include <cmath>
+#include <filesystem>
+
 #include <fmt/format.h>
 
 #include "shields/cli/commands.hpp"
@@ -27,7 +30,11 @@ void add_run_command(CLI::App& app) {
                   "write a checkpoint and stop (exit 3) at this step");
   cmd->add_option("--max-wall", args->max_wall,
                   "write a checkpoint and stop (exit 3) after this many wall seconds");
-  cmd->callback([args] {
+  cmd->callback([args, cmd] {
+    if (cmd->count("--stop-at-step") && args->stop_at_step < 1)
+      throw Error(fmt::format("--stop-at-step {}: give a step >= 1", args->stop_at_step));
+    if (cmd->count("--max-wall") && !(args->max_wall > 0 && std::isfinite(args->max_wall)))
+      throw Error(fmt::format("--max-wall {}: give a positive number of seconds", args->max_wall));
     RunOptions opt;
     opt.quiet = args->quiet;
     opt.force = args->force;
@@ -36,6 +43,11 @@ void add_run_command(CLI::App& app) {
     if (!args->resume.empty()) {
       if (!args->config.empty() || !args->sets.empty())
         throw Error("--resume DIR takes no configuration or --set: the run continues as started");
+      if (!args->out.empty() &&
+          std::filesystem::weakly_canonical(args->out) != std::filesystem::weakly_canonical(args->resume))
+        throw Error(fmt::format("--resume '{}' continues the run in that directory: --out '{}' is "
+                                "not taken (drop it, or copy the directory first)",
+                                args->resume, args->out));
       opt.out = args->resume;
       throw Exit{resume_run(opt)};
     }

@@ -1,9 +1,17 @@
 #include "shields/protocols/run.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string_view>
+#include <vector>
+
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
 #include "shields/protocols/run_checkpoint.hpp"
+#include "shields/protocols/run_lock.hpp"
 #include "shields/protocols/run_loop.hpp"
 #include "shields/protocols/run_setup.hpp"
 
@@ -13,28 +21,73 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Files a run owns in its directory (removed by --force, never anything else).
-const char* const owned_files[] = {"config.toml",  "timeseries.csv", "profiles.csv",
-                                   "events.csv",   "final_state.csv", "summary.json",
-                                   "checkpoint.bin", "checkpoint.bin.tmp", "trajectory.h5",
-                                   "trajectory.dump", "trajectory.pvd"};
+// Files a run writes in its directory, by name: --force removes these and nothing else.
+const char* const owned_files[] = {"config.toml",     "timeseries.csv",  "profiles.csv",
+                                   "events.csv",      "final_state.csv", "summary.json",
+                                   "checkpoint.bin",  "trajectory.h5",   "trajectory.dump",
+                                   "final_state.csv.tmp", "summary.json.tmp", "checkpoint.bin.tmp"};
 
-void prepare_directory(const fs::path& out, bool force) {
+bool digits(std::string_view s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// A trajectory file a run writes: frames/frame_<12 digits>.csv, trajectory/frame.pvd,
+// trajectory/frame_<9 digits>.vtp (and their temporary files).
+bool owned_trajectory_file(const std::string& dir, std::string name) {
+  if (name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0) name.resize(name.size() - 4);
+  auto numbered = [&](const std::string& ext, std::size_t width) {
+    return name.size() == 6 + width + ext.size() && name.compare(0, 6, "frame_") == 0 &&
+           name.compare(name.size() - ext.size(), ext.size(), ext) == 0 &&
+           digits(std::string_view(name).substr(6, width));
+  };
+  if (dir == "frames") return numbered(".csv", 12);
+  return name == "frame.pvd" || numbered(".vtp", 9);
+}
+
+// Removes what an earlier run wrote in `out`, by name; anything else is left and named.
+void remove_run_files(const fs::path& out, bool quiet) {
   std::error_code ec;
-  if (fs::exists(out, ec)) {
-    if (!fs::is_directory(out, ec))
-      throw Error(fmt::format("--out '{}' exists and is not a directory", out.string()));
-    if (!fs::is_empty(out, ec)) {
-      if (!force)
-        throw Error(fmt::format("output directory '{}' is not empty: refusing to overwrite (use "
-                                "--force to replace its results, or --resume to continue)",
-                                out.string()));
-      for (const char* f : owned_files) fs::remove(out / f, ec);
-      for (const char* d : {"trajectory", "frames"}) fs::remove_all(out / d, ec);
+  for (const char* f : owned_files) fs::remove(out / f, ec);
+  std::vector<std::string> foreign;
+  for (const char* d : {"frames", "trajectory"}) {
+    if (!fs::is_directory(out / d, ec)) continue;
+    for (const auto& e : fs::directory_iterator(out / d, ec)) {
+      if (e.is_regular_file(ec) && owned_trajectory_file(d, e.path().filename().string()))
+        fs::remove(e.path(), ec);
+      else
+        foreign.push_back((fs::path(d) / e.path().filename()).string());
     }
+    if (fs::is_empty(out / d, ec)) fs::remove(out / d, ec);
   }
+  for (const auto& e : fs::directory_iterator(out, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name != run_lock_file && name != "frames" && name != "trajectory") foreign.push_back(name);
+  }
+  if (!foreign.empty() && !quiet)
+    std::fprintf(stderr, "shields: --force left %zu file(s) a run does not write in '%s' (first: %s)\n",
+                 foreign.size(), out.c_str(), foreign.front().c_str());
+}
+
+// Creates `out` or checks that it may be written (empty but for the lock file, or --force), and
+// locks it: the lock is taken before anything in it is removed.
+std::unique_ptr<RunDirLock> prepare_directory(const fs::path& out, const RunOptions& opt) {
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    throw Error(fmt::format("--out '{}' exists and is not a directory", out.string()));
   fs::create_directories(out, ec);
-  if (ec) throw Error(fmt::format("cannot create '{}': {}", out.string(), ec.message()));
+  if (ec) throw IoError(fmt::format("cannot create '{}': {}", out.string(), ec.message()));
+  auto lock = std::make_unique<RunDirLock>(out, "shields run");
+  bool empty = true;
+  for (const auto& e : fs::directory_iterator(out, ec))
+    if (e.path().filename() != run_lock_file) empty = false;
+  if (!empty) {
+    if (!opt.force)
+      throw Error(fmt::format("output directory '{}' is not empty: refusing to overwrite (use "
+                              "--force to replace its results, or --resume to continue)",
+                              out.string()));
+    remove_run_files(out, opt.quiet);
+  }
+  return lock;
 }
 
 }  // namespace
@@ -42,7 +95,7 @@ void prepare_directory(const fs::path& out, bool force) {
 int start_run(ParamSet params, const RunOptions& options) {
   // Everything is validated and loaded before the directory is touched.
   RunSetup setup = setup_run(std::move(params));
-  prepare_directory(options.out, options.force);
+  const auto lock = prepare_directory(options.out, options);
   RunLoop run(std::move(setup.params), options, std::move(setup.sim));
   run.start();
   return run.execute();
@@ -51,14 +104,21 @@ int start_run(ParamSet params, const RunOptions& options) {
 int resume_run(const RunOptions& options) {
   const fs::path ckpt = options.out / "checkpoint.bin";
   std::error_code ec;
+  if (!fs::is_directory(options.out, ec))
+    throw Error(fmt::format("cannot resume '{}': no such directory", options.out.string()));
+  const RunDirLock lock(options.out, "shields run --resume");
   if (fs::exists(options.out / "summary.json", ec))
     throw Error(fmt::format("'{}' holds a finished run (summary.json exists): nothing to resume",
                             options.out.string()));
   if (!fs::exists(ckpt, ec))
     throw Error(fmt::format("cannot resume '{}': no checkpoint.bin there", options.out.string()));
   CheckpointedRun c = read_run_checkpoint(ckpt);
+  if (options.stop_at_step >= 0 && options.stop_at_step <= c.sim.step_count())
+    throw Error(fmt::format("--stop-at-step {}: the checkpoint is at step {} already; give a later "
+                            "step",
+                            options.stop_at_step, c.sim.step_count()));
   RunLoop run(std::move(c.params), options, std::move(c.sim));
-  run.restore(c.checkpoint, c.wall_seconds);
+  run.restore(c.checkpoint, c.wall_seconds, c.neighbor_list_builds);
   return run.execute();
 }
 

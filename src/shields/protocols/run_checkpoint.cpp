@@ -23,9 +23,11 @@ io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& s
 }
 
 void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& params,
-                          const Simulation& sim, double wall_seconds, RunOutputs& outputs,
+                          const Simulation& sim, double wall_seconds,
+                          std::int64_t neighbor_list_builds, RunOutputs& outputs,
                           const Protocol& protocol) {
   io::Checkpoint c = simulation_checkpoint(params, sim, wall_seconds);
+  c.section("run").put("neighbor_list_builds", neighbor_list_builds);
   outputs.save(c);
   protocol.save(c.section(protocol_section(protocol)));
   io::write_checkpoint(path, c);
@@ -52,7 +54,11 @@ CheckpointedRun read_run_checkpoint(const std::filesystem::path& path) {
   const io::RunInfo run = io::get_run(c);
   ParamSet params = ParamSet::from_toml_string(run.config_toml, path.string() + " (configuration)");
   Simulation sim = restored_simulation(c, run, params);
-  return CheckpointedRun{std::move(c), std::move(params), std::move(sim), run.wall_seconds};
+  const auto& run_section = c.section("run");
+  const std::int64_t builds = run_section.has("neighbor_list_builds")
+                                  ? run_section.get<std::int64_t>("neighbor_list_builds")
+                                  : sim.neighbor_list().builds();
+  return CheckpointedRun{std::move(c), std::move(params), std::move(sim), run.wall_seconds, builds};
 }
 
 }  // namespace shields

@@ -20,8 +20,10 @@ std::string protocol_section(const Protocol& protocol);
 io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& sim,
                                      double wall_seconds);
 
+// `neighbor_list_builds`: over the whole run, every session (key of the "run" section).
 void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& params,
-                          const Simulation& sim, double wall_seconds, RunOutputs& outputs,
+                          const Simulation& sim, double wall_seconds,
+                          std::int64_t neighbor_list_builds, RunOutputs& outputs,
                           const Protocol& protocol);
 
 // A checkpointed run, read back and checked against its own configuration.
@@ -30,6 +32,7 @@ struct CheckpointedRun {
   ParamSet params;
   Simulation sim;
   double wall_seconds = 0;
+  std::int64_t neighbor_list_builds = 0;  // up to the checkpoint, every session
 };
 CheckpointedRun read_run_checkpoint(const std::filesystem::path& path);
 

@@ -37,7 +37,10 @@ void RunLoop::start() {
   protocol_->start(bed_);
 }
 
-void RunLoop::restore(const io::Checkpoint& c, double wall_seconds) {
+void RunLoop::restore(const io::Checkpoint& c, double wall_seconds,
+                      std::int64_t neighbor_list_builds) {
+  // The restored simulation rebuilt its list from the checkpointed one: not a build of the run.
+  builds_before_ = neighbor_list_builds - sim_.neighbor_list().builds();
   outputs_.restore(c, sim_.step_count());
   protocol_->load(c.section(protocol_section(*protocol_)));
   wall_before_ = wall_seconds;
@@ -66,7 +69,10 @@ int RunLoop::loop() {
     check_numerics(sim_);
     protocol_->update(bed_);
     outputs_.after_step(sim_, protocol_->ended());
-    if ((sim_.step_count() & 127) != 0 && !protocol_->ended()) continue;
+    // Stop requests are looked at every 128 steps, and --stop-at-step at its own step.
+    if ((sim_.step_count() & 127) != 0 && !protocol_->ended() &&
+        sim_.step_count() != opt_.stop_at_step)
+      continue;
     const auto now = clock::now();
     const double since_start = std::chrono::duration<double>(now - t0).count();
     const int sig = stop_signal();
@@ -97,15 +103,20 @@ int RunLoop::loop() {
   return exit_ok;
 }
 
+std::int64_t RunLoop::neighbor_list_builds() const {
+  return builds_before_ + sim_.neighbor_list().builds();
+}
+
 void RunLoop::write_checkpoint(double wall_seconds) {
-  write_run_checkpoint(opt_.out / "checkpoint.bin", params_, sim_, wall_seconds, outputs_,
-                       *protocol_);
+  write_run_checkpoint(opt_.out / "checkpoint.bin", params_, sim_, wall_seconds,
+                       neighbor_list_builds(), outputs_, *protocol_);
 }
 
 void RunLoop::finish(std::int64_t steps_this_session, double session_wall) {
   outputs_.finish(sim_);
   protocol_->write_files(opt_.out);
-  const RunPerformance perf{wall_before_ + session_wall, steps_this_session, session_wall};
+  const RunPerformance perf{wall_before_ + session_wall, steps_this_session, session_wall,
+                            neighbor_list_builds()};
   write_whole_file(opt_.out / "summary.json",
                    run_summary(params_, sim_, *protocol_, perf).dump(2) + "\n");
   std::error_code ec;

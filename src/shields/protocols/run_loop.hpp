@@ -38,7 +38,7 @@ class RunLoop {
   // A fresh run: config.toml, empty output files, the protocol's start.
   void start();
   // A resumed run: outputs and protocol as the checkpoint left them.
-  void restore(const io::Checkpoint& c, double wall_seconds);
+  void restore(const io::Checkpoint& c, double wall_seconds, std::int64_t neighbor_list_builds);
   // Runs to the end or to a stop request; returns the exit status (run.hpp).
   int execute();
 
@@ -55,6 +55,8 @@ class RunLoop {
   RunOutputs outputs_;
   Progress progress_;
   double wall_before_ = 0;
+  std::int64_t builds_before_ = 0;  // neighbour-list builds of earlier sessions
+  std::int64_t neighbor_list_builds() const;
 };
 
 }  // namespace shields

@@ -40,7 +40,7 @@ nlohmann::json run_summary(const ParamSet& params, Simulation& sim, const Protoc
                           : 0.0;
   j["performance"] = {{"wall_seconds", perf.wall_seconds},
                       {"particle_steps_per_second", rate},
-                      {"neighbor_list_builds", sim.neighbor_list().builds()}};
+                      {"neighbor_list_builds", perf.neighbor_list_builds}};
   return j;
 }
 

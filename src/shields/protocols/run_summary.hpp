@@ -15,6 +15,7 @@ struct RunPerformance {
   double wall_seconds = 0;             // whole run, all sessions
   std::int64_t steps_this_session = 0;
   double session_wall_seconds = 0;
+  std::int64_t neighbor_list_builds = 0;  // whole run, all sessions
 };
 
 nlohmann::json run_summary(const ParamSet& params, Simulation& sim, const Protocol& protocol,

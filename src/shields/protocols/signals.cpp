@@ -14,6 +14,7 @@ void install_stop_signals() {
   g_signal.store(0);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  std::signal(SIGHUP, on_signal);  // a closed terminal or ssh session: checkpoint, exit 129
 }
 
 int stop_signal() { return g_signal.load(); }
