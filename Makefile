@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all setup build test test-long demo docs clean
+.PHONY: all setup build test test-long demo docs fuzz clean
 
 all: build
 
@@ -24,6 +24,10 @@ test-long: build
 
 demo: build
 	./scripts/demo.sh $(BUILD)/bin/shields
+
+# libFuzzer targets (clang), each run for FUZZ_SECONDS (default 60): scripts/fuzz.sh
+fuzz:
+	JOBS=$(JOBS) ./scripts/fuzz.sh
 
 docs: build
 	$(BUILD)/bin/shields params --markdown > docs/parameters.md

@@ -93,3 +93,12 @@ TEST(ReliabilityStateFile, NonFiniteStateIsNeverWritten) {
   EXPECT_TRUE(contains(err, "would hold nan")) << err;
   EXPECT_FALSE(std::filesystem::exists(p));
 }
+
+TEST(ReliabilityStateFile, DuplicateHeaderColumnIsRefused) {
+  // Found by fuzz_state_csv: a column named twice made a row read past its fields.
+  const auto p = std::filesystem::temp_directory_path() /
+                 ("shields_rel_state_dupcol_" + std::to_string(::getpid()) + ".csv");
+  test::write_text(p, "id,x,y,diameter,x\n0,1,0.5,1\n");
+  const std::string err = check(p);
+  EXPECT_TRUE(contains(err, "header names column 'x' twice")) << err;
+}

@@ -85,7 +85,9 @@ LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio)
     }
     auto cells = split_csv(line);
     if (col.empty()) {
-      for (std::size_t k = 0; k < cells.size(); ++k) col[cells[k]] = static_cast<int>(k);
+      for (std::size_t k = 0; k < cells.size(); ++k)
+        if (!col.emplace(cells[k], static_cast<int>(k)).second)
+          throw Error(fmt::format("{}: header names column '{}' twice", where, cells[k]));
       for (const char* need : {"x", "y", "diameter"})
         if (!col.count(need))
           throw Error(fmt::format("{}: header lacks column '{}' (needs x, y, diameter)", where, need));

@@ -704,8 +704,8 @@ std::string format_plan_json(const Plan& plan, const std::vector<PlannedRun>& ru
     j["from"] = run.upstream.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(run.upstream);
     j["when"] = run.when;
     nlohmann::ordered_json params = nlohmann::ordered_json::object();
-    for (const auto& [name, v] : run.point_values)
-      std::visit([&](const auto& x) { params[name] = x; }, v);
+    for (const auto& assignment : run.point_values)  // no structured binding: clang 14
+      std::visit([&](const auto& x) { params[assignment.first] = x; }, assignment.second);
     j["params"] = params;
     out += j.dump() + "\n";
   }
