@@ -25,7 +25,7 @@ shields_tests(golden shields_core)
 shields_tests(protocols shields_core)
 shields_tests(io shields_core)
 shields_tests(trajectory shields_trajectory)
-shields_tests(analysis shields_analysis)
+shields_tests(analysis "shields_analysis;shields_sweep")  # sweep: the catalog schema
 shields_tests(sweep shields_sweep)
 shields_tests(cli shields_cli)
 shields_tests(friction shields_core)

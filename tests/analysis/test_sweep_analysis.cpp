@@ -18,6 +18,8 @@
 
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/analysis/weibull.hpp"
+#include "shields/model/result_schema.hpp"
+#include "shields/sweep/catalog.hpp"
 
 namespace fs = std::filesystem;
 
@@ -74,24 +76,35 @@ class SweepAnalysis : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
+  // The runs table as the catalog defines it (sweep/catalog.hpp, from the parameter table and the
+  // result schema), filled by column name.
   void write_catalog(const std::vector<FakeRun>& runs) {
     sqlite3* db = nullptr;
     ASSERT_EQ(sqlite3_open((dir_ / "catalog.sqlite").c_str(), &db), SQLITE_OK);
-    exec(db,
-         "CREATE TABLE runs (id TEXT PRIMARY KEY, plan_index INTEGER, state TEXT, step TEXT, "
-         "protocol TEXT, status TEXT, upstream TEXT, output TEXT, reference_diameter TEXT, "
-         "replica INTEGER, seed INTEGER, n INTEGER, width REAL, theta REAL, gamma REAL, b REAL, "
-         "rep_factor REAL, t_max REAL, ramp_fraction REAL, theta_start REAL, t_stop REAL, "
-         "theta_failure REAL, failure_depth REAL, mobilization_time REAL, simulated_time REAL, "
-         "reynolds REAL, wall_seconds REAL)");
+    std::string create = "CREATE TABLE runs (";
+    for (const auto& c : shields::sweep::column_table()) create += c.name + " " + c.type + ", ";
+    create.resize(create.size() - 2);
+    exec(db, create + ")");
+    auto result = [](const char* path) { return shields::result_field(path)->column; };
     int i = 0;
     for (const auto& r : runs) {
-      exec(db, fmt::format("INSERT INTO runs VALUES ('{}', {}, 'done', '{}', '{}', '{}', NULL, "
-                           "'runs/{}', 'small', 0, {}, {}, {}, {}, {}, {}, 1.0, 100.0, 0.02, 0.05, "
-                           "{}, {}, {}, {}, 100.0, 0, 1.0)",
-                           r.id, i++, r.step, r.protocol, r.status, r.id, r.seed, r.n, r.width,
-                           r.theta, r.gamma, r.b, sql_num(r.t_stop), sql_num(r.theta_failure),
-                           sql_num(r.failure_depth), sql_num(r.t_m)));
+      const std::map<std::string, std::string> row = {
+          {"id", "'" + r.id + "'"}, {"plan_index", std::to_string(i++)}, {"state", "'done'"},
+          {"step", "'" + r.step + "'"}, {"protocol", "'" + r.protocol + "'"},
+          {result("status"), "'" + r.status + "'"}, {"output", "'runs/" + r.id + "'"},
+          {"reference_diameter", "'small'"}, {"replica", "0"}, {"seed", std::to_string(r.seed)},
+          {"n", std::to_string(r.n)}, {"width", sql_num(r.width)}, {"theta", sql_num(r.theta)},
+          {"gamma", sql_num(r.gamma)}, {"b", sql_num(r.b)}, {"rep_factor", "1.0"},
+          {"t_max", "100.0"}, {"ramp_fraction", "0.02"}, {"theta_start", "0.05"},
+          {result("results.t_stop"), sql_num(r.t_stop)},
+          {result("results.theta_failure"), sql_num(r.theta_failure)},
+          {result("results.failure_depth"), sql_num(r.failure_depth)},
+          {result("results.mobilization_time"), sql_num(r.t_m)},
+          {result("simulated_time"), "100.0"}, {result("reynolds"), "0"},
+          {result("performance.wall_seconds"), "1.0"}};
+      std::string names, values;
+      for (const auto& [k, v] : row) names += (names.empty() ? "" : ", ") + k, values += (values.empty() ? "" : ", ") + v;
+      exec(db, "INSERT INTO runs (" + names + ") VALUES (" + values + ")");
       fs::create_directories(dir_ / "runs" / r.id);
     }
     // A run that is not done must be ignored.

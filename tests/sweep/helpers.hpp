@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "shields/model/error.hpp"
+#include "shields/model/result_schema.hpp"
 #include "shields/sweep/mpi.hpp"
 #include "shields/sweep/plan.hpp"
 #include "shields/sweep/sweep.hpp"
@@ -236,11 +237,12 @@ inline Rows query_runs(const fs::path& out, const std::vector<std::string>& colu
 
 // The deterministic part of a catalog: everything but timings, hosts and workers.
 inline const std::vector<std::string>& result_columns() {
-  static const std::vector<std::string> cols = {
-      "state", "status", "seed", "theta", "protocol", "upstream", "t_stop", "theta_failure",
-      "failure_depth", "mobilization_time", "steps", "simulated_time", "reynolds",
-      "final_mean_vx", "final_a_max", "final_kinetic_energy", "final_contacts",
-      "final_surface_height", "config"};
+  static const std::vector<std::string> cols = [] {
+    std::vector<std::string> c = {"state", "seed", "theta", "protocol", "upstream", "config"};
+    for (const auto& f : shields::result_schema())
+      if (!f.column.empty() && f.deterministic) c.push_back(f.column);
+    return c;
+  }();
   return cols;
 }
 

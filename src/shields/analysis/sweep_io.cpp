@@ -12,6 +12,7 @@
 
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/analysis/sweep_io.hpp"
+#include "shields/model/result_schema.hpp"
 
 namespace shields::analysis {
 
@@ -31,18 +32,40 @@ std::vector<RunRecord> read_catalog(const fs::path& sweep_dir) {
     throw std::runtime_error(fmt::format("read_catalog: cannot open '{}': {}", file.string(), msg));
   }
   sqlite3_busy_timeout(db, 30000);
-  const char* sql =
-      "SELECT id, step, protocol, status, upstream, output, reference_diameter, replica, seed, n, "
-      "width, theta, gamma, b, rep_factor, t_max, ramp_fraction, theta_start, t_stop, "
-      "theta_failure, failure_depth, mobilization_time, simulated_time, reynolds, wall_seconds "
-      "FROM runs WHERE state = 'done' ORDER BY plan_index";
   sqlite3_stmt* st = nullptr;
+  const char* sql = "SELECT * FROM runs WHERE state = 'done' ORDER BY plan_index";
   if (sqlite3_prepare_v2(db, sql, -1, &st, nullptr) != SQLITE_OK) {
     std::string msg = sqlite3_errmsg(db);
     sqlite3_close(db);
     throw std::runtime_error(
         fmt::format("read_catalog: '{}' has no readable runs table: {}", file.string(), msg));
   }
+  // Columns by name: parameters by their key, results by their column in the result schema.
+  std::map<std::string, int> index;
+  for (int c = 0; c < sqlite3_column_count(st); ++c) index[sqlite3_column_name(st, c)] = c;
+  auto col = [&](const std::string& name) {
+    const auto it = index.find(name);
+    if (it == index.end()) {
+      sqlite3_finalize(st);
+      sqlite3_close(db);
+      throw std::runtime_error(
+          fmt::format("read_catalog: '{}' has no column '{}'", file.string(), name));
+    }
+    return it->second;
+  };
+  auto result = [&](const std::string& path) { return col(result_field(path)->column); };
+  const int c_id = col("id"), c_step = col("step"), c_protocol = col("protocol"),
+            c_status = result("status"), c_upstream = col("upstream"), c_output = col("output"),
+            c_refd = col("reference_diameter"), c_replica = col("replica"), c_seed = col("seed"),
+            c_n = col("n"), c_width = col("width"), c_theta = col("theta"),
+            c_gamma = col("gamma"), c_b = col("b"), c_rep = col("rep_factor"),
+            c_tmax = col("t_max"), c_ramp = col("ramp_fraction"),
+            c_theta_start = col("theta_start"), c_t_stop = result("results.t_stop"),
+            c_theta_f = result("results.theta_failure"),
+            c_depth = result("results.failure_depth"),
+            c_t_m = result("results.mobilization_time"),
+            c_time = result("simulated_time"), c_re = result("reynolds"),
+            c_wall = result("performance.wall_seconds");
   auto text = [&](int c) {
     const unsigned char* t = sqlite3_column_text(st, c);
     return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
@@ -55,31 +78,31 @@ std::vector<RunRecord> read_catalog(const fs::path& sweep_dir) {
   while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
     RunRecord r;
     r.sweep = sweep_dir.string();
-    r.id = text(0);
-    r.step = text(1);
-    r.protocol = text(2);
-    r.status = text(3);
-    r.upstream = text(4);
-    r.dir = sweep_dir / text(5);
-    r.reference_diameter = text(6);
-    r.replica = sqlite3_column_int(st, 7);
-    r.seed = sqlite3_column_int64(st, 8);
-    r.n = sqlite3_column_int64(st, 9);
-    r.width = real(10);
-    r.theta = real(11);
-    r.gamma = real(12);
-    r.b = real(13);
-    r.rep_factor = real(14);
-    r.t_max = real(15);
-    r.ramp_fraction = real(16);
-    r.theta_start = real(17);
-    r.t_stop = real(18);
-    r.theta_failure = real(19);
-    r.failure_depth = real(20);
-    r.mobilization_time = real(21);
-    r.simulated_time = real(22);
-    r.reynolds = real(23);
-    r.wall_seconds = real(24);
+    r.id = text(c_id);
+    r.step = text(c_step);
+    r.protocol = text(c_protocol);
+    r.status = text(c_status);
+    r.upstream = text(c_upstream);
+    r.dir = sweep_dir / text(c_output);
+    r.reference_diameter = text(c_refd);
+    r.replica = sqlite3_column_int(st, c_replica);
+    r.seed = sqlite3_column_int64(st, c_seed);
+    r.n = sqlite3_column_int64(st, c_n);
+    r.width = real(c_width);
+    r.theta = real(c_theta);
+    r.gamma = real(c_gamma);
+    r.b = real(c_b);
+    r.rep_factor = real(c_rep);
+    r.t_max = real(c_tmax);
+    r.ramp_fraction = real(c_ramp);
+    r.theta_start = real(c_theta_start);
+    r.t_stop = real(c_t_stop);
+    r.theta_failure = real(c_theta_f);
+    r.failure_depth = real(c_depth);
+    r.mobilization_time = real(c_t_m);
+    r.simulated_time = real(c_time);
+    r.reynolds = real(c_re);
+    r.wall_seconds = real(c_wall);
     out.push_back(std::move(r));
   }
   sqlite3_finalize(st);

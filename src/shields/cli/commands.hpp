@@ -34,5 +34,9 @@ void add_analyze_command(CLI::App& app);
 void add_reproduce_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_render_command(CLI::App& app);
+void add_schema_command(CLI::App& app);
+
+// The markdown tables of `shields schema --markdown WHICH` (summary | catalog).
+std::string schema_markdown(const std::string& which);
 
 }  // namespace shields::cli

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   shields::cli::add_render_command(app);
   shields::cli::add_analyze_command(app);
   shields::cli::add_reproduce_command(app);
+  shields::cli::add_schema_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -81,6 +81,8 @@ class Simulation {
   std::vector<GrainMoment> grain_moments() const;
 
   const NeighborList& neighbor_list() const { return list_; }
+  // Whether φ uses the fast lens tables (false: the closed form; SHIELDS_LENS=exact).
+  bool uses_lens_tables() const { return use_lens_table_; }
 
   // For tests: switch gravity off (its acceleration in units of g').
   void set_gravity(double g);

@@ -1,47 +1,89 @@
 #include "shields/protocols/run_summary.hpp"
 
+#include <fmt/format.h>
+
+#include "shields/model/error.hpp"
+#include "shields/model/result_schema.hpp"
 #include "shields/protocols/observers.hpp"
 #include "shields/version.hpp"
 
 namespace shields {
 
+namespace {
+
+// summary.json built field by field against the result schema.
+class SummaryBuilder {
+ public:
+  explicit SummaryBuilder(std::string protocol) : protocol_(std::move(protocol)) {}
+  void set(const std::string& path, nlohmann::json value) {
+    const ResultField* f = result_field(path);
+    if (!f)
+      throw Error(fmt::format("internal: summary field '{}' is not in the result schema", path));
+    if (f->protocols != "all" && f->protocols.find(protocol_) == std::string::npos)
+      throw Error(fmt::format("internal: protocol {} sets '{}', declared for {}", protocol_, path,
+                              f->protocols));
+    values_[path] = std::move(value);
+  }
+  // Every field of the schema: its value, or null (an empty array for JSON fields).
+  nlohmann::json to_json() const {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& f : result_schema()) {
+      const auto it = values_.find(f.path);
+      const nlohmann::json v = it != values_.end() ? it->second
+                               : f.type == "JSON"   ? nlohmann::json::array()
+                                                    : nlohmann::json(nullptr);
+      j[nlohmann::json::json_pointer(fmt::format("/{}", pointer(f.path)))] = v;
+    }
+    return j;
+  }
+
+ private:
+  static std::string pointer(std::string path) {
+    for (auto& c : path)
+      if (c == '.') c = '/';
+    return path;
+  }
+  std::string protocol_;
+  std::map<std::string, nlohmann::json> values_;
+};
+
+}  // namespace
+
 nlohmann::json run_summary(const ParamSet& params, Simulation& sim, const Protocol& protocol,
                            const RunPerformance& perf) {
   const Model& m = sim.model();
   const auto& o = sim.observables();
-  nlohmann::json j;
-  j["shields_version"] = version;
-  j["protocol"] = params.string("run.protocol");
-  j["status"] = protocol.status();
-  j["steps"] = sim.step_count();
-  j["simulated_time"] = sim.time();
-  j["dt"] = m.dt;
-  j["n"] = m.n;
-  j["width"] = m.width;
-  j["theta"] = m.theta;
-  j["gamma"] = m.gamma;
-  j["b"] = m.b;
-  j["reynolds"] = m.reynolds();
-  nlohmann::json r;
-  for (const char* field : {"t_stop", "theta_failure", "failure_depth", "mobilization_time"})
-    r[field] = nullptr;
-  r["events"] = nlohmann::json::array();
-  protocol.results(r);
-  r["final"] = {{"mean_vx", o.mean_vx},
-                {"a_max", o.a_max},
-                {"max_speed", o.max_speed},
-                {"kinetic_energy", o.kinetic_energy},
-                {"contacts", o.contacts},
-                {"surface_height", surface_height(sim.state().y, sim.phi(), 1.0)}};
-  j["results"] = r;
+  SummaryBuilder s(protocol.name());
+  s.set("shields_version", version);
+  s.set("protocol", params.string("run.protocol"));
+  s.set("status", protocol.status());
+  s.set("steps", sim.step_count());
+  s.set("simulated_time", sim.time());
+  s.set("dt", m.dt);
+  s.set("n", m.n);
+  s.set("width", m.width);
+  s.set("theta", m.theta);
+  s.set("gamma", m.gamma);
+  s.set("b", m.b);
+  s.set("reynolds", m.reynolds());
+  s.set("lens", sim.uses_lens_tables() ? "table" : "exact");
+  nlohmann::json own = nlohmann::json::object();
+  protocol.results(own);
+  for (const auto& [key, value] : own.items()) s.set(fmt::format("results.{}", key), value);
+  s.set("results.final.mean_vx", o.mean_vx);
+  s.set("results.final.a_max", o.a_max);
+  s.set("results.final.max_speed", o.max_speed);
+  s.set("results.final.kinetic_energy", o.kinetic_energy);
+  s.set("results.final.contacts", o.contacts);
+  s.set("results.final.surface_height", surface_height(sim.state().y, sim.phi(), 1.0));
   const double rate = perf.session_wall_seconds > 0
                           ? static_cast<double>(perf.steps_this_session) *
                                 static_cast<double>(m.n) / perf.session_wall_seconds
                           : 0.0;
-  j["performance"] = {{"wall_seconds", perf.wall_seconds},
-                      {"particle_steps_per_second", rate},
-                      {"neighbor_list_builds", perf.neighbor_list_builds}};
-  return j;
+  s.set("performance.wall_seconds", perf.wall_seconds);
+  s.set("performance.particle_steps_per_second", rate);
+  s.set("performance.neighbor_list_builds", perf.neighbor_list_builds);
+  return s.to_json();
 }
 
 }  // namespace shields

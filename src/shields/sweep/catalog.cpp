@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "shields/model/error.hpp"
+#include "shields/model/result_schema.hpp"
 #include "shields/version.hpp"
 
 namespace shields::sweep {
@@ -19,6 +20,30 @@ namespace {
 using nlohmann::json;
 
 bool is_param_section(const std::string& s) { return s == "system" || s == "model" || s == "run"; }
+
+// The node at a '.'-separated path of a summary.json, or nullptr.
+const json* find_path(const json& j, const std::string& path) {
+  const json* node = &j;
+  std::size_t from = 0;
+  while (from <= path.size()) {
+    const std::size_t dot = std::min(path.find('.', from), path.size());
+    if (!node->is_object()) return nullptr;
+    const auto it = node->find(path.substr(from, dot - from));
+    if (it == node->end()) return nullptr;
+    node = &*it;
+    from = dot + 1;
+  }
+  return node;
+}
+
+// The catalog column of a result field (result_schema.hpp).
+Column result_column(const ResultField& f) {
+  std::string doc = f.meaning + " (summary.json `" + f.path + "`";
+  if (f.unit != "-" && f.unit != "1") doc += ", " + f.unit;
+  if (f.protocols != "all") doc += "; protocol " + f.protocols;
+  doc += ")";
+  return {f.column, f.type, doc, "", f.path};
+}
 
 std::vector<Column> build_columns() {
   std::vector<Column> c = {
@@ -36,28 +61,21 @@ std::vector<Column> build_columns() {
                                 "(NULL: any)", ""},
       {"axes", "TEXT", "the point's axis values, a JSON object keyed by parameter name", ""},
   };
-  const std::vector<Column> tail = {
-      {"state", "TEXT", "pending | running | done | failed | skipped", ""},
-      {"status", "TEXT", "the protocol's result from summary.json (fixed: completed; A: stopped, "
-                         "mobile; B: failed, theta_max, t_max); NULL unless done", ""},
-      {"error", "TEXT", "why a run failed or was skipped (the end of its stderr.log)", ""},
-      {"exit_code", "INTEGER", "exit status of the last `shields run` (0 finished, 2 bad input, "
-                               "3 interrupted, 4 numerical failure; 128+N killed by signal N)", ""},
-      {"t_stop", "REAL", "results.t_stop (tau_s)", ""},
-      {"theta_failure", "REAL", "results.theta_failure", ""},
-      {"failure_depth", "REAL", "results.failure_depth (D_s)", ""},
-      {"mobilization_time", "REAL", "results.mobilization_time (tau_s)", ""},
-      {"steps", "INTEGER", "time steps taken", ""},
-      {"simulated_time", "REAL", "simulated time (tau_s)", ""},
-      {"reynolds", "REAL", "particle Reynolds number Re_p from summary.json", ""},
-      {"final_mean_vx", "REAL", "final.mean_vx (V_s)", ""},
-      {"final_a_max", "REAL", "final.a_max (g')", ""},
-      {"final_kinetic_energy", "REAL", "final.kinetic_energy", ""},
-      {"final_contacts", "INTEGER", "final.contacts", ""},
-      {"final_surface_height", "REAL", "final.surface_height (D_s)", ""},
-      {"output", "TEXT", "the run directory, relative to DIR", ""},
-      {"wall_seconds", "REAL", "performance.wall_seconds of the run (all its segments)", ""},
-      {"particle_steps_per_second", "REAL", "performance.particle_steps_per_second", ""},
+  // State, then the result columns of the schema (status first), then bookkeeping with the
+  // schema's timing columns.
+  std::vector<Column> tail = {{"state", "TEXT", "pending | running | done | failed | skipped", ""},
+                              result_column(*result_field("status"))};
+  tail.push_back({"error", "TEXT", "why a run failed or was skipped (the end of its stderr.log)", ""});
+  tail.push_back({"exit_code", "INTEGER",
+                  "exit status of the last `shields run` (0 finished, 2 bad input, 3 interrupted, "
+                  "4 numerical failure; 128+N killed by signal N)",
+                  ""});
+  for (const auto& f : result_schema())
+    if (!f.column.empty() && f.deterministic && f.path != "status") tail.push_back(result_column(f));
+  tail.push_back({"output", "TEXT", "the run directory, relative to DIR", ""});
+  for (const auto& f : result_schema())
+    if (!f.column.empty() && !f.deterministic) tail.push_back(result_column(f));
+  const std::vector<Column> bookkeeping = {
       {"elapsed_seconds", "REAL", "wall seconds the sweep spent on the run, all attempts", ""},
       {"cpu_seconds", "REAL", "CPU seconds (user + system) of the run's `shields run` processes, "
                               "all attempts: its actual cost in core-seconds", ""},
@@ -71,6 +89,7 @@ std::vector<Column> build_columns() {
       {"config", "TEXT", "the resolved configuration (TOML, every parameter)", ""},
       {"summary", "TEXT", "the run's summary.json", ""},
   };
+  tail.insert(tail.end(), bookkeeping.begin(), bookkeeping.end());
   // Parameter columns take the bare key unless it is taken by a fixed column.
   std::set<std::string> names;
   for (const auto& col : c) names.insert(col.name);
@@ -503,49 +522,20 @@ std::string Catalog::record(const Report& r) {
     } catch (const json::exception& e) {
       throw Error(fmt::format("run {}: summary.json does not parse: {}", r.id, e.what()));
     }
-    auto find_in = [](const json* node, std::initializer_list<const char*> path) -> const json* {
-      for (const char* k : path) {
-        if (!node->is_object()) return nullptr;
-        auto it = node->find(k);
-        if (it == node->end()) return nullptr;
-        node = &*it;
-      }
-      return node;
-    };
-    auto find = [&](std::initializer_list<const char*> path) -> const json* {
-      if (const json* n = find_in(&j, path)) return n;
-      // "final" may sit at the top level or inside "results".
-      if (*path.begin() == std::string_view("final")) {
-        const json* results = find_in(&j, {"results"});
-        if (results) return find_in(results, path);
-      }
-      return nullptr;
-    };
-    if (const json* st = find({"status"}); st && st->is_string()) status = st->get<std::string>();
-    Stmt s(db_,
-           "UPDATE runs SET state='done', status=?, error=NULL, exit_code=?, t_stop=?, "
-           "theta_failure=?, failure_depth=?, mobilization_time=?, steps=?, simulated_time=?, "
-           "reynolds=?, final_mean_vx=?, final_a_max=?, final_kinetic_energy=?, final_contacts=?, "
-           "final_surface_height=?, wall_seconds=?, particle_steps_per_second=?, host=?, worker=?, "
-           "finished_at=?, version=?, summary=?, elapsed_seconds=COALESCE(elapsed_seconds,0)+?, "
-           "resumes=COALESCE(resumes,0)+?, cpu_seconds=COALESCE(cpu_seconds,0)+? WHERE id=?");
+    if (const json* st = find_path(j, "status"); st && st->is_string())
+      status = st->get<std::string>();
+    // The result columns of the schema, each from its path in summary.json.
+    std::vector<const Column*> results;
+    std::string sql = "UPDATE runs SET state='done', error=NULL, exit_code=?, ";
+    for (const auto& c : column_table())
+      if (!c.result.empty()) sql += c.name + "=?, ", results.push_back(&c);
+    sql += "host=?, worker=?, finished_at=?, version=?, summary=?, "
+           "elapsed_seconds=COALESCE(elapsed_seconds,0)+?, resumes=COALESCE(resumes,0)+?, "
+           "cpu_seconds=COALESCE(cpu_seconds,0)+? WHERE id=?";
+    Stmt s(db_, sql);
     int i = 1;
-    s.bind_json(i++, find({"status"}));
     if (r.exit_code < 0) s.bind_null(i++); else s.bind(i++, r.exit_code);
-    s.bind_json(i++, find({"results", "t_stop"}));
-    s.bind_json(i++, find({"results", "theta_failure"}));
-    s.bind_json(i++, find({"results", "failure_depth"}));
-    s.bind_json(i++, find({"results", "mobilization_time"}));
-    s.bind_json(i++, find({"steps"}));
-    s.bind_json(i++, find({"simulated_time"}));
-    s.bind_json(i++, find({"reynolds"}));
-    s.bind_json(i++, find({"final", "mean_vx"}));
-    s.bind_json(i++, find({"final", "a_max"}));
-    s.bind_json(i++, find({"final", "kinetic_energy"}));
-    s.bind_json(i++, find({"final", "contacts"}));
-    s.bind_json(i++, find({"final", "surface_height"}));
-    s.bind_json(i++, find({"performance", "wall_seconds"}));
-    s.bind_json(i++, find({"performance", "particle_steps_per_second"}));
+    for (const Column* c : results) s.bind_json(i++, find_path(j, c->result));
     s.bind(i++, r.host);
     s.bind(i++, r.worker);
     s.bind(i++, r.finished_at);

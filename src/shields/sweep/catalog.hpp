@@ -31,10 +31,11 @@ struct Column {
   std::string type;  // SQLite type: TEXT, INTEGER, REAL
   std::string doc;
   std::string param;  // for parameter columns: the parameter's full name
+  std::string result = {};  // for result columns: the field's path in summary.json (result_schema.hpp)
 };
 
 // Every column of `runs`, in table order: identity, parameters ([system], [model], [run]),
-// state and results, bookkeeping.
+// state and results (the result schema's fields that have a column), bookkeeping.
 const std::vector<Column>& column_table();
 
 // The part of a catalog row the scheduler needs.

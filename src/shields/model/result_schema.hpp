@@ -1,0 +1,76 @@
+#pragma once
+// The result schema: every field of summary.json, declared once. It generates the keys of
+// summary.json (protocols/run_summary.cpp: a field set that is not declared is an error, a
+// declared one that is not set is null), the result columns of the sweep catalog
+// (sweep/catalog.cpp), the names the analysis reads them by (analysis/sweep_io.cpp), and the
+// tables of docs/formats.md and docs/sweep.md (`shields schema --markdown`).
+#include <string>
+#include <vector>
+
+namespace shields {
+
+struct ResultField {
+  std::string path;       // in summary.json, '.'-separated: "results.t_stop"
+  std::string type;       // TEXT, INTEGER, REAL, or JSON (an array or object)
+  std::string unit;       // "tau_s", "D_s", "1", "-" (none), ...
+  std::string protocols;  // which protocols fill it: "all", "A", "B", "A, B"
+  std::string column;     // its column in the catalog's `runs` table ("": none)
+  std::string meaning;
+  bool deterministic = true;  // the same run gives the same value (false: timings)
+};
+
+inline const std::vector<ResultField>& result_schema() {
+  static const std::vector<ResultField> fields = {
+      {"shields_version", "TEXT", "-", "all", "", "version of shields that ran it"},
+      {"protocol", "TEXT", "-", "all", "", "run.protocol: fixed, A or B"},
+      {"status", "TEXT", "-", "all", "status",
+       "how the run ended: fixed completed; A stopped, mobile; B failed (permanent motion), "
+       "theta_max, t_max"},
+      {"steps", "INTEGER", "1", "all", "steps", "time steps taken"},
+      {"simulated_time", "REAL", "tau_s", "all", "simulated_time", "simulated time at the end"},
+      {"dt", "REAL", "tau_s", "all", "", "time step"},
+      {"n", "INTEGER", "1", "all", "", "number of grains"},
+      {"width", "REAL", "D_s", "all", "", "horizontal period W"},
+      {"theta", "REAL", "1", "all", "", "Shields number Θ at the end (B: the last Θ of the ramp)"},
+      {"gamma", "REAL", "1", "all", "", "drag rate Γ"},
+      {"b", "REAL", "1", "all", "", "fluid-profile steepness b"},
+      {"reynolds", "REAL", "1", "all", "reynolds", "particle Reynolds number Re_p = rep_factor Θ / Γ²"},
+      {"lens", "TEXT", "-", "all", "",
+       "lens areas of φ: table (the fast tables) or exact (the closed form, SHIELDS_LENS=exact)"},
+      {"results.t_stop", "REAL", "tau_s", "A", "t_stop",
+       "first time the bed is at rest (null: mobile at t_max)"},
+      {"results.theta_failure", "REAL", "1", "B", "theta_failure", "Θ of the permanent event"},
+      {"results.failure_depth", "REAL", "D_s", "B", "failure_depth",
+       "failure depth of the permanent event"},
+      {"results.mobilization_time", "REAL", "tau_s", "B", "mobilization_time",
+       "time from the permanent event's start to 90 % of its late-time v̄_g"},
+      {"results.events", "JSON", "-", "B", "",
+       "every event of the ramp: theta, start, end, kind, first_mobile, failure_depth (as events.csv)"},
+      {"results.final.mean_vx", "REAL", "V_s", "all", "final_mean_vx",
+       "mean horizontal grain velocity v̄_g at the end"},
+      {"results.final.a_max", "REAL", "g'", "all", "final_a_max", "largest |a_i| at the end"},
+      {"results.final.max_speed", "REAL", "V_s", "all", "", "largest |v_i| at the end"},
+      {"results.final.kinetic_energy", "REAL", "m_s V_s^2", "all", "final_kinetic_energy",
+       "kinetic energy at the end"},
+      {"results.final.contacts", "INTEGER", "1", "all", "final_contacts",
+       "grain-grain and grain-wall contacts at the end"},
+      {"results.final.surface_height", "REAL", "D_s", "all", "final_surface_height",
+       "bed surface height y_surf at the end"},
+      {"performance.wall_seconds", "REAL", "s", "all", "wall_seconds",
+       "wall time of the run, all its segments", false},
+      {"performance.particle_steps_per_second", "REAL", "1/s", "all", "particle_steps_per_second",
+       "grains × steps per wall second of the last segment", false},
+      {"performance.neighbor_list_builds", "INTEGER", "1", "all", "",
+       "neighbour-list builds of the last segment", false},
+  };
+  return fields;
+}
+
+// The field at `path`, or nullptr.
+inline const ResultField* result_field(const std::string& path) {
+  for (const auto& f : result_schema())
+    if (f.path == path) return &f;
+  return nullptr;
+}
+
+}  // namespace shields
