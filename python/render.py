@@ -35,6 +35,7 @@ FIELDS = {
     # --color name: (column, colour-bar label, colour map)
     "velocity": ("vx", r"$v_x / V_s$", "viridis"),
     "phi": ("phi", r"$\phi$", "magma"),
+    "spin": ("omega", r"$\omega\,\tau_s$", "coolwarm"),
 }
 
 
@@ -91,6 +92,8 @@ def read_frame(path):
         raise InputError(f"{path}: no '# width = W' line")
     n = len(columns["x"])
     frame = {name: columns.get(name, np.zeros(n)) for name in ("x", "y", "diameter", "vx", "phi")}
+    if "omega" in columns:
+        frame["omega"] = columns["omega"]
     frame["width"] = float(metadata["width"])
     frame["time"] = float(metadata.get("time", "nan"))
     frame["theta"] = float(metadata.get("theta", "nan"))
@@ -126,6 +129,7 @@ def bed_height(frame):
 
 
 def draw_bed(axes, frame, field, limits):
+    require_field([frame], field)
     column, label, colormap = FIELDS[field]
     circles, grain_of_circle = periodic_circles(frame)
     collection = PatchCollection(circles, cmap=colormap, edgecolor="black", linewidth=0.2)
@@ -158,7 +162,15 @@ def align_vertically(figure, bed_axes, profile_axes):
     profile_axes.set_position([box.x0, bed.y0, box.width, bed.height])
 
 
+def require_field(frames, field):
+    column = FIELDS[field][0]
+    if any(column not in frame for frame in frames):
+        raise InputError(f"--color {field}: the frames have no '{column}' column (angular "
+                         "velocities are written by frictional runs, model.friction > 0)")
+
+
 def color_limits(frames, field):
+    require_field(frames, field)
     column = FIELDS[field][0]
     values = np.concatenate([frame[column] for frame in frames])
     if values.size == 0:

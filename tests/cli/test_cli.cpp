@@ -14,9 +14,7 @@ using shields::test::write_text;
 namespace {
 
 fs::path config_file(const std::string& name, const std::string& text) {
-  const fs::path p = fs::temp_directory_path() / ("shields_cli_" + name + ".toml");
-  write_text(p, text);
-  return p;
+  return shields::test::config_file("cli", name, text);
 }
 
 const char* small = "[system]\nn = 60\nwidth = 10.0\n[model]\ntheta = 0.3\n[run]\nt_max = 3.0\n";

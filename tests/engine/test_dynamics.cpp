@@ -138,16 +138,8 @@ TEST(Dynamics, SettledBedIsDenseAndJammed) {
   Simulation sim(m, random_placement(m));
   while (!sim.at_rest() && sim.time() < 300) sim.step();
   ASSERT_TRUE(sim.at_rest()) << "bed did not settle by t = 300";
-  const auto& phi = sim.phi();
-  const State& s = sim.state();
-  double ymax = 0;
-  for (double y : s.y) ymax = std::max(ymax, y);
-  double sum = 0;
-  int count = 0;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.y[i] > 4.0 && s.y[i] < ymax - 4.0) sum += phi[i], ++count;
+  const auto [bulk, count] = test::bulk_phi(sim.state(), sim.phi());
   ASSERT_GT(count, 60);
-  const double bulk = sum / count;
   std::printf("settled at t = %.2f; bulk mean phi = %.4f over %d grains\n", sim.time(), bulk, count);
   EXPECT_GT(bulk, 0.78);
   EXPECT_LT(bulk, 0.88);

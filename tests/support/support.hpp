@@ -2,11 +2,14 @@
 // Helpers shared by the tests: building small systems, running the shields binary.
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "shields/engine/placement.hpp"
 #include "shields/engine/simulation.hpp"
@@ -49,6 +52,19 @@ inline State settled_bed(const Model& model, std::int64_t steps) {
   return sim.state();
 }
 
+// Mean φ_i of the bulk of a bed: grains more than `margin` above the wall and below the top grain.
+// Returns {mean, count}.
+inline std::pair<double, int> bulk_phi(const State& s, const std::vector<double>& phi,
+                                       double margin = 4.0) {
+  double ymax = 0;
+  for (double y : s.y) ymax = std::max(ymax, y);
+  double sum = 0;
+  int count = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.y[i] > margin && s.y[i] < ymax - margin) sum += phi[i], ++count;
+  return {count ? sum / count : 0.0, count};
+}
+
 inline std::string read_text(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream os;
@@ -68,6 +84,14 @@ inline int shields_cli(const std::string& args, std::string* stderr_text = nullp
   const int rc = std::system(cmd.c_str());
   if (stderr_text) *stderr_text = read_text(err);
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+// A TOML configuration `text` written to the temp directory as shields_<prefix>_<name>.toml.
+inline std::filesystem::path config_file(const std::string& prefix, const std::string& name,
+                                         const std::string& text) {
+  const auto p = std::filesystem::temp_directory_path() / ("shields_" + prefix + "_" + name + ".toml");
+  write_text(p, text);
+  return p;
 }
 
 inline std::filesystem::path fresh_dir(const std::string& name) {

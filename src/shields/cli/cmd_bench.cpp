@@ -37,6 +37,7 @@ struct BenchCase {
   double theta;
   double gamma;
   int threads = 0;  // Simulation::set_threads: 0 = the default (SHIELDS_THREADS, OMP_NUM_THREADS)
+  double friction = 0;  // model.friction μ (0: the frictionless model)
 };
 
 struct BenchResult {
@@ -62,6 +63,9 @@ std::vector<BenchCase> reference_cases() {
       {"full_static", base_n, base_width, 4.0, 0.3, 0.25},
       {"full_mobile", base_n, base_width, 4.0, 1.0, 0.25},
       {"contact_only", base_n, base_width, 0.0, 0.3, 0.25},
+      // The full model with tangential friction μ = 0.5 and rotation, static and mobile beds.
+      {"friction_static", base_n, base_width, 4.0, 0.3, 0.25, 0, 0.5},
+      {"friction_mobile", base_n, base_width, 4.0, 1.0, 0.25, 0, 0.5},
   };
   for (std::int64_t n : {800, 3200, 12800, 51200})
     cases.push_back({"scaling_N", n, static_cast<double>(n) / 16.0, 4.0, 0.3, 0.25});
@@ -77,6 +81,7 @@ Model make_model(const BenchCase& c) {
   p.set("model.b", c.b);
   p.set("model.theta", c.theta);
   p.set("model.gamma", c.gamma);
+  p.set("model.friction", c.friction);
   return Model::from_params(p);
 }
 
@@ -145,14 +150,14 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
     if (only.empty() || c.name == only) cases.push_back(c);
   if (cases.empty())
     throw Error(fmt::format(
-        "bench: no case '{}' (cases: full_static, full_mobile, contact_only, scaling_N, "
-        "threads_51200)",
+        "bench: no case '{}' (cases: full_static, full_mobile, contact_only, friction_static, "
+        "friction_mobile, scaling_N, threads_51200)",
         only));
 
   // Settled 800-grain beds, one per parameter set (full_static and scaling_N at n = 800 share one).
-  std::map<std::tuple<double, double, double>, State> settled800;
+  std::map<std::tuple<double, double, double, double>, State> settled800;
   auto settled_base = [&](const BenchCase& c) -> const State& {
-    const auto key = std::make_tuple(c.b, c.theta, c.gamma);
+    const auto key = std::make_tuple(c.b, c.theta, c.gamma, c.friction);
     auto it = settled800.find(key);
     if (it != settled800.end()) return it->second;
     BenchCase base = c;
@@ -231,7 +236,8 @@ void add_bench_command(CLI::App& app) {
   cmd->add_flag("--json", args->json, "print the results as JSON");
   cmd->add_flag("--quick", args->quick, "short settling and 0.3 s measurements (a smoke test)");
   cmd->add_option("--case", args->only,
-                  "run one case: full_static, full_mobile, contact_only, scaling_N or threads_51200");
+                  "run one case: full_static, full_mobile, contact_only, friction_static, "
+                  "friction_mobile, scaling_N or threads_51200");
   cmd->add_option("--threads", args->threads,
                   "threads per run (0: SHIELDS_THREADS or OMP_NUM_THREADS; runs below 4000 grains "
                   "use one; the threads_* cases set their own)");
@@ -251,6 +257,7 @@ void add_bench_command(CLI::App& app) {
                          {"b", r.c.b},
                          {"theta", r.c.theta},
                          {"gamma", r.c.gamma},
+                         {"friction", r.c.friction},
                          {"threads", r.threads},
                          {"measured_steps", r.steps},
                          {"measured_seconds", r.seconds},
@@ -265,11 +272,11 @@ void add_bench_command(CLI::App& app) {
       nlohmann::json out = {{"cases", cases}};
       std::puts(out.dump(2).c_str());
     } else {
-      std::string text = fmt::format("{:<13} {:>6} {:>7} {:>4} {:>6} {:>6} {:>7} {:>7} {:>8} {:>14} {:>14}\n",
+      std::string text = fmt::format("{:<15} {:>6} {:>7} {:>4} {:>6} {:>6} {:>7} {:>7} {:>8} {:>14} {:>14}\n",
                                      "case", "n", "width", "b", "theta", "gamma", "threads",
                                      "steps", "seconds", "p-steps/s", "p-steps/cpu-s");
       for (const auto& r : results)
-        text += fmt::format("{:<13} {:>6} {:>7g} {:>4g} {:>6g} {:>6g} {:>7} {:>7} {:>8.3f} {:>14.4e} {:>14.4e}\n",
+        text += fmt::format("{:<15} {:>6} {:>7g} {:>4g} {:>6g} {:>6g} {:>7} {:>7} {:>8.3f} {:>14.4e} {:>14.4e}\n",
                             r.c.name, r.c.n, r.c.width, r.c.b, r.c.theta, r.c.gamma, r.threads,
                             r.steps, r.seconds, r.rate, r.cpu_rate);
       std::fputs(text.c_str(), stdout);

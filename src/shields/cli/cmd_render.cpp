@@ -161,6 +161,14 @@ int run_python(const std::string& args) {
 
 std::string shell_quoted(const fs::path& p) { return "'" + p.string() + "'"; }
 
+// --color spin needs the angular velocities that only frictional runs write.
+void require_color(const std::string& color, const trajectory::Frame& f, const std::string& dir) {
+  if (color == "spin" && !trajectory::has_spin(f))
+    throw Error(fmt::format("--color spin: '{}' has no angular velocities (they are written by "
+                            "frictional runs, model.friction > 0, in their trajectory and final "
+                            "state)", dir));
+}
+
 }  // namespace
 
 void add_render_command(CLI::App& app) {
@@ -171,8 +179,9 @@ void add_render_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render", "draw a run's bed (a frame, or a movie of its trajectory)");
   cmd->add_option("dir", a->dir, "run directory")->required();
   cmd->add_option("--frame", a->frame, "trajectory frame index, or 'last' (default)");
-  cmd->add_option("--color", a->color, "colour by: velocity (v_x) or phi")
-      ->check(CLI::IsMember({"velocity", "phi"}));
+  cmd->add_option("--color", a->color,
+                  "colour by: velocity (v_x), phi, or spin (angular velocity, frictional runs)")
+      ->check(CLI::IsMember({"velocity", "phi", "spin"}));
   cmd->add_option("--out", a->out, "output PNG");
   cmd->add_option("--movie", a->movie, "output movie (e.g. bed.mp4) of the whole trajectory");
   cmd->add_option("--size", a->size, "image size WIDTHxHEIGHT in pixels (default 1200x500)");
@@ -206,6 +215,7 @@ void add_render_command(CLI::App& app) {
       if (n == 0)
         throw Error(fmt::format("--movie: '{}' has no frames render can read: {}", a->dir,
                                 no_frames_reason(dir)));
+      require_color(a->color, trajectory_frame(dir, 0), a->dir);
       fs::create_directories(tmp / "frames");
       for (std::size_t k = 0; k < n; ++k)
         trajectory::write_frame_csv(tmp / "frames" / fmt::format("frame_{:08d}.csv", k),
@@ -220,6 +230,7 @@ void add_render_command(CLI::App& app) {
       } else {
         f = trajectory_frame(dir, parse_frame_index(a->frame, dir));
       }
+      require_color(a->color, f, a->dir);
       trajectory::write_frame_csv(tmp / "frame.csv", f);
       const fs::path profile = profile_for(dir, f.time, tmp);
       rc = run_python(fmt::format("{} --color {} --out {}{}{}", shell_quoted(tmp / "frame.csv"), a->color,

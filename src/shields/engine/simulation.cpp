@@ -8,6 +8,7 @@
 #include <variant>
 
 #include "shields/kernels/lens.hpp"
+#include "shields/kernels/tangential_contact.hpp"
 #include "shields/kernels/wall.hpp"
 
 #ifdef _OPENMP
@@ -80,11 +81,18 @@ struct MomentPass {
   const double* y;
   const double* diameter;
   GrainMoment* m;
+  const kernels::TangentialHistory* tangential = nullptr;  // per slot, frictional runs
+  const kernels::TangentialHistory* wall = nullptr;        // per grain, Coulomb wall
   void begin_row(std::size_t, int) {}
   void pair(const kernels::PairGeometry& g) {
     if (!contact.touching(g)) return;
     const double f = contact.scale(g);  // F^ij = f (dx, dy)
-    const double fx = f * g.dx, fy = f * g.dy;
+    double fx = f * g.dx, fy = f * g.dy;
+    if (tangential) {  // plus the tangential force F_t t̂, t̂ = (-dy, dx) / r
+      const double ft = tangential[g.slot].force / std::sqrt(g.r2);
+      fx -= ft * g.dy;
+      fy += ft * g.dx;
+    }
     // Contact point divides the centre line in the ratio of the radii.
     const double wi = diameter[g.si] / (diameter[g.si] + diameter[g.sj]);
     const double wj = 1.0 - wi;
@@ -107,6 +115,8 @@ struct MomentPass {
     const double d = diameter[species[i]];
     const double fw = kernels::wall_force(contact.K, d, y[i]);
     if (fw > 0) m[i][3] += (2.0 / d) * fw * (-y[i]);
+    // Coulomb wall: the tangential force (-F_t, 0) at the branch (0, -y).
+    if (wall && fw > 0) m[i][1] += (2.0 / d) * wall[i].force * y[i];
   }
 };
 
@@ -127,7 +137,7 @@ struct PhiPass {
 
 }  // namespace
 
-template <bool WithPhi, PhiWall Wall>
+template <bool WithPhi, PhiWall Wall, bool Friction>
 struct Simulation::GrainFinish {
   static constexpr bool with_phi = WithPhi;
   const Simulation& sim;
@@ -135,6 +145,10 @@ struct Simulation::GrainFinish {
   const std::uint8_t* species;
   double* fy;
   double* phi;
+  // Friction: the Coulomb wall's tangential force and torque on grain i.
+  double* fx = nullptr;
+  double* tq = nullptr;
+  kernels::TangentialHistory* wall_history = nullptr;
   int operator()(std::size_t i) const {
     const int s = species[i];
     const double yi = y[i], d = sim.diameter_[s];
@@ -142,6 +156,20 @@ struct Simulation::GrainFinish {
     if (kernels::touches_wall(d, yi)) {
       fy[i] += kernels::wall_force(sim.contact_.K, d, yi);
       contacts = 1;
+    }
+    if constexpr (Friction) {
+      if (sim.wall_coulomb_) {
+        kernels::TangentialHistory& h = wall_history[i];
+        if (!kernels::touches_wall(d, yi)) {
+          h = {};
+        } else {
+          const double f = kernels::wall_tangential(
+              sim.wall_law_[s], sim.contact_.K, d, yi, sim.state_.vx[i], sim.state_.vy[i],
+              sim.state_.omega[i], h, sim.history_dt_);
+          fx[i] -= f;
+          tq[i] -= yi * f;
+        }
+      }
     }
     fy[i] -= sim.mass_[s] * sim.gravity_;
     if constexpr (WithPhi) phi[i] = sim.normalised_phi(Wall, phi[i], s, yi);
@@ -154,19 +182,22 @@ Simulation::Simulation(const Model& model, State initial)
   setup_species_tables();
   init_threads();
   rebuild_list(true);
+  if (frictional_) history_.clear(list_, state_.size());
   compute_forces();
   update_fluid_velocity();
   measure();
 }
 
 Simulation::Simulation(const Model& model, State internal_state, std::vector<double> list_x,
-                       std::vector<double> list_y, std::int64_t step)
+                       std::vector<double> list_y, std::int64_t step,
+                       const std::vector<KeyedContact>& history)
     : model_(model), state_(std::move(internal_state)), step_(step) {
   setup_species_tables();
   // The list is rebuilt from the positions it was built at, in the same order: the same list, so
   // the same summation order and the same bits as the uninterrupted run.
   init_threads();
   list_.build(list_x, list_y, state_.species, state_.width, range_, threads_);
+  if (frictional_) history_.from_keyed(history, list_, state_.id);
   compute_forces();
   update_fluid_velocity();
   measure();
@@ -216,6 +247,7 @@ void Simulation::setup_species_tables() {
         if (t.max_fit_error() > 1e-14 * std::numbers::pi * small * small) use_lens_table_ = false;
       }
   }
+  setup_friction();
   select_laws();
   const std::size_t n = state_.size();
   fx_.assign(n, 0.0);
@@ -232,9 +264,15 @@ void Simulation::select_laws() {
       [this](const auto& fluid, const auto& drag) {
         using F = std::decay_t<decltype(fluid)>;
         using D = std::decay_t<decltype(drag)>;
-        first_half_ = &Simulation::first_half_rows<D>;
-        second_half_ = &Simulation::second_half_rows<F, D>;
-        measure_rows_ = &Simulation::measure_rows<D>;
+        if (spin_) {
+          first_half_ = &Simulation::first_half_rows<D, true>;
+          second_half_ = &Simulation::second_half_rows<F, D, true>;
+          measure_rows_ = &Simulation::measure_rows<D, true>;
+        } else {
+          first_half_ = &Simulation::first_half_rows<D, false>;
+          second_half_ = &Simulation::second_half_rows<F, D, false>;
+          measure_rows_ = &Simulation::measure_rows<D, false>;
+        }
       },
       model_.fluid_profile, model_.drag_law);
 }
@@ -252,6 +290,9 @@ void Simulation::set_theta(double theta) {
 }
 
 void Simulation::rebuild_list(bool sort) {
+  // The springs go through their keyed form: the list and the grains' order change.
+  std::vector<KeyedContact> keyed;
+  if (frictional_) keyed = history_.to_keyed(list_, state_.id);
   if (sort) {
     NeighborList::cell_order(state_.x, state_.y, state_.width, range_.cell_size, order_, keys_);
     permute(state_.x, order_, scratch_d_, threads_);
@@ -260,8 +301,10 @@ void Simulation::rebuild_list(bool sort) {
     permute(state_.vy, order_, scratch_d_, threads_);
     permute(state_.species, order_, scratch_u8_, threads_);
     permute(state_.id, order_, scratch_i64_, threads_);
+    if (frictional_) permute(state_.omega, order_, scratch_d_, threads_);
   }
   list_.build(state_.x, state_.y, state_.species, state_.width, range_, threads_);
+  if (frictional_) history_.from_keyed(keyed, list_, state_.id);
 }
 
 PairSource Simulation::pair_source() const {
@@ -294,17 +337,29 @@ kernels::LensPhi<Table> Simulation::lens_phi() const {
   return lens;
 }
 
-template <bool WithPhi, PhiWall Wall>
-Simulation::GrainFinish<WithPhi, Wall> Simulation::grain_finish() {
-  return GrainFinish<WithPhi, Wall>{*this, state_.y.data(), state_.species.data(), fy_.data(),
-                                    phi_.data()};
+template <class Config>
+Simulation::GrainFinish<Config::with_phi, Config::wall, Config::friction> Simulation::grain_finish() {
+  return GrainFinish<Config::with_phi, Config::wall, Config::friction>{
+      *this,      state_.y.data(), state_.species.data(), fy_.data(), phi_.data(), fx_.data(),
+      torque_.data(), history_.walls()};
 }
 
 // Calls fn(PairConfig<...>{}) for the pair laws this model runs.
 template <class Fn>
 void Simulation::with_pair_config(Fn&& fn) {
-  if (!phi_every_step_) return fn(PairConfig<false, PhiWall::Empty, false>{});
   const bool empty = model_.phi_wall == PhiWall::Empty;
+  if (frictional_) {
+    if (!phi_every_step_) return fn(PairConfig<false, PhiWall::Empty, false, true>{});
+    if (use_lens_table_) {
+      if (empty) fn(PairConfig<true, PhiWall::Empty, true, true>{});
+      else fn(PairConfig<true, PhiWall::Exclude, true, true>{});
+    } else {
+      if (empty) fn(PairConfig<true, PhiWall::Empty, false, true>{});
+      else fn(PairConfig<true, PhiWall::Exclude, false, true>{});
+    }
+    return;
+  }
+  if (!phi_every_step_) return fn(PairConfig<false, PhiWall::Empty, false>{});
   if (use_lens_table_) {
     if (empty) fn(PairConfig<true, PhiWall::Empty, true>{});
     else fn(PairConfig<true, PhiWall::Exclude, true>{});
@@ -318,14 +373,26 @@ void Simulation::with_pair_config(Fn&& fn) {
 // needed every step, and the per-grain operators. New pair laws join the law list here.
 template <class Config, class Sink, class Fn>
 void Simulation::with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn) {
-  const auto finish = grain_finish<Config::with_phi, Config::wall>();
+  const auto finish = grain_finish<Config>();
   if constexpr (Config::with_phi) {
     const auto lens = lens_phi<Config::table>();
-    ForcePass pass(sink, finish, defer_end, contact_, lens);
-    fn(pass);
+    if constexpr (Config::friction) {
+      const kernels::TangentialContact tangential = tangential_contact();
+      ForcePass pass(sink, finish, defer_end, contact_, lens, tangential);
+      fn(pass);
+    } else {
+      ForcePass pass(sink, finish, defer_end, contact_, lens);
+      fn(pass);
+    }
   } else {
-    ForcePass pass(sink, finish, defer_end, contact_);
-    fn(pass);
+    if constexpr (Config::friction) {
+      const kernels::TangentialContact tangential = tangential_contact();
+      ForcePass pass(sink, finish, defer_end, contact_, tangential);
+      fn(pass);
+    } else {
+      ForcePass pass(sink, finish, defer_end, contact_);
+      fn(pass);
+    }
   }
 }
 
@@ -334,8 +401,10 @@ void Simulation::serial_forces() {
   std::fill(fx_.begin(), fx_.end(), 0.0);
   std::fill(fy_.begin(), fy_.end(), 0.0);
   if constexpr (Config::with_phi) std::fill(phi_.begin(), phi_.end(), 0.0);
+  if constexpr (Config::friction) std::fill(torque_.begin(), torque_.end(), 0.0);
   const PairSource src = pair_source();
-  with_force_pass<Config>(DirectSink{{fx_.data(), fy_.data(), phi_.data(), nullptr}}, 0,
+  double* tq = Config::friction ? torque_.data() : nullptr;
+  with_force_pass<Config>(DirectSink{{fx_.data(), fy_.data(), phi_.data(), tq}}, 0,
                           [&](auto& pass) {
                             for_each_row(src, 0, state_.size(), pass);
                             obs_.contacts = pass.contacts;
@@ -359,7 +428,8 @@ void Simulation::compute_forces() {
   }
   with_pair_config([this](auto config) {
     using C = decltype(config);
-    if constexpr (C::with_phi && C::table && C::wall == PhiWall::Empty) forces_full_tabulated();
+    if constexpr (C::with_phi && C::table && C::wall == PhiWall::Empty && !C::friction)
+      forces_full_tabulated();
     else serial_forces<C>();
   });
 }
@@ -450,7 +520,7 @@ inline void Simulation::relax(const Drag& drag, int s, double u, bool wall, doub
   }
 }
 
-template <class Drag>
+template <class Drag, bool Spin>
 double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref) {
   const Drag& drag = std::get<Drag>(model_.drag_law);
   double* x = state_.x.data();
@@ -465,9 +535,16 @@ double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bo
   const double* xr = list_.x_ref().data();
   const double* yr = list_.y_ref().data();
   double d2max = 0;
+  [[maybe_unused]] double* w = state_.omega.data();
+  [[maybe_unused]] const double* tq = torque_.data();
   for (std::size_t i = i0; i < i1; ++i) {
     const int s = sp[i];
-    const bool wall = kernels::touches_wall(diameter_[s], y[i]);
+    bool wall = kernels::touches_wall(diameter_[s], y[i]);
+    if constexpr (Spin) {
+      // The wall pins v_x (and the spin) only in the infinite-friction mode; B(dt/2) for ω.
+      wall = wall && wall_pins_;
+      if (frictional_) w[i] = wall ? 0.0 : w[i] + tq[i] * inv_inertia_[s] * h;
+    }
     // O(dt/2).
     double vxi = vx[i], vyi = vy[i];
     relax(drag, s, fu[i], wall, h, vxi, vyi);
@@ -504,7 +581,7 @@ namespace {
 
 // The observables' partial sums over a range of grains.
 struct ObservableSums {
-  double a2max = 0, v2max = 0, sum_vx = 0, ke = 0;
+  double a2max = 0, v2max = 0, sum_vx = 0, ke = 0, rke = 0;
   // One grain: acceleration (a_x counts as zero on the wall), velocity, mass.
   void add(double ax, double ay, bool wall, double vx, double vy, double mass, double& a2_out) {
     if (wall) ax = 0.0;
@@ -522,6 +599,7 @@ struct ObservableSums {
     p.v2max = v2max;
     p.sum_vx = sum_vx;
     p.ke = ke;
+    p.rke = rke;
   }
 };
 
@@ -543,7 +621,7 @@ inline void Simulation::drag_acceleration(const Drag& drag, int s, double u, dou
   }
 }
 
-template <class Fluid, class Drag>
+template <class Fluid, class Drag, bool Spin>
 void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& part) {
   const Fluid& fluid = std::get<Fluid>(model_.fluid_profile);
   const Drag& drag = std::get<Drag>(model_.drag_law);
@@ -560,9 +638,19 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
   // Only a law that depends on φ changes u_i from step to step (update_fluid_velocity).
   const bool phi_law = phi_every_step_;
   ObservableSums sums;
+  [[maybe_unused]] double* w = state_.omega.data();
+  [[maybe_unused]] const double* tq = torque_.data();
   for (std::size_t i = i0; i < i1; ++i) {
     const int s = sp[i];
-    const bool wall = kernels::touches_wall(diameter_[s], y[i]);
+    bool wall = kernels::touches_wall(diameter_[s], y[i]);
+    if constexpr (Spin) {
+      wall = wall && wall_pins_;
+      if (frictional_) {
+        const double wi = wall ? 0.0 : w[i] + tq[i] * inv_inertia_[s] * h;
+        w[i] = wi;
+        sums.rke += 0.5 * inertia_[s] * wi * wi;
+      }
+    }
     double u;
     if (phi_law) {
       u = v0 * fluid(phi[i]);
@@ -585,7 +673,7 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
   sums.store(part);
 }
 
-template <class Drag>
+template <class Drag, bool Spin>
 void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
   const Drag& drag = std::get<Drag>(model_.drag_law);
   const double* vx = state_.vx.data();
@@ -598,7 +686,11 @@ void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
   ObservableSums sums;
   for (std::size_t i = i0; i < i1; ++i) {
     const int s = sp[i];
-    const bool wall = kernels::touches_wall(diameter_[s], y[i]);
+    bool wall = kernels::touches_wall(diameter_[s], y[i]);
+    if constexpr (Spin) {
+      wall = wall && wall_pins_;
+      sums.rke += 0.5 * inertia_[s] * state_.omega[i] * state_.omega[i];
+    }
     double dax, day;
     drag_acceleration(drag, s, fluid_u_[i], vx[i], vy[i], dax, day);
     sums.add(fx[i] * inv_mass_[s] + dax, fy[i] * inv_mass_[s] - day, wall, vx[i], vy[i],
@@ -628,13 +720,15 @@ void Simulation::measure() {
 
 void Simulation::combine_observables(const Partial* parts, int count) {
   const std::size_t n = state_.size();
-  double a2max = 0, v2max = 0, sum_vx = 0, ke = 0;
+  double a2max = 0, v2max = 0, sum_vx = 0, ke = 0, rke = 0;
   for (int b = 0; b < count; ++b) {
     a2max = std::max(a2max, parts[b].a2max);
     v2max = std::max(v2max, parts[b].v2max);
     sum_vx += parts[b].sum_vx;
     ke += parts[b].ke;
+    rke += parts[b].rke;
   }
+  obs_.rotational_energy = rke;
   obs_.a_max = std::sqrt(a2max);
   obs_.max_speed = std::sqrt(v2max);
   obs_.mean_vx = n ? sum_vx / static_cast<double>(n) : 0.0;
@@ -649,15 +743,20 @@ void Simulation::second_half_and_measure(double dt) {
 
 void Simulation::step() {
   const double dt = model_.dt;
+  // The springs advance by dt in this step's force pass only (docs/model.md, "Friction").
   if (parallel()) {
     if (threaded_first_half(dt)) rebuild_list(true);
     phi_current_ = false;
+    history_dt_ = dt;
     threaded_forces_dispatch(true, dt);
+    history_dt_ = 0;
     ++step_;
     return;
   }
   if (first_half_and_drift(dt)) rebuild_list(true);
+  history_dt_ = dt;
   compute_forces();
+  history_dt_ = 0;
   second_half_and_measure(dt);
   ++step_;
 }
@@ -763,6 +862,7 @@ void Simulation::update_partition() {
   spill_fx_.resize(spill_off_[T]);
   spill_fy_.resize(spill_off_[T]);
   spill_phi_.resize(spill_off_[T]);
+  spill_tq_.resize(frictional_ ? spill_off_[T] : 0);
   partial_.resize(T);
   partition_builds_ = list_.builds();
 }
@@ -770,19 +870,21 @@ void Simulation::update_partition() {
 // Rows [i0, i1) of block b that may have received spill: add it in block order, then finalise.
 template <class Config>
 std::int64_t Simulation::finalize_rows(std::size_t i0, std::size_t i1, std::size_t b) {
-  const auto finish = grain_finish<Config::with_phi, Config::wall>();
+  const auto finish = grain_finish<Config>();
   std::int64_t contacts = 0;
   for (std::size_t i = i0; i < i1; ++i) {
-    double sx = 0, sy = 0, sphi = 0;
+    double sx = 0, sy = 0, sphi = 0, stq = 0;
     for (std::size_t t = 0; t < b; ++t) {
       if (i >= reach_[t]) continue;
       const std::size_t k = spill_off_[t] + (i - block_[t + 1]);
       sx += spill_fx_[k];
       sy += spill_fy_[k];
       if constexpr (Config::with_phi) sphi += spill_phi_[k];
+      if constexpr (Config::friction) stq += spill_tq_[k];
     }
     fx_[i] += sx;
     fy_[i] += sy;
+    if constexpr (Config::friction) torque_[i] += stq;
     if constexpr (Config::with_phi) phi_[i] += sphi;
     contacts += finish(i);
   }
@@ -810,10 +912,18 @@ void Simulation::threaded_forces(bool then_second_half, double dt) {
       std::fill(spill_fy_.begin() + so, spill_fy_.begin() + se, 0.0);
       if constexpr (Config::with_phi)
         std::fill(spill_phi_.begin() + so, spill_phi_.begin() + se, 0.0);
+      double* tq = nullptr;
+      double* spill_tq = nullptr;
+      if constexpr (Config::friction) {
+        std::fill(torque_.begin() + lo, torque_.begin() + hi, 0.0);
+        std::fill(spill_tq_.begin() + so, spill_tq_.begin() + se, 0.0);
+        tq = torque_.data();
+        spill_tq = spill_tq_.data() + so;
+      }
       partial_[b] = Partial{};
-      const SpillSink sink{{fx_.data(), fy_.data(), phi_.data(), nullptr},
+      const SpillSink sink{{fx_.data(), fy_.data(), phi_.data(), tq},
                            {spill_fx_.data() + so, spill_fy_.data() + so, spill_phi_.data() + so,
-                            nullptr},
+                            spill_tq},
                            hi};
       with_force_pass<Config>(sink, defer_end_[b], [&](auto& pass) {
         for_each_row(src, lo, hi, pass);
@@ -858,12 +968,16 @@ bool Simulation::threaded_first_half(double dt) {
 double Simulation::potential_energy() const {
   EnergyPass pass{contact_, state_.species.data(), state_.y.data(), diameter_, mass_, gravity_};
   for_each_row(pair_source(), 0, state_.size(), pass);
-  return pass.u;
+  return pass.u + tangential_energy();
 }
 
 std::vector<GrainMoment> Simulation::grain_moments() const {
   std::vector<GrainMoment> m(state_.size(), GrainMoment{0, 0, 0, 0});
   MomentPass pass{contact_, state_.species.data(), state_.y.data(), diameter_, m.data()};
+  if (frictional_) {
+    pass.tangential = history_.pairs();
+    if (wall_coulomb_) pass.wall = history_.walls();
+  }
   for_each_row(pair_source(), 0, state_.size(), pass);
   return m;
 }

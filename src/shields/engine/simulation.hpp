@@ -24,12 +24,14 @@
 #include <cstdint>
 #include <vector>
 
+#include "shields/engine/contact_history.hpp"
 #include "shields/engine/neighbors.hpp"
 #include "shields/engine/pair_loop.hpp"
 #include "shields/engine/state.hpp"
 #include "shields/kernels/contact.hpp"
 #include "shields/kernels/lens_phi.hpp"
 #include "shields/kernels/lens_table.hpp"
+#include "shields/kernels/tangential_contact.hpp"
 #include "shields/model/model.hpp"
 
 namespace shields {
@@ -38,7 +40,8 @@ struct StepObservables {
   double a_max = 0;        // max_i |a_i| (x dropped for wall grains), g'
   double mean_vx = 0;      // mean horizontal grain velocity, V_s
   double max_speed = 0;    // max_i |v_i|, V_s
-  double kinetic_energy = 0;
+  double kinetic_energy = 0;     // translational
+  double rotational_energy = 0;  // Σ ½ I_i ω_i² (zero without friction)
   std::int64_t contacts = 0;  // grain-grain + grain-wall contacts
 };
 
@@ -51,8 +54,10 @@ class Simulation {
   Simulation(const Model& model, State initial);
   // Restores a checkpointed simulation bit for bit: state in internal order plus the positions at
   // which the neighbour list was last built.
+  // With friction, `history` is the contact history of the checkpoint (keyed_history()).
   Simulation(const Model& model, State internal_state, std::vector<double> list_x,
-             std::vector<double> list_y, std::int64_t step);
+             std::vector<double> list_y, std::int64_t step,
+             const std::vector<KeyedContact>& history = {});
 
   const Model& model() const { return model_; }
   const State& state() const { return state_; }  // internal order
@@ -73,6 +78,11 @@ class Simulation {
   const std::vector<double>& accel2() const { return accel2_; }
   const std::vector<double>& force_x() const { return fx_; }  // contact + wall + gravity
   const std::vector<double>& force_y() const { return fy_; }
+  const std::vector<double>& torque() const { return torque_; }  // empty without friction
+  // Tangential springs of the touching contacts, keyed by grain ids (checkpoints).
+  std::vector<KeyedContact> keyed_history() const;
+  // Σ ½ k_t ξ² over the contacts (part of potential_energy()).
+  double tangential_energy() const;
   // Horizontal fluid (drag) force on grain i by the model's drag law: B_i c (u_i - v_i).
   double drag_force_x(std::size_t i) const;
 
@@ -106,18 +116,19 @@ class Simulation {
 
  private:
   struct Partial {
-    double a2max = 0, v2max = 0, sum_vx = 0, ke = 0;
+    double a2max = 0, v2max = 0, sum_vx = 0, ke = 0, rke = 0;
     std::int64_t contacts = 0;
-    char pad[24];  // keep two threads' partials off one cache line
+    char pad[16];  // keep two threads' partials off one cache line
   };
   // The per-grain operators that end a grain's row of the force pass: wall force, gravity and
   // the φ normalisation (MODEL.md §3-§4).
-  template <bool WithPhi, PhiWall Wall>
+  template <bool WithPhi, PhiWall Wall, bool Friction>
   struct GrainFinish;
   // Which pair laws a force pass runs: φ every step or not, the φ wall rule, tables or closed form.
-  template <bool WithPhi, PhiWall Wall, bool Table>
+  // Friction: the tangential law joins the pair laws and the Coulomb wall the grain operators.
+  template <bool WithPhi, PhiWall Wall, bool Table, bool Friction = false>
   struct PairConfig {
-    static constexpr bool with_phi = WithPhi, table = Table;
+    static constexpr bool with_phi = WithPhi, table = Table, friction = Friction;
     static constexpr PhiWall wall = Wall;
   };
 
@@ -129,8 +140,11 @@ class Simulation {
   void with_pair_config(Fn&& fn);
   template <class Config, class Sink, class Fn>
   void with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn);
-  template <bool WithPhi, PhiWall Wall>
-  GrainFinish<WithPhi, Wall> grain_finish();
+  template <class Config>
+  GrainFinish<Config::with_phi, Config::wall, Config::friction> grain_finish();
+  // Friction (engine/friction.cpp, docs/model.md "Friction").
+  void setup_friction();
+  kernels::TangentialContact tangential_contact();
   template <bool Table>
   kernels::LensPhi<Table> lens_phi() const;
   double normalised_phi(PhiWall wall, double lens_sum, int s, double y) const;
@@ -152,11 +166,13 @@ class Simulation {
   template <class Drag>
   void drag_acceleration(const Drag& drag, int s, double u, double vx, double vy, double& dax,
                          double& day) const;
-  template <class Drag>
+  // Spin: the frictional model (rotation, and the wall rule of model.wall_friction); false compiles
+  // to the frictionless passes.
+  template <class Drag, bool Spin>
   double first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref);
-  template <class Fluid, class Drag>
+  template <class Fluid, class Drag, bool Spin>
   void second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& p);
-  template <class Drag>
+  template <class Drag, bool Spin>
   void measure_rows(std::size_t i0, std::size_t i1, Partial& p);
   using FirstHalf = double (Simulation::*)(std::size_t, std::size_t, double, bool);
   using SecondHalf = void (Simulation::*)(std::size_t, std::size_t, double, Partial&);
@@ -190,6 +206,14 @@ class Simulation {
   PairRange range_{};
 
   std::vector<double> fx_, fy_, phi_, fluid_u_, accel2_;
+  // Friction (docs/model.md, "Friction"): off when model_.frictional() is false.
+  bool frictional_ = false, spin_ = false, wall_pins_ = true, wall_coulomb_ = false;
+  double history_dt_ = 0;  // step length the springs advance by in the next force pass
+  std::vector<double> torque_;
+  ContactHistory history_;
+  kernels::TangentialLaw pair_law_[4], wall_law_[2];
+  double arm_fraction_[4];  // a_i / r for pair p: the contact point splits r as D_i : D_j
+  double inv_inertia_[2], inertia_[2];
   StepObservables obs_;
 
   int requested_threads_ = 0;  // 0: default_threads()
@@ -198,7 +222,7 @@ class Simulation {
   std::vector<std::size_t> reach_;       // per block: 1 + the largest j its rows write (>= block end)
   std::vector<std::size_t> defer_end_;   // per block: rows below it get earlier blocks' spill
   std::vector<std::size_t> spill_off_;   // per block: offset of its spill in spill_*_
-  std::vector<double> spill_fx_, spill_fy_, spill_phi_;
+  std::vector<double> spill_fx_, spill_fy_, spill_phi_, spill_tq_;
   std::vector<Partial> partial_;
   std::int64_t partition_builds_ = -1;   // list_.builds() the partition was made for
 

@@ -140,6 +140,7 @@ void put_state(Checkpoint& c, const State& internal, const std::vector<double>& 
   s.put_vector("vy", internal.vy);
   s.put_vector("species", internal.species);
   s.put_vector("id", internal.id);
+  s.put_vector("omega", internal.omega);
   s.put_vector("list_x", list_x);
   s.put_vector("list_y", list_y);
 }
@@ -154,14 +155,24 @@ StateRecord get_state(const Checkpoint& c) {
   r.state.vy = s.get_vector<double>("vy");
   r.state.species = s.get_vector<std::uint8_t>("species");
   r.state.id = s.get_vector<std::int64_t>("id");
+  if (s.has("omega")) r.state.omega = s.get_vector<double>("omega");
   r.list_x = s.get_vector<double>("list_x");
   r.list_y = s.get_vector<double>("list_y");
   const std::size_t n = r.state.x.size();
   if (r.state.y.size() != n || r.state.vx.size() != n || r.state.vy.size() != n ||
       r.state.species.size() != n || r.state.id.size() != n || r.list_x.size() != n ||
-      r.list_y.size() != n)
+      r.list_y.size() != n || (!r.state.omega.empty() && r.state.omega.size() != n))
     throw Error(fmt::format("checkpoint '{}' is inconsistent (array sizes differ)", c.source));
   return r;
+}
+
+void put_contacts(Checkpoint& c, const std::vector<KeyedContact>& contacts) {
+  c.section("contacts").put_vector("entries", contacts);
+}
+
+std::vector<KeyedContact> get_contacts(const Checkpoint& c) {
+  if (!c.has_section("contacts")) return {};
+  return c.section("contacts").get_vector<KeyedContact>("entries");
 }
 
 }  // namespace shields::io

@@ -20,6 +20,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "shields/engine/contact_history.hpp"
 #include "shields/engine/state.hpp"
 
 namespace shields::io {
@@ -107,7 +108,8 @@ struct RunInfo {
 void put_run(Checkpoint& c, const RunInfo& r);
 RunInfo get_run(const Checkpoint& c);
 
-// The "state" section: grains in internal order, and the positions of the last neighbour-list build.
+// The "state" section: grains in internal order (with their angular velocities, key "omega"; a
+// section without it gives ω = 0), and the positions of the last neighbour-list build.
 struct StateRecord {
   State state;
   std::vector<double> list_x, list_y;
@@ -115,5 +117,10 @@ struct StateRecord {
 void put_state(Checkpoint& c, const State& internal, const std::vector<double>& list_x,
                const std::vector<double>& list_y);
 StateRecord get_state(const Checkpoint& c);
+
+// The "contacts" section of a frictional run: the tangential springs keyed by grain ids
+// (Simulation::keyed_history, docs/model.md "Friction"). Absent for frictionless runs.
+void put_contacts(Checkpoint& c, const std::vector<KeyedContact>& contacts);
+std::vector<KeyedContact> get_contacts(const Checkpoint& c);
 
 }  // namespace shields::io

@@ -22,14 +22,17 @@ void write_state_csv(const std::filesystem::path& path, const State& state, cons
   out += "# shields state\n";
   out += fmt::format("# width = {:.17g}\n# theta = {:.17g}\n# time = {:.17g}\n", s.width,
                      model.theta, time);
-  out += "id,species,diameter,x,y,vx,vy\n";
+  // Frictional runs add the angular velocity; frictionless ones have none (docs/formats.md).
+  const bool spin = model.frictional();
+  out += spin ? "id,species,diameter,x,y,vx,vy,omega\n" : "id,species,diameter,x,y,vx,vy\n";
   for (std::size_t i = 0; i < s.size(); ++i) {
-    require_finite({s.x[i], s.y[i], s.vx[i], s.vy[i]}, [&] {
+    require_finite({s.x[i], s.y[i], s.vx[i], s.vy[i], s.omega[i]}, [&] {
       return fmt::format("{} (grain id {})", path.filename().string(), s.id[i]);
     });
-    out += fmt::format("{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", s.id[i],
+    out += fmt::format("{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}", s.id[i],
                        static_cast<int>(s.species[i]), model.species[s.species[i]].diameter,
                        s.x[i], s.y[i], s.vx[i], s.vy[i]);
+    out += spin ? fmt::format(",{:.17g}\n", s.omega[i]) : "\n";
   }
   std::ofstream f(path, std::ios::binary);
   f << out;
@@ -110,6 +113,7 @@ LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio)
     out.state.y[i] = get("y");
     out.state.vx[i] = col.count("vx") ? get("vx") : 0.0;
     out.state.vy[i] = col.count("vy") ? get("vy") : 0.0;
+    out.state.omega[i] = col.count("omega") ? get("omega") : 0.0;
     out.state.species[i] = static_cast<std::uint8_t>(species);
     out.state.id[i] = have_id ? static_cast<std::int64_t>(get("id")) : static_cast<std::int64_t>(i);
     out.lines.push_back(line_no);

@@ -28,6 +28,8 @@ trajectory::Frame make_frame(Simulation& sim, bool with_forces) {
   f.x.resize(n), f.y.resize(n), f.vx.resize(n), f.vy.resize(n), f.diameter.resize(n),
       f.phi.resize(n);
   if (with_forces) f.fx.resize(n), f.fy.resize(n);
+  const bool spin = sim.model().frictional();
+  if (spin) f.omega.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = order[k];
     f.id[k] = s.id[i];
@@ -37,6 +39,7 @@ trajectory::Frame make_frame(Simulation& sim, bool with_forces) {
     f.vy[k] = s.vy[i];
     f.diameter[k] = sim.model().species[s.species[i]].diameter;
     f.phi[k] = phi[i];
+    if (spin) f.omega[k] = s.omega[i];
     if (with_forces) {
       f.fx[k] = sim.force_x()[i];
       f.fy[k] = sim.force_y()[i];
@@ -58,14 +61,14 @@ TrajectoryOutput::TrajectoryOutput() : impl_(std::make_unique<Impl>()) {}
 TrajectoryOutput::~TrajectoryOutput() = default;
 
 void TrajectoryOutput::open(const fs::path& dir, const std::string& format, std::size_t n,
-                            double width, bool with_forces) {
+                            double width, bool with_forces, bool with_spin) {
   impl_->format = format;
   impl_->dir = dir;
   impl_->forces = with_forces;
   if (format == "h5md") {
     trajectory::H5mdProvenance who;
     who.creator_version = version;
-    impl_->h5md.open(dir / "trajectory.h5", n, width, who, with_forces);
+    impl_->h5md.open(dir / "trajectory.h5", n, width, who, with_forces, with_spin);
   } else if (format == "vtk") {
     impl_->vtk.open(dir / "trajectory", "frame");
   } else if (format == "lammps") {

@@ -19,8 +19,9 @@ class TrajectoryOutput {
   ~TrajectoryOutput();
   // format: h5md (trajectory.h5), vtk (trajectory/*.vtp + trajectory.pvd), lammps (trajectory.dump),
   // csv (frames/frame_<step>.csv).
+  // With `with_spin` (frictional runs) frames carry the grains' angular velocities.
   void open(const std::filesystem::path& dir, const std::string& format, std::size_t n,
-            double width, bool with_forces);
+            double width, bool with_forces, bool with_spin = false);
   // Continues after a checkpoint: keeps the frames up to and including `after_step`.
   void open_append(const std::filesystem::path& dir, const std::string& format,
                    std::int64_t after_step, bool with_forces);

@@ -62,6 +62,11 @@ Model Model::from_params(const ParamSet& p) {
   m.a_thresh = p.real("model.a_thresh");
   m.v_thresh = p.real("model.v_thresh");
   m.rep_factor = p.real("model.rep_factor");
+  m.friction = p.real("model.friction");
+  m.tangential_stiffness_ratio = p.real("model.tangential_stiffness_ratio");
+  m.tangential_damping = p.real("model.tangential_damping");
+  m.wall_friction = p.string("model.wall_friction") == "coulomb" ? WallFriction::Coulomb
+                                                                 : WallFriction::Infinite;
   m.skin = p.real("run.skin");
 
   const double n_l = static_cast<double>(m.n_large), n_s = static_cast<double>(m.n - m.n_large);

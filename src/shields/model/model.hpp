@@ -14,6 +14,7 @@ namespace shields {
 
 enum class ReferenceDiameter { Small, Mean };
 enum class PhiWall { Empty, Exclude };
+enum class WallFriction { Infinite, Coulomb };
 
 inline constexpr int small_species = 0;
 inline constexpr int large_species = 1;
@@ -48,6 +49,11 @@ struct Model {
   double a_thresh = 0;
   double v_thresh = 0;
   double rep_factor = 1;
+  // tangential friction and rotation (docs/model.md, "Friction")
+  double friction = 0;                          // μ
+  double tangential_stiffness_ratio = 1.0 / 3;  // k_t / k_n
+  double tangential_damping = 0;                // damping ratio ζ_t
+  WallFriction wall_friction = WallFriction::Infinite;
   // derived
   double d_ref = 1;           // reference diameter D
   double m_ref = 1;           // m = m_s (D/D_s)^2
@@ -77,6 +83,8 @@ struct Model {
   double largest_diameter() const { return species[large_species].diameter; }
   // Smallest width the minimum-image convention allows for these grain sizes and skin.
   double min_width() const { return 2.0 * (2.0 * largest_diameter() + skin); }
+  // Whether contacts carry tangential forces (and the grains rotate).
+  bool frictional() const { return friction > 0; }
   bool needs_phi_every_step() const {
     return std::visit([](const auto& f) { return f.needs_phi(); }, fluid_profile);
   }

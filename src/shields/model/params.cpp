@@ -104,6 +104,21 @@ std::vector<ParamSpec> build_table() {
   t.back().allows_inf = true;
   t.push_back(real("model", "rep_factor", 1.0, "1", 0, inf, true,
                    "Re_p = rep_factor * Θ / Γ² (axes and tables only)", "MODEL.md §2"));
+  // [model] tangential friction and rotation (off by default: MODEL.md is frictionless)
+  t.push_back(real("model", "friction", 0.0, "1", 0, 10, false,
+                   "Coulomb friction coefficient μ of grain contacts (0: frictionless, MODEL.md)",
+                   "docs/model.md#friction"));
+  t.push_back(real("model", "tangential_stiffness_ratio", 1.0 / 3.0, "1", 0, 1, true,
+                   "tangential spring k_t as a fraction of the contact's normal stiffness "
+                   "(1/3: the tangential oscillation of two disks has the normal period)",
+                   "docs/model.md#friction"));
+  t.push_back(real("model", "tangential_damping", 0.0, "1", 0, 1, false,
+                   "damping ratio of the tangential spring (0: undamped, 1: critical)",
+                   "docs/model.md#friction"));
+  t.push_back(choice("model", "wall_friction", "infinite", {"infinite", "coulomb"},
+                     "infinite: a grain touching the wall has v_x = 0 and no spin (MODEL.md §1); "
+                     "coulomb: the wall is a contact with the friction law and μ of the grains",
+                     "docs/model.md#friction"));
   // [run] MODEL.md §5-§7
   t.push_back(choice("run", "protocol", "fixed", {"fixed", "A", "B"},
                      "fixed: constant Θ for t_max; A: mobile to rest; B: ramp Θ until failure",

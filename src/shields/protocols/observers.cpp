@@ -52,6 +52,7 @@ Profile measure_profile(Simulation& sim, double bin) {
   p.time = sim.time();
   p.theta = m.theta;
   p.surface_height = surface_height(s.y, phi);
+  p.spin = m.frictional();
   const std::size_t nb = bin_index(*std::max_element(s.y.begin(), s.y.end()), bin) + 1;
   p.layers.assign(nb, ProfileLayer{});
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -62,6 +63,7 @@ Profile measure_profile(Simulation& sim, double bin) {
     L.phi += phi[i];
     L.fluid_velocity += u[i];
     L.grain_velocity += s.vx[i];
+    L.angular_velocity += s.omega[i];
     L.fluid_force += sim.drag_force_x(i);
     L.pressure += -0.5 * (M[0] + M[3]);
     // Σ_contacts F ⊗ branch = r_i M^i; compression positive.
@@ -80,6 +82,7 @@ Profile measure_profile(Simulation& sim, double bin) {
       L.phi /= c;
       L.fluid_velocity /= c;
       L.grain_velocity /= c;
+      L.angular_velocity /= c;
       L.fluid_force /= c;
       L.pressure /= c;
     }
@@ -91,16 +94,19 @@ std::string profile_csv_rows(const Profile& p, std::int64_t snapshot, bool heade
   std::string out;
   if (header)
     out += "snapshot,t,theta,y,depth,count,phi,fluid_velocity,grain_velocity,fluid_force,pressure,"
-           "stress_xx,stress_yy\n";
+           "stress_xx,stress_yy";
+  if (header) out += p.spin ? ",angular_velocity\n" : "\n";
   for (const auto& L : p.layers) {
     require_finite({p.time, p.theta, L.y, p.surface_height, L.phi, L.fluid_velocity,
-                    L.grain_velocity, L.fluid_force, L.pressure, L.stress_xx, L.stress_yy},
+                    L.grain_velocity, L.fluid_force, L.pressure, L.stress_xx, L.stress_yy,
+                    L.angular_velocity},
                    [&] { return fmt::format("profiles.csv (t = {}, layer y = {})", p.time, L.y); });
     out += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g},{:.17g},{:.17g},{:.17g},"
-                       "{:.17g},{:.17g},{:.17g}\n",
+                       "{:.17g},{:.17g},{:.17g}",
                        snapshot, p.time, p.theta, L.y, p.surface_height - L.y, L.count, L.phi,
                        L.fluid_velocity, L.grain_velocity, L.fluid_force, L.pressure, L.stress_xx,
                        L.stress_yy);
+    out += p.spin ? fmt::format(",{:.17g}\n", L.angular_velocity) : "\n";
   }
   return out;
 }

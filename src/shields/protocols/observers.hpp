@@ -21,10 +21,12 @@ struct ProfileLayer {
   double fluid_force = 0;     // mean B_i (v0 f(φ_i) - v_x,i)
   double pressure = 0;        // mean grain pressure -tr(M^i)/2 (force units, compression > 0)
   double stress_xx = 0, stress_yy = 0;  // Love-Weber stress of the layer, compression > 0
+  double angular_velocity = 0;          // mean ω_i (frictional runs)
 };
 
 struct Profile {
   double time = 0, theta = 0, surface_height = 0;
+  bool spin = false;  // frictional run: the CSV has an angular_velocity column
   std::vector<ProfileLayer> layers;
 };
 

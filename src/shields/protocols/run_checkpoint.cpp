@@ -19,6 +19,7 @@ io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& s
   run.wall_seconds = wall_seconds;
   io::put_run(c, run);
   io::put_state(c, sim.state(), sim.neighbor_list().x_ref(), sim.neighbor_list().y_ref());
+  if (sim.model().frictional()) io::put_contacts(c, sim.keyed_history());
   return c;
 }
 
@@ -42,7 +43,12 @@ Simulation restored_simulation(const io::Checkpoint& c, const io::RunInfo& run,
   io::StateRecord s = io::get_state(c);
   if (s.state.size() != static_cast<std::size_t>(model.n) || run.dt != model.dt)
     throw Error(fmt::format("checkpoint '{}' does not match its own configuration", c.source));
-  Simulation sim(model, std::move(s.state), std::move(s.list_x), std::move(s.list_y), run.step);
+  if (model.frictional() && !c.has_section("contacts"))
+    throw Error(fmt::format("checkpoint '{}' of a frictional run has no contact history "
+                            "(section 'contacts')",
+                            c.source));
+  Simulation sim(model, std::move(s.state), std::move(s.list_x), std::move(s.list_y), run.step,
+                 io::get_contacts(c));
   sim.set_threads(static_cast<int>(params.integer("run.threads")));
   return sim;
 }

@@ -105,10 +105,14 @@ void RunOutputs::start(Simulation& sim) {
   for (const char* f : {"timeseries.csv", "profiles.csv"}) truncate_or_create(dir_ / f, 0);
   ts_.open(dir_ / "timeseries.csv");
   profiles_.open(dir_ / "profiles.csv");
-  ts_.write("t,theta,mean_vx,a_max,max_speed,kinetic_energy,contacts,surface_height\n");
+  // Frictional runs add the rotational kinetic energy (docs/formats.md).
+  ts_.write(sim.model().frictional()
+                ? "t,theta,mean_vx,a_max,max_speed,kinetic_energy,contacts,surface_height,"
+                  "rotational_energy\n"
+                : "t,theta,mean_vx,a_max,max_speed,kinetic_energy,contacts,surface_height\n");
   if (trajectory_every_)
     trajectory_.open(dir_, trajectory_format_, sim.state().size(), sim.state().width,
-                     trajectory_forces_);
+                     trajectory_forces_, sim.model().frictional());
   after_step(sim, false);
 }
 
@@ -167,12 +171,14 @@ void RunOutputs::timeseries_row(Simulation& sim) {
   last_ts_step_ = sim.step_count();
   const auto& o = sim.observables();
   const double ys = surface_height(sim.state().y, sim.phi(), 1.0);
-  require_finite(
-      {sim.time(), sim.model().theta, o.mean_vx, o.a_max, o.max_speed, o.kinetic_energy, ys},
-      [&] { return fmt::format("timeseries.csv (t = {}, step {})", sim.time(), sim.step_count()); });
-  ts_.write(fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g}\n", sim.time(),
-                        sim.model().theta, o.mean_vx, o.a_max, o.max_speed, o.kinetic_energy,
-                        o.contacts, ys));
+  require_finite({sim.time(), sim.model().theta, o.mean_vx, o.a_max, o.max_speed, o.kinetic_energy,
+                  ys, o.rotational_energy},
+                 [&] { return fmt::format("timeseries.csv (t = {}, step {})", sim.time(), sim.step_count()); });
+  std::string row = fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g}",
+                                sim.time(), sim.model().theta, o.mean_vx, o.a_max, o.max_speed,
+                                o.kinetic_energy, o.contacts, ys);
+  row += sim.model().frictional() ? fmt::format(",{:.17g}\n", o.rotational_energy) : "\n";
+  ts_.write(row);
 }
 
 void RunOutputs::profile(Simulation& sim) {
