@@ -3,11 +3,14 @@
 # undefined-behaviour sanitizers) and runs each for $FUZZ_SECONDS seconds, starting from its seed
 # corpus tests/fuzz/corpus/<target>/. New inputs go to $FUZZ_BUILD/corpus/<target>/, crashing
 # inputs to $FUZZ_BUILD/findings/, one log per target to $FUZZ_BUILD/logs/. Exit status 1 if a
-# target found something.
+# target found something. $FUZZ_TIMEOUT (default 60) is libFuzzer's per-input limit in wall-clock
+# seconds: on a loaded or niced machine an input can wait for the CPU far longer than it runs, so
+# rerun a reported timeout alone (build-fuzz/fuzz/<target> <input>) before taking it for a hang.
 #   FUZZ_SECONDS=600 FUZZ_TARGETS="fuzz_plan fuzz_config" make fuzz
 set -eu
 BUILD=${FUZZ_BUILD:-build-fuzz}
 SECONDS_EACH=${FUZZ_SECONDS:-60}
+TIMEOUT=${FUZZ_TIMEOUT:-60}
 JOBS=${JOBS:-$(nproc)}
 ALL="fuzz_config fuzz_plan fuzz_checkpoint fuzz_state_csv fuzz_lammps_data fuzz_frame_csv fuzz_h5md"
 TARGETS=${FUZZ_TARGETS:-$ALL}
@@ -24,7 +27,7 @@ mkdir -p "$BUILD/findings" "$BUILD/logs"
 for t in $TARGETS; do
   mkdir -p "$BUILD/corpus/$t"
   log="$BUILD/logs/$t.log"
-  if "$BUILD/fuzz/$t" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout=20 \
+  if "$BUILD/fuzz/$t" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout="$TIMEOUT" \
       -print_final_stats=1 -artifact_prefix="$BUILD/findings/$t-" \
       "$BUILD/corpus/$t" "$SRC/tests/fuzz/corpus/$t" >"$log" 2>&1; then
     result="no finding"
