@@ -29,6 +29,7 @@ shields_tests(analysis "shields_analysis;shields_sweep")  # sweep: the catalog s
 shields_tests(sweep shields_sweep)
 shields_tests(cli shields_cli)
 shields_tests(friction shields_core)
+shields_tests(fluid shields_core)
 # Hostile input, locks, exit statuses (issue 13); files named after where each fix lives.
 shields_tests(reliability shields_cli)
 
