@@ -14,7 +14,7 @@ namespace {
 
 // Parameters by name, as ParamSet::real gives them to a law's constructor.
 struct FakeParams {
-  double b = 4, in_bed = 0.2, phi = 0.55, width = 0.04, reynolds = 7, ratio = 1.4;
+  double b = 4, in_bed = 0.2, phi = 0.55, width = 0.04, reynolds = 7, ratio = 1.4, hindrance = 0;
   double real(std::string_view n) const {
     if (n == "model.b") return b;
     if (n == "model.step_in_bed") return in_bed;
@@ -22,6 +22,7 @@ struct FakeParams {
     if (n == "model.step_width") return width;
     if (n == "model.drag_reynolds") return reynolds;
     if (n == "system.size_ratio") return ratio;
+    if (n == "model.drag_hindrance") return hindrance;
     throw std::logic_error("no parameter " + std::string(n));
   }
 };
@@ -75,7 +76,8 @@ TEST(DragLaw, DallavalleAgainstDragCoefficient) {
 }
 
 TEST(LawRegistry, NamesAndMakeByName) {
-  EXPECT_EQ(FluidProfiles::names(), (std::vector<std::string>{"exponential", "smooth_step"}));
+  EXPECT_EQ(FluidProfiles::names(),
+            (std::vector<std::string>{"exponential", "smooth_step", "mixing_length"}));
   EXPECT_EQ(DragLaws::names(), (std::vector<std::string>{"linear", "dallavalle"}));
   const FakeParams p;
   const FluidProfile f = FluidProfiles::make("smooth_step", p);

@@ -38,6 +38,7 @@ struct BenchCase {
   double gamma;
   int threads = 0;  // Simulation::set_threads: 0 = the default (SHIELDS_THREADS, OMP_NUM_THREADS)
   double friction = 0;  // model.friction μ (0: the frictionless model)
+  bool fluid = false;   // the coupled mixing-length fluid with the Dallavalle drag
 };
 
 struct BenchResult {
@@ -51,6 +52,7 @@ struct BenchResult {
   double process_cpu_seconds = 0;  // CPU time of all threads of the process over the block
   double process_cpu_rate = 0;
   std::int64_t list_builds = 0;  // neighbour-list builds during the measured block
+  double fluid_fraction = 0;  // fluid_* cases: share of the wall time in the column updates
   double speedup = 0;  // threads_* cases: wall rate over the 1-thread rate of the same case
   int rounds = 1;      // measurements the figures are the best of
 };
@@ -66,6 +68,10 @@ std::vector<BenchCase> reference_cases() {
       // The full model with tangential friction μ = 0.5 and rotation, static and mobile beds.
       {"friction_static", base_n, base_width, 4.0, 0.3, 0.25, 0, 0.5},
       {"friction_mobile", base_n, base_width, 4.0, 1.0, 0.25, 0, 0.5},
+      // The two-way coupled fluid (fluid column solved every fluid.update_interval steps), below
+      // and well above the threshold of transport.
+      {"fluid_static", base_n, base_width, 0.0, 0.03, 0.25, 0, 0, true},
+      {"fluid_mobile", base_n, base_width, 0.0, 0.5, 0.25, 0, 0, true},
   };
   for (std::int64_t n : {800, 3200, 12800, 51200})
     cases.push_back({"scaling_N", n, static_cast<double>(n) / 16.0, 4.0, 0.3, 0.25});
@@ -80,8 +86,13 @@ Model make_model(const BenchCase& c) {
   p.set("system.width", c.width);
   p.set("model.b", c.b);
   p.set("model.theta", c.theta);
-  p.set("model.gamma", c.gamma);
   p.set("model.friction", c.friction);
+  if (c.fluid) {  // Γ is derived from the fluid's s and Ga (defaults)
+    p.set("model.fluid_profile", std::string("mixing_length"));
+    p.set("model.drag_law", std::string("dallavalle"));
+  } else {
+    p.set("model.gamma", c.gamma);
+  }
   return Model::from_params(p);
 }
 
@@ -115,6 +126,7 @@ BenchResult measure(const Model& model, const State& settled, const BenchCase& c
   const std::int64_t builds_start = sim.neighbor_list().builds();
   const double cpu_start = thread_cpu_seconds();
   const double pcpu_start = process_cpu_seconds();
+  const double fluid_start = sim.fluid_seconds();
   const auto start = clock::now();
   std::int64_t steps = 0;
   double elapsed = 0;
@@ -129,6 +141,7 @@ BenchResult measure(const Model& model, const State& settled, const BenchCase& c
   r.c = c;
   r.threads = sim.threads();
   r.list_builds = sim.neighbor_list().builds() - builds_start;
+  r.fluid_fraction = (sim.fluid_seconds() - fluid_start) / elapsed;
   r.process_cpu_seconds = pcpu;
   r.process_cpu_rate = pcpu > 0 ? static_cast<double>(c.n) * static_cast<double>(steps) / pcpu : 0.0;
   r.steps = steps;
@@ -151,13 +164,13 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
   if (cases.empty())
     throw Error(fmt::format(
         "bench: no case '{}' (cases: full_static, full_mobile, contact_only, friction_static, "
-        "friction_mobile, scaling_N, threads_51200)",
+        "friction_mobile, fluid_static, fluid_mobile, scaling_N, threads_51200)",
         only));
 
   // Settled 800-grain beds, one per parameter set (full_static and scaling_N at n = 800 share one).
-  std::map<std::tuple<double, double, double, double>, State> settled800;
+  std::map<std::tuple<double, double, double, double, bool>, State> settled800;
   auto settled_base = [&](const BenchCase& c) -> const State& {
-    const auto key = std::make_tuple(c.b, c.theta, c.gamma, c.friction);
+    const auto key = std::make_tuple(c.b, c.theta, c.gamma, c.friction, c.fluid);
     auto it = settled800.find(key);
     if (it != settled800.end()) return it->second;
     BenchCase base = c;
@@ -237,7 +250,7 @@ void add_bench_command(CLI::App& app) {
   cmd->add_flag("--quick", args->quick, "short settling and 0.3 s measurements (a smoke test)");
   cmd->add_option("--case", args->only,
                   "run one case: full_static, full_mobile, contact_only, friction_static, "
-                  "friction_mobile, scaling_N or threads_51200");
+                  "friction_mobile, fluid_static, fluid_mobile, scaling_N or threads_51200");
   cmd->add_option("--threads", args->threads,
                   "threads per run (0: SHIELDS_THREADS or OMP_NUM_THREADS; runs below 4000 grains "
                   "use one; the threads_* cases set their own)");
@@ -268,6 +281,7 @@ void add_bench_command(CLI::App& app) {
                          {"measured_process_cpu_seconds", r.process_cpu_seconds},
                          {"particle_steps_per_process_cpu_second", r.process_cpu_rate},
                          {"speedup_vs_1_thread", r.speedup},
+                         {"fluid_update_fraction", r.fluid_fraction},
                          {"best_of", r.rounds}});
       nlohmann::json out = {{"cases", cases}};
       std::puts(out.dump(2).c_str());
@@ -279,6 +293,10 @@ void add_bench_command(CLI::App& app) {
         text += fmt::format("{:<15} {:>6} {:>7g} {:>4g} {:>6g} {:>6g} {:>7} {:>7} {:>8.3f} {:>14.4e} {:>14.4e}\n",
                             r.c.name, r.c.n, r.c.width, r.c.b, r.c.theta, r.c.gamma, r.threads,
                             r.steps, r.seconds, r.rate, r.cpu_rate);
+      for (const auto& r : results)
+        if (r.c.fluid)
+          text += fmt::format("{}: the fluid column updates took {:.2f} % of the wall time\n",
+                              r.c.name, 100.0 * r.fluid_fraction);
       std::fputs(text.c_str(), stdout);
     }
     throw Exit{0};

@@ -244,6 +244,18 @@ double FluidColumn::grain_stress_above(std::size_t k) const {
   return s;
 }
 
+double FluidColumn::fluid_stress_at(double y) const {
+  if (y >= height()) return tau_;
+  return fluid_stress(
+      std::min(p_.cells - 1, static_cast<std::size_t>(std::max(0.0, y) / p_.spacing)));
+}
+
+double FluidColumn::grain_stress_at(double y) const {
+  if (y >= height()) return 0.0;
+  return grain_stress_above(
+      std::min(p_.cells - 1, static_cast<std::size_t>(std::max(0.0, y) / p_.spacing)) + 1);
+}
+
 void FluidColumn::restore(std::vector<double> u, std::vector<double> phi, std::vector<double> drag,
                           double tau) {
   if (u.size() != p_.cells + 1 || phi.size() != p_.cells || drag.size() != p_.cells + 1)

@@ -80,6 +80,10 @@ class FluidColumn {
   // Drag force per unit width the grains take from the fluid at and above face k, Σ_{m>=k} F_m,
   // F_m the drag at face m in the last solve (the grain-borne stress just below y_k).
   double grain_stress_above(std::size_t k) const;
+  // At height y: the fluid stress of the cell holding y and the grain-borne stress above that
+  // cell (their sum is τ at convergence); τ and 0 above the column.
+  double fluid_stress_at(double y) const;
+  double grain_stress_at(double y) const;
   double applied_stress() const { return tau_; }
 
   // State (checkpoints): u at the faces, φ in the cells, the face drag F and the stress τ of the

@@ -184,6 +184,7 @@ Simulation::Simulation(const Model& model, State initial)
   rebuild_list(true);
   if (frictional_) history_.clear(list_, state_.size());
   compute_forces();
+  if (coupled_) update_fluid_column();
   update_fluid_velocity();
   measure();
 }
@@ -248,12 +249,14 @@ void Simulation::setup_species_tables() {
       }
   }
   setup_friction();
+  setup_fluid();
   select_laws();
   const std::size_t n = state_.size();
   fx_.assign(n, 0.0);
   fy_.assign(n, 0.0);
   phi_.assign(n, 0.0);
   fluid_u_.assign(n, 0.0);
+  hindrance_.assign(n, 1.0);
   accel2_.assign(n, 0.0);
 }
 
@@ -285,6 +288,7 @@ void Simulation::set_gravity(double g) {
 
 void Simulation::set_theta(double theta) {
   model_.set_theta(theta);
+  if (coupled_) update_fluid_column();
   update_fluid_velocity();
   measure();
 }
@@ -484,12 +488,15 @@ void Simulation::update_fluid_velocity() {
   const double v0 = model_.v0;
   std::visit(
       [&](const auto& f) {
-        if (!phi_every_step_) {
+        if constexpr (kernels::is_coupled_fluid<std::decay_t<decltype(f)>>) {
+          fluid_velocity_from_column();
+          return;
+        } else if (!phi_every_step_) {
           // The law does not depend on φ here (e.g. b = 0): f is the same for every grain.
           std::fill(fluid_u_.begin(), fluid_u_.end(), v0 * f(0.5));
           return;
         }
-        for (std::size_t i = 0; i < state_.size(); ++i) fluid_u_[i] = v0 * f(phi_[i]);
+        else for (std::size_t i = 0; i < state_.size(); ++i) fluid_u_[i] = v0 * f(phi_[i]);
       },
       model_.fluid_profile);
 }
@@ -498,21 +505,23 @@ double Simulation::drag_force_x(std::size_t i) const {
   const int s = state_.species[i];
   const double wx = fluid_u_[i] - state_.vx[i], wy = -state_.vy[i];
   return std::visit(
-      [&](const auto& drag) { return drag_[s] * drag.factor(s, wx * wx + wy * wy) * wx; },
+      [&](const auto& drag) {
+        return drag_[s] * drag.factor(s, wx * wx + wy * wy) * hindrance_[i] * wx;
+      },
       model_.drag_law);
 }
 
 // O(h) for one grain: relaxation of (vx, vy) toward (u, 0) under the drag law (header).
 template <class Drag>
-inline void Simulation::relax(const Drag& drag, int s, double u, bool wall, double h, double& vx,
-                              double& vy) const {
+inline void Simulation::relax(const Drag& drag, int s, double u, double hind, bool wall, double h,
+                              double& vx, double& vy) const {
   if constexpr (Drag::linear) {
     const double e = relax_[s];  // e^{-(B_i/m_i) dt/2}
-    (void)drag, (void)h;
+    (void)drag, (void)h, (void)hind;
     vx = wall ? 0.0 : u + (vx - u) * e;
     vy *= e;
   } else {
-    const double wx = vx - u, wy = vy, w2 = wx * wx + wy * wy, g = drag_rate_[s] * h;
+    const double wx = vx - u, wy = vy, w2 = wx * wx + wy * wy, g = drag_rate_[s] * h * hind;
     const double e_half = std::exp(-0.5 * g * drag.factor(s, w2));
     const double e = std::exp(-g * drag.factor(s, w2 * e_half * e_half));
     vx = wall ? 0.0 : u + wx * e;
@@ -531,6 +540,7 @@ double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bo
   const double* fx = fx_.data();
   const double* fy = fy_.data();
   const double* fu = fluid_u_.data();
+  const double* hind = hindrance_.data();
   const double W = state_.width, inv_w = 1.0 / W, h = 0.5 * dt;
   const double* xr = list_.x_ref().data();
   const double* yr = list_.y_ref().data();
@@ -547,7 +557,7 @@ double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bo
     }
     // O(dt/2).
     double vxi = vx[i], vyi = vy[i];
-    relax(drag, s, fu[i], wall, h, vxi, vyi);
+    relax(drag, s, fu[i], hind[i], wall, h, vxi, vyi);
     // B(dt/2).
     const double c = inv_mass_[s] * h;
     vxi = wall ? 0.0 : vxi + fx[i] * c;
@@ -605,17 +615,18 @@ struct ObservableSums {
 
 }  // namespace
 
-// Drag acceleration of grain i, (B_i/m_i) c (u - v_x, -v_y), returned as (dax, g c v_y).
+// Drag acceleration of grain i, (B_i/m_i) c h (u - v_x, -v_y) with h the hindrance (1 but for a
+// hindered Dallavalle drag), returned as (dax, g c h v_y).
 template <class Drag>
-inline void Simulation::drag_acceleration(const Drag& drag, int s, double u, double vx, double vy,
-                                          double& dax, double& day) const {
+inline void Simulation::drag_acceleration(const Drag& drag, int s, double u, double hind,
+                                          double vx, double vy, double& dax, double& day) const {
   const double g = drag_rate_[s];
   if constexpr (Drag::linear) {
-    (void)drag;
+    (void)drag, (void)hind;
     dax = g * (u - vx);
     day = g * vy;
   } else {
-    const double wx = u - vx, gc = g * drag.factor(s, wx * wx + vy * vy);
+    const double wx = u - vx, gc = g * drag.factor(s, wx * wx + vy * vy) * hind;
     dax = gc * wx;
     day = gc * vy;
   }
@@ -631,10 +642,11 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
   const std::uint8_t* sp = state_.species.data();
   const double* fx = fx_.data();
   const double* fy = fy_.data();
-  const double* phi = phi_.data();
+  [[maybe_unused]] const double* phi = phi_.data();
   double* fu = fluid_u_.data();
+  double* hind = hindrance_.data();
   double* acc2 = accel2_.data();
-  const double h = 0.5 * dt, v0 = model_.v0;
+  [[maybe_unused]] const double h = 0.5 * dt, v0 = model_.v0;
   // Only a law that depends on φ changes u_i from step to step (update_fluid_velocity).
   const bool phi_law = phi_every_step_;
   ObservableSums sums;
@@ -652,7 +664,13 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
       }
     }
     double u;
-    if (phi_law) {
+    if constexpr (kernels::is_coupled_fluid<Fluid>) {
+      // The coupled fluid: u of the column at the grain's height (fluid_coupling.cpp).
+      (void)fluid, (void)phi_law;
+      u = column_.velocity(y[i]);
+      fu[i] = u;
+      if (hindered_) hind[i] = drag.hindrance(column_.solid_fraction(y[i]));
+    } else if (phi_law) {
       u = v0 * fluid(phi[i]);
       fu[i] = u;
     } else {
@@ -662,11 +680,11 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
     const double c = inv_mass_[s] * h;
     double vxi = wall ? 0.0 : vx[i] + fx[i] * c;
     double vyi = vy[i] + fy[i] * c;
-    relax(drag, s, u, wall, h, vxi, vyi);
+    relax(drag, s, u, hind[i], wall, h, vxi, vyi);
     vx[i] = vxi;
     vy[i] = vyi;
     double dax, day;
-    drag_acceleration(drag, s, u, vxi, vyi, dax, day);
+    drag_acceleration(drag, s, u, hind[i], vxi, vyi, dax, day);
     sums.add(fx[i] * inv_mass_[s] + dax, fy[i] * inv_mass_[s] - day, wall, vxi, vyi, mass_[s],
              acc2[i]);
   }
@@ -692,7 +710,7 @@ void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
       sums.rke += 0.5 * inertia_[s] * state_.omega[i] * state_.omega[i];
     }
     double dax, day;
-    drag_acceleration(drag, s, fluid_u_[i], vx[i], vy[i], dax, day);
+    drag_acceleration(drag, s, fluid_u_[i], hindrance_[i], vx[i], vy[i], dax, day);
     sums.add(fx[i] * inv_mass_[s] + dax, fy[i] * inv_mass_[s] - day, wall, vx[i], vy[i],
              mass_[s], acc2[i]);
   }
@@ -751,6 +769,7 @@ void Simulation::step() {
     threaded_forces_dispatch(true, dt);
     history_dt_ = 0;
     ++step_;
+    if (coupled_) fluid_update_after_step();
     return;
   }
   if (first_half_and_drift(dt)) rebuild_list(true);
@@ -759,6 +778,7 @@ void Simulation::step() {
   history_dt_ = 0;
   second_half_and_measure(dt);
   ++step_;
+  if (coupled_) fluid_update_after_step();
 }
 
 // ---------------------------------------------------------------------------------------------

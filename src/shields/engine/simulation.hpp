@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "shields/engine/contact_history.hpp"
+#include "shields/engine/fluid_column.hpp"
 #include "shields/engine/neighbors.hpp"
 #include "shields/engine/pair_loop.hpp"
 #include "shields/engine/state.hpp"
@@ -83,8 +84,20 @@ class Simulation {
   std::vector<KeyedContact> keyed_history() const;
   // Σ ½ k_t ξ² over the contacts (part of potential_energy()).
   double tangential_energy() const;
-  // Horizontal fluid (drag) force on grain i by the model's drag law: B_i c (u_i - v_i).
+  // Horizontal fluid (drag) force on grain i by the model's drag law: B_i c h (u_i - v_i), h the
+  // hindrance of a hindered Dallavalle drag in the coupled fluid (else 1).
   double drag_force_x(std::size_t i) const;
+
+  // The coupled fluid (model.fluid_profile = "mixing_length"; engine/fluid_coupling.cpp): the
+  // column, solved at construction, on every change of Θ and after every fluid.update_interval-th
+  // step from the grains' solid fraction and drag; null for the other fluid laws.
+  const FluidColumn* fluid_column() const { return coupled_ ? &column_ : nullptr; }
+  // Restores the column of a checkpoint (FluidColumn::restore) and the grains' u_i from it.
+  void restore_fluid(std::vector<double> u, std::vector<double> phi, std::vector<double> drag,
+                     double tau);
+  // Wall seconds spent in column updates so far, and their number (bench).
+  double fluid_seconds() const { return fluid_seconds_; }
+  std::int64_t fluid_updates() const { return fluid_updates_; }
 
   // Contact + wall elastic energy plus gravitational energy (gravity as configured).
   double potential_energy() const;
@@ -157,15 +170,21 @@ class Simulation {
   void compute_phi_on_demand();
   void update_fluid_velocity();
   void measure();
+  // The coupled fluid (engine/fluid_coupling.cpp).
+  void setup_fluid();
+  void update_fluid_column();            // φ and drag of the grains, then the column solve
+  void fluid_velocity_from_column();     // u_i (and the hindrance) of every grain from the column
+  void fluid_update_after_step();        // every fluid.update_interval steps: solve, u_i, observables
 
   // The fused per-grain passes of step(), instantiated per fluid profile and drag law:
   // O(dt/2) B(dt/2) A(dt) plus the list displacement test (returns the largest squared
   // displacement), and u_i, B(dt/2), O(dt/2) plus the observables.
   template <class Drag>
-  void relax(const Drag& drag, int s, double u, bool wall, double h, double& vx, double& vy) const;
+  void relax(const Drag& drag, int s, double u, double hind, bool wall, double h, double& vx,
+             double& vy) const;
   template <class Drag>
-  void drag_acceleration(const Drag& drag, int s, double u, double vx, double vy, double& dax,
-                         double& day) const;
+  void drag_acceleration(const Drag& drag, int s, double u, double hind, double vx, double vy,
+                         double& dax, double& day) const;
   // Spin: the frictional model (rotation, and the wall rule of model.wall_friction); false compiles
   // to the frictionless passes.
   template <class Drag, bool Spin>
@@ -206,6 +225,12 @@ class Simulation {
   PairRange range_{};
 
   std::vector<double> fx_, fy_, phi_, fluid_u_, accel2_;
+  // Coupled fluid: the column, the drag hindrance of each grain (1 unless hindered).
+  bool coupled_ = false, hindered_ = false;
+  FluidColumn column_;
+  std::vector<double> hindrance_;
+  double fluid_seconds_ = 0;
+  std::int64_t fluid_updates_ = 0;
   // Friction (docs/model.md, "Friction"): off when model_.frictional() is false.
   bool frictional_ = false, spin_ = false, wall_pins_ = true, wall_coulomb_ = false;
   double history_dt_ = 0;  // step length the springs advance by in the next force pass

@@ -1,7 +1,8 @@
 #pragma once
 // The registry of drag laws F_i = B_i (u_i - v_i) factor(s_i, |u_i - v_i|²): one row per law, each
-// law one kernel file (interface: kernels/law_list.hpp, plus static constexpr bool linear and
-// double factor(int species, double w2)). The integrator relaxes velocities exactly for a linear
+// law one kernel file (interface: kernels/law_list.hpp, plus static constexpr bool linear,
+// double factor(int species, double w2) and double hindrance(double phi), the factor of a
+// grain in a layer of solid fraction φ of the coupled fluid: F_i = B_i (u - v) factor hindrance). The integrator relaxes velocities exactly for a linear
 // law and with a second-order exponential midpoint step otherwise (engine/simulation.hpp).
 #include "shields/kernels/drag_dallavalle.hpp"
 #include "shields/kernels/drag_linear.hpp"

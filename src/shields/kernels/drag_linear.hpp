@@ -16,6 +16,7 @@ struct LinearDrag {
 
   // F = B_i (u - v) factor(s, |u - v|²).
   double factor(int, double) const { return 1.0; }
+  double hindrance(double) const { return 1.0; }
 };
 
 }  // namespace shields::kernels

@@ -1,8 +1,11 @@
 #pragma once
 // The registry of fluid-velocity profiles u_x = v0 f(φ) (MODEL.md §3): one row per law, each law
 // one kernel file (interface: kernels/law_list.hpp, plus double operator()(double phi) and
-// bool needs_phi()). The choice parameter model.fluid_profile lists the names in this order.
+// bool needs_phi()), or the coupled fluid column (static constexpr bool coupled, no f: the engine
+// solves engine/fluid_column.hpp). The choice parameter model.fluid_profile lists the names in this
+// order.
 #include "shields/kernels/fluid_exponential.hpp"
+#include "shields/kernels/fluid_mixing_length.hpp"
 #include "shields/kernels/fluid_smooth_step.hpp"
 #include "shields/kernels/law_list.hpp"
 
@@ -10,7 +13,8 @@ namespace shields::kernels {
 
 using FluidProfiles = LawList<
     ExponentialProfile,  // MODEL.md §3, the default
-    SmoothStepProfile>;
+    SmoothStepProfile,
+    MixingLengthProfile>;
 using FluidProfile = FluidProfiles::Variant;
 
 }  // namespace shields::kernels

@@ -36,6 +36,54 @@ typename Registry::Variant make_law(const ParamSet& p, const char* name) {
   }
 }
 
+// The coupled fluid: properties from s and Ga, and the drag of a sphere of diameter D_i and density
+// ratio s on each grain (docs/model.md "Coupled fluid"): the Re -> 0 limit of the Dallavalle law,
+// F = m_i (3/4) C_D |w| w / (s D_i) with C_D = 23.04/Re, is B_i = m_i 17.28 ν / (s D_i²), and the
+// drag Reynolds number of the Dallavalle law is |w| D_i / ν.
+void set_coupled_fluid(Model& m, const ParamSet& p) {
+  // (A resolved configuration, as in checkpoints, sets every parameter: only another value than
+  // the default is refused.)
+  for (const char* derived : {"model.gamma", "model.drag_reynolds"})
+    if (p.value(derived) != find_param(derived)->default_value)
+      throw Error(fmt::format("{} = {} is derived from fluid.density_ratio and fluid.galileo when "
+                              "model.fluid_profile = 'mixing_length'; leave it at its default",
+                              derived, format_value(p.value(derived))));
+  CoupledFluid& f = m.fluid;
+  f.density_ratio = p.real("fluid.density_ratio");
+  f.galileo = p.real("fluid.galileo");
+  f.grain_density = 4.0 / std::numbers::pi;
+  f.density = f.grain_density / f.density_ratio;
+  f.viscosity = std::sqrt(f.density_ratio * m.d_ref * m.d_ref * m.d_ref) / f.galileo;
+  f.spacing = p.real("fluid.grid_spacing");
+  const double cells = std::round(p.real("fluid.height") / f.spacing);
+  if (!(cells >= 4 && cells <= 1e6))
+    throw Error(fmt::format("fluid.height / fluid.grid_spacing = {} cells: the fluid column needs "
+                            "between 4 and 1e6",
+                            cells));
+  f.cells = static_cast<std::int64_t>(cells);
+  f.update_interval = p.integer("fluid.update_interval");
+  f.kappa = p.real("fluid.kappa");
+  f.phi_max = p.real("fluid.phi_max");
+  f.van_driest = p.string("fluid.mixing_length") == "van_driest";
+  f.van_driest_a = p.real("fluid.van_driest_a");
+  // Drag rates of a sphere, and the Dallavalle law at the fluid's Reynolds scale 1/ν.
+  const double reynolds_scale = 1.0 / f.viscosity;
+  if (!(reynolds_scale <= 1e6))
+    throw Error(fmt::format("fluid.galileo = {}: the grain Reynolds scale 1/ν = {:.4g} exceeds the "
+                            "drag law's range (1e6)",
+                            f.galileo, reynolds_scale));
+  ParamSet drag_params = p;
+  drag_params.set("model.drag_reynolds", reynolds_scale);
+  m.drag_law = make_law<kernels::DragLaws>(drag_params, "model.drag_law");
+  const double rate_ref = 17.28 * f.viscosity / (f.density_ratio * m.d_ref * m.d_ref);
+  m.drag_ref = rate_ref * m.m_ref;
+  m.gamma = rate_ref * std::sqrt(m.d_ref);  // Γ = (B/m) / sqrt(g'/D)
+  for (Species& sp : m.species) {
+    sp.drag_rate = 17.28 * f.viscosity / (f.density_ratio * sp.diameter * sp.diameter);
+    sp.drag = sp.drag_rate * sp.mass;
+  }
+}
+
 }  // namespace
 
 Model Model::from_params(const ParamSet& p) {
@@ -89,6 +137,12 @@ Model Model::from_params(const ParamSet& p) {
     sp.phi_radius = 0.5 * sp.diameter + d_large;
     sp.phi_area = std::numbers::pi * sp.phi_radius * sp.phi_radius;
   }
+  if (m.coupled_fluid()) set_coupled_fluid(m, p);
+  if (p.real("model.drag_hindrance") > 0 &&
+      !(m.coupled_fluid() && std::holds_alternative<kernels::DallavalleDrag>(m.drag_law)))
+    throw Error("model.drag_hindrance > 0 needs model.drag_law = 'dallavalle' and "
+                "model.fluid_profile = 'mixing_length' (the hindrance uses the fluid column's "
+                "solid fraction)");
   m.set_theta(m.theta);
 
   if (m.gamma == 0 && m.theta != 0)
@@ -128,6 +182,7 @@ void Model::set_theta(double new_theta) {
   theta = new_theta;
   // v0 = Θ m g' / B with g' = 1; without fluid (Γ = 0) there is no fluid velocity.
   v0 = drag_ref > 0 ? theta * m_ref / drag_ref : 0.0;
+  fluid.stress = theta * fluid.grain_density * d_ref;  // τ = Θ ρ_g g' D
 }
 
 }  // namespace shields

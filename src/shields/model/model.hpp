@@ -2,6 +2,7 @@
 // Model: the validated parameters of one simulation and the quantities derived from them
 // (MODEL.md §2). Units: lengths D_s, masses m_s, accelerations g'; time tau_s = sqrt(D_s/g').
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <variant>
@@ -26,6 +27,23 @@ struct Species {
   double drag_rate;   // B_i / m_i
   double phi_radius;  // R_i = D_i/2 + D_l, radius of the packing-fraction circle
   double phi_area;    // pi R_i^2
+};
+
+// The coupled fluid (model.fluid_profile = "mixing_length", docs/model.md "Coupled fluid"), in
+// model units (D_s = m_s = g' = 1; ρ_g = m_s / (π D_s²/4), per unit thickness as the grains).
+struct CoupledFluid {
+  double density_ratio = 0;  // s = ρ_g / ρ_f
+  double galileo = 0;        // Ga = sqrt((s - 1) g D³) / ν = sqrt(s g' D³) / ν
+  double grain_density = 0;  // ρ_g
+  double density = 0;        // ρ_f
+  double viscosity = 0;      // ν
+  double stress = 0;         // τ = Θ (ρ_g - ρ_f) g D = Θ ρ_g g' D
+  double spacing = 0;        // fluid.grid_spacing
+  std::int64_t cells = 0;    // round(fluid.height / fluid.grid_spacing)
+  std::int64_t update_interval = 1;
+  double kappa = 0.41, phi_max = 0.84;
+  bool van_driest = false;
+  double van_driest_a = 26;
 };
 
 struct Model {
@@ -54,6 +72,7 @@ struct Model {
   double tangential_stiffness_ratio = 1.0 / 3;  // k_t / k_n
   double tangential_damping = 0;                // damping ratio ζ_t
   WallFriction wall_friction = WallFriction::Infinite;
+  CoupledFluid fluid;  // used when fluid_profile is mixing_length
   // derived
   double d_ref = 1;           // reference diameter D
   double m_ref = 1;           // m = m_s (D/D_s)^2
@@ -69,7 +88,7 @@ struct Model {
   // gravitational time, or dt > t_max (shields::Error saying which).
   static void check_time_step(const Model& m, double t_max);
 
-  // Changes Θ (protocol B) and the fluid velocity scale v0 with it.
+  // Changes Θ (protocol B) and the fluid velocity scale v0 (the coupled fluid's stress τ) with it.
   void set_theta(double new_theta);
   // Particle Reynolds number Re_p = rep_factor Θ / Γ² (MODEL.md §2), here and for the analysis.
   static double particle_reynolds(double rep_factor, double theta, double gamma) {
@@ -88,9 +107,18 @@ struct Model {
   bool needs_phi_every_step() const {
     return std::visit([](const auto& f) { return f.needs_phi(); }, fluid_profile);
   }
-  // The fluid profile f(φ) of the model's law.
+  // Whether the fluid is the two-way coupled column (engine/fluid_column.hpp).
+  bool coupled_fluid() const {
+    return std::holds_alternative<kernels::MixingLengthProfile>(fluid_profile);
+  }
+  // The fluid profile f(φ) of the model's law (NaN for the coupled fluid, which has none).
   double fluid_f(double phi) const {
-    return std::visit([phi](const auto& f) { return f(phi); }, fluid_profile);
+    return std::visit(
+        [phi](const auto& f) {
+          if constexpr (kernels::is_coupled_fluid<std::decay_t<decltype(f)>>) return std::nan("");
+          else return f(phi);
+        },
+        fluid_profile);
   }
 };
 

@@ -80,7 +80,8 @@ std::vector<ParamSpec> build_table() {
                      "wall region inside the φ circle: counted as empty, or excluded from its area",
                      "MODEL.md §4"));
   t.push_back(choice("model", "fluid_profile", "exponential", kernels::FluidProfiles::names(),
-                     "fluid-velocity law f(φ): exponential (MODEL.md §3) or smooth_step",
+                     "fluid velocity: f(φ) laws exponential (MODEL.md §3) or smooth_step, or "
+                     "mixing_length, the two-way coupled fluid column ([fluid])",
                      "docs/model.md"));
   t.push_back(real("model", "step_in_bed", 0.1, "1", 0, 1, false,
                    "smooth_step profile: f inside the bed, as a fraction of v0", "docs/model.md"));
@@ -96,6 +97,10 @@ std::vector<ParamSpec> build_table() {
                    "dallavalle drag: V_s D_s / ν, the Reynolds number of a small grain at "
                    "relative speed sqrt(g' D_s)",
                    "docs/model.md"));
+  t.push_back(real("model", "drag_hindrance", 0.0, "1", 0, 10, false,
+                   "dallavalle drag with the coupled fluid: Richardson-Zaki exponent n, the drag "
+                   "times (1 - φ)^(-n) in a layer of solid fraction φ (0: none)",
+                   "docs/model.md#coupled-fluid"));
   t.push_back(real("model", "a_thresh", 0.1, "g'", 0, inf, true,
                    "rest threshold on the largest net acceleration a_max", "MODEL.md §6.3"));
   t.push_back(real("model", "v_thresh", 0.01, "V_s", 0, inf, true,
@@ -119,6 +124,35 @@ std::vector<ParamSpec> build_table() {
                      "infinite: a grain touching the wall has v_x = 0 and no spin (MODEL.md §1); "
                      "coulomb: the wall is a contact with the friction law and μ of the grains",
                      "docs/model.md#friction"));
+  // [fluid] the coupled mixing-length fluid (model.fluid_profile = "mixing_length")
+  t.push_back(real("fluid", "density_ratio", 2.65, "1", 1, 1e6, true,
+                   "coupled fluid: s = ρ_g / ρ_f (2.65 quartz in water, ~2000 sand in air)",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "galileo", 100.0, "1", 0, 1e7, true,
+                   "coupled fluid: Galileo number Ga = sqrt((s - 1) g D^3) / ν of the reference "
+                   "grain; sets the viscosity ν = sqrt(s g' D^3) / Ga",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "grid_spacing", 0.1, "D_s", 0, 10, true,
+                   "coupled fluid: height of the cells of the fluid column",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "height", 60.0, "D_s", 0, 1e5, true,
+                   "coupled fluid: height of the column (above it: stress τ, no grain coupling)",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(integer("fluid", "update_interval", 10, 1, 1e7,
+                      "coupled fluid: the column is solved every this many steps",
+                      "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "kappa", 0.41, "1", 0, 1, true, "coupled fluid: von Kármán constant κ",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "phi_max", 0.84, "1", 0, 1, true,
+                   "coupled fluid: solid fraction at which the mixing length stops growing",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(choice("fluid", "mixing_length", "plain", {"plain", "van_driest"},
+                     "coupled fluid: l = κ ∫ (1 - φ/φ_max) dy (plain), or times van Driest's "
+                     "1 - exp(-y+/A) near the wall",
+                     "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "van_driest_a", 26.0, "1", 0, 1e4, true,
+                   "coupled fluid: damping length A of the van_driest mixing length, wall units",
+                   "docs/model.md#coupled-fluid"));
   // [run] MODEL.md §5-§7
   t.push_back(choice("run", "protocol", "fixed", {"fixed", "A", "B"},
                      "fixed: constant Θ for t_max; A: mobile to rest; B: ramp Θ until failure",

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <fmt/format.h>
 
@@ -53,6 +54,7 @@ Profile measure_profile(Simulation& sim, double bin) {
   p.theta = m.theta;
   p.surface_height = surface_height(s.y, phi);
   p.spin = m.frictional();
+  p.coupled = m.coupled_fluid();
   const std::size_t nb = bin_index(*std::max_element(s.y.begin(), s.y.end()), bin) + 1;
   p.layers.assign(nb, ProfileLayer{});
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -70,6 +72,7 @@ Profile measure_profile(Simulation& sim, double bin) {
     const double r_i = 0.5 * sp.diameter;
     L.stress_xx += -r_i * M[0];
     L.stress_yy += -r_i * M[3];
+    L.stress_xy += -r_i * M[1];
   }
   const double area = bin * s.width;
   for (std::size_t k = 0; k < nb; ++k) {
@@ -77,6 +80,12 @@ Profile measure_profile(Simulation& sim, double bin) {
     L.y = (static_cast<double>(k) + 0.5) * bin;
     L.stress_xx /= area;
     L.stress_yy /= area;
+    L.stress_xy /= area;
+    if (const FluidColumn* f = sim.fluid_column()) {
+      L.fluid_u = f->velocity(L.y);
+      L.fluid_stress = f->fluid_stress_at(L.y);
+      L.grain_stress = f->grain_stress_at(L.y);
+    }
     if (L.count) {
       const double c = static_cast<double>(L.count);
       L.phi /= c;
@@ -95,20 +104,37 @@ std::string profile_csv_rows(const Profile& p, std::int64_t snapshot, bool heade
   if (header)
     out += "snapshot,t,theta,y,depth,count,phi,fluid_velocity,grain_velocity,fluid_force,pressure,"
            "stress_xx,stress_yy";
-  if (header) out += p.spin ? ",angular_velocity\n" : "\n";
+  if (header) out += std::string(p.spin ? ",angular_velocity" : "") +
+                     (p.coupled ? ",fluid_u,fluid_stress,grain_stress,stress_xy\n" : "\n");
   for (const auto& L : p.layers) {
     require_finite({p.time, p.theta, L.y, p.surface_height, L.phi, L.fluid_velocity,
                     L.grain_velocity, L.fluid_force, L.pressure, L.stress_xx, L.stress_yy,
-                    L.angular_velocity},
+                    L.angular_velocity, L.fluid_u, L.fluid_stress, L.grain_stress, L.stress_xy},
                    [&] { return fmt::format("profiles.csv (t = {}, layer y = {})", p.time, L.y); });
     out += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g},{:.17g},{:.17g},{:.17g},"
                        "{:.17g},{:.17g},{:.17g}",
                        snapshot, p.time, p.theta, L.y, p.surface_height - L.y, L.count, L.phi,
                        L.fluid_velocity, L.grain_velocity, L.fluid_force, L.pressure, L.stress_xx,
                        L.stress_yy);
-    out += p.spin ? fmt::format(",{:.17g}\n", L.angular_velocity) : "\n";
+    if (p.spin) out += fmt::format(",{:.17g}", L.angular_velocity);
+    if (p.coupled)
+      out += fmt::format(",{:.17g},{:.17g},{:.17g},{:.17g}", L.fluid_u, L.fluid_stress,
+                         L.grain_stress, L.stress_xy);
+    out += "\n";
   }
   return out;
+}
+
+double transport_rate(const Simulation& sim) {
+  const State& s = sim.state();
+  double q = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) q += sim.model().species[s.species[i]].mass * s.vx[i];
+  return q / s.width;
+}
+
+double dimensionless_transport_rate(const Model& m, double q) {
+  const double D = m.d_ref, rho_g = 4.0 / std::numbers::pi;  // m_s / (π D_s²/4)
+  return q / (rho_g * std::sqrt(m.fluid.density_ratio * D * D * D));
 }
 
 double failure_depth(Simulation& sim, double a_thresh, double bin) {

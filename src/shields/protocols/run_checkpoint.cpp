@@ -20,6 +20,13 @@ io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& s
   io::put_run(c, run);
   io::put_state(c, sim.state(), sim.neighbor_list().x_ref(), sim.neighbor_list().y_ref());
   if (sim.model().frictional()) io::put_contacts(c, sim.keyed_history());
+  if (const FluidColumn* f = sim.fluid_column()) {
+    io::CheckpointSection& s = c.section("fluid");
+    s.put_vector("u", f->face_velocity());
+    s.put_vector("phi", f->cell_solid_fraction());
+    s.put_vector("drag", f->face_drag());
+    s.put("tau", f->applied_stress());
+  }
   return c;
 }
 
@@ -50,6 +57,15 @@ Simulation restored_simulation(const io::Checkpoint& c, const io::RunInfo& run,
   Simulation sim(model, std::move(s.state), std::move(s.list_x), std::move(s.list_y), run.step,
                  io::get_contacts(c));
   sim.set_threads(static_cast<int>(params.integer("run.threads")));
+  if (model.coupled_fluid()) {
+    if (!c.has_section("fluid"))
+      throw Error(fmt::format("checkpoint '{}' of a run with the coupled fluid has no fluid "
+                              "column (section 'fluid')",
+                              c.source));
+    const io::CheckpointSection& f = c.section("fluid");
+    sim.restore_fluid(f.get_vector<double>("u"), f.get_vector<double>("phi"),
+                      f.get_vector<double>("drag"), f.get<double>("tau"));
+  }
   return sim;
 }
 

@@ -106,10 +106,10 @@ void RunOutputs::start(Simulation& sim) {
   ts_.open(dir_ / "timeseries.csv");
   profiles_.open(dir_ / "profiles.csv");
   // Frictional runs add the rotational kinetic energy (docs/formats.md).
-  ts_.write(sim.model().frictional()
-                ? "t,theta,mean_vx,a_max,max_speed,kinetic_energy,contacts,surface_height,"
-                  "rotational_energy\n"
-                : "t,theta,mean_vx,a_max,max_speed,kinetic_energy,contacts,surface_height\n");
+  // The coupled fluid adds the transport rate q and q* (docs/formats.md).
+  ts_.write(std::string("t,theta,mean_vx,a_max,max_speed,kinetic_energy,contacts,surface_height") +
+            (sim.model().frictional() ? ",rotational_energy" : "") +
+            (sim.model().coupled_fluid() ? ",q,q_star\n" : "\n"));
   if (trajectory_every_)
     trajectory_.open(dir_, trajectory_format_, sim.state().size(), sim.state().width,
                      trajectory_forces_, sim.model().frictional());
@@ -177,7 +177,14 @@ void RunOutputs::timeseries_row(Simulation& sim) {
   std::string row = fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g}",
                                 sim.time(), sim.model().theta, o.mean_vx, o.a_max, o.max_speed,
                                 o.kinetic_energy, o.contacts, ys);
-  row += sim.model().frictional() ? fmt::format(",{:.17g}\n", o.rotational_energy) : "\n";
+  if (sim.model().frictional()) row += fmt::format(",{:.17g}", o.rotational_energy);
+  if (sim.model().coupled_fluid()) {
+    const double q = transport_rate(sim);
+    const double q_star = dimensionless_transport_rate(sim.model(), q);
+    require_finite({q, q_star}, [&] { return fmt::format("timeseries.csv (t = {})", sim.time()); });
+    row += fmt::format(",{:.17g},{:.17g}", q, q_star);
+  }
+  row += "\n";
   ts_.write(row);
 }
 

@@ -19,7 +19,9 @@ namespace {
 
 using nlohmann::json;
 
-bool is_param_section(const std::string& s) { return s == "system" || s == "model" || s == "run"; }
+bool is_param_section(const std::string& s) {
+  return s == "system" || s == "model" || s == "fluid" || s == "run";
+}
 
 // The node at a '.'-separated path of a summary.json, or nullptr.
 const json* find_path(const json& j, const std::string& path) {

@@ -24,12 +24,12 @@ namespace {
 // Function-local statics, not namespace-scope objects: plans may be parsed during static
 // initialisation (a driver started from a static initialiser, as in the tests).
 const std::set<std::string>& param_sections() {
-  static const std::set<std::string> s = {"system", "model", "run", "output"};
+  static const std::set<std::string> s = {"system", "model", "fluid", "run", "output"};
   return s;
 }
 const std::vector<std::string>& top_level_keys() {
-  static const std::vector<std::string> k = {"base",   "sweep", "axis", "chain",
-                                             "system", "model", "run",  "output"};
+  static const std::vector<std::string> k = {"base",  "sweep", "axis", "chain",  "system",
+                                             "model", "fluid", "run",  "output"};
   return k;
 }
 

@@ -1,0 +1,88 @@
+// The two-way coupled fluid of the Simulation (docs/model.md, "Coupled fluid"): the column
+// (engine/fluid_column.hpp) takes the grains' solid fraction and drag, and the grains feel its
+// u(y) at their height in every step (Simulation::second_half_rows).
+#include <chrono>
+
+#include "shields/engine/simulation.hpp"
+
+namespace shields {
+
+void Simulation::setup_fluid() {
+  coupled_ = model_.coupled_fluid();
+  hindered_ = false;
+  if (!coupled_) return;
+  const CoupledFluid& f = model_.fluid;
+  FluidColumnParams p;
+  p.spacing = f.spacing;
+  p.cells = static_cast<std::size_t>(f.cells);
+  p.density = f.density;
+  p.viscosity = f.viscosity;
+  p.kappa = f.kappa;
+  p.phi_max = f.phi_max;
+  p.mixing = f.van_driest ? MixingLength::VanDriest : MixingLength::Plain;
+  p.van_driest_a = f.van_driest_a;
+  p.width = state_.width;
+  column_ = FluidColumn(p);
+  std::visit(
+      [this](const auto& drag) {
+        if constexpr (requires { drag.hindrance_exponent; })
+          hindered_ = drag.hindrance_exponent != 0;
+      },
+      model_.drag_law);
+}
+
+void Simulation::update_fluid_column() {
+  const auto start = std::chrono::steady_clock::now();
+  const std::size_t n = state_.size();
+  const double* y = state_.y.data();
+  const double* vx = state_.vx.data();
+  const double* vy = state_.vy.data();
+  const std::uint8_t* sp = state_.species.data();
+  column_.begin_grains();
+  for (std::size_t i = 0; i < n; ++i) column_.add_solid(y[i], 0.5 * diameter_[sp[i]]);
+  column_.finish_solid();
+  // Each grain's drag, linear in u at its present slip (exact for the linear law).
+  std::visit(
+      [&](const auto& drag) {
+        for (std::size_t i = 0; i < n; ++i) {
+          const int s = sp[i];
+          const double wx = column_.velocity(y[i]) - vx[i], wy = -vy[i];
+          const double b = drag_[s] * drag.factor(s, wx * wx + wy * wy) *
+                           drag.hindrance(column_.solid_fraction(y[i]));
+          column_.add_drag(y[i], b, vx[i]);
+        }
+      },
+      model_.drag_law);
+  column_.solve(model_.fluid.stress);
+  fluid_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ++fluid_updates_;
+}
+
+void Simulation::fluid_velocity_from_column() {
+  const std::size_t n = state_.size();
+  const double* y = state_.y.data();
+  for (std::size_t i = 0; i < n; ++i) fluid_u_[i] = column_.velocity(y[i]);
+  if (!hindered_) return;
+  std::visit(
+      [&](const auto& drag) {
+        for (std::size_t i = 0; i < n; ++i)
+          hindrance_[i] = drag.hindrance(column_.solid_fraction(y[i]));
+      },
+      model_.drag_law);
+}
+
+void Simulation::fluid_update_after_step() {
+  if (step_ % model_.fluid.update_interval != 0) return;
+  update_fluid_column();
+  fluid_velocity_from_column();
+  measure();
+}
+
+void Simulation::restore_fluid(std::vector<double> u, std::vector<double> phi,
+                               std::vector<double> drag, double tau) {
+  column_.restore(std::move(u), std::move(phi), std::move(drag), tau);
+  fluid_velocity_from_column();
+  measure();
+}
+
+}  // namespace shields
