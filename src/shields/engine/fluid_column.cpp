@@ -115,14 +115,14 @@ double FluidColumn::fluid_stress(std::size_t c) const {
   return cell_stress(c, (u_[c + 1] - u_[c]) / p_.spacing);
 }
 
-double FluidColumn::residual(const std::vector<double>& u, std::vector<double>& r) const {
-  const std::size_t n = p_.cells;
+double FluidColumn::residual(const std::vector<double>& u, std::vector<double>& r,
+                             std::size_t top) const {
   const double inv_h = 1.0 / p_.spacing;
   double worst = 0, below = cell_stress(0, (u[1] - u[0]) * inv_h);
-  for (std::size_t k = 1; k <= n; ++k) {
-    const double above = k < n ? cell_stress(k, (u[k + 1] - u[k]) * inv_h) : tau_;
+  for (std::size_t k = 1; k <= top; ++k) {
+    const double above = k < top ? cell_stress(k, (u[k + 1] - u[k]) * inv_h) : tau_;
     double f = gd_[k] * u[k] + go_[k - 1] * u[k - 1] - pv_[k];
-    if (k < n) f += go_[k] * u[k + 1];
+    if (k < top) f += go_[k] * u[k + 1];
     r[k] = above - below - f;
     worst = std::max(worst, std::abs(r[k]));
     below = above;
@@ -137,67 +137,77 @@ void FluidColumn::integrate_given_stress(const std::vector<double>& stress) {
     u_[c + 1] = u_[c] + h * shear_rate(stress[c] / p_.density, l_[c], p_.viscosity);
 }
 
+// The Newton direction du for rows 1..top at u_ (r_ holds the residual; overwritten).
+void FluidColumn::newton_direction(std::size_t top) {
+  const double inv_h = 1.0 / p_.spacing;
+  // Jacobian rows k = 1..top: a_c = dτ_c/du_c+1 = ρ (ν + 2 l_c² |g_c|) / h.
+  auto slope = [&](std::size_t c) {
+    return p_.density * (p_.viscosity + 2.0 * l_[c] * l_[c] * std::abs(u_[c + 1] - u_[c]) * inv_h) *
+           inv_h;
+  };
+  double a_below = slope(0);
+  for (std::size_t k = 1; k <= top; ++k) {
+    const double a_above = k < top ? slope(k) : 0.0;
+    diag_[k] = -a_below - a_above - gd_[k];
+    sup_[k] = k < top ? a_above - go_[k] : 0.0;
+    sub_[k] = a_below - go_[k - 1];
+    a_below = a_above;
+  }
+  // Thomas algorithm for J du = -R (J is minus a symmetric positive definite matrix).
+  for (std::size_t k = 2; k <= top; ++k) {
+    const double m = sub_[k] / diag_[k - 1];
+    diag_[k] -= m * sup_[k - 1];
+    r_[k] -= m * r_[k - 1];
+  }
+  du_[top] = -r_[top] / diag_[top];
+  for (std::size_t k = top - 1; k >= 1; --k) du_[k] = (-r_[k] - sup_[k] * du_[k + 1]) / diag_[k];
+  du_[0] = 0.0;
+}
+
 int FluidColumn::solve(double tau) {
   const std::size_t n = p_.cells;
   tau_ = tau;
   update_mixing_length(tau);
-  r_.resize(n + 1);
-  trial_.resize(n + 1);
-  sub_.resize(n + 1);
-  diag_.resize(n + 1);
-  sup_.resize(n + 1);
-  du_.resize(n + 1);
+  for (auto* v : {&r_, &trial_, &sub_, &diag_, &sup_, &du_}) v->resize(n + 1);
   if (std::all_of(u_.begin(), u_.end(), [](double v) { return v == 0.0; }))
     integrate_given_stress(std::vector<double>(n, tau));  // grain-free closed form
+  // Newton on faces 1..top, the highest face a grain couples to: above it the stress is τ in
+  // every cell and u follows by the closed form (the same discrete equations, solved exactly).
+  std::size_t top = 1;
+  for (std::size_t k = n; k >= 1; --k)
+    if (gd_[k] != 0 || pv_[k] != 0 || go_[k - 1] != 0) {
+      top = k;
+      break;
+    }
   // Stress scale of the balance at u: the applied stress and the largest drag terms.
   auto stress_scale = [&](const std::vector<double>& u) {
     double scale = std::max(std::abs(tau), 1e-300);
-    for (std::size_t k = 0; k <= n; ++k)
+    for (std::size_t k = 0; k <= top; ++k)
       scale = std::max(scale, std::abs(pv_[k]) + gd_[k] * std::abs(u[k]));
     return scale;
   };
-  const double inv_h = 1.0 / p_.spacing;
-  double res = residual(u_, r_);
+  double res = residual(u_, r_, top), scale = stress_scale(u_);
   int it = 0;
   constexpr int max_iterations = 100;
-  double scale = stress_scale(u_);
   for (; it < max_iterations && res > 1e-14 * scale; ++it) {
-    // Jacobian rows k = 1..N: a_c = dτ_c/du_c+1 = ρ (ν + 2 l_c² |g_c|) / h.
-    double a_below =
-        p_.density * (p_.viscosity + 2.0 * l_[0] * l_[0] * std::abs(u_[1] - u_[0]) * inv_h) * inv_h;
-    for (std::size_t k = 1; k <= n; ++k) {
-      const double a_above =
-          k < n ? p_.density *
-                      (p_.viscosity + 2.0 * l_[k] * l_[k] * std::abs(u_[k + 1] - u_[k]) * inv_h) *
-                      inv_h
-                : 0.0;
-      diag_[k] = -a_below - a_above - gd_[k];
-      sup_[k] = k < n ? a_above - go_[k] : 0.0;
-      sub_[k] = a_below - go_[k - 1];
-      a_below = a_above;
+    newton_direction(top);
+    // A step at the round-off level of u ends the iteration: the residual cannot fall further.
+    double step = 0, size = 0;
+    for (std::size_t k = 1; k <= top; ++k) {
+      step = std::max(step, std::abs(du_[k]));
+      size = std::max(size, std::abs(u_[k]));
     }
-    // Thomas algorithm for J du = -R (J is minus a symmetric positive definite matrix).
-    for (std::size_t k = 2; k <= n; ++k) {
-      const double m = sub_[k] / diag_[k - 1];
-      diag_[k] -= m * sup_[k - 1];
-      r_[k] -= m * r_[k - 1];
-    }
-    du_[n] = -r_[n] / diag_[n];
-    for (std::size_t k = n - 1; k >= 1; --k) du_[k] = (-r_[k] - sup_[k] * du_[k + 1]) / diag_[k];
-    du_[0] = 0.0;
+    if (step <= 1e-13 * size) break;
     // Backtracking on max |R|.
     double t = 1.0, trial_res = 0;
     bool accepted = false;
-    for (int halving = 0; halving < 60; ++halving, t *= 0.5) {
-      for (std::size_t k = 0; k <= n; ++k) trial_[k] = u_[k] + t * du_[k];
-      trial_res = residual(trial_, r_);
-      if (trial_res < res) {
-        accepted = true;
-        break;
-      }
+    for (int halving = 0; halving < 30 && !accepted; ++halving, t *= 0.5) {
+      for (std::size_t k = 0; k <= top; ++k) trial_[k] = u_[k] + t * du_[k];
+      trial_res = residual(trial_, r_, top);
+      accepted = trial_res < res;
     }
     if (!accepted) break;  // round-off floor: no step lowers the residual
-    u_.swap(trial_);
+    std::copy(trial_.begin(), trial_.begin() + static_cast<std::ptrdiff_t>(top) + 1, u_.begin());
     res = trial_res;
     scale = stress_scale(u_);
   }
@@ -206,6 +216,8 @@ int FluidColumn::solve(double tau) {
         "fluid column: Newton solve did not converge (residual {:.3g} of stress scale {:.3g} "
         "after {} iterations); check fluid.grid_spacing and the flow parameters",
         res, scale, it));
+  for (std::size_t c = top; c < n; ++c)
+    u_[c + 1] = u_[c] + p_.spacing * shear_rate(tau / p_.density, l_[c], p_.viscosity);
   // The face drag of the solution, for the grain-borne stress.
   for (std::size_t k = 0; k <= n; ++k) {
     double f = gd_[k] * u_[k] - pv_[k];

@@ -16,8 +16,9 @@
 // balance of face k (per unit width W),
 //   τ_k − τ_k−1 = (1/W) Σ_i w_ik f_i     (τ_N ≡ τ, the stress applied at the top face),
 // is a tridiagonal nonlinear system in u_1..u_N, solved by Newton's method with a backtracking
-// line search (the Jacobian is minus a symmetric positive definite tridiagonal matrix). With the
-// drag implicit in u the solve is stable however dense the bed.
+// line search (the Jacobian is minus a symmetric positive definite tridiagonal matrix) up to the
+// highest face a grain couples to; above it the stress is τ and u follows by the closed form
+// below. With the drag implicit in u the solve is stable however dense the bed.
 //
 // Without grains, or for a given drag, the stress is known at every cell and the balance is, cell
 // by cell, a quadratic in du/dy with the closed-form root du/dy = 2S / (ν + sqrt(ν² + 4 l² |S|)),
@@ -96,8 +97,10 @@ class FluidColumn {
 
  private:
   void update_mixing_length(double tau);
-  // Residual R_k (k = 1..N, index k) of the discrete balance at u; returns max |R_k|.
-  double residual(const std::vector<double>& u, std::vector<double>& r) const;
+  // Residual R_k (k = 1..top, index k) of the discrete balance at u, with the stress τ applied
+  // above face `top`; returns max |R_k|.
+  double residual(const std::vector<double>& u, std::vector<double>& r, std::size_t top) const;
+  void newton_direction(std::size_t top);
   double cell_stress(std::size_t c, double g) const;
 
   FluidColumnParams p_;
