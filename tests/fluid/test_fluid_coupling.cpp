@@ -124,7 +124,7 @@ TEST(FluidCoupling, StaticBedTakesTheStressAtItsSurface) {
   EXPECT_TRUE(sim.observables().max_speed < 0.05) << sim.observables().max_speed;
 }
 
-TEST(FluidCoupling, ProtocolARunsWithTheCoupledFluid) {
+TEST(FluidCoupling, ProtocolsAAndBRunWithTheCoupledFluid) {
   const auto cfg = config_file("fluid", "protA",
                                "[system]\nn = 100\nwidth = 12.0\n[model]\ntheta = 0.02\n"
                                "fluid_profile = \"mixing_length\"\n[fluid]\nheight = 40.0\n"
@@ -139,6 +139,16 @@ TEST(FluidCoupling, ProtocolARunsWithTheCoupledFluid) {
   const std::string prof = read_text(dir / "profiles.csv");
   EXPECT_NE(prof.substr(0, prof.find('\n')).find(",fluid_u,fluid_stress,grain_stress,stress_xy"),
             std::string::npos);
+  // Protocol B from that bed: Θ (so τ) is ramped until the bed fails or Θ reaches theta_max.
+  const fs::path b = fresh_dir("fl_protB");
+  ASSERT_EQ(shields_cli("run " + cfg.string() +
+                        " --quiet --set run.protocol=B --set run.start_from=" + dir.string() +
+                        " --set run.theta_start=0.02 --set run.ramp_fraction=0.3 " +
+                        "--set run.t_hold_max=10 --set run.theta_max=1.5 --set run.t_max=200 " +
+                        "--out " + b.string()),
+            0);
+  const std::string sb = read_text(b / "summary.json");
+  EXPECT_NE(sb.find("\"failed\""), std::string::npos) << sb;
 }
 
 TEST(FluidCoupling, InterruptedRunResumesBitForBit) {

@@ -138,7 +138,7 @@ std::vector<ParamSpec> build_table() {
   t.push_back(real("fluid", "height", 60.0, "D_s", 0, 1e5, true,
                    "coupled fluid: height of the column (above it: stress τ, no grain coupling)",
                    "docs/model.md#coupled-fluid"));
-  t.push_back(integer("fluid", "update_interval", 10, 1, 1e7,
+  t.push_back(integer("fluid", "update_interval", 50, 1, 1e7,
                       "coupled fluid: the column is solved every this many steps",
                       "docs/model.md#coupled-fluid"));
   t.push_back(real("fluid", "kappa", 0.41, "1", 0, 1, true, "coupled fluid: von Kármán constant κ",
