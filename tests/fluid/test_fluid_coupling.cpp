@@ -170,3 +170,28 @@ TEST(FluidCoupling, InterruptedRunResumesBitForBit) {
   for (const char* f : {"timeseries.csv", "profiles.csv", "final_state.csv"})
     EXPECT_EQ(read_text(whole / f), read_text(parts / f)) << f;
 }
+
+TEST(FluidCoupling, ThreadedCoupledRunIsReproducibleAndMatchesOneThread) {
+  const Model m = coupled({"system.n=4000", "system.width=250", "model.theta=0.5",
+                           "model.drag_law=dallavalle", "fluid.update_interval=20"});
+  const State start = random_placement(m);
+  auto run = [&](int threads) {
+    Simulation sim(m, start);
+    sim.set_threads(threads);
+    for (int k = 0; k < 300; ++k) sim.step();
+    return sim;
+  };
+  const Simulation one = run(1), a = run(2), b = run(2);
+  if (a.threads() < 2) GTEST_SKIP() << "built without OpenMP";
+  EXPECT_EQ(a.state().x, b.state().x);
+  EXPECT_EQ(a.state().vx, b.state().vx);
+  EXPECT_EQ(a.fluid_column()->face_velocity(), b.fluid_column()->face_velocity());
+  // One thread adds the pair forces in another order: round-off differences only.
+  ASSERT_EQ(one.state().id, a.state().id);
+  for (std::size_t i = 0; i < a.state().size(); ++i)
+    ASSERT_NEAR(one.state().vx[i], a.state().vx[i], 1e-8) << i;
+  const auto& u1 = one.fluid_column()->face_velocity();
+  const auto& u2 = a.fluid_column()->face_velocity();
+  for (std::size_t k = 0; k < u1.size(); ++k)
+    ASSERT_NEAR(u1[k], u2[k], 1e-8 * (1 + std::abs(u1[k])));
+}

@@ -47,6 +47,38 @@ ParamSpec real_list(std::string section, std::string key, std::string unit, doub
 }
 
 
+// [fluid] the coupled mixing-length fluid (model.fluid_profile = "mixing_length").
+void add_fluid_rows(std::vector<ParamSpec>& t) {
+  t.push_back(real("fluid", "density_ratio", 2.65, "1", 1, 1e6, true,
+                   "coupled fluid: s = ρ_g / ρ_f (2.65 quartz in water, ~2000 sand in air)",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "galileo", 100.0, "1", 0, 1e7, true,
+                   "coupled fluid: Galileo number Ga = sqrt((s - 1) g D^3) / ν of the reference "
+                   "grain; sets the viscosity ν = sqrt(s g' D^3) / Ga",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "grid_spacing", 0.1, "D_s", 0, 10, true,
+                   "coupled fluid: height of the cells of the fluid column",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "height", 60.0, "D_s", 0, 1e5, true,
+                   "coupled fluid: height of the column (above it: stress τ, no grain coupling)",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(integer("fluid", "update_interval", 50, 1, 1e7,
+                      "coupled fluid: the column is solved every this many steps",
+                      "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "kappa", 0.41, "1", 0, 1, true, "coupled fluid: von Kármán constant κ",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "phi_max", 0.84, "1", 0, 1, true,
+                   "coupled fluid: solid fraction at which the mixing length stops growing",
+                   "docs/model.md#coupled-fluid"));
+  t.push_back(choice("fluid", "mixing_length", "plain", {"plain", "van_driest"},
+                     "coupled fluid: l = κ ∫ (1 - φ/φ_max) dy (plain), or times van Driest's "
+                     "1 - exp(-y+/A) near the wall",
+                     "docs/model.md#coupled-fluid"));
+  t.push_back(real("fluid", "van_driest_a", 26.0, "1", 0, 1e4, true,
+                   "coupled fluid: damping length A of the van_driest mixing length, wall units",
+                   "docs/model.md#coupled-fluid"));
+}
+
 std::vector<ParamSpec> build_table() {
   std::vector<ParamSpec> t;
   // [system] MODEL.md §1
@@ -124,35 +156,7 @@ std::vector<ParamSpec> build_table() {
                      "infinite: a grain touching the wall has v_x = 0 and no spin (MODEL.md §1); "
                      "coulomb: the wall is a contact with the friction law and μ of the grains",
                      "docs/model.md#friction"));
-  // [fluid] the coupled mixing-length fluid (model.fluid_profile = "mixing_length")
-  t.push_back(real("fluid", "density_ratio", 2.65, "1", 1, 1e6, true,
-                   "coupled fluid: s = ρ_g / ρ_f (2.65 quartz in water, ~2000 sand in air)",
-                   "docs/model.md#coupled-fluid"));
-  t.push_back(real("fluid", "galileo", 100.0, "1", 0, 1e7, true,
-                   "coupled fluid: Galileo number Ga = sqrt((s - 1) g D^3) / ν of the reference "
-                   "grain; sets the viscosity ν = sqrt(s g' D^3) / Ga",
-                   "docs/model.md#coupled-fluid"));
-  t.push_back(real("fluid", "grid_spacing", 0.1, "D_s", 0, 10, true,
-                   "coupled fluid: height of the cells of the fluid column",
-                   "docs/model.md#coupled-fluid"));
-  t.push_back(real("fluid", "height", 60.0, "D_s", 0, 1e5, true,
-                   "coupled fluid: height of the column (above it: stress τ, no grain coupling)",
-                   "docs/model.md#coupled-fluid"));
-  t.push_back(integer("fluid", "update_interval", 50, 1, 1e7,
-                      "coupled fluid: the column is solved every this many steps",
-                      "docs/model.md#coupled-fluid"));
-  t.push_back(real("fluid", "kappa", 0.41, "1", 0, 1, true, "coupled fluid: von Kármán constant κ",
-                   "docs/model.md#coupled-fluid"));
-  t.push_back(real("fluid", "phi_max", 0.84, "1", 0, 1, true,
-                   "coupled fluid: solid fraction at which the mixing length stops growing",
-                   "docs/model.md#coupled-fluid"));
-  t.push_back(choice("fluid", "mixing_length", "plain", {"plain", "van_driest"},
-                     "coupled fluid: l = κ ∫ (1 - φ/φ_max) dy (plain), or times van Driest's "
-                     "1 - exp(-y+/A) near the wall",
-                     "docs/model.md#coupled-fluid"));
-  t.push_back(real("fluid", "van_driest_a", 26.0, "1", 0, 1e4, true,
-                   "coupled fluid: damping length A of the van_driest mixing length, wall units",
-                   "docs/model.md#coupled-fluid"));
+  add_fluid_rows(t);
   // [run] MODEL.md §5-§7
   t.push_back(choice("run", "protocol", "fixed", {"fixed", "A", "B"},
                      "fixed: constant Θ for t_max; A: mobile to rest; B: ramp Θ until failure",
