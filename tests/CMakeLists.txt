@@ -52,3 +52,12 @@ if(SHIELDS_PYTHON)
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SHIELDS_SOURCE_DIR=${PROJECT_SOURCE_DIR};SHIELDS_BINARY=${PROJECT_BINARY_DIR}/bin/shields;SHIELDS_BUILD_DIR=${PROJECT_BINARY_DIR};SHIELDS_PYTHON_INSTALL_DIR=${SHIELDS_PYTHON_INSTALL_DIR};CMAKE_COMMAND=${CMAKE_COMMAND}")
   endforeach()
 endif()
+
+# Code shape: no function under src/ or python/ longer than 120 lines (scripts/function_lengths.py).
+find_program(SHIELDS_PYTHON3 python3)
+if(SHIELDS_PYTHON3)
+  add_test(NAME style.function_lengths
+           COMMAND ${SHIELDS_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/function_lengths.py --max 120
+                   ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/python)
+  set_tests_properties(style.function_lengths PROPERTIES LABELS style)
+endif()

@@ -97,18 +97,18 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Runs argv (no shell); returns the exit status (127 if it could not start).
+// Runs argv (no shell); returns the exit status (exit_cannot_execute if it could not start).
 int run_process(const std::vector<std::string>& argv) {
   std::fflush(stdout);
   std::fflush(stderr);
   pid_t pid = fork();
-  if (pid < 0) return 127;
+  if (pid < 0) return exit_cannot_execute;
   if (pid == 0) {
     std::vector<char*> a;
     for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
     a.push_back(nullptr);
     execv(a[0], a.data());
-    _exit(127);
+    _exit(exit_cannot_execute);
   }
   int status = 0;
   while (waitpid(pid, &status, 0) < 0) {
@@ -132,17 +132,183 @@ void print_dry_run(const fs::path& dir, const std::vector<std::string>& plans,
   std::fputs(sweep::format_costs(costs, rates, cost_cores(cost)).c_str(), stdout);
 }
 
+struct ReproduceArgs {
+  std::string figure, scale = "smoke", out, plans, python = "/usr/bin/python3", script;
+  int jobs = 0;
+  std::size_t n_boot = 1000;
+  bool no_figures = false, quiet = false, list = false, retry = false, dry_run = false;
+  CostOptions cost;
+};
+
+void list_figures(const std::vector<FigureSpec>& figures) {
+  for (const auto& f : figures) {
+    std::string p;
+    for (const auto& s : f.plans) p += (p.empty() ? "" : ", ") + s;
+    for (const auto& s : f.optional) p += ", " + s + " (where the scale has it)";
+    std::printf("%-12s %s  (plans: %s)\n", f.name.c_str(), f.title.c_str(), p.c_str());
+  }
+}
+
+// The figures named (or all), refused if there is none of that name.
+std::vector<const FigureSpec*> choose_figures(const std::vector<FigureSpec>& figures,
+                                              const std::string& name) {
+  std::vector<const FigureSpec*> chosen;
+  for (const auto& f : figures)
+    if (name == "all" || f.name == name) chosen.push_back(&f);
+  if (chosen.empty()) {
+    std::string names;
+    for (const auto& f : figures) names += " " + f.name;
+    throw Error(fmt::format("reproduce: no figure '{}'; figures:{} (or all)", name, names));
+  }
+  return chosen;
+}
+
+// The plans the figures need at this scale (each once, in order), every one present in `dir`.
+std::vector<std::string> plans_of(const std::vector<const FigureSpec*>& chosen,
+                                  const fs::path& dir) {
+  std::vector<std::string> plans;
+  auto add = [&](const std::string& p) {
+    if (std::find(plans.begin(), plans.end(), p) == plans.end()) plans.push_back(p);
+  };
+  for (const auto* f : chosen) {
+    for (const auto& p : f->plans) add(p);
+    for (const auto& p : f->optional)
+      if (fs::exists(dir / (p + ".toml"))) add(p);
+  }
+  for (const auto& p : plans)
+    if (!fs::exists(dir / (p + ".toml")))
+      throw Error(fmt::format("reproduce: plan {} is missing", (dir / (p + ".toml")).string()));
+  return plans;
+}
+
+// MPI starts once per process: under mpirun, one sweep per call.
+[[noreturn]] void refuse_several_sweeps_under_mpi(const ReproduceArgs& a, const fs::path& dir,
+                                     const std::vector<std::string>& plans) {
+  std::string cmds;
+  for (const auto& p : plans)
+    cmds += fmt::format("\n  mpirun ... shields sweep {} --out {}", (dir / (p + ".toml")).string(),
+                        (fs::path(a.out) / "sweeps" / p).string());
+  throw Error(fmt::format(
+      "reproduce under an MPI launcher runs one sweep per call (MPI starts once per process); "
+      "run{}\nthen `shields reproduce {} --scale {} --out {}` without mpirun to analyse and "
+      "draw",
+      cmds, a.figure, a.scale, a.out));
+}
+
+// Runs (or resumes) each plan's sweep into OUT/sweeps/<plan>; returns their directories and sets
+// `worst` to the worst exit status of a sweep that ended. An interrupted sweep ends the command.
+std::vector<fs::path> run_sweeps(const ReproduceArgs& a, const fs::path& dir,
+                                 const std::vector<std::string>& plans,
+                                 nlohmann::ordered_json& record, int& worst) {
+  std::vector<fs::path> sweep_dirs;
+  worst = exit_ok;
+  for (const auto& p : plans) {
+    sweep::SweepOptions opt;
+    opt.plan = dir / (p + ".toml");
+    opt.out = fs::path(a.out) / "sweeps" / p;
+    opt.jobs = a.jobs;
+    opt.quiet = a.quiet;
+    opt.retry_failed = a.retry;
+    opt.command_line =
+        fmt::format("shields reproduce {} --scale {} --out {}", a.figure, a.scale, a.out);
+    if (!a.quiet)
+      std::fprintf(stderr, "reproduce: sweep %s -> %s\n", opt.plan.c_str(), opt.out.c_str());
+    const auto t0 = std::chrono::steady_clock::now();
+    const int rc = sweep::run_sweep(opt);
+    record["sweeps"][p] = {{"plan", opt.plan.string()}, {"exit", rc},
+                           {"wall_seconds", seconds_since(t0)}};
+    if (rc == sweep::kSweepInterrupted) {
+      std::fprintf(stderr, "reproduce: interrupted; run the same command again to resume\n");
+      throw Exit{rc};
+    }
+    if (rc != sweep::kSweepComplete && rc != sweep::kSweepSomeFailed) throw Exit{rc};
+    if (rc == sweep::kSweepSomeFailed)
+      std::fprintf(stderr, "reproduce: some runs of %s failed or were skipped (see `shields "
+                           "catalog %s`); analysing the others\n",
+                   p.c_str(), opt.out.c_str());
+    worst = std::max(worst, rc);
+    sweep_dirs.push_back(opt.out);
+  }
+  return sweep_dirs;
+}
+
+void analyse(const std::vector<fs::path>& sweep_dirs, const fs::path& out, std::size_t n_boot,
+             nlohmann::ordered_json& record) {
+  const auto t_an = std::chrono::steady_clock::now();
+  analysis::SweepAnalysisOptions aopt;
+  aopt.n_boot = n_boot;
+  analysis::SweepAnalysisResult res;
+  try {
+    res = analysis::analyze_sweeps(sweep_dirs, out / "tables", aopt);
+  } catch (const std::runtime_error& e) {
+    throw Error(e.what());
+  }
+  record["analysis"] = {{"done_runs", res.runs}, {"wall_seconds", seconds_since(t_an)}};
+  std::printf("reproduce: analysed %zu runs; tables in %s\n", res.runs, (out / "tables").c_str());
+  for (const auto& l : res.lines) std::printf("  %s\n", l.c_str());
+}
+
+// Draws the chosen figures from OUT/tables into OUT/figures; returns the script's exit status.
+int draw_figures(const ReproduceArgs& a, const fs::path& plans_dir,
+                 const std::vector<const FigureSpec*>& chosen, nlohmann::ordered_json& record) {
+  const fs::path out = a.out;
+  const fs::path script =
+      a.script.empty() ? plans_dir / "../../python/figures/make_figures.py" : fs::path(a.script);
+  if (!fs::exists(script))
+    throw Error(fmt::format("reproduce: figure script {} not found (--figures-script)",
+                            script.string()));
+  std::vector<std::string> argv = {a.python, fs::weakly_canonical(script).string(), "--tables",
+                                   (out / "tables").string(), "--out",
+                                   (out / "figures").string()};
+  for (const auto* f : chosen) argv.push_back(f->name);
+  const auto t_fig = std::chrono::steady_clock::now();
+  const int rc = run_process(argv);
+  record["figures"] = {{"exit", rc}, {"wall_seconds", seconds_since(t_fig)}};
+  if (rc == exit_cannot_execute) throw Error(fmt::format("reproduce: cannot run {}", a.python));
+  return rc;
+}
+
+void reproduce(const ReproduceArgs& a) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const fs::path plans_dir = find_plans_dir(a.plans);
+  const auto figures = read_manifest(plans_dir / "figures.toml");
+  if (a.list) return list_figures(figures);
+  if (a.figure.empty()) throw Error("reproduce: give a figure name or all (see --list)");
+  if (a.out.empty() && !a.dry_run) throw Error("reproduce: --out DIR is required");
+  const auto chosen = choose_figures(figures, a.figure);
+  const fs::path dir = plans_dir / a.scale;
+  const auto plans = plans_of(chosen, dir);
+  if (a.dry_run) return print_dry_run(dir, plans, a.cost);
+  const bool mpi = sweep::launched_by_mpi();
+  if (mpi && plans.size() > 1) refuse_several_sweeps_under_mpi(a, dir, plans);
+
+  const fs::path out = a.out;
+  fs::create_directories(out / "sweeps");
+  nlohmann::ordered_json record;
+  record["figure"] = a.figure;
+  record["scale"] = a.scale;
+  record["jobs"] = a.jobs > 0 ? a.jobs : sweep::available_cores();
+  record["sweeps"] = nlohmann::ordered_json::object();
+  int worst = exit_ok;
+  const auto sweep_dirs = run_sweeps(a, dir, plans, record, worst);
+  if (mpi && mpi_rank_from_environment() != 0) return;  // rank 0 analyses and draws
+  analyse(sweep_dirs, out, a.n_boot, record);
+  const int fig_rc = a.no_figures ? exit_ok : draw_figures(a, plans_dir, chosen, record);
+  record["total_wall_seconds"] = seconds_since(t_start);
+  {
+    std::ofstream js(out / "reproduce.json");
+    js << record.dump(2) << '\n';
+  }
+  std::printf("reproduce: %s at scale %s in %.1f s; record in %s\n", a.figure.c_str(),
+              a.scale.c_str(), seconds_since(t_start), (out / "reproduce.json").c_str());
+  if (fig_rc != exit_ok) throw Exit{fig_rc == exit_bad_input ? exit_bad_input : exit_internal_error};
+  if (worst != exit_ok) throw Exit{worst};
+}
+
 }  // namespace
 
 void add_reproduce_command(CLI::App& app) {
-  struct Args {
-    std::string figure, scale = "smoke", out, plans, python = "/usr/bin/python3", script;
-    int jobs = 0;
-    std::size_t n_boot = 1000;
-    bool no_figures = false, quiet = false, list = false, retry = false, dry_run = false;
-    CostOptions cost;
-  };
-  auto args = std::make_shared<Args>();
+  auto args = std::make_shared<ReproduceArgs>();
   CLI::App* cmd = app.add_subcommand(
       "reproduce", "run the sweeps of a figure (or all), analyse them and draw the figures "
                    "(docs/reproduction.md)");
@@ -170,141 +336,7 @@ void add_reproduce_command(CLI::App& app) {
                 "print the plans the figures need and their estimated cost, run nothing");
   add_cost_options(*cmd, args->cost);
   cmd->add_flag("--quiet,-q", args->quiet, "no progress lines from the sweeps");
-  cmd->callback([args] {
-    const auto t_start = std::chrono::steady_clock::now();
-    const fs::path plans_dir = find_plans_dir(args->plans);
-    const auto figures = read_manifest(plans_dir / "figures.toml");
-    if (args->list) {
-      for (const auto& f : figures) {
-        std::string p;
-        for (const auto& s : f.plans) p += (p.empty() ? "" : ", ") + s;
-        for (const auto& s : f.optional) p += ", " + s + " (where the scale has it)";
-        std::printf("%-12s %s  (plans: %s)\n", f.name.c_str(), f.title.c_str(), p.c_str());
-      }
-      return;
-    }
-    if (args->figure.empty()) throw Error("reproduce: give a figure name or all (see --list)");
-    if (args->out.empty() && !args->dry_run) throw Error("reproduce: --out DIR is required");
-    std::vector<const FigureSpec*> chosen;
-    for (const auto& f : figures)
-      if (args->figure == "all" || f.name == args->figure) chosen.push_back(&f);
-    if (chosen.empty()) {
-      std::string names;
-      for (const auto& f : figures) names += " " + f.name;
-      throw Error(fmt::format("reproduce: no figure '{}'; figures:{} (or all)", args->figure, names));
-    }
-    std::vector<std::string> plans;
-    auto add = [&](const std::string& p) {
-      if (std::find(plans.begin(), plans.end(), p) == plans.end()) plans.push_back(p);
-    };
-    for (const auto* f : chosen) {
-      for (const auto& p : f->plans) add(p);
-      for (const auto& p : f->optional)
-        if (fs::exists(plans_dir / args->scale / (p + ".toml"))) add(p);
-    }
-    for (const auto& p : plans)
-      if (!fs::exists(plans_dir / args->scale / (p + ".toml")))
-        throw Error(fmt::format("reproduce: plan {} is missing",
-                                (plans_dir / args->scale / (p + ".toml")).string()));
-    if (args->dry_run) {
-      print_dry_run(plans_dir / args->scale, plans, args->cost);
-      return;
-    }
-
-    const bool mpi = sweep::launched_by_mpi();
-    if (mpi && plans.size() > 1) {
-      std::string cmds;
-      for (const auto& p : plans)
-        cmds += fmt::format("\n  mpirun ... shields sweep {} --out {}",
-                            (plans_dir / args->scale / (p + ".toml")).string(),
-                            (fs::path(args->out) / "sweeps" / p).string());
-      throw Error(fmt::format(
-          "reproduce under an MPI launcher runs one sweep per call (MPI starts once per process); "
-          "run{}\nthen `shields reproduce {} --scale {} --out {}` without mpirun to analyse and "
-          "draw",
-          cmds, args->figure, args->scale, args->out));
-    }
-
-    const fs::path out = args->out;
-    fs::create_directories(out / "sweeps");
-    nlohmann::ordered_json record;
-    record["figure"] = args->figure;
-    record["scale"] = args->scale;
-    record["jobs"] = args->jobs > 0 ? args->jobs : sweep::available_cores();
-    record["sweeps"] = nlohmann::ordered_json::object();
-    std::vector<fs::path> sweep_dirs;
-    int worst = 0;
-    for (const auto& p : plans) {
-      sweep::SweepOptions opt;
-      opt.plan = plans_dir / args->scale / (p + ".toml");
-      opt.out = out / "sweeps" / p;
-      opt.jobs = args->jobs;
-      opt.quiet = args->quiet;
-      opt.retry_failed = args->retry;
-      opt.command_line = fmt::format("shields reproduce {} --scale {} --out {}", args->figure,
-                                     args->scale, args->out);
-      if (!args->quiet) std::fprintf(stderr, "reproduce: sweep %s -> %s\n", opt.plan.c_str(),
-                                     opt.out.c_str());
-      const auto t0 = std::chrono::steady_clock::now();
-      const int rc = sweep::run_sweep(opt);
-      record["sweeps"][p] = {{"plan", opt.plan.string()}, {"exit", rc},
-                             {"wall_seconds", seconds_since(t0)}};
-      if (rc == sweep::kSweepInterrupted) {
-        std::fprintf(stderr, "reproduce: interrupted; run the same command again to resume\n");
-        throw Exit{rc};
-      }
-      if (rc != sweep::kSweepComplete && rc != sweep::kSweepSomeFailed) throw Exit{rc};
-      if (rc == sweep::kSweepSomeFailed)
-        std::fprintf(stderr, "reproduce: some runs of %s failed or were skipped (see `shields "
-                             "catalog %s`); analysing the others\n",
-                     p.c_str(), opt.out.c_str());
-      worst = std::max(worst, rc);
-      sweep_dirs.push_back(opt.out);
-    }
-    if (mpi && mpi_rank_from_environment() != 0) return;  // rank 0 analyses and draws
-
-    const auto t_an = std::chrono::steady_clock::now();
-    analysis::SweepAnalysisOptions aopt;
-    aopt.n_boot = args->n_boot;
-    analysis::SweepAnalysisResult res;
-    try {
-      res = analysis::analyze_sweeps(sweep_dirs, out / "tables", aopt);
-    } catch (const std::runtime_error& e) {
-      throw Error(e.what());
-    }
-    record["analysis"] = {{"done_runs", res.runs}, {"wall_seconds", seconds_since(t_an)}};
-    std::printf("reproduce: analysed %zu runs; tables in %s\n", res.runs,
-                (out / "tables").c_str());
-    for (const auto& l : res.lines) std::printf("  %s\n", l.c_str());
-
-    int fig_rc = 0;
-    if (!args->no_figures) {
-      fs::path script = args->script.empty()
-                            ? plans_dir / "../../python/figures/make_figures.py"
-                            : fs::path(args->script);
-      if (!fs::exists(script))
-        throw Error(fmt::format("reproduce: figure script {} not found (--figures-script)",
-                                script.string()));
-      std::vector<std::string> argv = {args->python, fs::weakly_canonical(script).string(),
-                                       "--tables", (out / "tables").string(), "--out",
-                                       (out / "figures").string()};
-      for (const auto* f : chosen) argv.push_back(f->name);
-      const auto t_fig = std::chrono::steady_clock::now();
-      fig_rc = run_process(argv);
-      record["figures"] = {{"exit", fig_rc}, {"wall_seconds", seconds_since(t_fig)}};
-      if (fig_rc == 127)
-        throw Error(fmt::format("reproduce: cannot run {}", args->python));
-    }
-    record["total_wall_seconds"] = seconds_since(t_start);
-    {
-      std::ofstream js(out / "reproduce.json");
-      js << record.dump(2) << '\n';
-    }
-    std::printf("reproduce: %s at scale %s in %.1f s; record in %s\n", args->figure.c_str(),
-                args->scale.c_str(), seconds_since(t_start), (out / "reproduce.json").c_str());
-    if (fig_rc != 0) throw Exit{fig_rc == 2 ? 2 : 1};
-    if (worst != 0) throw Exit{worst};
-  });
+  cmd->callback([args] { reproduce(*args); });
 }
 
 }  // namespace shields::cli

@@ -47,6 +47,8 @@ inline constexpr int exit_interrupted = 3;  // a checkpoint was written; --resum
 inline constexpr int exit_numerical = 4;
 inline constexpr int exit_io_failure = 5;
 inline constexpr int exit_out_of_memory = 6;
+// A child process that could not be started (the shell's convention).
+inline constexpr int exit_cannot_execute = 127;
 // Stopped by signal `sig` (SIGINT, SIGTERM, SIGHUP) after writing a checkpoint: the shell's 128 + N.
 inline constexpr int exit_signalled(int sig) { return 128 + sig; }
 

@@ -13,6 +13,7 @@
 #include "shields/kernels/drag.hpp"
 #include "shields/kernels/fluid.hpp"
 #include "shields/model/error.hpp"
+#include "shields/model/spelling.hpp"
 
 namespace shields {
 
@@ -79,8 +80,8 @@ void add_fluid_rows(std::vector<ParamSpec>& t) {
                    "docs/model.md#coupled-fluid"));
 }
 
-std::vector<ParamSpec> build_table() {
-  std::vector<ParamSpec> t;
+// The rows of each section, in the order `shields params` lists them.
+void system_rows(std::vector<ParamSpec>& t) {
   // [system] MODEL.md §1
   t.push_back(integer("system", "n", 200, 2, 1e8, "number of grains", "MODEL.md §1"));
   t.push_back(real("system", "width", 20.0, "D_s", 0, inf, true,
@@ -94,6 +95,9 @@ std::vector<ParamSpec> build_table() {
   t.push_back(real("system", "initial_fraction", 0.25, "1", 0, 0.5, true,
                    "area fraction of the loose box the grains are placed in at random",
                    "MODEL.md §6.1"));
+}
+
+void model_rows(std::vector<ParamSpec>& t) {
   // [model] MODEL.md §2-§4
   t.push_back(real("model", "theta", 0.1, "1", 0, inf, false, "Shields number Θ = B v0 / (m g')",
                    "MODEL.md §2"));
@@ -156,7 +160,9 @@ std::vector<ParamSpec> build_table() {
                      "infinite: a grain touching the wall has v_x = 0 and no spin (MODEL.md §1); "
                      "coulomb: the wall is a contact with the friction law and μ of the grains",
                      "docs/model.md#friction"));
-  add_fluid_rows(t);
+}
+
+void run_rows(std::vector<ParamSpec>& t) {
   // [run] MODEL.md §5-§7
   t.push_back(choice("run", "protocol", "fixed", {"fixed", "A", "B"},
                      "fixed: constant Θ for t_max; A: mobile to rest; B: ramp Θ until failure",
@@ -191,6 +197,9 @@ std::vector<ParamSpec> build_table() {
                    "MODEL.md §7.3"));
   t.push_back(real("run", "theta_max", 2.0, "1", 0, inf, true,
                    "protocol B: stop without failure when Θ reaches this value", "MODEL.md §7.6"));
+}
+
+void output_rows(std::vector<ParamSpec>& t) {
   // [output]
   t.push_back(real("output", "timeseries_interval", 1.0, "tau_s", 0, inf, true,
                    "interval between rows of timeseries.csv", "docs/formats.md"));
@@ -210,21 +219,16 @@ std::vector<ParamSpec> build_table() {
   t.push_back(ParamSpec{"output", "trajectory_forces", ParamKind::Bool, false, "-", 0, 0, false,
                         false, {}, "also write contact+wall forces in trajectory frames",
                         "docs/formats.md"});
-  return t;
 }
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      std::size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
+std::vector<ParamSpec> build_table() {
+  std::vector<ParamSpec> t;
+  system_rows(t);
+  model_rows(t);
+  add_fluid_rows(t);
+  run_rows(t);
+  output_rows(t);
+  return t;
 }
 
 std::string where_prefix(const std::string& where) { return where.empty() ? "" : where + ": "; }
@@ -471,14 +475,17 @@ ParamSet ParamSet::from_toml_file(const std::filesystem::path& path) {
   return from_toml_string(text.str(), path.string());
 }
 
-ParamSet ParamSet::from_toml_string(std::string_view text, const std::string& source_name) {
-  toml::table doc;
+toml::table parse_toml_document(std::string_view text, const std::string& source_name) {
   try {
-    doc = toml::parse(text, source_name);
+    return toml::parse(text, source_name);
   } catch (const toml::parse_error& e) {
     throw Error(fmt::format("{}:{}: TOML syntax error: {}", source_name, e.source().begin.line,
                             e.description()));
   }
+}
+
+ParamSet ParamSet::from_toml_string(std::string_view text, const std::string& source_name) {
+  const toml::table doc = parse_toml_document(text, source_name);
   ParamSet set;
   for (const auto& [section, node] : doc) {
     const auto* table = node.as_table();

@@ -15,6 +15,7 @@
 #include "shields/model/params_toml.hpp"
 
 #include "shields/model/error.hpp"
+#include "shields/model/spelling.hpp"
 #include "shields/sweep/hash.hpp"
 
 namespace shields::sweep {
@@ -38,37 +39,13 @@ std::string at(const std::string& file, const toml::node& node) {
   return line ? fmt::format("{}:{}", file, line) : file;
 }
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      std::size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
-
-std::string closest(std::string_view name, const std::vector<std::string>& choices) {
-  std::string best;
-  std::size_t best_d = ~std::size_t{0};
-  for (const auto& c : choices) {
-    auto d = edit_distance(name, c);
-    if (d < best_d) best_d = d, best = c;
-  }
-  return best;
-}
-
 void check_keys(const toml::table& table, const std::vector<std::string>& allowed,
                 const std::string& file, const std::string& context) {
   for (const auto& [key, node] : table) {
     std::string k(key.str());
     if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
       throw Error(fmt::format("{}: unknown key '{}' in {} (did you mean '{}'?)", at(file, node), k,
-                              context, closest(k, allowed)));
+                              context, closest_name(k, allowed)));
   }
 }
 
@@ -415,21 +392,11 @@ Plan load_plan(const std::filesystem::path& path) {
   return parse_plan(read_file(path, "plan"), path);
 }
 
-Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
-  Plan plan;
-  plan.source = source;
-  plan.text = std::string(text);
-  const std::string file = source.string();
-  toml::table doc;
-  try {
-    doc = toml::parse(text, file);
-  } catch (const toml::parse_error& e) {
-    throw Error(fmt::format("{}:{}: TOML syntax error: {}", file, e.source().begin.line,
-                            e.description()));
-  }
-  check_keys(doc, top_level_keys(), file, "the plan");
+namespace {
 
-  // Base configuration: an optional file, then the plan's own sections.
+// The base configuration: an optional `base` file, then the plan's own sections.
+void parse_base(const toml::table& doc, const std::string& file,
+                const std::filesystem::path& source, Plan& plan) {
   if (const toml::node* b = doc.get("base")) {
     if (!b->is_string())
       throw Error(fmt::format("{}: base must be the path of a configuration file", at(file, *b)));
@@ -446,8 +413,10 @@ Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
     collect_settings(doc, file, settings);
     for (auto& [name, value, where] : settings) plan.base.set(name, value, where);
   }
+}
 
-  // [sweep]
+// [sweep]: name, replicas, seed and how replicas get their seeds.
+void parse_sweep_section(const toml::table& doc, const std::string& file, Plan& plan) {
   plan.seed = static_cast<std::uint64_t>(plan.base.integer("system.seed"));
   if (const toml::node* s = doc.get("sweep")) {
     const auto* t = s->as_table();
@@ -484,8 +453,10 @@ Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
                                 at(file, *n)));
     }
   }
+}
 
-  // [[axis]]
+// [[axis]] tables: no parameter on two axes; no seed axis with replicas.
+void parse_axes(const toml::table& doc, const std::string& file, Plan& plan) {
   if (const toml::node* a = doc.get("axis")) {
     const auto* arr = a->as_array();
     if (!arr || !arr->is_array_of_tables())
@@ -506,8 +477,11 @@ Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
                               "their own seeds)",
                               axis.where));
   }
+}
 
-  // [[chain]]
+// [[chain]] steps (one step of the base protocol without any): unique names, `from` an earlier
+// step, no step setting an axis' parameter or the seed.
+void parse_chain(const toml::table& doc, const std::string& file, Plan& plan) {
   if (const toml::node* c = doc.get("chain")) {
     const auto* arr = c->as_array();
     if (!arr || !arr->is_array_of_tables())
@@ -548,6 +522,21 @@ Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
             throw Error(fmt::format("{}: [[chain]] '{}' has from, and run.start_from is an axis",
                                     step.where, step.name));
   }
+}
+
+}  // namespace
+
+Plan parse_plan(std::string_view text, const std::filesystem::path& source) {
+  Plan plan;
+  plan.source = source;
+  plan.text = std::string(text);
+  const std::string file = source.string();
+  const toml::table doc = parse_toml_document(text, file);
+  check_keys(doc, top_level_keys(), file, "the plan");
+  parse_base(doc, file, source, plan);
+  parse_sweep_section(doc, file, plan);
+  parse_axes(doc, file, plan);
+  parse_chain(doc, file, plan);
   return plan;
 }
 

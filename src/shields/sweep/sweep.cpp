@@ -262,7 +262,7 @@ int local_slots(const SweepOptions& opt, const MpiSession& mpi) {
 
 // ---- worker ranks: ask rank 0 for work, one request per free slot; report with the next request.
 int worker_main(const SweepOptions& opt, MpiSession& mpi) {
-  if (!mpi.broadcast(0)) return 2;  // rank 0 refused the plan and says why
+  if (!mpi.broadcast(0)) return exit_bad_input;  // rank 0 refused the plan and says why
   const int slots = local_slots(opt, mpi);
   mpi.gather(slots);
   mpi.gather(host_name());
@@ -302,7 +302,7 @@ int worker_main(const SweepOptions& opt, MpiSession& mpi) {
     if (stopped == slots && pool.busy() == 0 && reports.empty()) break;
     if (auto r = pool.wait(std::chrono::milliseconds(2))) reports.push_back(std::move(*r));
   }
-  return 0;
+  return kSweepComplete;
 }
 
 struct Setup {
@@ -352,6 +352,227 @@ Setup prepare(const SweepOptions& opt) {
   return s;
 }
 
+// ---- rank 0: owns the catalog and the run graph, hands runs to its own slots and to the
+// worker ranks, records what they report.
+class Coordinator {
+ public:
+  Coordinator(const SweepOptions& opt, MpiSession& mpi, Setup s, const RunnerOptions& ro)
+      : opt_(opt),
+        mpi_(mpi),
+        s_(std::move(s)),
+        my_slots_(local_slots(opt, mpi)),
+        slots_(mpi.gather(my_slots_)),
+        hosts_(mpi.gather(host_name())),
+        remote_active_(static_cast<std::size_t>(mpi.size()), 0),
+        cat_(*s_.catalog),
+        graph_(s_.runs, cat_.states()),
+        progress_(opt.quiet, opt.progress_interval),
+        local_name_(mpi.active() && mpi.size() > 1 ? "rank0" : "local") {
+    for (int r = 1; r < mpi_.size(); ++r) {
+      remote_total_ += slots_[static_cast<std::size_t>(r)];
+      remote_active_[static_cast<std::size_t>(r)] = slots_[static_cast<std::size_t>(r)];
+    }
+    for (auto& [i, reason] : graph_.take_skipped()) cat_.mark_skipped(s_.runs[i].id, reason);
+    session_ = cat_.begin_session(host_name(), mpi_.size(), my_slots_ + remote_total_,
+                                  opt_.command_line);
+    for (std::size_t i = 0; i < s_.runs.size(); ++i) index_[s_.runs[i].id] = i;
+    announce();
+    signals_ = std::make_unique<SignalGuard>();
+    pool_ = std::make_unique<LocalPool>(my_slots_, ro, children_, local_name_);
+  }
+
+  // Dispatches until every run has ended or the sweep is stopped; returns the exit status.
+  int run() {
+    try {
+      while (step()) {
+      }
+    } catch (const std::exception& e) {
+      if (mpi_.active() && mpi_.size() > 1) {
+        std::fprintf(stderr, "shields: sweep: internal error on rank 0: %s\n", e.what());
+        mpi_.abort(exit_internal_error);
+      }
+      throw;
+    }
+    pool_.reset();  // every local run has reported
+    return finish();
+  }
+
+ private:
+  void announce() {
+    if (!s_.missing.empty())
+      progress_.note(fmt::format("{} run(s) marked done have no summary.json (first: {}): running "
+                                 "them again",
+                                 s_.missing.size(), s_.missing.front()));
+    const std::size_t finished = graph_.count(RunGraph::State::Done) +
+                                 graph_.count(RunGraph::State::Failed) +
+                                 graph_.count(RunGraph::State::Skipped);
+    progress_.note(fmt::format(
+        "{} runs in {} ({} new{}), {} already finished; {} slot(s) on {} rank(s)", s_.runs.size(),
+        s_.out.string(), s_.added, s_.reset ? fmt::format(", {} failed reset", s_.reset) : "",
+        finished, my_slots_ + remote_total_, mpi_.size()));
+  }
+
+  // One round: signals, dispatch, stop idle ranks, messages, local reports. False when done.
+  bool step() {
+    if (SignalGuard::caught() && !interrupted_)
+      interrupt(0, fmt::format("stopping on signal {}: waiting for {} run(s) to checkpoint",
+                               static_cast<int>(SignalGuard::caught()), in_flight_.size()));
+    if (!interrupted_) {
+      while (!parked_.empty() && graph_.has_ready()) {
+        dispatch_remote(parked_.front(), *graph_.take_ready());
+        parked_.pop_front();
+      }
+      while (pool_->free() > 0 && graph_.has_ready()) dispatch_local(*graph_.take_ready());
+    }
+    progress_.print(graph_, in_flight_.size(), false);
+    const bool no_more_work = interrupted_ || (!graph_.has_ready() && in_flight_.empty());
+    if (no_more_work) {
+      for (int r : parked_) {
+        mpi_.send(r, kTagStop, "");
+        --remote_active_[static_cast<std::size_t>(r)];
+      }
+      remote_stopped_ += static_cast<int>(parked_.size());
+      parked_.clear();
+      if (in_flight_.empty() && remote_stopped_ == remote_total_) return false;
+    }
+    while (auto m = mpi_.poll()) {
+      if (m->tag != kTagRequest) continue;
+      auto req = nlohmann::json::parse(m->payload);
+      if (req.value("interrupted", false) && !interrupted_)
+        interrupt(m->source, fmt::format("rank {} was interrupted: stopping the sweep", m->source));
+      if (req.contains("report")) handle(report_from_json(req["report"].get<std::string>()));
+      parked_.push_back(m->source);
+    }
+    const auto wait = std::chrono::milliseconds(remote_total_ > 0 ? 2 : 100);
+    if (auto r = pool_->wait(wait)) handle(std::move(*r));
+    return true;
+  }
+
+  // Stops the local runs and every rank still listening except `from` (every message must be
+  // received).
+  void interrupt(int from, const std::string& why) {
+    interrupted_ = true;
+    children_.interrupt();
+    for (int r = 1; r < mpi_.size(); ++r)
+      if (r != from && remote_active_[static_cast<std::size_t>(r)] > 0)
+        mpi_.send(r, kTagInterrupt, "");
+    progress_.note(why);
+  }
+
+  Task make_task(std::size_t i) const {
+    const PlannedRun& run = s_.runs[i];
+    Task t;
+    t.id = run.id;
+    t.run_dir = (s_.out / "runs" / run.id).string();
+    t.config_toml = run.config.to_toml();
+    if (!run.upstream.empty()) t.start_from = (s_.out / "runs" / run.upstream).string();
+    return t;
+  }
+  void dispatch_local(std::size_t i) {
+    cat_.mark_running(s_.runs[i].id, host_name(), local_name_, utc_now());
+    in_flight_[i] = 0;
+    pool_->submit(make_task(i));
+  }
+  void dispatch_remote(int rank, std::size_t i) {
+    cat_.mark_running(s_.runs[i].id, hosts_[static_cast<std::size_t>(rank)],
+                      fmt::format("rank{}", rank), utc_now());
+    in_flight_[i] = rank;
+    mpi_.send(rank, kTagWork, to_json(make_task(i)));
+  }
+
+  void handle(Report rep) {
+    auto it = index_.find(rep.id);
+    if (it == index_.end()) return;
+    const std::size_t i = it->second;
+    in_flight_.erase(i);
+    bool requeue = false;
+    if (rep.outcome == Outcome::Interrupted && !interrupted_) {
+      // Interrupted without a signal from us: resume it, but not forever.
+      if (++spontaneous_[i] <= kSpontaneousResumes) {
+        requeue = true;
+      } else {
+        rep.outcome = Outcome::Failed;
+        rep.error = "interrupted three times without a stop request: " + rep.error;
+      }
+    }
+    std::string status;
+    try {
+      status = cat_.record(rep);
+    } catch (const Error& e) {
+      rep.outcome = Outcome::Failed;
+      rep.error = e.what();
+      cat_.record(rep);
+    }
+    graph_.complete(i, rep.outcome, status, requeue);
+    for (auto& [j, reason] : graph_.take_skipped()) {
+      cat_.mark_skipped(s_.runs[j].id, reason);
+      progress_.note(fmt::format("run {} skipped: {}", s_.runs[j].id, reason));
+    }
+    if (rep.outcome == Outcome::Done) ++done_session_;
+    if (rep.outcome == Outcome::Failed) {
+      ++failed_session_;
+      progress_.note(fmt::format("run {} failed: {}", rep.id, rep.error));
+    }
+    if (rep.outcome != Outcome::Interrupted) progress_.finished_one(rep.spawned > 0);
+  }
+
+  // The closing line, the session's row in the catalog and the exit status.
+  int finish() {
+    progress_.print(graph_, 0, true);
+    // Runs skipped by a `when` condition are part of the design; failures are not.
+    const std::size_t failed = graph_.count(RunGraph::State::Failed);
+    const std::size_t skipped = graph_.count(RunGraph::State::Skipped);
+    int code = kSweepComplete;
+    std::string outcome = "complete";
+    if (!graph_.finished()) {
+      code = kSweepInterrupted;
+      outcome = "interrupted";
+      progress_.note(fmt::format(
+          "interrupted; {} run(s) left: run the same command again to resume",
+          s_.runs.size() - graph_.count(RunGraph::State::Done) - failed - skipped));
+    } else if (failed > 0) {
+      code = kSweepSomeFailed;
+      outcome = "some failed";
+      progress_.note(fmt::format("finished; {} run(s) failed, {} skipped (see `shields catalog {}`)",
+                                 failed, skipped, s_.out.string()));
+    } else {
+      progress_.note(skipped ? fmt::format("finished: every run is done or skipped by its `when` "
+                                           "({} skipped)",
+                                           skipped)
+                             : std::string("finished: every run is done"));
+    }
+    cat_.end_session(session_, outcome, static_cast<int>(done_session_),
+                     static_cast<int>(failed_session_));
+    return code;
+  }
+
+  static constexpr int kSpontaneousResumes = 3;
+
+  const SweepOptions& opt_;
+  MpiSession& mpi_;
+  Setup s_;
+  int my_slots_;
+  std::vector<int> slots_;          // per rank
+  std::vector<std::string> hosts_;  // per rank
+  int remote_total_ = 0;
+  std::vector<int> remote_active_;  // per rank: slots not yet stopped
+  Catalog& cat_;
+  RunGraph graph_;
+  std::int64_t session_ = 0;
+  std::map<std::string, std::size_t> index_;
+  Progress progress_;
+  std::string local_name_;
+  std::unique_ptr<SignalGuard> signals_;
+  ChildRegistry children_;
+  std::unique_ptr<LocalPool> pool_;
+  std::map<std::size_t, int> in_flight_;  // run index -> rank
+  std::map<std::size_t, int> spontaneous_;
+  std::deque<int> parked_;  // ranks waiting for work, one entry per free slot
+  int remote_stopped_ = 0;
+  std::size_t done_session_ = 0, failed_session_ = 0;
+  bool interrupted_ = false;
+};
+
 int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
   Setup s;
   RunnerOptions ro;
@@ -363,190 +584,8 @@ int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
     throw;
   }
   mpi.broadcast(1);
-  const int my_slots = local_slots(opt, mpi);
-  const std::vector<int> slots = mpi.gather(my_slots);
-  const std::vector<std::string> hosts = mpi.gather(host_name());
-  int remote_total = 0;
-  std::vector<int> remote_active(static_cast<std::size_t>(mpi.size()), 0);  // slots not stopped
-  for (int r = 1; r < mpi.size(); ++r) {
-    remote_total += slots[static_cast<std::size_t>(r)];
-    remote_active[static_cast<std::size_t>(r)] = slots[static_cast<std::size_t>(r)];
-  }
-  // Only ranks that still listen get the interruption (every message must be received).
-  auto interrupt_ranks = [&](int except) {
-    for (int r = 1; r < mpi.size(); ++r)
-      if (r != except && remote_active[static_cast<std::size_t>(r)] > 0)
-        mpi.send(r, kTagInterrupt, "");
-  };
-
-  Catalog& cat = *s.catalog;
-  RunGraph graph(s.runs, cat.states());
-  for (auto& [i, reason] : graph.take_skipped()) cat.mark_skipped(s.runs[i].id, reason);
-  const std::int64_t session =
-      cat.begin_session(host_name(), mpi.size(), my_slots + remote_total, opt.command_line);
-  std::map<std::string, std::size_t> index;
-  for (std::size_t i = 0; i < s.runs.size(); ++i) index[s.runs[i].id] = i;
-
-  Progress progress(opt.quiet, opt.progress_interval);
-  if (!s.missing.empty())
-    progress.note(fmt::format("{} run(s) marked done have no summary.json (first: {}): running "
-                              "them again",
-                              s.missing.size(), s.missing.front()));
-  {
-    const std::size_t finished = graph.count(RunGraph::State::Done) +
-                                 graph.count(RunGraph::State::Failed) +
-                                 graph.count(RunGraph::State::Skipped);
-    progress.note(fmt::format(
-        "{} runs in {} ({} new{}), {} already finished; {} slot(s) on {} rank(s)", s.runs.size(),
-        s.out.string(), s.added, s.reset ? fmt::format(", {} failed reset", s.reset) : "",
-        finished, my_slots + remote_total, mpi.size()));
-  }
-
-  SignalGuard signals;
-  ChildRegistry children;
-  std::size_t done_session = 0, failed_session = 0;
-  bool interrupted = false;
-  {
-    const std::string local_name = mpi.active() && mpi.size() > 1 ? "rank0" : "local";
-    LocalPool pool(my_slots, ro, children, local_name);
-    std::map<std::size_t, int> in_flight;  // run index -> rank
-    std::map<std::size_t, int> spontaneous;
-    std::deque<int> parked;  // ranks waiting for work, one entry per free slot
-    int remote_stopped = 0;
-
-    auto make_task = [&](std::size_t i) {
-      const PlannedRun& run = s.runs[i];
-      Task t;
-      t.id = run.id;
-      t.run_dir = (s.out / "runs" / run.id).string();
-      t.config_toml = run.config.to_toml();
-      if (!run.upstream.empty()) t.start_from = (s.out / "runs" / run.upstream).string();
-      return t;
-    };
-    auto handle = [&](Report rep) {
-      auto it = index.find(rep.id);
-      if (it == index.end()) return;
-      const std::size_t i = it->second;
-      in_flight.erase(i);
-      bool requeue = false;
-      if (rep.outcome == Outcome::Interrupted && !interrupted) {
-        // Exit status 3 without a signal from us: resume it, but not forever.
-        if (++spontaneous[i] <= 3) {
-          requeue = true;
-        } else {
-          rep.outcome = Outcome::Failed;
-          rep.error = "interrupted three times without a stop request: " + rep.error;
-        }
-      }
-      std::string status;
-      try {
-        status = cat.record(rep);
-      } catch (const Error& e) {
-        rep.outcome = Outcome::Failed;
-        rep.error = e.what();
-        cat.record(rep);
-      }
-      graph.complete(i, rep.outcome, status, requeue);
-      for (auto& [j, reason] : graph.take_skipped()) {
-        cat.mark_skipped(s.runs[j].id, reason);
-        progress.note(fmt::format("run {} skipped: {}", s.runs[j].id, reason));
-      }
-      if (rep.outcome == Outcome::Done) ++done_session;
-      if (rep.outcome == Outcome::Failed) {
-        ++failed_session;
-        progress.note(fmt::format("run {} failed: {}", rep.id, rep.error));
-      }
-      if (rep.outcome != Outcome::Interrupted) progress.finished_one(rep.spawned > 0);
-    };
-    auto dispatch_local = [&](std::size_t i) {
-      cat.mark_running(s.runs[i].id, host_name(), local_name, utc_now());
-      in_flight[i] = 0;
-      pool.submit(make_task(i));
-    };
-    auto dispatch_remote = [&](int rank, std::size_t i) {
-      cat.mark_running(s.runs[i].id, hosts[static_cast<std::size_t>(rank)],
-                       fmt::format("rank{}", rank), utc_now());
-      in_flight[i] = rank;
-      mpi.send(rank, kTagWork, to_json(make_task(i)));
-    };
-
-    try {
-      for (;;) {
-        if (SignalGuard::caught() && !interrupted) {
-          interrupted = true;
-          children.interrupt();
-          interrupt_ranks(0);
-          progress.note(fmt::format("stopping on signal {}: waiting for {} run(s) to checkpoint",
-                                    static_cast<int>(SignalGuard::caught()), in_flight.size()));
-        }
-        if (!interrupted) {
-          while (!parked.empty() && graph.has_ready()) {
-            dispatch_remote(parked.front(), *graph.take_ready());
-            parked.pop_front();
-          }
-          while (pool.free() > 0 && graph.has_ready()) dispatch_local(*graph.take_ready());
-        }
-        progress.print(graph, in_flight.size(), false);
-        const bool no_more_work = interrupted || (!graph.has_ready() && in_flight.empty());
-        if (no_more_work) {
-          for (int r : parked) {
-            mpi.send(r, kTagStop, "");
-            --remote_active[static_cast<std::size_t>(r)];
-          }
-          remote_stopped += static_cast<int>(parked.size());
-          parked.clear();
-          if (in_flight.empty() && remote_stopped == remote_total) break;
-        }
-        while (auto m = mpi.poll()) {
-          if (m->tag != kTagRequest) continue;
-          auto req = nlohmann::json::parse(m->payload);
-          if (req.value("interrupted", false) && !interrupted) {
-            interrupted = true;
-            children.interrupt();
-            interrupt_ranks(m->source);
-            progress.note(fmt::format("rank {} was interrupted: stopping the sweep", m->source));
-          }
-          if (req.contains("report")) handle(report_from_json(req["report"].get<std::string>()));
-          parked.push_back(m->source);
-        }
-        const auto wait = std::chrono::milliseconds(remote_total > 0 ? 2 : 100);
-        if (auto r = pool.wait(wait)) handle(std::move(*r));
-      }
-    } catch (const std::exception& e) {
-      if (mpi.active() && mpi.size() > 1) {
-        std::fprintf(stderr, "shields: sweep: internal error on rank 0: %s\n", e.what());
-        mpi.abort(1);
-      }
-      throw;
-    }
-  }
-  progress.print(graph, 0, true);
-  const bool complete = graph.finished();
-  // Runs skipped by a `when` condition are part of the design; failures are not.
-  const std::size_t failed = graph.count(RunGraph::State::Failed);
-  const std::size_t skipped = graph.count(RunGraph::State::Skipped);
-  int code = kSweepComplete;
-  std::string outcome = "complete";
-  if (!complete) {
-    code = kSweepInterrupted;
-    outcome = "interrupted";
-    progress.note(fmt::format("interrupted; {} run(s) left: run the same command again to resume",
-                              s.runs.size() - graph.count(RunGraph::State::Done) - failed -
-                                  skipped));
-  } else if (failed > 0) {
-    code = kSweepSomeFailed;
-    outcome = "some failed";
-    progress.note(fmt::format("finished; {} run(s) failed, {} skipped (see `shields catalog {}`)",
-                              failed, skipped, s.out.string()));
-  } else {
-    progress.note(skipped ? fmt::format("finished: every run is done or skipped by its `when` "
-                                        "({} skipped)",
-                                        skipped)
-                          : std::string("finished: every run is done"));
-  }
-  cat.end_session(session, outcome, static_cast<int>(done_session),
-                  static_cast<int>(failed_session));
-  return code;
+  Coordinator c(opt, mpi, std::move(s), ro);
+  return c.run();
 }
 
 }  // namespace
