@@ -114,7 +114,7 @@ TEST(FluidCoupling, StaticBedTakesTheStressAtItsSurface) {
   for (int k = 0; k < 4000; ++k) sim.step();
   const FluidColumn& f = *sim.fluid_column();
   const double tau = m.fluid.stress;
-  const double y_surf = surface_height(sim.state().y, sim.phi());
+  const double y_surf = surface_height(sim);
   double y_top = 0;
   for (double y : sim.state().y) y_top = std::max(y_top, y);
   EXPECT_NEAR(f.fluid_stress_at(y_top + 1.0), tau, 1e-12 * tau);

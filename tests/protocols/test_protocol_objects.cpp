@@ -2,10 +2,12 @@
 // set by the test step by step. Mostly protocol B's state machine (MODEL.md §7).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
 #include "../support/support.hpp"
+#include "shields/model/model.hpp"
 #include "shields/protocols/observers.hpp"
 #include "shields/protocols/protocol_b.hpp"
 
@@ -292,4 +294,72 @@ TEST(ProtocolObjects, AStopsAtTheFirstStepAtRestAndReportsItsTime) {
   EXPECT_EQ(q->status(), "mobile");
   EXPECT_EQ(moving.step(), 20);
   EXPECT_FALSE(results_of(*q).contains("t_stop"));
+}
+
+// The mobile criterion and the mobilisation fraction are parameters (MODEL.md §7.3, §7.5).
+TEST(ProtocolB, SettingsComeFromTheParameterTable) {
+  shields::ParamSet params;
+  const shields::Model dflt = shields::Model::from_params(params);
+  const OnsetSettings d = OnsetSettings::from(params, dflt);
+  EXPECT_EQ(d.mobile_accel_ratio, 10.0);  // MODEL.md §7.3
+  EXPECT_EQ(d.mobile_speed, 0.04);
+  EXPECT_EQ(d.mobilization_fraction, 0.9);  // MODEL.md §7.5
+  EXPECT_EQ(d.sample_every, std::max<std::int64_t>(1, std::llround(0.01 / dflt.dt)));
+  params.set("run.mobile_accel_ratio", 30.0);
+  params.set("run.mobile_speed", 0.5);
+  params.set("run.mobilization_fraction", 0.5);
+  params.set("run.hold_sample_interval", 0.5);
+  const shields::Model m = shields::Model::from_params(params);
+  const OnsetSettings s = OnsetSettings::from(params, m);
+  EXPECT_EQ(s.mobile_accel_ratio, 30.0);
+  EXPECT_EQ(s.mobile_speed, 0.5);
+  EXPECT_EQ(s.mobilization_fraction, 0.5);
+  EXPECT_EQ(s.sample_every, std::llround(0.5 / m.dt));
+}
+
+TEST(ProtocolB, TheMobileCriterionFollowsItsThresholds) {
+  // The sequence of MotionThatTurnsMobileAndStopsIsTemporary: a_max = 2 (20 a_thresh) throughout.
+  auto first_mobile = [](double accel_ratio, double speed) {
+    ScriptedBed bed;
+    OnsetSettings s = settings();
+    s.mobile_accel_ratio = accel_ratio;
+    s.mobile_speed = speed;
+    ProtocolB p(s);
+    p.start(bed);
+    bed.move(0.5, 0.01);
+    bed.run(p, 10);
+    bed.move(2.0, 0.03);
+    bed.run(p, 2);
+    bed.move(2.0, 0.05);
+    bed.run(p, 5);
+    bed.rest();
+    bed.run(p, 1);
+    EXPECT_EQ(p.events().size(), 1u);
+    return p.events().empty() ? -2.0 : p.events()[0].first_mobile;
+  };
+  EXPECT_DOUBLE_EQ(first_mobile(10.0, 0.04), 1.3);  // the defaults: v̄_g = 0.05 > 0.04
+  EXPECT_DOUBLE_EQ(first_mobile(10.0, 0.02), 1.1);  // v̄_g = 0.03 is mobile now
+  EXPECT_LT(first_mobile(30.0, 0.04), 0);           // 20 a_thresh is not: a rearrangement
+  EXPECT_LT(first_mobile(10.0, 0.06), 0);
+}
+
+TEST(ProtocolB, TheMobilisationTimeEndsAtTheMobilisationFraction) {
+  // The permanent hold of MotionMobileForTHoldMaxIsPermanentFailure: v̄_g = 0.15, 0.25, ... at
+  // t = 2.1, 2.2, ..., late-time mean 1.0; half of it is first reached at t = 2.5 (0.55).
+  ScriptedBed bed;
+  OnsetSettings s = settings();
+  s.mobilization_fraction = 0.5;
+  ProtocolB p(s);
+  p.start(bed);
+  bed.run(p, 10);
+  bed.move(2.0, 0.05);
+  bed.run(p, 10);
+  for (int k = 1; k <= 10; ++k) {
+    bed.move(2.0, 0.1 * k + 0.05);
+    bed.run(p, 1);
+  }
+  bed.move(2.0, 1.0);
+  bed.run(p, 20);
+  ASSERT_EQ(p.status(), "failed");
+  EXPECT_NEAR(p.mobilization_time(), 2.5 - 1.1, 1e-12);
 }

@@ -184,7 +184,7 @@ class PySimulation {
     Busy busy(*this);
     return profile_csv_rows(measure_profile(setup_.sim, bin), 0, true);
   }
-  double surface() { return surface_height(state().y, setup_.sim.phi(), 1.0); }
+  double surface() { return surface_height(setup_.sim); }
 
   const State& state() const { return setup_.sim.state(); }
   const Simulation& sim() const { return setup_.sim; }

@@ -115,6 +115,7 @@ Model Model::from_params(const ParamSet& p) {
   m.tangential_damping = p.real("model.tangential_damping");
   m.wall_friction = p.string("model.wall_friction") == "coulomb" ? WallFriction::Coulomb
                                                                  : WallFriction::Infinite;
+  m.surface_bin = p.real("model.surface_bin");
   m.skin = p.real("run.skin");
 
   const double n_l = static_cast<double>(m.n_large), n_s = static_cast<double>(m.n - m.n_large);
@@ -165,8 +166,8 @@ void Model::check_time_step(const Model& m, double t_max) {
     throw Error(fmt::format(
         "model.stiffness = {}: the collision time t_c = {:.4g} tau_s is {:.3g} times the "
         "gravitational time tau_s = sqrt(D_s/g') (at most {} allowed): contacts this soft do not "
-        "hold a grain up against its own weight; raise model.stiffness (results are "
-        "stiffness-independent above ~3e3)",
+        "hold a grain up against its own weight; raise model.stiffness (default 5000; "
+        "docs/model.md gives its convergence)",
         m.stiffness, m.collision_time, m.collision_time, max_collision_time));
   if (!(m.dt > 0) || !std::isfinite(m.dt))
     throw Error(fmt::format("time step dt = {} (run.dt_fraction x t_c) is not a positive number",

@@ -73,6 +73,7 @@ struct Model {
   double tangential_damping = 0;                // damping ratio ζ_t
   WallFriction wall_friction = WallFriction::Infinite;
   CoupledFluid fluid;  // used when fluid_profile is mixing_length
+  double surface_bin = 1;  // layer height of the surface search y_surf (model.surface_bin), D_s
   // derived
   double d_ref = 1;           // reference diameter D
   double m_ref = 1;           // m = m_s (D/D_s)^2

@@ -107,7 +107,8 @@ void model_rows(std::vector<ParamSpec>& t) {
   t.push_back(real("model", "b", 4.0, "1", -50, 50, false,
                    "fluid-profile steepness (the paper uses 2, 4 and 6)", "MODEL.md §2"));
   t.push_back(real("model", "stiffness", 5000.0, "m_s g'", 0, inf, true,
-                   "contact stiffness K / (m_s g'); above ~3e3 results no longer depend on it",
+                   "contact stiffness K / (m_s g'); from 2.5e3 to 2e4 the bed does not change, "
+                   "settling times grow 2-4 % per doubling (docs/model.md)",
                    "MODEL.md §2"));
   t.push_back(choice("model", "reference_diameter", "small", {"small", "mean"},
                      "reference grain of Θ and Γ: the small grain or the number-mean diameter",
@@ -160,6 +161,10 @@ void model_rows(std::vector<ParamSpec>& t) {
                      "infinite: a grain touching the wall has v_x = 0 and no spin (MODEL.md §1); "
                      "coulomb: the wall is a contact with the friction law and μ of the grains",
                      "docs/model.md#friction"));
+  t.push_back(real("model", "surface_bin", 1.0, "D_s", 0, inf, true,
+                   "height of the layers whose mean φ locates the bed surface y_surf (where it "
+                   "falls through 0.5); depths and failure depths are measured from y_surf",
+                   "MODEL.md §5"));
 }
 
 void run_rows(std::vector<ParamSpec>& t) {
@@ -197,6 +202,22 @@ void run_rows(std::vector<ParamSpec>& t) {
                    "MODEL.md §7.3"));
   t.push_back(real("run", "theta_max", 2.0, "1", 0, inf, true,
                    "protocol B: stop without failure when Θ reaches this value", "MODEL.md §7.6"));
+  t.push_back(real("run", "mobile_accel_ratio", 10.0, "1", 0, inf, true,
+                   "protocol B: a held bed is mobile when a_max / a_thresh exceeds this (and "
+                   "v̄_g exceeds mobile_speed)",
+                   "MODEL.md §7.3"));
+  t.push_back(real("run", "mobile_speed", 0.04, "V_s", 0, inf, true,
+                   "protocol B: a held bed is mobile when v̄_g exceeds this (and a_max / "
+                   "a_thresh exceeds mobile_accel_ratio)",
+                   "MODEL.md §7.3"));
+  t.push_back(real("run", "hold_sample_interval", 0.01, "tau_s", 0, inf, true,
+                   "protocol B: interval between the samples of v̄_g during a hold (the "
+                   "mobilisation time is read from them; rounded to whole steps, at least one)",
+                   "MODEL.md §7.5"));
+  t.push_back(real("run", "mobilization_fraction", 0.9, "1", 0, 1, true,
+                   "protocol B: the mobilisation time ends when v̄_g first reaches this fraction "
+                   "of its late-time mean (over the second half of the permanent hold)",
+                   "MODEL.md §7.5"));
 }
 
 void output_rows(std::vector<ParamSpec>& t) {

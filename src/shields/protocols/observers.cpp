@@ -43,6 +43,10 @@ double surface_height(const std::vector<double>& y, const std::vector<double>& p
   return static_cast<double>(nb) * bin;
 }
 
+double surface_height(Simulation& sim) {
+  return surface_height(sim.state().y, sim.phi(), sim.model().surface_bin);
+}
+
 Profile measure_profile(Simulation& sim, double bin) {
   const auto& phi = sim.phi();
   const auto& u = sim.fluid_velocity();
@@ -52,7 +56,7 @@ Profile measure_profile(Simulation& sim, double bin) {
   Profile p;
   p.time = sim.time();
   p.theta = m.theta;
-  p.surface_height = surface_height(s.y, phi);
+  p.surface_height = surface_height(s.y, phi, m.surface_bin);
   p.spin = m.frictional();
   p.coupled = m.coupled_fluid();
   const std::size_t nb = bin_index(*std::max_element(s.y.begin(), s.y.end()), bin) + 1;
@@ -137,10 +141,9 @@ double dimensionless_transport_rate(const Model& m, double q) {
   return q / (rho_g * std::sqrt(m.fluid.density_ratio * D * D * D));
 }
 
-double failure_depth(Simulation& sim, double a_thresh, double bin) {
-  const auto& phi = sim.phi();
-  const State& s = sim.state();
-  return failure_depth(s.y, sim.accel2(), surface_height(s.y, phi, bin), a_thresh);
+double failure_depth(Simulation& sim, double a_thresh) {
+  const double y_surf = surface_height(sim);
+  return failure_depth(sim.state().y, sim.accel2(), y_surf, a_thresh);
 }
 
 double failure_depth(const std::vector<double>& y, const std::vector<double>& a2, double y_surf,

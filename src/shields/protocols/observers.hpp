@@ -10,7 +10,9 @@ namespace shields {
 // Height at which the layer-averaged φ_i (bins of height `bin`, grains binned by centre) falls
 // through 0.5, scanning upward from the densest layer; linear interpolation between bin centres.
 // 0 when no layer reaches 0.5 (no bed).
-double surface_height(const std::vector<double>& y, const std::vector<double>& phi, double bin = 1.0);
+double surface_height(const std::vector<double>& y, const std::vector<double>& phi, double bin);
+// The same for a simulation, in layers of its model's surface_bin.
+double surface_height(Simulation& sim);
 
 struct ProfileLayer {
   double y = 0;             // bin centre
@@ -46,7 +48,7 @@ double transport_rate(const Simulation& sim);
 double dimensionless_transport_rate(const Model& m, double q);
 
 // Mean depth y_surf - y_i of the grains whose |a_i| exceeds a_thresh now; NaN when there are none.
-double failure_depth(Simulation& sim, double a_thresh, double bin = 1.0);
+double failure_depth(Simulation& sim, double a_thresh);
 // The same from heights y_i, squared accelerations a2_i and the surface height.
 double failure_depth(const std::vector<double>& y, const std::vector<double>& a2, double y_surf,
                      double a_thresh);

@@ -15,11 +15,15 @@ OnsetSettings OnsetSettings::from(const ParamSet& params, const Model& model) {
   s.a_thresh = model.a_thresh;
   s.window_steps = std::max<std::int64_t>(
       1, std::llround(params.real("run.check_window") * model.collision_time / model.dt));
-  s.sample_every = std::max<std::int64_t>(1, std::llround(0.01 / model.dt));
+  s.sample_every =
+      std::max<std::int64_t>(1, std::llround(params.real("run.hold_sample_interval") / model.dt));
   s.t_max = params.real("run.t_max");
   s.t_hold_max = params.real("run.t_hold_max");
   s.ramp_fraction = params.real("run.ramp_fraction");
   s.theta_max = params.real("run.theta_max");
+  s.mobile_accel_ratio = params.real("run.mobile_accel_ratio");
+  s.mobile_speed = params.real("run.mobile_speed");
+  s.mobilization_fraction = params.real("run.mobilization_fraction");
   return s;
 }
 
@@ -103,8 +107,8 @@ void ProtocolB::raise_theta(Bed& bed) {
   bed.set_theta(next);
 }
 
-// From the first crossing to the first time v̄_g reaches 90 % of its late-time mean (the mean over
-// the second half of the permanent hold).
+// From the first crossing to the first time v̄_g reaches mobilization_fraction (90 %) of its
+// late-time mean (the mean over the second half of the permanent hold).
 double ProtocolB::time_to_mobilize() const {
   const double late_from = event_.first_mobile + 0.5 * s_.t_hold_max;
   double sum = 0;
@@ -112,7 +116,7 @@ double ProtocolB::time_to_mobilize() const {
   for (std::size_t k = 0; k < sample_t_.size(); ++k)
     if (sample_t_[k] >= late_from) sum += sample_v_[k], ++count;
   if (!count) return std::nan("");
-  const double target = 0.9 * sum / count;
+  const double target = s_.mobilization_fraction * sum / count;
   for (std::size_t k = 0; k < sample_t_.size(); ++k)
     if (sample_v_[k] >= target) return sample_t_[k] - event_.start;
   return std::nan("");

@@ -19,7 +19,7 @@ namespace shields {
 namespace fs = std::filesystem;
 
 double SimulationBed::failure_depth(double a_thresh) {
-  return shields::failure_depth(sim_, a_thresh, 1.0);
+  return shields::failure_depth(sim_, a_thresh);
 }
 
 RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation sim)

@@ -170,7 +170,7 @@ void RunOutputs::timeseries_row(Simulation& sim) {
   if (last_ts_step_ == sim.step_count()) return;
   last_ts_step_ = sim.step_count();
   const auto& o = sim.observables();
-  const double ys = surface_height(sim.state().y, sim.phi(), 1.0);
+  const double ys = surface_height(sim);
   require_finite({sim.time(), sim.model().theta, o.mean_vx, o.a_max, o.max_speed, o.kinetic_energy,
                   ys, o.rotational_energy},
                  [&] { return fmt::format("timeseries.csv (t = {}, step {})", sim.time(), sim.step_count()); });

@@ -75,7 +75,7 @@ nlohmann::json run_summary(const ParamSet& params, Simulation& sim, const Protoc
   s.set("results.final.max_speed", o.max_speed);
   s.set("results.final.kinetic_energy", o.kinetic_energy);
   s.set("results.final.contacts", o.contacts);
-  s.set("results.final.surface_height", surface_height(sim.state().y, sim.phi(), 1.0));
+  s.set("results.final.surface_height", surface_height(sim));
   const double rate = perf.session_wall_seconds > 0
                           ? static_cast<double>(perf.steps_this_session) *
                                 static_cast<double>(m.n) / perf.session_wall_seconds
