@@ -1,0 +1,105 @@
+// model/model.cpp: the quantities the Model derives from the parameters, against their closed
+// forms (MODEL.md §2, §4, §5). The size ratio is the parameter table's default, not a literal.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "shields/model/error.hpp"
+#include "shields/model/model.hpp"
+
+using namespace shields;
+
+namespace {
+
+Model model_with(std::initializer_list<std::string> assignments) {
+  ParamSet p;
+  for (const auto& a : assignments) p.set_from_assignment(a);
+  return Model::from_params(p);
+}
+
+double default_size_ratio() {
+  return std::get<double>(find_param("system.size_ratio")->default_value);
+}
+
+}  // namespace
+
+TEST(Model, CollisionTimeAndTimeStepFollowTheStiffness) {
+  for (double k : {1000.0, 5000.0, 20000.0}) {
+    const Model m = model_with({"model.stiffness=" + std::to_string(k), "run.dt_fraction=0.02"});
+    // t_c = π sqrt(m_s D_s / (2K)) with m_s = D_s = 1 (MODEL.md §5).
+    EXPECT_DOUBLE_EQ(m.collision_time, std::numbers::pi / std::sqrt(2.0 * k));
+    EXPECT_DOUBLE_EQ(m.dt, 0.02 * m.collision_time);
+  }
+}
+
+TEST(Model, SpeciesOfTheSmallReference) {
+  const double r = default_size_ratio();
+  const Model m = model_with({"model.gamma=0.3", "model.theta=0.2"});
+  EXPECT_EQ(m.size_ratio, r);
+  EXPECT_DOUBLE_EQ(m.d_ref, 1.0);
+  EXPECT_DOUBLE_EQ(m.m_ref, 1.0);
+  EXPECT_DOUBLE_EQ(m.drag_ref, 0.3);  // B = Γ m sqrt(g'/D)
+  const Species& s = m.species[small_species];
+  const Species& l = m.species[large_species];
+  EXPECT_DOUBLE_EQ(s.diameter, 1.0);
+  EXPECT_DOUBLE_EQ(l.diameter, r);
+  EXPECT_DOUBLE_EQ(l.mass, r * r);       // m_i = m (D_i/D)^2
+  EXPECT_DOUBLE_EQ(l.drag, 0.3 * r);     // B_i = B (D_i/D)
+  EXPECT_DOUBLE_EQ(l.drag_rate, 0.3 / r);
+  EXPECT_DOUBLE_EQ(s.drag_rate, 0.3);
+  // φ circle: R_i = D_i/2 + D_l (MODEL.md §4).
+  EXPECT_DOUBLE_EQ(s.phi_radius, 0.5 + r);
+  EXPECT_DOUBLE_EQ(l.phi_radius, 1.5 * r);
+  EXPECT_DOUBLE_EQ(l.phi_area, std::numbers::pi * 2.25 * r * r);
+  // v0 = Θ m g' / B.
+  EXPECT_DOUBLE_EQ(m.v0, 0.2 / 0.3);
+  EXPECT_DOUBLE_EQ(m.phi_range(small_species, large_species), 0.5 * (1.0 + r) + r);
+  EXPECT_DOUBLE_EQ(m.min_width(), 2.0 * (2.0 * r + m.skin));
+}
+
+TEST(Model, TheMeanReferenceUsesTheNumberMeanDiameter) {
+  const double r = default_size_ratio();
+  // 7 grains, half large: round(3.5) = 4 large, 3 small.
+  const Model m = model_with({"system.n=7", "model.reference_diameter=mean", "model.gamma=0.5"});
+  EXPECT_EQ(m.n_large, 4);
+  const double d = (3.0 + 4.0 * r) / 7.0;
+  EXPECT_DOUBLE_EQ(m.d_ref, d);
+  EXPECT_DOUBLE_EQ(m.m_ref, d * d);
+  EXPECT_DOUBLE_EQ(m.drag_ref, 0.5 * d * d / std::sqrt(d));
+  EXPECT_DOUBLE_EQ(m.species[small_species].mass, 1.0);  // masses stay m_s (D_i/D_s)^2
+  EXPECT_DOUBLE_EQ(m.species[large_species].mass, r * r);
+  EXPECT_DOUBLE_EQ(m.species[small_species].drag, m.drag_ref / d);
+}
+
+TEST(Model, ReynoldsNumberAndSetTheta) {
+  Model m = model_with({"model.theta=0.3", "model.gamma=0.2", "model.rep_factor=2"});
+  EXPECT_DOUBLE_EQ(m.reynolds(), 2.0 * 0.3 / (0.2 * 0.2));  // Re_p = rep_factor Θ / Γ²
+  EXPECT_DOUBLE_EQ(Model::particle_reynolds(1.0, 0.5, 0.5), 2.0);
+  m.set_theta(0.6);
+  EXPECT_DOUBLE_EQ(m.theta, 0.6);
+  EXPECT_DOUBLE_EQ(m.v0, 0.6 / 0.2);
+  EXPECT_DOUBLE_EQ(m.reynolds(), 2.0 * 0.6 / (0.2 * 0.2));
+}
+
+TEST(Model, ThresholdsAndTheSurfaceLayerComeFromTheParameters) {
+  const Model d = model_with({});
+  EXPECT_EQ(d.a_thresh, 0.1);     // MODEL.md §6.3
+  EXPECT_EQ(d.v_thresh, 0.01);
+  EXPECT_EQ(d.surface_bin, 1.0);  // MODEL.md §5: bins of height D_s
+  const Model m =
+      model_with({"model.a_thresh=0.2", "model.v_thresh=inf", "model.surface_bin=0.5"});
+  EXPECT_EQ(m.a_thresh, 0.2);
+  EXPECT_TRUE(std::isinf(m.v_thresh));
+  EXPECT_EQ(m.surface_bin, 0.5);
+}
+
+TEST(Model, NoFluidNeedsNoShieldsNumberAndWidthMustHoldTheMinimumImage) {
+  const Model still = model_with({"model.gamma=0", "model.theta=0"});
+  EXPECT_EQ(still.v0, 0.0);
+  EXPECT_THROW(model_with({"model.gamma=0", "model.theta=0.1"}), Error);
+  const double r = default_size_ratio();
+  const double min_w = 2.0 * (2.0 * r + 0.3);
+  EXPECT_NO_THROW(model_with({"system.width=" + std::to_string(min_w + 1e-6)}));
+  EXPECT_THROW(model_with({"system.width=" + std::to_string(min_w - 1e-3)}), Error);
+}

@@ -1,0 +1,185 @@
+// model/params.cpp: the parameter table, TOML and --set parsing, validation against the ranges,
+// the canonical value text, and the "did you mean" of unknown names (model/spelling.hpp).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <set>
+
+#include "shields/model/error.hpp"
+#include "shields/model/params.hpp"
+#include "shields/model/spelling.hpp"
+
+using namespace shields;
+
+namespace {
+
+// The message of the shields::Error that f throws ("" if none).
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+const ParamSpec& spec(const char* name) {
+  const ParamSpec* p = find_param(name);
+  if (!p) throw std::logic_error(std::string("no parameter ") + name);
+  return *p;
+}
+
+}  // namespace
+
+TEST(ParamTable, NamesAreUniqueSectionsContiguousAndEveryDefaultInItsOwnRange) {
+  std::set<std::string> names, closed_sections;
+  std::string section;
+  for (const auto& p : parameter_table()) {
+    EXPECT_TRUE(names.insert(p.name()).second) << p.name();
+    if (p.section != section) {
+      EXPECT_TRUE(closed_sections.insert(section).second) << "section " << p.section << " split";
+      section = p.section;
+    }
+    EXPECT_NO_THROW(validate_value(p, p.default_value, "default")) << p.name();
+    EXPECT_FALSE(p.doc.empty()) << p.name();
+    EXPECT_FALSE(p.reference.empty()) << p.name();
+    EXPECT_EQ(find_param(p.name()), &p);
+  }
+  EXPECT_EQ(find_param("system.nonsense"), nullptr);
+}
+
+TEST(ParamTable, AFreshSetHoldsEveryDefaultAndNothingExplicit) {
+  const ParamSet set;
+  for (const auto& p : parameter_table()) {
+    EXPECT_EQ(set.value(p.name()), p.default_value) << p.name();
+    EXPECT_FALSE(set.explicitly_set(p.name())) << p.name();
+  }
+}
+
+TEST(ParamParsing, TomlSetsValuesWithIntegersAcceptedForReals) {
+  const ParamSet set = ParamSet::from_toml_string(
+      "[system]\nn = 50\nwidth = 12\n[model]\ntheta = 0.25\nreference_diameter = \"mean\"\n"
+      "[output]\nprofile_times = [1, 2.5]\ntrajectory_forces = true\n",
+      "t.toml");
+  EXPECT_EQ(set.integer("system.n"), 50);
+  EXPECT_EQ(set.real("system.width"), 12.0);  // an integer where a real is expected
+  EXPECT_EQ(set.real("model.theta"), 0.25);
+  EXPECT_EQ(set.string("model.reference_diameter"), "mean");
+  EXPECT_EQ(set.real_list("output.profile_times"), (std::vector<double>{1.0, 2.5}));
+  EXPECT_TRUE(set.boolean("output.trajectory_forces"));
+  EXPECT_TRUE(set.explicitly_set("system.width"));
+  EXPECT_FALSE(set.explicitly_set("system.seed"));
+}
+
+TEST(ParamParsing, ErrorsNameTheFileLineAndParameter) {
+  std::string e = error_of([] { ParamSet::from_toml_string("[system]\n\nwidht = 3\n", "c.toml"); });
+  EXPECT_TRUE(contains(e, "c.toml:3")) << e;
+  EXPECT_TRUE(contains(e, "did you mean 'system.width'")) << e;
+  e = error_of([] { ParamSet::from_toml_string("[model]\ntheta = \"high\"\n", "c.toml"); });
+  EXPECT_TRUE(contains(e, "c.toml:2")) << e;
+  EXPECT_TRUE(contains(e, "model.theta")) << e;
+  e = error_of([] { ParamSet::from_toml_string("theta = 1\n", "c.toml"); });
+  EXPECT_TRUE(contains(e, "must be a section")) << e;
+  e = error_of([] { ParamSet::from_toml_string("[model\n", "c.toml"); });
+  EXPECT_TRUE(contains(e, "c.toml:1: TOML syntax error")) << e;
+}
+
+TEST(ParamParsing, SetAssignmentsParseByTheParametersKind) {
+  ParamSet set;
+  set.set_from_assignment(" system.n = 64 ");
+  set.set_from_assignment("model.phi_wall=exclude");  // a bare string
+  set.set_from_assignment("output.profile_times=[3, 4]");
+  set.set_from_assignment("model.v_thresh=inf");
+  EXPECT_EQ(set.integer("system.n"), 64);
+  EXPECT_EQ(set.string("model.phi_wall"), "exclude");
+  EXPECT_EQ(set.real_list("output.profile_times"), (std::vector<double>{3.0, 4.0}));
+  EXPECT_TRUE(std::isinf(set.real("model.v_thresh")));
+  EXPECT_TRUE(contains(error_of([&] { set.set_from_assignment("system.n"); }), "section.key=value"));
+  EXPECT_TRUE(contains(error_of([&] { set.set_from_assignment("system.n=3\nsystem.seed=4"); }),
+                       "spans lines"));
+  EXPECT_TRUE(contains(error_of([&] { set.set_from_assignment("system.n=many"); }), "integer"));
+  EXPECT_TRUE(contains(error_of([&] { set.set_from_assignment("theta=0.2"); }),
+                       "did you mean 'model.theta'"));
+}
+
+TEST(ParamRanges, OpenAndClosedBoundsAreHonoured) {
+  ParamSet set;
+  // system.width: (0, inf) — open below, finite only.
+  EXPECT_NE(error_of([&] { set.set("system.width", 0.0); }), "");
+  EXPECT_EQ(error_of([&] { set.set("system.width", 1e-9); }), "");
+  EXPECT_TRUE(contains(error_of([&] {
+                         set.set("system.width", std::numeric_limits<double>::infinity());
+                       }),
+                       "must be finite"));
+  // model.theta: [0, inf) — zero allowed.
+  EXPECT_EQ(error_of([&] { set.set("model.theta", 0.0); }), "");
+  EXPECT_TRUE(contains(error_of([&] { set.set("model.theta", -1e-12); }), "out of range [0.0, inf)"));
+  // system.size_ratio: [1, 10] — both ends allowed.
+  EXPECT_EQ(error_of([&] { set.set("system.size_ratio", 1.0); }), "");
+  EXPECT_EQ(error_of([&] { set.set("system.size_ratio", 10.0); }), "");
+  EXPECT_NE(error_of([&] { set.set("system.size_ratio", 10.5); }), "");
+  // NaN is never in range.
+  EXPECT_NE(error_of([&] { set.set("model.b", std::nan("")); }), "");
+  // Integers: whole numbers only.
+  EXPECT_EQ(error_of([&] { set.set("system.n", 40.0); }), "");
+  EXPECT_EQ(set.integer("system.n"), 40);
+  EXPECT_TRUE(contains(error_of([&] { set.set("system.n", 40.5); }), "expected an integer"));
+  EXPECT_NE(error_of([&] { set.set("system.n", std::int64_t{1}); }), "");  // below 2
+  // Choices.
+  EXPECT_TRUE(contains(error_of([&] { set.set("run.protocol", std::string("C")); }),
+                       "one of: fixed A B"));
+  // The wrong kind.
+  EXPECT_TRUE(contains(error_of([&] { set.set("model.theta", std::string("x")); }),
+                       "expected real"));
+}
+
+TEST(ParamRanges, RangeTextShowsOpenClosedAndInfiniteEnds) {
+  EXPECT_EQ(spec("system.width").range_text(), "(0.0, inf)");
+  EXPECT_EQ(spec("model.v_thresh").range_text(), "(0.0, inf]");  // inf allowed
+  EXPECT_EQ(spec("system.size_ratio").range_text(), "[1.0, 10.0]");
+  EXPECT_EQ(spec("run.protocol").range_text(), "one of: fixed A B");
+  EXPECT_EQ(spec("output.trajectory_forces").range_text(), "true or false");
+  EXPECT_EQ(spec("output.profile_times").range_text(), "each in [0.0, inf)");
+}
+
+TEST(ParamValues, FormatIsCanonicalAndTheResolvedTomlReadsBack) {
+  EXPECT_EQ(format_value(ParamValue{1.0}), "1.0");
+  EXPECT_EQ(format_value(ParamValue{0.1}), "0.1");
+  EXPECT_EQ(format_value(ParamValue{std::numeric_limits<double>::infinity()}), "inf");
+  EXPECT_EQ(format_value(ParamValue{std::int64_t{7}}), "7");
+  EXPECT_EQ(format_value(ParamValue{true}), "true");
+  EXPECT_EQ(format_value(ParamValue{std::vector<double>{1.0, 2.5}}), "[1.0, 2.5]");
+  ParamSet set;
+  set.set_from_assignment("model.theta=0.1234567890123456789");
+  set.set_from_assignment("run.start_from=some dir/with \"quotes\"");
+  set.set_from_assignment("output.profile_times=[0.5, 1e-7]");
+  set.set_from_assignment("model.v_thresh=inf");
+  const ParamSet back = ParamSet::from_toml_string(set.to_toml(), "resolved.toml");
+  EXPECT_TRUE(back == set);
+  EXPECT_EQ(back.string("run.start_from"), "some dir/with \"quotes\"");
+}
+
+TEST(Spelling, EditDistanceIsTheLevenshteinDistance) {
+  EXPECT_EQ(edit_distance("", ""), 0u);
+  EXPECT_EQ(edit_distance("", "abc"), 3u);
+  EXPECT_EQ(edit_distance("abc", ""), 3u);
+  EXPECT_EQ(edit_distance("width", "width"), 0u);
+  EXPECT_EQ(edit_distance("kitten", "sitting"), 3u);  // two substitutions and an insertion
+  EXPECT_EQ(edit_distance("sitting", "kitten"), 3u);
+  EXPECT_EQ(edit_distance("widht", "width"), 2u);  // a transposition is two edits
+  EXPECT_EQ(edit_distance("flaw", "lawn"), 2u);
+}
+
+TEST(Spelling, ClosestNameAndClosestParameter) {
+  EXPECT_EQ(closest_name("replica", {"name", "replicas", "seed"}), "replicas");
+  EXPECT_EQ(closest_name("x", {}), "");
+  EXPECT_EQ(closest_name("ab", {"ax", "xb"}), "ax");  // the first of equals
+  EXPECT_EQ(closest_param("system.widht"), "system.width");
+  EXPECT_EQ(closest_param("model.t_max"), "run.t_max");  // a key in the wrong section
+}
