@@ -17,7 +17,8 @@ struct LoadedState {
   std::string file;             // the file it was read from
 };
 
-// Columns id,species (0 small, 1 large),diameter,x,y,vx,vy; grains in id order; doubles in round-trip precision.
+// Columns id,species (0 small, 1 large),diameter,x,y,vx,vy, and omega in a frictional run; grains in
+// id order; doubles in round-trip precision.
 void write_state_csv(const std::filesystem::path& path, const State& state, const Model& model,
                      double time);
 
