@@ -4,10 +4,10 @@ set -euo pipefail
 PACKAGES=(
   cmake g++ make pkg-config
   libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev
   libsqlite3-dev libgsl-dev libhdf5-dev
   libopenmpi-dev openmpi-bin
-  python3-matplotlib python3-numpy python3-scipy python3-h5py
+  python3-matplotlib python3-numpy python3-h5py
   pybind11-dev python3-pybind11 python3-dev python3-pandas python3-pytest
   ffmpeg
 )
