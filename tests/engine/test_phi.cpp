@@ -15,11 +15,15 @@ TEST(Phi, IsolatedGrainsMatchModelSanityValues) {
   Simulation sim(m, make_state(20, {{1, 50, 0, 0, 0}, {11, 50, 0, 0, 1}}));
   const auto& phi = sim.phi();
   const State& s = sim.state();
+  // A lone grain covers its own φ circle of radius D_i/2 + D_l: φ = (D_i/2)² / (D_i/2 + D_l)².
+  const double r = m.size_ratio;  // the table's default
   for (std::size_t i = 0; i < 2; ++i) {
-    if (s.species[i] == 0) EXPECT_NEAR(phi[i], 1.0 / ((1 + 2 * 1.4) * (1 + 2 * 1.4)), 1e-15);
-    else EXPECT_NEAR(phi[i], 1.4 * 1.4 / ((3 * 1.4) * (3 * 1.4)), 1e-15);
+    if (s.species[i] == 0) EXPECT_NEAR(phi[i], 1.0 / ((1 + 2 * r) * (1 + 2 * r)), 1e-15);
+    else EXPECT_NEAR(phi[i], r * r / ((3 * r) * (3 * r)), 1e-15);
   }
-  EXPECT_NEAR(1.0 / ((1 + 2 * 1.4) * (1 + 2 * 1.4)), 0.069, 5e-4);
+  // MODEL.md §4's sanity values at its size ratio: 0.069 (small) and 1/9 (large).
+  EXPECT_NEAR(phi[s.species[0] == 0 ? 0 : 1], 0.069, 5e-4);
+  EXPECT_NEAR(phi[s.species[0] == 0 ? 1 : 0], 1.0 / 9.0, 1e-12);
 }
 
 TEST(Phi, PeriodicImageCounts) {
