@@ -9,7 +9,7 @@ rounds=$1
 new=$2
 old=${3:-}
 here=$(cd "$(dirname "$0")" && pwd)
-rate='| tail -1 | awk '"'"'{print "best", $10}'"'"
+rate='| tail -1 | awk '"'"'{print "best", $(NF-1)}'"'"
 specs=()
 for c in full_static full_mobile; do
   [[ -n $old ]] && specs+=("old_${c}|$old bench --case $c $rate")

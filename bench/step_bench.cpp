@@ -2,13 +2,16 @@
 // profiling and for best-of-k timing on a noisy machine (docs/performance.md).
 //
 //   bench_step [--case full_static|full_mobile|contact_only] [--copies C] [--steps S]
-//              [--repeat R] [--threads T] [--cache DIR]
+//              [--repeat R] [--threads T] [--cache DIR] [--start STATE.csv --theta T]
 //
 // The bed is the one of `shields bench` (n = 800, width 50, Γ = 0.25, settled for t = 30 τ_s from
 // the default random placement; --copies tiles it side by side as the scaling cases do). The
 // settled state is cached in DIR (default /tmp) as raw doubles, so a profile measures the
 // stepping only. Under valgrind (callgrind with --collect-atstart=no) only the timed steps are
 // collected. Prints every repeat's particle-steps per second and the best and median.
+// --start runs from a state CSV instead (its n and width; b = 4, Γ = 0.25, Θ from --theta), e.g.
+// the developed mobile bed that `shields bench --case mobile_developed` caches
+// ($SHIELDS_BENCH_CACHE, docs/performance.md), so that a profile sees a mobile bed's rebuilds.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -26,6 +29,7 @@
 
 #include "shields/engine/placement.hpp"
 #include "shields/engine/simulation.hpp"
+#include "shields/io/state_file.hpp"
 #include "shields/model/model.hpp"
 #include "shields/model/params.hpp"
 
@@ -40,24 +44,28 @@ struct Options {
   int repeat = 5;
   int threads = 1;
   std::string cache = "/tmp";
+  std::string start;  // a state CSV to start from (--start)
+  double theta = -1;  // Θ of a --start run
 };
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
                "bench_step: %s\nusage: bench_step [--case full_static|full_mobile|contact_only] "
-               "[--copies C] [--steps S] [--repeat R] [--threads T] [--cache DIR]\n",
+               "[--copies C] [--steps S] [--repeat R] [--threads T] [--cache DIR] "
+               "[--start STATE.csv --theta T]\n",
                why);
   std::exit(2);
 }
 
-Model make_model(const Options& o, int copies) {
+Model make_model(const Options& o, int copies, std::size_t n = 800, double width = 50.0) {
   ParamSet p;
   double b = 4.0, theta = 0.3;
-  if (o.name == "full_mobile") theta = 1.0;
+  if (!o.start.empty()) theta = o.theta;
+  else if (o.name == "full_mobile") theta = 1.0;
   else if (o.name == "contact_only") b = 0.0;
   else if (o.name != "full_static") usage("unknown case");
-  p.set("system.n", static_cast<std::int64_t>(800 * copies));
-  p.set("system.width", 50.0 * copies);
+  p.set("system.n", static_cast<std::int64_t>(n) * copies);
+  p.set("system.width", width * copies);
   p.set("model.b", b);
   p.set("model.theta", theta);
   p.set("model.gamma", 0.25);
@@ -116,11 +124,21 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[k], "--repeat")) o.repeat = std::atoi(next());
     else if (!std::strcmp(argv[k], "--threads")) o.threads = std::atoi(next());
     else if (!std::strcmp(argv[k], "--cache")) o.cache = next();
+    else if (!std::strcmp(argv[k], "--start")) o.start = next();
+    else if (!std::strcmp(argv[k], "--theta")) o.theta = std::atof(next());
     else usage("unknown option");
   }
   if (o.copies < 1 || o.steps < 1 || o.repeat < 1) usage("counts must be positive");
-  const State base = settled_base(o);
-  const Model model = make_model(o, o.copies);
+  if (!o.start.empty() && !(o.theta >= 0)) usage("--start needs --theta");
+  if (!o.start.empty()) o.name = std::filesystem::path(o.start).stem().string();
+  State base;
+  if (o.start.empty()) {
+    base = settled_base(o);
+  } else {
+    base = io::read_state_csv(o.start, make_model(o, 1).size_ratio).state;
+    if (!(base.width > 0)) usage("--start: the state file does not give its width");
+  }
+  const Model model = make_model(o, o.copies, base.size(), base.width);
   const State start = o.copies == 1 ? base : tile_side_by_side(base, o.copies);
   std::vector<double> rates;
   for (int r = 0; r < o.repeat; ++r) {

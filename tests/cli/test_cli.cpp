@@ -163,3 +163,39 @@ TEST(Cli, BenchPrintsTheJsonOfEveryCaseAndRefusesBadOptions) {
   EXPECT_NE(err.find("no case 'nonesuch'"), std::string::npos) << err;
   fs::remove(out);
 }
+
+// `shields bench --case mobile_developed`: the long-mobile bed is made once, cached as a state CSV
+// in SHIELDS_BENCH_CACHE and read back by the next invocation; the JSON gives the rebuild rhythm.
+TEST(Cli, BenchDevelopedMobileBedIsCachedAndReportsItsRebuildRhythm) {
+  const fs::path cache = fresh_dir("bench_cache");
+  const fs::path out = fresh_dir("bench_dev") += ".json";
+  const std::string env = "SHIELDS_BENCH_CACHE=" + cache.string() + " ";
+  std::string err;
+  // shields_cli runs the binary through the shell; the variable is set for that command only.
+  ASSERT_EQ(shields_cli("bench --quick --case mobile_developed --json > " + out.string(), &err, env),
+            0) << err;
+  const fs::path file = cache / "developed_n800_w50_b4_theta0.5_gamma0.25_mu0_t10.csv";
+  ASSERT_TRUE(fs::exists(file)) << err;
+  EXPECT_NE(err.find("developing"), std::string::npos) << err;
+  const auto j = nlohmann::json::parse(read_text(out));
+  ASSERT_EQ(j["cases"].size(), 1u);
+  const auto& c = j["cases"][0];
+  EXPECT_EQ(c["name"], "mobile_developed");
+  EXPECT_EQ(c["theta"], 0.5);
+  EXPECT_EQ(c["start"], "developed_mobile");
+  EXPECT_GT(c["measured_list_builds"].get<long>(), 0);
+  EXPECT_NEAR(c["steps_per_list_build"].get<double>(),
+              c["measured_steps"].get<double>() / c["measured_list_builds"].get<double>(), 1e-9);
+  // The bed was mobile: the rebuild rhythm is that of moving grains, not of a settled bed.
+  EXPECT_LT(c["steps_per_list_build"].get<double>(), 200.0);
+  const auto written = fs::last_write_time(file);
+  ASSERT_EQ(shields_cli("bench --quick --case mobile_developed > /dev/null", &err, env), 0) << err;
+  EXPECT_NE(err.find("developed bed from"), std::string::npos) << err;
+  EXPECT_EQ(fs::last_write_time(file), written);
+  // A cache file that does not hold the bed is made again, not trusted.
+  { std::ofstream(file) << "garbage\n"; }
+  ASSERT_EQ(shields_cli("bench --quick --case mobile_developed > /dev/null", &err, env), 0) << err;
+  EXPECT_NE(err.find("does not hold this bed"), std::string::npos) << err;
+  fs::remove_all(cache);
+  fs::remove(out);
+}

@@ -76,11 +76,13 @@ inline void write_text(const std::filesystem::path& p, const std::string& text) 
   std::ofstream(p, std::ios::binary) << text;
 }
 
-// Runs `shields ARGS`, stderr to a file; returns the exit status.
-inline int shields_cli(const std::string& args, std::string* stderr_text = nullptr) {
+// Runs `shields ARGS`, stderr to a file; returns the exit status. `env` ("NAME=value ") is put
+// before the command, so the variables are set for it alone.
+inline int shields_cli(const std::string& args, std::string* stderr_text = nullptr,
+                       const std::string& env = "") {
   const auto err = std::filesystem::temp_directory_path() /
                    ("shields_test_stderr_" + std::to_string(::getpid()));
-  const std::string cmd = std::string(SHIELDS_BINARY) + " " + args + " 2>" + err.string();
+  const std::string cmd = env + std::string(SHIELDS_BINARY) + " " + args + " 2>" + err.string();
   const int rc = std::system(cmd.c_str());
   if (stderr_text) *stderr_text = read_text(err);
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;

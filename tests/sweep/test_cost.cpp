@@ -100,6 +100,12 @@ TEST(SweepCost, RatesAreParsedOrRefused) {
   const Throughput b = throughput_from_bench_json((dir / "bench.json").string());
   EXPECT_DOUBLE_EQ(b.static_rate, 3e6);
   EXPECT_DOUBLE_EQ(b.mobile_rate, 2e6);
+  // The developed mobile bed, where the file has it, is the mobile rate (the runs that never stop).
+  sweep_test::write_file(dir / "developed.json",
+                         R"({"cases": [{"name": "mobile_developed", "particle_steps_per_cpu_second": 1.5e6},
+                                       {"name": "full_static", "particle_steps_per_cpu_second": 3e6},
+                                       {"name": "full_mobile", "particle_steps_per_cpu_second": 2e6}]})");
+  EXPECT_DOUBLE_EQ(throughput_from_bench_json((dir / "developed.json").string()).mobile_rate, 1.5e6);
   sweep_test::write_file(dir / "partial.json", R"({"cases": [{"name": "full_static", "particle_steps_per_cpu_second": 3e6}]})");
   EXPECT_THROW(throughput_from_bench_json((dir / "partial.json").string()), Error);
   EXPECT_THROW(throughput_from_bench_json((dir / "missing.json").string()), Error);

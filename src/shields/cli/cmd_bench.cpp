@@ -7,7 +7,18 @@
 // overlap) and settle the tiled bed for a few hundred steps more, instead of settling 51200 grains
 // from scratch. The measured block then runs whole steps until at least 2 s (0.3 s with --quick)
 // of steady_clock time have passed.
+//
+// The developed-mobile cases (mobile_developed, mobile_developed_12800) start instead from a bed
+// that has been mobile for a long time: the 800-grain bed run from the random placement at its
+// case's Θ for develop_time (300 tau_s; 10 with --quick), the state a protocol-A run that never
+// stops spends most of its t_max in. That state costs about a minute to make, so it is cached as a
+// state CSV (round-trip precision) in $SHIELDS_BENCH_CACHE (default $XDG_CACHE_HOME/shields/bench
+// or ~/.cache/shields/bench), named by its parameters; the 12 800-grain case tiles it 16 times and
+// runs 20 tau_s more (2 with --quick) so that the copies decorrelate. The measured block of these
+// cases runs for at least 5 s (0.3 s with --quick), hundreds of list builds of their rhythm.
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <ctime>
 #include <cstdio>
 #include <map>
@@ -21,6 +32,7 @@
 #include "shields/cli/commands.hpp"
 #include "shields/engine/placement.hpp"
 #include "shields/engine/simulation.hpp"
+#include "shields/io/state_file.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/model.hpp"
 #include "shields/model/params.hpp"
@@ -39,6 +51,7 @@ struct BenchCase {
   int threads = 0;  // Simulation::set_threads: 0 = the default (SHIELDS_THREADS, OMP_NUM_THREADS)
   double friction = 0;  // model.friction μ (0: the frictionless model)
   bool fluid = false;   // the coupled mixing-length fluid with the Dallavalle drag
+  bool developed = false;  // start from the long-mobile bed (module comment), not a settled one
 };
 
 struct BenchResult {
@@ -72,12 +85,27 @@ std::vector<BenchCase> reference_cases() {
       // and well above the threshold of transport.
       {"fluid_static", base_n, base_width, 0.0, 0.03, 0.25, 0, 0, true},
       {"fluid_mobile", base_n, base_width, 0.0, 0.5, 0.25, 0, 0, true},
+      // A bed mobile for 300 tau_s at Θ = 0.5 (the runs of a sweep that never stop), and 16 tiles.
+      {"mobile_developed", base_n, base_width, 4.0, 0.5, 0.25, 0, 0, false, true},
+      {"mobile_developed_12800", 16 * base_n, 16 * base_width, 4.0, 0.5, 0.25, 0, 0, false, true},
   };
   for (std::int64_t n : {800, 3200, 12800, 51200})
     cases.push_back({"scaling_N", n, static_cast<double>(n) / 16.0, 4.0, 0.3, 0.25});
   // The same n = 51200 bed with one and with two threads (the speed-up of the threaded engine).
   for (int t : {1, 2}) cases.push_back({"threads_51200", 51200, 3200.0, 4.0, 0.3, 0.25, t});
   return cases;
+}
+
+// The case names, in order, once each: "full_static, full_mobile, ...".
+std::string case_names() {
+  std::string out;
+  std::vector<std::string> seen;
+  for (const auto& c : reference_cases()) {
+    if (std::find(seen.begin(), seen.end(), c.name) != seen.end()) continue;
+    seen.push_back(c.name);
+    out += (out.empty() ? "" : ", ") + c.name;
+  }
+  return out;
 }
 
 Model make_model(const BenchCase& c) {
@@ -152,67 +180,122 @@ BenchResult measure(const Model& model, const State& settled, const BenchCase& c
   return r;
 }
 
+std::filesystem::path bench_cache_dir() {
+  if (const char* d = std::getenv("SHIELDS_BENCH_CACHE"); d && *d) return d;
+  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d)
+    return std::filesystem::path(d) / "shields" / "bench";
+  if (const char* d = std::getenv("HOME"); d && *d)
+    return std::filesystem::path(d) / ".cache" / "shields" / "bench";
+  return std::filesystem::temp_directory_path() / "shields-bench";
+}
+
+// The start states of the cases, each made once: settled 800-grain beds, developed mobile ones,
+// and their tilings.
+class StartStates {
+ public:
+  StartStates(bool quick, bool progress, int threads)
+      : quick_(quick), progress_(progress), threads_(threads) {}
+
+  State for_case(const BenchCase& c) {
+    const std::int64_t copies = c.n / base_n;
+    if (copies * base_n != c.n || c.width != base_width * static_cast<double>(copies))
+      throw Error("bench: a case must be a whole number of 800-grain, width-50 tiles");
+    const State& base = c.developed ? developed(c) : settled(c);
+    if (copies == 1) return base;
+    const auto key = std::make_tuple(c.n, c.b, c.theta, c.gamma, c.friction, c.fluid, c.developed);
+    if (auto it = tiled_.find(key); it != tiled_.end()) return it->second;
+    const std::int64_t steps = c.developed ? steps_for_time(make_model(c), quick_ ? 2.0 : 20.0)
+                                           : (quick_ ? 50 : 300);
+    say("bench: tiling %lld copies, running %lld steps ...\n", static_cast<long long>(copies),
+        static_cast<long long>(steps));
+    Simulation sim(make_model(c), tile_side_by_side(base, static_cast<int>(copies)));
+    sim.set_threads(threads_);
+    run_for(sim, steps);
+    return tiled_.emplace(key, sim.state()).first->second;
+  }
+
+ private:
+  static BenchCase base_of(const BenchCase& c) {
+    BenchCase base = c;
+    base.n = base_n;
+    base.width = base_width;
+    return base;
+  }
+
+  template <class... Args>
+  void say(const char* format, Args... args) const {
+    if (progress_) std::fprintf(stderr, format, args...);
+  }
+
+  // The 800-grain bed after settle time at the case's parameters (full_static and scaling_N share
+  // one).
+  const State& settled(const BenchCase& c) {
+    const auto key = std::make_tuple(c.b, c.theta, c.gamma, c.friction, c.fluid);
+    if (auto it = settled_.find(key); it != settled_.end()) return it->second;
+    const Model m = make_model(base_of(c));
+    const double t = quick_ ? 5.0 : 30.0;
+    say("bench: settling n=%lld b=%g theta=%g for t=%g ...\n", static_cast<long long>(base_n), c.b,
+        c.theta, t);
+    Simulation sim(m, random_placement(m));
+    run_for(sim, steps_for_time(m, t));
+    return settled_.emplace(key, sim.state()).first->second;
+  }
+
+  // The 800-grain bed after develop time of mobility at the case's Θ, from the disk cache when it
+  // holds it.
+  const State& developed(const BenchCase& c) {
+    const auto key = std::make_tuple(c.b, c.theta, c.gamma, c.friction, c.fluid);
+    if (auto it = developed_.find(key); it != developed_.end()) return it->second;
+    const Model m = make_model(base_of(c));
+    const double t = quick_ ? 10.0 : 300.0;
+    const std::filesystem::path file =
+        bench_cache_dir() / fmt::format("developed_n{}_w{}_b{}_theta{}_gamma{}_mu{}_t{}.csv",
+                                        base_n, base_width, c.b, c.theta, c.gamma, c.friction, t);
+    std::error_code ec;
+    if (std::filesystem::exists(file, ec)) {
+      try {
+        io::LoadedState loaded = io::read_state_csv(file, m.size_ratio);
+        if (loaded.state.size() == static_cast<std::size_t>(base_n) &&
+            loaded.state.width == base_width && loaded.time == t) {
+          say("bench: developed bed from %s\n", file.c_str());
+          return developed_.emplace(key, std::move(loaded.state)).first->second;
+        }
+      } catch (const Error&) {
+      }
+      say("bench: %s does not hold this bed; making it again\n", file.c_str());
+    }
+    say("bench: developing n=%lld b=%g theta=%g for t=%g (cached in %s) ...\n",
+        static_cast<long long>(base_n), c.b, c.theta, t, file.c_str());
+    Simulation sim(m, random_placement(m));
+    run_for(sim, steps_for_time(m, t));
+    const State& state = developed_.emplace(key, sim.state()).first->second;
+    try {
+      std::filesystem::create_directories(file.parent_path());
+      const auto tmp = std::filesystem::path(file) += ".tmp";
+      io::write_state_csv(tmp, state, m, t);
+      std::filesystem::rename(tmp, file);
+    } catch (const std::exception& e) {
+      say("bench: could not cache the developed bed (%s); going on without\n", e.what());
+    }
+    return state;
+  }
+
+  bool quick_, progress_;
+  int threads_;
+  std::map<std::tuple<double, double, double, double, bool>, State> settled_, developed_;
+  std::map<std::tuple<std::int64_t, double, double, double, double, bool, bool>, State> tiled_;
+};
+
 std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool progress,
                                    int threads, int repeat) {
-  const double settle_t = quick ? 5.0 : 30.0;
-  const std::int64_t tiled_settle_steps = quick ? 50 : 300;
-  const double target_s = quick ? 0.3 : 2.0;
-
   std::vector<BenchCase> cases;
   for (const auto& c : reference_cases())
     if (only.empty() || c.name == only) cases.push_back(c);
   if (cases.empty())
-    throw Error(fmt::format(
-        "bench: no case '{}' (cases: full_static, full_mobile, contact_only, friction_static, "
-        "friction_mobile, fluid_static, fluid_mobile, scaling_N, threads_51200)",
-        only));
-
-  // Settled 800-grain beds, one per parameter set (full_static and scaling_N at n = 800 share one).
-  std::map<std::tuple<double, double, double, double, bool>, State> settled800;
-  auto settled_base = [&](const BenchCase& c) -> const State& {
-    const auto key = std::make_tuple(c.b, c.theta, c.gamma, c.friction, c.fluid);
-    auto it = settled800.find(key);
-    if (it != settled800.end()) return it->second;
-    BenchCase base = c;
-    base.n = base_n;
-    base.width = base_width;
-    const Model m = make_model(base);
-    if (progress)
-      std::fprintf(stderr, "bench: settling n=%lld b=%g theta=%g for t=%g ...\n",
-                   static_cast<long long>(base.n), base.b, base.theta, settle_t);
-    Simulation sim(m, random_placement(m));
-    run_for(sim, steps_for_time(m, settle_t));
-    return settled800.emplace(key, sim.state()).first->second;
-  };
-
-  // Settled tiled beds, one per size and parameter set (the threads_* cases share one).
-  std::map<std::tuple<std::int64_t, double, double, double>, State> tiled;
+    throw Error(fmt::format("bench: no case '{}' (cases: {})", only, case_names()));
+  StartStates start_states(quick, progress, threads);
   std::vector<State> starts;
-  for (const auto& c : cases) {
-    const Model model = make_model(c);
-    State start;
-    const auto tiled_key = std::make_tuple(c.n, c.b, c.theta, c.gamma);
-    if (c.n == base_n && c.width == base_width) {
-      start = settled_base(c);
-    } else {
-      const std::int64_t copies = c.n / base_n;
-      if (copies * base_n != c.n || c.width != base_width * static_cast<double>(copies))
-        throw Error("bench: a scaling case must be a whole number of 800-grain, width-50 tiles");
-      if (auto it = tiled.find(tiled_key); it != tiled.end()) {
-        start = it->second;
-      } else {
-        if (progress)
-          std::fprintf(stderr, "bench: tiling %lld copies, settling %lld steps ...\n",
-                       static_cast<long long>(copies), static_cast<long long>(tiled_settle_steps));
-        Simulation sim(model, tile_side_by_side(settled_base(c), static_cast<int>(copies)));
-        sim.set_threads(threads);
-        run_for(sim, tiled_settle_steps);
-        start = sim.state();
-        tiled.emplace(tiled_key, start);
-      }
-    }
-    starts.push_back(std::move(start));
-  }
+  for (const auto& c : cases) starts.push_back(start_states.for_case(c));
   // Rounds: every case once per round, in turn, keeping each case's fastest measurement, so that
   // the slow phases of a shared machine hit every case alike (docs/performance.md).
   std::vector<BenchResult> results(cases.size());
@@ -222,6 +305,7 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
       if (progress)
         std::fprintf(stderr, "bench: measuring %s n=%lld (round %d of %d) ...\n", c.name.c_str(),
                      static_cast<long long>(c.n), round + 1, repeat);
+      const double target_s = quick ? 0.3 : (c.developed ? 5.0 : 2.0);
       BenchResult r = measure(make_model(c), starts[k], c, target_s, threads);
       if (round == 0 || r.rate > results[k].rate) results[k] = r;
       results[k].rounds = round + 1;
@@ -248,9 +332,7 @@ void add_bench_command(CLI::App& app) {
       "bench", "measure particle-steps per second of the engine on the reference cases");
   cmd->add_flag("--json", args->json, "print the results as JSON");
   cmd->add_flag("--quick", args->quick, "short settling and 0.3 s measurements (a smoke test)");
-  cmd->add_option("--case", args->only,
-                  "run one case: full_static, full_mobile, contact_only, friction_static, "
-                  "friction_mobile, fluid_static, fluid_mobile, scaling_N or threads_51200");
+  cmd->add_option("--case", args->only, "run one case: " + case_names());
   cmd->add_option("--threads", args->threads,
                   "threads per run (0: SHIELDS_THREADS or OMP_NUM_THREADS; runs below 4000 grains "
                   "use one; the threads_* cases set their own)");
@@ -275,6 +357,10 @@ void add_bench_command(CLI::App& app) {
                          {"measured_steps", r.steps},
                          {"measured_seconds", r.seconds},
                          {"measured_list_builds", r.list_builds},
+                         {"steps_per_list_build", r.list_builds > 0 ? static_cast<double>(r.steps) /
+                                                                          static_cast<double>(r.list_builds)
+                                                                    : 0.0},
+                         {"start", r.c.developed ? "developed_mobile" : "settled"},
                          {"measured_cpu_seconds", r.cpu_seconds},
                          {"particle_steps_per_second", r.rate},
                          {"particle_steps_per_cpu_second", r.cpu_rate},
@@ -286,13 +372,18 @@ void add_bench_command(CLI::App& app) {
       nlohmann::json out = {{"cases", cases}};
       std::puts(out.dump(2).c_str());
     } else {
-      std::string text = fmt::format("{:<15} {:>6} {:>7} {:>4} {:>6} {:>6} {:>7} {:>7} {:>8} {:>14} {:>14}\n",
-                                     "case", "n", "width", "b", "theta", "gamma", "threads",
-                                     "steps", "seconds", "p-steps/s", "p-steps/cpu-s");
+      std::string text = fmt::format(
+          "{:<22} {:>6} {:>7} {:>4} {:>6} {:>6} {:>7} {:>7} {:>8} {:>13} {:>14} {:>14}\n", "case",
+          "n", "width", "b", "theta", "gamma", "threads", "steps", "seconds", "steps/rebuild",
+          "p-steps/s", "p-steps/cpu-s");
       for (const auto& r : results)
-        text += fmt::format("{:<15} {:>6} {:>7g} {:>4g} {:>6g} {:>6g} {:>7} {:>7} {:>8.3f} {:>14.4e} {:>14.4e}\n",
-                            r.c.name, r.c.n, r.c.width, r.c.b, r.c.theta, r.c.gamma, r.threads,
-                            r.steps, r.seconds, r.rate, r.cpu_rate);
+        text += fmt::format(
+            "{:<22} {:>6} {:>7g} {:>4g} {:>6g} {:>6g} {:>7} {:>7} {:>8.3f} {:>13.1f} {:>14.4e} "
+            "{:>14.4e}\n",
+            r.c.name, r.c.n, r.c.width, r.c.b, r.c.theta, r.c.gamma, r.threads, r.steps, r.seconds,
+            r.list_builds > 0 ? static_cast<double>(r.steps) / static_cast<double>(r.list_builds)
+                              : 0.0,
+            r.rate, r.cpu_rate);
       for (const auto& r : results)
         if (r.c.fluid)
           text += fmt::format("{}: the fluid column updates took {:.2f} % of the wall time\n",

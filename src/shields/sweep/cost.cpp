@@ -117,6 +117,7 @@ Throughput throughput_from_bench_json(const std::string& path) {
     throw Error(fmt::format("--rates-from '{}': not JSON ({})", path, e.what()));
   }
   Throughput t;
+  double developed = 0;  // mobile_developed: the long-mobile bed, preferred to full_mobile
   if (j.is_object() && j.contains("cases") && j["cases"].is_array())
     for (const auto& c : j["cases"]) {
       if (!c.is_object() || !c.contains("name") || !c.contains("particle_steps_per_cpu_second"))
@@ -125,9 +126,11 @@ Throughput throughput_from_bench_json(const std::string& path) {
       if (!rate.is_number()) continue;
       if (c["name"] == "full_static") t.static_rate = rate.get<double>();
       if (c["name"] == "full_mobile") t.mobile_rate = rate.get<double>();
+      if (c["name"] == "mobile_developed") developed = rate.get<double>();
     }
+  if (developed > 0) t.mobile_rate = developed;
   if (!(t.static_rate > 0) || !(t.mobile_rate > 0))
-    throw Error(fmt::format("--rates-from '{}': needs the full_static and full_mobile cases of "
+    throw Error(fmt::format("--rates-from '{}': needs the full_static and full_mobile (or mobile_developed) cases of "
                             "`shields bench --json` (particle_steps_per_cpu_second > 0)",
                             path));
   t.source = "measured: shields bench --json in " + path;
