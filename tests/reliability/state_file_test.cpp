@@ -102,3 +102,20 @@ TEST(ReliabilityStateFile, DuplicateHeaderColumnIsRefused) {
   const std::string err = check(p);
   EXPECT_TRUE(contains(err, "header names column 'x' twice")) << err;
 }
+
+// Found by fuzz_state_csv: a width of 6.5e24 made the column count of the overlap search overflow
+// (to INT64_MIN) and the search loop over 2^63 columns. Huge widths are searched with few, wide
+// columns now: a loose state is accepted and an overlap is still found.
+TEST(ReliabilityStateFile, HugeWidthIsSearchedInBoundedTime) {
+  const auto p = std::filesystem::temp_directory_path() /
+                 ("shields_rel_state_wide_" + std::to_string(::getpid()) + ".csv");
+  const std::string rows = "0,0,1,1.0,0.5,0,0\n1,0,1,3.0,0.5,0,0\n2,1,1.4,4e24,0.7,0,0\n";
+  for (const char* width : {"6.491334027957012e+24", "1e300"}) {
+    test::write_text(p, std::string("# width = ") + width + "\nid,species,diameter,x,y,vx,vy\n" + rows);
+    EXPECT_EQ(check(p), "") << width;
+    test::write_text(p, std::string("# width = ") + width + "\nid,species,diameter,x,y,vx,vy\n" +
+                            rows + "3,0,1,3.1,0.5,0,0\n");
+    EXPECT_TRUE(contains(check(p), "overlaps")) << width;
+  }
+  std::filesystem::remove(p);
+}

@@ -37,7 +37,13 @@ void check_state(const State& s, const Model& m, double max_overlap) {
   check_values(s, m, max_overlap);
   const double w = s.width;
   const double cell = m.largest_diameter();
-  const auto nx = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(w / cell)));
+  // At most as many columns as the grains need, so that a huge width cannot overflow the count
+  // (wider cells are allowed); rows are clamped for the same reason (a key of 2^32 columns).
+  const double most = 2.0 * static_cast<double>(s.size()) + 3.0;
+  const auto nx = static_cast<std::int64_t>(std::clamp(std::floor(w / cell), 1.0, most));
+  auto cy_of = [&](double y) {
+    return static_cast<std::int64_t>(std::clamp(std::floor(y / cell), -1e9, 1e9));
+  };
   const double cw = w / static_cast<double>(nx);
   auto cx_of = [&](double x) {
     const double xx = x - w * std::floor(x / w);
@@ -46,10 +52,10 @@ void check_state(const State& s, const Model& m, double max_overlap) {
   auto key = [](std::int64_t cx, std::int64_t cy) { return cy * 4294967296LL + cx; };
   std::unordered_map<std::int64_t, std::vector<std::size_t>> cells;
   for (std::size_t i = 0; i < s.size(); ++i)
-    cells[key(cx_of(s.x[i]), static_cast<std::int64_t>(std::floor(s.y[i] / cell)))].push_back(i);
+    cells[key(cx_of(s.x[i]), cy_of(s.y[i]))].push_back(i);
   for (std::size_t i = 0; i < s.size(); ++i) {
     const std::int64_t cx = cx_of(s.x[i]);
-    const auto cy = static_cast<std::int64_t>(std::floor(s.y[i] / cell));
+    const std::int64_t cy = cy_of(s.y[i]);
     std::vector<std::int64_t> xs;
     for (std::int64_t d = -1; d <= 1; ++d) xs.push_back(((cx + d) % nx + nx) % nx);
     std::sort(xs.begin(), xs.end());

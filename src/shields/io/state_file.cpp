@@ -162,7 +162,10 @@ std::string grain_name(const LoadedState& loaded, const std::string& source, std
 void check_overlaps(const LoadedState& loaded, const std::string& source, double size_ratio) {
   const State& s = loaded.state;
   const double cell = std::max(1.0, size_ratio), W = s.width;
-  const auto ncol = static_cast<std::int64_t>(std::max(1.0, std::floor(W / cell)));
+  // Columns at least one large diameter wide, and never more than the grains need (a huge width
+  // must not overflow the count: the cells then are wider, which the search allows).
+  const double most = 2.0 * static_cast<double>(s.size()) + 3.0;
+  const auto ncol = static_cast<std::int64_t>(std::clamp(std::floor(W / cell), 1.0, most));
   const double cw = W / static_cast<double>(ncol);
   auto col_of = [&](std::size_t i) {
     return std::min<std::int64_t>(ncol - 1, static_cast<std::int64_t>(s.x[i] / cw));
