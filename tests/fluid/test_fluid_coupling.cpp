@@ -89,8 +89,9 @@ TEST(FluidCoupling, GrainsFeelTheColumnAndGiveItTheirDrag) {
     // the nonlinear factor is frozen at the slip before the solve).
     double drag_sum = 0;
     for (std::size_t i = 0; i < s.size(); ++i) drag_sum += sim.drag_force_x(i);
-    if (std::string(drag) == "linear")
+    if (std::string(drag) == "linear") {
       EXPECT_NEAR(f->grain_stress_above(0), drag_sum / s.width, 1e-12 * (1 + std::abs(drag_sum)));
+    }
     // Momentum budget of the fluid at every height.
     for (std::size_t c = 0; c < f->params().cells; ++c)
       ASSERT_NEAR(f->fluid_stress(c) + f->grain_stress_above(c + 1), m.fluid.stress, 1e-10) << c;
