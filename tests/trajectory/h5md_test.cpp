@@ -242,3 +242,21 @@ TEST(H5md, OpenAppendRejectsAMissingOrForeignFile) {
 
 }  // namespace
 }  // namespace shields::trajectory
+
+// Found by fuzz_h5md: a file whose datasets have rows of another shape than the reader's buffers
+// made H5Dread write past them (AddressSanitizer: heap-buffer-overflow in H5Dread from read_row).
+// Every row read now checks the dataset's row shape first; the crashing file is refused.
+TEST(H5md, DatasetOfAnotherRowShapeIsRefusedNotReadPastItsBuffer) {
+  const std::filesystem::path crash =
+      std::filesystem::path(SHIELDS_SOURCE_DIR) / "tests/fuzz/corpus/fuzz_h5md/crash-row-shape";
+  ASSERT_TRUE(std::filesystem::exists(crash));
+  std::string what;
+  try {
+    namespace t = shields::trajectory;
+    for (std::size_t k = 0; k < t::h5md_frame_count(crash); ++k) t::read_h5md_frame(crash, k);
+  } catch (const std::runtime_error& e) {
+    what = e.what();
+  }
+  EXPECT_FALSE(what.empty()) << "the malformed file was read without an error";
+  std::cerr << what << "\n";
+}

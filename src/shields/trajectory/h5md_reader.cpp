@@ -34,19 +34,23 @@ Frame read_h5md_frame(const std::filesystem::path& path, std::size_t index) {
   const Element position =
       open_element(file.get(), {Quantity::kPosition, kPositionPath, {}, false});
   const auto dims = dataset_dims(position.value.get());
-  if (dims.size() != 3 || index >= dims[0]) {
+  if (dims.size() != 3 || dims[2] != 2)
+    throw Error(fmt::format("{}: {}/value is not a [frames][grains][2] array", path.string(),
+                            kPositionPath));
+  if (index >= dims[0])
     throw Error(fmt::format("{}: no frame {} (file holds {})", path.string(), index, dims[0]));
-  }
   const bool with_forces = link_exists(file.get(), kForcePath);
   const bool with_spin = link_exists(file.get(), kSpinPath);
   FrameRows rows = FrameRows::sized(dims[1], with_forces, with_spin);
   Frame frame;
-  read_row(position.step.get(), H5T_NATIVE_INT64, index, &frame.step);
-  read_row(position.time.get(), H5T_NATIVE_DOUBLE, index, &frame.time);
+  read_row(position.step.get(), H5T_NATIVE_INT64, index, &frame.step, {},
+           std::string(kPositionPath) + "/step");
+  read_row(position.time.get(), H5T_NATIVE_DOUBLE, index, &frame.time, {},
+           std::string(kPositionPath) + "/time");
   for (const auto& spec : element_specs(dims[1], with_forces, with_spin)) {
     const Element element = open_element(file.get(), spec);
     read_row(element.value.get(), spec.is_integer ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE, index,
-             rows.data(spec.quantity));
+             rows.data(spec.quantity), spec.item_dims, spec.path + "/value");
   }
   rows.to_frame(frame);
   H5Handle edges = open_dataset(file.get(), std::string(kParticles) + "/box/edges");

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <utility>
 
+#include <fmt/format.h>
+
 #include "shields/model/error.hpp"
 
 namespace shields::trajectory::detail {
@@ -213,8 +215,18 @@ void write_row(hid_t dataset, hid_t memory_type, hsize_t index, const void* data
       "cannot write row");
 }
 
-void read_row(hid_t dataset, hid_t memory_type, hsize_t index, void* data) {
-  if (index >= dataset_dims(dataset)[0]) throw Error("HDF5: row index past the end");
+void read_row(hid_t dataset, hid_t memory_type, hsize_t index, void* data,
+              const std::vector<hsize_t>& item_dims, const std::string& name) {
+  const auto dims = dataset_dims(dataset);
+  if (dims.empty() || !std::equal(dims.begin() + 1, dims.end(), item_dims.begin(), item_dims.end())) {
+    std::string shape, expected;
+    for (std::size_t k = 1; k < dims.size(); ++k) shape += fmt::format("[{}]", dims[k]);
+    for (hsize_t d : item_dims) expected += fmt::format("[{}]", d);
+    throw Error(fmt::format("HDF5: {} has rows of shape {}{}, expected {}", name,
+                            dims.empty() ? "(no rows)" : "", shape.empty() ? "scalar" : shape,
+                            expected.empty() ? "scalar" : expected));
+  }
+  if (index >= dims[0]) throw Error(fmt::format("HDF5: {}: row index past the end", name));
   auto [file_space, memory_space] = select_row(dataset, index);
   check_status(
       H5Dread(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, data),

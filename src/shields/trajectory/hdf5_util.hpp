@@ -56,8 +56,11 @@ H5Handle create_extensible(hid_t parent, const std::string& name, hid_t type,
 // Current extent of the dataset.
 std::vector<hsize_t> dataset_dims(hid_t dataset);
 void set_rows(hid_t dataset, hsize_t rows);
-// Writes row `index` (growing the dataset to index + 1 rows) / reads row `index`.
+// Writes row `index` (growing the dataset to index + 1 rows) / reads row `index` into a buffer
+// of shape `item_dims` (a scalar: {}); a dataset whose rows have another shape is refused
+// (shields::Error naming it), so that a malformed file cannot overrun the buffer.
 void write_row(hid_t dataset, hid_t memory_type, hsize_t index, const void* data);
-void read_row(hid_t dataset, hid_t memory_type, hsize_t index, void* data);
+void read_row(hid_t dataset, hid_t memory_type, hsize_t index, void* data,
+              const std::vector<hsize_t>& item_dims, const std::string& name);
 
 }  // namespace shields::trajectory::detail
