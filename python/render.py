@@ -10,7 +10,8 @@ required; id, vx, vy, phi, fx, fy optional). The grains are drawn as circles of 
 diameter, periodic in x (a grain crossing x = 0 or x = W is drawn on both sides), with equal
 aspect, coloured by the horizontal velocity v_x ('velocity') or the local packing fraction
 ('phi'). PROFILE.csv, when given, has a header with columns y and fluid_velocity; the fluid
-velocity profile is drawn beside the bed on the same y axis. The PNG is exactly --size pixels.
+velocity profile is drawn beside the bed on the same y axis. The PNG is exactly --size pixels
+(default: 1200 wide and as tall as the bed's aspect ratio needs, 300 to 1200).
 See docs/trajectory-formats.md. Exit status: 0 on success, 2 on bad input.
 """
 
@@ -179,8 +180,21 @@ def color_limits(frames, field):
     return (low, high) if high > low else (low - 0.5, high + 0.5)
 
 
+def size_for(frame, profile, top):
+    """The default image size: 1200 pixels wide, and as tall as the bed's aspect needs (the bed
+    panel takes about 70 % of the width beside its colour bar, 49 % beside a profile too), plus
+    room for the title and the axis labels; between 300 and 1200 pixels."""
+    width_px = 1200
+    panel = (0.49 if profile is not None else 0.70) * width_px
+    height_px = panel * top / max(frame["width"], 1e-9) + 130
+    return width_px, int(min(1200, max(300, round(height_px))))
+
+
 def render(frame, field, out, size, dpi, limits, profile=None):
-    width_px, height_px = size
+    top = bed_height(frame)
+    if profile is not None and len(profile[0]):
+        top = max(top, float(np.max(profile[0])))
+    width_px, height_px = size or size_for(frame, profile, top)
     figure = plt.figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
     if profile is None:
         bed_axes = figure.add_subplot(1, 1, 1)
@@ -210,9 +224,12 @@ def make_movie(args):
     frames = [read_frame(path) for path in paths]
     limits = args.limits or color_limits(frames, args.color)
     profile = read_profile(args.profile) if args.profile else None
+    # One size for every frame (the encoder needs it): the tallest the frames need.
+    size = args.size or max((size_for(frame, profile, bed_height(frame)) for frame in frames),
+                            key=lambda wh: wh[1])
     with tempfile.TemporaryDirectory() as images:
         for k, frame in enumerate(frames):
-            render(frame, args.color, os.path.join(images, f"frame_{k:06d}.png"), args.size,
+            render(frame, args.color, os.path.join(images, f"frame_{k:06d}.png"), size,
                    args.dpi, limits, profile)
         command = [ffmpeg, "-y", "-loglevel", "error", "-framerate", str(args.fps),
                    "-i", os.path.join(images, "frame_%06d.png"),
@@ -241,8 +258,9 @@ def parse_arguments(argv):
     parser.add_argument("--color", choices=sorted(FIELDS), default="velocity")
     parser.add_argument("--out", default="bed.png", help="output PNG (default bed.png)")
     parser.add_argument("--profile", help="CSV with columns y, fluid_velocity")
-    parser.add_argument("--size", type=parse_size, default=(1200, 500),
-                        help="image size in pixels, WIDTHxHEIGHT (default 1200x500)")
+    parser.add_argument("--size", type=parse_size, default=None,
+                        help="image size in pixels, WIDTHxHEIGHT (default: 1200 wide, as tall as "
+                             "the bed's aspect needs)")
     parser.add_argument("--dpi", type=float, default=100.0)
     parser.add_argument("--limits", type=float, nargs=2, metavar=("MIN", "MAX"),
                         help="colour-bar range (default: the data's range)")

@@ -1,4 +1,7 @@
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
 #include <sys/wait.h>
 
 #include <array>
@@ -71,9 +74,25 @@ TEST(Render, VelocityColouringDefaultSize) {
   const auto result = render(dir, testing::quoted(dir / "frame.csv") + " --color velocity --out " +
                                       testing::quoted(dir / "bed.png"));
   ASSERT_EQ(result.status, 0) << result.output;
+  // The default size follows the bed's aspect (python/render.py size_for): 1200 wide, the bed
+  // panel ~70 % of it, plus 130 pixels for the title and labels, between 300 and 1200.
+  const Frame f = small_bed();
+  double top = 0;
+  for (std::size_t i = 0; i < f.y.size(); ++i) top = std::max(top, f.y[i] + 0.5 * f.diameter[i]);
+  top *= 1.05;
+  const double expected = std::clamp(std::round(0.70 * 1200 * top / f.width + 130), 300.0, 1200.0);
   const PngSize size = png_size(dir / "bed.png");
   EXPECT_EQ(size.width, 1200u);
-  EXPECT_EQ(size.height, 500u);
+  EXPECT_EQ(size.height, static_cast<unsigned>(expected));
+  // A bed twice as wide gets a lower image (a flat bed fills the canvas).
+  Frame wide = testing::synthetic_frame(12, 1);
+  wide.width = 60.0;
+  for (std::size_t i = 0; i < wide.x.size(); ++i) wide.x[i] = 5.0 * static_cast<double>(i);
+  write_frame_csv(dir / "wide.csv", wide);
+  ASSERT_EQ(render(dir, testing::quoted(dir / "wide.csv") + " --out " +
+                            testing::quoted(dir / "wide.png")).status, 0);
+  EXPECT_EQ(png_size(dir / "wide.png").width, 1200u);
+  EXPECT_LT(png_size(dir / "wide.png").height, size.height);
 }
 
 TEST(Render, MalformedFrameIsAnInputError) {
