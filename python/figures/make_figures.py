@@ -81,12 +81,21 @@ def limit(groups, ax):
     return items[:MAX_SYSTEMS]
 
 
+def plain_number(value, _position=None):
+    return f"{value:g}"
+
+
 def save(fig, out, name):
-    for ax in fig.axes:  # crowded minor-tick labels of short log axes
+    for ax in fig.axes:  # crowded minor-tick labels of log axes
         for axis, scale, lim in ((ax.xaxis, ax.get_xscale(), ax.get_xlim()),
                                  (ax.yaxis, ax.get_yscale(), ax.get_ylim())):
-            if scale == "log" and max(lim) > 10 * min(lim) > 0:  # keep them on short axes
+            if scale != "log" or not min(lim) > 0:
+                continue
+            if max(lim) > 10 * min(lim):  # a decade or more: the powers of ten suffice
                 axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+            else:  # a short axis: plain numbers ("3", "0.4"), not "3×10⁰" labels that collide
+                axis.set_minor_formatter(matplotlib.ticker.FuncFormatter(plain_number))
+                axis.set_major_formatter(matplotlib.ticker.FuncFormatter(plain_number))
     fig.tight_layout()
     for ext in ("png", "pdf"):
         fig.savefig(os.path.join(out, f"{name}.{ext}"), dpi=150)
