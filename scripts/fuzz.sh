@@ -27,7 +27,12 @@ mkdir -p "$BUILD/findings" "$BUILD/logs"
 for t in $TARGETS; do
   mkdir -p "$BUILD/corpus/$t"
   log="$BUILD/logs/$t.log"
-  if "$BUILD/fuzz/$t" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout="$TIMEOUT" \
+  # libhdf5 (C) asks malloc for absurd sizes when a corrupt header says so and handles the NULL
+  # that glibc returns; ASan aborts on such a request unless told to return NULL as glibc does.
+  # C++ allocations (operator new) still abort, so oversized allocations of shields are found.
+  asan=${ASAN_OPTIONS:-}
+  [ "$t" = fuzz_h5md ] && asan="allocator_may_return_null=1${asan:+:$asan}"
+  if ASAN_OPTIONS="$asan" "$BUILD/fuzz/$t" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout="$TIMEOUT" \
       -print_final_stats=1 -artifact_prefix="$BUILD/findings/$t-" \
       "$BUILD/corpus/$t" "$SRC/tests/fuzz/corpus/$t" >"$log" 2>&1; then
     result="no finding"
