@@ -61,3 +61,18 @@ if(SHIELDS_PYTHON3)
                    ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/python)
   set_tests_properties(style.function_lengths PROPERTIES LABELS style)
 endif()
+
+# The libFuzzer harnesses of tests/fuzz, replayed over their committed corpora (seeds and every
+# input a fuzzer found): label `fuzz`. Fuzzing itself is `make fuzz` (SHIELDS_FUZZ=ON, clang).
+foreach(spec "fuzz_config:shields_core" "fuzz_plan:shields_sweep" "fuzz_checkpoint:shields_core"
+             "fuzz_state_csv:shields_core" "fuzz_lammps_data:shields_core"
+             "fuzz_frame_csv:shields_trajectory" "fuzz_h5md:shields_trajectory")
+  string(REPLACE ":" ";" parts "${spec}")
+  list(GET parts 0 target)
+  list(GET parts 1 lib)
+  add_executable(replay_${target} fuzz/${target}.cpp fuzz/replay_main.cpp)
+  target_link_libraries(replay_${target} PRIVATE ${lib})
+  add_test(NAME fuzz.replay.${target}
+           COMMAND replay_${target} ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/${target})
+  set_tests_properties(fuzz.replay.${target} PROPERTIES LABELS fuzz)
+endforeach()

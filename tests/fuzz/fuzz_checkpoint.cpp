@@ -17,8 +17,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::uint32_t version = shields::io::checkpoint_version;
   const std::uint64_t length = size, sum = shields::io::fnv1a64(data, size);
   auto append = [&](const void* p, std::size_t n) {
-    const auto* b = static_cast<const std::uint8_t*>(p);
-    file.insert(file.end(), b, b + n);
+    if (n == 0) return;
+    const std::size_t at = file.size();
+    file.resize(at + n);
+    std::memcpy(file.data() + at, p, n);
   };
   append(&version, sizeof version);
   append(&length, sizeof length);
