@@ -30,9 +30,15 @@ for t in $TARGETS; do
   # libhdf5 (C) asks malloc for absurd sizes when a corrupt header says so and handles the NULL
   # that glibc returns; ASan aborts on such a request unless told to return NULL as glibc does.
   # C++ allocations (operator new) still abort, so oversized allocations of shields are found.
+  # Its leak reports likewise name only libhdf5 frames and vanish when the input is replayed
+  # alone (the library's global state allocated on its first error), so they are off for it.
   asan=${ASAN_OPTIONS:-}
-  [ "$t" = fuzz_h5md ] && asan="allocator_may_return_null=1${asan:+:$asan}"
-  if ASAN_OPTIONS="$asan" "$BUILD/fuzz/$t" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout="$TIMEOUT" \
+  leaks=1
+  if [ "$t" = fuzz_h5md ]; then
+    asan="allocator_may_return_null=1${asan:+:$asan}"
+    leaks=0
+  fi
+  if ASAN_OPTIONS="$asan" "$BUILD/fuzz/$t" -detect_leaks="$leaks" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout="$TIMEOUT" \
       -print_final_stats=1 -artifact_prefix="$BUILD/findings/$t-" \
       "$BUILD/corpus/$t" "$SRC/tests/fuzz/corpus/$t" >"$log" 2>&1; then
     result="no finding"
