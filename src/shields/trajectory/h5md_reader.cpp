@@ -39,6 +39,15 @@ Frame read_h5md_frame(const std::filesystem::path& path, std::size_t index) {
                             kPositionPath));
   if (index >= dims[0])
     throw Error(fmt::format("{}: no frame {} (file holds {})", path.string(), index, dims[0]));
+  // A corrupt or hostile header can claim any extent: the frame's buffers (about 80 bytes per
+  // grain) are only allocated for rows the file can hold, its stored position bytes allowing for
+  // up to 1000:1 compression (rows never written are not stored at all).
+  const double stored = static_cast<double>(H5Dget_storage_size(position.value.get()));
+  const double claimed = static_cast<double>(dims[0]) * static_cast<double>(dims[1]) * 16.0;
+  if (claimed > 1000.0 * stored + 1e6)
+    throw Error(fmt::format("{}: {}/value claims {} frames of {} grains, but the file stores {} "
+                            "bytes of positions",
+                            path.string(), kPositionPath, dims[0], dims[1], stored));
   const bool with_forces = link_exists(file.get(), kForcePath);
   const bool with_spin = link_exists(file.get(), kSpinPath);
   FrameRows rows = FrameRows::sized(dims[1], with_forces, with_spin);
