@@ -1,4 +1,6 @@
-// check_state (engine/state_check.hpp) against an O(N²) search over explicit periodic images.
+// check_state (engine/state_check.hpp), with the limits of a script's positions (Python
+// set_state), against an O(N²) search over explicit periodic images. The start-state limits and
+// file/line names: tests/reliability/state_file_test.cpp.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -30,7 +32,7 @@ bool brute_violation(const State& s, const Model& m, double tol) {
 
 bool throws(const State& s, const Model& m, double tol) {
   try {
-    check_state(s, m, tol);
+    check_state(s, m.size_ratio, {tol, tol});
     return false;
   } catch (const Error&) {
     return true;
@@ -70,19 +72,20 @@ TEST(StateCheck, NamesThePairAcrossThePeriodicBoundaryAndTheWall) {
   const Model m = test::model_with({"system.n=3", "system.width=12"});
   // Grains 0 and 2 touch across x = 0 with 5 % overlap (allowed), 1 is far away.
   State s = test::make_state(12.0, {{0.2, 5, 0, 0, 0}, {6, 5, 0, 0, 0}, {11.25, 5, 0, 0, 0}});
-  EXPECT_NO_THROW(check_state(s, m, 0.1));
+  EXPECT_NO_THROW(check_state(s, m.size_ratio, {0.1, 0.1}));
   s.x[2] = 11.6;  // 0.6 apart: 40 % overlap
   try {
-    check_state(s, m, 0.1);
+    check_state(s, m.size_ratio, {0.1, 0.1});
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("grains 0 and 2 overlap"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("grain 0 overlaps grain 2"), std::string::npos)
+        << e.what();
   }
   s.x[2] = 9;
   s.y[1] = 0.44;  // radius 0.5, 12 % into the wall
-  EXPECT_THROW(check_state(s, m, 0.1), Error);
+  EXPECT_THROW(check_state(s, m.size_ratio, {0.1, 0.1}), Error);
   s.y[1] = 0.46;
-  EXPECT_NO_THROW(check_state(s, m, 0.1));
+  EXPECT_NO_THROW(check_state(s, m.size_ratio, {0.1, 0.1}));
   s.vx[1] = NAN;
-  EXPECT_THROW(check_state(s, m, 0.1), Error);
+  EXPECT_THROW(check_state(s, m.size_ratio, {0.1, 0.1}), Error);
 }

@@ -57,7 +57,7 @@ def test_set_state_refuses_overlaps_and_the_wall(small_config):
     before = sim.positions.copy()
     p = sim.positions.copy()
     p[1] = p[0] + [0.3, 0.0]  # centres 0.3 apart: a deep overlap
-    with pytest.raises(shields.Error, match=r"grains \d+ and \d+ overlap"):
+    with pytest.raises(shields.Error, match=r"grain \d+ overlaps grain \d+"):
         sim.set_state(positions=p)
     p = sim.positions.copy()
     p[7, 1] = 0.2  # below its radius: through the wall

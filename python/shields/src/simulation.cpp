@@ -156,7 +156,7 @@ class PySimulation {
     take(velocities, s.vx, s.vy, "velocities");
     for (auto& x : s.x) x -= s.width * std::floor(x / s.width);
     py::gil_scoped_release release;
-    check_state(s, setup_.sim.model(), max_overlap);
+    check_state(s, setup_.sim.model().size_ratio, {max_overlap, max_overlap});
     restart(std::move(s));
   }
 

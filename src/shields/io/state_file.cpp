@@ -1,6 +1,5 @@
 #include "shields/io/state_file.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -9,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "shields/engine/state_check.hpp"
 #include "shields/io/checkpoint.hpp"
 #include "shields/model/error.hpp"
 #include "shields/trajectory/lammps_data.hpp"
@@ -149,87 +149,12 @@ LoadedState read_lammps_state(const std::filesystem::path& path, double size_rat
   return out;
 }
 
-namespace {
-
-std::string grain_name(const LoadedState& loaded, const std::string& source, std::size_t i) {
-  if (i < loaded.lines.size())
-    return fmt::format("{}:{}: grain id {}", source, loaded.lines[i], loaded.state.id[i]);
-  return fmt::format("{}: grain id {}", source, loaded.state.id[i]);
-}
-
-// Pairs closer than half their contact distance, found through a grid of cells one large
-// diameter wide (periodic in x): O(N log N).
-void check_overlaps(const LoadedState& loaded, const std::string& source, double size_ratio) {
-  const State& s = loaded.state;
-  const double cell = std::max(1.0, size_ratio), W = s.width;
-  // Columns at least one large diameter wide, and never more than the grains need (a huge width
-  // must not overflow the count: the cells then are wider, which the search allows).
-  const double most = 2.0 * static_cast<double>(s.size()) + 3.0;
-  const auto ncol = static_cast<std::int64_t>(std::clamp(std::floor(W / cell), 1.0, most));
-  const double cw = W / static_cast<double>(ncol);
-  auto col_of = [&](std::size_t i) {
-    return std::min<std::int64_t>(ncol - 1, static_cast<std::int64_t>(s.x[i] / cw));
-  };
-  auto row_of = [&](std::size_t i) {
-    return static_cast<std::int64_t>(std::min(s.y[i] / cell, 1e15));
-  };
-  std::vector<std::pair<std::int64_t, std::int64_t>> key(s.size());
-  std::vector<std::size_t> order(s.size());
-  for (std::size_t i = 0; i < s.size(); ++i) key[i] = {row_of(i), col_of(i)}, order[i] = i;
-  std::sort(order.begin(), order.end(), [&](auto a, auto b) { return key[a] < key[b]; });
-  std::vector<std::pair<std::int64_t, std::int64_t>> sorted(s.size());
-  for (std::size_t k = 0; k < order.size(); ++k) sorted[k] = key[order[k]];
-  auto diameter = [&](std::size_t i) { return s.species[i] ? size_ratio : 1.0; };
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    for (std::int64_t dr = -1; dr <= 1; ++dr) {
-      const std::int64_t c_lo = ncol < 3 ? 0 : key[i].second - 1;
-      const std::int64_t c_hi = ncol < 3 ? ncol - 1 : key[i].second + 1;
-      for (std::int64_t c = c_lo; c <= c_hi; ++c) {
-        const std::pair<std::int64_t, std::int64_t> k{key[i].first + dr, (c + ncol) % ncol};
-        auto [lo, hi] = std::equal_range(sorted.begin(), sorted.end(), k);
-        for (auto it = lo; it != hi; ++it) {
-          const std::size_t j = order[static_cast<std::size_t>(it - sorted.begin())];
-          if (j <= i) continue;
-          double dx = s.x[i] - s.x[j];
-          dx -= W * std::nearbyint(dx / W);
-          const double dist = std::hypot(dx, s.y[i] - s.y[j]);
-          const double contact = 0.5 * (diameter(i) + diameter(j));
-          if (dist < 1e-9 * contact)
-            throw Error(fmt::format("{} and {} are at the same position ({}, {})",
-                                    grain_name(loaded, source, i), grain_name(loaded, source, j),
-                                    s.x[i], s.y[i]));
-          if (dist < 0.5 * contact)
-            throw Error(fmt::format("{} overlaps {} by {:.3g} of their contact distance (centres "
-                                    "{:.4g} apart, contact at {:.4g}); at most 0.5 is accepted",
-                                    grain_name(loaded, source, i), grain_name(loaded, source, j),
-                                    1.0 - dist / contact, dist, contact));
-        }
-      }
-    }
-  }
-}
-
-}  // namespace
-
 void check_start_state(const LoadedState& loaded, double size_ratio) {
-  const State& s = loaded.state;
-  const std::string& source = loaded.file;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (!(s.y[i] >= 0))
-      throw Error(fmt::format("{}: y = {} is below the bottom wall (y >= 0 needed)",
-                              grain_name(loaded, source, i), s.y[i]));
-    if (!(s.x[i] >= 0 && s.x[i] <= s.width))
-      throw Error(fmt::format("{}: x = {} is outside the periodic box [0, {}]",
-                              grain_name(loaded, source, i), s.x[i], s.width));
-  }
-  std::vector<std::size_t> by_id(s.size());
-  for (std::size_t i = 0; i < s.size(); ++i) by_id[i] = i;
-  std::sort(by_id.begin(), by_id.end(), [&](auto a, auto b) { return s.id[a] < s.id[b]; });
-  for (std::size_t k = 1; k < by_id.size(); ++k)
-    if (s.id[by_id[k]] == s.id[by_id[k - 1]])
-      throw Error(fmt::format("{}: duplicate id (also {})", grain_name(loaded, source, by_id[k]),
-                              grain_name(loaded, source, by_id[k - 1])));
-  check_overlaps(loaded, source, size_ratio);
+  check_state(loaded.state, size_ratio, start_state_limits, [&](std::size_t i) {
+    if (i < loaded.lines.size())
+      return fmt::format("{}:{}: grain id {}", loaded.file, loaded.lines[i], loaded.state.id[i]);
+    return fmt::format("{}: grain id {}", loaded.file, loaded.state.id[i]);
+  });
 }
 
 LoadedState load_start_state(const std::string& start_from, double size_ratio) {

@@ -34,8 +34,9 @@ LoadedState read_lammps_state(const std::filesystem::path& path, double size_rat
 LoadedState load_start_state(const std::string& start_from, double size_ratio);
 
 // Refuses (shields::Error naming the file, the grain's id and line) a start state the engine cannot
-// run: a centre below the wall (y < 0), x outside [0, W], two grains at one position, an overlap
-// deeper than half the contact distance, a duplicate id. state.width must be set.
+// run: check_state (engine/state_check.hpp) with start_state_limits, which refuses a centre below
+// the wall (y < 0), x outside [0, W], two grains at one position, an overlap deeper than half the
+// contact distance, a duplicate id, a non-finite value. state.width must be set.
 void check_start_state(const LoadedState& loaded, double size_ratio);
 
 }  // namespace shields::io
