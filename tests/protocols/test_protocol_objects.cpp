@@ -243,7 +243,7 @@ TEST(ProtocolObjects, EveryChoiceOfRunProtocolHasAnImplementationAndNoOther) {
   for (const auto& spec : shields::parameter_table())
     if (spec.section == "run" && spec.key == "protocol") choices = spec.choices;
   std::vector<std::string> registered;
-  for (const auto& e : shields::protocol_registry()) registered.emplace_back(e.name);
+  for (const auto& e : shields::protocol_registry) registered.emplace_back(e.name);
   EXPECT_EQ(registered, choices);
   for (const auto& name : registered) {
     shields::ParamSet p = shields::test::params_with({"run.protocol=" + name});

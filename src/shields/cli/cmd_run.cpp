@@ -6,6 +6,7 @@
 
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
+#include "shields/protocols/registry.hpp"
 #include "shields/protocols/run.hpp"
 
 namespace shields::cli {
@@ -19,7 +20,7 @@ void add_run_command(CLI::App& app) {
     double max_wall = 0;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("run", "run one simulation (protocol fixed, A or B)");
+  CLI::App* cmd = app.add_subcommand("run", "run one simulation (protocol " + protocol_name_list() + ")");
   cmd->add_option("config", args->config, "configuration file (TOML)");
   cmd->add_option("--out,-o", args->out, "output directory (must be new or empty)");
   cmd->add_option("--set,-s", args->sets, "override a parameter: section.key=value (repeatable)");

@@ -14,6 +14,7 @@
 #include "shields/kernels/fluid.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/spelling.hpp"
+#include "shields/protocols/registry.hpp"
 
 namespace shields {
 
@@ -167,10 +168,17 @@ void model_rows(std::vector<ParamSpec>& t) {
                    "MODEL.md §5"));
 }
 
+// "fixed: constant Θ for t_max; A: ...", from the protocol registry.
+std::string protocol_doc() {
+  std::string doc;
+  for (const auto& e : protocol_registry)
+    doc += fmt::format("{}{}: {}", doc.empty() ? "" : "; ", e.name, e.summary);
+  return doc;
+}
+
 void run_rows(std::vector<ParamSpec>& t) {
   // [run] MODEL.md §5-§7
-  t.push_back(choice("run", "protocol", "fixed", {"fixed", "A", "B"},
-                     "fixed: constant Θ for t_max; A: mobile to rest; B: ramp Θ until failure",
+  t.push_back(choice("run", "protocol", "fixed", protocol_names(), protocol_doc(),
                      "MODEL.md §6, §7"));
   t.push_back(real("run", "t_max", 100.0, "tau_s", 0, inf, true,
                    "longest simulated time (protocol A: 'mobile at t_max' beyond it)",

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "shields/protocols/registry.hpp"
+
 namespace shields {
 
 struct ResultField {
@@ -19,13 +21,19 @@ struct ResultField {
   bool deterministic = true;  // the same run gives the same value (false: timings)
 };
 
+// "fixed completed; A stopped, mobile; ...", from the protocol registry.
+inline std::string protocol_statuses() {
+  std::string out;
+  for (const auto& e : protocol_registry)
+    out += std::string(out.empty() ? "" : "; ") + e.name + " " + e.statuses;
+  return out;
+}
+
 inline const std::vector<ResultField>& result_schema() {
   static const std::vector<ResultField> fields = {
       {"shields_version", "TEXT", "-", "all", "", "version of shields that ran it"},
-      {"protocol", "TEXT", "-", "all", "", "run.protocol: fixed, A or B"},
-      {"status", "TEXT", "-", "all", "status",
-       "how the run ended: fixed completed; A stopped, mobile; B failed (permanent motion), "
-       "theta_max, t_max"},
+      {"protocol", "TEXT", "-", "all", "", "run.protocol: " + protocol_name_list()},
+      {"status", "TEXT", "-", "all", "status", "how the run ended: " + protocol_statuses()},
       {"steps", "INTEGER", "1", "all", "steps", "time steps taken"},
       {"simulated_time", "REAL", "tau_s", "all", "simulated_time", "simulated time at the end"},
       {"dt", "REAL", "tau_s", "all", "", "time step"},

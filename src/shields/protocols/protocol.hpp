@@ -6,10 +6,9 @@
 // ("protocol.<name>"), and fills its own result fields of summary.json. The run loop calls
 // `start` once on a fresh run, `update` after every step until `ended()`, and `results` /
 // `write_files` at the end. A protocol is one file (protocol_<name>.cpp) and one row of
-// protocol_registry() (protocol.cpp); its name must also be a choice of run.protocol (params.cpp).
+// protocol_registry (registry.hpp), from which run.protocol takes its choices.
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,6 +18,7 @@
 #include "shields/io/checkpoint.hpp"
 #include "shields/model/model.hpp"
 #include "shields/model/params.hpp"
+#include "shields/protocols/registry.hpp"
 
 namespace shields {
 
@@ -71,18 +71,7 @@ class Protocol {
   std::string status_ = "running";
 };
 
-struct ProtocolEntry {
-  const char* name;  // a choice of run.protocol
-  std::function<std::unique_ptr<Protocol>(const ParamSet&, const Model&)> make;
-};
-const std::vector<ProtocolEntry>& protocol_registry();
-
-// The protocol that run.protocol names.
+// The protocol that run.protocol names (a row of protocol_registry, registry.hpp).
 std::unique_ptr<Protocol> make_protocol(const ParamSet& params, const Model& model);
-
-// Every protocol's factory (one per file).
-std::unique_ptr<Protocol> make_fixed_protocol(const ParamSet& params, const Model& model);
-std::unique_ptr<Protocol> make_protocol_a(const ParamSet& params, const Model& model);
-std::unique_ptr<Protocol> make_protocol_b(const ParamSet& params, const Model& model);
 
 }  // namespace shields

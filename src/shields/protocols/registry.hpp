@@ -1,0 +1,59 @@
+#pragma once
+// The protocols, one row each: the name run.protocol takes, what the protocol does, how its runs
+// end (summary.json "status"), and the factory that its file, protocol_<name>.cpp, defines.
+//
+// Everything that lists the protocols reads this table: the choices and the documentation of
+// run.protocol (model/params.cpp, so `shields params`, docs/parameters.md and the refusal of an
+// unknown name), the meaning of summary.json's "protocol" and "status" (model/result_schema.hpp,
+// so `shields schema`, docs/formats.md), `shields run --help`, and make_protocol (protocol.hpp).
+// Header-only and free of the protocol classes, so that the parameter table can read it.
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace shields {
+
+class Protocol;
+class ParamSet;
+struct Model;
+
+using ProtocolFactory = std::unique_ptr<Protocol> (*)(const ParamSet&, const Model&);
+
+// Every protocol's factory (one per file).
+std::unique_ptr<Protocol> make_fixed_protocol(const ParamSet& params, const Model& model);
+std::unique_ptr<Protocol> make_protocol_a(const ParamSet& params, const Model& model);
+std::unique_ptr<Protocol> make_protocol_b(const ParamSet& params, const Model& model);
+
+struct ProtocolEntry {
+  const char* name;      // a choice of run.protocol
+  const char* summary;   // what a run of it does, for the parameter's documentation
+  const char* statuses;  // how its runs end: the values of summary.json "status"
+  ProtocolFactory make;
+};
+
+inline constexpr std::array protocol_registry{
+    ProtocolEntry{"fixed", "constant Θ for t_max", "completed", make_fixed_protocol},
+    ProtocolEntry{"A", "mobile to rest", "stopped, mobile", make_protocol_a},
+    ProtocolEntry{"B", "ramp Θ until failure", "failed (permanent motion), theta_max, t_max",
+                  make_protocol_b},
+};
+
+// The names, in registry order.
+inline std::vector<std::string> protocol_names() {
+  std::vector<std::string> names;
+  for (const auto& e : protocol_registry) names.emplace_back(e.name);
+  return names;
+}
+
+// "fixed, A or B".
+inline std::string protocol_name_list() {
+  std::string out;
+  for (std::size_t k = 0; k < protocol_registry.size(); ++k) {
+    if (k > 0) out += k + 1 == protocol_registry.size() ? " or " : ", ";
+    out += protocol_registry[k].name;
+  }
+  return out;
+}
+
+}  // namespace shields
