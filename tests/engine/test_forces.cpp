@@ -87,7 +87,7 @@ TEST(Forces, NewtonsThirdLaw) {
   for (std::size_t i = 0; i < s.size(); ++i) {
     sx += sim.force_x()[i];
     sy += sim.force_y()[i];
-    wall += kernels::wall_force(m.stiffness, s.species[i] ? 1.4 : 1.0, s.y[i]);
+    wall += kernels::wall_force(m.stiffness, m.species[s.species[i]].diameter, s.y[i]);
   }
   EXPECT_GT(wall, 0.0);
   EXPECT_NEAR(sx, 0.0, 1e-9);

@@ -31,7 +31,7 @@ TEST(Phi, PeriodicImageCounts) {
   const Model m = model_with({"system.n=2", "system.width=20"});
   // Grain near x = 0 sees its neighbour near x = W through the boundary: distance 0.9.
   Simulation sim(m, make_state(W, {{0.4, 30, 0, 0, 0}, {W - 0.5, 30, 0, 0, 0}}));
-  const double R = 0.5 + 1.4;
+  const double R = 0.5 + m.size_ratio;  // φ radius of a small grain: D_s/2 + D_l
   const double expected =
       (0.25 * std::numbers::pi + kernels::lens_area(R, 0.5, 0.9)) / (std::numbers::pi * R * R);
   for (double p : sim.phi()) EXPECT_NEAR(p, expected, 1e-14);
@@ -42,7 +42,7 @@ TEST(Phi, PeriodicImageCounts) {
 
 TEST(Phi, WallRules) {
   const double y = 0.5;  // resting on the wall
-  const double R = 0.5 + 1.4, own = 0.25 * std::numbers::pi;
+  const double R = 0.5 + test::default_size_ratio(), own = 0.25 * std::numbers::pi;
   const Model empty = model_with({"system.n=2", "model.phi_wall=\"empty\""});
   const Model excl = model_with({"system.n=2", "model.phi_wall=\"exclude\""});
   auto state = make_state(20, {{2, y, 0, 0, 0}, {12, 40, 0, 0, 0}});

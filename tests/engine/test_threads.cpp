@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <random>
 
+#include <fmt/format.h>
+
 #include "../support/support.hpp"
 
 using namespace shields;
@@ -14,9 +16,10 @@ using namespace shields;
 namespace {
 
 constexpr int per_row = 312, rows = 20;
-constexpr double spacing = 1.2;  // between the small (1) and the large (1.4) diameter
+// The contact distance of a mixed pair, (D_s + D_l) / 2: between the small and the large diameter.
+const double spacing = 0.5 * (1.0 + test::default_size_ratio());
 
-// A dense bed of 6240 grains on a triangular lattice of spacing 1.2 with random species: the large
+// A dense bed of 6240 grains on a triangular lattice of that spacing with random species: the large
 // pairs overlap, the mixed pairs touch, so the bed rearranges (contacts, list rebuilds) at once.
 State lattice_bed() {
   State s;
@@ -54,7 +57,8 @@ RunResult run(const Model& m, const State& start, int threads, int steps) {
 }
 
 Model bed_model() {
-  return test::model_with({"system.n=6240", "system.width=374.4", "model.theta=0.5",
+  const std::string width = fmt::format("system.width={:.17g}", per_row * spacing);
+  return test::model_with({"system.n=" + std::to_string(per_row * rows), width, "model.theta=0.5",
                            "model.gamma=0.25", "model.b=4"});
 }
 

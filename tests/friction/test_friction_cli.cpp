@@ -53,7 +53,7 @@ TEST(FrictionCli, FrictionalRunWritesSpinsThatRenderDraws) {
   double spin = 0;
   for (double w : frame.omega) spin += std::abs(w);
   EXPECT_GT(spin, 0.0);  // grains falling into a frictional pile turn
-  const auto final_state = io::read_state_csv(run / "final_state.csv", 1.4).state;
+  const auto final_state = io::read_state_csv(run / "final_state.csv", test::default_size_ratio()).state;
   EXPECT_EQ(final_state.omega.size(), 60u);
   EXPECT_NE(read_text(run / "profiles.csv").find("angular_velocity"), std::string::npos);
   EXPECT_NE(read_text(run / "timeseries.csv").find("rotational_energy"), std::string::npos);

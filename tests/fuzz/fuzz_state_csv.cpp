@@ -4,13 +4,16 @@
 #include "fuzz_support.hpp"
 #include "shields/io/state_file.hpp"
 #include "shields/model/error.hpp"
+#include "shields/model/params.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto path = shields::fuzz::write_scratch("state.csv", data, size);
+  // The model's size ratio (the default of system.size_ratio), as `shields run` reads it.
+  static const double ratio = shields::ParamSet().real("system.size_ratio");
   try {
-    shields::io::LoadedState s = shields::io::read_state_csv(path, 1.4);
+    shields::io::LoadedState s = shields::io::read_state_csv(path, ratio);
     if (s.state.width <= 0) s.state.width = 20.0;
-    shields::io::check_start_state(s, 1.4);
+    shields::io::check_start_state(s, ratio);
   } catch (const shields::Error&) {
   }
   return 0;

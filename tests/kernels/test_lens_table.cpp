@@ -6,6 +6,7 @@
 
 #include "shields/kernels/lens.hpp"
 #include "shields/kernels/lens_table.hpp"
+#include "shields/model/params.hpp"
 
 using namespace shields::kernels;
 
@@ -43,7 +44,9 @@ struct Case {
 // (a few units in the last place of π r², the accuracy of the closed form), which the engine
 // tests that compare φ to 1e-13 rely on.
 TEST(LensTable, MatchesClosedFormForEverySpeciesPair) {
-  for (const Case c : {Case{1.4}, Case{1.0}, Case{1.2}, Case{2.0}, Case{3.0}}) {
+  // The model's size ratio (system.size_ratio's default), then a spread over its range [1, 10].
+  const double model_ratio = shields::ParamSet().real("system.size_ratio");
+  for (const Case c : {Case{model_ratio}, Case{1.0}, Case{1.2}, Case{2.0}, Case{3.0}}) {
     const double diam[2] = {1.0, c.size_ratio};
     for (int si = 0; si < 2; ++si)
       for (int sj = 0; sj < 2; ++sj) {

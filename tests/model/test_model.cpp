@@ -5,24 +5,13 @@
 #include <cmath>
 #include <numbers>
 
+#include "../support/support.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/model.hpp"
 
 using namespace shields;
-
-namespace {
-
-Model model_with(std::initializer_list<std::string> assignments) {
-  ParamSet p;
-  for (const auto& a : assignments) p.set_from_assignment(a);
-  return Model::from_params(p);
-}
-
-double default_size_ratio() {
-  return std::get<double>(find_param("system.size_ratio")->default_value);
-}
-
-}  // namespace
+using shields::test::default_size_ratio;
+using shields::test::model_with;
 
 TEST(Model, CollisionTimeAndTimeStepFollowTheStiffness) {
   for (double k : {1000.0, 5000.0, 20000.0}) {

@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "../support/support.hpp"
 
 namespace fs = std::filesystem;
@@ -110,8 +112,15 @@ TEST_F(Protocols, AtLargeShieldsNumberTheBedStaysMobile) {
 
 TEST_F(Protocols, SpeedThresholdRejectsGrainsFallingAtTerminalVelocity) {
   // Two grains high above the wall, already at terminal velocity -m_i g'/B_i: no net acceleration.
+  const shields::Model m = shields::Model::from_params(
+      shields::ParamSet::from_toml_string(settle_config, "settle_config"));
+  const auto& small = m.species[shields::small_species];
+  const auto& large = m.species[shields::large_species];
   const fs::path state = fs::temp_directory_path() / "shields_falling.csv";
-  write_text(state, "x,y,diameter,vx,vy\n2,3000,1,0,-4\n7,3000,1.4,0,-5.6\n");
+  write_text(state, fmt::format("x,y,diameter,vx,vy\n2,3000,{:.17g},0,{:.17g}\n"
+                                "7,3000,{:.17g},0,{:.17g}\n",
+                                small.diameter, -1 / small.drag_rate, large.diameter,
+                                -1 / large.drag_rate));
   const std::string base = "run " + fs::temp_directory_path().string() +
                            "/shields_settle.toml --quiet --set run.t_max=2 --set run.start_from=" +
                            state.string();

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "reliability.hpp"
 #include "shields/io/state_file.hpp"
 
@@ -13,21 +15,23 @@ using shields::test::contains;
 namespace {
 
 const char* header = "# width = 10\nid,species,diameter,x,y,vx,vy\n";
+// The large grain's diameter in a row: the model's size ratio.
+const std::string large = fmt::format("{:.17g}", test::default_size_ratio());
 
 // Rows 0..3 of a valid loose bed, then `extra`.
 std::filesystem::path state_csv(const std::string& name, const std::string& extra) {
   const auto p = std::filesystem::temp_directory_path() /
                  ("shields_rel_state_" + name + "_" + std::to_string(::getpid()) + ".csv");
   test::write_text(p, std::string(header) +
-                          "0,0,1,1.0,0.5,0,0\n1,0,1,3.0,0.5,0,0\n2,1,1.4,5.0,0.7,0,0\n"
+                          "0,0,1,1.0,0.5,0,0\n1,0,1,3.0,0.5,0,0\n2,1," + large + ",5.0,0.7,0,0\n"
                           "3,0,1,7.0,0.5,0,0\n" + extra);
   return p;
 }
 
 std::string check(const std::filesystem::path& p) {
   return test::error_of([&] {
-    io::LoadedState s = io::read_state_csv(p, 1.4);
-    io::check_start_state(s, 1.4);
+    io::LoadedState s = io::read_state_csv(p, test::default_size_ratio());
+    io::check_start_state(s, test::default_size_ratio());
   });
 }
 
@@ -109,7 +113,7 @@ TEST(ReliabilityStateFile, DuplicateHeaderColumnIsRefused) {
 TEST(ReliabilityStateFile, HugeWidthIsSearchedInBoundedTime) {
   const auto p = std::filesystem::temp_directory_path() /
                  ("shields_rel_state_wide_" + std::to_string(::getpid()) + ".csv");
-  const std::string rows = "0,0,1,1.0,0.5,0,0\n1,0,1,3.0,0.5,0,0\n2,1,1.4,4e24,0.7,0,0\n";
+  const std::string rows = "0,0,1,1.0,0.5,0,0\n1,0,1,3.0,0.5,0,0\n2,1," + large + ",4e24,0.7,0,0\n";
   for (const char* width : {"6.491334027957012e+24", "1e300"}) {
     test::write_text(p, std::string("# width = ") + width + "\nid,species,diameter,x,y,vx,vy\n" + rows);
     EXPECT_EQ(check(p), "") << width;

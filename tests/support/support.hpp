@@ -18,6 +18,10 @@
 
 namespace shields::test {
 
+// The model's size ratio D_l / D_s: the parameter table's default of system.size_ratio. Tests
+// that mean "the large grain" take its diameter from here, never from a literal.
+inline double default_size_ratio() { return ParamSet().real("system.size_ratio"); }
+
 inline ParamSet params_with(std::initializer_list<std::string> assignments) {
   ParamSet p;
   for (const auto& a : assignments) p.set_from_assignment(a);
