@@ -20,6 +20,7 @@ from collections import defaultdict
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.lines  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker  # noqa: E402
 
@@ -64,9 +65,24 @@ def by(rows, *keys):
 
 
 def no_data(ax, why):
+    """Says in the panel why it is empty; its axes keep their labels but lose the ticks of a
+    scale that nothing was drawn on."""
     lines = [textwrap.fill(part, 48) for part in why.replace("; ", "\n").split("\n")]
     ax.text(0.5, 0.5, "no data:\n" + "\n".join(lines), ha="center", va="center",
             transform=ax.transAxes, fontsize=8, color="0.4", clip_on=True)
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def legend_below(ax):
+    """The panel's legend under its axis label, in one column (tight_layout makes room)."""
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.17), borderaxespad=0.0)
+
+
+def legend_beside(ax, **kwargs):
+    """The panel's legend to the right of it, where it covers no data (tight_layout makes room)."""
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+              **kwargs)
 
 
 def system_label(r):
@@ -85,17 +101,47 @@ def plain_number(value, _position=None):
     return f"{value:g}"
 
 
+def two_and_five(value):
+    """Whether a minor tick is at 2 or 5 of its decade (0.2, 0.5, 2, 5, ...)."""
+    mantissa = value / 10 ** math.floor(math.log10(value) + 1e-9)
+    return round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6
+
+
+def label_log_ticks(axis, lim, minor_ok):
+    """Plain labels ("0.3", "20") on a log axis: every major tick, and the minor ticks that
+    minor_ok allows, each at least 10 % of the axis from a labelled neighbour (so 0.09 goes
+    unlabelled beside 0.1)."""
+    lo, hi = math.log10(min(lim)), math.log10(max(lim))
+    gap = 0.1 * (hi - lo)
+
+    def inside(v):
+        return v > 0 and lo - 1e-9 <= math.log10(v) <= hi + 1e-9
+
+    kept = [math.log10(v) for v in axis.get_majorticklocs() if inside(v)]
+    labelled = set()
+    for v in sorted(axis.get_minorticklocs()):
+        if inside(v) and minor_ok(v) and all(abs(math.log10(v) - k) >= gap for k in kept):
+            kept.append(math.log10(v))
+            labelled.add(round(math.log10(v), 9))
+    axis.set_major_formatter(matplotlib.ticker.FuncFormatter(plain_number))
+    axis.set_minor_formatter(matplotlib.ticker.FuncFormatter(
+        lambda v, _position=None: plain_number(v) if v > 0 and round(math.log10(v), 9) in labelled
+        else ""))
+
+
 def save(fig, out, name):
     for ax in fig.axes:  # crowded minor-tick labels of log axes
         for axis, scale, lim in ((ax.xaxis, ax.get_xscale(), ax.get_xlim()),
                                  (ax.yaxis, ax.get_yscale(), ax.get_ylim())):
             if scale != "log" or not min(lim) > 0:
                 continue
-            if max(lim) > 10 * min(lim):  # a decade or more: the powers of ten suffice
+            span = max(lim) / min(lim)
+            if span > 100:  # more than two decades: the powers of ten suffice
                 axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+            elif span > 10:  # one to two decades: plain powers of ten, and 2 and 5 between
+                label_log_ticks(axis, lim, two_and_five)
             else:  # a short axis: plain numbers ("3", "0.4"), not "3×10⁰" labels that collide
-                axis.set_minor_formatter(matplotlib.ticker.FuncFormatter(plain_number))
-                axis.set_major_formatter(matplotlib.ticker.FuncFormatter(plain_number))
+                label_log_ticks(axis, lim, lambda v: True)
     fig.tight_layout()
     for ext in ("png", "pdf"):
         fig.savefig(os.path.join(out, f"{name}.{ext}"), dpi=150)
@@ -140,7 +186,7 @@ def fig_phase(t, out):
     bounds = read(t, "boundaries.csv")
     bs = sorted({r["b"] for r in marks} | {r["b"] for r in bounds if finite(r["b"])})
     n = max(1, len(bs))
-    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 4.3), squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(6.2 * n, 4.3), squeeze=False)
     style = {"stopped": ("o", "tab:blue", "A: stopped"), "mobile": ("x", "tab:red", "A: never stopped"),
              "temporary": ("^", "tab:orange", "B: temporary motion"),
              "permanent": ("s", "k", "B: permanent motion (Θ_f)")}
@@ -175,7 +221,7 @@ def fig_phase(t, out):
         ax.set_xlabel(r"$\mathrm{Re}_p$ = rep_factor $\Theta/\Gamma^2$")
         ax.set_ylabel(r"Shields number $\Theta$")
         ax.set_title(f"b = {b:g}")
-        ax.legend(fontsize=7, loc="best")
+        legend_beside(ax)
     save(fig, out, "phase")
 
 
@@ -183,27 +229,36 @@ def fig_flow(t, out):
     flow = read(t, "flow_curves.csv")
     runs = read(t, "runs.csv")
     pls = read(t, "power_laws.csv")
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.3))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 4.3))
     if not flow:
         no_data(a1, "no protocol-A runs at Θ > 0")
+    # A system is a line style and marker, a time a colour: two short legends, not one per curve.
     cmap = plt.get_cmap("viridis")
     markers = "osD^v<>"
+    all_times = sorted({r["t"] for r in flow})
+    colour = {tt: cmap(i / max(1, len(all_times) - 1)) for i, tt in enumerate(all_times)}
+    systems = []
     for si, ((sysname,), rs) in enumerate(limit(by(flow, "system"), a1)):
-        times = sorted({r["t"] for r in rs})
-        for i, tt in enumerate(times):
-            pts = sorted([r for r in rs if r["t"] == tt], key=lambda r: r["theta"])
+        style = {"marker": markers[si % len(markers)], "ls": ["-", "--", ":", "-."][si % 4]}
+        for tt in sorted({r["t"] for r in rs}):
+            pts = [r for r in rs if r["t"] == tt]
             # mean over replicas at each Θ
             th = sorted({r["theta"] for r in pts})
             q = [sum(r["q"] for r in pts if r["theta"] == x) / sum(1 for r in pts if r["theta"] == x)
                  for x in th]
-            a1.plot(th, q, marker=markers[si % len(markers)], ms=4,
-                    ls=["-", "--", ":", "-."][si % 4], color=cmap(i / max(1, len(times) - 1)),
-                    label=f"{system_label(rs[0])}, t = {tt:g} τ_s")
+            a1.plot(th, q, ms=4, color=colour[tt], **style)
+        systems.append(matplotlib.lines.Line2D([], [], color="0.3", ms=4, label=system_label(rs[0]),
+                                               **style))
     a1.set_xlabel(r"Shields number $\Theta$")
     a1.set_ylabel(r"$\bar v_g N D / W$  (flux per width, $V_s$)")
     a1.set_title("protocol A flow curves")
     if flow:
-        a1.legend(fontsize=6)
+        legend_beside(a1, handles=systems, title="system", title_fontsize=6)
+        a1.add_artist(a1.get_legend())
+        a1.legend(handles=[matplotlib.lines.Line2D([], [], color=colour[tt], lw=2,
+                                                   label=f"t = {tt:g} τ_s") for tt in all_times],
+                  fontsize=6, loc="lower left", bbox_to_anchor=(1.02, 0.0), borderaxespad=0.0,
+                  title="time of the flux", title_fontsize=6)
     ex = [r for r in runs if r["protocol"] == "A" and finite(r["t_stop_excess"], r["theta"])
           and r["theta"] > 0]
     if not ex:
@@ -234,7 +289,7 @@ def fig_flow(t, out):
     a2.set_ylabel(r"$t_s - t_{s0}$ / $\tau_s$")
     a2.set_title("stopping times (protocol A)")
     if ex:
-        a2.legend(fontsize=6)
+        legend_beside(a2)
     save(fig, out, "flow")
 
 
@@ -266,13 +321,17 @@ def fig_failure(t, out):
     hist = read(t, "failure_depth.csv")
     prof = [r for r in read(t, "profiles.csv") if r["state"] == "static" and r["protocol"] == "B"
             and r["count"] > 0 and finite(r["fluid_force_norm"])]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 4.5), sharey=True)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
     if not hist:
         no_data(a1, "no failure depths (protocol B)")
-    for (sysname,), rs in limit(by(hist, "system"), a1):
-        lo = [r["bin_lo"] for r in rs]
-        wd = [r["bin_hi"] - r["bin_lo"] for r in rs]
-        a1.barh(lo, [r["density"] for r in rs], height=wd, align="edge", alpha=0.45,
+    drawn = limit(by(hist, "system"), a1)
+    for k, ((sysname,), rs) in enumerate(drawn):
+        # Side by side within each bin (system k in the k-th slice of its height), so that the
+        # histograms of several systems neither hide nor tint one another.
+        share = 1.0 / len(drawn)
+        lo = [r["bin_lo"] + (r["bin_hi"] - r["bin_lo"]) * share * k for r in rs]
+        wd = [(r["bin_hi"] - r["bin_lo"]) * share for r in rs]
+        a1.barh(lo, [r["density"] for r in rs], height=wd, align="edge",
                 label=f"{system_label(rs[0])} ({int(rs[0]['n_inside'])} runs)")
     a1.set_xlabel(r"$p_f(y_f)$ / $D_s^{-1}$")
     a1.set_ylabel(r"failure depth $y_f$ / $D_s$")
@@ -288,7 +347,7 @@ def fig_failure(t, out):
     for a in (a1, a2):
         a.axhline(0, color="0.6", lw=0.8, ls=":")
         if a.get_legend_handles_labels()[0]:
-            a.legend(fontsize=6)
+            legend_beside(a)
     save(fig, out, "failure")
 
 
@@ -311,37 +370,39 @@ def fig_weibull(t, out):
     pts = [r for r in read(t, "power_law_points.csv") if r["quantity"] == "mobilization_time"]
     pls = read(t, "power_laws.csv")
     bounds = read(t, "boundaries.csv")
-    fig, axes = plt.subplots(2, 2, figsize=(10, 8.5))
+    fig, axes = plt.subplots(2, 2, figsize=(10, 11))
     (a1, a2), (a3, a4) = axes
     fits = preferred_fits(col)
     if not fits:
         no_data(a1, "no Weibull fit")
         no_data(a2, "no Weibull fit")
+    # One colour per system in every panel; the legends of the first panel and of t_m name them.
+    colour_of = {}
     for sysname, (kind, rs) in list(fits.items())[:MAX_SYSTEMS]:
         rs = sorted(rs, key=lambda r: r["theta_f"])
         w = [f for f in wt if f["system"] == sysname and f["location_kind"] == kind][0]
-        p = a1.plot([r["theta_f"] for r in rs], [r["empirical_cdf"] for r in rs], "o", ms=4,
-                    label=f"{system_label(rs[0])}")
+        p = a1.plot([r["theta_f"] for r in rs], [r["empirical_cdf"] for r in rs], "o", ms=4)
+        colour_of[sysname] = p[0].get_color()
         lo, hi = w["location"], max(r["theta_f"] for r in rs) * 1.3
         grid = [lo + (hi - lo) * k / 200 for k in range(1, 201)]
         a1.plot(grid, [1 - math.exp(-(((x - w["location"]) / w["beta"]) ** w["alpha"])) for x in grid],
-                "-", color=p[0].get_color(),
-                label=rf"ML fit, $\Theta_{{loc}}$={w['location']:.3g} ({kind}), "
+                "-", marker="o", ms=4, markevery=[], color=p[0].get_color(),
+                label=rf"{system_label(rs[0])}: $\Theta_{{loc}}$={w['location']:.3g} ({kind}), "
                       rf"$\alpha$={w['alpha']:.2f} [{w['alpha_lo']:.2f}, {w['alpha_hi']:.2f}]")
         a2.plot([r["scaled_pow_alpha"] for r in rs], [r["minus_log_survival"] for r in rs], "o",
-                ms=4, color=p[0].get_color(), label=system_label(rs[0]))
+                ms=4, color=p[0].get_color())
     a1.set_xlabel(r"failure Shields number $\Theta_f$")
     a1.set_ylabel(r"$C(\Theta_f)$ (median ranks)")
-    a1.set_title("Weibull distributions of Θ_f")
+    a1.set_title("Θ_f: data (points), Weibull ML fits (lines)")
     if fits:
-        a1.legend(fontsize=6)
+        legend_below(a1)
         xs = [r["scaled_pow_alpha"] for _, rs in fits.values() for r in rs if r["scaled_pow_alpha"] > 0]
         if xs:
             g = [min(xs) * 0.8, max(xs) * 1.25]
             a2.plot(g, g, "k--", lw=1, label="Weibull: $-\\ln(1-C) = z^\\alpha$")
         a2.set_xscale("log")
         a2.set_yscale("log")
-        a2.legend(fontsize=6)
+        a2.legend(fontsize=6, loc="upper left")  # the systems: colours as in the first panel
     a2.set_xlabel(r"$((\Theta_f - \Theta_{loc})/\beta)^\alpha$")
     a2.set_ylabel(r"$-\ln(1 - C)$")
     a2.set_title("collapse")
@@ -369,19 +430,24 @@ def fig_weibull(t, out):
         no_data(a4, "no t_m above Θ_0")
     for (sysname,), rs in limit(by(tm, "system"), a4):
         t0 = theta0[sysname]
-        p = a4.plot([r["x"] - t0 for r in rs], [r["y"] for r in rs], "o", ms=4, label=system_label(rs[0]))
+        p = a4.plot([r["x"] - t0 for r in rs], [r["y"] for r in rs], "o", ms=4,
+                    color=colour_of.get(sysname))
+        label = system_label(rs[0]) + ": no power-law fit"
         for f in pls:
             if (f["system"] == sysname and f["quantity"] == "mobilization_time"
                     and f["critical_kind"] == "theta_0" and finite(f["exponent"])):
                 xs = sorted(r["x"] - t0 for r in rs)
                 grid = [xs[0] * (xs[-1] / xs[0]) ** (k / 50) for k in range(51)]
                 a4.plot(grid, [f["amplitude"] * x ** (-f["exponent"]) for x in grid], "-",
-                        color=p[0].get_color(),
-                        label=rf"fit: exponent {f['exponent']:.2f} [{f['exponent_lo']:.2f}, {f['exponent_hi']:.2f}]")
+                        color=p[0].get_color())
+                label = (f"{system_label(rs[0])}: exponent {f['exponent']:.2f} "
+                         f"[{f['exponent_lo']:.2f}, {f['exponent_hi']:.2f}]")
+        # one entry per system: its points (marker) and fit (line)
+        a4.plot([], [], "-o", ms=4, color=p[0].get_color(), label=label)
     if tm:
         a4.set_xscale("log")
         a4.set_yscale("log")
-        a4.legend(fontsize=6)
+        legend_below(a4)
     a4.set_xlabel(r"$\Theta_f - \Theta_0$")
     a4.set_ylabel(r"mobilisation time $t_m$ / $\tau_s$")
     a4.set_title("divergence of t_m")
@@ -404,7 +470,8 @@ def fig_finite_size(t, out):
         p = a1.errorbar(raw, [r["mean_theta_f"] - r["location"] for r in rs], yerr=se, fmt="o",
                         capsize=3, label=rf"Γ={g:g}, b={b:g}")
         for r, x in zip(rs, raw):
-            a1.annotate(f"W={r['width']:g}", (x, r["mean_theta_f"] - r["location"]), fontsize=6)
+            a1.annotate(f"W={r['width']:g}", (x, r["mean_theta_f"] - r["location"]), fontsize=6,
+                        xytext=(5, -3), textcoords="offset points", ha="left", va="top")
         fit = [f for f in fs if f["gamma"] == g and f["b"] == b]
         if any(finite(r["m_eff"]) for r in rs) and fit and finite(fit[0]["xi"]):
             f = fit[0]
