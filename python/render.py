@@ -11,7 +11,8 @@ diameter, periodic in x (a grain crossing x = 0 or x = W is drawn on both sides)
 aspect, coloured by the horizontal velocity v_x ('velocity') or the local packing fraction
 ('phi'). PROFILE.csv, when given, has a header with columns y and fluid_velocity; the fluid
 velocity profile is drawn beside the bed on the same y axis. The PNG is exactly --size pixels
-(default: 1200 wide and as tall as the bed's aspect ratio needs, 300 to 1200).
+(default: the bed to scale in the frame of its labels and colour bar, 1200 wide and as tall as the
+bed needs; a bed too tall for that is drawn 1200 high and the image narrowed; 300 to 1200 a side).
 See docs/trajectory-formats.md. Exit status: 0 on success, 2 on bad input.
 """
 
@@ -155,14 +156,6 @@ def draw_profile(axes, profile, top):
     axes.grid(alpha=0.3)
 
 
-def align_vertically(figure, bed_axes, profile_axes):
-    """Gives the profile panel the bed's on-screen height, so equal y values line up."""
-    figure.canvas.draw()  # applies the bed's equal aspect
-    bed = bed_axes.get_position()
-    box = profile_axes.get_position()
-    profile_axes.set_position([box.x0, bed.y0, box.width, bed.height])
-
-
 def require_field(frames, field):
     column = FIELDS[field][0]
     if any(column not in frame for frame in frames):
@@ -180,36 +173,67 @@ def color_limits(frames, field):
     return (low, high) if high > low else (low - 0.5, high + 0.5)
 
 
-def size_for(frame, profile, top):
-    """The default image size: 1200 pixels wide, and as tall as the bed's aspect needs (the bed
-    panel takes about 70 % of the width beside its colour bar, 49 % beside a profile too), plus
-    room for the title and the axis labels; between 300 and 1200 pixels."""
-    width_px = 1200
-    panel = (0.49 if profile is not None else 0.70) * width_px
-    height_px = panel * top / max(frame["width"], 1e-9) + 130
-    return width_px, int(min(1200, max(300, round(height_px))))
+# The frame around the bed, in inches (text scales with the dpi as the margins do): tick labels and
+# the axis label left, the colour bar right, the x label below, the title above; with a profile,
+# a gap and the profile panel beside the colour bar.
+LEFT, BOTTOM, TOP = 0.75, 0.6, 0.45
+BAR_PAD, BAR, BAR_LABELS = 0.12, 0.2, 0.75
+PROFILE_GAP, PROFILE, PROFILE_RIGHT = 0.75, 2.2, 0.3
+
+
+def margins(profile, dpi, width_px, height_px):
+    """The frame in pixels: (left, right, bottom, top, across), the right side holding the colour
+    bar (and the profile). On a small image the frame shrinks, by the factor `across` sideways, so
+    that the bed keeps a fifth of each side."""
+    right = BAR_PAD + BAR + BAR_LABELS
+    if profile is not None:
+        right += PROFILE_GAP + PROFILE + PROFILE_RIGHT
+    across = min(1.0, 0.8 * width_px / ((LEFT + right) * dpi))
+    down = min(1.0, 0.8 * height_px / ((BOTTOM + TOP) * dpi))
+    return LEFT * dpi * across, right * dpi * across, BOTTOM * dpi * down, TOP * dpi * down, across
+
+
+def size_for(frame, profile, top, dpi):
+    """The default image size: the bed drawn to scale in a frame of its labels, colour bar (and
+    profile), 1200 pixels wide and as tall as the bed needs; a bed too tall for 1200 pixels is
+    drawn 1200 high and the image narrowed to it. Each side between 300 and 1200 pixels."""
+    left, right, bottom, upper, _ = margins(profile, dpi, 1200, 1200)
+    aspect = top / max(frame["width"], 1e-9)
+    width_px = 1200.0
+    height_px = (width_px - left - right) * aspect + bottom + upper
+    if height_px > 1200:
+        height_px = 1200.0
+        width_px = (height_px - bottom - upper) / aspect + left + right
+    return int(min(1200, max(300, round(width_px)))), int(min(1200, max(300, round(height_px))))
 
 
 def render(frame, field, out, size, dpi, limits, profile=None):
     top = bed_height(frame)
     if profile is not None and len(profile[0]):
         top = max(top, float(np.max(profile[0])))
-    width_px, height_px = size or size_for(frame, profile, top)
+    width_px, height_px = size or size_for(frame, profile, top, dpi)
     figure = plt.figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
-    if profile is None:
-        bed_axes = figure.add_subplot(1, 1, 1)
-        profile_axes = None
-    else:
-        grid = figure.add_gridspec(1, 2, width_ratios=[4, 1], wspace=0.35)
-        bed_axes = figure.add_subplot(grid[0, 0])
-        profile_axes = figure.add_subplot(grid[0, 1])
+    left, right, bottom, upper, across = margins(profile, dpi, width_px, height_px)
+    inch = dpi * across / width_px  # an inch of the frame, as a fraction of the image width
+    # The bed fills the rest; its equal aspect shrinks it inside that box when --size has another
+    # shape, against the colour bar.
+    bed_axes = figure.add_axes([left / width_px, bottom / height_px,
+                                (width_px - left - right) / width_px,
+                                (height_px - bottom - upper) / height_px], anchor="E")
+    bar_axes = figure.add_axes([0, 0, 1, 1])
+    profile_axes = figure.add_axes([0, 0, 1, 1]) if profile is not None else None
     collection, label = draw_bed(bed_axes, frame, field, limits)
-    figure.colorbar(collection, ax=bed_axes, label=label, fraction=0.046, pad=0.02)
     if profile_axes is not None:
-        top = max(bed_height(frame), float(np.max(profile[0])) if len(profile[0]) else 0.0)
         bed_axes.set_ylim(0.0, top)
         draw_profile(profile_axes, profile, top)
-        align_vertically(figure, bed_axes, profile_axes)
+    figure.colorbar(collection, cax=bar_axes, label=label)
+    figure.canvas.draw()  # applies the bed's equal aspect
+    bed = bed_axes.get_position()
+    x = bed.x1 + BAR_PAD * inch
+    bar_axes.set_position([x, bed.y0, BAR * inch, bed.height])
+    if profile_axes is not None:
+        x += (BAR + BAR_LABELS + PROFILE_GAP) * inch
+        profile_axes.set_position([x, bed.y0, PROFILE * inch, bed.height])
     figure.savefig(out, dpi=dpi)
     plt.close(figure)
 
@@ -225,8 +249,8 @@ def make_movie(args):
     limits = args.limits or color_limits(frames, args.color)
     profile = read_profile(args.profile) if args.profile else None
     # One size for every frame (the encoder needs it): the tallest the frames need.
-    size = args.size or max((size_for(frame, profile, bed_height(frame)) for frame in frames),
-                            key=lambda wh: wh[1])
+    size = args.size or max((size_for(frame, profile, bed_height(frame), args.dpi)
+                             for frame in frames), key=lambda wh: wh[1])
     with tempfile.TemporaryDirectory() as images:
         for k, frame in enumerate(frames):
             render(frame, args.color, os.path.join(images, f"frame_{k:06d}.png"), size,
@@ -259,8 +283,8 @@ def parse_arguments(argv):
     parser.add_argument("--out", default="bed.png", help="output PNG (default bed.png)")
     parser.add_argument("--profile", help="CSV with columns y, fluid_velocity")
     parser.add_argument("--size", type=parse_size, default=None,
-                        help="image size in pixels, WIDTHxHEIGHT (default: 1200 wide, as tall as "
-                             "the bed's aspect needs)")
+                        help="image size in pixels, WIDTHxHEIGHT (default: the bed to scale, "
+                             "1200 wide and as tall as it needs, or 1200 high for a tall bed)")
     parser.add_argument("--dpi", type=float, default=100.0)
     parser.add_argument("--limits", type=float, nargs=2, metavar=("MIN", "MAX"),
                         help="colour-bar range (default: the data's range)")

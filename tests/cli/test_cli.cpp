@@ -125,11 +125,12 @@ TEST(Cli, RenderWritesAnImageOfTheExpectedSizeAndAMovie) {
   ASSERT_EQ(shields_cli("run " + cfg.string() + " --quiet --out " + run.string()), 0);
   const fs::path png = run / "bed.png", png2 = run / "bed2.png";
   ASSERT_EQ(shields_cli("render " + run.string() + " --color phi --out " + png.string()), 0);
-  // Without --size: 1200 wide, as tall as the bed's aspect needs (python/render.py size_for).
+  // Without --size: the bed to scale, 1200 wide or (a bed taller than that allows) 1200 high
+  // (python/render.py size_for; tests/trajectory/render_test.cpp checks the aspect).
   const auto [w, h] = png_size(png);
-  EXPECT_EQ(w, 1200);
-  EXPECT_GE(h, 300);
-  EXPECT_LE(h, 1200);
+  EXPECT_TRUE(w == 1200 || h == 1200) << w << "x" << h;
+  EXPECT_GE(std::min(w, h), 300);
+  EXPECT_LE(std::max(w, h), 1200);
   ASSERT_EQ(shields_cli("render " + run.string() + " --frame 2 --size 640x360 --out " + png2.string()), 0);
   EXPECT_EQ(png_size(png2), std::make_pair(640, 360));
   std::string err;

@@ -74,16 +74,17 @@ TEST(Render, VelocityColouringDefaultSize) {
   const auto result = render(dir, testing::quoted(dir / "frame.csv") + " --color velocity --out " +
                                       testing::quoted(dir / "bed.png"));
   ASSERT_EQ(result.status, 0) << result.output;
-  // The default size follows the bed's aspect (python/render.py size_for): 1200 wide, the bed
-  // panel ~70 % of it, plus 130 pixels for the title and labels, between 300 and 1200.
+  // The default size draws the bed to scale inside a fixed frame (python/render.py size_for, at
+  // 100 dpi: 75 pixels left, 107 right for the colour bar, 60 below, 45 above): 1200 wide, or
+  // 1200 high for a bed too tall for that; what the frame leaves has the bed's aspect.
   const Frame f = small_bed();
   double top = 0;
   for (std::size_t i = 0; i < f.y.size(); ++i) top = std::max(top, f.y[i] + 0.5 * f.diameter[i]);
   top *= 1.05;
-  const double expected = std::clamp(std::round(0.70 * 1200 * top / f.width + 130), 300.0, 1200.0);
   const PngSize size = png_size(dir / "bed.png");
-  EXPECT_EQ(size.width, 1200u);
-  EXPECT_EQ(size.height, static_cast<unsigned>(expected));
+  EXPECT_TRUE(size.width == 1200u || size.height == 1200u) << size.width << "x" << size.height;
+  const double box_aspect = (size.height - 105.0) / (size.width - 182.0);
+  EXPECT_NEAR(box_aspect, top / f.width, 0.005 * top / f.width) << size.width << "x" << size.height;
   // A bed twice as wide gets a lower image (a flat bed fills the canvas).
   Frame wide = testing::synthetic_frame(12, 1);
   wide.width = 60.0;

@@ -184,8 +184,9 @@ void add_render_command(CLI::App& app) {
       ->check(CLI::IsMember({"velocity", "phi", "spin"}));
   cmd->add_option("--out", a->out, "output PNG");
   cmd->add_option("--movie", a->movie, "output movie (e.g. bed.mp4) of the whole trajectory");
-  cmd->add_option("--size", a->size, "image size WIDTHxHEIGHT in pixels (default: 1200 wide, as tall as the bed's aspect "
-                  "ratio needs)");
+  cmd->add_option("--size", a->size,
+                  "image size WIDTHxHEIGHT in pixels (default: the bed to scale, 1200 wide and as "
+                  "tall as it needs, or 1200 high for a tall bed)");
   cmd->callback([a] {
     const fs::path dir(a->dir);
     if (!fs::is_directory(dir)) throw Error(fmt::format("'{}' is not a run directory", a->dir));
