@@ -327,12 +327,12 @@ double Simulation::normalised_phi(PhiWall wall, double lens_sum, int s, double y
   return (lens_sum + own_area_[s]) / area;
 }
 
-// The lens evaluator over this simulation's tables (made per pass: it points into *this, which
-// may move).
+// The lens evaluator over this simulation's tables (made per pass: its views point into *this,
+// which may move).
 template <bool Table>
 kernels::LensPhi<Table> Simulation::lens_phi() const {
   kernels::LensPhi<Table> lens;
-  lens.table = &lens_table_;
+  for (int p = 0; p < 4; ++p) lens.table[p] = lens_table_[p].view();
   for (int s = 0; s < 2; ++s) {
     lens.radius[s] = phi_radius_[s];
     lens.half_d[s] = 0.5 * diameter_[s];

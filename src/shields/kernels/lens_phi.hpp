@@ -2,7 +2,6 @@
 // Pair evaluator of the local packing fraction (MODEL.md §4): the lens A(R_si, D_sj/2, r) that
 // grain j's disk cuts out of grain i's φ circle, and the lens j's circle sees of i. Table = true:
 // the fitted tables of kernels/lens_table.hpp (one sqrt per lens); false: the closed form.
-#include <array>
 #include <cmath>
 
 #include "shields/kernels/lens.hpp"
@@ -13,7 +12,7 @@ namespace shields::kernels {
 
 template <bool Table>
 struct LensPhi {
-  const std::array<LensTable, 4>* table = nullptr;  // [si * 2 + sj]: A(R_si, D_sj/2, d)
+  LensView table[4] = {};  // [si * 2 + sj]: A(R_si, D_sj/2, d)
   double radius[2] = {};                             // R_s, φ-circle radius
   double half_d[2] = {};                             // D_s / 2
   double range2[4] = {};                             // (D_ij + D_l)^2
@@ -22,8 +21,8 @@ struct LensPhi {
   // both circles see the same lens: computed once.
   void areas(const PairGeometry& g, double& ai, double& aj) const {
     if constexpr (Table) {
-      ai = (*table)[g.p](g.r2);
-      aj = g.si == g.sj ? ai : (*table)[g.sj * 2 + g.si](g.r2);
+      ai = table[g.p](g.r2);
+      aj = g.si == g.sj ? ai : table[g.sj * 2 + g.si](g.r2);
     } else {
       const double r = std::sqrt(g.r2);
       ai = lens_area(radius[g.si], half_d[g.sj], r);

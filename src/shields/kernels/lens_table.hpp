@@ -20,6 +20,43 @@
 
 namespace shields::kernels {
 
+// What an evaluation reads of a table, in one cache line: the pair loop holds one per species
+// pair (kernels/lens_phi.hpp) instead of reaching through the table object and its vector. Valid
+// while the table it was made from (LensTable::view) lives and is not modified.
+struct alignas(64) LensView {
+  double lo2 = 0, hi2 = 0, inv_width = 0, full = 0;
+  const double* coef = nullptr;
+  int last = 0, half = 0;  // last piece, first outer piece
+
+  // Lens area at squared distance r2 (= lens_area(R, r, sqrt(r2)) to the fitted accuracy).
+  double operator()(double r2) const {
+    if (r2 >= hi2) return 0.0;
+    if (r2 <= lo2) return full;
+    const double u = (r2 - lo2) * inv_width;
+    const int p = std::min(static_cast<int>(u), last);
+    const double t = 2.0 * (u - static_cast<double>(p)) - 1.0;
+    double base, arg;  // the inner half: π min(R, r)² + sqrt(r2 - lo²) P; the outer: sqrt(hi² - r2) P
+    if (p < half) {
+      base = full;
+      arg = r2 - lo2;
+    } else {
+      base = 0.0;
+      arg = hi2 - r2;
+    }
+    const double s = std::sqrt(arg);
+    const double* c = coef + static_cast<std::size_t>(p) * 8;
+    double P = c[7];
+    P = P * t + c[6];
+    P = P * t + c[5];
+    P = P * t + c[4];
+    P = P * t + c[3];
+    P = P * t + c[2];
+    P = P * t + c[1];
+    P = P * t + c[0];
+    return base + s * P;
+  }
+};
+
 class LensTable {
  public:
   static constexpr int degree = 7;
@@ -31,27 +68,11 @@ class LensTable {
   // The same table, fitted once per process for each (R, r, abs_tol) (a fit takes ~5 ms).
   static const LensTable& cached(double R, double r, double abs_tol = 2e-16);
 
-  // Lens area at squared distance r2 (= lens_area(R, r, sqrt(r2)) to the fitted accuracy).
-  double operator()(double r2) const {
-    if (r2 >= hi2_) return 0.0;
-    if (r2 <= lo2_) return full_;
-    const double u = (r2 - lo2_) * inv_width_;
-    int p = static_cast<int>(u);
-    p = std::min(p, pieces_ - 1);
-    const double t = 2.0 * (u - static_cast<double>(p)) - 1.0;
-    const bool inner = p < half_;
-    const double s = std::sqrt(inner ? r2 - lo2_ : hi2_ - r2);
-    const double* c = coef_.data() + static_cast<std::size_t>(p) * ncoef;
-    double P = c[7];
-    P = P * t + c[6];
-    P = P * t + c[5];
-    P = P * t + c[4];
-    P = P * t + c[3];
-    P = P * t + c[2];
-    P = P * t + c[1];
-    P = P * t + c[0];
-    return (inner ? full_ : 0.0) + s * P;
+  LensView view() const {
+    return LensView{lo2_, hi2_, inv_width_, full_, coef_.data(), pieces_ - 1, half_};
   }
+  // Lens area at squared distance r2 (= lens_area(R, r, sqrt(r2)) to the fitted accuracy).
+  double operator()(double r2) const { return view()(r2); }
 
   int pieces() const { return pieces_; }
   double max_fit_error() const { return max_error_; }  // absolute, from the constructor's check
