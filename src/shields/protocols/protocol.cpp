@@ -8,8 +8,7 @@ namespace shields {
 
 std::unique_ptr<Protocol> make_protocol(const ParamSet& params, const Model& model) {
   const std::string& name = params.string("run.protocol");
-  for (const auto& e : protocol_registry)
-    if (name == e.name) return e.make(params, model);
+  if (const ProtocolEntry* e = find_protocol(name)) return e->make(params, model);
   throw Error(fmt::format("run.protocol = '{}' has no implementation", name));
 }
 

@@ -29,15 +29,25 @@ struct ProtocolEntry {
   const char* name;      // a choice of run.protocol
   const char* summary;   // what a run of it does, for the parameter's documentation
   const char* statuses;  // how its runs end: the values of summary.json "status"
+  // Whether it continues a bed: it needs run.start_from and starts at run.theta_start, or (0) at
+  // the Θ the start state was made at (protocols/run_setup.cpp).
+  bool continues_a_bed;
   ProtocolFactory make;
 };
 
 inline constexpr std::array protocol_registry{
-    ProtocolEntry{"fixed", "constant Θ for t_max", "completed", make_fixed_protocol},
-    ProtocolEntry{"A", "mobile to rest", "stopped, mobile", make_protocol_a},
-    ProtocolEntry{"B", "ramp Θ until failure", "failed (permanent motion), theta_max, t_max",
+    ProtocolEntry{"fixed", "constant Θ for t_max", "completed", false, make_fixed_protocol},
+    ProtocolEntry{"A", "mobile to rest", "stopped, mobile", false, make_protocol_a},
+    ProtocolEntry{"B", "ramp Θ until failure", "failed (permanent motion), theta_max, t_max", true,
                   make_protocol_b},
 };
+
+// The row named `name`, or nullptr.
+inline const ProtocolEntry* find_protocol(const std::string& name) {
+  for (const auto& e : protocol_registry)
+    if (name == e.name) return &e;
+  return nullptr;
+}
 
 // The names, in registry order.
 inline std::vector<std::string> protocol_names() {

@@ -6,16 +6,22 @@
 
 #include "shields/engine/placement.hpp"
 #include "shields/io/state_file.hpp"
+#include "shields/protocols/registry.hpp"
 
 namespace shields {
 
 namespace {
 
-// The grains of run.start_from; sets system.n, system.width, system.large_fraction (and, for
-// protocol B, model.theta) from them.
+// Whether run.protocol continues a bed (protocol B: registry.hpp).
+bool continues_a_bed(const ParamSet& params) {
+  const ProtocolEntry* e = find_protocol(params.string("run.protocol"));
+  return e && e->continues_a_bed;
+}
+
+// The grains of run.start_from; sets system.n, system.width, system.large_fraction (and, for a
+// protocol that continues a bed, model.theta) from them.
 State start_state(ParamSet& params, const Model& model) {
   const std::string& start_from = params.string("run.start_from");
-  const bool protocol_b = params.string("run.protocol") == "B";
   io::LoadedState loaded = io::load_start_state(start_from, model.size_ratio);
   if (loaded.state.width <= 0) loaded.state.width = model.width;
   io::check_start_state(loaded, model.size_ratio);
@@ -26,12 +32,13 @@ State start_state(ParamSet& params, const Model& model) {
   params.set("system.large_fraction",
              static_cast<double>(n_large) / static_cast<double>(loaded.state.size()),
              "run.start_from");
-  if (protocol_b) {
+  if (continues_a_bed(params)) {
     double theta0 = params.real("run.theta_start");
     if (theta0 <= 0) theta0 = loaded.theta.value_or(0.0);
     if (theta0 <= 0)
-      throw Error("protocol B needs a start Θ > 0: the start state was made at Θ = 0; set "
-                  "run.theta_start");
+      throw Error(fmt::format("protocol {} needs a start Θ > 0: the start state was made at "
+                              "Θ = 0; set run.theta_start",
+                              params.string("run.protocol")));
     params.set("model.theta", theta0, "run.theta_start");
   }
   // Positions into [0, W).
@@ -44,8 +51,10 @@ State start_state(ParamSet& params, const Model& model) {
 RunSetup setup_run(ParamSet params) {
   Model model = Model::from_params(params);
   State initial;
-  if (params.string("run.protocol") == "B" && params.string("run.start_from").empty())
-    throw Error("run.protocol = \"B\" needs run.start_from (a protocol-A run directory or a state file)");
+  if (continues_a_bed(params) && params.string("run.start_from").empty())
+    throw Error(fmt::format("run.protocol = \"{}\" needs run.start_from (a protocol-A run "
+                            "directory or a state file)",
+                            params.string("run.protocol")));
   if (!params.string("run.start_from").empty()) {
     initial = start_state(params, model);
     model = Model::from_params(params);
