@@ -42,13 +42,12 @@ TEST(ReliabilityPlan, AxisCountAboveTheLimitNamesTheLimit) {
 }
 
 TEST(ReliabilityPlan, WhenWithAnUnknownStatusIsRefused) {
-  const std::string chain =
-      "[[chain]]\nname = \"A\"\n[chain.run]\nprotocol = \"A\"\n"
-      "[[chain]]\nname = \"B\"\nfrom = \"A\"\nwhen = [\"%s\"]\n[chain.run]\nprotocol = \"B\"\n";
-  auto with = [&](const std::string& status) {
-    std::string t = chain;
-    t.replace(t.find("%s"), 2, status);
-    return t;
+  // The chain B runs after A when A ended with `status` (concatenated: GCC 12's -Wrestrict
+  // misreads std::string::replace here).
+  auto with = [](const std::string& status) {
+    return "[[chain]]\nname = \"A\"\n[chain.run]\nprotocol = \"A\"\n"
+           "[[chain]]\nname = \"B\"\nfrom = \"A\"\nwhen = [\"" +
+           status + "\"]\n[chain.run]\nprotocol = \"B\"\n";
   };
   const std::string err = plan_error(with("Stopped"));
   EXPECT_TRUE(contains(err, "'Stopped' is not a run status")) << err;
