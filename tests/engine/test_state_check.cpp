@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include "../support/support.hpp"
@@ -88,4 +89,44 @@ TEST(StateCheck, NamesThePairAcrossThePeriodicBoundaryAndTheWall) {
   EXPECT_NO_THROW(check_state(s, m.size_ratio, {0.1, 0.1}));
   s.vx[1] = NAN;
   EXPECT_THROW(check_state(s, m.size_ratio, {0.1, 0.1}), Error);
+}
+
+TEST(StateCheck, StartStateLimitsAllowWhatAScriptMayNotAndNameGrainsTheCallersWay) {
+  const double r = test::default_size_ratio();
+  // A small grain with its centre 0.2 above the wall (60 % into it), and a pair 0.55 of their
+  // contact distance apart (45 % overlap): a start state may hold both (run.start_from accepts
+  // centres at y >= 0 and overlaps up to half the contact distance), a script's positions not.
+  State s = test::make_state(12.0, {{1, 0.2, 0, 0, 0}, {5, 3, 0, 0, 0}, {5.55, 3, 0, 0, 0}});
+  EXPECT_NO_THROW(check_state(s, r, start_state_limits));
+  EXPECT_THROW(check_state(s, r, {0.1, 0.1}), Error);
+  s.y[0] = 0;  // the centre on the wall: still a start state
+  EXPECT_NO_THROW(check_state(s, r, start_state_limits));
+  s.y[0] = -1e-12;
+  const GrainName name = [&](std::size_t i) {
+    return "bed.csv: grain id " + std::to_string(s.id[i]);
+  };
+  try {
+    check_state(s, r, start_state_limits, name);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bed.csv: grain id 0: y = "), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("below the bottom wall"), std::string::npos) << e.what();
+  }
+  s.y[0] = 1;
+  s.x[2] = 5.45;  // 0.45 apart: 55 % overlap, beyond half
+  try {
+    check_state(s, r, start_state_limits, name);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bed.csv: grain id 1 overlaps bed.csv: grain id 2"),
+              std::string::npos)
+        << e.what();
+  }
+  s.x[2] = 7;
+  s.id[2] = 1;
+  EXPECT_THROW(check_state(s, r, start_state_limits), Error);  // a duplicate id
+  s.id[2] = 2;
+  s.width = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(check_state(s, r, start_state_limits), Error);
 }
