@@ -2,7 +2,7 @@
 // profiling and for best-of-k timing on a noisy machine (docs/performance.md).
 //
 //   bench_step [--case full_static|full_mobile|contact_only] [--copies C] [--steps S]
-//              [--repeat R] [--threads T] [--cache DIR] [--start STATE.csv --theta T]
+//              [--repeat R] [--threads T] [--cache DIR] [--start STATE.csv --theta T] [--motion]
 //
 // The bed is the one of `shields bench` (n = 800, width 50, Γ = 0.25, settled for t = 30 τ_s from
 // the default random placement; --copies tiles it side by side as the scaling cases do). The
@@ -12,14 +12,21 @@
 // --start runs from a state CSV instead (its n and width; b = 4, Γ = 0.25, Θ from --theta), e.g.
 // the developed mobile bed that `shields bench --case mobile_developed` caches
 // ($SHIELDS_BENCH_CACHE, docs/performance.md), so that a profile sees a mobile bed's rebuilds.
+// --motion times nothing: it follows every pair within the φ range (by grain ids) over the steps
+// and prints the distribution of |d(t + dt) - d(t)| and, for a per-pair cache of the lens about
+// a reference distance d0, the fraction of evaluations with |d - d0| beyond a window, d0 reset
+// at each miss or fixed at each list build (docs/performance.md, "Measured and not used").
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #if __has_include(<valgrind/callgrind.h>)
@@ -46,13 +53,14 @@ struct Options {
   std::string cache = "/tmp";
   std::string start;  // a state CSV to start from (--start)
   double theta = -1;  // Θ of a --start run
+  bool motion = false;
 };
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
                "bench_step: %s\nusage: bench_step [--case full_static|full_mobile|contact_only] "
                "[--copies C] [--steps S] [--repeat R] [--threads T] [--cache DIR] "
-               "[--start STATE.csv --theta T]\n",
+               "[--start STATE.csv --theta T] [--motion]\n",
                why);
   std::exit(2);
 }
@@ -108,6 +116,53 @@ State settled_base(const Options& o) {
   return s;
 }
 
+// --motion: pair distances within the φ range followed over `steps` steps (see the header).
+void pair_motion(Simulation& sim, long steps) {
+  using Key = std::pair<std::int64_t, std::int64_t>;
+  const double windows[] = {1e-4, 1e-3, 3e-3, 1e-2, 3e-2};
+  constexpr int nw = sizeof windows / sizeof windows[0];
+  std::map<Key, double> previous, moving[nw], fixed[nw];
+  long misses_moving[nw] = {}, misses_fixed[nw] = {}, evaluations = 0;
+  std::vector<double> change;
+  const Model& m = sim.model();
+  for (long k = 0; k < steps; ++k) {
+    const auto builds = sim.neighbor_list().builds();
+    sim.step();
+    if (sim.neighbor_list().builds() != builds)
+      for (auto& f : fixed) f.clear();
+    const State& s = sim.state();
+    const NeighborList& list = sim.neighbor_list();
+    for (std::size_t i = 0; i < s.size(); ++i)
+      for (auto slot = list.start()[i]; slot < list.start()[i + 1]; ++slot) {
+        const std::size_t j = list.neighbors()[slot];
+        const double dx = min_image(s.x[i] - s.x[j], s.width, 1.0 / s.width), dy = s.y[i] - s.y[j];
+        const double d = std::sqrt(dx * dx + dy * dy);
+        if (d >= m.phi_range(s.species[i], s.species[j])) continue;
+        const Key key{std::min(s.id[i], s.id[j]), std::max(s.id[i], s.id[j])};
+        ++evaluations;
+        if (auto it = previous.find(key); it != previous.end()) change.push_back(std::abs(d - it->second));
+        previous[key] = d;
+        for (int w = 0; w < nw; ++w) {
+          auto mv = moving[w].find(key);
+          if (mv == moving[w].end() || std::abs(d - mv->second) > windows[w]) ++misses_moving[w], moving[w][key] = d;
+          auto fx = fixed[w].find(key);
+          if (fx == fixed[w].end()) fixed[w][key] = d;
+          if (fx == fixed[w].end() || std::abs(d - fx->second) > windows[w]) ++misses_fixed[w];
+        }
+      }
+  }
+  std::sort(change.begin(), change.end());
+  std::printf("pairs within the phi range per grain and step: %.2f\n",
+              static_cast<double>(evaluations) / static_cast<double>(steps * sim.state().size()));
+  for (double q : {0.1, 0.5, 0.9, 0.99, 0.999})
+    std::printf("|d(t + dt) - d(t)|, quantile %.3f: %.3e\n", q,
+                change.empty() ? 0.0 : change[static_cast<std::size_t>(q * (change.size() - 1))]);
+  for (int w = 0; w < nw; ++w)
+    std::printf("window |d - d0| <= %.0e: misses %.4f (d0 reset at each miss), %.4f (d0 fixed at "
+                "each list build)\n", windows[w],
+                static_cast<double>(misses_moving[w]) / static_cast<double>(evaluations),
+                static_cast<double>(misses_fixed[w]) / static_cast<double>(evaluations));
+}
 
 }  // namespace
 
@@ -126,6 +181,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[k], "--cache")) o.cache = next();
     else if (!std::strcmp(argv[k], "--start")) o.start = next();
     else if (!std::strcmp(argv[k], "--theta")) o.theta = std::atof(next());
+    else if (!std::strcmp(argv[k], "--motion")) o.motion = true;
     else usage("unknown option");
   }
   if (o.copies < 1 || o.steps < 1 || o.repeat < 1) usage("counts must be positive");
@@ -140,6 +196,12 @@ int main(int argc, char** argv) {
   }
   const Model model = make_model(o, o.copies, base.size(), base.width);
   const State start = o.copies == 1 ? base : tile_side_by_side(base, o.copies);
+  if (o.motion) {
+    Simulation sim(model, start);
+    for (int k = 0; k < 20; ++k) sim.step();
+    pair_motion(sim, o.steps);
+    return 0;
+  }
   std::vector<double> rates;
   for (int r = 0; r < o.repeat; ++r) {
     Simulation sim(model, start);
