@@ -252,6 +252,32 @@ TEST(ProtocolObjects, EveryChoiceOfRunProtocolHasAnImplementationAndNoOther) {
 }
 
 namespace {
+// A protocol under the name of a registered one that tries to end with a status the registry row
+// does not list.
+class Misnamed final : public shields::Protocol {
+ public:
+  std::string name() const override { return "A"; }
+  void update(Bed&) override { end("finished"); }
+};
+}  // namespace
+
+TEST(ProtocolObjects, StatusesComeFromTheRegistry) {
+  // The statuses summary.json and a sweep chain's `when` know, each protocol's in registry order.
+  EXPECT_EQ(shields::run_statuses(),
+            (std::vector<std::string>{"completed", "stopped", "mobile", "failed", "theta_max",
+                                      "t_max"}));
+  ScriptedBed bed;
+  Misnamed p;
+  try {
+    p.update(bed);
+    FAIL() << "an unlisted status was accepted";
+  } catch (const std::logic_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'finished'"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(p.ended());
+}
+
+namespace {
 // The registered protocol `name`, with t_max = 2.
 std::unique_ptr<shields::Protocol> protocol_named(const std::string& name) {
   const shields::ParamSet params = shields::test::params_with({"run.protocol=" + name, "run.t_max=2.0"});

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "reliability.hpp"
+#include "shields/protocols/registry.hpp"
 #include "shields/sweep/plan.hpp"
 
 using namespace shields;
@@ -53,5 +54,5 @@ TEST(ReliabilityPlan, WhenWithAnUnknownStatusIsRefused) {
   EXPECT_TRUE(contains(err, "'Stopped' is not a run status")) << err;
   EXPECT_TRUE(contains(err, "stopped")) << err;
   EXPECT_TRUE(contains(err, "plan.toml:")) << err;
-  for (const char* s : sweep::run_statuses) EXPECT_EQ(plan_error(with(s)), "") << s;
+  for (const std::string& s : run_statuses()) EXPECT_EQ(plan_error(with(s)), "") << s;
 }

@@ -59,10 +59,8 @@ class Protocol {
   const std::string& status() const { return status_; }  // summary.json "status"
 
  protected:
-  void end(std::string status) {
-    ended_ = true;
-    status_ = std::move(status);
-  }
+  // Ends the run with one of the statuses of the protocol's registry row (else std::logic_error).
+  void end(std::string status);
   // Whether `bed` has reached t_max (the shared end condition of every protocol).
   static bool past(const Bed& bed, double t_max) { return bed.time() >= t_max - 1e-12; }
 

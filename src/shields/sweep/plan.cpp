@@ -16,6 +16,7 @@
 
 #include "shields/model/error.hpp"
 #include "shields/model/spelling.hpp"
+#include "shields/protocols/registry.hpp"
 #include "shields/sweep/hash.hpp"
 
 namespace shields::sweep {
@@ -328,9 +329,10 @@ ChainStep parse_step(const toml::table& t, const std::string& file, const ParamS
     for (const auto& el : *arr) {
       auto s = el.value<std::string>();
       if (!s) throw Error(fmt::format("{}: [[chain]] when must be an array of strings", at(file, *n)));
-      if (std::find(std::begin(run_statuses), std::end(run_statuses), *s) == std::end(run_statuses))
+      const std::vector<std::string> statuses = run_statuses();  // protocols/registry.hpp
+      if (std::find(statuses.begin(), statuses.end(), *s) == statuses.end())
         throw Error(fmt::format("{}: [[chain]] when: '{}' is not a run status (one of: {})",
-                                at(file, *n), *s, fmt::join(run_statuses, ", ")));
+                                at(file, *n), *s, fmt::join(statuses, ", ")));
       step.when.push_back(*s);
     }
     if (step.from.empty())

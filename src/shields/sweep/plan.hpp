@@ -77,9 +77,6 @@ struct PlannedRun {
 // Bounds on what a plan may ask for (memory: every planned run holds its configuration).
 inline constexpr std::size_t max_plan_runs = 100'000;
 inline constexpr double max_axis_count = 1e6;
-// The statuses a run's summary.json can hold (protocols/run.cpp), the values of a chain's `when`.
-inline constexpr const char* run_statuses[] = {"completed", "stopped", "mobile",
-                                               "failed",    "theta_max", "t_max"};
 
 // Parse and validate a plan. Every error is a shields::Error naming the file, line and key.
 Plan load_plan(const std::filesystem::path& path);
