@@ -35,7 +35,8 @@ class H5mdWriter {
 
   // Re-opens a file this class wrote, keeps the frames with step <= after_step (and, after a
   // crash, only frames complete in every element), discards the rest, and positions the writer
-  // after them. n, width and the force and spin flags are taken from the file. Returns the frames kept.
+  // after them. n, width and the force and spin flags are taken from the file. Returns the frames
+  // kept.
   std::size_t open_append(const std::filesystem::path& path, std::int64_t after_step);
 
   // Adds one frame to every element and flushes the file. The frame must match n, width and the
@@ -48,6 +49,8 @@ class H5mdWriter {
 
  private:
   struct State;
+  static std::unique_ptr<State> open_existing(const std::filesystem::path& path,
+                                              std::int64_t after_step, unsigned access);
   std::unique_ptr<State> state_;
 };
 

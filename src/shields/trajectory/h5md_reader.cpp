@@ -3,6 +3,7 @@
 #include "shields/model/error.hpp"
 #include "shields/trajectory/h5md.hpp"
 #include "shields/trajectory/h5md_layout.hpp"
+#include "shields/trajectory/isolated_read.hpp"
 
 namespace shields::trajectory {
 
@@ -21,15 +22,13 @@ H5Handle open_for_reading(const std::filesystem::path& path) {
   return file;
 }
 
-}  // namespace
-
-std::size_t h5md_frame_count(const std::filesystem::path& path) {
+std::size_t frame_count_unisolated(const std::filesystem::path& path) {
   H5Handle file = open_for_reading(path);
   H5Handle step = open_dataset(file.get(), std::string(kPositionPath) + "/step");
   return dataset_dims(step.get())[0];
 }
 
-Frame read_h5md_frame(const std::filesystem::path& path, std::size_t index) {
+Frame read_frame_unisolated(const std::filesystem::path& path, std::size_t index) {
   H5Handle file = open_for_reading(path);
   const Element position =
       open_element(file.get(), {Quantity::kPosition, kPositionPath, {}, false});
@@ -45,9 +44,10 @@ Frame read_h5md_frame(const std::filesystem::path& path, std::size_t index) {
   const double stored = static_cast<double>(H5Dget_storage_size(position.value.get()));
   const double claimed = static_cast<double>(dims[0]) * static_cast<double>(dims[1]) * 16.0;
   if (claimed > 1000.0 * stored + 1e6)
-    throw Error(fmt::format("{}: {}/value claims {} frames of {} grains, but the file stores {} "
-                            "bytes of positions",
-                            path.string(), kPositionPath, dims[0], dims[1], stored));
+    throw Error(
+        fmt::format("{}: {}/value claims {} frames of {} grains, but the file stores {} "
+                    "bytes of positions",
+                    path.string(), kPositionPath, dims[0], dims[1], stored));
   const bool with_forces = link_exists(file.get(), kForcePath);
   const bool with_spin = link_exists(file.get(), kSpinPath);
   FrameRows rows = FrameRows::sized(dims[1], with_forces, with_spin);
@@ -65,6 +65,18 @@ Frame read_h5md_frame(const std::filesystem::path& path, std::size_t index) {
   H5Handle edges = open_dataset(file.get(), std::string(kParticles) + "/box/edges");
   frame.width = read_all_doubles(edges.get()).at(0);
   return frame;
+}
+
+}  // namespace
+
+std::size_t h5md_frame_count(const std::filesystem::path& path) {
+  isolated_read(path, [&] { frame_count_unisolated(path); });
+  return frame_count_unisolated(path);
+}
+
+Frame read_h5md_frame(const std::filesystem::path& path, std::size_t index) {
+  isolated_read(path, [&] { read_frame_unisolated(path, index); });
+  return read_frame_unisolated(path, index);
 }
 
 }  // namespace shields::trajectory

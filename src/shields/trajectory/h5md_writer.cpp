@@ -7,6 +7,7 @@
 #include "shields/model/error.hpp"
 #include "shields/trajectory/h5md.hpp"
 #include "shields/trajectory/h5md_layout.hpp"
+#include "shields/trajectory/isolated_read.hpp"
 
 namespace shields::trajectory {
 
@@ -121,14 +122,14 @@ void H5mdWriter::open(const std::filesystem::path& path, std::size_t n, double w
   state_ = std::move(state);
 }
 
-std::size_t H5mdWriter::open_append(const std::filesystem::path& path, std::int64_t after_step) {
-  close();
-  if (!std::filesystem::exists(path))
-    throw Error(path.string() + ": no such H5MD file to append to");
-  if (H5Fis_hdf5(path.c_str()) <= 0) throw Error(path.string() + ": not an HDF5 file");
+// Opens an existing shields H5MD file and reads what appending needs: the grain count, width,
+// optional elements and the frames with step <= after_step. Read-only in the isolated probe.
+std::unique_ptr<H5mdWriter::State> H5mdWriter::open_existing(const std::filesystem::path& path,
+                                                             std::int64_t after_step,
+                                                             unsigned access) {
   auto state = std::make_unique<State>();
   state->path = path;
-  state->file = check_id(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose,
+  state->file = check_id(H5Fopen(path.c_str(), access, H5P_DEFAULT), H5Fclose,
                          "cannot open " + path.string());
   const hid_t file = state->file.get();
   if (!link_exists(file, "/h5md") || !link_exists(file, kPositionPath)) {
@@ -147,13 +148,24 @@ std::size_t H5mdWriter::open_append(const std::filesystem::path& path, std::int6
     state->elements.push_back(open_element(file, spec));
     kept = std::min(kept, frames_to_keep(state->elements.back(), after_step));
   }
+  state->frames = kept;
+  return state;
+}
+
+std::size_t H5mdWriter::open_append(const std::filesystem::path& path, std::int64_t after_step) {
+  close();
+  if (!std::filesystem::exists(path))
+    throw Error(path.string() + ": no such H5MD file to append to");
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw Error(path.string() + ": not an HDF5 file");
+  isolated_read(path, [&] { open_existing(path, after_step, H5F_ACC_RDONLY); });
+  auto state = open_existing(path, after_step, H5F_ACC_RDWR);
   for (auto& element : state->elements) {
     for (hid_t dataset : {element.step.get(), element.time.get(), element.value.get()}) {
-      set_rows(dataset, kept);
+      set_rows(dataset, state->frames);
     }
   }
-  state->frames = kept;
-  check_status(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + path.string());
+  check_status(H5Fflush(state->file.get(), H5F_SCOPE_GLOBAL), "flush " + path.string());
+  const auto kept = state->frames;
   state_ = std::move(state);
   return kept;
 }
