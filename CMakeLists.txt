@@ -110,6 +110,9 @@ endfunction()
 
 shields_module(shields_analysis DIRS analysis DEPS GSL::gsl fmt::fmt nlohmann_json::nlohmann_json SQLite::SQLite3)
 shields_module(shields_trajectory DIRS trajectory DEPS hdf5::hdf5 fmt::fmt)
+if(SHIELDS_FUZZ)  # libFuzzer's convention; lowers the isolated HDF5 reader's limits
+  target_compile_definitions(shields_trajectory PRIVATE FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
+endif()
 set(core_deps PkgConfig::TOMLPP fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
 if(SHIELDS_OPENMP)
   list(APPEND core_deps OpenMP::OpenMP_CXX)

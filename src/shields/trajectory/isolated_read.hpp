@@ -11,9 +11,16 @@
 namespace shields::trajectory::detail {
 
 struct IsolationLimits {
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
   double seconds = 60.0;                  // wall-clock limit of the child
   double extra_bytes = 1.0 * (1u << 30);  // memory the child may use beyond the parent's, plus...
-  double bytes_per_file_byte = 4.0;       // ... this many times the file's size
+#else
+  // Fuzz builds (make fuzz): a fuzzer's mutations of a file that exhausts the limit do the same;
+  // under the sanitizers, a GiB of libhdf5's small allocations takes a minute per input.
+  double seconds = 20.0;
+  double extra_bytes = 128.0 * (1u << 20);
+#endif
+  double bytes_per_file_byte = 4.0;  // ... this many times the file's size
 };
 
 // Runs `probe` in a forked child under the limits. Returns when the child finished the probe;
