@@ -18,6 +18,7 @@
 
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/analysis/weibull.hpp"
+#include "shields/model/model.hpp"
 #include "shields/model/result_schema.hpp"
 #include "shields/sweep/catalog.hpp"
 
@@ -29,6 +30,7 @@ struct FakeRun {
   std::string id, step, protocol, status;
   double theta = 0, gamma = 1, b = 4, width = 10;
   long n = 100, seed = 1;
+  double density_ratio = NAN, galileo = NAN;  // set: the coupled fluid (fluid_profile mixing_length)
   double t_stop = NAN, theta_failure = NAN, failure_depth = NAN, t_m = NAN;
 };
 
@@ -101,7 +103,9 @@ class SweepAnalysis : public ::testing::Test {
           {result("results.failure_depth"), sql_num(r.failure_depth)},
           {result("results.mobilization_time"), sql_num(r.t_m)},
           {result("simulated_time"), "100.0"}, {result("reynolds"), "0"},
-          {result("performance.wall_seconds"), "1.0"}};
+          {result("performance.wall_seconds"), "1.0"},
+          {"fluid_profile", std::isnan(r.galileo) ? "'smooth_step'" : "'mixing_length'"},
+          {"density_ratio", sql_num(r.density_ratio)}, {"galileo", sql_num(r.galileo)}};
       std::string names, values;
       for (const auto& [k, v] : row) names += (names.empty() ? "" : ", ") + k, values += (values.empty() ? "" : ", ") + v;
       exec(db, "INSERT INTO runs (" + names + ") VALUES (" + values + ")");
@@ -214,6 +218,37 @@ TEST_F(SweepAnalysis, RecoversKnownBoundariesFitsAndProfiles) {
   auto j = nlohmann::json::parse(js);
   EXPECT_EQ(j["done_runs"], runs.size());
   EXPECT_DOUBLE_EQ(j["systems"]["G1_b4_n100_W10"]["theta_c"]["value"].get<double>(), 0.45);
+}
+
+// With the coupled fluid the catalog's model.gamma is the unused default: systems differ by s and
+// Ga, and Γ is the one derived from them.
+TEST_F(SweepAnalysis, CoupledFluidSystemsAreTheirDensityRatioAndGalileo) {
+  std::vector<FakeRun> runs;
+  for (double ga : {20.0, 100.0}) {
+    const double theta_c = ga == 20.0 ? 0.25 : 0.15;  // stopped below, mobile above
+    for (double th : {0.1, 0.2, 0.3}) {
+      FakeRun r{fmt::format("g{}t{}", ga, th), "A", "A", th < theta_c ? "stopped" : "mobile", th};
+      r.density_ratio = 2.65;
+      r.galileo = ga;
+      if (th < theta_c) r.t_stop = 50;
+      runs.push_back(r);
+    }
+  }
+  write_catalog(runs);
+  shields::analysis::SweepAnalysisOptions opt;
+  opt.n_boot = 0;
+  shields::analysis::analyze_sweeps({dir_}, dir_ / "analysis", opt);
+  std::map<std::string, std::map<std::string, std::string>> theta_c;
+  for (auto& r : read_rows(dir_ / "analysis" / "boundaries.csv"))
+    if (r["quantity"] == "theta_c") theta_c[r["system"]] = r;
+  ASSERT_EQ(theta_c.size(), 2u);
+  EXPECT_DOUBLE_EQ(std::stod(theta_c["s2.65_Ga20_n100_W10"]["value"]), 0.25);
+  EXPECT_DOUBLE_EQ(std::stod(theta_c["s2.65_Ga100_n100_W10"]["value"]), 0.15);
+  EXPECT_EQ(theta_c["s2.65_Ga100_n100_W10"]["galileo"], "100");
+  EXPECT_EQ(theta_c["s2.65_Ga100_n100_W10"]["density_ratio"], "2.65");
+  // (tables print 12 significant digits)
+  EXPECT_NEAR(std::stod(theta_c["s2.65_Ga100_n100_W10"]["gamma"]),
+              shields::Model::coupled_gamma(2.65, 100.0), 1e-12);
 }
 
 TEST_F(SweepAnalysis, NoDoneRunsIsAnError) {

@@ -29,13 +29,25 @@ double re_p(double rep_factor, double theta, double gamma) {
   return Model::particle_reynolds(rep_factor, theta, gamma);
 }
 
-std::string Key::label() const { return fmt::format("G{}_b{}_n{}_W{}", gamma, b, n, width); }
-Key key_of(const RunRecord& r) { return {r.gamma, r.b, r.n, r.width}; }
+std::string Key::label() const {
+  if (coupled()) return fmt::format("s{}_Ga{}_n{}_W{}", density_ratio, galileo, n, width);
+  return fmt::format("G{}_b{}_n{}_W{}", gamma, b, n, width);
+}
+Key key_of(const RunRecord& r) {
+  return {r.gamma, r.b, r.n, r.width, r.density_ratio, r.galileo};
+}
 
 namespace {
-const std::vector<std::string> kKeyColumns = {"system", "gamma", "b", "n", "width"};
+const std::vector<std::string> kKeyColumns = {"system", "gamma",         "b",      "n",
+                                               "width",  "density_ratio", "galileo"};
 std::vector<std::string> key_cells(const Key& k) {
-  return {k.label(), num(k.gamma), num(k.b), std::to_string(k.n), num(k.width)};
+  return {k.label(),
+          num(k.gamma),
+          num(k.b),
+          std::to_string(k.n),
+          num(k.width),
+          k.coupled() ? num(k.density_ratio) : "",
+          k.coupled() ? num(k.galileo) : ""};
 }
 std::string what(const std::exception& ex) { return ex.what(); }
 }  // namespace
@@ -113,7 +125,10 @@ Report::Report(const std::vector<fs::path>& sweeps, std::size_t done_runs, doubl
 
 json& Report::system(const Key& k) {
   json& s = summary["systems"][k.label()];
-  if (s.is_null()) s = json{{"gamma", k.gamma}, {"b", k.b}, {"n", k.n}, {"width", k.width}};
+  if (s.is_null()) {
+    s = json{{"gamma", k.gamma}, {"b", k.b}, {"n", k.n}, {"width", k.width}};
+    if (k.coupled()) s.update(json{{"density_ratio", k.density_ratio}, {"galileo", k.galileo}});
+  }
   return s;
 }
 
@@ -355,7 +370,7 @@ std::optional<std::pair<Key, BoundaryRow>> theta_c_for(const std::map<Key, Bound
                                                        const Key& kb) {
   std::optional<std::pair<Key, BoundaryRow>> best;
   for (const auto& [ka, b] : theta_c) {
-    if (ka.gamma != kb.gamma || ka.b != kb.b || !std::isfinite(b.value)) continue;
+    if (!ka.same_fluid(kb) || !std::isfinite(b.value)) continue;
     if (ka.n == kb.n && ka.width == kb.width) return std::make_pair(ka, b);
     if (!best || std::tie(ka.n, ka.width) > std::tie(best->first.n, best->first.width))
       best = std::make_pair(ka, b);
@@ -370,7 +385,7 @@ std::map<std::pair<double, double>, std::pair<Key, double>> largest_system(
     const std::map<Key, BoundaryRow>& boundary) {
   std::map<std::pair<double, double>, std::pair<Key, double>> best;
   for (const auto& [k, b] : boundary)
-    if (std::isfinite(b.value)) {
+    if (std::isfinite(b.value) && !k.coupled()) {  // lines of constant Γ: the prescribed fluid
       auto& e = best[{k.b, k.gamma}];
       if (e.first.n == 0 || std::tie(k.n, k.width) > std::tie(e.first.n, e.first.width))
         e = {k, b.value};

@@ -28,6 +28,9 @@ struct RunRecord {
   double ramp_fraction = 0, theta_start = 0;
   double t_stop = 0, theta_failure = 0, failure_depth = 0, mobilization_time = 0;
   double simulated_time = 0, reynolds = 0, wall_seconds = 0;
+  // The coupled fluid (fluid_profile "mixing_length"): s and Ga, and gamma is the Γ derived from
+  // them; 0 for the prescribed profile (and catalogs written before the coupled fluid).
+  double density_ratio = 0, galileo = 0;
 };
 
 // The done runs of DIR/catalog.sqlite, in plan order. Throws std::runtime_error

@@ -12,6 +12,7 @@
 
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/analysis/sweep_io.hpp"
+#include "shields/model/model.hpp"
 #include "shields/model/result_schema.hpp"
 
 namespace shields::analysis {
@@ -66,6 +67,13 @@ std::vector<RunRecord> read_catalog(const fs::path& sweep_dir) {
             c_t_m = result("results.mobilization_time"),
             c_time = result("simulated_time"), c_re = result("reynolds"),
             c_wall = result("performance.wall_seconds");
+  // Columns of the coupled fluid: absent from catalogs written before it.
+  auto optional_col = [&](const std::string& name) {
+    const auto it = index.find(name);
+    return it == index.end() ? -1 : it->second;
+  };
+  const int c_fluid = optional_col("fluid_profile"), c_s = optional_col("density_ratio"),
+            c_ga = optional_col("galileo");
   auto text = [&](int c) {
     const unsigned char* t = sqlite3_column_text(st, c);
     return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
@@ -103,6 +111,11 @@ std::vector<RunRecord> read_catalog(const fs::path& sweep_dir) {
     r.simulated_time = real(c_time);
     r.reynolds = real(c_re);
     r.wall_seconds = real(c_wall);
+    if (c_fluid >= 0 && c_s >= 0 && c_ga >= 0 && text(c_fluid) == "mixing_length") {
+      r.density_ratio = real(c_s);
+      r.galileo = real(c_ga);
+      r.gamma = Model::coupled_gamma(r.density_ratio, r.galileo);
+    }
     out.push_back(std::move(r));
   }
   sqlite3_finalize(st);

@@ -35,13 +35,23 @@ inline json jnum(double v) { return std::isfinite(v) ? json(v) : json(nullptr); 
 double re_p(double rep_factor, double theta, double gamma);
 
 // A system: the parameters that define one set of comparable runs.
+// A system: its fluid (Γ and b of the prescribed profile; with the coupled fluid also s and Ga,
+// from which Γ is derived; s = Ga = 0 for the prescribed profile) and its size.
 struct Key {
   double gamma, b;
   std::int64_t n;
   double width;
+  double density_ratio = 0, galileo = 0;
   bool operator<(const Key& o) const {
-    return std::tie(gamma, b, n, width) < std::tie(o.gamma, o.b, o.n, o.width);
+    return std::tie(gamma, b, density_ratio, galileo, n, width) <
+           std::tie(o.gamma, o.b, o.density_ratio, o.galileo, o.n, o.width);
   }
+  // Same fluid and grains, any size.
+  bool same_fluid(const Key& o) const {
+    return gamma == o.gamma && b == o.b && density_ratio == o.density_ratio &&
+           galileo == o.galileo;
+  }
+  bool coupled() const { return density_ratio > 0; }
   std::string label() const;
 };
 Key key_of(const RunRecord& r);

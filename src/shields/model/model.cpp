@@ -77,7 +77,7 @@ void set_coupled_fluid(Model& m, const ParamSet& p) {
   m.drag_law = make_law<kernels::DragLaws>(drag_params, "model.drag_law");
   const double rate_ref = 17.28 * f.viscosity / (f.density_ratio * m.d_ref * m.d_ref);
   m.drag_ref = rate_ref * m.m_ref;
-  m.gamma = rate_ref * std::sqrt(m.d_ref);  // Γ = (B/m) / sqrt(g'/D)
+  m.gamma = Model::coupled_gamma(f.density_ratio, f.galileo);  // Γ = (B/m) / sqrt(g'/D)
   for (Species& sp : m.species) {
     sp.drag_rate = 17.28 * f.viscosity / (f.density_ratio * sp.diameter * sp.diameter);
     sp.drag = sp.drag_rate * sp.mass;

@@ -96,6 +96,11 @@ struct Model {
     return rep_factor * theta / (gamma * gamma);
   }
   double reynolds() const { return particle_reynolds(rep_factor, theta, gamma); }
+  // Γ of the coupled fluid: the Stokes drag rate of a sphere, 17.28 ν / (s D²), in units of
+  // sqrt(g'/D), with ν = sqrt(s D³) / Ga (D cancels): 17.28 / (Ga sqrt(s)).
+  static double coupled_gamma(double density_ratio, double galileo) {
+    return 17.28 / (galileo * std::sqrt(density_ratio));
+  }
   // Largest distance at which two grains interact through φ: D_ij + D_l for the pair.
   double phi_range(int si, int sj) const {
     return 0.5 * (species[si].diameter + species[sj].diameter) + species[large_species].diameter;
