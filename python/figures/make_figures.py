@@ -253,8 +253,11 @@ def fig_flow(t, out):
     a1.set_ylabel(r"$\bar v_g N D / W$  (flux per width, $V_s$)")
     a1.set_title("protocol A flow curves")
     if flow:
-        legend_beside(a1, handles=systems, title="system", title_fontsize=6)
-        a1.add_artist(a1.get_legend())
+        # The systems inside, top left: the flux rises with Θ, so that corner holds no data (a
+        # second legend beside the panel would not be counted by tight_layout and would run
+        # into the next panel).
+        a1.add_artist(a1.legend(handles=systems, title="system", title_fontsize=6, fontsize=6,
+                                loc="upper left"))
         a1.legend(handles=[matplotlib.lines.Line2D([], [], color=colour[tt], lw=2,
                                                    label=f"t = {tt:g} τ_s") for tt in all_times],
                   fontsize=6, loc="lower left", bbox_to_anchor=(1.02, 0.0), borderaxespad=0.0,
