@@ -20,6 +20,10 @@
 
 #include <hdf5.h>
 
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+#include <sanitizer/common_interface_defs.h>
+#endif
+
 #include "shields/model/error.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -74,6 +78,12 @@ void write_all(int fd, const std::string& text) {
   const double vm_data = process_bytes("VmData");
   if (vm_size > 0.0) lower_soft_limit(RLIMIT_AS, vm_size + budget);
   if (vm_data > 0.0) lower_soft_limit(RLIMIT_DATA, vm_data + budget);
+  // The caller's handlers stay with the caller: SIGALRM ends the child, and under a fuzzer its
+  // crash callback (inherited through fork) must not report the child's limits as findings.
+  std::signal(SIGALRM, SIG_DFL);
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+  __sanitizer_set_death_callback(nullptr);
+#endif
   alarm(static_cast<unsigned>(seconds) + 1u);
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // the parent reports; no HDF5-DIAG stacks
   int code = kProbeDone;
