@@ -38,11 +38,17 @@ for t in $TARGETS; do
     asan="allocator_may_return_null=1${asan:+:$asan}"
     leaks=0
   fi
+  before=$(ls "$BUILD/findings" | grep -c "^$t-" || true)
   if ASAN_OPTIONS="$asan" "$BUILD/fuzz/$t" -detect_leaks="$leaks" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout="$TIMEOUT" \
       -print_final_stats=1 -artifact_prefix="$BUILD/findings/$t-" \
       "$BUILD/corpus/$t" "$SRC/tests/fuzz/corpus/$t" >"$log" 2>&1; then
     result="no finding"
   else
+    result="FINDING (see $log and $BUILD/findings/)"
+    status=1
+  fi
+  # An artifact written without a failing exit (a process forked by the target) counts too.
+  if [ "$(ls "$BUILD/findings" | grep -c "^$t-" || true)" != "$before" ]; then
     result="FINDING (see $log and $BUILD/findings/)"
     status=1
   fi
