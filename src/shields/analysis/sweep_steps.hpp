@@ -34,8 +34,7 @@ inline json jnum(double v) { return std::isfinite(v) ? json(v) : json(nullptr); 
 // Re_p at Θ of a system with drag rate Γ (Model::particle_reynolds).
 double re_p(double rep_factor, double theta, double gamma);
 
-// A system: the parameters that define one set of comparable runs.
-// A system: its fluid (Γ and b of the prescribed profile; with the coupled fluid also s and Ga,
+// A system, one set of comparable runs: its fluid (Γ and b of the prescribed profile; with the coupled fluid also s and Ga,
 // from which Γ is derived; s = Ga = 0 for the prescribed profile) and its size.
 struct Key {
   double gamma, b;

@@ -68,6 +68,10 @@ struct BenchResult {
   double fluid_fraction = 0;  // fluid_* cases: share of the wall time in the column updates
   double speedup = 0;  // threads_* cases: wall rate over the 1-thread rate of the same case
   int rounds = 1;      // measurements the figures are the best of
+  // Steps per neighbour-list build over the measured block (0: none built).
+  double steps_per_list_build() const {
+    return list_builds > 0 ? static_cast<double>(steps) / static_cast<double>(list_builds) : 0.0;
+  }
 };
 
 constexpr std::int64_t base_n = 800;
@@ -357,9 +361,7 @@ void add_bench_command(CLI::App& app) {
                          {"measured_steps", r.steps},
                          {"measured_seconds", r.seconds},
                          {"measured_list_builds", r.list_builds},
-                         {"steps_per_list_build", r.list_builds > 0 ? static_cast<double>(r.steps) /
-                                                                          static_cast<double>(r.list_builds)
-                                                                    : 0.0},
+                         {"steps_per_list_build", r.steps_per_list_build()},
                          {"start", r.c.developed ? "developed_mobile" : "settled"},
                          {"measured_cpu_seconds", r.cpu_seconds},
                          {"particle_steps_per_second", r.rate},
@@ -381,9 +383,7 @@ void add_bench_command(CLI::App& app) {
             "{:<22} {:>6} {:>7g} {:>4g} {:>6g} {:>6g} {:>7} {:>7} {:>8.3f} {:>13.1f} {:>14.4e} "
             "{:>14.4e}\n",
             r.c.name, r.c.n, r.c.width, r.c.b, r.c.theta, r.c.gamma, r.threads, r.steps, r.seconds,
-            r.list_builds > 0 ? static_cast<double>(r.steps) / static_cast<double>(r.list_builds)
-                              : 0.0,
-            r.rate, r.cpu_rate);
+            r.steps_per_list_build(), r.rate, r.cpu_rate);
       for (const auto& r : results)
         if (r.c.fluid)
           text += fmt::format("{}: the fluid column updates took {:.2f} % of the wall time\n",

@@ -14,6 +14,11 @@ namespace shields {
 
 namespace {
 
+// Diameter of grain i: 1 (small) or size_ratio (large).
+double diameter_of(const State& s, double size_ratio, std::size_t i) {
+  return s.species[i] ? size_ratio : 1.0;
+}
+
 // Each grain alone: finite values, a species, above the wall, inside the period.
 void check_grains(const State& s, double size_ratio, OverlapLimits limits, const GrainName& name) {
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -24,7 +29,7 @@ void check_grains(const State& s, double size_ratio, OverlapLimits limits, const
     if (s.species[i] > 1)
       throw Error(fmt::format("{}: species {} is not 0 or 1", name(i),
                               static_cast<int>(s.species[i])));
-    const double radius = 0.5 * (s.species[i] ? size_ratio : 1.0);
+    const double radius = 0.5 * diameter_of(s, size_ratio, i);
     const double lowest = (1.0 - limits.wall) * radius;
     if (s.y[i] < lowest)
       throw Error(lowest == 0 ? fmt::format("{}: y = {} is below the bottom wall (y >= 0 needed)",
@@ -68,11 +73,11 @@ void check_pairs(const State& s, double size_ratio, OverlapLimits limits, const 
   std::sort(order.begin(), order.end(), [&](auto a, auto b) { return key[a] < key[b]; });
   std::vector<std::pair<std::int64_t, std::int64_t>> sorted(s.size());
   for (std::size_t k = 0; k < order.size(); ++k) sorted[k] = key[order[k]];
-  auto diameter = [&](std::size_t i) { return s.species[i] ? size_ratio : 1.0; };
   for (std::size_t i = 0; i < s.size(); ++i) {
+    // The column and its two neighbours (all columns when there are fewer than three).
+    const std::int64_t c_lo = ncol < 3 ? 0 : key[i].second - 1;
+    const std::int64_t c_hi = ncol < 3 ? ncol - 1 : key[i].second + 1;
     for (std::int64_t dr = -1; dr <= 1; ++dr) {
-      const std::int64_t c_lo = ncol < 3 ? 0 : key[i].second - 1;
-      const std::int64_t c_hi = ncol < 3 ? ncol - 1 : key[i].second + 1;
       for (std::int64_t c = c_lo; c <= c_hi; ++c) {
         const std::pair<std::int64_t, std::int64_t> k{key[i].first + dr, (c + ncol) % ncol};
         auto [lo, hi] = std::equal_range(sorted.begin(), sorted.end(), k);
@@ -82,7 +87,8 @@ void check_pairs(const State& s, double size_ratio, OverlapLimits limits, const 
           double dx = s.x[i] - s.x[j];
           dx -= W * std::nearbyint(dx / W);
           const double dist = std::hypot(dx, s.y[i] - s.y[j]);
-          const double contact = 0.5 * (diameter(i) + diameter(j));
+          const double contact =
+              0.5 * (diameter_of(s, size_ratio, i) + diameter_of(s, size_ratio, j));
           if (dist < 1e-9 * contact)
             throw Error(fmt::format("{} and {} are at the same position ({}, {})", name(i),
                                     name(j), s.x[i], s.y[i]));
