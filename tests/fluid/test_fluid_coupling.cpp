@@ -45,6 +45,19 @@ TEST(FluidCoupling, FluidPropertiesFollowFromDensityRatioAndGalileo) {
   EXPECT_NEAR(1.0 / m.species[0].drag_rate, 2.0 / (17.28 * m.fluid.viscosity), 1e-12);
 }
 
+// Γ of the coupled fluid, as the analysis derives it from s and Ga (17.28 / (Ga √s)), against the
+// drag rate of the reference grain computed from ν: Γ = (B/m)_ref / sqrt(g'/D), for either
+// reference diameter.
+TEST(FluidCoupling, GammaIsTheReferenceDragRate) {
+  for (const char* reference : {"small", "mean"}) {
+    const Model m = coupled({"fluid.density_ratio=2.65", "fluid.galileo=30",
+                             std::string("model.reference_diameter=") + reference});
+    const double rate_ref = 17.28 * m.fluid.viscosity / (2.65 * m.d_ref * m.d_ref);
+    EXPECT_NEAR(m.gamma, rate_ref * std::sqrt(m.d_ref), 1e-14) << reference;
+    EXPECT_DOUBLE_EQ(m.gamma, Model::coupled_gamma(2.65, 30.0)) << reference;
+  }
+}
+
 TEST(FluidCoupling, ParametersAreRefusedWhereTheyContradictTheCoupledFluid) {
   EXPECT_THROW(coupled({"model.gamma=0.5"}), Error);
   EXPECT_THROW(coupled({"model.drag_law=dallavalle", "model.drag_reynolds=3"}), Error);
