@@ -165,11 +165,19 @@ void isolated_read(const std::filesystem::path& path, const std::function<void()
                     "file?)",
                     path.string(), limits.seconds));
   }
-  throw Error(
-      fmt::format("{}: HDF5 could not read the file within {:.0f} MiB of memory (a "
-                  "corrupt file?){}",
-                  path.string(), budget / (1u << 20),
-                  out_of_memory ? "" : fmt::format(" (reader status {})", status)));
+  if (out_of_memory) {
+    throw Error(
+        fmt::format("{}: HDF5 could not read the file within {:.0f} MiB of memory (a "
+                    "corrupt file?)",
+                    path.string(), budget / (1u << 20)));
+  }
+  throw Error(fmt::format("{}: the HDF5 reader {} while reading the file (a corrupt file, or a "
+                          "defect in libhdf5?)",
+                          path.string(),
+                          WIFSIGNALED(status)
+                              ? fmt::format("died of signal {} ({})", WTERMSIG(status),
+                                            strsignal(WTERMSIG(status)))
+                              : fmt::format("ended with exit status {}", WEXITSTATUS(status))));
 }
 
 #else
