@@ -118,6 +118,31 @@ TEST(EffectiveSize, FiniteSizeFitRecoversXiFromNoisyData) {
   EXPECT_TRUE(fit.prefactor.ci.contains(0.2)) << fit.prefactor.ci.lo << " " << fit.prefactor.ci.hi;
   EXPECT_LT(fit.xi.ci.hi - fit.xi.ci.lo, 3.0);  // informative, not a blanket interval
   EXPECT_NEAR(fit.chi2 / fit.dof, 1.0, 0.8);    // errors were generated at the given se
+  EXPECT_TRUE(fit.xi_resolved);
+  EXPECT_EQ(fit.note, "");
+}
+
+TEST(EffectiveSize, XiBelowEveryWidthIsAnUpperBoundNotAValue) {
+  // ξ = 0.01 D: W_eff = W at every width from 1 to 64, so any smaller ξ fits as well. The
+  // least-squares optimum sits anywhere on that flat profile; the interval must say [0, bound].
+  const auto pts = finite_size_data(0.01, 0.2, 4.0, 0.05, 0.0, 1);
+  const sa::FiniteSizeFit fit = sa::fit_finite_size(pts, 4.0, 0.05, 1.0);
+  EXPECT_FALSE(fit.xi_resolved);
+  EXPECT_EQ(fit.xi.ci.lo, 0.0);
+  EXPECT_GT(fit.xi.ci.hi, 0.01);
+  EXPECT_LT(fit.xi.ci.hi, 1.0);  // ξ ~ D would shrink W_eff of the W = D bed by 37 %
+  EXPECT_NE(fit.note.find("upper bound only"), std::string::npos) << fit.note;
+}
+
+TEST(EffectiveSize, XiUnconstrainedByNoisyDataIsOpenOnBothSides) {
+  // Three widths far above ξ with errors as large as the signal: nothing bounds ξ.
+  std::vector<sa::FiniteSizePoint> pts;
+  for (double w : {20.0, 40.0, 80.0}) pts.push_back({w, 4.0, 0.3 + 0.01 * (w == 40.0), 0.1});
+  const sa::FiniteSizeFit fit = sa::fit_finite_size(pts, 2.0, 0.1, 1.0);
+  EXPECT_FALSE(fit.xi_resolved);
+  EXPECT_EQ(fit.xi.ci.lo, 0.0);
+  EXPECT_TRUE(std::isinf(fit.xi.ci.hi));
+  EXPECT_NE(fit.note.find("from 0 to ∞"), std::string::npos) << fit.note;
 }
 
 TEST(EffectiveSize, BadInputThrowsInvalidArgument) {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "shields/analysis/detail/least_squares.hpp"
@@ -72,41 +73,58 @@ struct ScalingModel {
   }
 };
 
-struct Start {
-  double log_xi;
-  double log_c;
+// χ²(ξ) with C at its weighted least-squares value for each ξ, on a log grid spanning
+// 1e-3 min(W/D) .. 1e3 max(W/D); +inf where that C is not positive.
+struct Profile {
+  std::vector<double> log_xi, log_c, chi2;
+  std::size_t best = 0;  // the grid point of least χ²
 };
 
-// Best ξ on a log grid spanning 1e-3 min(W/D) .. 1e3 max(W/D), with the weighted-LS C for each.
-Start grid_start(const ScalingModel& m) {
+Profile chi2_profile(const ScalingModel& m) {
   double w_min = std::numeric_limits<double>::infinity(), w_max = 0.0;
   for (const FiniteSizePoint& p : *m.points) {
     w_min = std::min(w_min, p.width / m.diameter);
     w_max = std::max(w_max, p.width / m.diameter);
   }
   const double lo = std::log(1e-3 * w_min), hi = std::log(1e3 * w_max);
-  constexpr int n = 161;
-  Start best{std::nan(""), std::nan("")};
-  double best_chi2 = std::numeric_limits<double>::infinity();
+  constexpr int n = 401;
+  Profile pr;
   for (int k = 0; k < n; ++k) {
-    const double xi = std::exp(lo + (hi - lo) * k / (n - 1));
+    const double log_xi = lo + (hi - lo) * k / (n - 1), xi = std::exp(log_xi);
     double num = 0.0, den = 0.0;
     for (std::size_t i = 0; i < m.points->size(); ++i) {
       num += m.weight(i) * m.excess(i) * m.shape(i, xi);
       den += m.weight(i) * m.shape(i, xi) * m.shape(i, xi);
     }
     const double c = num / den;
-    if (!(c > 0.0)) continue;
-    double chi2 = 0.0;
-    for (std::size_t i = 0; i < m.points->size(); ++i) {
-      chi2 += m.weight(i) * std::pow(m.excess(i) - c * m.shape(i, xi), 2);
+    double chi2 = std::numeric_limits<double>::infinity();
+    if (c > 0.0) {
+      chi2 = 0.0;
+      for (std::size_t i = 0; i < m.points->size(); ++i) {
+        chi2 += m.weight(i) * std::pow(m.excess(i) - c * m.shape(i, xi), 2);
+      }
     }
-    if (chi2 < best_chi2) {
-      best_chi2 = chi2;
-      best = {std::log(xi), std::log(c)};
-    }
+    pr.log_xi.push_back(log_xi);
+    pr.log_c.push_back(c > 0.0 ? std::log(c) : std::nan(""));
+    pr.chi2.push_back(chi2);
+    if (chi2 < pr.chi2[pr.best]) pr.best = pr.log_xi.size() - 1;
   }
-  return best;
+  return pr;
+}
+
+// Where χ²(ξ) first exceeds `level`, walking from the best grid point in direction `step`
+// (±1), interpolated linearly in ln ξ; nullopt when it stays below to the end of the grid.
+std::optional<double> profile_crossing(const Profile& pr, double level, int step) {
+  for (std::size_t k = pr.best;;) {
+    const std::size_t next = k + static_cast<std::size_t>(step);
+    if ((step < 0 && k == 0) || next >= pr.chi2.size()) return std::nullopt;
+    if (pr.chi2[next] > level) {
+      if (!std::isfinite(pr.chi2[next])) return pr.log_xi[next];
+      const double t = (level - pr.chi2[k]) / (pr.chi2[next] - pr.chi2[k]);
+      return pr.log_xi[k] + t * (pr.log_xi[next] - pr.log_xi[k]);
+    }
+    k = next;
+  }
 }
 
 Estimate log_estimate(double log_value, double log_se, double q) {
@@ -164,8 +182,8 @@ FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double
   detail::require_confidence(where, confidence);
 
   const ScalingModel model{&points, alpha, location, diameter};
-  const Start start = grid_start(model);
-  if (!std::isfinite(start.log_xi)) {
+  const Profile profile = chi2_profile(model);
+  if (!std::isfinite(profile.chi2[profile.best])) {
     throw std::runtime_error(
         fmt::format("{}: no positive prefactor C fits the data (are the mean "
                     "failure numbers above the location?)",
@@ -177,22 +195,58 @@ FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double
       r[i] = (model.excess(i) - c * model.shape(i, xi)) / points[i].std_error;
     }
   };
-  const auto ls =
-      detail::nonlinear_least_squares(residuals, {start.log_xi, start.log_c}, points.size());
-  if (!ls) throw std::runtime_error(fmt::format("{}: the least-squares solver failed", where));
+  const auto ls = detail::nonlinear_least_squares(
+      residuals, {profile.log_xi[profile.best], profile.log_c[profile.best]}, points.size());
 
   FiniteSizeFit fit{};
-  fit.chi2 = ls->chi2;
+  fit.chi2 = ls ? std::min(ls->chi2, profile.chi2[profile.best]) : profile.chi2[profile.best];
   fit.dof = points.size() - 2;
   const double reduced = fit.chi2 / static_cast<double>(fit.dof);
   fit.error_scale = std::sqrt(std::max(1.0, reduced));
   const double q =
       reduced > 1.0 ? detail::t_quantile(confidence, fit.dof) : detail::normal_quantile(confidence);
-  const double se0 = fit.error_scale * std::sqrt(ls->covariance[0]);
-  const double se1 = fit.error_scale * std::sqrt(ls->covariance[3]);
-  fit.xi = log_estimate(ls->params[0], se0, q);
-  fit.prefactor = log_estimate(ls->params[1], se1, q);
   fit.confidence = confidence;
+
+  // ξ's interval from the profile: every ξ whose best χ² is within (q · error_scale)² of the
+  // least. A side on which the profile stays flat to the grid's end (W_eff = W there, or
+  // W_eff ≪ W with C absorbing ξ) is unbounded: ξ is then not resolved by these widths.
+  const double level = fit.chi2 + q * q * fit.error_scale * fit.error_scale;
+  const auto lo = profile_crossing(profile, level, -1);
+  const auto hi = profile_crossing(profile, level, +1);
+  fit.xi_resolved = lo.has_value() && hi.has_value();
+  if (ls) {
+    const double se0 = fit.error_scale * std::sqrt(ls->covariance[0]);
+    const double se1 = fit.error_scale * std::sqrt(ls->covariance[3]);
+    fit.xi = log_estimate(ls->params[0], se0, q);
+    fit.prefactor = log_estimate(ls->params[1], se1, q);
+  } else if (!fit.xi_resolved) {
+    // A flat direction (ξ not resolved) is what makes the solver fail: the profile's best grid
+    // point stands for the optimum, without standard errors.
+    const double nan = std::nan("");
+    fit.xi = {std::exp(profile.log_xi[profile.best]), nan, {nan, nan}};
+    fit.prefactor = {std::exp(profile.log_c[profile.best]), nan, {nan, nan}};
+  } else {
+    throw std::runtime_error(fmt::format("{}: the least-squares solver failed", where));
+  }
+  fit.xi.ci = {lo ? std::exp(*lo) : 0.0,
+               hi ? std::exp(*hi) : std::numeric_limits<double>::infinity()};
+  const int percent = static_cast<int>(std::lround(100.0 * confidence));
+  if (!lo && !hi) {
+    fit.note = fmt::format(
+        "ξ not resolved: every ξ from 0 to ∞ lies within the {} % interval (these widths and "
+        "errors do not constrain it)",
+        percent);
+  } else if (!lo) {
+    fit.note = fmt::format(
+        "ξ not resolved: every ξ below {:.3g} lies within the {} % interval (W_eff ≈ W at the "
+        "sampled widths): an upper bound only",
+        fit.xi.ci.hi, percent);
+  } else if (!hi) {
+    fit.note = fmt::format(
+        "ξ not resolved: every ξ above {:.3g} lies within the {} % interval (W_eff ≪ W at every "
+        "sampled width): a lower bound only",
+        fit.xi.ci.lo, percent);
+  }
   return fit;
 }
 

@@ -5,6 +5,7 @@
 //   M_eff = W_eff H_eff / D²
 // and the fit of ξ and C in the finite-size scaling Θ̄_f − Θ_loc = C · M_eff^(−1/α).
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "shields/analysis/common.hpp"
@@ -32,18 +33,23 @@ struct FiniteSizePoint {
 };
 
 struct FiniteSizeFit {
-  Estimate xi;         // ci = exp(ln ξ ± q se(ln ξ))
+  Estimate xi;         // value, se: least squares in ln ξ; ci: the χ² profile (see below)
   Estimate prefactor;  // C; ci = exp(ln C ± q se(ln C))
   double chi2;         // Σ ((Θ̄_f − Θ_loc − model) / se)²
   std::size_t dof;     // n − 2
   double error_scale;  // sqrt(max(1, chi2 / dof)): factor applied to the standard errors
   double confidence;
+  bool xi_resolved;    // the profile interval is bounded on both sides
+  std::string note;    // empty when resolved; else which side is unbounded and what that means
 };
 
 // Weighted least squares (weights 1 / se²) of Θ̄_f − location = C · M_eff(ξ)^(−1/alpha) over
 // ln ξ and ln C: grid start over ξ with C in closed form, then gsl_multifit_nlinear. The
 // covariance is scaled by max(1, chi2/dof); q is the normal quantile when it is not rescaled
-// and Student's t with dof degrees of freedom when it is. Needs >= 3 points.
+// and Student's t with dof degrees of freedom when it is. ξ's interval is the profile one:
+// the ξ whose least χ² over C lies within (q · error_scale)² of the minimum; a side where the
+// profile stays flat to the grid's end is open (ci.lo = 0 or ci.hi = ∞, xi_resolved false, a
+// note saying so). Needs >= 3 points.
 FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double alpha,
                               double location, double diameter, double confidence = 0.95);
 
