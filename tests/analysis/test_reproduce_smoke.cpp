@@ -94,6 +94,21 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
   EXPECT_GT(rec["analysis"]["done_runs"].get<int>(), 20);
   const std::string bounds = slurp(out / "tables" / "boundaries.csv");
   EXPECT_NE(bounds.find(",theta_0,0."), std::string::npos) << bounds;
+
+  // python/figures/results_tables.py turns the tables into the markdown of docs/reproduction.md.
+  const fs::path md = out / "results.md";
+  const std::string md_cmd =
+      fmt::format("'{}' '{}/python/figures/results_tables.py' --tables '{}' --out '{}' >> '{}' 2>&1",
+                  SHIELDS_PYTHON, SHIELDS_SOURCE_DIR, (out / "tables").string(), md.string(), log);
+  const int md_status = std::system(md_cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(md_status));
+  ASSERT_EQ(WEXITSTATUS(md_status), 0) << slurp(log);
+  const std::string text = slurp(md);
+  for (const char* part : {"**Boundaries**", "**Weibull fits of Θ_f**", "**Power laws**",
+                           "**Finite-size fits**", "**Failure depths**"})
+    EXPECT_NE(text.find(part), std::string::npos) << part;
+  EXPECT_TRUE(std::regex_search(text, std::regex(R"(\| 0\.\d+ \[0\.\d+, 0\.\d+\] \|)")))
+      << "no number with its interval (Θ_0):\n" << text;
   fs::remove_all(out);
   fs::remove(log);
 }
