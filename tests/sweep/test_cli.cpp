@@ -152,6 +152,29 @@ TEST(SweepCli, SweepLocallyAndUnderMpirunGiveTheSameCsv) {
   EXPECT_GE(ranks.size(), 2u);
 }
 
+// A reproduction that could not draw its figures is refused before any sweep runs: a missing
+// interpreter or figure script is exit 2 at the start, with nothing written under --out.
+TEST(SweepCli, ReproduceRefusesAMissingFigureScriptOrPythonBeforeRunning) {
+  TempDir dir("cli-reproduce-early");
+  const std::string plans = std::string(SHIELDS_SOURCE_DIR) + "/examples/reproduce";
+  const fs::path out = dir / "out";
+  EXPECT_EQ(run_command({shields_binary().string(), "reproduce", "all", "--scale", "smoke",
+                         "--out", out.string(), "--plans", plans, "--python",
+                         (dir / "no-python3").string()},
+                        {}, dir / "python.out"),
+            2);
+  EXPECT_NE(read_file(dir / "python.out").find("no-python3 not found"), std::string::npos)
+      << read_file(dir / "python.out");
+  EXPECT_EQ(run_command({shields_binary().string(), "reproduce", "all", "--scale", "smoke",
+                         "--out", out.string(), "--plans", plans, "--figures-script",
+                         (dir / "missing.py").string()},
+                        {}, dir / "script.out"),
+            2);
+  EXPECT_NE(read_file(dir / "script.out").find("make_figures.py not found"), std::string::npos)
+      << read_file(dir / "script.out");
+  EXPECT_FALSE(fs::exists(out / "sweeps"));
+}
+
 // `shields reproduce --dry-run`: the plans a reproduction needs, with their costs; nothing runs.
 TEST(SweepCli, ReproduceDryRunPrintsEachPlansCostAndTheTotal) {
   TempDir dir("cli-dry-run");

@@ -248,16 +248,38 @@ void analyse(const std::vector<fs::path>& sweep_dirs, const fs::path& out, std::
   for (const auto& l : res.lines) std::printf("  %s\n", l.c_str());
 }
 
+// python/figures/make_figures.py: --figures-script, else in the source tree of the plans
+// (examples/reproduce/../../python) or of the binary (build/bin/../../python), else installed
+// (bin/../share/shields/python). Found before any sweep runs, so that a missing script or
+// interpreter is an error at the start, not after hours of runs.
+fs::path find_figure_script(const ReproduceArgs& a, const fs::path& plans_dir) {
+  std::vector<fs::path> tries;
+  if (!a.script.empty()) {
+    tries.push_back(a.script);
+  } else {
+    const fs::path rel = "python/figures/make_figures.py";
+    tries.push_back(plans_dir / "../.." / rel);
+    std::error_code ec;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+      tries.push_back(exe.parent_path() / "../.." / rel);
+      tries.push_back(exe.parent_path() / "../share/shields" / rel);
+    }
+  }
+  std::error_code ec;
+  for (const auto& t : tries)
+    if (fs::is_regular_file(t, ec)) return fs::weakly_canonical(t, ec);
+  std::string list;
+  for (const auto& t : tries) list += "\n  " + t.string();
+  throw Error("reproduce: figure script make_figures.py not found (give --figures-script FILE, "
+              "or --no-figures); looked in:" + list);
+}
+
 // Draws the chosen figures from OUT/tables into OUT/figures; returns the script's exit status.
-int draw_figures(const ReproduceArgs& a, const fs::path& plans_dir,
+int draw_figures(const ReproduceArgs& a, const fs::path& script,
                  const std::vector<const FigureSpec*>& chosen, nlohmann::ordered_json& record) {
   const fs::path out = a.out;
-  const fs::path script =
-      a.script.empty() ? plans_dir / "../../python/figures/make_figures.py" : fs::path(a.script);
-  if (!fs::exists(script))
-    throw Error(fmt::format("reproduce: figure script {} not found (--figures-script)",
-                            script.string()));
-  std::vector<std::string> argv = {a.python, fs::weakly_canonical(script).string(), "--tables",
+  std::vector<std::string> argv = {a.python, script.string(), "--tables",
                                    (out / "tables").string(), "--out",
                                    (out / "figures").string()};
   for (const auto* f : chosen) argv.push_back(f->name);
@@ -281,6 +303,11 @@ void reproduce(const ReproduceArgs& a) {
   if (a.dry_run) return print_dry_run(dir, plans, a.cost);
   const bool mpi = sweep::launched_by_mpi();
   if (mpi && plans.size() > 1) refuse_several_sweeps_under_mpi(a, dir, plans);
+  const fs::path script = a.no_figures ? fs::path() : find_figure_script(a, plans_dir);
+  if (!a.no_figures && a.python.find('/') != std::string::npos && !fs::exists(a.python))
+    throw Error(fmt::format("reproduce: python interpreter {} not found (--python, or "
+                            "--no-figures)",
+                            a.python));
 
   const fs::path out = a.out;
   fs::create_directories(out / "sweeps");
@@ -293,7 +320,7 @@ void reproduce(const ReproduceArgs& a) {
   const auto sweep_dirs = run_sweeps(a, dir, plans, record, worst);
   if (mpi && mpi_rank_from_environment() != 0) return;  // rank 0 analyses and draws
   analyse(sweep_dirs, out, a.n_boot, record);
-  const int fig_rc = a.no_figures ? exit_ok : draw_figures(a, plans_dir, chosen, record);
+  const int fig_rc = a.no_figures ? exit_ok : draw_figures(a, script, chosen, record);
   record["total_wall_seconds"] = seconds_since(t_start);
   {
     std::ofstream js(out / "reproduce.json");
