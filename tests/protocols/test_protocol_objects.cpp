@@ -170,6 +170,56 @@ TEST(ProtocolB, MotionMobileForTHoldMaxIsPermanentFailure) {
   EXPECT_EQ(r["events"][0]["kind"], "permanent");
 }
 
+// A bed that turned mobile but is settling when t_hold_max has passed (a_max still above 10
+// a_thresh from a few rattling grains, v̄_g ~ 0) has not stayed mobile: no failure. Coming to
+// rest, the event is temporary motion.
+TEST(ProtocolB, ABedNoLongerMobileAtTHoldMaxHoldsOnAndAtRestIsTemporary) {
+  ScriptedBed bed;
+  ProtocolB p(settings());
+  p.start(bed);
+  bed.move(2.0, 0.05);
+  bed.run(p, 10);  // crossing at t = 0.1; the window ends in motion: hold from t = 1.0
+  ASSERT_TRUE(p.holding());
+  bed.run(p, 5);   // mobile from t = 1.1
+  bed.move(2.0, 0.001);
+  bed.run(p, 30);  // t = 4.5: t_hold_max = 2 has passed, but the bed is not mobile
+  EXPECT_FALSE(p.ended());
+  EXPECT_TRUE(p.holding());
+  bed.rest();
+  bed.run(p, 1);
+  ASSERT_EQ(p.events().size(), 1u);
+  EXPECT_EQ(p.events()[0].kind, OnsetEvent::temporary);
+  EXPECT_DOUBLE_EQ(p.events()[0].first_mobile, 1.1);
+  EXPECT_FALSE(p.ended());
+  EXPECT_TRUE(std::isnan(p.theta_failure()));
+}
+
+// Mobile again after not being mobile at the end of a t_hold_max: the clock starts anew, and the
+// failure comes t_hold_max after that; first_mobile keeps the first time.
+TEST(ProtocolB, MobileAgainAfterAQuietSpellRestartsTheClock) {
+  ScriptedBed bed;
+  ProtocolB p(settings());
+  p.start(bed);
+  bed.move(2.0, 0.05);
+  bed.run(p, 11);  // hold from t = 1.0, mobile from t = 1.1
+  bed.move(2.0, 0.001);
+  bed.run(p, 30);  // not mobile at t = 3.1 (t_hold_max after 1.1): the clock stops
+  ASSERT_TRUE(p.holding());
+  bed.move(2.0, 0.5);
+  bed.run(p, 19);  // mobile again from t = 4.2; 1.8 later, at t = 6.0, still holding
+  EXPECT_FALSE(p.ended());
+  bed.run(p, 2);   // t = 6.2 = 4.2 + t_hold_max
+  ASSERT_TRUE(p.ended());
+  EXPECT_EQ(p.status(), "failed");
+  ASSERT_EQ(p.events().size(), 1u);
+  EXPECT_EQ(p.events()[0].kind, OnsetEvent::permanent);
+  EXPECT_DOUBLE_EQ(p.events()[0].first_mobile, 1.1);
+  EXPECT_NEAR(p.events()[0].end, 6.2, 1e-12);
+  // v̄_g is 0.5 over the late half of the clock that ended mobile (from 5.2): 90 % of it is
+  // first reached at t = 4.2, counted from the crossing at t = 0.1.
+  EXPECT_NEAR(p.mobilization_time(), 4.1, 1e-12);
+}
+
 TEST(ProtocolB, ReachingThetaMaxEndsTheRunWithoutSettingIt) {
   ScriptedBed bed;
   OnsetSettings s = settings();

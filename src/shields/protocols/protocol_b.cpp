@@ -65,6 +65,7 @@ void ProtocolB::ramp(Bed& bed) {
   event_.start = crossed_ ? cross_time_ : bed.time();
   event_.failure_depth = crossed_ ? cross_depth_ : std::nan("");
   event_.kind = OnsetEvent::open;
+  mobile_since_ = -1;
   sample_t_.clear();
   sample_v_.clear();
 }
@@ -76,16 +77,24 @@ void ProtocolB::hold(Bed& bed) {
     sample_t_.push_back(t);
     sample_v_.push_back(bed.mean_vx());
   }
-  if (event_.first_mobile < 0 && bed.a_max() / s_.a_thresh > s_.mobile_accel_ratio &&
-      bed.mean_vx() > s_.mobile_speed)
-    event_.first_mobile = t;
+  const bool mobile =
+      bed.a_max() / s_.a_thresh > s_.mobile_accel_ratio && bed.mean_vx() > s_.mobile_speed;
+  if (mobile && event_.first_mobile < 0) event_.first_mobile = t;
+  if (mobile && mobile_since_ < 0) mobile_since_ = t;
   if (bed.at_rest()) {
     event_.end = t;
     event_.kind = event_.first_mobile >= 0 ? OnsetEvent::temporary : OnsetEvent::rearrangement;
     events_.push_back(event_);
     raise_theta(bed);
     mode_ = Mode::Ramp;
-  } else if (event_.first_mobile >= 0 && t - event_.first_mobile >= s_.t_hold_max - 1e-12) {
+  } else if (mobile_since_ >= 0 && t - mobile_since_ >= s_.t_hold_max - 1e-12) {
+    // Permanent only if still mobile t_hold_max after turning mobile. A bed that is neither
+    // mobile nor at rest then (settling with a few rattling grains, v̄_g ~ 0) goes on holding:
+    // at rest it is temporary motion; mobile again, the clock starts anew.
+    if (!mobile) {
+      mobile_since_ = -1;
+      return;
+    }
     event_.end = t;
     event_.kind = OnsetEvent::permanent;
     events_.push_back(event_);
@@ -108,9 +117,9 @@ void ProtocolB::raise_theta(Bed& bed) {
 }
 
 // From the first crossing to the first time v̄_g reaches mobilization_fraction (90 %) of its
-// late-time mean (the mean over the second half of the permanent hold).
+// late-time mean (the mean over the second half of the t_hold_max that ended the hold mobile).
 double ProtocolB::time_to_mobilize() const {
-  const double late_from = event_.first_mobile + 0.5 * s_.t_hold_max;
+  const double late_from = mobile_since_ + 0.5 * s_.t_hold_max;
   double sum = 0;
   int count = 0;
   for (std::size_t k = 0; k < sample_t_.size(); ++k)
@@ -174,6 +183,7 @@ void ProtocolB::save(io::CheckpointSection& s) const {
   put_events(s, "open_event", {event_});
   s.put_vector("sample_t", sample_t_);
   s.put_vector("sample_v", sample_v_);
+  s.put("mobile_since", mobile_since_);
 }
 
 void ProtocolB::load(const io::CheckpointSection& s) {
@@ -190,6 +200,8 @@ void ProtocolB::load(const io::CheckpointSection& s) {
   event_ = open[0];
   sample_t_ = s.get_vector<double>("sample_t");
   sample_v_ = s.get_vector<double>("sample_v");
+  // Checkpoints written before the clock was kept apart from first_mobile: the same thing.
+  mobile_since_ = s.has("mobile_since") ? s.get<double>("mobile_since") : event_.first_mobile;
   if (sample_t_.size() != sample_v_.size())
     throw Error("checkpoint section 'protocol.B': sample_t and sample_v differ in length");
 }

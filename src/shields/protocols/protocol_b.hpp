@@ -2,8 +2,9 @@
 // Protocol B (MODEL.md §7): onset. From a bed at rest, Θ is raised by a factor (1 + ramp_fraction)
 // after every check window in which the bed stays at rest. When a window ends with the bed not at
 // rest, Θ is held: the hold ends when the bed is at rest again (an event: "rearrangement", or
-// "temporary" if it turned mobile on the way) or when it has stayed mobile for t_hold_max
-// ("permanent": the run ends "failed" at Θ_failure). The run also ends at theta_max ("theta_max")
+// "temporary" if it turned mobile on the way) or when it is still mobile t_hold_max after it
+// turned mobile ("permanent": the run ends "failed" at Θ_failure; a bed neither mobile nor at
+// rest at that time holds on, and its clock restarts when it turns mobile again). The run also ends at theta_max ("theta_max")
 // and t_max ("t_max").
 #include <cmath>
 #include <cstdint>
@@ -69,6 +70,9 @@ class ProtocolB final : public Protocol {
   double cross_time_ = 0, cross_depth_ = 0;
   std::vector<OnsetEvent> events_;
   OnsetEvent event_;  // the open hold
+  // When the hold last turned mobile after not being mobile at the end of a t_hold_max (the
+  // permanent-motion clock; event_.first_mobile keeps the first time); < 0: not mobile since.
+  double mobile_since_ = -1;
   std::vector<double> sample_t_, sample_v_;
   double theta_failure_ = NAN, failure_depth_ = NAN, mobilization_time_ = NAN;
 };
