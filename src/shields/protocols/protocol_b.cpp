@@ -88,10 +88,11 @@ void ProtocolB::hold(Bed& bed) {
     raise_theta(bed);
     mode_ = Mode::Ramp;
   } else if (mobile_since_ >= 0 && t - mobile_since_ >= s_.t_hold_max - 1e-12) {
-    // Permanent only if still mobile t_hold_max after turning mobile. A bed that is neither
-    // mobile nor at rest then (settling with a few rattling grains, v̄_g ~ 0) goes on holding:
-    // at rest it is temporary motion; mobile again, the clock starts anew.
-    if (!mobile) {
+    // Permanent only if the bed stayed mobile: its mean v̄_g over the second half of the
+    // t_hold_max since it turned mobile exceeds mobile_speed. A bed that is not at rest but
+    // slower than that (settling with a few rattling grains, v̄_g ~ 0) goes on holding: at rest
+    // it is temporary motion; mobile again, the clock starts anew.
+    if (!(late_mean_speed() > s_.mobile_speed)) {
       mobile_since_ = -1;
       return;
     }
@@ -116,16 +117,23 @@ void ProtocolB::raise_theta(Bed& bed) {
   bed.set_theta(next);
 }
 
-// From the first crossing to the first time v̄_g reaches mobilization_fraction (90 %) of its
-// late-time mean (the mean over the second half of the t_hold_max that ended the hold mobile).
-double ProtocolB::time_to_mobilize() const {
+// The mean of the v̄_g samples over the second half of the current t_hold_max clock (from
+// mobile_since_ + t_hold_max / 2); NaN without samples there.
+double ProtocolB::late_mean_speed() const {
   const double late_from = mobile_since_ + 0.5 * s_.t_hold_max;
   double sum = 0;
   int count = 0;
   for (std::size_t k = 0; k < sample_t_.size(); ++k)
     if (sample_t_[k] >= late_from) sum += sample_v_[k], ++count;
-  if (!count) return std::nan("");
-  const double target = s_.mobilization_fraction * sum / count;
+  return count ? sum / count : std::nan("");
+}
+
+// From the first crossing to the first time v̄_g reaches mobilization_fraction (90 %) of its
+// late-time mean (late_mean_speed of the clock that ended the hold as permanent).
+double ProtocolB::time_to_mobilize() const {
+  const double late = late_mean_speed();
+  if (!std::isfinite(late)) return std::nan("");
+  const double target = s_.mobilization_fraction * late;
   for (std::size_t k = 0; k < sample_t_.size(); ++k)
     if (sample_v_[k] >= target) return sample_t_[k] - event_.start;
   return std::nan("");

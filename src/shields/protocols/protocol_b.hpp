@@ -3,8 +3,9 @@
 // after every check window in which the bed stays at rest. When a window ends with the bed not at
 // rest, Θ is held: the hold ends when the bed is at rest again (an event: "rearrangement", or
 // "temporary" if it turned mobile on the way) or when it is still mobile t_hold_max after it
-// turned mobile ("permanent": the run ends "failed" at Θ_failure; a bed neither mobile nor at
-// rest at that time holds on, and its clock restarts when it turns mobile again). The run also ends at theta_max ("theta_max")
+// turned mobile, its mean v̄_g over the second half of that time above mobile_speed
+// ("permanent": the run ends "failed" at Θ_failure; a bed slower than that and not at rest holds
+// on, and its clock restarts when it turns mobile again). The run also ends at theta_max ("theta_max")
 // and t_max ("t_max").
 #include <cmath>
 #include <cstdint>
@@ -61,6 +62,7 @@ class ProtocolB final : public Protocol {
   void ramp(Bed& bed);
   void hold(Bed& bed);
   void raise_theta(Bed& bed);
+  double late_mean_speed() const;
   double time_to_mobilize() const;
 
   OnsetSettings s_;
