@@ -206,7 +206,8 @@ void run_rows(std::vector<ParamSpec>& t) {
                    "protocol B: Θ ← Θ (1 + ramp_fraction) after each quiet window",
                    "MODEL.md §7.2"));
   t.push_back(real("run", "t_hold_max", 200.0, "tau_s", 0, inf, true,
-                   "protocol B: a hold still mobile this long after turning mobile is permanent",
+                   "protocol B: a hold that stays mobile this long after turning mobile (mean "
+                   "v̄_g over the second half above mobile_speed) is permanent",
                    "MODEL.md §7.3"));
   t.push_back(real("run", "theta_max", 2.0, "1", 0, inf, true,
                    "protocol B: stop without failure when Θ reaches this value", "MODEL.md §7.6"));
