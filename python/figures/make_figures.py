@@ -476,15 +476,20 @@ def fig_finite_size(t, out):
             a1.annotate(f"W={r['width']:g}", (x, r["mean_theta_f"] - r["location"]), fontsize=6,
                         xytext=(5, -3), textcoords="offset points", ha="left", va="top")
         fit = [f for f in fs if f["gamma"] == g and f["b"] == b]
-        if any(finite(r["m_eff"]) for r in rs) and fit and finite(fit[0]["xi"]):
+        if any(finite(r["m_eff"]) for r in rs) and fit and finite(fit[0]["prefactor"]):
             f = fit[0]
+            # A resolved ξ with its interval; else the ξ → 0 limit (W_eff = W) the fit admits.
+            xi_text = (rf"$\xi$={f['xi']:.3g} [{f['xi_lo']:.3g}, {f['xi_hi']:.3g}]"
+                       if finite(f["xi"]) else
+                       (rf"$\xi$ < {f['xi_hi']:.3g} (W$_{{eff}}$ = W)" if finite(f["xi_hi"])
+                        else r"$\xi$ unconstrained (W$_{eff}$ = W)"))
             a2.errorbar([r["m_eff"] for r in rs], [r["mean_theta_f"] - r["location"] for r in rs],
                         yerr=se, fmt="o", capsize=3, color=p[0].get_color(), label=rf"Γ={g:g}, b={b:g}")
             ms = sorted(r["m_eff"] for r in rs)
             grid = [ms[0] * (ms[-1] / ms[0]) ** (k / 50) for k in range(51)] if ms[-1] > ms[0] else ms
             a2.plot(grid, [f["prefactor"] * m ** (-1 / f["alpha"]) for m in grid], "-",
                     color=p[0].get_color(),
-                    label=rf"fit: $\xi$={f['xi']:.3g} [{f['xi_lo']:.3g}, {f['xi_hi']:.3g}], "
+                    label=rf"fit: {xi_text}, "
                           rf"$\alpha$={f['alpha']:.2f}, $\Theta_{{loc}}$={f['location_kind']}")
         else:
             note = fit[0]["note"] if fit else "no fit"
@@ -500,7 +505,7 @@ def fig_finite_size(t, out):
     a1.set_xlabel(r"$W H_{eff} / D^2$ (no width correction)")
     a2.set_xlabel(r"$M_{eff} = W (1 - e^{-W/\xi D}) H_{eff} / D^2$")
     a1.set_title("mean failure Θ against bed size")
-    a2.set_title("finite-size collapse with the fitted ξ")
+    a2.set_title("finite-size collapse (fitted ξ, or ξ → 0)")
     save(fig, out, "finite_size")
 
 

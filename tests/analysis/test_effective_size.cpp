@@ -132,6 +132,10 @@ TEST(EffectiveSize, XiBelowEveryWidthIsAnUpperBoundNotAValue) {
   EXPECT_GT(fit.xi.ci.hi, 0.01);
   EXPECT_LT(fit.xi.ci.hi, 1.0);  // ξ ~ D would shrink W_eff of the W = D bed by 37 %
   EXPECT_NE(fit.note.find("upper bound only"), std::string::npos) << fit.note;
+  // The fit reports the limit ξ → 0 it admits: W_eff = W, and C of that limit (exact here).
+  EXPECT_EQ(fit.xi.value, 0.0);
+  EXPECT_NEAR(fit.prefactor.value, 0.2, 1e-9);
+  EXPECT_TRUE(fit.prefactor.ci.contains(0.2)) << fit.prefactor.ci.lo << " " << fit.prefactor.ci.hi;
 }
 
 TEST(EffectiveSize, XiUnconstrainedByNoisyDataIsOpenOnBothSides) {

@@ -230,16 +230,33 @@ FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double
   }
   fit.xi.ci = {lo ? std::exp(*lo) : 0.0,
                hi ? std::exp(*hi) : std::numeric_limits<double>::infinity()};
+  if (!lo) {
+    // ξ → 0 fits as well as any ξ: report that limit, W_eff = W, with C by weighted linear
+    // least squares on M = W H_eff / D² (its standard error scaled like the fit's; the
+    // interval exp(ln C ± q se/C), as for a resolved C). C > 0: every excess is.
+    double num = 0.0, den = 0.0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const FiniteSizePoint& p = points[i];
+      const double shape =
+          std::pow(p.width * p.effective_height / (diameter * diameter), -1.0 / alpha);
+      num += model.weight(i) * model.excess(i) * shape;
+      den += model.weight(i) * shape * shape;
+    }
+    const double c = num / den, se = fit.error_scale / std::sqrt(den);
+    fit.xi.value = 0.0;
+    fit.xi.std_error = std::nan("");
+    fit.prefactor = log_estimate(std::log(c), se / c, q);  // positive, like the resolved C's
+  }
   const int percent = static_cast<int>(std::lround(100.0 * confidence));
   if (!lo && !hi) {
     fit.note = fmt::format(
         "ξ not resolved: every ξ from 0 to ∞ lies within the {} % interval (these widths and "
-        "errors do not constrain it)",
+        "errors do not constrain it); C at ξ → 0 (W_eff = W)",
         percent);
   } else if (!lo) {
     fit.note = fmt::format(
         "ξ not resolved: every ξ below {:.3g} lies within the {} % interval (W_eff ≈ W at the "
-        "sampled widths): an upper bound only",
+        "sampled widths): an upper bound only; C at ξ → 0 (W_eff = W)",
         fit.xi.ci.hi, percent);
   } else if (!hi) {
     fit.note = fmt::format(

@@ -49,7 +49,8 @@ struct FiniteSizeFit {
 // and Student's t with dof degrees of freedom when it is. ξ's interval is the profile one:
 // the ξ whose least χ² over C lies within (q · error_scale)² of the minimum; a side where the
 // profile stays flat to the grid's end is open (ci.lo = 0 or ci.hi = ∞, xi_resolved false, a
-// note saying so). Needs >= 3 points.
+// note saying so). When the lower side is open the fit reports the limit ξ → 0: xi.value = 0
+// (no standard error) and C fitted with W_eff = W. Needs >= 3 points.
 FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double alpha,
                               double location, double diameter, double confidence = 0.95);
 

@@ -478,17 +478,19 @@ std::pair<Table, Table> finite_size_step(const std::vector<SizeData>& sizes, con
         note = "not fitted: " + what(ex);
       }
     }
-    // An unresolved ξ (its interval open on a side) has no value to report, nor do W_eff,
-    // M_eff and the model that would follow from it; its bounds and the note are written.
+    // An unresolved ξ (its interval open on a side) has no value to report: its bounds and the
+    // note are written. Where ξ → 0 is admitted (the lower side open) the fit gives that limit,
+    // W_eff = W, with its C, and W_eff, M_eff and the model follow from it; otherwise none.
     const bool resolved = fit && fit->xi_resolved;
+    const bool zero_limit = fit && !resolved && fit->xi.ci.lo == 0.0;
     if (fit && !resolved) note = fit->note;
     const double xi = resolved ? fit->xi.value : kNaN;
+    const bool have_c = resolved || zero_limit;
     for (const SizeData* s : members) {
-      const double we = resolved ? effective_width(s->k.width, xi, 1.0) : kNaN;
-      const double me = resolved && std::isfinite(s->h_eff)
-                            ? effective_size(s->k.width, s->h_eff, xi, 1.0)
-                            : kNaN;
-      const double model = resolved ? fit->prefactor.value * std::pow(me, -1 / alpha) : kNaN;
+      const double we = resolved ? effective_width(s->k.width, xi, 1.0)
+                                 : (zero_limit ? s->k.width : kNaN);
+      const double me = std::isfinite(we) && std::isfinite(s->h_eff) ? we * s->h_eff : kNaN;
+      const double model = have_c ? fit->prefactor.value * std::pow(me, -1 / alpha) : kNaN;
       es_t.rows.push_back(row(s->k, {num(s->h_eff), num(s->h_eff_se), num(s->n_h), num(s->mean_f),
                                      num(s->se_f), num(s->n_f), kind, num(loc), num(alpha),
                                      num(xi), num(we), num(me), num(s->mean_f - loc), num(model),
@@ -497,16 +499,16 @@ std::pair<Table, Table> finite_size_step(const std::vector<SizeData>& sizes, con
     fs_t.rows.push_back({num(gb.first), num(gb.second), kind, num(loc), num(alpha),
                          num(pts.size()), num(xi), num(resolved ? fit->xi.std_error : kNaN),
                          num(fit ? fit->xi.ci.lo : kNaN), num(fit ? fit->xi.ci.hi : kNaN),
-                         num(resolved ? fit->prefactor.value : kNaN),
-                         num(resolved ? fit->prefactor.ci.lo : kNaN),
-                         num(resolved ? fit->prefactor.ci.hi : kNaN), num(fit ? fit->chi2 : kNaN),
+                         num(have_c ? fit->prefactor.value : kNaN),
+                         num(have_c ? fit->prefactor.ci.lo : kNaN),
+                         num(have_c ? fit->prefactor.ci.hi : kNaN), num(fit ? fit->chi2 : kNaN),
                          num(fit ? fit->dof : 0), num(fit ? fit->error_scale : kNaN), note});
     rep.summary["finite_size"].push_back(
         json{{"gamma", gb.first}, {"b", gb.second}, {"location_kind", kind},
              {"location", jnum(loc)}, {"alpha", jnum(alpha)}, {"n_sizes", pts.size()},
              {"xi", jnum(xi)},
              {"xi_ci", {jnum(fit ? fit->xi.ci.lo : kNaN), jnum(fit ? fit->xi.ci.hi : kNaN)}},
-             {"prefactor", jnum(resolved ? fit->prefactor.value : kNaN)}, {"note", note}});
+             {"prefactor", jnum(have_c ? fit->prefactor.value : kNaN)}, {"note", note}});
     if (resolved) {
       lines.push_back(fmt::format("Γ={} b={}: ξ = {:.4g} [{:.4g}, {:.4g}] from {} sizes", gb.first,
                                   gb.second, xi, fit->xi.ci.lo, fit->xi.ci.hi, pts.size()));
