@@ -95,14 +95,11 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
   const std::string bounds = slurp(out / "tables" / "boundaries.csv");
   EXPECT_NE(bounds.find(",theta_0,0."), std::string::npos) << bounds;
 
-  // python/figures/results_tables.py turns the tables into the markdown of docs/reproduction.md.
+  // reproduce also writes results.md: python/figures/results_tables.py's markdown of the tables
+  // (what docs/reproduction.md's Results are made of).
   const fs::path md = out / "results.md";
-  const std::string md_cmd =
-      fmt::format("'{}' '{}/python/figures/results_tables.py' --tables '{}' --out '{}' >> '{}' 2>&1",
-                  SHIELDS_PYTHON, SHIELDS_SOURCE_DIR, (out / "tables").string(), md.string(), log);
-  const int md_status = std::system(md_cmd.c_str());
-  ASSERT_TRUE(WIFEXITED(md_status));
-  ASSERT_EQ(WEXITSTATUS(md_status), 0) << slurp(log);
+  ASSERT_TRUE(fs::exists(md)) << slurp(log);
+  EXPECT_EQ(rec["results_md"]["exit"].get<int>(), 0);
   const std::string text = slurp(md);
   for (const char* part : {"**Boundaries**", "**Weibull fits of Θ_f**", "**Power laws**",
                            "**Finite-size fits**", "**Failure depths**"})

@@ -290,6 +290,26 @@ int draw_figures(const ReproduceArgs& a, const fs::path& script,
   return rc;
 }
 
+// OUT/results.md: the markdown tables of every result (python/figures/results_tables.py, next to
+// the figure script). A failure here is reported and does not fail the reproduction: the tables
+// and figures are the results, this is their digest.
+void write_results_digest(const ReproduceArgs& a, const fs::path& figure_script,
+                          nlohmann::ordered_json& record) {
+  const fs::path script = figure_script.parent_path() / "results_tables.py";
+  const fs::path out = fs::path(a.out) / "results.md";
+  if (!fs::exists(script)) {
+    std::fprintf(stderr, "reproduce: %s not found; no results.md\n", script.c_str());
+    return;
+  }
+  const int rc = run_process({a.python, script.string(), "--tables",
+                              (fs::path(a.out) / "tables").string(), "--out", out.string()});
+  record["results_md"] = {{"exit", rc}, {"file", out.string()}};
+  if (rc != exit_ok)
+    std::fprintf(stderr, "reproduce: results_tables.py exited %d; no results.md\n", rc);
+  else if (!a.quiet)
+    std::printf("reproduce: results (markdown tables) in %s\n", out.c_str());
+}
+
 void reproduce(const ReproduceArgs& a) {
   const auto t_start = std::chrono::steady_clock::now();
   const fs::path plans_dir = find_plans_dir(a.plans);
@@ -321,6 +341,7 @@ void reproduce(const ReproduceArgs& a) {
   if (mpi && mpi_rank_from_environment() != 0) return;  // rank 0 analyses and draws
   analyse(sweep_dirs, out, a.n_boot, record);
   const int fig_rc = a.no_figures ? exit_ok : draw_figures(a, script, chosen, record);
+  if (!a.no_figures) write_results_digest(a, script, record);
   record["total_wall_seconds"] = seconds_since(t_start);
   {
     std::ofstream js(out / "reproduce.json");
