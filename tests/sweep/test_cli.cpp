@@ -158,20 +158,17 @@ TEST(SweepCli, ReproduceRefusesAMissingFigureScriptOrPythonBeforeRunning) {
   TempDir dir("cli-reproduce-early");
   const std::string plans = std::string(SHIELDS_SOURCE_DIR) + "/examples/reproduce";
   const fs::path out = dir / "out";
-  EXPECT_EQ(run_command({shields_binary().string(), "reproduce", "all", "--scale", "smoke",
-                         "--out", out.string(), "--plans", plans, "--python",
-                         (dir / "no-python3").string()},
-                        {}, dir / "python.out"),
-            2);
-  EXPECT_NE(read_file(dir / "python.out").find("no-python3 not found"), std::string::npos)
-      << read_file(dir / "python.out");
-  EXPECT_EQ(run_command({shields_binary().string(), "reproduce", "all", "--scale", "smoke",
-                         "--out", out.string(), "--plans", plans, "--figures-script",
-                         (dir / "missing.py").string()},
-                        {}, dir / "script.out"),
-            2);
-  EXPECT_NE(read_file(dir / "script.out").find("make_figures.py not found"), std::string::npos)
-      << read_file(dir / "script.out");
+  // `reproduce all --scale smoke` with `option value`: exit 2 and a message containing `says`.
+  auto refused = [&](const std::string& option, const fs::path& value, const std::string& says) {
+    const fs::path log = dir / (value.filename().string() + ".out");
+    EXPECT_EQ(run_command({shields_binary().string(), "reproduce", "all", "--scale", "smoke",
+                           "--out", out.string(), "--plans", plans, option, value.string()},
+                          {}, log),
+              2);
+    EXPECT_NE(read_file(log).find(says), std::string::npos) << read_file(log);
+  };
+  refused("--python", dir / "no-python3", "no-python3 not found");
+  refused("--figures-script", dir / "missing.py", "make_figures.py not found");
   EXPECT_FALSE(fs::exists(out / "sweeps"));
 }
 

@@ -61,10 +61,11 @@ struct ScalingModel {
   const std::vector<FiniteSizePoint>* points;
   double alpha, location, diameter;
 
-  // M_eff^(−1/α) of point i for a given ξ. Unchecked (no throw): it runs inside GSL callbacks.
+  // M_eff^(−1/α) of point i for a given ξ (ξ = 0: the limit W_eff = W). Unchecked (no throw):
+  // it runs inside GSL callbacks.
   double shape(std::size_t i, double xi) const {
     const FiniteSizePoint& p = (*points)[i];
-    const double w_eff = -p.width * std::expm1(-p.width / (xi * diameter));
+    const double w_eff = xi > 0.0 ? -p.width * std::expm1(-p.width / (xi * diameter)) : p.width;
     return std::pow(w_eff * p.effective_height / (diameter * diameter), -1.0 / alpha);
   }
   double excess(std::size_t i) const { return (*points)[i].mean_failure - location; }
@@ -72,6 +73,20 @@ struct ScalingModel {
     return 1.0 / ((*points)[i].std_error * (*points)[i].std_error);
   }
 };
+
+// C at given ξ by weighted linear least squares, C = Σ w e s / Σ w s², and Σ w s² (its
+// standard error is 1 / sqrt of that).
+struct LinearC {
+  double c, den;
+};
+LinearC linear_c(const ScalingModel& m, double xi) {
+  double num = 0.0, den = 0.0;
+  for (std::size_t i = 0; i < m.points->size(); ++i) {
+    num += m.weight(i) * m.excess(i) * m.shape(i, xi);
+    den += m.weight(i) * m.shape(i, xi) * m.shape(i, xi);
+  }
+  return {num / den, den};
+}
 
 // χ²(ξ) with C at its weighted least-squares value for each ξ, on a log grid spanning
 // 1e-3 min(W/D) .. 1e3 max(W/D); +inf where that C is not positive.
@@ -91,12 +106,7 @@ Profile chi2_profile(const ScalingModel& m) {
   Profile pr;
   for (int k = 0; k < n; ++k) {
     const double log_xi = lo + (hi - lo) * k / (n - 1), xi = std::exp(log_xi);
-    double num = 0.0, den = 0.0;
-    for (std::size_t i = 0; i < m.points->size(); ++i) {
-      num += m.weight(i) * m.excess(i) * m.shape(i, xi);
-      den += m.weight(i) * m.shape(i, xi) * m.shape(i, xi);
-    }
-    const double c = num / den;
+    const double c = linear_c(m, xi).c;
     double chi2 = std::numeric_limits<double>::infinity();
     if (c > 0.0) {
       chi2 = 0.0;
@@ -234,18 +244,11 @@ FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double
     // ξ → 0 fits as well as any ξ: report that limit, W_eff = W, with C by weighted linear
     // least squares on M = W H_eff / D² (its standard error scaled like the fit's; the
     // interval exp(ln C ± q se/C), as for a resolved C). C > 0: every excess is.
-    double num = 0.0, den = 0.0;
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      const FiniteSizePoint& p = points[i];
-      const double shape =
-          std::pow(p.width * p.effective_height / (diameter * diameter), -1.0 / alpha);
-      num += model.weight(i) * model.excess(i) * shape;
-      den += model.weight(i) * shape * shape;
-    }
-    const double c = num / den, se = fit.error_scale / std::sqrt(den);
+    const LinearC limit = linear_c(model, 0.0);
+    const double se = fit.error_scale / std::sqrt(limit.den);
     fit.xi.value = 0.0;
     fit.xi.std_error = std::nan("");
-    fit.prefactor = log_estimate(std::log(c), se / c, q);  // positive, like the resolved C's
+    fit.prefactor = log_estimate(std::log(limit.c), se / limit.c, q);  // positive, like a resolved C
   }
   const int percent = static_cast<int>(std::lround(100.0 * confidence));
   if (!lo && !hi) {

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
@@ -39,25 +40,45 @@ struct FigureSpec {
   std::vector<std::string> optional;  // run where the scale has them (e.g. paper's stopping.toml)
 };
 
+// The directory of the running binary (empty if it cannot be read).
+fs::path exe_dir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path() : exe.parent_path();
+}
+
+// The first of `tries` that `found` accepts, made canonical; else an Error of `message` and the
+// places looked in.
+fs::path first_found(const std::vector<fs::path>& tries,
+                     const std::function<bool(const fs::path&)>& found,
+                     const std::string& message) {
+  std::error_code ec;
+  for (const auto& t : tries)
+    if (found(t)) return fs::weakly_canonical(t, ec);
+  std::string list;
+  for (const auto& t : tries) list += "\n  " + t.string();
+  throw Error(message + "; looked in:" + list);
+}
+
 // examples/reproduce: --plans, $SHIELDS_REPRODUCE_DIR, next to the binary (build/bin/../../), or
 // under the working directory.
 fs::path find_plans_dir(const std::string& given) {
   std::vector<fs::path> tries;
   if (!given.empty()) tries.push_back(given);
   if (const char* e = std::getenv("SHIELDS_REPRODUCE_DIR")) tries.push_back(e);
-  std::error_code ec;
-  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    tries.push_back(exe.parent_path() / "../../examples/reproduce");
-    tries.push_back(exe.parent_path() / "../examples/reproduce");
-    tries.push_back(exe.parent_path() / "../share/shields/examples/reproduce");
+  if (const fs::path bin = exe_dir(); !bin.empty()) {
+    tries.push_back(bin / "../../examples/reproduce");
+    tries.push_back(bin / "../examples/reproduce");
+    tries.push_back(bin / "../share/shields/examples/reproduce");
   }
   tries.push_back(fs::current_path() / "examples/reproduce");
-  for (const auto& t : tries)
-    if (fs::exists(t / "figures.toml", ec)) return fs::weakly_canonical(t, ec);
-  std::string list;
-  for (const auto& t : tries) list += "\n  " + t.string();
-  throw Error("cannot find examples/reproduce/figures.toml (give --plans DIR); looked in:" + list);
+  return first_found(
+      tries,
+      [](const fs::path& t) {
+        std::error_code ec;
+        return fs::exists(t / "figures.toml", ec);
+      },
+      "cannot find examples/reproduce/figures.toml (give --plans DIR)");
 }
 
 std::vector<FigureSpec> read_manifest(const fs::path& file) {
@@ -259,20 +280,19 @@ fs::path find_figure_script(const ReproduceArgs& a, const fs::path& plans_dir) {
   } else {
     const fs::path rel = "python/figures/make_figures.py";
     tries.push_back(plans_dir / "../.." / rel);
-    std::error_code ec;
-    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-    if (!ec) {
-      tries.push_back(exe.parent_path() / "../.." / rel);
-      tries.push_back(exe.parent_path() / "../share/shields" / rel);
+    if (const fs::path bin = exe_dir(); !bin.empty()) {
+      tries.push_back(bin / "../.." / rel);
+      tries.push_back(bin / "../share/shields" / rel);
     }
   }
-  std::error_code ec;
-  for (const auto& t : tries)
-    if (fs::is_regular_file(t, ec)) return fs::weakly_canonical(t, ec);
-  std::string list;
-  for (const auto& t : tries) list += "\n  " + t.string();
-  throw Error("reproduce: figure script make_figures.py not found (give --figures-script FILE, "
-              "or --no-figures); looked in:" + list);
+  return first_found(
+      tries,
+      [](const fs::path& t) {
+        std::error_code ec;
+        return fs::is_regular_file(t, ec);
+      },
+      "reproduce: figure script make_figures.py not found (give --figures-script FILE, or "
+      "--no-figures)");
 }
 
 // Draws the chosen figures from OUT/tables into OUT/figures; returns the script's exit status.
