@@ -72,6 +72,6 @@ for n in "${names[@]}"; do plans+=("$out/plans/$n.toml"); done
 "$shields" sweep "$cessation" --out "$out/sweeps/cessation" "${jobs[@]}"
 for n in "${names[@]}"; do
   "$shields" sweep "$out/plans/$n.toml" --out "$out/sweeps/$n" "${jobs[@]}" || [ $? -eq 4 ]
-  "$shields" analyze "$out/sweeps/$n" "$out/sweeps/cessation" --out "$out/tables/$n" --quiet
+  "$shields" analyze "$out/sweeps/$n" "$out/sweeps/cessation" --out "$out/tables/$n" --force --quiet
 done
 /usr/bin/python3 "$here/table.py" "$out" "${names[@]}"
