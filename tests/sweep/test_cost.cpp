@@ -1,6 +1,9 @@
 // The cost estimate against hand-computed numbers: particle-steps from N, Δt and the protocol's
 // time, core-seconds from the static and mobile rates, wall time on P cores with chains.
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <map>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -38,7 +41,7 @@ TEST(SweepCost, ProtocolAIsNTimesTmaxOverDtAtTheMobileRate) {
   EXPECT_DOUBLE_EQ(c.static_time, 0.0);
 }
 
-TEST(SweepCost, ProtocolBRampsAtTheStaticRateAndHoldsOnceAtTheMobileRate) {
+TEST(SweepCost, ProtocolBRampsAtTheStaticRateAndRelaxesAndHoldsAtTheMobileRate) {
   const auto runs = expand_plan(parse(
       "[system]\nn = 40\nwidth = 10.0\n[run]\nprotocol = \"B\"\ntheta_start = 0.1\n"
       "theta_max = 1.0\nramp_fraction = 0.1\ncheck_window = 2.0\nt_hold_max = 7.0\nt_max = 500.0\n"));
@@ -49,8 +52,11 @@ TEST(SweepCost, ProtocolBRampsAtTheStaticRateAndHoldsOnceAtTheMobileRate) {
   const double levels = std::ceil(std::log(10.0) / std::log(1.1));
   ASSERT_EQ(levels, 25.0);
   EXPECT_NEAR(c.static_time, levels * 2.0 * t_c, 1e-12);
-  EXPECT_DOUBLE_EQ(c.mobile_time, 7.0);
-  const double s_static = std::ceil(c.static_time / dt), s_mobile = std::ceil(7.0 / dt);
+  // 75 τ_s of rearranging per e-fold of Θ (ln 10 of them), then the hold; capped by t_max = 500.
+  const double t_mobile = std::log(10.0) * 75.0 + 7.0;
+  ASSERT_LT(c.static_time + t_mobile, 500.0);
+  EXPECT_DOUBLE_EQ(c.mobile_time, t_mobile);
+  const double s_static = std::ceil(c.static_time / dt), s_mobile = std::ceil(t_mobile / dt);
   // (Δt here and in the model may differ in the last bit: a step either way from the ceiling.)
   EXPECT_NEAR(c.particle_steps, 40 * (s_static + s_mobile), 40 * 2);
   EXPECT_NEAR(c.core_seconds, 40 * s_static / 2.0e6 + 40 * s_mobile / 1.0e6, 40 * 2 / 1.0e6);
@@ -69,17 +75,20 @@ TEST(SweepCost, PlanTotalsChainsAndWallOnPCores) {
   const Plan plan = parse(sweep_test::twelve_run_plan());
   const auto runs = expand_plan(plan);
   const PlanCost p = estimate_plan("twelve", runs, kRates);
-  double total = 0, chain0 = 0;
+  double total = 0;
+  std::map<std::pair<std::uint64_t, int>, double> chains;  // (point, replica) -> core-seconds
   for (const auto& r : runs) {
     const double s = estimate_run(r.config, kRates).core_seconds;
     total += s;
-    if (r.point_hash == runs[0].point_hash && r.replica == 0) chain0 += s;
+    chains[{r.point_hash, r.replica}] += s;
   }
+  double longest = 0;
+  for (const auto& [key, s] : chains) longest = std::max(longest, s);
   EXPECT_EQ(p.runs, 12u);
   EXPECT_NEAR(p.core_seconds, total, 1e-9 * total);
-  EXPECT_NEAR(p.longest_chain_seconds, chain0, 1e-9 * chain0);  // every chain costs the same
+  EXPECT_NEAR(p.longest_chain_seconds, longest, 1e-9 * longest);
   EXPECT_NEAR(wall_seconds_on(p, 2), total / 2, 1e-9 * total);
-  EXPECT_NEAR(wall_seconds_on(p, 1000), chain0, 1e-9 * chain0);  // the chain is the floor
+  EXPECT_NEAR(wall_seconds_on(p, 1000), longest, 1e-9 * longest);  // the chain is the floor
   const std::string text = format_costs({p, p}, kRates, {2, 1000});
   EXPECT_NE(text.find("wall on 1000 cores (h)"), std::string::npos) << text;
   EXPECT_NE(text.find("total"), std::string::npos) << text;

@@ -18,6 +18,13 @@ namespace shields::sweep {
 namespace {
 
 // Simulated time of one run at the static and at the mobile rate (see RunCost).
+// kRelaxationPerEfold: the rearranging and temporary holds of protocol B, per e-fold of Θ on the
+// ramp from theta_start to theta_max (per unit of ln Θ: a finer ramp has more, shorter
+// rearrangements). The B runs of the small, medium and convergence sweeps (b = 4, Γ = 0.1 ... 2,
+// W = 6.25 ... 50, ramp fractions 0.005 ... 0.02) spent 25 ... 204 τ_s per e-fold beyond their
+// check windows and final hold, median 76 (docs/sweep.md, Costs).
+constexpr double kRelaxationPerEfold = 75.0;  // τ_s
+
 std::pair<double, double> protocol_times(const ParamSet& config, const Model& model) {
   const std::string protocol = config.string("run.protocol");
   const double t_max = config.real("run.t_max");
@@ -29,9 +36,10 @@ std::pair<double, double> protocol_times(const ParamSet& config, const Model& mo
   if (theta0 <= 0 || theta0 >= theta_max) return {t_max, 0.0};  // never raised: t_max at rest
   const double levels = std::ceil(std::log(theta_max / theta0) / std::log1p(ramp));
   const double t_ramp = levels * config.real("run.check_window") * model.collision_time;
-  const double t_hold = config.real("run.t_hold_max");
+  const double t_moving =
+      std::log(theta_max / theta0) * kRelaxationPerEfold + config.real("run.t_hold_max");
   const double static_time = std::min(t_ramp, t_max);
-  return {static_time, std::min(t_hold, t_max - static_time)};
+  return {static_time, std::min(t_moving, t_max - static_time)};
 }
 
 std::string hours(double seconds) { return fmt::format("{:.3g}", seconds / 3600.0); }
@@ -141,9 +149,9 @@ std::string format_costs(const std::vector<PlanCost>& plans, const Throughput& r
                          const std::vector<int>& cores) {
   std::string out = fmt::format(
       "# cost estimate: protocol A runs for t_max (an upper bound: beds that stop end earlier), "
-      "protocol B ramps from theta_start to theta_max and holds once for t_hold_max (temporary "
-      "holds not counted)\n# throughput {:.3g} (static) and {:.3g} (mobile) particle-steps per "
-      "core-second; {}\n",
+      "protocol B ramps from theta_start to theta_max with 75 tau_s of rearranging per e-fold of "
+      "theta (recorded runs: 25 ... 204) and holds once for t_hold_max\n"
+      "# throughput {:.3g} (static) and {:.3g} (mobile) particle-steps per core-second; {}\n",
       rates.static_rate, rates.mobile_rate, rates.source);
   std::vector<std::string> header = {"plan", "runs", "particle-steps", "core-hours",
                                      "longest chain (h)"};

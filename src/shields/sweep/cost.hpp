@@ -19,8 +19,10 @@ struct Throughput {
 
 // The simulated time one run can take and what it costs. For protocol A: t_max (an upper bound;
 // a bed that stops ends earlier). For protocol B: the ramp from theta_start (or the run's Θ) to
-// theta_max, one check window per level, plus one permanent hold of t_hold_max, capped by t_max
-// (temporary holds are not counted; a bed that fails early ends earlier). Fixed: t_max.
+// theta_max, one check window per level at the static rate; at the mobile rate 75 τ_s of
+// rearranging and temporary holds per e-fold of Θ (a figure recorded from the reproduction runs,
+// which took 25 ... 204) plus one permanent hold of t_hold_max; capped by t_max (a bed that fails
+// early ends earlier). Fixed: t_max.
 struct RunCost {
   double static_time = 0;  // tau_s at the static rate
   double mobile_time = 0;  // tau_s at the mobile rate
