@@ -32,6 +32,7 @@ struct FakeRun {
   long n = 100, seed = 1;
   double density_ratio = NAN, galileo = NAN;  // set: the coupled fluid (fluid_profile mixing_length)
   double t_stop = NAN, theta_failure = NAN, failure_depth = NAN, t_m = NAN;
+  std::map<std::string, std::string> columns = {};  // other columns (SQL literals), or overrides
 };
 
 void exec(sqlite3* db, const std::string& sql) {
@@ -90,7 +91,7 @@ class SweepAnalysis : public ::testing::Test {
     auto result = [](const char* path) { return shields::result_field(path)->column; };
     int i = 0;
     for (const auto& r : runs) {
-      const std::map<std::string, std::string> row = {
+      std::map<std::string, std::string> row = {
           {"id", "'" + r.id + "'"}, {"plan_index", std::to_string(i++)}, {"state", "'done'"},
           {"step", "'" + r.step + "'"}, {"protocol", "'" + r.protocol + "'"},
           {result("status"), "'" + r.status + "'"}, {"output", "'runs/" + r.id + "'"},
@@ -106,6 +107,7 @@ class SweepAnalysis : public ::testing::Test {
           {result("performance.wall_seconds"), "1.0"},
           {"fluid_profile", std::isnan(r.galileo) ? "'smooth_step'" : "'mixing_length'"},
           {"density_ratio", sql_num(r.density_ratio)}, {"galileo", sql_num(r.galileo)}};
+      for (const auto& [k, v] : r.columns) row[k] = v;
       std::string names, values;
       for (const auto& [k, v] : row) names += (names.empty() ? "" : ", ") + k, values += (values.empty() ? "" : ", ") + v;
       exec(db, "INSERT INTO runs (" + names + ") VALUES (" + values + ")");
@@ -255,4 +257,38 @@ TEST_F(SweepAnalysis, NoDoneRunsIsAnError) {
   write_catalog({});
   EXPECT_THROW(shields::analysis::analyze_sweeps({dir_}, dir_ / "analysis"), std::runtime_error);
   EXPECT_THROW(shields::analysis::read_catalog(dir_ / "nowhere"), std::runtime_error);
+}
+
+TEST_F(SweepAnalysis, RunsOfOneSystemThatDifferInAProtocolSettingAreRefused) {
+  // Two ramps of one bed with different t_hold_max are two measurements, not one sample of 2.
+  FakeRun b1{"b1", "B", "B", "failed"}, b2{"b2", "B", "B", "failed"};
+  b1.theta_failure = 0.5, b2.theta_failure = 0.6;
+  b1.columns["t_hold_max"] = "50.0", b2.columns["t_hold_max"] = "100.0";
+  write_catalog({b1, b2});
+  shields::analysis::SweepAnalysisOptions opt;
+  opt.n_boot = 0;
+  try {
+    shields::analysis::analyze_sweeps({dir_}, dir_ / "analysis", opt);
+    FAIL() << "pooled two t_hold_max";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("protocol-B runs of system G1_b4_n100_W10 differ in t_hold_max"),
+              std::string::npos) << m;
+    EXPECT_NE(m.find("'50.0' in b1"), std::string::npos) << m;
+    EXPECT_NE(m.find("'100.0' in b2"), std::string::npos) << m;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "analysis"));
+  // Protocol A: t_max decides which beds count as stopped.
+  fs::remove(dir_ / "catalog.sqlite");
+  FakeRun a1{"a1", "A", "A", "stopped", 0.1}, a2{"a2", "A", "A", "mobile", 0.3};
+  a1.t_stop = 50, a2.columns["t_max"] = "1000.0";
+  write_catalog({a1, a2});
+  EXPECT_THROW(shields::analysis::analyze_sweeps({dir_}, dir_ / "analysis", opt),
+               std::runtime_error);
+  // The same runs agreeing in t_max are one measurement; a setting of the other protocol
+  // (ramp_fraction on A runs) does not count.
+  fs::remove(dir_ / "catalog.sqlite");
+  a2.columns = {{"ramp_fraction", "0.5"}};
+  write_catalog({a1, a2});
+  EXPECT_NO_THROW(shields::analysis::analyze_sweeps({dir_}, dir_ / "analysis", opt));
 }

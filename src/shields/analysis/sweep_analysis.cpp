@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -164,6 +166,40 @@ void Report::add_power_law(const Key& k, const std::string& q, const std::string
   }
 }
 
+namespace {
+
+// The runs of one system are samples of one measurement: they must agree in every setting beyond
+// the key (RunRecord::settings), else the analysis would pool, say, two ramp fractions into one
+// Weibull fit. Throws std::runtime_error naming the first parameter that differs.
+void check_one_measurement(const Key& k, const std::vector<const RunRecord*>& rs) {
+  auto lines = [](const std::string& s) {
+    std::map<std::string, std::string> m;
+    std::istringstream in(s);
+    for (std::string l; std::getline(in, l);) {
+      const auto eq = l.find('=');
+      m[l.substr(0, eq)] = l.substr(eq + 1);
+    }
+    return m;
+  };
+  const RunRecord& first = *rs.front();
+  for (const RunRecord* r : rs) {
+    if (r->settings == first.settings) continue;
+    const auto a = lines(first.settings), b = lines(r->settings);
+    std::string name = "?", va, vb;
+    for (const auto& [key, v] : a)
+      if (!b.count(key) || b.at(key) != v) {
+        name = key, va = v, vb = b.count(key) ? b.at(key) : "";
+        break;
+      }
+    throw std::runtime_error(fmt::format(
+        "analyze_sweeps: the protocol-{} runs of system {} differ in {}: '{}' in {} ({}) and '{}' "
+        "in {} ({}); they are not samples of one measurement: analyse them separately",
+        first.protocol, k.label(), name, va, first.id, first.sweep, vb, r->id, r->sweep));
+  }
+}
+
+}  // namespace
+
 RunGroups group_runs(const std::vector<RunRecord>& runs) {
   RunGroups g;
   for (const auto& r : runs)
@@ -176,6 +212,8 @@ RunGroups group_runs(const std::vector<RunRecord>& runs) {
       g.events[&r] = read_events(r.dir);
     }
   }
+  for (const auto& [k, rs] : g.a) check_one_measurement(k, rs);
+  for (const auto& [k, rs] : g.b) check_one_measurement(k, rs);
   return g;
 }
 
@@ -512,13 +550,13 @@ SweepAnalysisResult analyze_sweeps(const std::vector<fs::path>& sweep_dirs, cons
   result.runs = runs.size();
   if (runs.empty())
     throw std::runtime_error("analyze_sweeps: no done runs in the given sweep directories");
+  const RunGroups groups = group_runs(runs);  // refuses mixed measurements before writing
   fs::create_directories(out);
   auto write = [&](const Table& t, const std::string& name) {
     t.write(out / name);
     result.files.push_back(out / name);
   };
   const double conf = options.confidence;
-  const RunGroups groups = group_runs(runs);
   const auto [runs_t, marks_t] = run_tables(runs, groups);
   write(runs_t, "runs.csv");
   write(marks_t, "phase_marks.csv");
