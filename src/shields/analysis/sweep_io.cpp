@@ -3,10 +3,13 @@
 
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
 #include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -19,6 +22,54 @@ namespace shields::analysis {
 
 namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+namespace {
+
+// The parameters that define the measurement besides the system's key (RunRecord::settings), as
+// "column=value" lines; a column missing from an older catalog is left out.
+class SettingsColumns {
+ public:
+  explicit SettingsColumns(const std::map<std::string, int>& index)
+      : common_(find(index, {"size_ratio", "large_fraction", "stiffness", "reference_diameter",
+                             "phi_wall", "fluid_profile", "step_in_bed", "step_phi", "step_width",
+                             "drag_law", "drag_reynolds", "drag_hindrance", "a_thresh", "v_thresh",
+                             "rep_factor", "friction", "tangential_stiffness_ratio",
+                             "tangential_damping", "wall_friction", "surface_bin", "dt_fraction",
+                             "t_max"})),
+        coupled_(find(index, {"grid_spacing", "height", "update_interval", "kappa", "phi_max",
+                              "mixing_length", "van_driest_a"})),
+        a_(find(index, {"initial_fraction"})),
+        b_(find(index, {"theta_start", "check_window", "ramp_fraction", "t_hold_max", "theta_max",
+                        "mobile_accel_ratio", "mobile_speed", "hold_sample_interval",
+                        "mobilization_fraction"})) {}
+
+  std::string of(sqlite3_stmt* st, const std::string& protocol, bool coupled) const {
+    std::string out;
+    auto add = [&](const Cols& cols) {
+      for (const auto& [name, c] : cols) {
+        const unsigned char* t = sqlite3_column_text(st, c);
+        out += name + "=" + (t ? reinterpret_cast<const char*>(t) : "") + "\n";
+      }
+    };
+    add(common_);
+    if (coupled) add(coupled_);
+    if (protocol == "A") add(a_);
+    if (protocol == "B") add(b_);
+    return out;
+  }
+
+ private:
+  using Cols = std::vector<std::pair<std::string, int>>;
+  static Cols find(const std::map<std::string, int>& index, std::initializer_list<const char*> names) {
+    Cols cols;
+    for (const char* name : names)
+      if (const auto it = index.find(name); it != index.end()) cols.emplace_back(name, it->second);
+    return cols;
+  }
+  Cols common_, coupled_, a_, b_;
+};
+
+}  // namespace
 
 std::vector<RunRecord> read_catalog(const fs::path& sweep_dir) {
   const fs::path file = sweep_dir / "catalog.sqlite";
@@ -74,29 +125,7 @@ std::vector<RunRecord> read_catalog(const fs::path& sweep_dir) {
   };
   const int c_fluid = optional_col("fluid_profile"), c_s = optional_col("density_ratio"),
             c_ga = optional_col("galileo");
-  // The parameters that define the measurement besides the system's key (RunRecord::settings);
-  // a column missing from an older catalog is left out.
-  static const std::vector<std::string> kCommon = {
-      "size_ratio", "large_fraction", "stiffness", "reference_diameter", "phi_wall",
-      "fluid_profile", "step_in_bed", "step_phi", "step_width", "drag_law", "drag_reynolds",
-      "drag_hindrance", "a_thresh", "v_thresh", "rep_factor", "friction",
-      "tangential_stiffness_ratio", "tangential_damping", "wall_friction", "surface_bin",
-      "dt_fraction", "t_max"};
-  static const std::vector<std::string> kCoupled = {"grid_spacing", "height", "update_interval",
-                                                    "kappa", "phi_max", "mixing_length",
-                                                    "van_driest_a"};
-  static const std::vector<std::string> kProtocolA = {"initial_fraction"};
-  static const std::vector<std::string> kProtocolB = {
-      "theta_start", "check_window", "ramp_fraction", "t_hold_max", "theta_max",
-      "mobile_accel_ratio", "mobile_speed", "hold_sample_interval", "mobilization_fraction"};
-  auto settings_cols = [&](const std::vector<std::string>& names) {
-    std::vector<std::pair<std::string, int>> cols;
-    for (const auto& name : names)
-      if (const int c = optional_col(name); c >= 0) cols.emplace_back(name, c);
-    return cols;
-  };
-  const auto s_common = settings_cols(kCommon), s_coupled = settings_cols(kCoupled),
-             s_a = settings_cols(kProtocolA), s_b = settings_cols(kProtocolB);
+  const SettingsColumns settings(index);
   auto text = [&](int c) {
     const unsigned char* t = sqlite3_column_text(st, c);
     return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
@@ -139,13 +168,7 @@ std::vector<RunRecord> read_catalog(const fs::path& sweep_dir) {
       r.galileo = real(c_ga);
       r.gamma = Model::coupled_gamma(r.density_ratio, r.galileo);
     }
-    auto add_settings = [&](const std::vector<std::pair<std::string, int>>& cols) {
-      for (const auto& [name, c] : cols) r.settings += name + "=" + text(c) + "\n";
-    };
-    add_settings(s_common);
-    if (r.density_ratio > 0) add_settings(s_coupled);
-    if (r.protocol == "A") add_settings(s_a);
-    if (r.protocol == "B") add_settings(s_b);
+    r.settings = settings.of(st, r.protocol, r.density_ratio > 0);
     out.push_back(std::move(r));
   }
   sqlite3_finalize(st);
