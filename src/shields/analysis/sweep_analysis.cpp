@@ -7,9 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <map>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -172,25 +170,15 @@ namespace {
 // the key (RunRecord::settings), else the analysis would pool, say, two ramp fractions into one
 // Weibull fit. Throws std::runtime_error naming the first parameter that differs.
 void check_one_measurement(const Key& k, const std::vector<const RunRecord*>& rs) {
-  auto lines = [](const std::string& s) {
-    std::map<std::string, std::string> m;
-    std::istringstream in(s);
-    for (std::string l; std::getline(in, l);) {
-      const auto eq = l.find('=');
-      m[l.substr(0, eq)] = l.substr(eq + 1);
-    }
-    return m;
-  };
   const RunRecord& first = *rs.front();
   for (const RunRecord* r : rs) {
     if (r->settings == first.settings) continue;
-    const auto a = lines(first.settings), b = lines(r->settings);
-    std::string name = "?", va, vb;
-    for (const auto& [key, v] : a)
-      if (!b.count(key) || b.at(key) != v) {
-        name = key, va = v, vb = b.count(key) ? b.at(key) : "";
-        break;
-      }
+    // Same protocol, same catalog columns: the lists differ in a value at one index.
+    const auto d = std::mismatch(first.settings.begin(), first.settings.end(), r->settings.begin(),
+                                 r->settings.end());
+    const std::string name = d.first != first.settings.end() ? d.first->first : "?";
+    const std::string va = d.first != first.settings.end() ? d.first->second : "";
+    const std::string vb = d.second != r->settings.end() ? d.second->second : "";
     throw std::runtime_error(fmt::format(
         "analyze_sweeps: the protocol-{} runs of system {} differ in {}: '{}' in {} ({}) and '{}' "
         "in {} ({}); they are not samples of one measurement: analyse them separately",

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace shields::analysis {
@@ -31,10 +32,10 @@ struct RunRecord {
   // The coupled fluid (fluid_profile "mixing_length"): s and Ga, and gamma is the Γ derived from
   // them; 0 for the prescribed profile (and catalogs written before the coupled fluid).
   double density_ratio = 0, galileo = 0;
-  // "column=value" lines of the parameters that define the measurement beyond the system's key
-  // (grains, contacts, fluid, thresholds, t_max and the protocol's own settings): the runs of one
-  // system must agree in them (group_runs).
-  std::string settings;
+  // (column, value) of the parameters that define the measurement beyond the system's key
+  // (grains, contacts, fluid, thresholds, t_max and the protocol's own settings), in one fixed
+  // order: the runs of one system must agree in them (group_runs).
+  std::vector<std::pair<std::string, std::string>> settings;
 };
 
 // The done runs of DIR/catalog.sqlite, in plan order. Throws std::runtime_error

@@ -26,7 +26,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 namespace {
 
 // The parameters that define the measurement besides the system's key (RunRecord::settings), as
-// "column=value" lines; a column missing from an older catalog is left out.
+// (column, value); a column missing from an older catalog is left out.
 class SettingsColumns {
  public:
   explicit SettingsColumns(const std::map<std::string, int>& index)
@@ -43,12 +43,13 @@ class SettingsColumns {
                         "mobile_accel_ratio", "mobile_speed", "hold_sample_interval",
                         "mobilization_fraction"})) {}
 
-  std::string of(sqlite3_stmt* st, const std::string& protocol, bool coupled) const {
-    std::string out;
+  std::vector<std::pair<std::string, std::string>> of(sqlite3_stmt* st, const std::string& protocol,
+                                                      bool coupled) const {
+    std::vector<std::pair<std::string, std::string>> out;
     auto add = [&](const Cols& cols) {
       for (const auto& [name, c] : cols) {
         const unsigned char* t = sqlite3_column_text(st, c);
-        out += name + "=" + (t ? reinterpret_cast<const char*>(t) : "") + "\n";
+        out.emplace_back(name, t ? reinterpret_cast<const char*>(t) : "");
       }
     };
     add(common_);

@@ -17,7 +17,6 @@ namespace shields::sweep {
 
 namespace {
 
-// Simulated time of one run at the static and at the mobile rate (see RunCost).
 // kRelaxationPerEfold: the rearranging and temporary holds of protocol B, per e-fold of Θ on the
 // ramp from theta_start to theta_max (per unit of ln Θ: a finer ramp has more, shorter
 // rearrangements). The B runs of the small, medium and convergence sweeps (b = 4, Γ = 0.1 ... 2,
@@ -25,6 +24,7 @@ namespace {
 // check windows and final hold, median 76 (docs/sweep.md, Costs).
 constexpr double kRelaxationPerEfold = 75.0;  // τ_s
 
+// Simulated time of one run at the static and at the mobile rate (see RunCost).
 std::pair<double, double> protocol_times(const ParamSet& config, const Model& model) {
   const std::string protocol = config.string("run.protocol");
   const double t_max = config.real("run.t_max");
@@ -149,10 +149,10 @@ std::string format_costs(const std::vector<PlanCost>& plans, const Throughput& r
                          const std::vector<int>& cores) {
   std::string out = fmt::format(
       "# cost estimate: protocol A runs for t_max (an upper bound: beds that stop end earlier), "
-      "protocol B ramps from theta_start to theta_max with 75 tau_s of rearranging per e-fold of "
+      "protocol B ramps from theta_start to theta_max with {:g} tau_s of rearranging per e-fold of "
       "theta (recorded runs: 25 ... 204) and holds once for t_hold_max\n"
       "# throughput {:.3g} (static) and {:.3g} (mobile) particle-steps per core-second; {}\n",
-      rates.static_rate, rates.mobile_rate, rates.source);
+      kRelaxationPerEfold, rates.static_rate, rates.mobile_rate, rates.source);
   std::vector<std::string> header = {"plan", "runs", "particle-steps", "core-hours",
                                      "longest chain (h)"};
   for (int p : cores) header.push_back(fmt::format("wall on {} cores (h)", p));
