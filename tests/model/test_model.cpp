@@ -44,7 +44,7 @@ TEST(Model, SpeciesOfTheSmallReference) {
   // v0 = Θ m g' / B.
   EXPECT_DOUBLE_EQ(m.v0, 0.2 / 0.3);
   EXPECT_DOUBLE_EQ(m.phi_range(small_species, large_species), 0.5 * (1.0 + r) + r);
-  EXPECT_DOUBLE_EQ(m.min_width(), 2.0 * (2.0 * r + m.skin));
+  EXPECT_DOUBLE_EQ(m.min_width(), 2.0 * r + m.skin);
 }
 
 TEST(Model, TheMeanReferenceUsesTheNumberMeanDiameter) {
@@ -83,12 +83,19 @@ TEST(Model, ThresholdsAndTheSurfaceLayerComeFromTheParameters) {
   EXPECT_EQ(m.surface_bin, 0.5);
 }
 
-TEST(Model, NoFluidNeedsNoShieldsNumberAndWidthMustHoldTheMinimumImage) {
+TEST(Model, NoFluidNeedsNoShieldsNumberAndNoGrainMayReachItsOwnImage) {
   const Model still = model_with({"model.gamma=0", "model.theta=0"});
   EXPECT_EQ(still.v0, 0.0);
   EXPECT_THROW(model_with({"model.gamma=0", "model.theta=0.1"}), Error);
   const double r = default_size_ratio();
-  const double min_w = 2.0 * (2.0 * r + 0.3);
+  const double min_w = 2.0 * r + 0.3;  // the φ range of two large grains plus the skin
+  EXPECT_NO_THROW(model_with({"system.width=3.125"}));  // the study's narrowest bed
   EXPECT_NO_THROW(model_with({"system.width=" + std::to_string(min_w + 1e-6)}));
-  EXPECT_THROW(model_with({"system.width=" + std::to_string(min_w - 1e-3)}), Error);
+  try {
+    model_with({"system.width=" + std::to_string(min_w - 1e-3)});
+    ADD_FAILURE() << "a width below 2 size_ratio + skin was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("system.width"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("own periodic image"), std::string::npos) << e.what();
+  }
 }

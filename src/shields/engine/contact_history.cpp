@@ -57,9 +57,15 @@ std::vector<KeyedContact> ContactHistory::to_keyed(const NeighborList& list,
     }
     if (is_set(wall_[i])) out.push_back({id[i], wall_partner, wall_[i]});
   }
+  auto same_key = [](const KeyedContact& p, const KeyedContact& q) {
+    return p.first == q.first && p.second == q.second;
+  };
   std::sort(out.begin(), out.end(), [](const KeyedContact& p, const KeyedContact& q) {
     return p.first != q.first ? p.first < q.first : p.second < q.second;
   });
+  // A narrow bed lists a pair once per image; both carry the spring only between from_keyed and
+  // the next force pass (which clears the image not in contact), and then they are equal.
+  out.erase(std::unique(out.begin(), out.end(), same_key), out.end());
   return out;
 }
 
@@ -90,12 +96,14 @@ std::size_t ContactHistory::from_keyed(const std::vector<KeyedContact>& keyed,
     const auto row = static_cast<std::uint32_t>(std::min(a, b));
     const auto col = static_cast<std::uint32_t>(std::max(a, b));
     const auto first = nb.begin() + start[row], last = nb.begin() + start[row + 1];
-    const auto it = std::find(first, last, col);
+    auto it = std::find(first, last, col);
     if (it == last) {
       ++dropped;
       continue;
     }
-    pair_[static_cast<std::size_t>(it - nb.begin())] = c.history;
+    // Every image of the pair (a narrow bed lists up to two; W >= 2 D_l lets only one touch): the
+    // tangential law clears the spring of the image not in contact at the next force pass.
+    for (; it != last && *it == col; ++it) pair_[static_cast<std::size_t>(it - nb.begin())] = c.history;
   }
   return dropped;
 }

@@ -33,6 +33,45 @@ struct Grid {
   std::int64_t key(double x, double y) const { return row(y) * ncol + col(x); }
 };
 
+struct Span {
+  std::uint32_t begin, end;
+};
+
+// Narrow beds: every image of a pair in reach, each with its role (one column of cells, since
+// W < 2 cutoff; rows sorted by (j, image)). `later_cells(key, spans)` finds the cells that can
+// hold a partner j > i of a grain in cell `key`.
+template <class LaterCells>
+void build_image_rows(const std::vector<double>& x, const std::vector<double>& y,
+                      const std::vector<std::uint8_t>& species, double width,
+                      const PairRange& range, const std::vector<std::int64_t>& keys,
+                      const LaterCells& later_cells, std::vector<std::uint32_t>& start,
+                      std::vector<std::uint32_t>& neighbors, std::vector<std::uint8_t>& images) {
+  const double inv_w = 1.0 / width;
+  std::vector<std::pair<std::uint32_t, std::uint8_t>> row;
+  Span spans[6];
+  int nspans = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    start[i] = static_cast<std::uint32_t>(neighbors.size());
+    if (i == 0 || keys[i] != keys[i - 1]) nspans = later_cells(keys[i], spans);
+    const double xi = x[i], yi = y[i];
+    const double* cut2 = range.cutoff2 + species[i] * 2;
+    row.clear();
+    for (int c = 0; c < nspans; ++c)
+      for (std::uint32_t j = std::max<std::uint32_t>(spans[c].begin, static_cast<std::uint32_t>(i + 1));
+           j < spans[c].end; ++j) {
+        const double d0 = min_image(xi - x[j], width, inv_w), d1 = other_image(d0, width);
+        const double dy2 = (yi - y[j]) * (yi - y[j]);
+        if (d0 * d0 + dy2 < cut2[species[j]]) row.emplace_back(j, 0);
+        if (d1 * d1 + dy2 < cut2[species[j]]) row.emplace_back(j, 1);
+      }
+    std::sort(row.begin(), row.end());
+    for (const auto& [j, m] : row) {
+      neighbors.push_back(j);
+      images.push_back(m);
+    }
+  }
+}
+
 }  // namespace
 
 void NeighborList::cell_order(const std::vector<double>& x, const std::vector<double>& y,
@@ -75,9 +114,6 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
   // (row-major), so the row below and the cell to the left hold only j < i, except the left cell
   // across the periodic seam; each cell is taken once even on grids narrower than three columns.
   // Found once per occupied cell, not once per grain.
-  struct Span {
-    std::uint32_t begin, end;
-  };
   auto later_cells = [&](std::int64_t key, Span* spans) {
     const std::int64_t row = key / ncol, col = key % ncol;
     std::int64_t keys[6];
@@ -120,9 +156,12 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
   };
 
   start_.resize(n + 1);
+  neighbors_.clear();
+  images_.clear();
   const int T = std::max(1, std::min<int>(threads, static_cast<int>(n / 1000)));
-  if (T <= 1) {
-    neighbors_.clear();
+  if (width < 2.0 * range.cell_size) {
+    build_image_rows(x, y, species, width, range, keys_, later_cells, start_, neighbors_, images_);
+  } else if (T <= 1) {
     build_rows(0, n, neighbors_);
   } else {
     parts_.resize(T);

@@ -2,6 +2,16 @@
 // Verlet neighbour list with skin, built from a cell list that is periodic in x and unbounded in y:
 // occupied cells are found by sorting the grains by cell key, so memory grows with the number of
 // grains, never with the height of the highest one.
+//
+// Periodic images. A width of at least twice the largest cutoff leaves each pair one image within
+// reach, the minimum image (engine/periodic.hpp), and the list stores j alone. A narrower bed
+// (cutoff <= W < 2 cutoff) can bring both images of one pair within reach: the list then stores an
+// entry per image in reach, with images()[k] = 0 for the minimum image and 1 for the other one
+// (other_image). The roles, not fixed image numbers, are stored, so a grain that wraps across the
+// seam between builds keeps its entries right; an image out of reach by more than the skin at the
+// build stays out of reach until the next, whichever role it takes, and a touching pair (closer
+// than W/2) is always the minimum image. Below W = cutoff a grain would meet its own image; the
+// model refuses such widths (Model::min_width).
 #include <cstdint>
 #include <vector>
 
@@ -24,12 +34,15 @@ class NeighborList {
   // Builds the half list (each pair once, j > i) of grains already sorted by cell. Positions are
   // remembered for the displacement test. With threads > 1 (OpenMP) contiguous blocks of rows
   // are built in parallel and joined: the list is the same, element for element, for any count.
+  // A bed narrower than twice the largest cutoff is listed by image (see above), in one thread.
   void build(const std::vector<double>& x, const std::vector<double>& y,
              const std::vector<std::uint8_t>& species, double width, const PairRange& range,
              int threads = 1);
 
   const std::vector<std::uint32_t>& start() const { return start_; }
   const std::vector<std::uint32_t>& neighbors() const { return neighbors_; }
+  // Image of each entry of neighbors() (0 minimum, 1 other); empty when each pair has one in reach.
+  const std::vector<std::uint8_t>& images() const { return images_; }
   std::size_t pair_count() const { return neighbors_.size(); }
   std::int64_t builds() const { return builds_; }
   const std::vector<double>& x_ref() const { return x_ref_; }
@@ -37,6 +50,7 @@ class NeighborList {
 
  private:
   std::vector<std::uint32_t> start_, neighbors_;
+  std::vector<std::uint8_t> images_;
   std::vector<double> x_ref_, y_ref_;
   std::vector<std::int64_t> keys_;        // cell key of each grain (sorted)
   std::vector<std::int64_t> cell_key_;    // occupied cells, ascending

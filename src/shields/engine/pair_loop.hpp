@@ -2,7 +2,8 @@
 // The engine's one neighbour loop, and the sinks through which a pass writes to grain j.
 //
 // for_each_row(src, i0, i1, pass) walks rows [i0, i1) of a half neighbour list (each pair once,
-// j > i) and, for every pair, builds its geometry (minimum image in x: engine/periodic.hpp) and
+// j > i) and, for every pair, builds its geometry (minimum image in x: engine/periodic.hpp, or the
+// other image where a narrow bed lists it: engine/neighbors.hpp) and
 // calls pass.pair(geometry); pass.begin_row(i, s_i) and pass.end_row(i) bracket each row. Row i
 // is the last row that touches grain i (later rows only reach j > their own index), so end_row
 // can finalise grain i. Every pass of the engine runs on it: forces and φ (ForcePass, serial and
@@ -43,10 +44,14 @@ struct PairSource {
   const std::uint32_t* start;      // row i: neighbours nb[start[i] .. start[i+1])
   const std::uint32_t* neighbors;
   double width, inv_width;
+  // Image of each entry (NeighborList::images(): 1 the other image) on a narrow bed; null: every
+  // entry is the minimum image.
+  const std::uint8_t* image = nullptr;
 };
 
-template <class Pass>
-inline void for_each_row(const PairSource& src, std::size_t i0, std::size_t i1, Pass& pass) {
+namespace detail {
+template <bool Images, class Pass>
+inline void rows(const PairSource& src, std::size_t i0, std::size_t i1, Pass& pass) {
   for (std::size_t i = i0; i < i1; ++i) {
     const double xi = src.x[i], yi = src.y[i];
     const int si = src.species[i];
@@ -54,12 +59,21 @@ inline void for_each_row(const PairSource& src, std::size_t i0, std::size_t i1, 
     for (std::uint32_t k = src.start[i]; k < src.start[i + 1]; ++k) {
       const std::uint32_t j = src.neighbors[k];
       const int sj = src.species[j];
-      const double dx = min_image(xi - src.x[j], src.width, src.inv_width);
+      double dx = min_image(xi - src.x[j], src.width, src.inv_width);
+      if constexpr (Images)
+        if (src.image[k]) dx = other_image(dx, src.width);
       const double dy = yi - src.y[j];
       pass.pair(kernels::PairGeometry{i, j, k, si, sj, si * 2 + sj, dx, dy, dx * dx + dy * dy});
     }
     pass.end_row(i);
   }
+}
+}  // namespace detail
+
+template <class Pass>
+inline void for_each_row(const PairSource& src, std::size_t i0, std::size_t i1, Pass& pass) {
+  if (src.image) detail::rows<true>(src, i0, i1, pass);
+  else detail::rows<false>(src, i0, i1, pass);
 }
 
 // Per-grain accumulators a pass writes to.

@@ -10,4 +10,8 @@ inline double min_image(double dx, double W, double inv_w) {
   return dx - (q > 0.5 ? W : (q < -0.5 ? -W : 0.0));
 }
 
+// The other image of a pair whose minimum image is d_min (|d_min| <= W/2): the one across the
+// period, which a bed narrower than twice the cutoff can also bring within reach.
+inline double other_image(double d_min, double W) { return d_min > 0 ? d_min - W : d_min + W; }
+
 }  // namespace shields

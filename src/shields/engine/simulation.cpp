@@ -25,6 +25,11 @@ namespace shields {
 
 namespace {
 
+// A list's image numbers for the pair loop: null when every pair has one image (the usual bed).
+const std::uint8_t* images_of(const NeighborList& list) {
+  return list.images().empty() ? nullptr : list.images().data();
+}
+
 template <class T>
 void permute(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::vector<T>& scratch,
              int threads) {
@@ -315,7 +320,7 @@ PairSource Simulation::pair_source() const {
   return PairSource{state_.x.data(),        state_.y.data(),
                     state_.species.data(),  list_.start().data(),
                     list_.neighbors().data(), state_.width,
-                    1.0 / state_.width};
+                    1.0 / state_.width,      images_of(list_)};
 }
 
 // φ_i from the lens sum of grain i (MODEL.md §4): (own disk + lenses) / area of its φ circle, the
@@ -465,7 +470,8 @@ void Simulation::compute_phi_on_demand() {
   phi_list.build(xs, ys, ss, state_.width, r);
   std::vector<double> acc(n, 0.0);
   const PairSource src{xs.data(), ys.data(), ss.data(), phi_list.start().data(),
-                       phi_list.neighbors().data(), state_.width, 1.0 / state_.width};
+                       phi_list.neighbors().data(), state_.width, 1.0 / state_.width,
+                       images_of(phi_list)};
   const auto lens = lens_phi<Table>();
   PhiPass<Table> pass{lens, acc.data()};
   for_each_row(src, 0, n, pass);

@@ -151,8 +151,8 @@ Model Model::from_params(const ParamSet& p) {
                 "(m g') and there is no drag B");
   if (m.width < m.min_width())
     throw Error(fmt::format(
-        "system.width = {} is too narrow: with size_ratio = {} and run.skin = {} the periodic "
-        "minimum-image rule needs width >= {:.4g}",
+        "system.width = {} is too narrow: with size_ratio = {} and run.skin = {} a grain would "
+        "reach its own periodic image; the width must be at least 2 size_ratio + skin = {:.4g}",
         m.width, m.size_ratio, m.skin, m.min_width()));
   check_time_step(m, p.real("run.t_max"));
   return m;

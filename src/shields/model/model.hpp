@@ -106,8 +106,11 @@ struct Model {
     return 0.5 * (species[si].diameter + species[sj].diameter) + species[large_species].diameter;
   }
   double largest_diameter() const { return species[large_species].diameter; }
-  // Smallest width the minimum-image convention allows for these grain sizes and skin.
-  double min_width() const { return 2.0 * (2.0 * largest_diameter() + skin); }
+  // Smallest width the periodic pair search allows: the largest list cutoff, the φ range of two
+  // large grains plus the skin, so that no grain reaches its own image and each pair has at most
+  // two images in reach (engine/neighbors.hpp); it is above 2 D_l, so a pair touches through one
+  // image at most. Below twice this width the list stores each pair's images.
+  double min_width() const { return 2.0 * largest_diameter() + skin; }
   // Whether contacts carry tangential forces (and the grains rotate).
   bool frictional() const { return friction > 0; }
   bool needs_phi_every_step() const {
