@@ -132,6 +132,7 @@ TEST(EffectiveSize, XiBelowEveryWidthIsAnUpperBoundNotAValue) {
   EXPECT_GT(fit.xi.ci.hi, 0.01);
   EXPECT_LT(fit.xi.ci.hi, 1.0);  // ξ ~ D would shrink W_eff of the W = D bed by 37 %
   EXPECT_NE(fit.note.find("upper bound only"), std::string::npos) << fit.note;
+  EXPECT_EQ(fit.note.find("least χ²"), std::string::npos) << fit.note;  // flat: no minimum
   // The fit reports the limit ξ → 0 it admits: W_eff = W, and C of that limit (exact here).
   EXPECT_EQ(fit.xi.value, 0.0);
   EXPECT_NEAR(fit.prefactor.value, 0.2, 1e-9);
@@ -164,4 +165,26 @@ TEST(EffectiveSize, BadInputThrowsInvalidArgument) {
   bad[3].std_error = 0.0;
   EXPECT_INVALID_ARGUMENT(sa::fit_finite_size(bad, 4.0, 0.05, 1.0), "point 3");
   EXPECT_INVALID_ARGUMENT(sa::fit_finite_size(pts, 0.0, 0.05, 1.0), "alpha = 0 must be positive");
+}
+
+// The medium scale's Γ = 0.25 family (docs/reproduction.md): five widths, a poor fit (χ² ≈ 9.7
+// for 3 dof) whose minimum lies near ξ = 5 D, yet ξ → 0 stays within the scaled 95 % interval.
+// Reference values from an independent scan of χ²(ξ) with C at its weighted least squares.
+TEST(EffectiveSize, AnUnresolvedXiStillNamesWhereTheLeastChiSquareLies) {
+  const double w[] = {3.125, 6.25, 12.5, 25, 50}, h[] = {3.708, 3.911, 3.866, 3.844, 3.768};
+  const double mean[] = {0.93354, 0.63387, 0.55955, 0.48942, 0.48175};
+  const double se[] = {0.0651, 0.0323, 0.0291, 0.0164, 0.0110};
+  std::vector<sa::FiniteSizePoint> pts;
+  for (int i = 0; i < 5; ++i) pts.push_back({w[i], h[i], mean[i], se[i]});
+  const sa::FiniteSizeFit fit = sa::fit_finite_size(pts, 4.415, 0.157681, 1.0);
+  EXPECT_FALSE(fit.xi_resolved);
+  EXPECT_EQ(fit.xi.ci.lo, 0.0);
+  EXPECT_NEAR(fit.xi.ci.hi, 31.4, 1.0);  // χ² ≤ 9.7 + t(0.975, 3)² × 9.7 / 3
+  EXPECT_NEAR(fit.chi2, 9.7, 0.3);       // the scan: 9.84 at ξ = 5, 10.4 at 3, 15.7 at 10
+  EXPECT_NE(fit.note.find("upper bound only"), std::string::npos) << fit.note;
+  const auto at = fit.note.find("lies at ξ = ");
+  ASSERT_NE(at, std::string::npos) << fit.note;
+  const double best = std::stod(fit.note.substr(at + std::string("lies at ξ = ").size()));
+  EXPECT_GT(best, 3.0) << fit.note;
+  EXPECT_LT(best, 7.0) << fit.note;
 }

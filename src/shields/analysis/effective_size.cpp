@@ -238,6 +238,9 @@ FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double
   } else {
     throw std::runtime_error(fmt::format("{}: the least-squares solver failed", where));
   }
+  // The least-χ² ξ, before an unresolved side replaces the estimate by its limit.
+  const double best_xi = fit.xi.value;
+  const double best_gain = profile.chi2.front() - fit.chi2;  // against the grid's smallest ξ
   fit.xi.ci = {lo ? std::exp(*lo) : 0.0,
                hi ? std::exp(*hi) : std::numeric_limits<double>::infinity()};
   if (!lo) {
@@ -261,6 +264,11 @@ FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double
         "ξ not resolved: every ξ below {:.3g} lies within the {} % interval (W_eff ≈ W at the "
         "sampled widths): an upper bound only; C at ξ → 0 (W_eff = W)",
         fit.xi.ci.hi, percent);
+    // A minimum inside the interval is worth knowing (a first estimate that more samples may
+    // resolve); on a flat profile there is none.
+    if (best_gain > 1e-6 * std::max(1.0, fit.chi2))
+      fit.note += fmt::format("; the least χ², {:.3g}, lies at ξ = {:.3g} (χ² {:.3g} at ξ → 0)",
+                              fit.chi2, best_xi, profile.chi2.front());
   } else if (!hi) {
     fit.note = fmt::format(
         "ξ not resolved: every ξ above {:.3g} lies within the {} % interval (W_eff ≪ W at every "
