@@ -6,7 +6,9 @@
 
 namespace shields::kernels {
 
-// One pair of the half neighbour list (j > i). dx, dy: r_i - r_j with the minimum image in x.
+// One pair of the half neighbour list (j > i). dx, dy: r_i - r_j with the minimum image in x, or
+// the other image where a narrow bed lists both (engine/neighbors.hpp; a law sees one entry per
+// image, and only the minimum image can touch).
 // slot: the pair's index in the list (the list is rebuilt now and then; a law with per-contact
 // history keys it by (id_i, id_j) and uses slot to find it in the current list).
 struct PairGeometry {

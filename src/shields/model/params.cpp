@@ -86,7 +86,7 @@ void system_rows(std::vector<ParamSpec>& t) {
   // [system] MODEL.md §1
   t.push_back(integer("system", "n", 200, 2, 1e8, "number of grains", "MODEL.md §1"));
   t.push_back(real("system", "width", 20.0, "D_s", 0, inf, true,
-                   "horizontal period W (periodic in x)", "MODEL.md §1"));
+                   "horizontal period W (periodic in x; at least 2 size_ratio + skin)", "MODEL.md §1"));
   t.push_back(real("system", "size_ratio", 1.4, "1", 1, 10, false, "D_l / D_s", "MODEL.md §1"));
   t.push_back(real("system", "large_fraction", 0.5, "1", 0, 1, false,
                    "fraction of the grains that are large (rounded to a whole number)", "MODEL.md §1"));
