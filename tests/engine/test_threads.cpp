@@ -21,10 +21,10 @@ const double spacing = 0.5 * (1.0 + test::default_size_ratio());
 
 // A dense bed of 6240 grains on a triangular lattice of that spacing with random species: the large
 // pairs overlap, the mixed pairs touch, so the bed rearranges (contacts, list rebuilds) at once.
-State lattice_bed() {
+State lattice_bed(int per_row = ::per_row, int rows = ::rows) {
   State s;
   s.width = per_row * spacing;
-  s.resize(per_row * rows);
+  s.resize(static_cast<std::size_t>(per_row) * rows);
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> v(-0.05, 0.05);
   for (int r = 0; r < rows; ++r)
@@ -56,7 +56,7 @@ RunResult run(const Model& m, const State& start, int threads, int steps) {
           sim.neighbor_list().builds(), sim.threads()};
 }
 
-Model bed_model() {
+Model bed_model(int per_row = ::per_row, int rows = ::rows) {
   const std::string width = fmt::format("system.width={:.17g}", per_row * spacing);
   return test::model_with({"system.n=" + std::to_string(per_row * rows), width, "model.theta=0.5",
                            "model.gamma=0.25", "model.b=4"});
@@ -132,4 +132,26 @@ TEST(Threads, RestoredRunContinuesBitForBit) {
   EXPECT_EQ(resumed.state().x, sim.state().x);
   EXPECT_EQ(resumed.state().vy, sim.state().vy);
   EXPECT_EQ(resumed.observables().kinetic_energy, sim.observables().kinetic_energy);
+}
+
+// A narrow column (W = 3.6 < 6.2: pairs listed once per image in reach, engine/neighbors.hpp) deep
+// enough to be threaded: the same guarantees as the wide bed.
+TEST(Threads, NarrowBedTwoThreadsBitwiseReproducibleAndCloseToOneThread) {
+  const Model m = bed_model(3, 1400);
+  const State start = lattice_bed(3, 1400);
+  const RunResult a = run(m, start, 2, 200), b = run(m, start, 2, 200), one = run(m, start, 1, 200);
+  ASSERT_EQ(a.threads, 2);
+  EXPECT_EQ(a.state.x, b.state.x);
+  EXPECT_EQ(a.state.y, b.state.y);
+  EXPECT_EQ(a.phi, b.phi);
+  EXPECT_EQ(a.fx, b.fx);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.state.size(); ++i) {
+    double dx = a.state.x[i] - one.state.x[i];
+    dx -= start.width * std::nearbyint(dx / start.width);
+    worst = std::max({worst, std::abs(dx), std::abs(a.state.y[i] - one.state.y[i])});
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_EQ(a.obs.contacts, one.obs.contacts);
+  EXPECT_GT(a.obs.contacts, 4000);
 }
