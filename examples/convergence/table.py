@@ -90,7 +90,7 @@ def summarise(tables, name):
     theta_f = list(failures(tables).values())
     n = len(theta_f)
     mean = sum(theta_f) / n if n else math.nan
-    sd = math.sqrt(sum((x - mean) ** 2 for x in theta_f) / (n - 1)) if n > 1 else math.nan
+    sd = sd_of(theta_f) if n > 1 else math.nan
     row = {"setting": name, "runs_B": len(runs), "failed": n, "theta_f_mean": mean,
            "theta_f_sd": sd, "theta_f_se": sd / math.sqrt(n) if n > 1 else math.nan}
     for w in read(tables / "weibull.csv"):

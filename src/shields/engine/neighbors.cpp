@@ -33,42 +33,27 @@ struct Grid {
   std::int64_t key(double x, double y) const { return row(y) * ncol + col(x); }
 };
 
-struct Span {
-  std::uint32_t begin, end;
-};
-
-// Narrow beds: every image of a pair in reach, each with its role (one column of cells, since
-// W < 2 cutoff; rows sorted by (j, image)). `later_cells(key, spans)` finds the cells that can
-// hold a partner j > i of a grain in cell `key`.
-template <class LaterCells>
-void build_image_rows(const std::vector<double>& x, const std::vector<double>& y,
-                      const std::vector<std::uint8_t>& species, double width,
-                      const PairRange& range, const std::vector<std::int64_t>& keys,
-                      const LaterCells& later_cells, std::vector<std::uint32_t>& start,
-                      std::vector<std::uint32_t>& neighbors, std::vector<std::uint8_t>& images) {
-  const double inv_w = 1.0 / width;
-  std::vector<std::pair<std::uint32_t, std::uint8_t>> row;
-  Span spans[6];
-  int nspans = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    start[i] = static_cast<std::uint32_t>(neighbors.size());
-    if (i == 0 || keys[i] != keys[i - 1]) nspans = later_cells(keys[i], spans);
-    const double xi = x[i], yi = y[i];
-    const double* cut2 = range.cutoff2 + species[i] * 2;
-    row.clear();
-    for (int c = 0; c < nspans; ++c)
-      for (std::uint32_t j = std::max<std::uint32_t>(spans[c].begin, static_cast<std::uint32_t>(i + 1));
-           j < spans[c].end; ++j) {
-        const double d0 = min_image(xi - x[j], width, inv_w), d1 = other_image(d0, width);
-        const double dy2 = (yi - y[j]) * (yi - y[j]);
-        if (d0 * d0 + dy2 < cut2[species[j]]) row.emplace_back(j, 0);
-        if (d1 * d1 + dy2 < cut2[species[j]]) row.emplace_back(j, 1);
-      }
-    std::sort(row.begin(), row.end());
-    for (const auto& [j, m] : row) {
-      neighbors.push_back(j);
-      images.push_back(m);
+// The occupied cells of grains sorted by key: each cell's key and first grain, plus an end
+// sentinel (each cell is one contiguous run).
+void occupied_cells(const std::vector<std::int64_t>& keys, std::vector<std::int64_t>& cell_key,
+                    std::vector<std::uint32_t>& cell_begin) {
+  cell_key.clear();
+  cell_begin.clear();
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    if (i == 0 || keys[i] != keys[i - 1]) {
+      cell_key.push_back(keys[i]);
+      cell_begin.push_back(static_cast<std::uint32_t>(i));
     }
+  }
+  cell_begin.push_back(static_cast<std::uint32_t>(keys.size()));
+}
+
+// A narrow bed's rows hold 2 j + image: split them into the partners and their images.
+void split_images(std::vector<std::uint32_t>& neighbors, std::vector<std::uint8_t>& images) {
+  images.resize(neighbors.size());
+  for (std::size_t k = 0; k < neighbors.size(); ++k) {
+    images[k] = static_cast<std::uint8_t>(neighbors[k] & 1u);
+    neighbors[k] >>= 1;
   }
 }
 
@@ -96,16 +81,7 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
   keys_.resize(n);
   for (std::size_t i = 0; i < n; ++i) keys_[i] = grid.key(x[i], y[i]);
 
-  // Occupied cells (grains are sorted by key, so each cell is one contiguous run).
-  cell_key_.clear();
-  cell_begin_.clear();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i == 0 || keys_[i] != keys_[i - 1]) {
-      cell_key_.push_back(keys_[i]);
-      cell_begin_.push_back(static_cast<std::uint32_t>(i));
-    }
-  }
-  cell_begin_.push_back(static_cast<std::uint32_t>(n));
+  occupied_cells(keys_, cell_key_, cell_begin_);
 
   // Rows [i0, i1) appended to `out`; start_[i] is set relative to out's size at entry.
   const std::int64_t ncol = grid.ncol;
@@ -114,6 +90,9 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
   // (row-major), so the row below and the cell to the left hold only j < i, except the left cell
   // across the periodic seam; each cell is taken once even on grids narrower than three columns.
   // Found once per occupied cell, not once per grain.
+  struct Span {
+    std::uint32_t begin, end;
+  };
   auto later_cells = [&](std::int64_t key, Span* spans) {
     const std::int64_t row = key / ncol, col = key % ncol;
     std::int64_t keys[6];
@@ -132,6 +111,8 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
     }
     return count;
   };
+  // Narrower than twice the largest cutoff: a pair may have both images in reach (neighbors.hpp).
+  const bool narrow = width < 2.0 * range.cell_size;
   auto build_rows = [&](std::size_t i0, std::size_t i1, std::vector<std::uint32_t>& out) {
     Span spans[6];
     int nspans = 0;
@@ -147,7 +128,15 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
         for (std::uint32_t j = jb; j < spans[c].end; ++j) {
           const double dx = min_image(xi - x[j], width, inv_w);
           const double dy = yi - y[j];
-          if (dx * dx + dy * dy < cut2[species[j]]) out.push_back(j);
+          if (!narrow) {
+            if (dx * dx + dy * dy < cut2[species[j]]) out.push_back(j);
+            continue;
+          }
+          // Narrow bed: entry 2 j + image for each image in reach, so that sorting a row orders
+          // it by (j, image); split into neighbours_ and images_ once the list is built.
+          const double d1 = other_image(dx, width);
+          if (dx * dx + dy * dy < cut2[species[j]]) out.push_back(2 * j);
+          if (d1 * d1 + dy * dy < cut2[species[j]]) out.push_back(2 * j + 1);
         }
       }
       // Ascending j within a row of the list: memory order for the force loop.
@@ -159,9 +148,7 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
   neighbors_.clear();
   images_.clear();
   const int T = std::max(1, std::min<int>(threads, static_cast<int>(n / 1000)));
-  if (width < 2.0 * range.cell_size) {
-    build_image_rows(x, y, species, width, range, keys_, later_cells, start_, neighbors_, images_);
-  } else if (T <= 1) {
+  if (T <= 1) {
     build_rows(0, n, neighbors_);
   } else {
     parts_.resize(T);
@@ -192,6 +179,7 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
       }
     }
   }
+  if (narrow) split_images(neighbors_, images_);
   start_[n] = static_cast<std::uint32_t>(neighbors_.size());
   x_ref_ = x;
   y_ref_ = y;

@@ -34,7 +34,8 @@ class NeighborList {
   // Builds the half list (each pair once, j > i) of grains already sorted by cell. Positions are
   // remembered for the displacement test. With threads > 1 (OpenMP) contiguous blocks of rows
   // are built in parallel and joined: the list is the same, element for element, for any count.
-  // A bed narrower than twice the largest cutoff is listed by image (see above), in one thread.
+  // A bed narrower than twice the largest cutoff is listed by image (see above); its grains
+  // number below 2^31 (rows are built as 2 j + image).
   void build(const std::vector<double>& x, const std::vector<double>& y,
              const std::vector<std::uint8_t>& species, double width, const PairRange& range,
              int threads = 1);
