@@ -366,6 +366,51 @@ def preferred_fits(rows):
     return out
 
 
+def family_collapse_rows(t):
+    """The samples of one family's Θ_f collapse: the first family, location theta_c, else theta_0,
+    else fitted, sizes W_eff H_eff where the study's ξ gave them, else W H_eff; with its fit row."""
+    col = [r for r in read(t, "weibull_family_collapse.csv") if r["sample"] == "theta_f"]
+    fam = read(t, "weibull_family.csv")
+    for (g, b), rs in by(col, "gamma", "b").items():
+        for kind in ("theta_c", "theta_0", "fitted"):
+            for measure in ("W_eff H_eff", "W H_eff"):
+                sel = [r for r in rs if r["location_kind"] == kind and r["size_measure"] == measure]
+                fit = [f for f in fam if f["gamma"] == g and f["b"] == b and f["sample"] == "theta_f"
+                       and f["location_kind"] == kind and f["size_measure"] == measure]
+                if sel and fit:
+                    return sel, fit[0]
+    return [], None
+
+
+def draw_family_collapse(ax, t, colour_of):
+    """Every size of a family on one line: −ln(1 − C) against M ((Θ_f − Θ_loc)/β_1)^α with one α
+    and Θ_loc (the collapse fit of weibull_family.csv)."""
+    rows, fit = family_collapse_rows(t)
+    if not rows:
+        no_data(ax, "no family collapse fit")
+        return
+    spare = [c for c in plt.rcParams["axes.prop_cycle"].by_key()["color"]
+             if c not in colour_of.values()]
+    for (sysname,), rs in limit(by(rows, "system"), ax):
+        if sysname not in colour_of:
+            colour_of[sysname] = spare.pop(0) if spare else None
+        ax.plot([r["scaled_pow_alpha"] for r in rs], [r["minus_log_survival"] for r in rs], "o",
+                ms=4, color=colour_of[sysname], label=system_label(rs[0]))
+    xs = [r["scaled_pow_alpha"] for r in rows if r["scaled_pow_alpha"] > 0]
+    if xs:
+        g = [min(xs) * 0.8, max(xs) * 1.25]
+        ax.plot(g, g, "k--", lw=1, label="weakest link: $-\\ln(1-C) = M z^\\alpha$")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.legend(fontsize=6, loc="upper left")
+    ax.set_xlabel(r"$M\,((\Theta_f - \Theta_{loc})/\beta_1)^\alpha$, $M$ = " + fit["size_measure"])
+    ax.set_ylabel(r"$-\ln(1 - C)$")
+    ax.set_title(rf"family collapse Γ={fit['gamma']:g}: $\alpha$={fit['alpha']:.2f} "
+                 rf"[{fit['alpha_lo']:.2f}, {fit['alpha_hi']:.2f}], "
+                 rf"$\Theta_{{loc}}$={fit['location']:.3g} ({fit['location_kind']}), "
+                 rf"LR p={fit['lr_p_value']:.2g}", fontsize=8)
+
+
 def fig_weibull(t, out):
     col = read(t, "weibull_collapse.csv")
     wt = read(t, "weibull.csv")
@@ -392,23 +437,12 @@ def fig_weibull(t, out):
                 "-", marker="o", ms=4, markevery=[], color=p[0].get_color(),
                 label=rf"{system_label(rs[0])}: $\Theta_{{loc}}$={w['location']:.3g} ({kind}), "
                       rf"$\alpha$={w['alpha']:.2f} [{w['alpha_lo']:.2f}, {w['alpha_hi']:.2f}]")
-        a2.plot([r["scaled_pow_alpha"] for r in rs], [r["minus_log_survival"] for r in rs], "o",
-                ms=4, color=p[0].get_color())
     a1.set_xlabel(r"failure Shields number $\Theta_f$")
     a1.set_ylabel(r"$C(\Theta_f)$ (median ranks)")
     a1.set_title("Θ_f: data (points), Weibull ML fits (lines)")
     if fits:
         legend_below(a1)
-        xs = [r["scaled_pow_alpha"] for _, rs in fits.values() for r in rs if r["scaled_pow_alpha"] > 0]
-        if xs:
-            g = [min(xs) * 0.8, max(xs) * 1.25]
-            a2.plot(g, g, "k--", lw=1, label="Weibull: $-\\ln(1-C) = z^\\alpha$")
-        a2.set_xscale("log")
-        a2.set_yscale("log")
-        a2.legend(fontsize=6, loc="upper left")  # the systems: colours as in the first panel
-    a2.set_xlabel(r"$((\Theta_f - \Theta_{loc})/\beta)^\alpha$")
-    a2.set_ylabel(r"$-\ln(1 - C)$")
-    a2.set_title("collapse")
+    draw_family_collapse(a2, t, colour_of)
     good = [r for r in es if finite(r["m_eff"], r["excess"]) and r["excess"] > 0]
     if not good:
         why = {r["note"] for r in es if isinstance(r.get("note"), str) and r["note"]}
@@ -457,10 +491,39 @@ def fig_weibull(t, out):
     save(fig, out, "weibull")
 
 
+def draw_zeta(ax, t):
+    """The study's ξ: ζ = W_eff/W from each size with C fixed by the largest width, against W, and
+    1 − exp(−W/(ξD)) (finite_size_study.csv, finite_size_zeta.csv)."""
+    zs = [r for r in read(t, "finite_size_zeta.csv") if finite(r["zeta"])]
+    fits = read(t, "finite_size_study.csv")
+    if not zs:
+        notes = [f"Γ={f['gamma']:g}: {f['note']}" for f in fits if isinstance(f["note"], str)]
+        no_data(ax, "; ".join(notes) or "no study ξ fit")
+        return
+    for (g, b), rs in by(zs, "gamma", "b").items():
+        rs = sorted(rs, key=lambda r: r["width"])
+        f = [x for x in fits if x["gamma"] == g and x["b"] == b][0]
+        p = ax.errorbar([r["width"] for r in rs], [r["zeta"] for r in rs],
+                        yerr=[r["zeta_se"] for r in rs], fmt="o", capsize=3,
+                        label=rf"Γ={g:g}, b={b:g}: C from W={f['prefactor_width']:g}")
+        if finite(f["xi"]) and f["xi"] > 0:
+            w = [rs[0]["width"] * (f["prefactor_width"] / rs[0]["width"]) ** (k / 50) for k in range(51)]
+            bound = "" if f["xi_resolved"] == 1 else " (not resolved)"
+            ax.plot(w, [1 - math.exp(-x / f["xi"]) for x in w], "-", color=p[0].get_color(),
+                    label=rf"$\xi$={f['xi']:.3g} [{f['xi_lo']:.3g}, {f['xi_hi']:.3g}]{bound}")
+    ax.axhline(1, color="0.6", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$W/D$")
+    ax.set_ylabel(r"$\zeta = C^\alpha (\bar\Theta_f - \Theta_{loc})^{-\alpha} D^2/(H_{eff} W)$")
+    ax.set_title("ξ as the study: C fixed, ζ(W) = 1 − exp(−W/ξD)")
+    ax.legend(fontsize=6)
+
+
 def fig_finite_size(t, out):
     es = read(t, "effective_size.csv")
     fs = read(t, "finite_size_fit.csv")
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.3))
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.3))
+    draw_zeta(a3, t)
     good = [r for r in es if finite(r["mean_theta_f"], r["location"]) and r["mean_theta_f"] > r["location"]]
     if not good:
         no_data(a1, "no system with Θ̄_f above Θ_loc")

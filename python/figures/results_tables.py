@@ -3,8 +3,10 @@
 
     results_tables.py --tables DIR/tables [--out FILE]
 
-prints (or writes to FILE) the boundaries (Θ_c from protocol A and from the t_s fit, Θ_0 and the
-mean first-mobilising Θ of protocol B), the Weibull fits, the power-law fits, the finite-size fits,
+prints (or writes to FILE) the boundaries (Θ_c from protocol A and from the t_s fit, Θ_0, its
+bound and the mean first-mobilising Θ of protocol B), the Weibull fits per system and the collapse
+of each family, the power-law fits (per run and on replica means), the finite-size fits (joint and
+as the study),
 the effective heights, the failure depths and the velocity ratios, every number with the interval
 `shields analyze` computed (docs/analysis.md §6); docs/reproduction.md's Results are made with
 it. Only the standard library is used. Exit status: 0; 2 when a table is missing or unreadable.
@@ -80,10 +82,60 @@ def boundaries(tables):
         mean = q.get("theta_first_mobile_mean")
         mean_text = "—" if mean is None else f"{g(mean['value'])} ± {g(mean['std_error'], 2)}"
         n_a = q["theta_c"]["n_runs"] if "theta_c" in q else "—"
+        if "theta_0_family" in q:
+            rows.append([system, "—", "—", "—", cell("theta_0_family", True), "—", "—"])
+            continue
         rows.append([system, cell("theta_c", True), n_a, cell("theta_c_power_law"),
-                     cell("theta_0"), mean_text])
+                     cell("theta_0"), cell("theta_0_min"), mean_text])
     return table(["system", "Θ_c (A) [95 %], method", "A runs", "Θ_c from the t_s fit [95 %]",
-                  "Θ_0 (B) [95 %]", "mean first-mobilising Θ ± se"], rows)
+                  "Θ_0 (B) [95 %]", "lowest mobilising Θ (a bound)",
+                  "mean first-mobilising Θ ± se"], rows)
+
+
+def families(tables):
+    rows = []
+    for r in read(tables, "weibull_family.csv"):
+        if math.isnan(num(r["alpha"])):
+            rows.append([r["system"], r["sample"], r["location_kind"], r["size_measure"], "—", "—",
+                         r["n_sizes"], r["n_samples"], "—", short(r["note"], 80)])
+            continue
+        rows.append([r["system"], r["sample"], r["location_kind"], r["size_measure"],
+                     interval(r["alpha"], r["alpha_lo"], r["alpha_hi"]),
+                     interval(r["location"], r["location_lo"], r["location_hi"]), r["n_sizes"],
+                     r["n_samples"], f"{g(r['lr_statistic'])} ({r['lr_dof']}), p = {g(r['lr_p_value'], 2)}",
+                     short(r["note"], 60)])
+    return table(["family", "sample", "location", "sizes M", "α [95 %]", "Θ_loc [95 %]", "sizes",
+                  "n", "LR vs free β (dof)", "note"], rows)
+
+
+def means_power_laws(tables):
+    rows = []
+    for r in read(tables, "power_law_means.csv"):
+        if math.isnan(num(r["exponent"])):
+            rows.append([r["system"], r["quantity"], r["critical_kind"], "—", "—", "—", "—", "—",
+                         short(r["note"], 80)])
+            continue
+        same = "—" if math.isnan(num(r["same_p"])) else f"p = {g(r['same_p'], 2)} ({r['n_beds']} beds)"
+        rows.append([r["system"], r["quantity"], r["critical_kind"],
+                     interval(r["critical"], r["critical_lo"], r["critical_hi"]),
+                     interval(r["exponent"], r["exponent_lo"], r["exponent_hi"]),
+                     interval(r["offset"], r["offset_lo"], r["offset_hi"]),
+                     f"{r['n_points']} ({r['n_excluded_points']} out, {r['n_censored_runs']} censored)",
+                     same, short(r["note"], 60)])
+    return table(["system or family", "quantity", "x_c", "x_c [95 %]", "exponent [95 %]",
+                  "offset [95 %]", "means used", "same curves", "note"], rows)
+
+
+def study_xi(tables):
+    rows = []
+    for r in read(tables, "finite_size_study.csv"):
+        rows.append([f"Γ = {g(r['gamma'])}, b = {g(r['b'])}", r["location_kind"], g(r["location"]),
+                     g(r["alpha"]), r["n_sizes"],
+                     interval(r["prefactor"], r["prefactor_lo"], r["prefactor_hi"]),
+                     g(r["prefactor_width"]), interval(r["xi"], r["xi_lo"], r["xi_hi"]),
+                     g(r["chi2"]), r["dof"], short(r["note"])])
+    return table(["family", "location", "Θ_loc", "α", "sizes", "C [95 %]", "C from W", "ξ [95 %]",
+                  "χ²", "dof", "note"], rows)
 
 
 def weibull(tables):
@@ -162,7 +214,10 @@ def main(argv):
     p.add_argument("--out", type=Path)
     a = p.parse_args(argv)
     parts = [("Boundaries", boundaries), ("Weibull fits of Θ_f", weibull),
-             ("Power laws", power_laws), ("Finite-size fits", finite_size),
+             ("Weibull collapse of each family", families),
+             ("Power laws", power_laws), ("Power laws on replica means", means_power_laws),
+             ("Finite-size fits (C and ξ together)", finite_size),
+             ("ξ as the study (C from the largest width)", study_xi),
              ("Effective sizes", sizes), ("Failure depths", failure_depths),
              ("Velocity ratios (v_0: fluid above the bed, v_a: surface, v_b: bulk)",
               velocity_ratios)]

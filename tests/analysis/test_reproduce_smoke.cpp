@@ -89,11 +89,18 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
                         "re_p_crossing.csv", "analysis.json"})
     EXPECT_TRUE(fs::exists(out / "tables" / t)) << t;
 
-  // Real runs went into the tables: protocol A and B runs, and a located Θ_c or Θ_0.
+  for (const char* t : {"weibull_family.csv", "weibull_family_collapse.csv", "power_law_means.csv",
+                        "power_law_mean_points.csv", "finite_size_study.csv",
+                        "finite_size_zeta.csv"})
+    EXPECT_TRUE(fs::exists(out / "tables" / t)) << t;
+
+  // Real runs went into the tables: protocol A and B runs, and a located Θ_c and Θ_0's bound
+  // (the smoke scale has too few runs per system for Θ_0's estimate, which says so).
   auto rec = nlohmann::json::parse(slurp(out / "reproduce.json"));
   EXPECT_GT(rec["analysis"]["done_runs"].get<int>(), 20);
   const std::string bounds = slurp(out / "tables" / "boundaries.csv");
-  EXPECT_NE(bounds.find(",theta_0,0."), std::string::npos) << bounds;
+  EXPECT_NE(bounds.find(",theta_0_min,0."), std::string::npos) << bounds;
+  EXPECT_NE(bounds.find(",theta_0_family,"), std::string::npos) << bounds;
 
   // reproduce also writes results.md: python/figures/results_tables.py's markdown of the tables
   // (what docs/reproduction.md's Results are made of).
@@ -102,7 +109,9 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
   EXPECT_EQ(rec["results_md"]["exit"].get<int>(), 0);
   const std::string text = slurp(md);
   for (const char* part : {"**Boundaries**", "**Weibull fits of Θ_f**", "**Power laws**",
-                           "**Finite-size fits**", "**Failure depths**"})
+                           "**Weibull collapse of each family**", "**Power laws on replica means**",
+                           "**Finite-size fits (C and ξ together)**",
+                           "**ξ as the study (C from the largest width)**", "**Failure depths**"})
     EXPECT_NE(text.find(part), std::string::npos) << part;
   EXPECT_TRUE(std::regex_search(text, std::regex(R"(\| 0\.\d+ \[0\.\d+, 0\.\d+\] \|)")))
       << "no number with its interval (Θ_0):\n" << text;

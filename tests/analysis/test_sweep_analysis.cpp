@@ -175,8 +175,14 @@ TEST_F(SweepAnalysis, RecoversKnownBoundariesFitsAndProfiles) {
   EXPECT_DOUBLE_EQ(std::stod(b["theta_c"]["std_error"]), 0.05);
   EXPECT_EQ(b["theta_c"]["method"], "gap_midpoint");
   EXPECT_NEAR(std::stod(b["theta_c_power_law"]["value"]), 0.6, 1e-6);
-  EXPECT_DOUBLE_EQ(std::stod(b["theta_0"]["value"]), 0.31);
-  EXPECT_NEAR(std::stod(b["theta_0"]["ci_lo"]), 0.31 / 1.02, 1e-12);
+  // Θ_0's bound is the lowest mobilising Θ with one ramp step below it; its estimate, the
+  // location of a Weibull law of the 200 runs' lowest mobilising Θ, lies below every one.
+  EXPECT_DOUBLE_EQ(std::stod(b["theta_0_min"]["value"]), 0.31);
+  EXPECT_NEAR(std::stod(b["theta_0_min"]["ci_lo"]), 0.31 / 1.02, 1e-12);
+  EXPECT_EQ(b["theta_0"]["method"], "weibull_location");
+  EXPECT_LT(std::stod(b["theta_0"]["value"]), 0.31);
+  EXPECT_LE(std::stod(b["theta_0"]["ci_hi"]), 0.31);
+  EXPECT_EQ(b["theta_0_family"]["method"], "weibull_collapse_location");
 
   bool saw_fitted_ts = false, saw_tm = false;
   for (auto& r : read_rows(dir_ / "analysis" / "power_laws.csv")) {

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "shields/analysis/sweep_steps.hpp"
+#include "shields/analysis/weibull.hpp"
 #include "shields/model/model.hpp"
 
 namespace fs = std::filesystem;
@@ -38,6 +39,10 @@ std::string cell(const detail::Table& t, std::size_t i, const std::string& name)
     if (t.columns[c] == name) return t.rows.at(i).at(c);
   ADD_FAILURE() << "no column " << name;
   return "";
+}
+
+std::string fmt_id(int seed, double theta) {
+  return "s" + std::to_string(seed) + "_" + std::to_string(theta);
 }
 
 }  // namespace
@@ -83,7 +88,7 @@ TEST(SweepSteps, ThetaCLiesInTheGapBetweenStoppingAndMobileRuns) {
   EXPECT_EQ(rep.summary["systems"][key_of(runs[0]).label()]["theta_c"]["value"], 0.4);
 }
 
-TEST(SweepSteps, ThetaZeroIsTheLowestMobilisingThetaWithOneRampStepBelow) {
+TEST(SweepSteps, ThetaZeroBoundIsTheLowestMobilisingThetaWithOneRampStepBelow) {
   const fs::path dir = fs::temp_directory_path() / "shields_steps_events";
   std::vector<RunRecord> runs = {run("b1", "B", "failed", 0.2), run("b2", "B", "failed", 0.2)};
   for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -97,13 +102,18 @@ TEST(SweepSteps, ThetaZeroIsTheLowestMobilisingThetaWithOneRampStepBelow) {
   const RunGroups g = group_runs(runs);
   Report rep({}, runs.size(), 0.95);
   const auto theta_0 = theta_0_step(g, 0.95, rep);
+  // Two runs are too few for Θ_0's estimate (a Weibull location needs ten): no value, and why.
   const BoundaryRow& b = theta_0.at(key_of(runs[0]));
-  EXPECT_DOUBLE_EQ(b.value, 0.25);
-  EXPECT_DOUBLE_EQ(b.hi, 0.25);
-  EXPECT_DOUBLE_EQ(b.lo, 0.25 / 1.02);
-  EXPECT_EQ(b.n, 2u);
-  EXPECT_EQ(cell(rep.boundaries, 1, "quantity"), "theta_first_mobile_mean");
-  EXPECT_EQ(cell(rep.boundaries, 1, "value"), num(0.275));
+  EXPECT_TRUE(std::isnan(b.value));
+  EXPECT_NE(b.note.find("2 mobilised runs, fewer than the 10"), std::string::npos) << b.note;
+  EXPECT_EQ(cell(rep.boundaries, 0, "quantity"), "theta_0");
+  EXPECT_EQ(cell(rep.boundaries, 1, "quantity"), "theta_0_min");
+  EXPECT_EQ(cell(rep.boundaries, 1, "value"), num(0.25));
+  EXPECT_EQ(cell(rep.boundaries, 1, "ci_hi"), num(0.25));
+  EXPECT_EQ(cell(rep.boundaries, 1, "ci_lo"), num(0.25 / 1.02));
+  EXPECT_EQ(cell(rep.boundaries, 1, "n_runs"), "2");
+  EXPECT_EQ(cell(rep.boundaries, 2, "quantity"), "theta_first_mobile_mean");
+  EXPECT_EQ(cell(rep.boundaries, 2, "value"), num(0.275));
   fs::remove_all(dir);
 }
 
@@ -122,4 +132,83 @@ TEST(SweepSteps, ReynoldsCrossingInterpolatesInLogGamma) {
   EXPECT_NEAR(std::stod(cell(t, 0, "gamma_cross")), std::sqrt(2.0), 1e-10);
   EXPECT_NEAR(std::stod(cell(t, 0, "theta_cross")), 0.2, 1e-10);
   EXPECT_NEAR(std::stod(cell(t, 0, "re_p_cross")), 2.0 * 0.2 / 2.0, 1e-10);
+}
+
+// t_s − t_s0 on replica means: three replicas per Θ (seeds 1 … 3, each with its Θ = 0 run), and
+// at Θ = 0.35 one replica never stopped: that Θ is left out and counted.
+TEST(SweepSteps, StoppingTimeMeansLeaveOutCensoredThetasAndFitTheExponent) {
+  std::vector<RunRecord> runs;
+  for (int seed = 1; seed <= 3; ++seed) {
+    runs.push_back(run("z" + std::to_string(seed), "A", "stopped", 0.0));
+    runs.back().seed = seed, runs.back().t_stop = 10.0 * seed;
+    for (double th : {0.1, 0.15, 0.2, 0.25, 0.3, 0.35}) {
+      const bool censored = th == 0.35 && seed == 2;
+      runs.push_back(run(fmt_id(seed, th), "A", censored ? "mobile" : "stopped", th));
+      runs.back().seed = seed;
+      runs.back().t_stop = 10.0 * seed + 2 * std::pow(0.4 - th, -1.5) * (1 + 0.05 * (seed - 2));
+    }
+    runs.push_back(run(fmt_id(seed, 0.5), "A", "mobile", 0.5));
+    runs.back().seed = seed;
+  }
+  const RunGroups g = group_runs(runs);
+  Report rep({}, runs.size(), 0.95);
+  const auto theta_c = theta_c_step(g, 0.95, rep);  // the gap [0.35, 0.5]
+  stopping_means_step(g, theta_c, 0.95, rep);
+  ASSERT_EQ(rep.power_law_means.rows.size(), 2u);
+  EXPECT_EQ(cell(rep.power_law_means, 0, "critical_kind"), "fitted");
+  EXPECT_EQ(cell(rep.power_law_means, 0, "n_points"), "5");
+  EXPECT_EQ(cell(rep.power_law_means, 0, "n_excluded_points"), "2");  // Θ = 0.35 and 0.5
+  EXPECT_EQ(cell(rep.power_law_means, 0, "n_censored_runs"), "4");
+  EXPECT_NEAR(std::stod(cell(rep.power_law_means, 0, "exponent")), 1.5, 1e-3);
+  EXPECT_NEAR(std::stod(cell(rep.power_law_means, 0, "critical")), 0.4, 1e-4);
+  // Both outcomes at Θ = 0.35: Θ_c = 0.35 (a tie) with an interval reaching down to 0.154, and
+  // x_c = Θ_c with that interval propagated keeps only the means below it: too few, and why.
+  EXPECT_EQ(cell(rep.power_law_means, 1, "critical_kind"), "theta_c");
+  EXPECT_EQ(cell(rep.power_law_means, 1, "exponent"), "");
+  EXPECT_NE(cell(rep.power_law_means, 1, "note").find("need at least 3 usable means, got 2"),
+            std::string::npos)
+      << cell(rep.power_law_means, 1, "note");
+  EXPECT_EQ(rep.power_law_mean_points.rows.size(), 7u);
+}
+
+// A family of three sizes whose Θ_f follow the weakest-link law: the collapse recovers α, and the
+// lowest mobilising Θ gives the family's Θ_0 below every sample.
+TEST(SweepSteps, FamilyCollapseRecoversTheShapeAndLocatesThetaZero) {
+  const std::vector<double> widths{10.0, 20.0, 40.0};  // H_eff = 2: M = 20, 40, 80
+  std::vector<RunRecord> runs;
+  std::vector<SizeData> sizes;
+  for (std::size_t s = 0; s < widths.size(); ++s) {
+    const double m = widths[s] * 2.0;
+    const auto tf = sample_weibull({3.0, 0.2 * std::pow(m, -1 / 3.0), 0.3}, 100, 7 + s);
+    for (double v : tf) {
+      runs.push_back(run("b" + std::to_string(runs.size()), "B", "failed", 0.0));
+      runs.back().width = widths[s];
+      runs.back().theta_failure = v;
+    }
+    SizeData sd;
+    sd.k = key_of(runs.back());
+    sd.h_eff = 2.0;
+    sizes.push_back(sd);
+  }
+  RunGroups g = group_runs(runs);
+  for (std::size_t s = 0; s < widths.size(); ++s) {  // the lowest mobilising Θ: Θ_0 = 0.25
+    const auto t1 = sample_weibull({3.0, 0.15 * std::pow(widths[s] * 2.0, -1 / 3.0), 0.25}, 100,
+                                   19 + s);
+    for (std::size_t j = 0; j < 100; ++j) g.events[&runs[100 * s + j]].first_mobile_theta = t1[j];
+  }
+  Report rep({}, runs.size(), 0.95);
+  const auto fam = family_weibull_step(sizes, g, {}, 0.95, rep);
+  const FamilyWeibull& f = fam.at({1.0, 4.0});
+  EXPECT_EQ(f.theta_0.method, "weibull_collapse_location");
+  EXPECT_NEAR(f.theta_0.value, 0.25, 0.01);
+  EXPECT_LT(f.theta_0.lo, f.theta_0.value);
+  EXPECT_GT(f.theta_0.hi, f.theta_0.value);
+  EXPECT_NEAR(f.alpha.at("fitted"), 3.0, 0.6);
+  EXPECT_TRUE(std::isnan(f.alpha.at("theta_c")));  // no protocol-A system
+  // first_mobile fitted, then Θ_f at theta_c (not fitted), theta_0 and fitted.
+  ASSERT_EQ(rep.weibull_family.rows.size(), 4u);
+  EXPECT_EQ(cell(rep.weibull_family, 3, "location_kind"), "fitted");
+  EXPECT_EQ(cell(rep.weibull_family, 3, "lr_dof"), "2");
+  EXPECT_EQ(cell(rep.weibull_family, 3, "n_samples"), "300");
+  EXPECT_EQ(cell(rep.boundaries, 0, "quantity"), "theta_0_family");
 }

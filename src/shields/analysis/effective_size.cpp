@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "shields/analysis/detail/least_squares.hpp"
+#include "shields/analysis/detail/profile.hpp"
 #include "shields/analysis/detail/support.hpp"
 
 namespace shields::analysis {
@@ -276,6 +277,134 @@ FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double
         fit.xi.ci.lo, percent);
   }
   return fit;
+}
+
+namespace {
+
+// χ²(ξ) of ζ against 1 − exp(−W/(ξD)), as a function of t = ln ξ.
+double quantile_for_scale(double confidence, std::size_t dof, double scale) {
+  return scale > 1.0 ? detail::t_quantile(confidence, dof) : detail::normal_quantile(confidence);
+}
+
+// ζ of each point below the largest width against 1 − exp(−W/(ξD)), for t = ln ξ and a prefactor
+// c. C is a nuisance parameter known from the large systems, Ĉ ± se_C: its term ((c − Ĉ)/se_C)²
+// joins the χ², and the profile over c carries C's uncertainty into ξ's interval.
+struct ZetaModel {
+  const std::vector<FiniteSizePoint>* rest;
+  double alpha, location, diameter, c_hat, c_se;
+
+  double zeta(const FiniteSizePoint& p, double c) const {
+    return std::pow(c / (p.mean_failure - location), alpha) * diameter * diameter /
+           (p.effective_height * p.width);
+  }
+  double zeta_se(const FiniteSizePoint& p, double c) const {
+    return zeta(p, c) * alpha * p.std_error / (p.mean_failure - location);
+  }
+  // In ln ζ, whose error α se/(Θ̄_f − Θ_loc) is taken at the model's excess c M_eff^(−1/α)
+  // rather than the observed one, so that a low mean does not buy itself weight.
+  double chi2(double t, double c) const {
+    double x = 0;
+    for (const FiniteSizePoint& p : *rest) {
+      const double model = -std::expm1(-p.width / (std::exp(t) * diameter));
+      const double excess =
+          c * std::pow(model * p.width * p.effective_height / (diameter * diameter), -1 / alpha);
+      x += std::pow((std::log(zeta(p, c)) - std::log(model)) / (alpha * p.std_error / excess), 2);
+    }
+    return x;
+  }
+  // min over c of χ²(t, c) + ((c − Ĉ)/se_C)².
+  double profile(double t) const {
+    auto neg = [&](double c) { return -(chi2(t, c) + std::pow((c - c_hat) / c_se, 2)); };
+    const double c = detail::golden_maximum(neg, std::max(1e-3 * c_hat, c_hat - 6 * c_se),
+                                            c_hat + 6 * c_se, 1e-8);
+    return -neg(c);
+  }
+};
+
+}  // namespace
+
+FixedPrefactorXiFit fit_xi_fixed_prefactor(const std::vector<FiniteSizePoint>& points,
+                                           double alpha, double location, double diameter,
+                                           double confidence) {
+  constexpr std::string_view where = "fit_xi_fixed_prefactor";
+  for (std::size_t i = 0; i < points.size(); ++i) require_point(where, points[i], i);
+  require_positive_scalar(where, alpha, "alpha");
+  require_positive_scalar(where, diameter, "D");
+  if (!std::isfinite(location)) detail::fail(where, "the location must be finite");
+  detail::require_confidence(where, confidence);
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!(points[i].mean_failure > location))
+      detail::fail(where, fmt::format("point {}: the mean {} is not above the location {}", i,
+                                      points[i].mean_failure, location));
+  double w_big = 0;
+  for (const FiniteSizePoint& p : points) w_big = std::max(w_big, p.width);
+  std::vector<FiniteSizePoint> big, rest;
+  for (const FiniteSizePoint& p : points) (p.width == w_big ? big : rest).push_back(p);
+  detail::require_min_size(where, rest.size(), 2, "points below the largest width");
+
+  FixedPrefactorXiFit f{};
+  f.confidence = confidence;
+  f.prefactor_width = w_big;
+  f.n_prefactor = big.size();
+  // C on the large systems, W_eff = W: the ξ → 0 limit of the scaling model.
+  const ScalingModel large{&big, alpha, location, diameter};
+  const LinearC lc = linear_c(large, 0.0);
+  double chi2_c = 0;
+  for (std::size_t i = 0; i < big.size(); ++i)
+    chi2_c += large.weight(i) * std::pow(large.excess(i) - lc.c * large.shape(i, 0.0), 2);
+  const double scale_c =
+      big.size() > 1 ? std::sqrt(std::max(1.0, chi2_c / static_cast<double>(big.size() - 1))) : 1.0;
+  const double se_c = scale_c / std::sqrt(lc.den);
+  const double q_c = big.size() > 1 ? quantile_for_scale(confidence, big.size() - 1, scale_c)
+                                    : detail::normal_quantile(confidence);
+  f.prefactor = {lc.c, se_c, {lc.c - q_c * se_c, lc.c + q_c * se_c}};
+
+  const ZetaModel zm{&rest, alpha, location, diameter, lc.c, se_c};
+  // The study's estimate: ξ at C = Ĉ, from a grid of 401 ln ξ (10⁻³ min W … 10³ max W) refined.
+  double w_min = std::numeric_limits<double>::infinity(), w_max = 0;
+  for (const FiniteSizePoint& p : rest)
+    w_min = std::min(w_min, p.width / diameter), w_max = std::max(w_max, p.width / diameter);
+  const double t_lo = std::log(1e-3 * w_min), t_hi = std::log(1e3 * w_max);
+  constexpr int kN = 401;
+  const double step = (t_hi - t_lo) / (kN - 1);
+  auto refine = [&](const detail::Scalar& neg) {
+    int best = 0;
+    for (int k = 1; k < kN; ++k)
+      if (neg(t_lo + k * step) > neg(t_lo + best * step)) best = k;
+    return detail::golden_maximum(neg, std::max(t_lo, t_lo + (best - 1) * step),
+                                  std::min(t_hi, t_lo + (best + 1) * step));
+  };
+  auto at_c = [&](double t) { return -zm.chi2(t, lc.c); };
+  auto prof = [&](double t) { return -zm.profile(t); };
+  const double t0 = refine(at_c);
+  f.chi2 = zm.chi2(t0, lc.c);
+  f.dof = rest.size() - 1;
+  f.error_scale = std::sqrt(std::max(1.0, f.chi2 / static_cast<double>(f.dof)));
+  const double q = quantile_for_scale(confidence, f.dof, f.error_scale);
+  // ξ's interval: the profile over C within (q · error_scale)² of its least.
+  const double tp = detail::golden_maximum(prof, std::max(t_lo, t0 - 20 * step),
+                                           std::min(t_hi, t0 + 20 * step), 1e-9);
+  const double level = prof(tp) - q * q * f.error_scale * f.error_scale;
+  bool open_lo = false, open_hi = false;
+  double lo = detail::profile_bound(prof, tp, level, -step, t_lo, open_lo);
+  double hi = detail::profile_bound(prof, tp, level, step, t_hi, open_hi);
+  if (open_lo) lo = -std::numeric_limits<double>::infinity();
+  if (open_hi) hi = std::numeric_limits<double>::infinity();
+  f.xi = {std::exp(t0), 0.5 * (std::exp(hi) - std::exp(lo)), {std::exp(lo), std::exp(hi)}};
+  f.xi_resolved = std::isfinite(lo) && std::isfinite(hi);
+  if (!f.xi_resolved) f.xi.std_error = std::nan("");
+  for (const FiniteSizePoint& p : points) {
+    const bool sets_c = p.width == w_big;
+    f.zeta.push_back(sets_c ? std::nan("") : zm.zeta(p, lc.c));
+    f.zeta_se.push_back(sets_c ? std::nan("") : zm.zeta_se(p, lc.c));
+  }
+  if (!std::isfinite(lo) && !std::isfinite(hi))
+    f.note = "ξ not resolved: the interval is open on both sides";
+  else if (!std::isfinite(lo))
+    f.note = fmt::format("ξ not resolved: an upper bound only (ξ < {:.3g})", f.xi.ci.hi);
+  else if (!std::isfinite(hi))
+    f.note = fmt::format("ξ not resolved: a lower bound only (ξ > {:.3g})", f.xi.ci.lo);
+  return f;
 }
 
 }  // namespace shields::analysis

@@ -54,4 +54,32 @@ struct FiniteSizeFit {
 FiniteSizeFit fit_finite_size(const std::vector<FiniteSizePoint>& points, double alpha,
                               double location, double diameter, double confidence = 0.95);
 
+// ξ as the study measures it (docs/analysis.md §4): the prefactor C of
+// Θ̄_f − Θ_loc = C M_eff^(−1/α) fixed from the large systems, then ξ from
+//   ζ(W) = (C / (Θ̄_f − Θ_loc))^α D² / (H_eff W) = W_eff / W = 1 − exp(−W / (ξ D)).
+// Rule for C: the points at the largest width, where W_eff = W is taken: C by weighted least
+// squares on M = W H_eff / D², its interval C ± q se. Those points set C and are left out of the
+// ζ fit. ξ by weighted least squares on ζ (se(ζ) = ζ α se / (Θ̄_f − Θ_loc)) at that C; its
+// interval the profile one with C as a nuisance parameter: min over C of χ²_ζ(ξ, C) +
+// ((C − Ĉ)/se_C)² within (q · error_scale)² of its least (error_scale = sqrt(max(1, χ²/dof)),
+// dof = points − 1), so that C's uncertainty is carried into ξ's.
+// A side that stays within the level to the grid's end is open (0 or ∞, xi_resolved false).
+// Needs >= 2 widths besides the largest and every Θ̄_f above Θ_loc.
+struct FixedPrefactorXiFit {
+  Estimate prefactor;
+  double prefactor_width;     // the width that set C
+  std::size_t n_prefactor;    // points at it
+  Estimate xi;                // value at Ĉ; ci the profile over C
+  bool xi_resolved;
+  double chi2;
+  std::size_t dof;
+  double error_scale;
+  double confidence;
+  std::vector<double> zeta, zeta_se;  // per point; NaN for the points that set C
+  std::string note;
+};
+FixedPrefactorXiFit fit_xi_fixed_prefactor(const std::vector<FiniteSizePoint>& points,
+                                           double alpha, double location, double diameter,
+                                           double confidence = 0.95);
+
 }  // namespace shields::analysis

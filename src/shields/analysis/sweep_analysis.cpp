@@ -15,6 +15,7 @@
 #include "shields/analysis/phase_boundary.hpp"
 #include "shields/analysis/stats.hpp"
 #include "shields/analysis/sweep_steps.hpp"
+#include "shields/analysis/weibull_collapse.hpp"
 #include "shields/model/model.hpp"
 
 namespace shields::analysis {
@@ -115,7 +116,25 @@ Report::Report(const std::vector<fs::path>& sweeps, std::size_t done_runs, doubl
                             "surface_over_above", "bulk_over_above", "bulk_over_surface",
                             "phi_surface", "phi_bulk", "note"}),
                       {}},
-      effective_height{cols({"run", "h_eff", "surface_force"}), {}} {
+      effective_height{cols({"run", "h_eff", "surface_force"}), {}},
+      power_law_means{cols({"scope", "quantity", "critical_kind", "exponent", "exponent_lo",
+                            "exponent_hi", "amplitude", "amplitude_lo", "amplitude_hi", "critical",
+                            "critical_lo", "critical_hi", "offset", "offset_lo", "offset_hi",
+                            "n_points", "n_excluded_points", "n_censored_runs", "dof", "chi2",
+                            "error_scale", "n_beds", "same_f", "same_p", "note"}),
+                      {}},
+      power_law_mean_points{cols({"scope", "quantity", "bed", "x", "mean", "sd", "n",
+                                  "n_censored", "used", "note"}),
+                            {}},
+      weibull_family{cols({"sample", "location_kind", "size_measure", "alpha", "alpha_lo",
+                           "alpha_hi", "location", "location_lo", "location_hi", "beta_unit",
+                           "n_sizes", "n_samples", "log_likelihood", "free_log_likelihood",
+                           "lr_statistic", "lr_dof", "lr_p_value", "note"}),
+                     {}},
+      weibull_family_collapse{cols({"sample", "location_kind", "size_measure", "theta",
+                                    "empirical_cdf", "size", "scaled_pow_alpha",
+                                    "minus_log_survival", "model_cdf"}),
+                              {}} {
   summary["sweeps"] = json::array();
   for (const auto& d : sweeps) summary["sweeps"].push_back(d.string());
   summary["done_runs"] = done_runs;
@@ -355,26 +374,43 @@ std::map<Key, BoundaryRow> theta_0_step(const RunGroups& g, double conf, Report&
   std::map<Key, BoundaryRow> theta_0;
   const double zq = normal_quantile(conf);
   for (const auto& [k, rs] : g.b) {
-    BoundaryRow b, bm;
+    BoundaryRow b, bmin, bm;
     std::vector<double> firsts;
     double ramp = kNaN;
     for (const RunRecord* r : rs) {
       const double f = g.events.at(r).first_mobile_theta;
       if (std::isfinite(f)) {
         firsts.push_back(f);
-        if (!(f >= b.value)) b.value = f, ramp = r->ramp_fraction;
+        if (!(f >= bmin.value)) bmin.value = f, ramp = r->ramp_fraction;
       }
     }
-    b.n = bm.n = firsts.size();
-    b.method = "min_over_runs";
+    b.n = bmin.n = bm.n = firsts.size();
+    b.method = "weibull_location";
+    bmin.method = "min_over_runs";
     if (firsts.empty()) {
-      b.note = "no run was ever mobilised";
+      b.note = bmin.note = "no run was ever mobilised";
     } else {
-      b.hi = b.value;
-      b.lo = b.value / (1 + ramp);
-      b.se = 0.5 * (b.hi - b.lo);
-      b.note = "lowest Θ of a temporary or permanent event; the ramp step below it did not "
-               "mobilise (ci = one ramp step); more runs can only lower it";
+      // Θ_0: the location of a Weibull law of the runs' lowest mobilising Θ (weibull_collapse.hpp,
+      // one size), with its profile-likelihood interval; the minimum is a bound only.
+      try {
+        if (firsts.size() < kMinOnsetRuns)
+          throw std::invalid_argument(fmt::format(
+              "{} mobilised runs, fewer than the {} a Weibull location needs", firsts.size(),
+              kMinOnsetRuns));
+        const OnsetThreshold t = estimate_onset_threshold({{firsts, 1.0}}, conf);
+        b.value = t.theta_0.value, b.se = t.theta_0.std_error;
+        b.lo = t.theta_0.ci.lo, b.hi = t.theta_0.ci.hi;
+        b.note = "location of a Weibull law of the runs' lowest mobilising Θ (profile-likelihood "
+                 "interval" + std::string(t.fit.location_open_below ? ", open below)" : ")");
+      } catch (const std::exception& ex) {
+        b.note = "not estimated: " + what(ex);
+      }
+      bmin.hi = bmin.value;
+      bmin.lo = bmin.value / (1 + ramp);
+      bmin.se = 0.5 * (bmin.hi - bmin.lo);
+      bmin.note = "a bound, not an estimate: the lowest Θ of a temporary or permanent event (the "
+                  "ramp step below it did not mobilise: ci = one ramp step); it can only fall as "
+                  "runs are added";
       bm.method = "mean_over_runs";
       bm.value = mean(firsts);
       if (firsts.size() >= 2) {
@@ -387,6 +423,7 @@ std::map<Key, BoundaryRow> theta_0_step(const RunGroups& g, double conf, Report&
     theta_0[k] = b;
     const double rf = rs.front()->rep_factor;
     rep.add_boundary(k, "theta_0", b, re_p(rf, b.value, k.gamma));
+    rep.add_boundary(k, "theta_0_min", bmin, re_p(rf, bmin.value, k.gamma));
     rep.add_boundary(k, "theta_first_mobile_mean", bm, re_p(rf, bm.value, k.gamma));
   }
   return theta_0;
@@ -518,9 +555,8 @@ void boundary_lines(const std::map<steps::Key, steps::BoundaryRow>& theta_c,
                         : fmt::format("{}: Θ_c not located: {}", k.label(), b.note));
   for (const auto& [k, b] : theta_0)
     lines.push_back(std::isfinite(b.value)
-                        ? fmt::format("{}: Θ_0 = {:.4g} (ramp step below: {:.4g}; {} runs "
-                                      "mobilised)",
-                                      k.label(), b.value, b.lo, b.n)
+                        ? fmt::format("{}: Θ_0 = {:.4g} [{:.4g}, {:.4g}] ({} runs mobilised)",
+                                      k.label(), b.value, b.lo, b.hi, b.n)
                         : fmt::format("{}: Θ_0 not located: {}", k.label(), b.note));
 }
 
@@ -553,6 +589,11 @@ SweepAnalysisResult analyze_sweeps(const std::vector<fs::path>& sweep_dirs, cons
   const auto theta_0 = theta_0_step(groups, conf, rep);
   profiles_a_step(groups, rep);
   const auto sizes = systems_b_step(groups, theta_c, theta_0, options, rep);
+  stopping_means_step(groups, theta_c, conf, rep);
+  const auto families = family_weibull_step(sizes, groups, theta_c, conf, rep);
+  mobilization_means_step(sizes, groups, families, conf, rep);
+  const FiniteSizeTables fst =
+      finite_size_step(sizes, groups, theta_c, families, conf, rep, result.lines);
   write(rep.boundaries, "boundaries.csv");
   write(rep.power_laws, "power_laws.csv");
   write(rep.power_law_points, "power_law_points.csv");
@@ -562,10 +603,14 @@ SweepAnalysisResult analyze_sweeps(const std::vector<fs::path>& sweep_dirs, cons
   write(rep.profiles, "profiles.csv");
   write(rep.velocity_ratios, "velocity_ratios.csv");
   write(rep.effective_height, "effective_height.csv");
-  const auto [es_t, fs_t] =
-      finite_size_step(sizes, groups, theta_c, theta_0, conf, rep, result.lines);
-  write(es_t, "effective_size.csv");
-  write(fs_t, "finite_size_fit.csv");
+  write(rep.power_law_means, "power_law_means.csv");
+  write(rep.power_law_mean_points, "power_law_mean_points.csv");
+  write(rep.weibull_family, "weibull_family.csv");
+  write(rep.weibull_family_collapse, "weibull_family_collapse.csv");
+  write(fst.effective_size, "effective_size.csv");
+  write(fst.joint_fit, "finite_size_fit.csv");
+  write(fst.study_fit, "finite_size_study.csv");
+  write(fst.zeta, "finite_size_zeta.csv");
   write(re_p_crossing_step(runs, theta_c, theta_0, rep), "re_p_crossing.csv");
   write(flow_curves_step(groups, options.flow_times), "flow_curves.csv");
   boundary_lines(theta_c, theta_0, result.lines);

@@ -31,6 +31,10 @@ inline std::string num(double v) { return detail::format_number(v); }
 inline std::string num(std::size_t v) { return std::to_string(v); }
 inline json jnum(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
+// Θ_0's estimate (a Weibull location, docs/analysis.md §1b) is made from this many runs' lowest
+// mobilising Θ or more; below, only its bound theta_0_min is given.
+inline constexpr std::size_t kMinOnsetRuns = 10;
+
 // Re_p at Θ of a system with drag rate Γ (Model::particle_reynolds).
 double re_p(double rep_factor, double theta, double gamma);
 
@@ -93,6 +97,9 @@ class Report {
   json summary;
   Table boundaries, power_laws, power_law_points, weibull, weibull_collapse, failure_depth,
       profiles, velocity_ratios, effective_height;
+  // The study's estimators (docs/analysis.md §6, "Families"): power laws on replica means, the
+  // Weibull collapse of each (Γ, b) family.
+  Table power_law_means, power_law_mean_points, weibull_family, weibull_family_collapse;
   json& system(const Key& k);  // summary["systems"][label], created with the key's parameters
   void add_boundary(const Key& k, const std::string& quantity, const BoundaryRow& b, double re_p);
   void add_power_law(const Key& k, const std::string& quantity, const std::string& kind,
@@ -102,6 +109,19 @@ class Report {
 // Column lists and rows that start with the system's key columns.
 std::vector<std::string> cols(std::vector<std::string> extra);
 std::vector<std::string> row(const Key& k, std::vector<std::string> extra);
+
+// A family: one fluid (Γ, b), every size. Its rows start with the same key columns, `system`
+// holding the family's label (G<Γ>_b<b>) and n, width empty.
+using FamilyKey = std::pair<double, double>;  // (Γ, b)
+std::string family_label(const FamilyKey& f);
+std::vector<std::string> family_row(const FamilyKey& f, std::vector<std::string> extra);
+
+// What a family's Weibull collapse (family_weibull_step) gives the later steps.
+struct FamilyWeibull {
+  BoundaryRow theta_0;                 // the location of the lowest mobilising Θ's collapse
+  std::map<std::string, double> alpha;  // α of the Θ_f collapse, per location kind
+  std::map<std::string, double> location;
+};
 
 // Interval half-width factor at `confidence` (normal quantile).
 double normal_quantile(double confidence);
@@ -121,12 +141,36 @@ void profiles_a_step(const RunGroups& g, Report& rep);
 std::vector<SizeData> systems_b_step(const RunGroups& g, const std::map<Key, BoundaryRow>& theta_c,
                                      const std::map<Key, BoundaryRow>& theta_0,
                                      const SweepAnalysisOptions& options, Report& rep);
-// Effective sizes and ξ per (Γ, b) family: effective_size.csv, finite_size_fit.csv.
-std::pair<Table, Table> finite_size_step(const std::vector<SizeData>& sizes, const RunGroups& g,
-                                         const std::map<Key, BoundaryRow>& theta_c,
-                                         const std::map<Key, BoundaryRow>& theta_0,
-                                         double confidence, Report& rep,
-                                         std::vector<std::string>& lines);
+// Per (Γ, b) family of protocol-B systems (sizes with an H_eff): the Weibull collapse of the
+// lowest mobilising Θ (the family's Θ_0, a theta_0_family row of boundaries.csv) and of Θ_f at
+// Θ_loc = Θ_c, Θ_0 and fitted, sizes M = W H_eff: weibull_family.csv, weibull_family_collapse.csv.
+std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeData>& sizes,
+                                                       const RunGroups& g,
+                                                       const std::map<Key, BoundaryRow>& theta_c,
+                                                       double confidence, Report& rep);
+// The Θ_f collapse of one family at one location with given sizes per system (the second pass,
+// M_eff with the study's ξ); rows as above with `size_measure`. Returns α (NaN if not fitted).
+double family_collapse(const FamilyKey& f, const std::vector<std::pair<Key, double>>& sizes,
+                       const RunGroups& g, const std::string& kind, double location,
+                       const std::string& size_measure, double confidence, Report& rep);
+// Power laws on replica means (replica_power_law.hpp): t_s − t_s0 per A system and per family of
+// beds (with the test that their curves are the same), x_c fitted and from Θ_c with its interval;
+// t_m − t_m0 on the per-system means of a B family against Θ̄_f, x_c = the family's Θ_0.
+void stopping_means_step(const RunGroups& g, const std::map<Key, BoundaryRow>& theta_c,
+                         double confidence, Report& rep);
+void mobilization_means_step(const std::vector<SizeData>& sizes, const RunGroups& g,
+                             const std::map<FamilyKey, FamilyWeibull>& families, double confidence,
+                             Report& rep);
+// Effective sizes and ξ per (Γ, b) family: effective_size.csv, finite_size_fit.csv (C and ξ
+// fitted together), finite_size_study.csv and finite_size_zeta.csv (C from the large systems,
+// then ξ from ζ(W), as the study).
+struct FiniteSizeTables {
+  Table effective_size, joint_fit, study_fit, zeta;
+};
+FiniteSizeTables finite_size_step(const std::vector<SizeData>& sizes, const RunGroups& g,
+                                  const std::map<Key, BoundaryRow>& theta_c,
+                                  const std::map<FamilyKey, FamilyWeibull>& families,
+                                  double confidence, Report& rep, std::vector<std::string>& lines);
 // Re_p where Θ_0 = Θ_c, per b: re_p_crossing.csv.
 Table re_p_crossing_step(const std::vector<RunRecord>& runs,
                          const std::map<Key, BoundaryRow>& theta_c,

@@ -380,20 +380,11 @@ std::vector<SizeData> systems_b_step(const RunGroups& g, const std::map<Key, Bou
 
 namespace {
 
-// The Θ_f samples of the failed runs of a protocol-B system.
-std::vector<double> failure_samples(const std::vector<const RunRecord*>& rs) {
-  std::vector<double> smp;
-  for (const RunRecord* r : rs)
-    if (r->status == "failed" && std::isfinite(r->theta_failure)) smp.push_back(r->theta_failure);
-  return smp;
-}
-
 // The common Weibull location of a (Γ, b) family: Θ_c if below every Θ_f of the family, else the
-// smallest Θ_0 (its interval's lower end if a Θ_f equals it). `kind` names it ("" if none).
+// family's Θ_0 (the location of its collapse of the lowest mobilising Θ). `kind` names it.
 double family_location(const std::vector<const SizeData*>& members, const RunGroups& g,
-                       const std::map<Key, BoundaryRow>& theta_c,
-                       const std::map<Key, BoundaryRow>& theta_0, std::string& kind) {
-  double loc = kNaN;
+                       const std::map<Key, BoundaryRow>& theta_c, const FamilyWeibull& fw,
+                       std::string& kind) {
   const auto tc = theta_c_for(theta_c, members.front()->k);
   double min_f = kNaN;  // the smallest Θ_f of the family
   for (const SizeData* s : members)
@@ -403,74 +394,116 @@ double family_location(const std::vector<const SizeData*>& members, const RunGro
     kind = "theta_c";
     return tc->second.value;
   }
-  for (const SizeData* s : members) {
-    const double t0 = theta_0.at(s->k).value;
-    if (std::isfinite(t0) && !(t0 >= loc)) loc = t0;
+  if (std::isfinite(fw.theta_0.value) && min_f > fw.theta_0.value) {
+    kind = "theta_0";
+    return fw.theta_0.value;
   }
-  if (std::isfinite(loc) && !(min_f > loc)) {  // as for the per-system fits
-    loc = kNaN;
-    for (const SizeData* s : members) {
-      const double t0 = theta_0.at(s->k).lo;
-      if (std::isfinite(t0) && !(t0 >= loc)) loc = t0;
-    }
-  }
-  if (std::isfinite(loc)) kind = "theta_0";
-  return loc;
+  return kNaN;
 }
 
-// α at the common location: each size refitted with Θ_loc = loc, weighted by sample size.
-double family_alpha(const std::vector<const SizeData*>& members, const RunGroups& g, double loc) {
-  double asum = 0, an = 0;
-  for (const SizeData* s : members) {
-    const std::vector<double> smp = failure_samples(g.b.at(s->k));
+const std::vector<std::string> kStudyColumns = {
+    "gamma", "b", "location_kind", "location", "alpha", "n_sizes", "prefactor", "prefactor_lo",
+    "prefactor_hi", "prefactor_width", "n_prefactor", "xi", "xi_lo", "xi_hi", "xi_resolved",
+    "chi2", "dof", "error_scale", "note"};
+
+// The study's ξ (fit_xi_fixed_prefactor): finite_size_study.csv and finite_size_zeta.csv rows.
+std::optional<FixedPrefactorXiFit> study_xi(const FamilyKey& gb,
+                                            const std::vector<const SizeData*>& members,
+                                            const std::vector<FiniteSizePoint>& pts,
+                                            const std::string& kind, double loc, double alpha,
+                                            double conf, FiniteSizeTables& t, Report& rep,
+                                            std::vector<std::string>& lines) {
+  std::optional<FixedPrefactorXiFit> fit;
+  std::string note;
+  if (!std::isfinite(loc) || !std::isfinite(alpha)) {
+    note = "no location below every mean Θ_f, or no collapse α at it";
+  } else {
     try {
-      BootstrapOptions nb;
-      nb.n_boot = 0;
-      WeibullFit f = fit_weibull_fixed_location(smp, loc, nb);
-      asum += f.estimate.alpha * static_cast<double>(smp.size());
-      an += static_cast<double>(smp.size());
-    } catch (const std::exception&) {
+      fit = fit_xi_fixed_prefactor(pts, alpha, loc, 1.0, conf);
+      note = fit->note;
+    } catch (const std::exception& ex) {
+      note = "not fitted: " + what(ex);
     }
   }
-  return an > 0 ? asum / an : kNaN;
+  const bool ok = fit.has_value();
+  t.study_fit.rows.push_back(
+      {num(gb.first), num(gb.second), kind, num(loc), num(alpha), num(pts.size()),
+       num(ok ? fit->prefactor.value : kNaN), num(ok ? fit->prefactor.ci.lo : kNaN),
+       num(ok ? fit->prefactor.ci.hi : kNaN), num(ok ? fit->prefactor_width : kNaN),
+       num(ok ? fit->n_prefactor : 0), num(ok ? fit->xi.value : kNaN),
+       num(ok ? fit->xi.ci.lo : kNaN), num(ok ? fit->xi.ci.hi : kNaN),
+       ok ? (fit->xi_resolved ? "1" : "0") : "", num(ok ? fit->chi2 : kNaN),
+       num(ok ? fit->dof : 0), num(ok ? fit->error_scale : kNaN), note});
+  rep.summary["finite_size_study"].push_back(
+      json{{"gamma", gb.first}, {"b", gb.second}, {"location_kind", kind},
+           {"xi", jnum(ok ? fit->xi.value : kNaN)},
+           {"xi_ci", {jnum(ok ? fit->xi.ci.lo : kNaN), jnum(ok ? fit->xi.ci.hi : kNaN)}},
+           {"prefactor", jnum(ok ? fit->prefactor.value : kNaN)}, {"note", note}});
+  if (!ok) {
+    lines.push_back(fmt::format("Γ={} b={}: ξ (C from the large systems) not fitted ({})",
+                                gb.first, gb.second, note));
+    return fit;
+  }
+  lines.push_back(fmt::format("Γ={} b={}: ξ (C from W = {}) = {:.4g} [{:.4g}, {:.4g}]{}", gb.first,
+                              gb.second, fit->prefactor_width, fit->xi.value, fit->xi.ci.lo,
+                              fit->xi.ci.hi, fit->xi_resolved ? "" : " (" + note + ")"));
+  for (std::size_t i = 0, j = 0; i < members.size(); ++i) {
+    const SizeData* s = members[i];
+    if (j >= pts.size() || pts[j].width != s->k.width || pts[j].effective_height != s->h_eff)
+      continue;
+    const double model = fit->xi.value > 0 ? -std::expm1(-s->k.width / fit->xi.value) : kNaN;
+    t.zeta.rows.push_back(row(s->k, {num(s->h_eff), num(s->mean_f), num(s->se_f),
+                                     num(fit->zeta[j]), num(fit->zeta_se[j]), num(model),
+                                     std::isnan(fit->zeta[j]) ? "1" : "0"}));
+    ++j;
+  }
+  return fit;
 }
 
 }  // namespace
 
-// Per (Γ, b) family of protocol-B systems: Θ_loc (family_location), α at it, and the fit of
-// mean Θ_f − Θ_loc against the effective size (effective_size.hpp).
-std::pair<Table, Table> finite_size_step(const std::vector<SizeData>& sizes, const RunGroups& g,
-                                         const std::map<Key, BoundaryRow>& theta_c,
-                                         const std::map<Key, BoundaryRow>& theta_0, double conf,
-                                         Report& rep, std::vector<std::string>& lines) {
-  Table es_t{cols({"h_eff", "h_eff_se", "n_profiles", "mean_theta_f", "theta_f_se", "n_samples",
-                   "location_kind", "location", "alpha", "xi", "w_eff", "m_eff", "excess",
-                   "model_excess", "note"}),
-             {}};
-  Table fs_t{{"gamma", "b", "location_kind", "location", "alpha", "n_sizes", "xi", "xi_se",
-              "xi_lo", "xi_hi", "prefactor", "prefactor_lo", "prefactor_hi", "chi2", "dof",
-              "error_scale", "note"},
-             {}};
+// Per (Γ, b) family of protocol-B systems: Θ_loc (family_location), α of the family's collapse
+// at it, the joint fit of ξ and C, and the study's ξ with C from the large systems.
+FiniteSizeTables finite_size_step(const std::vector<SizeData>& sizes, const RunGroups& g,
+                                  const std::map<Key, BoundaryRow>& theta_c,
+                                  const std::map<FamilyKey, FamilyWeibull>& families, double conf,
+                                  Report& rep, std::vector<std::string>& lines) {
+  FiniteSizeTables t{
+      {cols({"h_eff", "h_eff_se", "n_profiles", "mean_theta_f", "theta_f_se", "n_samples",
+             "location_kind", "location", "alpha", "xi", "w_eff", "m_eff", "excess",
+             "model_excess", "note"}),
+       {}},
+      {{"gamma", "b", "location_kind", "location", "alpha", "n_sizes", "xi", "xi_se", "xi_lo",
+        "xi_hi", "prefactor", "prefactor_lo", "prefactor_hi", "chi2", "dof", "error_scale",
+        "note"},
+       {}},
+      {kStudyColumns, {}},
+      {cols({"h_eff", "mean_theta_f", "theta_f_se", "zeta", "zeta_se", "model_zeta",
+             "sets_prefactor"}),
+       {}}};
   rep.summary["finite_size"] = json::array();
-  std::map<std::pair<double, double>, std::vector<const SizeData*>> families;
-  for (const auto& s : sizes) families[{s.k.gamma, s.k.b}].push_back(&s);
-  for (const auto& [gb, members] : families) {
+  rep.summary["finite_size_study"] = json::array();
+  std::map<FamilyKey, std::vector<const SizeData*>> fams;
+  for (const auto& s : sizes) fams[{s.k.gamma, s.k.b}].push_back(&s);
+  for (const auto& [gb, members] : fams) {
     std::string kind;
-    const double loc = family_location(members, g, theta_c, theta_0, kind);
+    const FamilyWeibull& fw = families.at(gb);
+    const double loc = family_location(members, g, theta_c, fw, kind);
     bool loc_ok = std::isfinite(loc);
     for (const SizeData* s : members)
       if (loc_ok && !(s->mean_f > loc)) loc_ok = false;
-    const double alpha = loc_ok ? family_alpha(members, g, loc) : kNaN;
+    const double alpha = loc_ok && fw.alpha.count(kind) ? fw.alpha.at(kind) : kNaN;
     std::vector<FiniteSizePoint> pts;
+    std::vector<const SizeData*> used;
     for (const SizeData* s : members)
       if (std::isfinite(s->h_eff) && std::isfinite(s->se_f) && s->se_f > 0 && loc_ok)
-        pts.push_back({s->k.width, s->h_eff, s->mean_f, s->se_f});
+        pts.push_back({s->k.width, s->h_eff, s->mean_f, s->se_f}), used.push_back(s);
     std::optional<FiniteSizeFit> fit;
     std::string note;
     if (!loc_ok) {
       note = "no location below every mean Θ_f";
     } else if (!std::isfinite(alpha)) {
-      note = "no Weibull α at the location";
+      note = "no collapse α at the location";
     } else {
       try {
         fit = fit_finite_size(pts, alpha, loc, 1.0, conf);
@@ -491,18 +524,19 @@ std::pair<Table, Table> finite_size_step(const std::vector<SizeData>& sizes, con
                                  : (zero_limit ? s->k.width : kNaN);
       const double me = std::isfinite(we) && std::isfinite(s->h_eff) ? we * s->h_eff : kNaN;
       const double model = have_c ? fit->prefactor.value * std::pow(me, -1 / alpha) : kNaN;
-      es_t.rows.push_back(row(s->k, {num(s->h_eff), num(s->h_eff_se), num(s->n_h), num(s->mean_f),
-                                     num(s->se_f), num(s->n_f), kind, num(loc), num(alpha),
-                                     num(xi), num(we), num(me), num(s->mean_f - loc), num(model),
-                                     note}));
+      t.effective_size.rows.push_back(
+          row(s->k, {num(s->h_eff), num(s->h_eff_se), num(s->n_h), num(s->mean_f), num(s->se_f),
+                     num(s->n_f), kind, num(loc), num(alpha), num(xi), num(we), num(me),
+                     num(s->mean_f - loc), num(model), note}));
     }
-    fs_t.rows.push_back({num(gb.first), num(gb.second), kind, num(loc), num(alpha),
-                         num(pts.size()), num(xi), num(resolved ? fit->xi.std_error : kNaN),
-                         num(fit ? fit->xi.ci.lo : kNaN), num(fit ? fit->xi.ci.hi : kNaN),
-                         num(have_c ? fit->prefactor.value : kNaN),
-                         num(have_c ? fit->prefactor.ci.lo : kNaN),
-                         num(have_c ? fit->prefactor.ci.hi : kNaN), num(fit ? fit->chi2 : kNaN),
-                         num(fit ? fit->dof : 0), num(fit ? fit->error_scale : kNaN), note});
+    t.joint_fit.rows.push_back({num(gb.first), num(gb.second), kind, num(loc), num(alpha),
+                                num(pts.size()), num(xi), num(resolved ? fit->xi.std_error : kNaN),
+                                num(fit ? fit->xi.ci.lo : kNaN), num(fit ? fit->xi.ci.hi : kNaN),
+                                num(have_c ? fit->prefactor.value : kNaN),
+                                num(have_c ? fit->prefactor.ci.lo : kNaN),
+                                num(have_c ? fit->prefactor.ci.hi : kNaN),
+                                num(fit ? fit->chi2 : kNaN), num(fit ? fit->dof : 0),
+                                num(fit ? fit->error_scale : kNaN), note});
     rep.summary["finite_size"].push_back(
         json{{"gamma", gb.first}, {"b", gb.second}, {"location_kind", kind},
              {"location", jnum(loc)}, {"alpha", jnum(alpha)}, {"n_sizes", pts.size()},
@@ -510,16 +544,28 @@ std::pair<Table, Table> finite_size_step(const std::vector<SizeData>& sizes, con
              {"xi_ci", {jnum(fit ? fit->xi.ci.lo : kNaN), jnum(fit ? fit->xi.ci.hi : kNaN)}},
              {"prefactor", jnum(have_c ? fit->prefactor.value : kNaN)}, {"note", note}});
     if (resolved) {
-      lines.push_back(fmt::format("Γ={} b={}: ξ = {:.4g} [{:.4g}, {:.4g}] from {} sizes", gb.first,
-                                  gb.second, xi, fit->xi.ci.lo, fit->xi.ci.hi, pts.size()));
+      lines.push_back(fmt::format("Γ={} b={}: ξ (C fitted with it) = {:.4g} [{:.4g}, {:.4g}] from "
+                                  "{} sizes",
+                                  gb.first, gb.second, xi, fit->xi.ci.lo, fit->xi.ci.hi,
+                                  pts.size()));
     } else if (fit) {
-      lines.push_back(fmt::format("Γ={} b={}: ξ in [{:.4g}, {:.4g}] from {} sizes ({})", gb.first,
-                                  gb.second, fit->xi.ci.lo, fit->xi.ci.hi, pts.size(), note));
+      lines.push_back(fmt::format("Γ={} b={}: ξ (C fitted with it) in [{:.4g}, {:.4g}] from {} "
+                                  "sizes ({})",
+                                  gb.first, gb.second, fit->xi.ci.lo, fit->xi.ci.hi, pts.size(),
+                                  note));
     } else {
       lines.push_back(fmt::format("Γ={} b={}: ξ not fitted ({})", gb.first, gb.second, note));
     }
+    const auto sf = study_xi(gb, used, pts, kind, loc, alpha, conf, t, rep, lines);
+    // With the study's ξ resolved, the collapse again with M_eff = W_eff H_eff.
+    if (sf && sf->xi_resolved) {
+      std::vector<std::pair<Key, double>> m;
+      for (const SizeData* s : used)
+        m.emplace_back(s->k, effective_width(s->k.width, sf->xi.value, 1.0) * s->h_eff);
+      family_collapse(gb, m, g, kind, loc, "W_eff H_eff", conf, rep);
+    }
   }
-  return {es_t, fs_t};
+  return t;
 }
 
 }  // namespace shields::analysis::steps

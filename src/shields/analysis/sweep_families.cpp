@@ -1,0 +1,312 @@
+// Steps of analyze_sweeps (sweep_steps.hpp) that estimate as the study does (docs/analysis.md §6,
+// "Families"): the Weibull collapse of each (Γ, b) family of protocol-B systems (its Θ_0 from
+// the lowest mobilising Θ, its α from Θ_f), and the power laws on replica means (t_s − t_s0 per
+// protocol-A bed and per family of beds; t_m − t_m0 pooled over the sizes of a family).
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "shields/analysis/replica_power_law.hpp"
+#include "shields/analysis/stats.hpp"
+#include "shields/analysis/sweep_steps.hpp"
+#include "shields/analysis/weibull.hpp"
+#include "shields/analysis/weibull_collapse.hpp"
+
+namespace shields::analysis::steps {
+
+std::string family_label(const FamilyKey& f) { return fmt::format("G{}_b{}", f.first, f.second); }
+
+std::vector<std::string> family_row(const FamilyKey& f, std::vector<std::string> extra) {
+  std::vector<std::string> c = {family_label(f), num(f.first), num(f.second), "", "", "", ""};
+  c.insert(c.end(), extra.begin(), extra.end());
+  return c;
+}
+
+namespace {
+
+std::string what(const std::exception& ex) { return ex.what(); }
+
+std::vector<double> failures_of(const std::vector<const RunRecord*>& rs) {
+  std::vector<double> v;
+  for (const RunRecord* r : rs)
+    if (r->status == "failed" && std::isfinite(r->theta_failure)) v.push_back(r->theta_failure);
+  return v;
+}
+
+std::vector<double> first_mobile_of(const std::vector<const RunRecord*>& rs, const RunGroups& g) {
+  std::vector<double> v;
+  for (const RunRecord* r : rs)
+    if (std::isfinite(g.events.at(r).first_mobile_theta))
+      v.push_back(g.events.at(r).first_mobile_theta);
+  return v;
+}
+
+// One collapse fit and its rows. `samples` per system with its size; returns the fit if made.
+std::optional<WeibullCollapseFit> collapse_rows(
+    const FamilyKey& f, const std::vector<std::tuple<Key, std::vector<double>, double>>& systems,
+    const std::string& sample, const std::string& kind, double location,
+    const std::string& size_measure, double conf, Report& rep) {
+  std::vector<WeibullGroup> groups;
+  std::string note;
+  for (const auto& [k, smp, m] : systems)
+    if (smp.size() >= 2) groups.push_back({smp, m});
+  std::optional<WeibullCollapseFit> fit;
+  std::size_t n = 0;
+  for (const auto& gr : groups) n += gr.samples.size();
+  if (kind != "fitted" && !std::isfinite(location)) {
+    note = "not fitted: no location of this kind";
+  } else if (sample == "first_mobile" && n < kMinOnsetRuns) {
+    note = fmt::format("not fitted: {} mobilised runs, fewer than the {} a Weibull location needs",
+                       n, kMinOnsetRuns);
+  } else {
+    try {
+      fit = fit_weibull_collapse(groups, kind == "fitted" ? std::nullopt
+                                                          : std::optional<double>(location),
+                                 conf);
+    } catch (const std::exception& ex) {
+      note = "not fitted: " + what(ex);
+    }
+  }
+  if (!fit) {
+    rep.weibull_family.rows.push_back(family_row(
+        f, {sample, kind, size_measure, "", "", "", num(location), "", "", "", num(groups.size()),
+            num(n), "", "", "", "", "", note}));
+    return fit;
+  }
+  if (fit->location_fitted && fit->location_open_below) note = "Θ_loc's interval is open below";
+  rep.weibull_family.rows.push_back(family_row(
+      f, {sample, kind, size_measure, num(fit->alpha), num(fit->alpha_ci.lo), num(fit->alpha_ci.hi),
+          num(fit->location), num(fit->location_ci.lo), num(fit->location_ci.hi),
+          num(fit->beta_unit), num(fit->n_groups), num(fit->n_samples), num(fit->log_likelihood),
+          num(fit->free_log_likelihood), num(fit->lr_statistic), num(fit->lr_dof),
+          num(fit->lr_p_value), note}));
+  rep.summary["families"][family_label(f)][sample][kind] =
+      json{{"alpha", fit->alpha}, {"alpha_ci", {jnum(fit->alpha_ci.lo), jnum(fit->alpha_ci.hi)}},
+           {"location", fit->location},
+           {"location_ci", {jnum(fit->location_ci.lo), jnum(fit->location_ci.hi)}},
+           {"lr_p_value", jnum(fit->lr_p_value)}, {"size_measure", size_measure}};
+  // Every sample against the family fit: −ln(1 − C) = M ((Θ − Θ_loc)/β_1)^α for all sizes.
+  for (const auto& [k, smp, m] : systems) {
+    if (smp.size() < 2) continue;
+    const EmpiricalCdf e = empirical_cdf(smp);
+    for (std::size_t i = 0; i < e.x.size(); ++i) {
+      const double z = m * std::pow((e.x[i] - fit->location) / fit->beta_unit, fit->alpha);
+      rep.weibull_family_collapse.rows.push_back(
+          row(k, {sample, kind, size_measure, num(e.x[i]), num(e.probability[i]), num(m), num(z),
+                  num(-std::log(1 - e.probability[i])), num(-std::expm1(-z))}));
+    }
+  }
+  return fit;
+}
+
+std::map<FamilyKey, std::vector<const SizeData*>> families_of(const std::vector<SizeData>& sizes) {
+  std::map<FamilyKey, std::vector<const SizeData*>> fam;
+  for (const auto& s : sizes) fam[{s.k.gamma, s.k.b}].push_back(&s);
+  return fam;
+}
+
+}  // namespace
+
+std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeData>& sizes,
+                                                       const RunGroups& g,
+                                                       const std::map<Key, BoundaryRow>& theta_c,
+                                                       double conf, Report& rep) {
+  std::map<FamilyKey, FamilyWeibull> out;
+  for (const auto& [f, members] : families_of(sizes)) {
+    FamilyWeibull& fw = out[f];
+    std::vector<std::tuple<Key, std::vector<double>, double>> firsts, fails;
+    for (const SizeData* s : members) {
+      if (!(s->h_eff > 0)) continue;  // M = W H_eff needs the bed's H_eff
+      firsts.emplace_back(s->k, first_mobile_of(g.b.at(s->k), g), s->k.width * s->h_eff);
+      fails.emplace_back(s->k, failures_of(g.b.at(s->k)), s->k.width * s->h_eff);
+    }
+    // Θ_0: the collapse of the lowest mobilising Θ over the sizes, location fitted.
+    const auto t0 = collapse_rows(f, firsts, "first_mobile", "fitted", kNaN, "W H_eff", conf, rep);
+    BoundaryRow& b0 = fw.theta_0;
+    b0.method = "weibull_collapse_location";
+    for (const auto& t : firsts) b0.n += std::get<1>(t).size();
+    if (t0) {
+      b0.value = t0->location, b0.lo = t0->location_ci.lo, b0.hi = t0->location_ci.hi;
+      b0.se = std::isfinite(b0.lo) ? 0.5 * (b0.hi - b0.lo) : kNaN;
+      b0.note = "location of the Weibull collapse of every size's lowest mobilising Θ "
+                "(weakest-link scaling, sizes W H_eff)";
+    } else {
+      b0.note = "no collapse fit of the lowest mobilising Θ";
+    }
+    rep.boundaries.rows.push_back(family_row(
+        f, {"theta_0_family", num(b0.value), num(b0.se), num(b0.lo), num(b0.hi), b0.method,
+            num(b0.n), num(re_p(g.b.at(members.front()->k).front()->rep_factor, b0.value, f.first)),
+            b0.note}));
+    const auto tc = theta_c_for(theta_c, members.front()->k);
+    const std::vector<std::pair<std::string, double>> locs = {
+        {"theta_c", tc ? tc->second.value : kNaN}, {"theta_0", b0.value}, {"fitted", kNaN}};
+    for (const auto& [kind, loc] : locs) {
+      const auto fit = collapse_rows(f, fails, "theta_f", kind, loc, "W H_eff", conf, rep);
+      fw.alpha[kind] = fit ? fit->alpha : kNaN;
+      fw.location[kind] = fit ? fit->location : kNaN;
+    }
+  }
+  return out;
+}
+
+double family_collapse(const FamilyKey& f, const std::vector<std::pair<Key, double>>& sizes,
+                       const RunGroups& g, const std::string& kind, double location,
+                       const std::string& size_measure, double conf, Report& rep) {
+  std::vector<std::tuple<Key, std::vector<double>, double>> fails;
+  for (const auto& [k, m] : sizes) fails.emplace_back(k, failures_of(g.b.at(k)), m);
+  const auto fit = collapse_rows(f, fails, "theta_f", kind, location, size_measure, conf, rep);
+  return fit ? fit->alpha : kNaN;
+}
+
+namespace {
+
+// Rows of one replica-mean power law (fit or the reason there is none) and of its points.
+void add_means_fit(Report& rep, const std::vector<std::string>& key_cells,
+                   const std::string& scope, const std::string& quantity, const std::string& kind,
+                   const std::optional<ReplicaPowerLawFit>& f, const std::string& note,
+                   const std::vector<Key>& beds) {
+  auto with_key = [&](std::vector<std::string> extra) {
+    std::vector<std::string> c = key_cells;
+    c.insert(c.end(), extra.begin(), extra.end());
+    return c;
+  };
+  if (!f) {
+    std::vector<std::string> c = {scope, quantity, kind};
+    c.resize(24, "");
+    c.push_back(note);
+    rep.power_law_means.rows.push_back(with_key(c));
+    return;
+  }
+  rep.power_law_means.rows.push_back(with_key(
+      {scope, quantity, kind, num(f->exponent.value), num(f->exponent.ci.lo),
+       num(f->exponent.ci.hi), num(f->amplitude.value), num(f->amplitude.ci.lo),
+       num(f->amplitude.ci.hi), num(f->critical.value), num(f->critical.ci.lo),
+       num(f->critical.ci.hi), "", "", "", num(f->n_points), num(f->n_excluded_points),
+       num(f->n_censored_runs), num(f->dof), num(f->chi2), num(f->error_scale), num(f->n_groups),
+       num(f->same_f), num(f->same_p), note}));
+  if (kind != "fitted") return;  // the points once per scope
+  for (const ReplicaMean& m : f->means)
+    rep.power_law_mean_points.rows.push_back(with_key(
+        {scope, quantity, beds.at(m.group).label(), num(m.x), num(m.mean), num(m.sd), num(m.n),
+         num(m.censored), m.used ? "1" : "0", m.why}));
+}
+
+// The replicas of t_s − t_s0 of one bed at each Θ: the stopped runs with a t_s0, and the runs
+// still mobile at t_max as censored.
+std::vector<ReplicaPoint> stopping_replicas(const Key& k, const std::vector<const RunRecord*>& rs,
+                                            const RunGroups& g, std::size_t group) {
+  std::map<double, ReplicaPoint> at;
+  for (const RunRecord* r : rs) {
+    ReplicaPoint& p = at.try_emplace(r->theta, ReplicaPoint{r->theta, {}, 0, group}).first->second;
+    if (r->status == "mobile") {
+      ++p.censored;
+    } else if (r->status == "stopped") {
+      auto it = g.ts0.find({k, r->seed});
+      if (it != g.ts0.end()) p.y.push_back(r->t_stop - it->second);
+    }
+  }
+  std::vector<ReplicaPoint> out;
+  for (auto& [th, p] : at) out.push_back(p);
+  return out;
+}
+
+// Fitted x_c, and x_c = Θ_c with Θ_c's interval propagated.
+void stopping_fits(Report& rep, const std::vector<std::string>& key_cells, const std::string& scope,
+                   const std::vector<ReplicaPoint>& pts, const BoundaryRow* tc, double conf,
+                   const std::vector<Key>& beds) {
+  std::optional<ReplicaPowerLawFit> fit;
+  std::string note;
+  try {
+    fit = fit_replica_power_law(pts, PowerLawSide::below, std::nullopt, conf);
+    if (fit->critical_open) note = "x_c's interval is open above";
+  } catch (const std::exception& ex) {
+    note = "not fitted: " + what(ex);
+  }
+  add_means_fit(rep, key_cells, scope, "t_stop_excess", "fitted", fit, note, beds);
+  fit.reset();
+  note.clear();
+  if (!tc || !std::isfinite(tc->value) || !std::isfinite(tc->lo) || !std::isfinite(tc->hi)) {
+    note = "not fitted: no Θ_c with an interval";
+  } else {
+    try {
+      fit = fit_replica_power_law(pts, PowerLawSide::below,
+                                  Estimate{tc->value, tc->se, {tc->lo, tc->hi}}, conf);
+      note = fmt::format("x_c = Θ_c = {:.4g}, its interval [{:.4g}, {:.4g}] propagated into the "
+                         "exponent's; means at Θ below {:.4g}",
+                         tc->value, tc->lo, tc->hi, tc->lo);
+    } catch (const std::exception& ex) {
+      note = "not fitted: " + what(ex);
+    }
+  }
+  add_means_fit(rep, key_cells, scope, "t_stop_excess", "theta_c", fit, note, beds);
+}
+
+}  // namespace
+
+void stopping_means_step(const RunGroups& g, const std::map<Key, BoundaryRow>& theta_c,
+                         double conf, Report& rep) {
+  std::map<FamilyKey, std::vector<Key>> families;
+  for (const auto& [k, rs] : g.a) {
+    if (k.coupled()) continue;
+    families[{k.gamma, k.b}].push_back(k);
+    const auto pts = stopping_replicas(k, rs, g, 0);
+    stopping_fits(rep, row(k, {}), "system", pts, &theta_c.at(k), conf, {k});
+  }
+  // Several beds of one fluid: fitted together, with the test that their curves are the same;
+  // x_c from the Θ_c of the largest bed.
+  for (const auto& [f, beds] : families) {
+    if (beds.size() < 2) continue;
+    std::vector<ReplicaPoint> pts;
+    for (std::size_t i = 0; i < beds.size(); ++i)
+      for (const auto& p : stopping_replicas(beds[i], g.a.at(beds[i]), g, i)) pts.push_back(p);
+    const auto tc = theta_c_for(theta_c, beds.front());
+    stopping_fits(rep, family_row(f, {}), "family", pts, tc ? &tc->second : nullptr, conf, beds);
+  }
+}
+
+void mobilization_means_step(const std::vector<SizeData>& sizes, const RunGroups& g,
+                             const std::map<FamilyKey, FamilyWeibull>& families, double conf,
+                             Report& rep) {
+  for (const auto& [f, fw] : families) {
+    std::vector<double> x, y, se;
+    const double x0 = fw.theta_0.value;
+    for (const SizeData& s : sizes) {
+      if (s.k.gamma != f.first || s.k.b != f.second) continue;
+      std::vector<double> tm;
+      for (const RunRecord* r : g.b.at(s.k))
+        if (r->status == "failed" && std::isfinite(r->mobilization_time)) tm.push_back(r->mobilization_time);
+      if (tm.size() < 2 || !(s.mean_f > x0)) continue;
+      x.push_back(s.mean_f), y.push_back(mean(tm)), se.push_back(standard_error(tm));
+      rep.power_law_mean_points.rows.push_back(family_row(
+          f, {"family", "mobilization_time", s.k.label(), num(s.mean_f), num(y.back()),
+              num(standard_deviation(tm)), num(tm.size()), "0", "1", ""}));
+    }
+    std::string note;
+    if (!std::isfinite(x0)) {
+      note = "not fitted: no family Θ_0";
+    } else {
+      try {
+        const OffsetPowerLawFit o =
+            fit_offset_power_law(x, y, se, x0, PowerLawSide::above, conf);
+        rep.power_law_means.rows.push_back(family_row(
+            f, {"family", "mobilization_time", "theta_0", num(o.exponent.value),
+                num(o.exponent.ci.lo), num(o.exponent.ci.hi), num(o.amplitude.value),
+                num(o.amplitude.ci.lo), num(o.amplitude.ci.hi), num(x0), num(fw.theta_0.lo),
+                num(fw.theta_0.hi), num(o.offset.value), num(o.offset.ci.lo), num(o.offset.ci.hi),
+                num(o.n_points), "0", "0", num(o.dof), num(o.chi2), num(o.error_scale), "", "", "",
+                "t̄_m = t_m0 + A (Θ̄_f − Θ_0)^−k over the sizes' means, t_m0 fitted (offset)"}));
+        continue;
+      } catch (const std::exception& ex) {
+        note = "not fitted: " + what(ex);
+      }
+    }
+    std::vector<std::string> c = {"family", "mobilization_time", "theta_0"};
+    c.resize(24, "");
+    c.push_back(note);
+    rep.power_law_means.rows.push_back(family_row(f, c));
+  }
+}
+
+}  // namespace shields::analysis::steps
