@@ -393,6 +393,39 @@ TEST(ProtocolB, SettingsComeFromTheParameterTable) {
   EXPECT_EQ(s.sample_every, std::llround(0.5 / m.dt));
 }
 
+// The grain-flux criterion: q = v̄_g N D_s / W against mobile_flux (docs/protocols.md).
+TEST(ProtocolB, TheGrainFluxCriterionScalesTheMeanSpeedByTheGrainsPerWidth) {
+  shields::ParamSet params;
+  params.set("system.n", std::int64_t{400});
+  params.set("system.width", 25.0);
+  params.set("run.mobile_measure", std::string("grain_flux"));
+  params.set("run.mobile_flux", 0.5);
+  const OnsetSettings s = OnsetSettings::from(params, shields::Model::from_params(params));
+  EXPECT_DOUBLE_EQ(s.mobile_scale, 16.0);
+  EXPECT_EQ(s.mobile_speed, 0.5);
+  // The scripted sequence of TheMobileCriterionFollowsItsThresholds (v̄_g = 0.01, 0.03, 0.05):
+  // at 16 grains per unit width q = 0.48 is not mobile and 0.8 is; at 20, q = 0.6 is.
+  auto first_mobile = [](double scale) {
+    ScriptedBed bed;
+    OnsetSettings t = settings();
+    t.mobile_scale = scale, t.mobile_speed = 0.5;
+    ProtocolB p(t);
+    p.start(bed);
+    bed.move(0.5, 0.01);
+    bed.run(p, 10);
+    bed.move(2.0, 0.03);
+    bed.run(p, 2);
+    bed.move(2.0, 0.05);
+    bed.run(p, 5);
+    bed.rest();
+    bed.run(p, 1);
+    return p.events().empty() ? -2.0 : p.events()[0].first_mobile;
+  };
+  EXPECT_DOUBLE_EQ(first_mobile(16.0), 1.3);
+  EXPECT_DOUBLE_EQ(first_mobile(20.0), 1.1);
+  EXPECT_LT(first_mobile(1.0), 0);  // v̄_g alone never passes 0.5: a rearrangement
+}
+
 TEST(ProtocolB, TheMobileCriterionFollowsItsThresholds) {
   // The sequence of MotionThatTurnsMobileAndStopsIsTemporary: a_max = 2 (20 a_thresh) throughout.
   auto first_mobile = [](double accel_ratio, double speed) {

@@ -83,17 +83,20 @@ TEST(ReproducePlans, PaperPlansHoldTheStudysCases) {
   for (const auto& r : stop)
     EXPECT_EQ(r.seed, stop[static_cast<std::size_t>(r.replica)].seed) << r.id;
 
-  // Size series at b = 4 for Γ = 0.25 and 0.1: N = 8 W from W = 3.125 (N = 25) to 200.
+  // Size series at b = 4 for Γ = 0.25 and 0.1: W = 3.125 … 200 at the fill heights N D/W = 8,
+  // 16, 32 and 80 with N from 25 to 1600 (the study's ranges).
   const auto size = runs_of("paper", "size");
   std::set<Case> expected;
   for (double g : {0.1, 0.25})
     for (double w : {3.125, 6.25, 12.5, 25.0, 50.0, 100.0, 200.0})
-      expected.insert({4.0, g, w, static_cast<std::int64_t>(std::llround(8 * w))});
+      for (double h : {8.0, 16.0, 32.0, 80.0})
+        if (const auto n = static_cast<std::int64_t>(std::llround(h * w)); n <= 1600)
+          expected.insert({4.0, g, w, n});
   EXPECT_EQ(cases(size, "B"), expected);
   EXPECT_EQ(replicas(size), 20);
 }
 
-TEST(ReproducePlans, MediumHoldsTheCasesAndFitsTwoHoursOnTwoCores) {
+TEST(ReproducePlans, MediumHoldsTheCasesAndFitsThreeHoursOnTwoCores) {
   const auto cess = runs_of("medium", "cessation");
   const auto stop = runs_of("medium", "stopping");
   const auto onset = runs_of("medium", "onset");
@@ -103,12 +106,14 @@ TEST(ReproducePlans, MediumHoldsTheCasesAndFitsTwoHoursOnTwoCores) {
   EXPECT_TRUE(cases(stop, "A").count({4.0, 0.24, 25.0, 200}));
   EXPECT_TRUE(thetas(stop, 4.0, 0.24).count(0.0));
   EXPECT_TRUE(thetas(cess, 4.0, 0.25).count(0.0));
-  // Weibull α at Γ = 0.1 and 0.25; ξ at Γ = 0.25 from at least four widths.
+  // Weibull α at Γ = 0.1 and 0.25; ξ at both from at least four widths, W = 100 among them (it
+  // sets the prefactor of the study's ξ, docs/analysis.md §4).
   for (double g : {0.1, 0.25}) {
     std::set<double> widths;
     for (const auto& c : cases(onset, "B")) if (std::get<1>(c) == g) widths.insert(std::get<2>(c));
     for (const auto& c : cases(size, "B")) if (std::get<1>(c) == g) widths.insert(std::get<2>(c));
     EXPECT_GE(widths.size(), 4u) << g;
+    EXPECT_TRUE(widths.count(100.0)) << g;
   }
   EXPECT_GE(replicas(onset), 20);
   EXPECT_GE(replicas(size), 20);
@@ -117,8 +122,9 @@ TEST(ReproducePlans, MediumHoldsTheCasesAndFitsTwoHoursOnTwoCores) {
   double wall = 0;
   for (const auto* runs : {&cess, &stop, &onset, &size})
     wall += wall_seconds_on(estimate_plan("medium", *runs, rates), 2);
-  // "At most about 2 hours": the estimate bounds protocol A from above (every A run to t_max,
-  // 2.15 h); the medium scale's recorded actual is half of it, 1.02 h (docs/reproduction.md).
-  EXPECT_LE(wall, 2.2 * 3600) << wall / 3600 << " h";
+  // "At most about 3 hours": the estimate bounds protocol A from above (every A run to t_max) and
+  // counts each B hold at t_hold_max, 2.83 h with W = 100; the recorded actual without W = 100
+  // was half of its estimate (docs/reproduction.md).
+  EXPECT_LE(wall, 3.0 * 3600) << wall / 3600 << " h";
   EXPECT_GE(wall, 0.5 * 3600) << "medium should use its budget: " << wall / 3600 << " h";
 }

@@ -40,8 +40,8 @@ class SettingsColumns {
                               "mixing_length", "van_driest_a"})),
         a_(find(index, {"initial_fraction"})),
         b_(find(index, {"theta_start", "check_window", "ramp_fraction", "t_hold_max", "theta_max",
-                        "mobile_accel_ratio", "mobile_speed", "hold_sample_interval",
-                        "mobilization_fraction"})) {}
+                        "mobile_accel_ratio", "mobile_speed", "mobile_measure", "mobile_flux",
+                        "hold_sample_interval", "mobilization_fraction"})) {}
 
   std::vector<std::pair<std::string, std::string>> of(sqlite3_stmt* st, const std::string& protocol,
                                                       bool coupled) const {

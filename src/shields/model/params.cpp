@@ -219,6 +219,17 @@ void run_rows(std::vector<ParamSpec>& t) {
                    "protocol B: a held bed is mobile when v̄_g exceeds this (and a_max / "
                    "a_thresh exceeds mobile_accel_ratio)",
                    "MODEL.md §7.3"));
+  t.push_back(choice("run", "mobile_measure", "mean_speed", {"mean_speed", "grain_flux"},
+                     "protocol B: what the mobile criterion measures: mean_speed, v̄_g over all N "
+                     "grains against mobile_speed (one grain at speed v adds v/N: the threshold "
+                     "depends on N), or grain_flux, q = v̄_g N D_s / W per unit bed width against "
+                     "mobile_flux (one grain adds v D_s / W: independent of the bed's depth)",
+                     "docs/protocols.md"));
+  t.push_back(real("run", "mobile_flux", 0.32, "V_s", 0, inf, true,
+                   "protocol B with mobile_measure = grain_flux: a held bed is mobile when "
+                   "q = v̄_g N D_s / W exceeds this (0.32 is mobile_speed's 0.04 at the fill "
+                   "height N D_s / W = 8 of the plans)",
+                   "docs/protocols.md"));
   t.push_back(real("run", "hold_sample_interval", 0.01, "tau_s", 0, inf, true,
                    "protocol B: interval between the samples of v̄_g during a hold (the "
                    "mobilisation time is read from them; rounded to whole steps, at least one)",

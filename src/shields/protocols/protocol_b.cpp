@@ -23,6 +23,10 @@ OnsetSettings OnsetSettings::from(const ParamSet& params, const Model& model) {
   s.theta_max = params.real("run.theta_max");
   s.mobile_accel_ratio = params.real("run.mobile_accel_ratio");
   s.mobile_speed = params.real("run.mobile_speed");
+  if (params.string("run.mobile_measure") == "grain_flux") {
+    s.mobile_speed = params.real("run.mobile_flux");
+    s.mobile_scale = static_cast<double>(model.n) / model.width;  // lengths in D_s
+  }
   s.mobilization_fraction = params.real("run.mobilization_fraction");
   return s;
 }
@@ -77,8 +81,8 @@ void ProtocolB::hold(Bed& bed) {
     sample_t_.push_back(t);
     sample_v_.push_back(bed.mean_vx());
   }
-  const bool mobile =
-      bed.a_max() / s_.a_thresh > s_.mobile_accel_ratio && bed.mean_vx() > s_.mobile_speed;
+  const bool mobile = bed.a_max() / s_.a_thresh > s_.mobile_accel_ratio &&
+                      s_.mobile_scale * bed.mean_vx() > s_.mobile_speed;
   if (mobile && event_.first_mobile < 0) event_.first_mobile = t;
   if (mobile && mobile_since_ < 0) mobile_since_ = t;
   if (bed.at_rest()) {
@@ -92,7 +96,7 @@ void ProtocolB::hold(Bed& bed) {
     // t_hold_max since it turned mobile exceeds mobile_speed. A bed that is not at rest but
     // slower than that (settling with a few rattling grains, v̄_g ~ 0) goes on holding: at rest
     // it is temporary motion; mobile again, the clock starts anew.
-    if (!(late_mean_speed() > s_.mobile_speed)) {
+    if (!(s_.mobile_scale * late_mean_speed() > s_.mobile_speed)) {
       mobile_since_ = -1;
       return;
     }
