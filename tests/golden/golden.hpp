@@ -8,6 +8,7 @@
 // make_golden rewrites them on purpose:
 //   build/bin/make_golden tests/golden/data            (keeps the stored input bed)
 //   build/bin/make_golden tests/golden/data --new-bed  (also settles and stores a new input bed)
+//   build/bin/make_golden tests/golden/data --missing  (writes only the cases without a file)
 // The input bed (dense_bed.txt) is made by the engine but read back as data, so the force cases
 // test the force evaluation of the stored positions only.
 #include <cmath>
@@ -178,6 +179,21 @@ inline void put_by_id(Table& t, const std::string& name, const Simulation& sim,
   for (std::size_t k = 0; k < v.size(); ++k) out[static_cast<std::size_t>(sim.state().id[k])] = v[k];
 }
 
+// The fields of the optional laws, only where the model has them (the cases without them keep
+// the fields they were stored with): friction's torques, spins and tangential and rotational
+// energies; the coupled fluid's column u at its faces and φ in its cells.
+inline void add_law_fields(Table& t, const Model& m, const Simulation& sim) {
+  if (m.frictional()) {
+    put_by_id(t, "torque", sim, sim.torque());
+    put_by_id(t, "omega", sim, sim.state().omega);
+    t["friction_energies"] = {sim.tangential_energy(), sim.observables().rotational_energy};
+  }
+  if (const FluidColumn* c = sim.fluid_column()) {
+    t["column_u"] = c->face_velocity();
+    t["column_phi"] = c->cell_solid_fraction();
+  }
+}
+
 // Forces, φ, u, |a|², energies, grain moments and contacts of `s` under `m` (threads T).
 inline Table evaluate(const Model& m, const State& s, int threads = 1) {
   Simulation sim(m, s);
@@ -198,6 +214,7 @@ inline Table evaluate(const Model& m, const State& s, int threads = 1) {
   const StepObservables& o = sim.observables();
   t["observables"] = {o.a_max, o.mean_vx, o.max_speed, o.kinetic_energy,
                       static_cast<double>(o.contacts), static_cast<double>(sim.threads())};
+  add_law_fields(t, m, sim);
   return t;
 }
 
@@ -216,6 +233,7 @@ inline Table run(const Model& m, const State& s, double tau, int threads = 1) {
                       static_cast<double>(o.contacts), static_cast<double>(steps),
                       static_cast<double>(sim.neighbor_list().builds()),
                       static_cast<double>(sim.threads())};
+  add_law_fields(t, m, sim);
   return t;
 }
 
@@ -297,6 +315,27 @@ inline std::vector<Case> cases() {
                  const Model m = Model::from_params(test::params_with({"model.theta=0.3"}));
                  return run(m, random_placement(m), 2.0);
                }});
+  // Every registered law beyond the seed's model (friction with both wall rules, the smooth-step
+  // and coupled fluid profiles, the Dallavalle drag): forces, energies and moments of the bed,
+  // and a short run, so that the laws stay bit for bit when the engine is restructured.
+  for (const auto& [name, extra] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+           {"friction", {"model.friction=0.5"}},
+           {"friction_coulomb_wall", {"model.friction=0.5", "model.wall_friction=coulomb"}},
+           {"smooth_step", {"model.fluid_profile=smooth_step"}},
+           {"mixing_length", {"model.fluid_profile=mixing_length"}},
+           {"dallavalle", {"model.drag_law=dallavalle"}}}) {
+    c.push_back({"forces_bed_" + name, [extra](const State& bed) {
+                   ParamSet p = test::params_with({"system.n=400", "system.width=30"});
+                   for (const auto& a : extra) p.set_from_assignment(a);
+                   return evaluate(Model::from_params(p), bed);
+                 }});
+    c.push_back({"run_bed_" + name + "_1tau", [extra](const State& bed) {
+                   ParamSet p = test::params_with(
+                       {"system.n=400", "system.width=30", "model.theta=0.6"});
+                   for (const auto& a : extra) p.set_from_assignment(a);
+                   return run(Model::from_params(p), bed, 1.0);
+                 }});
+  }
   c.push_back({"run_tiled_threads2_0.5tau", [](const State& bed) {
                  const Model m = Model::from_params(
                      test::params_with({"system.n=4000", "system.width=300", "model.theta=0.6"}));
