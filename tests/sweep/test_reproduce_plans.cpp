@@ -96,7 +96,7 @@ TEST(ReproducePlans, PaperPlansHoldTheStudysCases) {
   EXPECT_EQ(replicas(size), 20);
 }
 
-TEST(ReproducePlans, MediumHoldsTheCasesAndFitsThreeHoursOnTwoCores) {
+TEST(ReproducePlans, MediumHoldsTheCasesAndFitsAnAfternoonOnTwoCores) {
   const auto cess = runs_of("medium", "cessation");
   const auto stop = runs_of("medium", "stopping");
   const auto onset = runs_of("medium", "onset");
@@ -106,6 +106,7 @@ TEST(ReproducePlans, MediumHoldsTheCasesAndFitsThreeHoursOnTwoCores) {
   EXPECT_TRUE(cases(stop, "A").count({4.0, 0.24, 25.0, 200}));
   EXPECT_TRUE(thetas(stop, 4.0, 0.24).count(0.0));
   EXPECT_TRUE(thetas(cess, 4.0, 0.25).count(0.0));
+  EXPECT_GE(replicas(stop), 10);  // the power law on per-Θ means (docs/analysis.md §2b)
   // Weibull α at Γ = 0.1 and 0.25; ξ at both from at least four widths, W = 100 among them (it
   // sets the prefactor of the study's ξ, docs/analysis.md §4).
   for (double g : {0.1, 0.25}) {
@@ -122,9 +123,9 @@ TEST(ReproducePlans, MediumHoldsTheCasesAndFitsThreeHoursOnTwoCores) {
   double wall = 0;
   for (const auto* runs : {&cess, &stop, &onset, &size})
     wall += wall_seconds_on(estimate_plan("medium", *runs, rates), 2);
-  // "At most about 3 hours": the estimate bounds protocol A from above (every A run to t_max) and
-  // counts each B hold at t_hold_max, 2.83 h with W = 100; the recorded actual without W = 100
-  // was half of its estimate (docs/reproduction.md).
-  EXPECT_LE(wall, 3.0 * 3600) << wall / 3600 << " h";
+  // "At most about 3.5 hours": the estimate bounds protocol A from above (every A run to t_max)
+  // and counts each B hold at t_hold_max, 3.28 h with W = 100 and ten stopping replicas; the
+  // recorded actual before those was half of its estimate (docs/reproduction.md).
+  EXPECT_LE(wall, 3.5 * 3600) << wall / 3600 << " h";
   EXPECT_GE(wall, 0.5 * 3600) << "medium should use its budget: " << wall / 3600 << " h";
 }
