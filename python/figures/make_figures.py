@@ -200,12 +200,18 @@ def fig_phase(t, out):
                 ax.scatter([r["re_p"] for r in pts], [r["theta"] for r in pts], marker=m,
                            facecolors="none" if m in "os^" else c, edgecolors=c if m in "os^" else None,
                            color=c, s=22, alpha=0.7, label=lab)
+        # Θ_0 where it is estimated (enough runs, docs/analysis.md §6), else its bound: the lowest
+        # mobilising Θ of any run, drawn apart so that a bound is not read as an estimate.
+        estimated = {r["system"] for r in bounds if r["quantity"] == "theta_0" and finite(r["value"])}
         for q, c, lab in (("theta_c", "tab:blue", r"$\Theta_c$ (protocol A)"),
-                          ("theta_0", "tab:green", r"$\Theta_0$ (protocol B)")):
+                          ("theta_0", "tab:green", r"$\Theta_0$ (protocol B)"),
+                          ("theta_0_min", "tab:olive", r"$\Theta_0$ bound: lowest mobilising Θ")):
             # the largest system of each Γ
             best = {}
             for r in bounds:
                 if r["b"] != b or r["quantity"] != q or not finite(r["value"], r["re_p"]):
+                    continue
+                if q == "theta_0_min" and r["system"] in estimated:
                     continue
                 k = r["gamma"]
                 if k not in best or (r["n"], r["width"]) > (best[k]["n"], best[k]["width"]):
