@@ -448,7 +448,7 @@ std::map<std::pair<double, double>, std::pair<Key, double>> largest_system(
     const std::map<Key, BoundaryRow>& boundary) {
   std::map<std::pair<double, double>, std::pair<Key, double>> best;
   for (const auto& [k, b] : boundary)
-    if (std::isfinite(b.value) && !k.coupled()) {  // lines of constant Γ: the prescribed fluid
+    if (std::isfinite(b.determined()) && !k.coupled()) {  // lines of constant Γ: the prescribed fluid
       auto& e = best[{k.b, k.gamma}];
       if (e.first.n == 0 || std::tie(k.n, k.width) > std::tie(e.first.n, e.first.width))
         e = {k, b.value};

@@ -56,7 +56,7 @@ std::optional<WeibullCollapseFit> collapse_rows(
   std::size_t n = 0;
   for (const auto& gr : groups) n += gr.samples.size();
   if (kind != "fitted" && !std::isfinite(location)) {
-    note = "not fitted: no location of this kind";
+    note = "not fitted: no location of this kind (or one whose interval is open below)";
   } else if (sample == "first_mobile" && n < kMinOnsetRuns) {
     note = fmt::format("not fitted: {} mobilised runs, fewer than the {} a Weibull location needs",
                        n, kMinOnsetRuns);
@@ -141,7 +141,8 @@ std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeDat
             b0.note}));
     const auto tc = theta_c_for(theta_c, members.front()->k);
     const std::vector<std::pair<std::string, double>> locs = {
-        {"theta_c", tc ? tc->second.value : kNaN}, {"theta_0", b0.value}, {"fitted", kNaN}};
+        {"theta_c", tc ? tc->second.value : kNaN}, {"theta_0", b0.determined()},
+        {"fitted", kNaN}};
     for (const auto& [kind, loc] : locs) {
       const auto fit = collapse_rows(f, fails, "theta_f", kind, loc, "W H_eff", conf, rep);
       fw.alpha[kind] = fit ? fit->alpha : kNaN;
@@ -271,7 +272,7 @@ void mobilization_means_step(const std::vector<SizeData>& sizes, const RunGroups
                              Report& rep) {
   for (const auto& [f, fw] : families) {
     std::vector<double> x, y, se;
-    const double x0 = fw.theta_0.value;
+    const double x0 = fw.theta_0.determined();
     for (const SizeData& s : sizes) {
       if (s.k.gamma != f.first || s.k.b != f.second) continue;
       std::vector<double> tm;
@@ -285,7 +286,9 @@ void mobilization_means_step(const std::vector<SizeData>& sizes, const RunGroups
     }
     std::string note;
     if (!std::isfinite(x0)) {
-      note = "not fitted: no family Θ_0";
+      note = std::isfinite(fw.theta_0.value)
+                 ? "not fitted: the family's Θ_0 is undetermined (its interval is open below)"
+                 : "not fitted: no family Θ_0";
     } else {
       try {
         const OffsetPowerLawFit o =

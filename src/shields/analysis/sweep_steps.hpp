@@ -80,6 +80,9 @@ struct BoundaryRow {
   double value = kNaN, se = kNaN, lo = kNaN, hi = kNaN;
   std::string method, note;
   std::size_t n = 0;
+  // The value where it can serve as a location or critical point of another fit: NaN when its
+  // interval is open below (a Weibull location the data leave undetermined, lo = −inf).
+  double determined() const { return std::isinf(lo) ? kNaN : value; }
 };
 
 // What a protocol-B system contributes to the effective-size fit.

@@ -201,17 +201,18 @@ void mobilization_power_laws(const Key& k, const SystemSamples& s, const Boundar
   rep.add_power_law(k, "mobilization_time", "fitted", f, note);
   std::optional<PowerLawFit> g;
   note.clear();
-  if (std::isfinite(b0.value)) {
+  if (const double x0 = b0.determined(); std::isfinite(x0)) {
     std::vector<double> gx, gy;
     for (std::size_t i = 0; i < s.tx.size(); ++i)
-      if (s.tx[i] > b0.value) gx.push_back(s.tx[i]), gy.push_back(s.ty[i]);
+      if (s.tx[i] > x0) gx.push_back(s.tx[i]), gy.push_back(s.ty[i]);
     try {
-      g = fit_power_law_fixed(gx, gy, b0.value, PowerLawSide::above, conf);
+      g = fit_power_law_fixed(gx, gy, x0, PowerLawSide::above, conf);
     } catch (const std::exception& ex) {
       note = "not fitted: " + what(ex);
     }
   } else {
-    note = "not fitted: no Θ_0";
+    note = std::isfinite(b0.value) ? "not fitted: Θ_0 undetermined (its interval is open below)"
+                                   : "not fitted: no Θ_0";
   }
   rep.add_power_law(k, "mobilization_time", "theta_0", g, note);
 }
@@ -227,8 +228,10 @@ std::vector<std::tuple<std::string, double, std::string>> weibull_locations(
   // Θ_0 is the Θ of some run's first mobilisation, so it can equal that run's Θ_f (a first
   // mobilisation that was permanent); the location must lie below every sample, so then the
   // lower end of Θ_0's interval (the ramp step below, which did not mobilise) is used.
-  double l0 = b0.value;
-  std::string why0 = std::isfinite(l0) ? "" : "no Θ_0";
+  double l0 = b0.determined();
+  std::string why0 = std::isfinite(l0) ? ""
+                     : std::isfinite(b0.value) ? "Θ_0 undetermined (its interval is open below)"
+                                               : "no Θ_0";
   if (std::isfinite(l0) && !samples.empty() &&
       *std::min_element(samples.begin(), samples.end()) <= l0) {
     l0 = b0.lo;
@@ -394,9 +397,9 @@ double family_location(const std::vector<const SizeData*>& members, const RunGro
     kind = "theta_c";
     return tc->second.value;
   }
-  if (std::isfinite(fw.theta_0.value) && min_f > fw.theta_0.value) {
+  if (const double t0 = fw.theta_0.determined(); std::isfinite(t0) && min_f > t0) {
     kind = "theta_0";
-    return fw.theta_0.value;
+    return t0;
   }
   return kNaN;
 }
