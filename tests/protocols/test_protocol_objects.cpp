@@ -393,6 +393,40 @@ TEST(ProtocolB, SettingsComeFromTheParameterTable) {
   EXPECT_EQ(s.sample_every, std::llround(0.5 / m.dt));
 }
 
+// The sequence of MotionThatTurnsMobileAndStopsIsTemporary under the settings `s`: a_max = 2
+// (20 a_thresh) throughout, v̄_g = 0.01, then 0.03, then 0.05, then rest. The first_mobile of its
+// one event, or -2 (a rearrangement, never mobile).
+namespace {
+double first_mobile_of_sequence(const OnsetSettings& s) {
+  ScriptedBed bed;
+  ProtocolB p(s);
+  p.start(bed);
+  bed.move(0.5, 0.01);
+  bed.run(p, 10);
+  bed.move(2.0, 0.03);
+  bed.run(p, 2);
+  bed.move(2.0, 0.05);
+  bed.run(p, 5);
+  bed.rest();
+  bed.run(p, 1);
+  EXPECT_EQ(p.events().size(), 1u);
+  return p.events().empty() || p.events()[0].first_mobile < 0 ? -2.0 : p.events()[0].first_mobile;
+}
+}  // namespace
+
+TEST(ProtocolB, TheMobileCriterionFollowsItsThresholds) {
+  auto first_mobile = [](double accel_ratio, double speed) {
+    OnsetSettings s = settings();
+    s.mobile_accel_ratio = accel_ratio;
+    s.mobile_speed = speed;
+    return first_mobile_of_sequence(s);
+  };
+  EXPECT_DOUBLE_EQ(first_mobile(10.0, 0.04), 1.3);  // the defaults: v̄_g = 0.05 > 0.04
+  EXPECT_DOUBLE_EQ(first_mobile(10.0, 0.02), 1.1);  // v̄_g = 0.03 is mobile now
+  EXPECT_LT(first_mobile(30.0, 0.04), 0);           // 20 a_thresh is not: a rearrangement
+  EXPECT_LT(first_mobile(10.0, 0.06), 0);
+}
+
 // The grain-flux criterion: q = v̄_g N D_s / W against mobile_flux (docs/protocols.md).
 TEST(ProtocolB, TheGrainFluxCriterionScalesTheMeanSpeedByTheGrainsPerWidth) {
   shields::ParamSet params;
@@ -403,53 +437,16 @@ TEST(ProtocolB, TheGrainFluxCriterionScalesTheMeanSpeedByTheGrainsPerWidth) {
   const OnsetSettings s = OnsetSettings::from(params, shields::Model::from_params(params));
   EXPECT_DOUBLE_EQ(s.mobile_scale, 16.0);
   EXPECT_EQ(s.mobile_speed, 0.5);
-  // The scripted sequence of TheMobileCriterionFollowsItsThresholds (v̄_g = 0.01, 0.03, 0.05):
-  // at 16 grains per unit width q = 0.48 is not mobile and 0.8 is; at 20, q = 0.6 is.
+  // At 16 grains per unit width q = 0.48 (v̄_g = 0.03) is not mobile and 0.8 (0.05) is; at 20,
+  // q = 0.6 is; v̄_g alone never passes 0.5.
   auto first_mobile = [](double scale) {
-    ScriptedBed bed;
     OnsetSettings t = settings();
     t.mobile_scale = scale, t.mobile_speed = 0.5;
-    ProtocolB p(t);
-    p.start(bed);
-    bed.move(0.5, 0.01);
-    bed.run(p, 10);
-    bed.move(2.0, 0.03);
-    bed.run(p, 2);
-    bed.move(2.0, 0.05);
-    bed.run(p, 5);
-    bed.rest();
-    bed.run(p, 1);
-    return p.events().empty() ? -2.0 : p.events()[0].first_mobile;
+    return first_mobile_of_sequence(t);
   };
   EXPECT_DOUBLE_EQ(first_mobile(16.0), 1.3);
   EXPECT_DOUBLE_EQ(first_mobile(20.0), 1.1);
-  EXPECT_LT(first_mobile(1.0), 0);  // v̄_g alone never passes 0.5: a rearrangement
-}
-
-TEST(ProtocolB, TheMobileCriterionFollowsItsThresholds) {
-  // The sequence of MotionThatTurnsMobileAndStopsIsTemporary: a_max = 2 (20 a_thresh) throughout.
-  auto first_mobile = [](double accel_ratio, double speed) {
-    ScriptedBed bed;
-    OnsetSettings s = settings();
-    s.mobile_accel_ratio = accel_ratio;
-    s.mobile_speed = speed;
-    ProtocolB p(s);
-    p.start(bed);
-    bed.move(0.5, 0.01);
-    bed.run(p, 10);
-    bed.move(2.0, 0.03);
-    bed.run(p, 2);
-    bed.move(2.0, 0.05);
-    bed.run(p, 5);
-    bed.rest();
-    bed.run(p, 1);
-    EXPECT_EQ(p.events().size(), 1u);
-    return p.events().empty() ? -2.0 : p.events()[0].first_mobile;
-  };
-  EXPECT_DOUBLE_EQ(first_mobile(10.0, 0.04), 1.3);  // the defaults: v̄_g = 0.05 > 0.04
-  EXPECT_DOUBLE_EQ(first_mobile(10.0, 0.02), 1.1);  // v̄_g = 0.03 is mobile now
-  EXPECT_LT(first_mobile(30.0, 0.04), 0);           // 20 a_thresh is not: a rearrangement
-  EXPECT_LT(first_mobile(10.0, 0.06), 0);
+  EXPECT_LT(first_mobile(1.0), 0);
 }
 
 TEST(ProtocolB, TheMobilisationTimeEndsAtTheMobilisationFraction) {

@@ -1,7 +1,8 @@
 // Steps of analyze_sweeps (sweep_steps.hpp) that estimate as the study does (docs/analysis.md §6,
-// "Families"): the Weibull collapse of each (Γ, b) family of protocol-B systems (its Θ_0 from
-// the lowest mobilising Θ, its α from Θ_f), and the power laws on replica means (t_s − t_s0 per
-// protocol-A bed and per family of beds; t_m − t_m0 pooled over the sizes of a family).
+// "Families"): Θ_0 of each protocol-B system, the Weibull collapse of each (Γ, b) family of
+// protocol-B systems (its Θ_0 from the lowest mobilising Θ, its α from Θ_f), and the power laws
+// on replica means (t_s − t_s0 per protocol-A bed and per family of beds; t_m − t_m0 pooled over
+// the sizes of a family).
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -159,6 +160,65 @@ double family_collapse(const FamilyKey& f, const std::vector<std::pair<Key, doub
   for (const auto& [k, m] : sizes) fails.emplace_back(k, failures_of(g.b.at(k)), m);
   const auto fit = collapse_rows(f, fails, "theta_f", kind, location, size_measure, conf, rep);
   return fit ? fit->alpha : kNaN;
+}
+
+std::map<Key, BoundaryRow> theta_0_step(const RunGroups& g, double conf, Report& rep) {
+  std::map<Key, BoundaryRow> theta_0;
+  const double zq = normal_quantile(conf);
+  for (const auto& [k, rs] : g.b) {
+    BoundaryRow b, bmin, bm;
+    std::vector<double> firsts;
+    double ramp = kNaN;
+    for (const RunRecord* r : rs) {
+      const double f = g.events.at(r).first_mobile_theta;
+      if (std::isfinite(f)) {
+        firsts.push_back(f);
+        if (!(f >= bmin.value)) bmin.value = f, ramp = r->ramp_fraction;
+      }
+    }
+    b.n = bmin.n = bm.n = firsts.size();
+    b.method = "weibull_location";
+    bmin.method = "min_over_runs";
+    if (firsts.empty()) {
+      b.note = bmin.note = "no run was ever mobilised";
+    } else {
+      // Θ_0: the location of a Weibull law of the runs' lowest mobilising Θ (weibull_collapse.hpp,
+      // one size), with its profile-likelihood interval; the minimum is a bound only.
+      try {
+        if (firsts.size() < kMinOnsetRuns)
+          throw std::invalid_argument(fmt::format(
+              "{} mobilised runs, fewer than the {} a Weibull location needs", firsts.size(),
+              kMinOnsetRuns));
+        const OnsetThreshold t = estimate_onset_threshold({{firsts, 1.0}}, conf);
+        b.value = t.theta_0.value, b.se = t.theta_0.std_error;
+        b.lo = t.theta_0.ci.lo, b.hi = t.theta_0.ci.hi;
+        b.note = "location of a Weibull law of the runs' lowest mobilising Θ (profile-likelihood "
+                 "interval" + std::string(t.fit.location_open_below ? ", open below)" : ")");
+      } catch (const std::exception& ex) {
+        b.note = "not estimated: " + what(ex);
+      }
+      bmin.hi = bmin.value;
+      bmin.lo = bmin.value / (1 + ramp);
+      bmin.se = 0.5 * (bmin.hi - bmin.lo);
+      bmin.note = "a bound, not an estimate: the lowest Θ of a temporary or permanent event (the "
+                  "ramp step below it did not mobilise: ci = one ramp step); it can only fall as "
+                  "runs are added";
+      bm.method = "mean_over_runs";
+      bm.value = mean(firsts);
+      if (firsts.size() >= 2) {
+        bm.se = standard_error(firsts);
+        bm.lo = bm.value - zq * bm.se;
+        bm.hi = bm.value + zq * bm.se;
+      }
+      bm.note = "mean over runs of each run's lowest mobilising Θ";
+    }
+    theta_0[k] = b;
+    const double rf = rs.front()->rep_factor;
+    rep.add_boundary(k, "theta_0", b, re_p(rf, b.value, k.gamma));
+    rep.add_boundary(k, "theta_0_min", bmin, re_p(rf, bmin.value, k.gamma));
+    rep.add_boundary(k, "theta_first_mobile_mean", bm, re_p(rf, bm.value, k.gamma));
+  }
+  return theta_0;
 }
 
 namespace {
