@@ -1,16 +1,22 @@
 #!/usr/bin/python3
 """Draw the granular bed of a frame CSV to scale, or a sequence of frames as a movie.
 
-    render.py FRAME.csv --color velocity|phi --out bed.png [--profile PROFILE.csv]
-    render.py --movie out.mp4 --frames-dir DIR [--color ...] [--fps 10]
+    render.py FRAME.csv --color velocity|phi|spin --out bed.png [--profile PROFILE.csv]
+    render.py --movie out.mp4 --frames-dir DIR [--profiles-dir DIR] [--color ...] [--fps 10]
 
 FRAME.csv is the file written by shields::trajectory::write_frame_csv: '# key = value'
 metadata lines (step, time, theta, width), then a header naming the columns (x, y, diameter
 required; id, vx, vy, phi, fx, fy optional). The grains are drawn as circles of their true
 diameter, periodic in x (a grain crossing x = 0 or x = W is drawn on both sides), with equal
 aspect, coloured by the horizontal velocity v_x ('velocity') or the local packing fraction
-('phi'). PROFILE.csv, when given, has a header with columns y and fluid_velocity; the fluid
-velocity profile is drawn beside the bed on the same y axis. The PNG is exactly --size pixels
+('phi') or, for frictional runs, the angular velocity ('spin', a diverging map centred on 0).
+The colour range holds the 1st to 99th percentile of the values (symmetric about 0 for spin), so
+that a few saltating grains do not make the whole bed one colour; the grains beyond it take the
+end colours and the colour bar says how many. PROFILE.csv, when given, has a header with columns y
+and fluid_velocity (and may carry '# time = t', the time of its snapshot); the fluid velocity
+profile is drawn beside the bed on the same y axis, titled with its own time when that is not the
+frame's. A movie takes each frame's profile from --profiles-dir (files named as the frames). The
+PNG is exactly --size pixels
 (default: the bed to scale in the frame of its labels and colour bar, 1200 wide and as tall as the
 bed needs; a bed too tall for that is drawn 1200 high and the image narrowed; 300 to 1200 a side).
 See docs/trajectory-formats.md. Exit status: 0 on success, 2 on bad input.
@@ -103,11 +109,12 @@ def read_frame(path):
 
 
 def read_profile(path):
-    _, columns = read_table(path)
+    """(y, fluid velocity, the snapshot's time or NaN)."""
+    metadata, columns = read_table(path)
     for name in ("y", "fluid_velocity"):
         if name not in columns:
             raise InputError(f"{path}: no '{name}' column")
-    return columns["y"], columns["fluid_velocity"]
+    return columns["y"], columns["fluid_velocity"], float(metadata.get("time", "nan"))
 
 
 def periodic_circles(frame):
@@ -131,12 +138,20 @@ def bed_height(frame):
 
 
 def draw_bed(axes, frame, field, limits):
+    """The bed; returns the collection, the colour-bar label (with the number of grains beyond
+    the colour range) and the colour bar's `extend`."""
     require_field([frame], field)
     column, label, colormap = FIELDS[field]
     circles, grain_of_circle = periodic_circles(frame)
     collection = PatchCollection(circles, cmap=colormap, edgecolor="black", linewidth=0.2)
     collection.set_array(frame[column][grain_of_circle])
     collection.set_clim(*limits)
+    below = int(np.sum(frame[column] < limits[0]))
+    above = int(np.sum(frame[column] > limits[1]))
+    if below or above:
+        label += f" ({below + above} grains beyond the range)"
+    extend = {(True, True): "both", (True, False): "min", (False, True): "max"}.get(
+        (below > 0, above > 0), "neither")
     axes.add_collection(collection)
     axes.set_xlim(0.0, frame["width"])
     axes.set_ylim(0.0, bed_height(frame))
@@ -144,16 +159,19 @@ def draw_bed(axes, frame, field, limits):
     axes.set_xlabel(r"$x / D_s$")
     axes.set_ylabel(r"$y / D_s$")
     axes.set_title(rf"$t = {frame['time']:.4g}\,\tau_s$,  $\Theta = {frame['theta']:.4g}$")
-    return collection, label
+    return collection, label, extend
 
 
-def draw_profile(axes, profile, top):
-    y, fluid_velocity = profile
+def draw_profile(axes, profile, top, frame_time):
+    y, fluid_velocity, time = profile
     axes.plot(fluid_velocity, y, color="tab:blue")
     axes.set_ylim(0.0, top)
     axes.set_xlabel(r"fluid velocity $/ V_s$")
     axes.set_ylabel(r"$y / D_s$")
     axes.grid(alpha=0.3)
+    # The profile is the snapshot nearest the frame: say when it is of another time.
+    if np.isfinite(time) and not np.isclose(time, frame_time, rtol=1e-9, atol=1e-9):
+        axes.set_title(rf"profile at $t = {time:.4g}\,\tau_s$", fontsize="small")
 
 
 def require_field(frames, field):
@@ -164,12 +182,20 @@ def require_field(frames, field):
 
 
 def color_limits(frames, field):
+    """The 1st to 99th percentile of the values (the whole range for fewer than 100 values), and
+    for spin the range symmetric about 0 that holds 99 % of |ω|."""
     require_field(frames, field)
     column = FIELDS[field][0]
     values = np.concatenate([frame[column] for frame in frames])
+    values = values[np.isfinite(values)]
     if values.size == 0:
         return 0.0, 1.0
-    low, high = float(np.min(values)), float(np.max(values))
+    robust = values.size >= 100
+    if field == "spin":
+        m = float(np.percentile(np.abs(values), 99) if robust else np.max(np.abs(values)))
+        return (-m, m) if m > 0 else (-0.5, 0.5)
+    low, high = (np.percentile(values, [1, 99]) if robust else (np.min(values), np.max(values)))
+    low, high = float(low), float(high)
     return (low, high) if high > low else (low - 0.5, high + 0.5)
 
 
@@ -222,11 +248,11 @@ def render(frame, field, out, size, dpi, limits, profile=None):
                                 (height_px - bottom - upper) / height_px], anchor="E")
     bar_axes = figure.add_axes([0, 0, 1, 1])
     profile_axes = figure.add_axes([0, 0, 1, 1]) if profile is not None else None
-    collection, label = draw_bed(bed_axes, frame, field, limits)
+    collection, label, extend = draw_bed(bed_axes, frame, field, limits)
     if profile_axes is not None:
         bed_axes.set_ylim(0.0, top)
-        draw_profile(profile_axes, profile, top)
-    figure.colorbar(collection, cax=bar_axes, label=label)
+        draw_profile(profile_axes, profile, top, frame["time"])
+    figure.colorbar(collection, cax=bar_axes, label=label, extend=extend)
     figure.canvas.draw()  # applies the bed's equal aspect
     bed = bed_axes.get_position()
     x = bed.x1 + BAR_PAD * inch
@@ -247,14 +273,22 @@ def make_movie(args):
         raise InputError("ffmpeg not found on PATH (apt-get install ffmpeg)")
     frames = [read_frame(path) for path in paths]
     limits = args.limits or color_limits(frames, args.color)
-    profile = read_profile(args.profile) if args.profile else None
+    # Each frame's profile from --profiles-dir (the file named as its frame), else --profile.
+    fixed = read_profile(args.profile) if args.profile else None
+    profiles = []
+    for path in paths:
+        own = os.path.join(args.profiles_dir, os.path.basename(path)) if args.profiles_dir else ""
+        profiles.append(read_profile(own) if own and os.path.exists(own) else fixed)
+    panel = next((p for p in profiles if p is not None), None)
+    if panel is not None:  # every frame gets the panel (an empty one where it has no profile)
+        profiles = [p if p is not None else (np.array([]), np.array([]), np.nan) for p in profiles]
     # One size for every frame (the encoder needs it): the tallest the frames need.
-    size = args.size or max((size_for(frame, profile, bed_height(frame), args.dpi)
+    size = args.size or max((size_for(frame, panel, bed_height(frame), args.dpi)
                              for frame in frames), key=lambda wh: wh[1])
     with tempfile.TemporaryDirectory() as images:
         for k, frame in enumerate(frames):
             render(frame, args.color, os.path.join(images, f"frame_{k:06d}.png"), size,
-                   args.dpi, limits, profile)
+                   args.dpi, limits, profiles[k])
         command = [ffmpeg, "-y", "-loglevel", "error", "-framerate", str(args.fps),
                    "-i", os.path.join(images, "frame_%06d.png"),
                    "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", args.movie]
@@ -287,9 +321,12 @@ def parse_arguments(argv):
                              "1200 wide and as tall as it needs, or 1200 high for a tall bed)")
     parser.add_argument("--dpi", type=float, default=100.0)
     parser.add_argument("--limits", type=float, nargs=2, metavar=("MIN", "MAX"),
-                        help="colour-bar range (default: the data's range)")
+                        help="colour-bar range (default: the 1st to 99th percentile of the "
+                             "values, symmetric about 0 for spin)")
     parser.add_argument("--movie", help="output movie (e.g. out.mp4); needs --frames-dir")
     parser.add_argument("--frames-dir", help="directory of frame CSVs, rendered in name order")
+    parser.add_argument("--profiles-dir",
+                        help="directory of each frame's profile CSV, named as its frame")
     parser.add_argument("--fps", type=float, default=10.0)
     args = parser.parse_args(argv)
     if args.movie and not args.frames_dir:

@@ -114,37 +114,47 @@ trajectory::Frame final_frame(const fs::path& dir) {
   return f;
 }
 
-// y, fluid_velocity of the profile snapshot closest in time to t (empty path if none).
+// The fluid-velocity profile of the snapshot closest in time to t, as render.py's PROFILE.csv:
+// '# time = t' of that snapshot (it may differ from the frame's: render says so), then y and
+// fluid_velocity of its layers: the column's u(y) (fluid_u) with the coupled fluid, else the
+// mean u_i of the layer's grains, whose empty layers (no grains, empty fields) are left out.
+// Empty path if the run has no profiles.csv or no usable snapshot.
 fs::path profile_for(const fs::path& dir, double t, const fs::path& tmp) {
   std::ifstream in(dir / "profiles.csv");
   if (!in) return {};
   std::string line;
   std::getline(in, line);
-  std::map<std::string, int> col;
+  std::map<std::string, std::size_t> col;
   {
     std::stringstream ss(line);
     std::string c;
-    int k = 0;
+    std::size_t k = 0;
     while (std::getline(ss, c, ',')) col[c] = k++;
   }
   if (!col.count("t") || !col.count("y") || !col.count("fluid_velocity")) return {};
+  const std::size_t c_u = col.count("fluid_u") ? col["fluid_u"] : col["fluid_velocity"];
   std::map<double, std::vector<std::pair<double, double>>> snapshots;
   while (std::getline(in, line)) {
     std::vector<std::string> cells;
     std::stringstream ss(line);
     std::string c;
     while (std::getline(ss, c, ',')) cells.push_back(c);
-    if (cells.size() < col.size()) continue;
-    snapshots[std::stod(cells[col["t"]])].push_back(
-        {std::stod(cells[col["y"]]), std::stod(cells[col["fluid_velocity"]])});
+    cells.resize(std::max(cells.size(), col.size()));  // trailing empty fields
+    try {
+      if (cells[c_u].empty()) continue;  // an empty layer
+      snapshots[std::stod(cells[col["t"]])].push_back(
+          {std::stod(cells[col["y"]]), std::stod(cells[c_u])});
+    } catch (const std::exception&) {
+      continue;  // a row render cannot read: left out of the panel
+    }
   }
   if (snapshots.empty()) return {};
   auto best = snapshots.begin();
   for (auto it = snapshots.begin(); it != snapshots.end(); ++it)
     if (std::abs(it->first - t) < std::abs(best->first - t)) best = it;
-  const fs::path out = tmp / "profile.csv";
+  const fs::path out = tmp / fmt::format("profile_{:.17g}.csv", t);
   std::ofstream f(out);
-  f << "y,fluid_velocity\n";
+  f << fmt::format("# time = {:.17g}\n", best->first) << "y,fluid_velocity\n";
   for (auto [y, u] : best->second) f << fmt::format("{:.17g},{:.17g}\n", y, u);
   return out;
 }
@@ -219,11 +229,20 @@ void add_render_command(CLI::App& app) {
                                 no_frames_reason(dir)));
       require_color(a->color, trajectory_frame(dir, 0), a->dir);
       fs::create_directories(tmp / "frames");
-      for (std::size_t k = 0; k < n; ++k)
-        trajectory::write_frame_csv(tmp / "frames" / fmt::format("frame_{:08d}.csv", k),
-                                    trajectory_frame(dir, k));
-      rc = run_python(fmt::format("--movie {} --frames-dir {} --color {}{}", shell_quoted(a->movie),
-                                  shell_quoted(tmp / "frames"), a->color, size));
+      fs::create_directories(tmp / "profiles");
+      bool profiles = false;
+      for (std::size_t k = 0; k < n; ++k) {
+        const trajectory::Frame f = trajectory_frame(dir, k);
+        trajectory::write_frame_csv(tmp / "frames" / fmt::format("frame_{:08d}.csv", k), f);
+        // The profile panel of each frame: the snapshot closest to its time.
+        const fs::path p = profile_for(dir, f.time, tmp);
+        if (!p.empty())
+          fs::rename(p, tmp / "profiles" / fmt::format("frame_{:08d}.csv", k)), profiles = true;
+      }
+      rc = run_python(fmt::format("--movie {} --frames-dir {} --color {}{}{}", shell_quoted(a->movie),
+                                  shell_quoted(tmp / "frames"), a->color, size,
+                                  profiles ? " --profiles-dir " + shell_quoted(tmp / "profiles")
+                                           : ""));
     }
     if (!a->out.empty()) {
       trajectory::Frame f;

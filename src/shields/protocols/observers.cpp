@@ -115,12 +115,14 @@ std::string profile_csv_rows(const Profile& p, std::int64_t snapshot, bool heade
                     L.grain_velocity, L.fluid_force, L.pressure, L.stress_xx, L.stress_yy,
                     L.angular_velocity, L.fluid_u, L.fluid_stress, L.grain_stress, L.stress_xy},
                    [&] { return fmt::format("profiles.csv (t = {}, layer y = {})", p.time, L.y); });
-    out += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g},{:.17g},{:.17g},{:.17g},"
-                       "{:.17g},{:.17g},{:.17g}",
-                       snapshot, p.time, p.theta, L.y, p.surface_height - L.y, L.count, L.phi,
-                       L.fluid_velocity, L.grain_velocity, L.fluid_force, L.pressure, L.stress_xx,
-                       L.stress_yy);
-    if (p.spin) out += fmt::format(",{:.17g}", L.angular_velocity);
+    // The means over a layer's grains have no value in an empty layer: empty fields there (not
+    // zeros, which plots would draw as a fluid at rest); its stresses are a true zero.
+    const auto mean_of = [&](double v) { return L.count ? fmt::format("{:.17g}", v) : ""; };
+    out += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{},{},{},{},{:.17g},{:.17g}",
+                       snapshot, p.time, p.theta, L.y, p.surface_height - L.y, L.count,
+                       mean_of(L.phi), mean_of(L.fluid_velocity), mean_of(L.grain_velocity),
+                       mean_of(L.fluid_force), mean_of(L.pressure), L.stress_xx, L.stress_yy);
+    if (p.spin) out += "," + mean_of(L.angular_velocity);
     if (p.coupled)
       out += fmt::format(",{:.17g},{:.17g},{:.17g},{:.17g}", L.fluid_u, L.fluid_stress,
                          L.grain_stress, L.stress_xy);
