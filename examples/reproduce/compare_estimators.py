@@ -63,7 +63,7 @@ for r in read(new, "power_law_means.csv"):
     o = opl.get((r["system"], r["quantity"], "fitted" if kind == "fitted" else ("theta_c" if kind == "theta_c" else "theta_0")))
     old_text = "—" if o is None else f"{iv(o, 'exponent', 'exponent_lo', 'exponent_hi')} (single runs, x_c {o['critical_kind']} = {g(o['critical'])}, {o['n_points']} points)"
     if math.isnan(f(r["exponent"])):
-        new_text = "not fitted: " + r["note"][:70]
+        new_text = r["note"][:80]
     else:
         new_text = f"{iv(r, 'exponent', 'exponent_lo', 'exponent_hi')} (means, x_c = {iv(r, 'critical', 'critical_lo', 'critical_hi')}, {r['n_points']} means, {r['n_excluded_points']} left out, {r['n_censored_runs']} censored)"
         if r["offset"]: new_text += f", t_m0 = {iv(r, 'offset', 'offset_lo', 'offset_hi')}"
