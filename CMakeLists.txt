@@ -132,8 +132,7 @@ if(SHIELDS_MPI)
   set(sweep_defs SHIELDS_HAVE_MPI=1)
 endif()
 shields_module(shields_sweep DIRS sweep DEPS ${sweep_deps} DEFS ${sweep_defs})
-shields_module(shields_cli DIRS cli DEPS shields_sweep shields_analysis shields_core
-               DEFS SHIELDS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+shields_module(shields_cli DIRS cli DEPS shields_sweep shields_analysis shields_core)
 
 add_executable(shields ${SRC}/shields/cli/main.cpp)
 target_link_libraries(shields PRIVATE shields_cli)
@@ -141,6 +140,14 @@ set_target_properties(shields PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINA
 
 include(GNUInstallDirs)
 install(TARGETS shields RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# What the binary runs or reads beside itself (bin/../share/shields): render.py for `shields
+# render`, the figure scripts and the plans for `shields reproduce`. No source path is compiled
+# in: a build tree's binary finds them in the source tree above it (build/bin/../..).
+install(FILES python/render.py DESTINATION ${CMAKE_INSTALL_DATADIR}/shields/python)
+install(FILES python/figures/make_figures.py python/figures/results_tables.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/shields/python/figures)
+install(DIRECTORY examples/reproduce DESTINATION ${CMAKE_INSTALL_DATADIR}/shields/examples
+        FILES_MATCHING PATTERN "*.toml")
 if(SHIELDS_PYTHON)
   add_subdirectory(python)
 endif()

@@ -160,10 +160,23 @@ fs::path profile_for(const fs::path& dir, double t, const fs::path& tmp) {
 }
 
 int run_python(const std::string& args) {
-  const std::string script =
-      env_or("SHIELDS_PYTHON_DIR", std::string(SHIELDS_SOURCE_DIR) + "/python") + "/render.py";
-  if (!fs::exists(script))
-    throw Error(fmt::format("render script '{}' not found (set SHIELDS_PYTHON_DIR)", script));
+  // render.py: in $SHIELDS_PYTHON_DIR when set; else installed beside the binary
+  // (bin/../share/shields/python), or in the source tree above a build tree (build/bin/../..).
+  std::vector<fs::path> tries;
+  if (const char* dir = std::getenv("SHIELDS_PYTHON_DIR")) {
+    tries.push_back(fs::path(dir) / "render.py");
+  } else if (const fs::path bin = exe_dir(); !bin.empty()) {
+    tries.push_back(bin / "../share/shields/python/render.py");
+    tries.push_back(bin / "../../python/render.py");
+  }
+  const std::string script = first_found(
+      tries,
+      [](const fs::path& t) {
+        std::error_code ec;
+        return fs::is_regular_file(t, ec);
+      },
+      "render script render.py not found (set SHIELDS_PYTHON_DIR to the folder that holds it)")
+      .string();
   const std::string cmd = env_or("SHIELDS_PYTHON", "/usr/bin/python3") + " " + script + " " + args;
   const int rc = std::system(cmd.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;

@@ -30,25 +30,14 @@
 
 namespace shields::cli {
 
-namespace {
-
 namespace fs = std::filesystem;
 
-struct FigureSpec {
-  std::string name, title;
-  std::vector<std::string> plans;     // needed at every scale
-  std::vector<std::string> optional;  // run where the scale has them (e.g. paper's stopping.toml)
-};
-
-// The directory of the running binary (empty if it cannot be read).
 fs::path exe_dir() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   return ec ? fs::path() : exe.parent_path();
 }
 
-// The first of `tries` that `found` accepts, made canonical; else an Error of `message` and the
-// places looked in.
 fs::path first_found(const std::vector<fs::path>& tries,
                      const std::function<bool(const fs::path&)>& found,
                      const std::string& message) {
@@ -59,6 +48,15 @@ fs::path first_found(const std::vector<fs::path>& tries,
   for (const auto& t : tries) list += "\n  " + t.string();
   throw Error(message + "; looked in:" + list);
 }
+
+namespace {
+
+struct FigureSpec {
+  std::string name, title;
+  std::vector<std::string> plans;     // needed at every scale
+  std::vector<std::string> optional;  // run where the scale has them (e.g. paper's stopping.toml)
+};
+
 
 // examples/reproduce: --plans, $SHIELDS_REPRODUCE_DIR, next to the binary (build/bin/../../), or
 // under the working directory.

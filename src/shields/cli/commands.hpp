@@ -2,6 +2,8 @@
 // Each subcommand lives in its own cli/cmd_<name>.cpp and registers itself on the top-level app.
 // A subcommand's callback returns through shields::cli::Exit (an exit code) so that main() decides
 // how the process ends; errors are reported as shields::Error (see model/error.hpp).
+#include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -35,6 +37,16 @@ void add_reproduce_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_schema_command(CLI::App& app);
+
+// The directory of the running binary (empty if it cannot be read): what the binary runs or reads
+// is found beside it, installed (bin/../share/shields) or in the source tree above a build tree
+// (build/bin/../..); no source path is compiled in.
+std::filesystem::path exe_dir();
+// The first of `tries` that `found` accepts, made canonical; else an Error of `message` and the
+// places looked in.
+std::filesystem::path first_found(const std::vector<std::filesystem::path>& tries,
+                                  const std::function<bool(const std::filesystem::path&)>& found,
+                                  const std::string& message);
 
 // The markdown tables of `shields schema --markdown WHICH` (summary | catalog).
 std::string schema_markdown(const std::string& which);
