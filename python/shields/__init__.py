@@ -101,8 +101,12 @@ class Run:
     def summary(self):
         if not self.completed:
             return None
-        with open(self._file("summary.json")) as f:
-            return _json.load(f)
+        try:
+            with open(self._file("summary.json")) as f:
+                return _json.load(f)
+        except (UnicodeDecodeError, ValueError) as e:  # JSONDecodeError is a ValueError
+            raise Error(f"{self._file('summary.json')}: not a summary shields wrote "
+                        f"({type(e).__name__}: {e})") from None
 
     @property
     def config(self):
@@ -113,7 +117,10 @@ class Run:
         p = self._file(name)
         if not _os.path.exists(p):
             return None
-        return _read_csv(p, **kw)
+        try:
+            return _read_csv(p, **kw)
+        except (UnicodeDecodeError, ValueError) as e:  # pandas' ParserError is a ValueError
+            raise Error(f"{p}: not a CSV file shields wrote ({type(e).__name__}: {e})") from None
 
     @property
     def timeseries(self):
@@ -156,17 +163,15 @@ def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=
     if out is None:
         raise Error("run: give out=DIR")
     out = _os.fspath(out)
-    code = _core.run(_path(config), set, out, force, quiet,
-                     -1 if stop_at_step is None else int(stop_at_step),
-                     0.0 if max_wall is None else float(max_wall))
+    # stop_at_step and max_wall are converted and checked by the library, as the CLI's are.
+    code = _core.run(_path(config), set, out, force, quiet, stop_at_step, max_wall)
     return _finish_run(out, code)
 
 
 def resume(out, quiet=False, stop_at_step=None, max_wall=None):
     """`shields run --resume OUT`: continues an interrupted run from OUT/checkpoint.bin."""
     out = _os.fspath(out)
-    code = _core.resume(out, quiet, -1 if stop_at_step is None else int(stop_at_step),
-                        0.0 if max_wall is None else float(max_wall))
+    code = _core.resume(out, quiet, stop_at_step, max_wall)
     return _finish_run(out, code)
 
 
@@ -195,12 +200,13 @@ def sweep(plan, out, jobs=None, threads_per_run=None, retry_failed=False, quiet=
     again continues the sweep."""
     out = _os.fspath(out)
     options = {"retry_failed": bool(retry_failed), "quiet": bool(quiet)}
+    # Converted and checked by the library, as the CLI's options are.
     if jobs is not None:
-        options["jobs"] = int(jobs)
+        options["jobs"] = jobs
     if threads_per_run is not None:
-        options["threads_per_run"] = int(threads_per_run)
+        options["threads_per_run"] = threads_per_run
     if progress_interval is not None:
-        options["progress_interval"] = float(progress_interval)
+        options["progress_interval"] = progress_interval
     command = f"python: shields.sweep({_os.fspath(plan)!r}, out={out!r})"
     code = _core.sweep(_os.fspath(plan), out, executable(), options, command)
     if code == _SWEEP_INTERRUPTED:

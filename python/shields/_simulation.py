@@ -120,7 +120,7 @@ class Simulation:
 
     def step(self, steps=1):
         """Advances `steps` time steps (MODEL.md §3, the step `shields run` takes)."""
-        self._core.step(int(steps))
+        self._core.step(steps)
 
     def checkpoint(self, path):
         """Writes the bed and engine to `path` (the checkpoint format of docs/formats.md)."""
@@ -228,4 +228,4 @@ class Simulation:
 
         from . import _read_csv
 
-        return _read_csv(io.StringIO(self._core.profile_csv(float(bin))))
+        return _read_csv(io.StringIO(self._core.profile_csv(bin)))

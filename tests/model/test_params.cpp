@@ -180,6 +180,9 @@ TEST(Spelling, ClosestNameAndClosestParameter) {
   EXPECT_EQ(closest_name("replica", {"name", "replicas", "seed"}), "replicas");
   EXPECT_EQ(closest_name("x", {}), "");
   EXPECT_EQ(closest_name("ab", {"ax", "xb"}), "ax");  // the first of equals
-  EXPECT_EQ(closest_param("system.widht"), "system.width");
-  EXPECT_EQ(closest_param("model.t_max"), "run.t_max");  // a key in the wrong section
+  EXPECT_EQ(unknown_param_hint("system.widht"), "did you mean 'system.width'?");
+  EXPECT_EQ(unknown_param_hint("model.t_max"), "did you mean 'run.t_max'?");  // in the wrong section
+  // Nothing close: no suggestion ("fluid.foo" is no misspelling of "system.n").
+  EXPECT_EQ(unknown_param_hint("fluid.foo"),
+            "no parameter is close to it; `shields params` lists them all");
 }

@@ -78,8 +78,73 @@ def test_set_state_refuses_overlaps_and_the_wall(small_config):
     assert np.array_equal(sim.positions, before)
     with pytest.raises(ValueError):
         sim.phi[0] = 1.0  # read-only copy
-    with pytest.raises(shields.Error, match="must be >= 0"):
+    with pytest.raises(shields.Error, match="steps = -1: give a number >= 0"):
         sim.step(-1)
     with pytest.raises(shields.Error, match="model.theta"):
         sim.theta = -0.5
     assert sim.theta == 0.3
+
+
+def test_options_are_checked_by_the_library_as_the_cli_checks_them(tmp_path, small_config):
+    # One validation layer (src/shields/model/options.hpp) for both: the same values refused.
+    for kw, text in [({"max_wall": 0}, r"max_wall \(--max-wall\) = 0"),
+                     ({"max_wall": float("nan")}, r"max_wall \(--max-wall\) = nan"),
+                     ({"max_wall": -5}, r"max_wall \(--max-wall\) = -5"),
+                     ({"stop_at_step": -1}, r"stop_at_step \(--stop-at-step\) = -1: give a step"),
+                     ({"stop_at_step": 0}, r"stop_at_step \(--stop-at-step\) = 0: give a step"),
+                     ({"stop_at_step": 10.9}, r"stop_at_step \(--stop-at-step\) = 10.9: not an int"),
+                     ({"stop_at_step": 2**70}, r"out of range")]:
+        with pytest.raises(shields.Error, match=text):
+            shields.run(small_config, out=tmp_path / "r", quiet=True, **kw)
+        assert not os.path.exists(tmp_path / "r")
+    cli_text = cli_error("run", small_config, "--max-wall", "0", "--out", tmp_path / "c")
+    assert cli_text.startswith("max_wall (--max-wall) = 0: give a positive"), cli_text
+    stopped = shields.run(small_config, out=tmp_path / "s", quiet=True, stop_at_step=5)
+    assert stopped.exit_code == 3
+    with pytest.raises(shields.Error, match=r"max_wall \(--max-wall\) = 0"):
+        shields.resume(tmp_path / "s", max_wall=0)
+    sim = shields.Simulation(small_config)
+    with pytest.raises(shields.Error, match="steps = 1.5: not an integer"):
+        sim.step(1.5)
+    with pytest.raises(shields.Error, match=r"bin \(output.profile_bin\) = nan"):
+        sim.profile(bin=float("nan"))
+    plan = tmp_path / "plan.toml"
+    plan.write_text("[sweep]\nreplicas = 2\n[system]\nn = 40\nwidth = 10.0\n[run]\nt_max = 0.5\n")
+    for jobs in (0, -1, 100000):
+        with pytest.raises(shields.Error, match=r"jobs \(--jobs\) = "):
+            shields.sweep(plan, out=tmp_path / "sw", jobs=jobs, quiet=True)
+        assert not os.path.exists(tmp_path / "sw")
+
+
+def test_python_values_convert_or_raise_shields_errors(tmp_path, small_config):
+    with pytest.raises(shields.Error, match="system.n = 1180591620717411303424: out of range"):
+        shields.Simulation(set={"system.n": 2**70})
+    sim = shields.Simulation(small_config, set={"output.profile_times": np.array([0.5, 1.0])})
+    assert any(line.startswith("profile_times") and "0.5" in line for line in sim.config.splitlines())
+    with pytest.raises(shields.Error, match="is a directory where a file belongs"):
+        sim.checkpoint(tmp_path)
+    with pytest.raises(shields.Error, match="it is a directory"):
+        shields.Simulation.from_checkpoint(tmp_path)
+    import stat
+    for device in ("/dev/full", "/dev/null"):
+        with pytest.raises(shields.Error, match="is a character device"):
+            sim.checkpoint(device)
+        with pytest.raises(shields.Error, match="is a character device"):
+            sim.write_state(device)
+        assert stat.S_ISCHR(os.stat(device).st_mode)
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(shields.Error, match="is a fifo"):
+        sim.write_state(fifo)
+    with pytest.raises(shields.Error, match="it is a fifo"):
+        shields.Simulation(fifo)
+
+
+def test_run_on_garbage_files_raises_shields_errors(tmp_path, small_config):
+    r = shields.run(small_config, out=tmp_path / "r", quiet=True)
+    (tmp_path / "r" / "timeseries.csv").write_bytes(b"\xff\xfe\x00garbage\x9c\n\x80\x81\n")
+    with pytest.raises(shields.Error, match="timeseries.csv: not a CSV file shields wrote"):
+        r.timeseries
+    (tmp_path / "r" / "summary.json").write_text("{not json")
+    with pytest.raises(shields.Error, match="summary.json: not a summary shields wrote"):
+        r.summary

@@ -8,7 +8,10 @@ using namespace shields;
 
 TEST(ReliabilityPlacement, HugeFiniteWidthPlacesEveryGrainInsideTheBox) {
   // The grid once had W / D_l columns: 1e12 of them here.
-  const Model m = test::model_with({"system.n=30", "system.width=1e12"});
+  // Wider than a configuration may ask for (Model::from_params stops at 1e6): the placement
+  // alone.
+  Model m = test::model_with({"system.n=30"});
+  m.width = 1e12;
   const State s = random_placement(m);
   ASSERT_EQ(s.size(), 30u);
   for (std::size_t i = 0; i < s.size(); ++i) {

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include "reliability.hpp"
+#include "shields/model/model.hpp"
+#include "shields/model/params.hpp"
 #include "shields/protocols/registry.hpp"
 #include "shields/sweep/plan.hpp"
 
@@ -22,7 +24,7 @@ TEST(ReliabilityPlan, ExpansionBeyondTheCapIsRefusedBeforeAllocating) {
   const std::string err = plan_error(
       "[sweep]\nreplicas = 100000\n[[axis]]\nparam = \"model.theta\"\n"
       "linear = { from = 0.1, to = 1.0, count = 10 }\n");
-  EXPECT_TRUE(contains(err, "expands to 1e+06 runs")) << err;
+  EXPECT_TRUE(contains(err, "expands to 1000000 runs")) << err;
   EXPECT_TRUE(contains(err, std::to_string(sweep::max_plan_runs))) << err;
   EXPECT_TRUE(contains(err, "in memory")) << err;
   // Three axes of 1000 values: 1e9 runs, refused just as fast.
@@ -30,7 +32,7 @@ TEST(ReliabilityPlan, ExpansionBeyondTheCapIsRefusedBeforeAllocating) {
   for (const char* p : {"model.theta", "model.gamma", "model.b"})
     axes += std::string("[[axis]]\nparam = \"") + p +
             "\"\nlinear = { from = 0.1, to = 1.0, count = 1000 }\n";
-  EXPECT_TRUE(contains(plan_error(axes), "expands to 1e+09 runs")) << plan_error(axes);
+  EXPECT_TRUE(contains(plan_error(axes), "expands to 1000000000 runs")) << plan_error(axes);
   EXPECT_EQ(plan_error("[sweep]\nreplicas = 1000\n[[axis]]\nparam = \"model.theta\"\n"
                        "values = [0.1, 0.2]\n"),
             "");
@@ -55,4 +57,28 @@ TEST(ReliabilityPlan, WhenWithAnUnknownStatusIsRefused) {
   EXPECT_TRUE(contains(err, "stopped")) << err;
   EXPECT_TRUE(contains(err, "plan.toml:")) << err;
   for (const std::string& s : run_statuses()) EXPECT_EQ(plan_error(with(s)), "") << s;
+}
+
+TEST(ReliabilityPlan, MessagesSayWhatTheyMean) {
+  // One run past the cap is counted exactly, not rounded to the cap.
+  const std::string err = plan_error("[sweep]\nreplicas = 100001\n");
+  EXPECT_TRUE(contains(err, "expands to 100001 runs (")) << err;
+  EXPECT_TRUE(contains(err, "more than the 100000 a plan may hold")) << err;
+  // No far-fetched suggestion for an unknown key.
+  const std::string far = error_of([] { ParamSet::from_toml_string("[fluid]\nfoo = 1\n", "c.toml"); });
+  EXPECT_FALSE(contains(far, "did you mean")) << far;
+  EXPECT_TRUE(contains(far, "`shields params` lists them all")) << far;
+  // A huge value is not echoed whole.
+  ParamSet set;
+  const std::string huge = error_of([&] { set.set_from_assignment("system.n=" + std::string(1 << 20, '7') + "x"); });
+  EXPECT_LT(huge.size(), 400u);
+  EXPECT_TRUE(contains(huge, "characters)")) << huge;
+  // The narrowest width is said exactly (not rounded to the width refused).
+  const std::string narrow = error_of([] {
+    Model::from_params(
+        test::params_with({"system.size_ratio=1.25", "run.skin=0.30001", "system.width=2.8"}));
+  });
+  EXPECT_TRUE(contains(narrow, "at least 2 size_ratio + skin = 2.80001")) << narrow;
+  EXPECT_TRUE(contains(error_of([] { Model::from_params(test::params_with({"system.width=1e308"})); }),
+                       "wider than 1e+06"));
 }

@@ -188,3 +188,22 @@ TEST(ReliabilityRun, ReadOnlyResumeDirectoryFailsUpFront) {
   EXPECT_TRUE(contains(err, "cannot write in")) << err;
   EXPECT_EQ(fs::file_size(out / "timeseries.csv"), size);
 }
+
+TEST(ReliabilityRun, ASignalDuringTheSetupIsHonoured) {
+  // A bed of 100000 grains takes a while to place; SIGTERM arrives during that setup (or, on a
+  // fast machine, just after it): the run stops with 143, never finishes as if not asked.
+  const fs::path out = test::fresh_dir("setup_term");
+  const auto cfg = test::write_config(
+      "setup_term", "[system]\nn = 100000\nwidth = 400.0\n[model]\ntheta = 0.3\n[run]\nt_max = 1e3\n");
+  const std::string script = std::string(SHIELDS_BINARY) + " run " + cfg.string() +
+                             " --quiet --out " + out.string() +
+                             " & pid=$!; sleep 0.2; kill -TERM $pid; wait $pid; exit $?";
+  const int rc = std::system(("sh -c '" + script + "'").c_str());
+  ASSERT_TRUE(WIFEXITED(rc)) << "killed by the signal instead of stopping";
+  EXPECT_EQ(WEXITSTATUS(rc), exit_signalled(SIGTERM));
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  // Stopped before the directory was touched, or with the first checkpoint.
+  if (fs::exists(out / "config.toml")) {
+    EXPECT_TRUE(fs::exists(out / "checkpoint.bin"));
+  }
+}

@@ -123,3 +123,31 @@ TEST(ReliabilityStateFile, HugeWidthIsSearchedInBoundedTime) {
   }
   std::filesystem::remove(p);
 }
+
+TEST(ReliabilityStateFile, PresentButInvalidMetadataIsAnErrorNotIgnored) {
+  const std::string rows = "id,species,diameter,x,y,vx,vy\n0,0,1,1.0,0.5,0,0\n1,0,1,3.0,0.5,0,0\n";
+  for (const char* width : {"-20", "0", "8 junk", "nan"}) {
+    const auto p = std::filesystem::temp_directory_path() /
+                   ("shields_rel_state_meta_" + std::to_string(::getpid()) + ".csv");
+    test::write_text(p, std::string("# width = ") + width + "\n" + rows);
+    const std::string err = check(p);
+    EXPECT_TRUE(contains(err, "width must be a finite number > 0")) << width << ": " << err;
+    EXPECT_TRUE(contains(err, ":1:")) << err;
+  }
+}
+
+TEST(ReliabilityStateFile, IdsMustBeExactIntegersInRange) {
+  for (const char* id : {"1e30", "1.5", "-3", "x"}) {
+    const std::string err = check(state_csv(std::string("id") + id, std::string(id) + ",0,1,9.0,0.5,0,0\n"));
+    EXPECT_TRUE(contains(err, "column 'id': '" + std::string(id) + "' is not an integer from 0 to"))
+        << id << ": " << err;
+  }
+}
+
+TEST(ReliabilityStateFile, AByteOrderMarkIsSkipped) {
+  const auto p = std::filesystem::temp_directory_path() /
+                 ("shields_rel_state_bom_" + std::to_string(::getpid()) + ".csv");
+  test::write_text(p, "\xEF\xBB\xBF# width = 10\nid,species,diameter,x,y,vx,vy\n"
+                      "0,0,1,1.0,0.5,0,0\n1,0,1,3.0,0.5,0,0\n");
+  EXPECT_EQ(check(p), "");
+}

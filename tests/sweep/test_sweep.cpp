@@ -123,7 +123,8 @@ TEST(SweepRun, KilledSweepResumesAndEveryRunFinishesOnce) {
 
 TEST(SweepRun, FailingPointIsRecordedAndTheOthersFinish) {
   TempDir dir("bad");
-  // theta = 1e7 passes validation but blows up numerically within a few steps.
+  // theta = 1e7 passes the plan's validation; its run refuses it (a flow the time step cannot
+  // resolve: README "Failure behaviour"), a failure recorded like any other.
   write_file(dir / "plan.toml", twelve_run_plan("[0.02, 1.0e7, 0.05]"));
   ASSERT_EQ(run_sweep(options(dir / "plan.toml", dir / "out", 2)), kSweepSomeFailed);
   const Rows rows = query_runs(dir / "out", {"state", "theta", "step", "error", "exit_code",
@@ -134,8 +135,9 @@ TEST(SweepRun, FailingPointIsRecordedAndTheOthersFinish) {
     const bool bad = std::stod(row.at("theta")) > 1e6;
     if (bad && row.at("step") == "A") {
       EXPECT_EQ(row.at("state"), "failed") << id;
-      EXPECT_EQ(row.at("exit_code"), "4") << id;
-      EXPECT_NE(row.at("error").find("numerical"), std::string::npos) << row.at("error");
+      EXPECT_EQ(row.at("exit_code"), "2") << id;
+      EXPECT_NE(row.at("error").find("the step cannot resolve"), std::string::npos)
+          << row.at("error");
       ++failed;
     } else if (bad) {
       EXPECT_EQ(row.at("state"), "skipped") << id;

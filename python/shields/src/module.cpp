@@ -11,6 +11,7 @@
 #include "shields/model/error.hpp"
 #include "shields/protocols/run.hpp"
 #include "shields/protocols/run_setup.hpp"
+#include "shields/protocols/signals.hpp"
 #include "shields/sweep/catalog.hpp"
 #include "shields/sweep/sweep.hpp"
 #include "shields/version.hpp"
@@ -20,18 +21,21 @@ namespace shields::python {
 namespace {
 
 ParamValue to_param_value(const py::handle& v, const std::string& name) {
+  const OptionName option{name, ""};
+  const bool text = py::isinstance<py::str>(v) || py::isinstance<py::bytes>(v);
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>();
-  if (py::isinstance<py::int_>(v)) return v.cast<std::int64_t>();
-  if (py::isinstance<py::float_>(v)) return v.cast<double>();
-  if (py::hasattr(v, "__index__") && !py::isinstance<py::str>(v)) return v.cast<std::int64_t>();
-  if (py::hasattr(v, "__float__") && !py::isinstance<py::str>(v) &&
-      !py::isinstance<py::sequence>(v))
-    return v.cast<double>();
-  if (py::isinstance<py::sequence>(v) && !py::isinstance<py::str>(v)) {
+  // A numpy array (a 0-d one is one number), list or tuple of numbers.
+  const bool scalar_array = py::hasattr(v, "ndim") && py::int_(v.attr("ndim")).cast<int>() == 0;
+  if (!text && !scalar_array && (py::isinstance<py::sequence>(v) || py::hasattr(v, "__array__"))) {
+    const py::object seq = py::hasattr(v, "tolist") ? v.attr("tolist")()
+                                                    : py::reinterpret_borrow<py::object>(v);
     std::vector<double> list;
-    for (auto item : v.cast<py::sequence>()) list.push_back(item.cast<double>());
+    for (auto item : py::iterable(seq)) list.push_back(real_arg(item, option));
     return list;
   }
+  if (!text && py::isinstance<py::float_>(v)) return real_arg(v, option);
+  if (!text && py::hasattr(v, "__index__") && !scalar_array) return integer_arg(v, option);
+  if (!text && (py::hasattr(v, "__float__") || scalar_array)) return real_arg(v, option);
   throw Error("--set: " + name + ": cannot use a Python " +
               std::string(py::str(v.get_type().attr("__name__"))) + " as a parameter value");
 }
@@ -50,19 +54,50 @@ py::dict spec_dict(const ParamSpec& p) {
   return d;
 }
 
-RunOptions run_options(const std::string& out, bool force, bool quiet, std::int64_t stop_at_step,
-                       double max_wall) {
+RunOptions run_options(const std::string& out, bool force, bool quiet, const py::object& stop_at_step,
+                       const py::object& max_wall) {
   RunOptions opt;
   opt.out = out;
   opt.force = force;
   opt.quiet = quiet;
-  opt.stop_at_step = stop_at_step;
-  opt.max_wall_seconds = max_wall;
+  // Checked by start_run and resume_run (model/options.hpp), as the CLI's options are.
+  if (!stop_at_step.is_none()) opt.stop_at_step = integer_arg(stop_at_step, opt_stop_at_step);
+  if (!max_wall.is_none()) opt.max_wall_seconds = real_arg(max_wall, opt_max_wall);
   opt.throw_numerical = true;  // NumericalError with its message, not status 4
   return opt;
 }
 
 }  // namespace
+
+std::int64_t integer_arg(const py::handle& value, const OptionName& name) {
+  const std::string type = py::str(value.get_type().attr("__name__"));
+  if (py::isinstance<py::bool_>(value))
+    option_error(name, py::str(value).cast<std::string>(), "not an integer (a bool)");
+  if (py::isinstance<py::float_>(value)) return integral_value(value.cast<double>(), name);
+  if (!py::hasattr(value, "__index__") || py::isinstance<py::str>(value))
+    option_error(name, py::repr(value).cast<std::string>(),
+                 "not an integer (a Python " + type + ")");
+  const py::int_ i = py::reinterpret_steal<py::int_>(PyNumber_Index(value.ptr()));
+  if (!i) throw py::error_already_set();
+  int overflow = 0;
+  const long long v = PyLong_AsLongLongAndOverflow(i.ptr(), &overflow);
+  if (overflow != 0)
+    option_error(name, py::repr(i).cast<std::string>(), "out of range (a 64-bit integer)");
+  return static_cast<std::int64_t>(v);
+}
+
+double real_arg(const py::handle& value, const OptionName& name) {
+  const std::string type = py::str(value.get_type().attr("__name__"));
+  if (py::isinstance<py::bool_>(value) || py::isinstance<py::str>(value) ||
+      !(py::hasattr(value, "__float__") || py::hasattr(value, "__index__")))
+    option_error(name, py::repr(value).cast<std::string>(), "not a number (a Python " + type + ")");
+  const double v = PyFloat_AsDouble(value.ptr());
+  if (v == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    option_error(name, py::repr(value).cast<std::string>(), "out of range of a double");
+  }
+  return v;
+}
 
 ParamSet make_params(const std::optional<std::string>& config, const py::object& sets) {
   ParamSet params = config && !config->empty() ? ParamSet::from_toml_file(*config) : ParamSet();
@@ -83,10 +118,12 @@ ParamSet make_params(const std::optional<std::string>& config, const py::object&
 SignalDispositions::SignalDispositions() {
   sigaction(SIGINT, nullptr, &old_int_);
   sigaction(SIGTERM, nullptr, &old_term_);
+  sigaction(SIGHUP, nullptr, &old_hup_);
 }
 SignalDispositions::~SignalDispositions() {
   sigaction(SIGINT, &old_int_, nullptr);
   sigaction(SIGTERM, &old_term_, nullptr);
+  sigaction(SIGHUP, &old_hup_, nullptr);
 }
 
 PYBIND11_MODULE(_core, m) {
@@ -113,18 +150,20 @@ PYBIND11_MODULE(_core, m) {
     return make_params(config, sets).to_toml();
   });
   m.def("run", [](std::optional<std::string> config, py::object sets, const std::string& out,
-                  bool force, bool quiet, std::int64_t stop_at_step, double max_wall) {
+                  bool force, bool quiet, py::object stop_at_step, py::object max_wall) {
     ParamSet params = make_params(config, sets);
     const RunOptions opt = run_options(out, force, quiet, stop_at_step, max_wall);
     py::gil_scoped_release release;
     SignalDispositions keep;
+    clear_stop_signal();  // a signal of an earlier call in this interpreter is not this run's
     return start_run(std::move(params), opt);
   });
-  m.def("resume", [](const std::string& out, bool quiet, std::int64_t stop_at_step,
-                     double max_wall) {
+  m.def("resume", [](const std::string& out, bool quiet, py::object stop_at_step,
+                     py::object max_wall) {
     const RunOptions opt = run_options(out, false, quiet, stop_at_step, max_wall);
     py::gil_scoped_release release;
     SignalDispositions keep;
+    clear_stop_signal();
     return resume_run(opt);
   });
   // Options not given keep the library's defaults (those of `shields sweep`); never MPI.
@@ -134,13 +173,15 @@ PYBIND11_MODULE(_core, m) {
     opt.plan = plan;
     opt.out = out;
     opt.executable = executable;
-    if (options.contains("jobs")) opt.jobs = options["jobs"].cast<int>();
+    // Checked by run_sweep (model/options.hpp), as the CLI's options are.
+    if (options.contains("jobs")) opt.jobs = integer_arg(options["jobs"], opt_jobs);
     if (options.contains("threads_per_run"))
-      opt.threads_per_run = options["threads_per_run"].cast<int>();
+      opt.threads_per_run = static_cast<int>(
+          check_threads(integer_arg(options["threads_per_run"], opt_threads_per_run)));
     if (options.contains("retry_failed")) opt.retry_failed = options["retry_failed"].cast<bool>();
     if (options.contains("quiet")) opt.quiet = options["quiet"].cast<bool>();
     if (options.contains("progress_interval"))
-      opt.progress_interval = options["progress_interval"].cast<double>();
+      opt.progress_interval = real_arg(options["progress_interval"], opt_progress_interval);
     opt.mpi = sweep::MpiMode::Off;
     opt.command_line = command_line;
     py::gil_scoped_release release;
@@ -157,10 +198,12 @@ PYBIND11_MODULE(_core, m) {
   m.def("analyze", [](const std::vector<std::string>& dirs, const std::string& out,
                       const py::dict& options) {
     std::vector<std::filesystem::path> paths(dirs.begin(), dirs.end());
+    check_distinct_directories(paths);  // model/options.hpp, as `shields analyze` checks them
     analysis::SweepAnalysisOptions opt;
     if (options.contains("n_boot")) opt.n_boot = options["n_boot"].cast<std::size_t>();
     if (options.contains("seed")) opt.seed = options["seed"].cast<std::uint64_t>();
-    if (options.contains("confidence")) opt.confidence = options["confidence"].cast<double>();
+    if (options.contains("confidence"))
+      opt.confidence = check_confidence(real_arg(options["confidence"], opt_confidence));
     if (options.contains("flow_times")) opt.flow_times = options["flow_times"].cast<std::size_t>();
     if (options.contains("depth_bin")) opt.depth_bin = options["depth_bin"].cast<double>();
     analysis::SweepAnalysisResult res;

@@ -46,8 +46,8 @@ class PySimulation {
 
   // Advances `steps` steps with the GIL released, looking for signals (Ctrl-C) every ~20 ms
   // between two steps: a pending KeyboardInterrupt first writes `interrupt_checkpoint` (if set).
-  void step(std::int64_t steps) {
-    if (steps < 0) throw Error("step: the number of steps must be >= 0");
+  void step(const py::object& steps_arg) {
+    const std::int64_t steps = check_count(integer_arg(steps_arg, {"steps", ""}), {"steps", ""});
     Busy busy(*this);
     auto last_check = std::chrono::steady_clock::now();
     for (std::int64_t k = 0; k < steps;) {
@@ -180,7 +180,8 @@ class PySimulation {
     d["at_rest"] = setup_.sim.at_rest();
     return d;
   }
-  std::string profile_csv(double bin) {
+  std::string profile_csv(const py::object& bin_arg) {
+    const double bin = real_arg(bin_arg, {"bin", ""});  // checked by measure_profile
     Busy busy(*this);
     return profile_csv_rows(measure_profile(setup_.sim, bin), 0, true);
   }

@@ -11,6 +11,7 @@
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
+#include "shields/model/options.hpp"
 
 namespace shields::cli {
 
@@ -50,6 +51,8 @@ void add_analyze_command(CLI::App& app) {
     if (args->n_boot > 0 && args->n_boot < 20)
       throw Error(fmt::format("--n-boot {}: use 0 (no bootstrap) or at least 20", args->n_boot));
     std::vector<std::filesystem::path> dirs(args->dirs.begin(), args->dirs.end());
+    check_distinct_directories(dirs);  // model/options.hpp, as the Python module checks them
+    check_confidence(args->confidence);
     std::filesystem::path out =
         args->out.empty() ? dirs.front() / "analysis" : std::filesystem::path(args->out);
     std::error_code ec;

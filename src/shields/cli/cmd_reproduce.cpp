@@ -24,9 +24,11 @@
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
+#include "shields/model/params_toml.hpp"
 #include "shields/sweep/mpi.hpp"
 #include "shields/sweep/plan.hpp"
 #include "shields/sweep/sweep.hpp"
+#include "shields/trajectory/durable_file.hpp"
 
 namespace shields::cli {
 
@@ -82,12 +84,10 @@ fs::path find_plans_dir(const std::string& given) {
 }
 
 std::vector<FigureSpec> read_manifest(const fs::path& file) {
-  toml::table doc;
-  try {
-    doc = toml::parse_file(file.string());
-  } catch (const toml::parse_error& e) {
-    throw Error(fmt::format("{}:{}: {}", file.string(), e.source().begin.line, e.description()));
-  }
+  check_input_file(file, "figure manifest");
+  std::ifstream in(file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const toml::table doc = parse_toml_document(text, file.string());
   std::vector<FigureSpec> out;
   const auto* figs = doc["figures"].as_table();
   if (!figs) throw Error(fmt::format("{}: needs [figures.<name>] tables", file.string()));
@@ -227,7 +227,7 @@ std::vector<fs::path> run_sweeps(const ReproduceArgs& a, const fs::path& dir,
     sweep::SweepOptions opt;
     opt.plan = dir / (p + ".toml");
     opt.out = fs::path(a.out) / "sweeps" / p;
-    opt.jobs = a.jobs;
+    if (a.jobs != 0) opt.jobs = a.jobs;  // checked by run_sweep (model/options.hpp)
     opt.quiet = a.quiet;
     opt.retry_failed = a.retry;
     opt.command_line =
@@ -363,10 +363,7 @@ void reproduce(const ReproduceArgs& a) {
   const int fig_rc = a.no_figures ? exit_ok : draw_figures(a, script, chosen, record);
   if (!a.no_figures) write_results_digest(a, script, record);
   record["total_wall_seconds"] = seconds_since(t_start);
-  {
-    std::ofstream js(out / "reproduce.json");
-    js << record.dump(2) << '\n';
-  }
+  write_file_durably(out / "reproduce.json", record.dump(2) + "\n");
   std::printf("reproduce: %s at scale %s in %.1f s; record in %s\n", a.figure.c_str(),
               a.scale.c_str(), seconds_since(t_start), (out / "reproduce.json").c_str());
   if (fig_rc != exit_ok) throw Exit{fig_rc == exit_bad_input ? exit_bad_input : exit_internal_error};

@@ -6,18 +6,18 @@
 
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
+#include "shields/model/options.hpp"
 #include "shields/protocols/registry.hpp"
 #include "shields/protocols/run.hpp"
+#include "shields/protocols/signals.hpp"
 
 namespace shields::cli {
 
 void add_run_command(CLI::App& app) {
   struct Args {
-    std::string config, resume, out;
+    std::string config, resume, out, stop_at_step, max_wall;
     std::vector<std::string> sets;
     bool force = false, quiet = false;
-    std::int64_t stop_at_step = -1;
-    double max_wall = 0;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("run", "run one simulation (protocol " + protocol_name_list() + ")");
@@ -31,16 +31,16 @@ void add_run_command(CLI::App& app) {
                   "write a checkpoint and stop (exit 3) at this step");
   cmd->add_option("--max-wall", args->max_wall,
                   "write a checkpoint and stop (exit 3) after this many wall seconds");
+  // Signals are recorded from the first instruction of the command (setup included).
+  cmd->parse_complete_callback([] { install_stop_signals(); });
   cmd->callback([args, cmd] {
-    if (cmd->count("--stop-at-step") && args->stop_at_step < 1)
-      throw Error(fmt::format("--stop-at-step {}: give a step >= 1", args->stop_at_step));
-    if (cmd->count("--max-wall") && !(args->max_wall > 0 && std::isfinite(args->max_wall)))
-      throw Error(fmt::format("--max-wall {}: give a positive number of seconds", args->max_wall));
+    // Converted here, checked by the library (model/options.hpp) as the Python module's are.
     RunOptions opt;
     opt.quiet = args->quiet;
     opt.force = args->force;
-    opt.stop_at_step = args->stop_at_step;
-    opt.max_wall_seconds = args->max_wall;
+    if (cmd->count("--stop-at-step"))
+      opt.stop_at_step = parse_integer_option(args->stop_at_step, opt_stop_at_step);
+    if (cmd->count("--max-wall")) opt.max_wall_seconds = parse_real_option(args->max_wall, opt_max_wall);
     if (!args->resume.empty()) {
       if (!args->config.empty() || !args->sets.empty())
         throw Error("--resume DIR takes no configuration or --set: the run continues as started");

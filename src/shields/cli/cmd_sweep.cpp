@@ -10,6 +10,7 @@
 
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
+#include "shields/model/options.hpp"
 #include "shields/sweep/catalog.hpp"
 #include "shields/sweep/plan.hpp"
 #include "shields/sweep/sweep.hpp"
@@ -108,9 +109,8 @@ void add_plan_command(CLI::App& app) {
 void add_sweep_command(CLI::App& app) {
   struct Args {
     std::string plan, out, executable;
-    int jobs = 0, threads = 1;
+    std::string jobs, threads = "1", interval = "5";
     bool retry = false, quiet = false, no_mpi = false;
-    double interval = 5.0;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -120,15 +120,14 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--out,-o", args->out, "sweep directory (new, or one made by this plan)")
       ->required();
   cmd->add_option("--jobs,-j", args->jobs,
-                  "runs at a time (default: all cores; under MPI: per rank, default 1)")
-      ->check(CLI::Range(1, 1 << 20));
-  cmd->add_option("--threads-per-run", args->threads, "OpenMP threads of each run (default 1)")
-      ->check(CLI::Range(1, 4096));
+                  fmt::format("runs at a time, 1 to {} (default: all cores; under MPI: per rank, "
+                              "default 1; never more than the plan's runs)",
+                              max_jobs));
+  cmd->add_option("--threads-per-run", args->threads, "OpenMP threads of each run (default 1)");
   cmd->add_flag("--retry-failed", args->retry, "run the failed and skipped runs again");
   cmd->add_flag("--quiet,-q", args->quiet, "no progress lines");
   cmd->add_option("--progress-interval", args->interval,
-                  "seconds between progress lines (default 5)")
-      ->check(CLI::Range(0.0, 1e6));
+                  "seconds between progress lines (default 5)");
   cmd->add_flag("--no-mpi", args->no_mpi, "never initialise MPI, even under mpirun");
   cmd->add_option("--shields", args->executable,
                   "the shields binary that runs each simulation (default: this one)");
@@ -136,11 +135,13 @@ void add_sweep_command(CLI::App& app) {
     sweep::SweepOptions opt;
     opt.plan = args->plan;
     opt.out = args->out;
-    opt.jobs = args->jobs;
-    opt.threads_per_run = args->threads;
+    // Converted here, checked by the library (model/options.hpp) as the Python module's are.
+    if (!args->jobs.empty()) opt.jobs = parse_integer_option(args->jobs, opt_jobs);
+    opt.threads_per_run =
+        static_cast<int>(check_threads(parse_integer_option(args->threads, opt_threads_per_run)));
     opt.retry_failed = args->retry;
     opt.quiet = args->quiet;
-    opt.progress_interval = args->interval;
+    opt.progress_interval = parse_real_option(args->interval, opt_progress_interval);
     opt.executable = args->executable;
     opt.mpi = args->no_mpi ? sweep::MpiMode::Off : sweep::MpiMode::Auto;
     opt.command_line = own_command_line();

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 
 namespace shields::io {
 
@@ -22,34 +23,18 @@ std::uint64_t fnv1a64(const void* data, std::size_t size, std::uint64_t h) {
 
 void BinaryWriter::write_file(const std::filesystem::path& path, const char magic[8],
                               std::uint32_t version) const {
-  const auto tmp = path.string() + ".tmp";
-  std::error_code ec;
-  {
-    std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw IoError(fmt::format("cannot write '{}': {}", tmp, std::strerror(errno)));
-    const std::uint64_t size = buf_.size(), sum = fnv1a64(buf_.data(), buf_.size());
-    bool ok = std::fwrite(magic, 1, 8, f) == 8 && std::fwrite(&version, sizeof version, 1, f) == 1 &&
-              std::fwrite(&size, sizeof size, 1, f) == 1 &&
-              std::fwrite(buf_.data(), 1, buf_.size(), f) == buf_.size() &&
-              std::fwrite(&sum, sizeof sum, 1, f) == 1;
-    ok = (std::fflush(f) == 0) && ok;
-    ok = (std::fclose(f) == 0) && ok;
-    if (!ok) {
-      const int err = errno;
-      std::filesystem::remove(tmp, ec);
-      throw IoError(fmt::format("writing '{}' failed: {}", tmp, std::strerror(err)));
-    }
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError(fmt::format("cannot replace '{}': {}", path.string(), ec.message()));
-  }
+  const std::uint64_t size = buf_.size(), sum = fnv1a64(buf_.data(), buf_.size());
+  auto bytes = [](const auto& v) {
+    return std::string_view(reinterpret_cast<const char*>(&v), sizeof v);
+  };
+  write_file_durably(path, {std::string_view(magic, 8), bytes(version), bytes(size),
+                            std::string_view(buf_.data(), buf_.size()), bytes(sum)});
 }
 
 BinaryReader::BinaryReader(const std::filesystem::path& path, const char magic[8],
                            std::uint32_t version)
     : path_(path) {
+  check_input_file(path, "checkpoint");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(fmt::format("cannot read '{}'", path.string()));
   std::vector<char> all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -31,7 +31,7 @@ class BinaryWriter {
     put<std::uint64_t>(s.size());
     append(s.data(), s.size());
   }
-  // Atomic: write PATH.tmp, flush, rename over PATH.
+  // Durable and atomic: trajectory/durable_file.hpp.
   void write_file(const std::filesystem::path& path, const char magic[8],
                   std::uint32_t version) const;
 

@@ -1,5 +1,6 @@
 #include "shields/io/state_file.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include "shields/engine/state_check.hpp"
 #include "shields/io/checkpoint.hpp"
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/lammps_data.hpp"
 
 namespace shields::io {
@@ -34,9 +36,7 @@ void write_state_csv(const std::filesystem::path& path, const State& state, cons
                        s.x[i], s.y[i], s.vx[i], s.vy[i]);
     out += spin ? fmt::format(",{:.17g}\n", s.omega[i]) : "\n";
   }
-  std::ofstream f(path, std::ios::binary);
-  f << out;
-  if (!f) throw IoError(fmt::format("cannot write '{}' (disk full or no permission?)", path.string()));
+  write_file_durably(path, out);
 }
 
 namespace {
@@ -61,9 +61,45 @@ double parse_number(const std::string& text, const std::string& where, const std
   return v;
 }
 
+// A grain id: an exact integer, 0 to 2^53 ("1.5" and "1e30" are refused, not rounded or wrapped).
+std::int64_t parse_id(const std::string& text, const std::string& where) {
+  std::int64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  constexpr std::int64_t max_id = std::int64_t{1} << 53;
+  if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || v < 0 || v > max_id)
+    throw Error(fmt::format("{}: column 'id': '{}' is not an integer from 0 to {}", where, text,
+                            max_id));
+  return v;
+}
+
+// A metadata line "# key = value": width, theta and time, when present, must be numbers (width
+// > 0): a present but invalid value is an error, never ignored.
+void read_metadata(const std::string& line, const std::string& where, LoadedState& out) {
+  const auto eq = line.find('=');
+  if (eq == std::string::npos) return;
+  auto trim = [](std::string s) {
+    s.erase(0, s.find_first_not_of(" \t\r#"));
+    s.erase(s.find_last_not_of(" \t\r") + 1);
+    return s;
+  };
+  const std::string key = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
+  if (key != "width" && key != "theta" && key != "time") return;
+  double v = 0;
+  const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
+  const bool number = !value.empty() && ec == std::errc{} && end == value.data() + value.size() &&
+                      std::isfinite(v);
+  if (!number || (key == "width" && !(v > 0)) || (key != "time" && v < 0))
+    throw Error(fmt::format("{}: '# {} = {}': {} must be a finite number{}", where, key, value,
+                            key, key == "width" ? " > 0" : " >= 0"));
+  if (key == "width") out.state.width = v;
+  if (key == "theta") out.theta = v;
+  if (key == "time") out.time = v;
+}
+
 }  // namespace
 
 LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio) {
+  check_input_file(path, "start state");
   std::ifstream in(path);
   if (!in) throw Error(fmt::format("cannot read start state '{}'", path.string()));
   LoadedState out;
@@ -75,15 +111,10 @@ LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio)
   while (std::getline(in, line)) {
     ++line_no;
     const std::string where = fmt::format("{}:{}", path.string(), line_no);
+    if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // a UTF-8 BOM
     if (line.empty() || line == "\r") continue;
     if (line[0] == '#') {
-      double v;
-      char key[32];
-      if (std::sscanf(line.c_str(), "# %31s = %lf", key, &v) == 2) {
-        if (std::string(key) == "width") out.state.width = v;
-        if (std::string(key) == "theta") out.theta = v;
-        if (std::string(key) == "time") out.time = v;
-      }
+      read_metadata(line, where, out);
       continue;
     }
     auto cells = split_csv(line);
@@ -115,7 +146,7 @@ LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio)
     out.state.vy[i] = col.count("vy") ? get("vy") : 0.0;
     out.state.omega[i] = col.count("omega") ? get("omega") : 0.0;
     out.state.species[i] = static_cast<std::uint8_t>(species);
-    out.state.id[i] = have_id ? static_cast<std::int64_t>(get("id")) : static_cast<std::int64_t>(i);
+    out.state.id[i] = have_id ? parse_id(cells[col.at("id")], where) : static_cast<std::int64_t>(i);
     out.lines.push_back(line_no);
   }
   if (col.empty()) throw Error(fmt::format("{}: no header line", path.string()));
@@ -177,6 +208,10 @@ LoadedState load_start_state(const std::string& start_from, double size_ratio) {
     LoadedState out;
     out.file = p.string();
     out.state = get_state(c).state.sorted_by_id();
+    if (!(out.state.width > 0) || !std::isfinite(out.state.width))
+      throw Error(fmt::format("run.start_from = '{}': the checkpoint's width {} is not a finite "
+                              "number > 0",
+                              start_from, out.state.width));
     out.theta = run.theta;
     out.time = static_cast<double>(run.step) * run.dt;
     return out;

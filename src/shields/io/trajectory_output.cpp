@@ -1,11 +1,16 @@
 #include "shields/io/trajectory_output.hpp"
 
+#include <charconv>
+#include <string_view>
+#include <vector>
+
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
 #include "shields/trajectory/frame_csv.hpp"
 #include "shields/trajectory/h5md.hpp"
 #include "shields/trajectory/lammps_dump.hpp"
+#include "shields/trajectory/text_io.hpp"
 #include "shields/trajectory/vtk_writer.hpp"
 #include "shields/version.hpp"
 
@@ -48,6 +53,33 @@ trajectory::Frame make_frame(Simulation& sim, bool with_forces) {
   return f;
 }
 
+namespace {
+
+// A writer's failure while it writes (HDF5's included) is an I/O failure, exit 5 (README "Failure
+// behaviour"): the input was checked before the run started.
+template <class Write>
+void as_io_failure(const fs::path& file, Write&& write) {
+  try {
+    write();
+  } catch (const IoError&) {
+    throw;
+  } catch (const NumericalError&) {
+    throw;
+  } catch (const Error& e) {
+    throw IoError(fmt::format("'{}': writing the trajectory failed (disk full or no permission?): {}",
+                              file.string(), e.what()));
+  }
+}
+
+fs::path trajectory_file(const fs::path& dir, const std::string& format) {
+  if (format == "h5md") return dir / "trajectory.h5";
+  if (format == "vtk") return dir / "trajectory";
+  if (format == "lammps") return dir / "trajectory.dump";
+  return dir / "frames";
+}
+
+}  // namespace
+
 struct TrajectoryOutput::Impl {
   std::string format;
   fs::path dir;
@@ -65,6 +97,13 @@ void TrajectoryOutput::open(const fs::path& dir, const std::string& format, std:
   impl_->format = format;
   impl_->dir = dir;
   impl_->forces = with_forces;
+  if (format != "h5md" && format != "vtk" && format != "lammps" && format != "csv")
+    throw Error(fmt::format("output.trajectory_format: unknown format '{}'", format));
+  as_io_failure(trajectory_file(dir, format), [&] { open_new(dir, format, n, width, with_forces, with_spin); });
+}
+
+void TrajectoryOutput::open_new(const fs::path& dir, const std::string& format, std::size_t n,
+                                double width, bool with_forces, bool with_spin) {
   if (format == "h5md") {
     trajectory::H5mdProvenance who;
     who.creator_version = version;
@@ -73,35 +112,49 @@ void TrajectoryOutput::open(const fs::path& dir, const std::string& format, std:
     impl_->vtk.open(dir / "trajectory", "frame");
   } else if (format == "lammps") {
     impl_->dump.open(dir / "trajectory.dump");
-  } else if (format == "csv") {
-    fs::create_directories(dir / "frames");
   } else {
-    throw Error(fmt::format("output.trajectory_format: unknown format '{}'", format));
+    fs::create_directories(dir / "frames");
   }
 }
 
-void TrajectoryOutput::open_append(const fs::path& dir, const std::string& format,
-                                   std::int64_t after_step, bool with_forces) {
+std::size_t TrajectoryOutput::open_append(const fs::path& dir, const std::string& format,
+                                          std::int64_t after_step, bool with_forces,
+                                          std::optional<std::size_t> expected) {
   impl_->format = format;
   impl_->dir = dir;
   impl_->forces = with_forces;
-  if (format == "h5md") {
-    impl_->h5md.open_append(dir / "trajectory.h5", after_step);
-  } else if (format == "vtk") {
-    impl_->vtk.open_append(dir / "trajectory", "frame", after_step);
-  } else if (format == "lammps") {
-    impl_->dump.open_append(dir / "trajectory.dump", after_step);
-  } else {
-    fs::create_directories(dir / "frames");
+  if (format == "h5md") return impl_->h5md.open_append(dir / "trajectory.h5", after_step, expected);
+  if (format == "vtk") return impl_->vtk.open_append(dir / "trajectory", "frame", after_step, expected);
+  if (format == "lammps")
+    return impl_->dump.open_append(dir / "trajectory.dump", after_step, expected);
+  // CSV frames, one file per frame named for its step (docs/trajectory-formats.md).
+  fs::create_directories(dir / "frames");
+  std::size_t kept = 0;
+  std::vector<fs::path> later;
+  for (const auto& e : fs::directory_iterator(dir / "frames")) {
+    const std::string name = e.path().filename().string();
+    std::int64_t step = 0;
+    const char* digits = name.c_str() + 6;
+    const auto [end, ec] = std::from_chars(digits, name.c_str() + name.size(), step);
+    if (name.rfind("frame_", 0) != 0 || ec != std::errc{} || std::string_view(end) != ".csv")
+      continue;
+    if (step <= after_step) ++kept;
+    else later.push_back(e.path());
   }
+  trajectory::detail::check_frames_kept(dir / "frames", kept, expected, after_step);
+  for (const auto& p : later) fs::remove(p);
+  return kept;
 }
 
 void TrajectoryOutput::append(Simulation& sim) {
   const trajectory::Frame f = make_frame(sim, impl_->forces);
-  if (impl_->format == "h5md") impl_->h5md.append(f);
-  else if (impl_->format == "vtk") impl_->vtk.append(f);
-  else if (impl_->format == "lammps") impl_->dump.append(f);
-  else trajectory::write_frame_csv(impl_->dir / "frames" / fmt::format("frame_{:012d}.csv", f.step), f);
+  as_io_failure(trajectory_file(impl_->dir, impl_->format), [&] {
+    if (impl_->format == "h5md") impl_->h5md.append(f);
+    else if (impl_->format == "vtk") impl_->vtk.append(f);
+    else if (impl_->format == "lammps") impl_->dump.append(f);
+    else
+      trajectory::write_frame_csv(impl_->dir / "frames" / fmt::format("frame_{:012d}.csv", f.step), f);
+  });
 }
 
 }  // namespace shields::io

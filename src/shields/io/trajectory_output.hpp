@@ -2,6 +2,7 @@
 // Trajectory frames of a run (output.trajectory_interval, output.trajectory_format), written with the
 // writers of src/shields/trajectory/; resumable at a checkpoint's step.
 #include <filesystem>
+#include <optional>
 #include <memory>
 #include <string>
 
@@ -22,12 +23,17 @@ class TrajectoryOutput {
   // With `with_spin` (frictional runs) frames carry the grains' angular velocities.
   void open(const std::filesystem::path& dir, const std::string& format, std::size_t n,
             double width, bool with_forces, bool with_spin = false);
-  // Continues after a checkpoint: keeps the frames up to and including `after_step`.
-  void open_append(const std::filesystem::path& dir, const std::string& format,
-                   std::int64_t after_step, bool with_forces);
+  // Continues after a checkpoint: keeps the frames up to and including `after_step` (and removes
+  // later ones) and returns how many. With `expected` (the checkpoint's count), a trajectory that
+  // keeps another number is refused (shields::Error) before anything is cut or removed.
+  std::size_t open_append(const std::filesystem::path& dir, const std::string& format,
+                          std::int64_t after_step, bool with_forces,
+                          std::optional<std::size_t> expected = std::nullopt);
   void append(Simulation& sim);
 
  private:
+  void open_new(const std::filesystem::path& dir, const std::string& format, std::size_t n,
+                double width, bool with_forces, bool with_spin);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -152,8 +152,14 @@ Model Model::from_params(const ParamSet& p) {
   if (m.width < m.min_width())
     throw Error(fmt::format(
         "system.width = {} is too narrow: with size_ratio = {} and run.skin = {} a grain would "
-        "reach its own periodic image; the width must be at least 2 size_ratio + skin = {:.4g}",
+        "reach its own periodic image; the width must be at least 2 size_ratio + skin = {}",
         m.width, m.size_ratio, m.skin, m.min_width()));
+  // Beyond it, a step's displacement of a slow grain is lost to the rounding of x.
+  constexpr double max_width = 1e6;
+  if (!(m.width <= max_width))
+    throw Error(fmt::format("system.width = {} is wider than {:.0e} D_s: positions that large "
+                            "round away a slow grain's motion in one step",
+                            m.width, max_width));
   check_time_step(m, p.real("run.t_max"));
   return m;
 }
@@ -172,6 +178,17 @@ void Model::check_time_step(const Model& m, double t_max) {
   if (!(m.dt > 0) || !std::isfinite(m.dt))
     throw Error(fmt::format("time step dt = {} (run.dt_fraction x t_c) is not a positive number",
                             m.dt));
+  if (m.v0 * m.dt > max_fluid_step)
+    throw Error(fmt::format(
+        "model.theta = {}: the fluid velocity scale v0 = Θ m/B = {:.4g} V_s carries a grain "
+        "{:.3g} D_s in one time step dt = {:.4g} tau_s (at most {} D_s): the step cannot resolve "
+        "the drag toward the fluid; lower model.theta or run.dt_fraction, or raise model.gamma",
+        m.theta, m.v0, m.v0 * m.dt, m.dt, max_fluid_step));
+  if (std::isfinite(t_max) && t_max / m.dt > max_run_steps)
+    throw Error(fmt::format(
+        "time step dt = {:.4g} tau_s (run.dt_fraction x t_c): run.t_max = {} would take {:.3g} "
+        "steps, more than {:.0e}; raise run.dt_fraction or lower run.t_max",
+        m.dt, t_max, t_max / m.dt, max_run_steps));
   if (m.dt > t_max)
     throw Error(fmt::format(
         "time step dt = {:.4g} tau_s (run.dt_fraction x t_c) is longer than run.t_max = {}: the "

@@ -85,8 +85,15 @@ struct Model {
   std::array<Species, 2> species{};
 
   static Model from_params(const ParamSet& params);
+  // The most steps a run bounded by t_max may take (README "Failure behaviour").
+  static constexpr double max_run_steps = 1e12;
+  // The farthest the fluid velocity scale v0 may carry a grain in one step, in D_s.
+  static constexpr double max_fluid_step = 1.0;
+  // A grain moving farther than this in one step (in D_s) is a numerical blow-up (exit 4).
+  static constexpr double max_grain_step = 1.0;
   // Refuses a time step that cannot resolve the run: a collision time far longer than the
-  // gravitational time, or dt > t_max (shields::Error saying which).
+  // gravitational time, a fluid velocity scale carrying a grain more than max_fluid_step per step,
+  // dt > t_max, or more than max_run_steps steps to t_max (shields::Error saying which).
   static void check_time_step(const Model& m, double t_max);
 
   // Changes Θ (protocol B) and the fluid velocity scale v0 (the coupled fluid's stress τ) with it.

@@ -2,6 +2,7 @@
 #include "shields/model/params_toml.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -13,8 +14,10 @@
 #include "shields/kernels/drag.hpp"
 #include "shields/kernels/fluid.hpp"
 #include "shields/model/error.hpp"
+#include "shields/model/options.hpp"
 #include "shields/model/spelling.hpp"
 #include "shields/protocols/registry.hpp"
+#include "shields/trajectory/durable_file.hpp"
 
 namespace shields {
 
@@ -270,6 +273,7 @@ ParamValue parse_assignment_value(const ParamSpec& spec, std::string_view raw,
   // Reuse TOML's scalar grammar: "x = <value>".
   toml::table doc;
   bool parsed = false;
+  check_toml_bounds(text, where.empty() ? spec.name() : where + ": " + spec.name());
   try {
     doc = toml::parse("x = " + text);
     parsed = true;
@@ -278,7 +282,7 @@ ParamValue parse_assignment_value(const ParamSpec& spec, std::string_view raw,
   if (!parsed || !doc.contains("x")) {
     if (spec.kind == ParamKind::String) return text;  // bare string
     throw Error(fmt::format("{}{}: cannot parse value '{}' as {}", where_prefix(where), spec.name(),
-                            text, kind_name(spec.kind)));
+                            excerpt(text), kind_name(spec.kind)));
   }
   const toml::node& node = *doc.get("x");
   switch (spec.kind) {
@@ -403,16 +407,20 @@ const ParamSpec* find_param(std::string_view full_name) {
   return nullptr;
 }
 
-std::string closest_param(std::string_view name) {
-  std::string best;
+std::string unknown_param_hint(std::string_view name) {
+  const std::string_view key = name.substr(name.find('.') + 1);
+  const ParamSpec* best = nullptr;
   std::size_t best_d = std::numeric_limits<std::size_t>::max();
   for (const auto& p : parameter_table()) {
     // Compare against the full name and against the bare key (a key put in the wrong section).
-    std::size_t d = std::min(edit_distance(name, p.name()),
-                             edit_distance(name.substr(name.find('.') + 1), p.key) + 1);
-    if (d < best_d) best_d = d, best = p.name();
+    std::size_t d = std::min(edit_distance(name, p.name()), edit_distance(key, p.key) + 1);
+    if (d < best_d) best_d = d, best = &p;
   }
-  return best;
+  // A suggestion only when it is close, key to key: "fluid.foo" is no misspelling of "model.b".
+  const std::size_t key_d = best ? edit_distance(key, best->key) : key.size();
+  if (!best || key_d >= key.size() || std::min(best_d, key_d) > std::max<std::size_t>(1, key.size() / 2))
+    return "no parameter is close to it; `shields params` lists them all";
+  return fmt::format("did you mean '{}'?", best->name());
 }
 
 ParamValue validate_value(const ParamSpec& spec, ParamValue value, const std::string& where) {
@@ -433,7 +441,8 @@ ParamValue validate_value(const ParamSpec& spec, ParamValue value, const std::st
       (spec.kind == ParamKind::String && std::holds_alternative<std::string>(value)) ||
       (spec.kind == ParamKind::RealList && std::holds_alternative<std::vector<double>>(value));
   if (!kind_ok)
-    throw Error(fmt::format("{}: expected {}, got {}", pre, kind_name(spec.kind), format_value(value)));
+    throw Error(fmt::format("{}: expected {}, got {}", pre, kind_name(spec.kind),
+                            excerpt(format_value(value))));
   auto check_number = [&](double v) {
     if (std::isinf(v) && !spec.allows_inf)
       throw Error(fmt::format("{}: value {} is out of range {}: this parameter must be finite", pre,
@@ -450,7 +459,7 @@ ParamValue validate_value(const ParamSpec& spec, ParamValue value, const std::st
     for (double v : *l) check_number(v);
   if (auto* s = std::get_if<std::string>(&value); s && !spec.choices.empty()) {
     if (std::find(spec.choices.begin(), spec.choices.end(), *s) == spec.choices.end())
-      throw Error(fmt::format("{}: '{}' is not {}", pre, *s, spec.range_text()));
+      throw Error(fmt::format("{}: '{}' is not {}", pre, excerpt(*s), spec.range_text()));
   }
   return value;
 }
@@ -465,8 +474,8 @@ ParamSet::ParamSet() {
 void ParamSet::set(std::string_view name, ParamValue value, const std::string& where) {
   const ParamSpec* spec = find_param(name);
   if (!spec)
-    throw Error(fmt::format("{}unknown parameter '{}' (did you mean '{}'?)", where_prefix(where),
-                            name, closest_param(name)));
+    throw Error(fmt::format("{}unknown parameter '{}' ({})", where_prefix(where),
+                            name, unknown_param_hint(name)));
   values_[spec->name()] = validate_value(*spec, std::move(value), where);
   explicit_[spec->name()] = true;
 }
@@ -475,10 +484,10 @@ void ParamSet::set_from_assignment(std::string_view assignment) {
   // One assignment per --set: a second line would be parsed as TOML and silently dropped.
   if (assignment.find_first_of("\n\r") != std::string_view::npos)
     throw Error(fmt::format("--set '{}': one section.key=value per --set (the value spans lines)",
-                            assignment));
+                            excerpt(assignment)));
   auto eq = assignment.find('=');
   if (eq == std::string_view::npos)
-    throw Error(fmt::format("--set '{}': expected section.key=value", assignment));
+    throw Error(fmt::format("--set '{}': expected section.key=value", excerpt(assignment)));
   std::string name(assignment.substr(0, eq));
   std::string raw(assignment.substr(eq + 1));
   auto trim = [](std::string& s) {
@@ -489,23 +498,72 @@ void ParamSet::set_from_assignment(std::string_view assignment) {
   trim(raw);
   const ParamSpec* spec = find_param(name);
   if (!spec)
-    throw Error(fmt::format("--set: unknown parameter '{}' (did you mean '{}'?)", name,
-                            closest_param(name)));
+    throw Error(fmt::format("--set: unknown parameter '{}' ({})", name,
+                            unknown_param_hint(name)));
   set(name, parse_assignment_value(*spec, raw, "--set"), "--set");
 }
 
 ParamSet ParamSet::from_toml_file(const std::filesystem::path& path) {
+  check_input_file(path, "configuration");
   std::ifstream in(path, std::ios::binary);
-  std::error_code ec;
-  if (!in || !std::filesystem::is_regular_file(path, ec))
-    throw Error(fmt::format("cannot read configuration '{}': no such file or not readable",
-                            path.string()));
+  if (!in)
+    throw Error(fmt::format("cannot read configuration '{}': not readable", path.string()));
   std::ostringstream text;
   text << in.rdbuf();
   return from_toml_string(text.str(), path.string());
 }
 
+void check_toml_bounds(std::string_view text, const std::string& source_name) {
+  // A scan of the text before the parser (whose recursion is as deep as the nesting): quoted
+  // strings and comments skipped, dotted-key chains ("a.b.c", also quoted parts) and open
+  // brackets counted (README "Failure behaviour").
+  int line = 1, depth = 0, parts = 0;
+  bool after_dot = false;
+  auto fail = [&](const std::string& what) {
+    throw Error(fmt::format("{}:{}: {} (at most {}): refusing to parse", source_name, line, what,
+                            max_toml_nesting));
+  };
+  auto segment = [&] {
+    parts = after_dot ? parts + 1 : 1;
+    after_dot = false;
+    if (parts > max_toml_nesting) fail("a key or value of more dotted parts than allowed");
+  };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') ++line;
+    if (c == '#') {
+      while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+    } else if (c == '"' || c == '\'') {
+      const bool triple = text.substr(i, 3) == std::string(3, c);
+      std::size_t j = i + (triple ? 3 : 1);
+      for (; j < text.size(); ++j) {
+        if (text[j] == '\n') ++line;
+        if (c == '"' && text[j] == '\\') { ++j; continue; }
+        if (text[j] == c && (!triple || text.substr(j, 3) == std::string(3, c))) break;
+      }
+      i = triple ? std::min(text.size(), j + 2) : j;
+      segment();
+    } else if (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '+') {
+      while (i + 1 < text.size() && (std::isalnum(static_cast<unsigned char>(text[i + 1])) ||
+                                     text[i + 1] == '_' || text[i + 1] == '-' || text[i + 1] == '+'))
+        ++i;
+      segment();
+    } else if (c == '.') {
+      after_dot = parts > 0;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_toml_nesting) fail("arrays or tables nested deeper than allowed");
+      parts = 0, after_dot = false;
+    } else if (c == ']' || c == '}') {
+      depth = std::max(0, depth - 1);
+      parts = 0, after_dot = false;
+    } else if (c != ' ' && c != '\t') {
+      parts = 0, after_dot = false;
+    }
+  }
+}
+
 toml::table parse_toml_document(std::string_view text, const std::string& source_name) {
+  check_toml_bounds(text, source_name);
   try {
     return toml::parse(text, source_name);
   } catch (const toml::parse_error& e) {
@@ -527,8 +585,8 @@ ParamSet ParamSet::from_toml_string(std::string_view text, const std::string& so
       std::string name = std::string(section.str()) + "." + std::string(key.str());
       std::string where = source_line(val.source(), source_name);
       if (!find_param(name))
-        throw Error(fmt::format("{}: unknown parameter '{}' (did you mean '{}'?)", where, name,
-                                closest_param(name)));
+        throw Error(fmt::format("{}: unknown parameter '{}' ({})", where, name,
+                                unknown_param_hint(name)));
       set.set(name, param_value_from_toml(val, name, where), where);
     }
   }

@@ -44,8 +44,9 @@ std::string format_value(const ParamValue& value);
 const std::vector<ParamSpec>& parameter_table();
 // nullptr if no such parameter.
 const ParamSpec* find_param(std::string_view full_name);
-// The known parameter name closest to `name` (edit distance), for "did you mean" messages.
-std::string closest_param(std::string_view name);
+// For a message about an unknown parameter: "did you mean 'NAME'?" with the closest known name
+// (edit distance), when one is close, else a pointer to `shields params`.
+std::string unknown_param_hint(std::string_view name);
 
 // A complete, validated assignment of every parameter (defaults where not set).
 class ParamSet {

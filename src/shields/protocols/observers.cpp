@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
+#include "shields/model/options.hpp"
 
 namespace shields {
 
@@ -59,7 +60,13 @@ Profile measure_profile(Simulation& sim, double bin) {
   p.surface_height = surface_height(s.y, phi, m.surface_bin);
   p.spin = m.frictional();
   p.coupled = m.coupled_fluid();
-  const std::size_t nb = bin_index(*std::max_element(s.y.begin(), s.y.end()), bin) + 1;
+  check_positive(bin, {"bin", "output.profile_bin"});
+  const double y_top = *std::max_element(s.y.begin(), s.y.end());
+  if (!(y_top / bin < max_profile_bins))
+    throw OptionError(fmt::format("bin (output.profile_bin) = {}: the bed's {} D_s would need more "
+                                  "than {} bins; give a larger bin",
+                                  bin, y_top, max_profile_bins));
+  const std::size_t nb = bin_index(y_top, bin) + 1;
   p.layers.assign(nb, ProfileLayer{});
   for (std::size_t i = 0; i < s.size(); ++i) {
     ProfileLayer& L = p.layers[bin_index(s.y[i], bin)];

@@ -37,6 +37,8 @@ struct Profile {
   std::vector<ProfileLayer> layers;
 };
 
+// `bin` > 0 and finite, and at most max_profile_bins bins up to the highest grain (OptionError).
+inline constexpr double max_profile_bins = 1e7;
 Profile measure_profile(Simulation& sim, double bin);
 
 // CSV: one row per layer and snapshot (tidy). `header` writes the column names first.

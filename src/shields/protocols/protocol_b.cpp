@@ -249,7 +249,7 @@ std::string ProtocolB::events_csv() const {
 }
 
 void ProtocolB::write_files(const std::filesystem::path& dir) const {
-  write_whole_file(dir / "events.csv", events_csv());
+  write_file_durably(dir / "events.csv", events_csv());
 }
 
 std::unique_ptr<Protocol> make_protocol_b(const ParamSet& params, const Model& model) {

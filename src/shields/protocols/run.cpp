@@ -10,10 +10,12 @@
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
+#include "shields/model/options.hpp"
 #include "shields/protocols/run_checkpoint.hpp"
 #include "shields/protocols/run_lock.hpp"
 #include "shields/protocols/run_loop.hpp"
 #include "shields/protocols/run_setup.hpp"
+#include "shields/protocols/signals.hpp"
 
 namespace shields {
 
@@ -22,10 +24,10 @@ namespace fs = std::filesystem;
 namespace {
 
 // Files a run writes in its directory, by name: --force removes these and nothing else.
-const char* const owned_files[] = {"config.toml",     "timeseries.csv",  "profiles.csv",
-                                   "events.csv",      "final_state.csv", "summary.json",
-                                   "checkpoint.bin",  "trajectory.h5",   "trajectory.dump",
-                                   "final_state.csv.tmp", "summary.json.tmp", "checkpoint.bin.tmp"};
+// (and their temporary files NAME.tmp: trajectory/durable_file.hpp).
+const char* const owned_files[] = {"config.toml",    "timeseries.csv",  "profiles.csv",
+                                   "events.csv",     "final_state.csv", "summary.json",
+                                   "checkpoint.bin", "trajectory.h5",   "trajectory.dump"};
 
 bool digits(std::string_view s) {
   return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
@@ -47,7 +49,10 @@ bool owned_trajectory_file(const std::string& dir, std::string name) {
 // Removes what an earlier run wrote in `out`, by name; anything else is left and named.
 void remove_run_files(const fs::path& out, bool quiet) {
   std::error_code ec;
-  for (const char* f : owned_files) fs::remove(out / f, ec);
+  for (const char* f : owned_files) {
+    fs::remove(out / f, ec);
+    fs::remove(out / (std::string(f) + ".tmp"), ec);
+  }
   std::vector<std::string> foreign;
   for (const char* d : {"frames", "trajectory"}) {
     if (!fs::is_directory(out / d, ec)) continue;
@@ -92,9 +97,26 @@ std::unique_ptr<RunDirLock> prepare_directory(const fs::path& out, const RunOpti
 
 }  // namespace
 
+void check_run_options(const RunOptions& options) {
+  if (options.stop_at_step) check_stop_at_step(*options.stop_at_step);
+  if (options.max_wall_seconds) check_max_wall(*options.max_wall_seconds);
+  if (options.out.empty()) throw OptionError("out (--out): give the run's directory");
+}
+
+// A signal during the setup, before the directory is touched: nothing written, exit 128 + N.
+int signalled_in_setup() {
+  const int sig = stop_signal();
+  if (sig == 0) return 0;
+  std::fprintf(stderr, "shields: stopped by signal %d during the setup; nothing written\n", sig);
+  return exit_signalled(sig);
+}
+
 int start_run(ParamSet params, const RunOptions& options) {
+  install_stop_signals();
+  check_run_options(options);
   // Everything is validated and loaded before the directory is touched.
   RunSetup setup = setup_run(std::move(params));
+  if (const int rc = signalled_in_setup()) return rc;
   const auto lock = prepare_directory(options.out, options);
   RunLoop run(std::move(setup.params), options, std::move(setup.sim));
   run.start();
@@ -102,6 +124,8 @@ int start_run(ParamSet params, const RunOptions& options) {
 }
 
 int resume_run(const RunOptions& options) {
+  install_stop_signals();
+  check_run_options(options);
   const fs::path ckpt = options.out / "checkpoint.bin";
   std::error_code ec;
   if (!fs::is_directory(options.out, ec))
@@ -113,10 +137,11 @@ int resume_run(const RunOptions& options) {
   if (!fs::exists(ckpt, ec))
     throw Error(fmt::format("cannot resume '{}': no checkpoint.bin there", options.out.string()));
   CheckpointedRun c = read_run_checkpoint(ckpt);
-  if (options.stop_at_step >= 0 && options.stop_at_step <= c.sim.step_count())
-    throw Error(fmt::format("--stop-at-step {}: the checkpoint is at step {} already; give a later "
-                            "step",
-                            options.stop_at_step, c.sim.step_count()));
+  if (const int rc = signalled_in_setup()) return rc;
+  if (options.stop_at_step && *options.stop_at_step <= c.sim.step_count())
+    throw OptionError(fmt::format("{} = {}: the checkpoint is at step {} already; give a later step",
+                                  opt_stop_at_step.text(), *options.stop_at_step,
+                                  c.sim.step_count()));
   RunLoop run(std::move(c.params), options, std::move(c.sim));
   run.restore(c.checkpoint, c.wall_seconds, c.neighbor_list_builds);
   return run.execute();

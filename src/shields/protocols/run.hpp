@@ -3,6 +3,7 @@
 // results: config.toml, timeseries.csv, profiles.csv, events.csv (B), final_state.csv, summary.json.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 
 #include "shields/model/error.hpp"
 #include "shields/model/params.hpp"
@@ -13,12 +14,17 @@ struct RunOptions {
   std::filesystem::path out;
   bool quiet = false;
   bool force = false;                // allow writing into a non-empty directory
-  std::int64_t stop_at_step = -1;    // checkpoint and stop at this step (tests, job time limits)
-  double max_wall_seconds = 0;       // checkpoint and stop after this much wall time (0: none)
+  // Checkpoint and stop at this step (tests, job time limits): >= 1, after a resumed checkpoint.
+  std::optional<std::int64_t> stop_at_step;
+  // Checkpoint and stop after this much wall time: > 0, finite.
+  std::optional<double> max_wall_seconds;
   bool throw_numerical = false;      // a blow-up throws NumericalError instead of returning 4
 };
 
 // Exit statuses of `shields run`: exit_ok, exit_bad_input, ... in model/error.hpp.
+
+// Refuses options out of range (OptionError, model/options.hpp); start_run and resume_run call it.
+void check_run_options(const RunOptions& options);
 
 // Starts a run. Validates everything before writing anything.
 int start_run(ParamSet params, const RunOptions& options);

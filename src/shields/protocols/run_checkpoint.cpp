@@ -1,7 +1,10 @@
 #include "shields/protocols/run_checkpoint.hpp"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
+#include "shields/engine/state_check.hpp"
 #include "shields/model/error.hpp"
 
 namespace shields {
@@ -43,19 +46,78 @@ void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& par
 
 namespace {
 
+// A checkpoint is checked as a start state is (engine/state_check.hpp, the parameter ranges of
+// `shields params`) before anything is restored or written: a valid checksum says only that the
+// file is as written, not that what was written is a bed (README "Failure behaviour").
+void check_checkpoint_content(const io::Checkpoint& c, const io::RunInfo& run,
+                              const ParamSet& params, const Model& model,
+                              const io::StateRecord& s, const std::vector<KeyedContact>& contacts) {
+  auto refuse = [&](const std::string& why) {
+    throw Error(fmt::format("checkpoint '{}' is unusable: {}", c.source, why));
+  };
+  if (run.step < 0) refuse(fmt::format("step {} is negative", run.step));
+  if (!(run.dt == model.dt))
+    refuse(fmt::format("its time step {} is not its configuration's dt = {}", run.dt, model.dt));
+  if (!(run.wall_seconds >= 0) || !std::isfinite(run.wall_seconds))
+    refuse(fmt::format("wall time {} is not a finite number >= 0", run.wall_seconds));
+  {
+    ParamSet check = params;  // Θ within model.theta's range, as the configuration's would be
+    try {
+      check.set("model.theta", run.theta, "checkpoint");
+      Model::from_params(check);
+    } catch (const Error& e) {
+      refuse(fmt::format("its Θ = {}: {}", run.theta, e.what()));
+    }
+  }
+  const std::size_t n = s.state.size();
+  if (n != static_cast<std::size_t>(model.n))
+    refuse(fmt::format("it holds {} grains, its configuration system.n = {}", n, model.n));
+  if (!(s.state.width == model.width))
+    refuse(fmt::format("its width {} is not its configuration's system.width = {}", s.state.width,
+                       model.width));
+  std::vector<bool> seen(n, false);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int64_t id = s.state.id[i];
+    if (id < 0 || static_cast<std::size_t>(id) >= n || seen[static_cast<std::size_t>(id)])
+      refuse(fmt::format("grain ids are not 0 to {} each once (id {} at index {})", n - 1, id, i));
+    seen[static_cast<std::size_t>(id)] = true;
+    if (!std::isfinite(s.list_x[i]) || !std::isfinite(s.list_y[i]))
+      refuse(fmt::format("grain id {}: its neighbour-list position is not finite", id));
+  }
+  check_state(s.state, model.size_ratio, start_state_limits, [&](std::size_t i) {
+    return fmt::format("checkpoint '{}': grain id {}", c.source, s.state.id[i]);
+  });
+  // The Coulomb limit keeps a tangential spring far below a grain diameter (docs/model.md
+  // "Friction"); ten large diameters is beyond any bed.
+  const double max_spring = 10.0 * model.size_ratio;
+  for (const KeyedContact& k : contacts) {
+    auto grain = [&](std::int64_t g, bool wall_ok) {
+      return (wall_ok && g == wall_partner) || (g >= 0 && static_cast<std::size_t>(g) < n);
+    };
+    if (!grain(k.first, false) || !grain(k.second, true) || k.first == k.second)
+      refuse(fmt::format("a contact names grains {} and {} (ids are 0 to {}, {} the wall)", k.first,
+                         k.second, n - 1, wall_partner));
+    if (!std::isfinite(k.history.spring) || !std::isfinite(k.history.force) ||
+        std::abs(k.history.spring) > max_spring)
+      refuse(fmt::format("the contact of grains {} and {} has spring {} and force {} (finite, "
+                         "|spring| <= {} needed)",
+                         k.first, k.second, k.history.spring, k.history.force, max_spring));
+  }
+}
+
 Simulation restored_simulation(const io::Checkpoint& c, const io::RunInfo& run,
                                const ParamSet& params) {
   Model model = Model::from_params(params);
-  model.set_theta(run.theta);
   io::StateRecord s = io::get_state(c);
-  if (s.state.size() != static_cast<std::size_t>(model.n) || run.dt != model.dt)
-    throw Error(fmt::format("checkpoint '{}' does not match its own configuration", c.source));
+  std::vector<KeyedContact> contacts = io::get_contacts(c);
+  check_checkpoint_content(c, run, params, model, s, contacts);
+  model.set_theta(run.theta);
   if (model.frictional() && !c.has_section("contacts"))
     throw Error(fmt::format("checkpoint '{}' of a frictional run has no contact history "
                             "(section 'contacts')",
                             c.source));
   Simulation sim(model, std::move(s.state), std::move(s.list_x), std::move(s.list_y), run.step,
-                 io::get_contacts(c));
+                 std::move(contacts));
   sim.set_threads(static_cast<int>(params.integer("run.threads")));
   if (model.coupled_fluid()) {
     if (!c.has_section("fluid"))
@@ -63,6 +125,14 @@ Simulation restored_simulation(const io::Checkpoint& c, const io::RunInfo& run,
                               "column (section 'fluid')",
                               c.source));
     const io::CheckpointSection& f = c.section("fluid");
+    for (const char* name : {"u", "phi", "drag"})
+      for (double v : f.get_vector<double>(name))
+        if (!std::isfinite(v))
+          throw Error(fmt::format("checkpoint '{}' is unusable: its fluid column's '{}' holds {}",
+                                  c.source, name, v));
+    if (!std::isfinite(f.get<double>("tau")))
+      throw Error(fmt::format("checkpoint '{}' is unusable: its fluid stress is not finite",
+                              c.source));
     sim.restore_fluid(f.get_vector<double>("u"), f.get_vector<double>("phi"),
                       f.get_vector<double>("drag"), f.get<double>("tau"));
   }

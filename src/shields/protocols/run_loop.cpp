@@ -32,18 +32,20 @@ RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation sim)
       progress_(!opt_.quiet) {}
 
 void RunLoop::start() {
-  write_whole_file(opt_.out / "config.toml", params_.to_toml());
+  write_file_durably(opt_.out / "config.toml", params_.to_toml());
   outputs_.start(sim_);
   protocol_->start(bed_);
+  write_checkpoint(0.0);
 }
 
 void RunLoop::restore(const io::Checkpoint& c, double wall_seconds,
                       std::int64_t neighbor_list_builds) {
   // The restored simulation rebuilt its list from the checkpointed one: not a build of the run.
   builds_before_ = neighbor_list_builds - sim_.neighbor_list().builds();
-  outputs_.restore(c, sim_.step_count());
+  outputs_.restore(c, sim_.step_count(), sim_.time());
   protocol_->load(c.section(protocol_section(*protocol_)));
   wall_before_ = wall_seconds;
+  checkpoint_step_ = sim_.step_count();
 }
 
 int RunLoop::execute() {
@@ -53,17 +55,34 @@ int RunLoop::execute() {
     if (opt_.throw_numerical) throw;
     std::fprintf(stderr, "\nshields: error: %s\n", e.what());
     return exit_numerical;
+  } catch (const IoError& e) {
+    // Every result file is durable (trajectory/durable_file.hpp) and summary.json is written
+    // last: what the run wrote before the failure is complete, and the last checkpoint resumes.
+    progress_.clear();
+    std::error_code ec;
+    if (checkpoint_step_ < 0 || !fs::exists(opt_.out / "checkpoint.bin", ec)) throw;
+    throw IoError(fmt::format("{}; the checkpoint at step {} is kept: once the cause is mended, "
+                              "continue with: shields run --resume {}",
+                              e.what(), checkpoint_step_, opt_.out.string()));
   }
 }
 
 int RunLoop::loop() {
-  install_stop_signals();
+  install_stop_signals();  // installed by start_run and resume_run already; a signal is kept
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   auto last_checkpoint = t0, last_progress = t0;
   const double ckpt_interval = params_.real("output.checkpoint_interval");
   const double t_max = protocol_->bounded_by_t_max() ? params_.real("run.t_max") : 0.0;
   const std::int64_t start_step = sim_.step_count();
+  if (const int sig = stop_signal(); sig != 0 && !protocol_->ended()) {
+    // Signalled during the setup: the first checkpoint (or the resumed one) is on disk.
+    write_checkpoint(wall_before_);
+    std::fprintf(stderr, "shields: stopped by signal %d before the first step at t = %.6g (step "
+                 "%lld); checkpoint written. Continue with: shields run --resume %s\n",
+                 sig, sim_.time(), static_cast<long long>(sim_.step_count()), opt_.out.c_str());
+    return exit_signalled(sig);
+  }
   while (!protocol_->ended()) {
     sim_.step();
     check_numerics(sim_);
@@ -71,14 +90,14 @@ int RunLoop::loop() {
     outputs_.after_step(sim_, protocol_->ended());
     // Stop requests are looked at every 128 steps, and --stop-at-step at its own step.
     if ((sim_.step_count() & 127) != 0 && !protocol_->ended() &&
-        sim_.step_count() != opt_.stop_at_step)
+        sim_.step_count() != opt_.stop_at_step.value_or(-1))
       continue;
     const auto now = clock::now();
     const double since_start = std::chrono::duration<double>(now - t0).count();
     const int sig = stop_signal();
     const bool stop_requested =
-        sig != 0 || (opt_.stop_at_step >= 0 && sim_.step_count() >= opt_.stop_at_step) ||
-        (opt_.max_wall_seconds > 0 && since_start >= opt_.max_wall_seconds);
+        sig != 0 || (opt_.stop_at_step && sim_.step_count() >= *opt_.stop_at_step) ||
+        (opt_.max_wall_seconds && since_start >= *opt_.max_wall_seconds);
     if (stop_requested && !protocol_->ended()) {
       write_checkpoint(wall_before_ + since_start);
       progress_.clear();
@@ -110,6 +129,7 @@ std::int64_t RunLoop::neighbor_list_builds() const {
 void RunLoop::write_checkpoint(double wall_seconds) {
   write_run_checkpoint(opt_.out / "checkpoint.bin", params_, sim_, wall_seconds,
                        neighbor_list_builds(), outputs_, *protocol_);
+  checkpoint_step_ = sim_.step_count();
 }
 
 void RunLoop::finish(std::int64_t steps_this_session, double session_wall) {
@@ -117,10 +137,13 @@ void RunLoop::finish(std::int64_t steps_this_session, double session_wall) {
   protocol_->write_files(opt_.out);
   const RunPerformance perf{wall_before_ + session_wall, steps_this_session, session_wall,
                             neighbor_list_builds()};
-  write_whole_file(opt_.out / "summary.json",
-                   run_summary(params_, sim_, *protocol_, perf).dump(2) + "\n");
+  // summary.json last: its existence means every other result file is complete.
+  write_file_durably(opt_.out / "summary.json",
+                     run_summary(params_, sim_, *protocol_, perf).dump(2) + "\n");
   std::error_code ec;
   fs::remove(opt_.out / "checkpoint.bin", ec);
+  checkpoint_step_ = -1;
+  sync_directory(opt_.out);
   if (!opt_.quiet)
     std::fprintf(stderr, "shields: %s at t = %.6g after %lld steps; results in %s\n",
                  protocol_->status().c_str(), sim_.time(),

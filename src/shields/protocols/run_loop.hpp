@@ -35,7 +35,8 @@ class SimulationBed final : public Bed {
 class RunLoop {
  public:
   RunLoop(ParamSet params, const RunOptions& options, Simulation sim);
-  // A fresh run: config.toml, empty output files, the protocol's start.
+  // A fresh run: config.toml, empty output files, the protocol's start, and a first checkpoint
+  // (so that a run stopped by a full disk at any moment can be resumed).
   void start();
   // A resumed run: outputs and protocol as the checkpoint left them.
   void restore(const io::Checkpoint& c, double wall_seconds, std::int64_t neighbor_list_builds);
@@ -55,6 +56,7 @@ class RunLoop {
   RunOutputs outputs_;
   Progress progress_;
   double wall_before_ = 0;
+  std::int64_t checkpoint_step_ = -1;  // the step of checkpoint.bin on disk (-1: none)
   std::int64_t builds_before_ = 0;  // neighbour-list builds of earlier sessions
   std::int64_t neighbor_list_builds() const;
 };

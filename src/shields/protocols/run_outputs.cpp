@@ -1,7 +1,10 @@
 #include "shields/protocols/run_outputs.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <charconv>
 #include <cmath>
+#include <limits>
 #include <fstream>
 
 #include <fmt/format.h>
@@ -15,12 +18,6 @@ namespace shields {
 
 namespace fs = std::filesystem;
 
-void write_whole_file(const fs::path& p, const std::string& text) {
-  std::ofstream f(p, std::ios::binary);
-  f << text;
-  if (!f) throw IoError(fmt::format("cannot write '{}' (disk full or no permission?)", p.string()));
-}
-
 Appender::~Appender() {
   if (f_) std::fclose(f_);
 }
@@ -29,29 +26,38 @@ void Appender::open(const fs::path& p) { open_at(p, io::fnv1a64_basis); }
 
 void Appender::open_at(const fs::path& p, std::uint64_t checksum) {
   if (f_) std::fclose(f_);
+  f_ = nullptr;
+  check_output_path(p);
   f_ = std::fopen(p.string().c_str(), "ab");
-  if (!f_) throw IoError(fmt::format("cannot open '{}' for writing", p.string()));
+  if (!f_) throw_io_failure(p, "open for appending", errno);
+  path_ = p;
   hash_ = checksum;
 }
 
 void Appender::write(const std::string& s) {
   hash_ = io::fnv1a64(s.data(), s.size(), hash_);
-  if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) throw IoError("write failed (disk full?)");
+  if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) throw_io_failure(path_, "write", errno);
 }
 
 std::uint64_t Appender::flush_and_size() {
-  if (std::fflush(f_) != 0) throw IoError("write failed (disk full?)");
+  sync_file(f_, path_);
   return static_cast<std::uint64_t>(std::ftell(f_));
 }
 
 namespace {
 
+// An output interval in steps, computed without overflow: one longer than any run can be
+// (max_interval_steps) is never due after step 0.
 std::int64_t steps_for(double interval, double dt) {
-  return interval > 0 ? std::max<std::int64_t>(1, std::llround(interval / dt)) : 0;
+  if (!(interval > 0)) return 0;
+  const double steps = interval / dt;
+  if (!(steps < max_interval_steps)) return std::numeric_limits<std::int64_t>::max();
+  return std::max<std::int64_t>(1, std::llround(steps));
 }
 
 void truncate_or_create(const fs::path& p, std::uint64_t bytes) {
   std::error_code ec;
+  check_output_path(p);
   if (!fs::exists(p, ec)) std::ofstream(p).close();
   fs::resize_file(p, bytes, ec);
   if (ec)
@@ -87,7 +93,39 @@ void check_prefix(const fs::path& p, std::uint64_t bytes, std::uint64_t checksum
                             bytes, p.string()));
 }
 
+// The checkpointed rows of timeseries.csv end at or before the checkpoint's time: a checkpoint
+// whose step was changed would otherwise make the time column run backwards.
+void check_last_row_time(const fs::path& p, std::uint64_t bytes, double time) {
+  if (bytes == 0) return;
+  std::ifstream in(p, std::ios::binary);
+  const std::uint64_t from = bytes > 4096 ? bytes - 4096 : 0;
+  in.seekg(static_cast<std::streamoff>(from));
+  std::string tail(static_cast<std::size_t>(bytes - from), '\0');
+  in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+  if (!tail.empty() && tail.back() == '\n') tail.pop_back();
+  const std::string last = tail.substr(tail.rfind('\n') == std::string::npos ? 0 : tail.rfind('\n') + 1);
+  double t = 0;
+  const auto [end, ec] = std::from_chars(last.data(), last.data() + last.size(), t);
+  if (ec != std::errc{} || end == last.data()) return;  // the header: no row yet
+  if (t > time + 1e-9 * std::max(1.0, std::abs(time)))
+    throw Error(fmt::format("cannot resume: the checkpointed rows of '{}' end at t = {}, after the "
+                            "checkpoint's own t = {}: the checkpoint's step does not belong to "
+                            "these files",
+                            p.string(), t, time));
+}
+
 }  // namespace
+
+void check_output_intervals(const ParamSet& params, double dt) {
+  for (const char* name :
+       {"output.timeseries_interval", "output.profile_interval", "output.trajectory_interval"}) {
+    const double interval = params.real(name);
+    if (interval > 0 && interval / dt < 0.5)
+      throw Error(fmt::format("{} = {} is shorter than half the time step dt = {:.6g}: a file gets "
+                              "at most one row (frame) per step; give an interval >= dt",
+                              name, interval, dt));
+  }
+}
 
 RunOutputs::RunOutputs(const ParamSet& params, fs::path dir, const Model& model)
     : dir_(std::move(dir)) {
@@ -116,7 +154,7 @@ void RunOutputs::start(Simulation& sim) {
   after_step(sim, false);
 }
 
-void RunOutputs::restore(const io::Checkpoint& c, std::int64_t step) {
+void RunOutputs::restore(const io::Checkpoint& c, std::int64_t step, double time) {
   const io::CheckpointSection& s = c.section("outputs");
   struct Appended {
     Appender& file;
@@ -130,12 +168,20 @@ void RunOutputs::restore(const io::Checkpoint& c, std::int64_t step) {
     f.checksum = s.get<std::uint64_t>(std::string(f.name) + "_checksum");
     check_prefix(dir_ / (std::string(f.name) + ".csv"), f.bytes, f.checksum);
   }
+  check_last_row_time(dir_ / "timeseries.csv", files[0].bytes, time);
+  // The trajectory checks its frames against the checkpoint's count before it cuts anything.
+  if (trajectory_every_) {
+    std::optional<std::size_t> expected;
+    if (s.has("trajectory_frames"))
+      expected = static_cast<std::size_t>(s.get<std::int64_t>("trajectory_frames"));
+    trajectory_frames_ = static_cast<std::int64_t>(
+        trajectory_.open_append(dir_, trajectory_format_, step, trajectory_forces_, expected));
+  }
   for (auto& f : files) {
     const fs::path p = dir_ / (std::string(f.name) + ".csv");
     truncate_or_create(p, f.bytes);
     f.file.open_at(p, f.checksum);
   }
-  if (trajectory_every_) trajectory_.open_append(dir_, trajectory_format_, step, trajectory_forces_);
   profile_snapshots_ = s.get<std::int64_t>("profile_snapshots");
   next_profile_time_ = s.get<std::uint64_t>("next_profile_time");
 }
@@ -148,6 +194,7 @@ void RunOutputs::save(io::Checkpoint& c) {
   s.put("profiles_checksum", profiles_.checksum());
   s.put("profile_snapshots", profile_snapshots_);
   s.put<std::uint64_t>("next_profile_time", next_profile_time_);
+  s.put("trajectory_frames", trajectory_frames_);
 }
 
 void RunOutputs::after_step(Simulation& sim, bool ended) {
@@ -163,6 +210,7 @@ void RunOutputs::after_step(Simulation& sim, bool ended) {
   if (trajectory_every_ && (step % trajectory_every_ == 0 || ended) && last_frame_step_ != step) {
     last_frame_step_ = step;
     trajectory_.append(sim);
+    ++trajectory_frames_;
   }
 }
 

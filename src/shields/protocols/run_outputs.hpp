@@ -12,11 +12,9 @@
 #include "shields/io/checkpoint.hpp"
 #include "shields/io/trajectory_output.hpp"
 #include "shields/model/params.hpp"
+#include "shields/trajectory/durable_file.hpp"
 
 namespace shields {
-
-// Writes `text` as the whole of `path`; throws naming the file on failure.
-void write_whole_file(const std::filesystem::path& path, const std::string& text);
 
 // A file opened for appending, whose size and checksum (FNV-1a of every byte so far) can be
 // taken at a checkpoint.
@@ -31,13 +29,21 @@ class Appender {
   // Opens a file to continue it; `checksum` is that of what it holds.
   void open_at(const std::filesystem::path& p, std::uint64_t checksum);
   void write(const std::string& s);
+  // Flushes and fsyncs (a checkpoint records only bytes that are on disk); the size in bytes.
   std::uint64_t flush_and_size();
   std::uint64_t checksum() const { return hash_; }
 
  private:
   std::FILE* f_ = nullptr;
+  std::filesystem::path path_;
   std::uint64_t hash_ = 0;
 };
+
+// Output intervals of at least this many steps are never due after step 0 (no run is that long:
+// Model::max_run_steps).
+inline constexpr double max_interval_steps = 1e15;
+// Refuses an output interval under half a step (more than one row per step); setup_run calls it.
+void check_output_intervals(const ParamSet& params, double dt);
 
 class RunOutputs {
  public:
@@ -45,7 +51,8 @@ class RunOutputs {
   // A fresh run: empty files with their headers, and the rows of the starting state.
   void start(Simulation& sim);
   // A resumed run: files cut back to their sizes at the checkpoint and reopened for appending.
-  void restore(const io::Checkpoint& c, std::int64_t step);
+  // Refused (shields::Error) when timeseries.csv's last checkpointed row is later than `time`.
+  void restore(const io::Checkpoint& c, std::int64_t step, double time);
   void save(io::Checkpoint& c);
   // After every step: the rows due at this step (`ended`: the last rows, whatever the intervals).
   void after_step(Simulation& sim, bool ended);
@@ -64,7 +71,7 @@ class RunOutputs {
   bool trajectory_forces_ = false;
   std::size_t next_profile_time_ = 0;
   std::int64_t profile_snapshots_ = 0, last_ts_step_ = -1, last_profile_step_ = -1,
-               last_frame_step_ = -1;
+               last_frame_step_ = -1, trajectory_frames_ = 0;
   Appender ts_, profiles_;
   io::TrajectoryOutput trajectory_;
 };

@@ -7,6 +7,7 @@
 #include "shields/engine/placement.hpp"
 #include "shields/io/state_file.hpp"
 #include "shields/protocols/registry.hpp"
+#include "shields/protocols/run_outputs.hpp"
 
 namespace shields {
 
@@ -61,6 +62,7 @@ RunSetup setup_run(ParamSet params) {
   } else {
     initial = random_placement(model);
   }
+  check_output_intervals(params, model.dt);
   Simulation sim(model, std::move(initial));
   sim.set_threads(static_cast<int>(params.integer("run.threads")));
   return RunSetup{std::move(params), std::move(sim)};
@@ -68,11 +70,14 @@ RunSetup setup_run(ParamSet params) {
 
 void check_numerics(const Simulation& sim) {
   const auto& o = sim.observables();
-  if (!std::isfinite(o.a_max) || !std::isfinite(o.kinetic_energy) || o.max_speed > 1e6)
+  // A grain moving more than Model::max_grain_step D_s in one step is a runaway: the step no
+  // longer resolves its contacts (README "Failure behaviour").
+  const double step_length = o.max_speed * sim.model().dt;
+  if (!std::isfinite(o.a_max) || !std::isfinite(o.kinetic_energy) || !(step_length <= Model::max_grain_step))
     throw NumericalError(fmt::format(
-        "numerical blow-up at t = {:.6g} (step {}): a_max = {}, max speed = {}; reduce "
-        "run.dt_fraction or check the stiffness",
-        sim.time(), sim.step_count(), o.a_max, o.max_speed));
+        "numerical blow-up at t = {:.6g} (step {}): a_max = {}, max speed = {} (a grain moves "
+        "{:.3g} D_s per step, at most {} allowed); reduce run.dt_fraction or check the stiffness",
+        sim.time(), sim.step_count(), o.a_max, o.max_speed, step_length, Model::max_grain_step));
 }
 
 }  // namespace shields

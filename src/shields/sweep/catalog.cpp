@@ -2,7 +2,9 @@
 
 #include <sqlite3.h>
 
+#include <charconv>
 #include <cmath>
+#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -11,6 +13,7 @@
 
 #include "shields/model/error.hpp"
 #include "shields/model/result_schema.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/version.hpp"
 
 namespace shields::sweep {
@@ -114,12 +117,45 @@ std::vector<Column> build_columns() {
   return c;
 }
 
+// A failure of SQLite: the disk or the file system (full, read-only, unreadable) is an I/O failure
+// (IoError, exit 5: README "Failure behaviour"), anything else a bad catalog (Error, exit 2).
+[[noreturn]] void catalog_failure(sqlite3* db, int rc, const std::string& what) {
+  const int primary = rc & 0xff;
+  const std::string message = fmt::format("catalog: {}{}", db ? sqlite3_errmsg(db) : sqlite3_errstr(rc), what);
+  if (primary == SQLITE_FULL || primary == SQLITE_IOERR || primary == SQLITE_READONLY ||
+      primary == SQLITE_CANTOPEN || primary == SQLITE_NOMEM)
+    throw IoError(message + (primary == SQLITE_FULL ? " (the disk is full)" : ""));
+  throw Error(message);
+}
+
+// The URI `file:PATH?OPTIONS` (https://sqlite.org/uri.html: '%', '?' and '#' escaped).
+std::string sqlite_uri(const std::filesystem::path& file, const std::string& options) {
+  std::string uri = "file:";
+  for (const char c : std::filesystem::absolute(file).string()) {
+    if (c == '%' || c == '?' || c == '#') uri += fmt::format("%{:02X}", static_cast<unsigned char>(c));
+    else uri += c;
+  }
+  return uri + "?" + options;
+}
+
+sqlite3* open_database(const std::filesystem::path& file, const std::string& name, int flags) {
+  sqlite3* db = nullptr;
+  if (const int rc = sqlite3_open_v2(name.c_str(), &db, flags, nullptr); rc != SQLITE_OK) {
+    const std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    const std::string text = fmt::format("cannot open catalog '{}': {}", file.string(), msg);
+    if ((rc & 0xff) == SQLITE_CANTOPEN || (rc & 0xff) == SQLITE_IOERR) throw IoError(text);
+    throw Error(text);
+  }
+  return db;
+}
+
 // RAII prepared statement.
 class Stmt {
  public:
   Stmt(sqlite3* db, const std::string& sql) : db_(db) {
-    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &s_, nullptr) != SQLITE_OK)
-      throw Error(fmt::format("catalog: {} (in: {})", sqlite3_errmsg(db), sql.substr(0, 120)));
+    if (const int rc = sqlite3_prepare_v2(db, sql.c_str(), -1, &s_, nullptr); rc != SQLITE_OK)
+      catalog_failure(db, rc, fmt::format(" (in: {})", sql.substr(0, 120)));
   }
   ~Stmt() { sqlite3_finalize(s_); }
   Stmt(const Stmt&) = delete;
@@ -161,7 +197,7 @@ class Stmt {
     int rc = sqlite3_step(s_);
     if (rc == SQLITE_ROW) return true;
     if (rc == SQLITE_DONE) return false;
-    throw Error(fmt::format("catalog: {}", sqlite3_errmsg(db_)));
+    catalog_failure(db_, rc, "");
   }
   std::string text(int col) {
     const unsigned char* t = sqlite3_column_text(s_, col);
@@ -187,12 +223,8 @@ class Transaction {
 
  private:
   void run(const char* sql) {
-    char* err = nullptr;
-    if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
-      std::string msg = err ? err : "?";
-      sqlite3_free(err);
-      throw Error(fmt::format("catalog: {}: {}", sql, msg));
-    }
+    if (const int rc = sqlite3_exec(db_, sql, nullptr, nullptr, nullptr); rc != SQLITE_OK)
+      catalog_failure(db_, rc, fmt::format(" (in: {})", sql));
   }
   sqlite3* db_;
   bool done_ = false;
@@ -239,6 +271,17 @@ const std::vector<Column>& column_table() {
   return table;
 }
 
+void check_catalog_file(const std::filesystem::path& file) {
+  check_input_file(file, "catalog");
+  std::ifstream in(file, std::ios::binary);
+  char head[16] = {};
+  in.read(head, sizeof head);
+  if (in.gcount() != 0 && std::string_view(head, 16) != std::string_view("SQLite format 3\0", 16))
+    throw Error(fmt::format("catalog '{}' is not an SQLite database (its header is not \"SQLite "
+                            "format 3\")",
+                            file.string()));
+}
+
 std::filesystem::path catalog_path(const std::filesystem::path& out_dir) {
   return out_dir / "catalog.sqlite";
 }
@@ -249,16 +292,28 @@ std::unique_ptr<Catalog> Catalog::open(const std::filesystem::path& file, bool c
   const bool exists = std::filesystem::exists(file, ec);
   if (!exists && !create)
     throw Error(fmt::format("no catalog at '{}' (is this a sweep directory?)", file.string()));
-  sqlite3* db = nullptr;
-  int flags = read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
-  if (sqlite3_open_v2(file.c_str(), &db, flags, nullptr) != SQLITE_OK) {
-    std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
-    sqlite3_close(db);
-    throw Error(fmt::format("cannot open catalog '{}': {}", file.string(), msg));
+  if (exists) check_catalog_file(file);
+  if (read_only) {
+    // A reader writes nothing: `mode=ro`, and on a read-only medium (where the WAL's shared
+    // memory file cannot be made) `immutable=1` as well.
+    std::unique_ptr<Catalog> cat;
+    for (const char* options : {"mode=ro", "mode=ro&immutable=1"}) {
+      sqlite3* db = open_database(file, sqlite_uri(file, options),
+                                  SQLITE_OPEN_READONLY | SQLITE_OPEN_URI);
+      cat.reset(new Catalog(db));
+      sqlite3_busy_timeout(db, 30000);
+      const int rc = sqlite3_exec(db, "SELECT count(*) FROM sqlite_master", nullptr, nullptr, nullptr);
+      const int primary = rc & 0xff;
+      if (rc == SQLITE_OK) break;
+      if (primary != SQLITE_CANTOPEN && primary != SQLITE_READONLY && primary != SQLITE_IOERR)
+        catalog_failure(db, rc, fmt::format(" ('{}')", file.string()));
+    }
+    cat->check_schema_version(file);
+    return cat;
   }
+  sqlite3* db = open_database(file, file.string(), SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
   std::unique_ptr<Catalog> cat(new Catalog(db));
   sqlite3_busy_timeout(db, 30000);
-  if (read_only) return cat;
   cat->exec("PRAGMA journal_mode=WAL");
   cat->exec("PRAGMA synchronous=NORMAL");
   cat->exec("PRAGMA foreign_keys=ON");
@@ -285,22 +340,32 @@ std::unique_ptr<Catalog> Catalog::open(const std::filesystem::path& file, bool c
   }
   for (const auto& c : column_table())
     if (!have.count(c.name)) cat->exec(fmt::format("ALTER TABLE runs ADD COLUMN {} {}", c.name, c.type));
-  {
-    Stmt s(db, "SELECT value FROM meta WHERE key='schema_version'");
-    if (s.step()) {
-      if (std::stoi(s.text(0)) > kCatalogSchemaVersion)
-        throw Error(fmt::format("catalog '{}' has schema version {}, newer than this shields ({})",
-                                file.string(), s.text(0), kCatalogSchemaVersion));
-    } else {
-      Stmt ins(db, "INSERT INTO meta(key, value) VALUES ('schema_version', ?), ('created_at', ?), "
-                   "('created_by', ?)");
-      ins.bind(1, std::to_string(kCatalogSchemaVersion));
-      ins.bind(2, utc_now());
-      ins.bind(3, std::string("shields ") + shields::version);
-      ins.step();
-    }
+  if (!cat->check_schema_version(file)) {
+    Stmt ins(db, "INSERT INTO meta(key, value) VALUES ('schema_version', ?), ('created_at', ?), "
+                 "('created_by', ?)");
+    ins.bind(1, std::to_string(kCatalogSchemaVersion));
+    ins.bind(2, utc_now());
+    ins.bind(3, std::string("shields ") + shields::version);
+    ins.step();
   }
   return cat;
+}
+
+bool Catalog::check_schema_version(const std::filesystem::path& file) const {
+  Stmt s(db_, "SELECT value FROM meta WHERE key='schema_version'");
+  if (!s.step()) return false;
+  const std::string text = s.text(0);
+  int version = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), version);
+  if (ec != std::errc{} || end != text.data() + text.size() || version < 1)
+    throw Error(fmt::format("catalog '{}': schema_version '{}' is not a version number",
+                            file.string(), text));
+  if (version != kCatalogSchemaVersion)
+    throw Error(fmt::format("catalog '{}' has schema version {}, {} than this shields' {}",
+                            file.string(), version,
+                            version > kCatalogSchemaVersion ? "newer" : "older",
+                            kCatalogSchemaVersion));
+  return true;
 }
 
 Catalog::~Catalog() {
@@ -308,12 +373,8 @@ Catalog::~Catalog() {
 }
 
 void Catalog::exec(const std::string& sql) const {
-  char* err = nullptr;
-  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-    std::string msg = err ? err : "?";
-    sqlite3_free(err);
-    throw Error(fmt::format("catalog: {} (in: {})", msg, sql.substr(0, 120)));
-  }
+  if (const int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, nullptr); rc != SQLITE_OK)
+    catalog_failure(db_, rc, fmt::format(" (in: {})", sql.substr(0, 120)));
 }
 
 std::size_t Catalog::sync_plan(const Plan& plan, const std::vector<PlannedRun>& runs,
@@ -438,6 +499,16 @@ std::size_t Catalog::reset_failed() {
   return n;
 }
 
+std::size_t Catalog::reset_io_failures() {
+  Transaction tx(db_);
+  exec(fmt::format("UPDATE runs SET state='pending', error=NULL, exit_code=NULL, status=NULL "
+                   "WHERE state='failed' AND exit_code={}",
+                   exit_io_failure));
+  auto n = static_cast<std::size_t>(sqlite3_changes(db_));
+  tx.commit();
+  return n;
+}
+
 std::vector<std::string> Catalog::reset_missing(const std::filesystem::path& runs_dir) {
   std::vector<std::string> missing;
   {
@@ -458,6 +529,35 @@ std::vector<std::string> Catalog::reset_missing(const std::filesystem::path& run
   }
   tx.commit();
   return missing;
+}
+
+std::vector<std::string> Catalog::recover_finished(const std::filesystem::path& runs_dir) {
+  std::vector<std::string> candidates, recovered;
+  {
+    Stmt s(db_, "SELECT id FROM runs WHERE state NOT IN ('done', 'skipped') ORDER BY plan_index");
+    std::error_code ec;
+    while (s.step())
+      if (std::filesystem::is_regular_file(runs_dir / s.text(0) / "summary.json", ec))
+        candidates.push_back(s.text(0));
+  }
+  for (const auto& id : candidates) {
+    std::ifstream in(runs_dir / id / "summary.json", std::ios::binary);
+    Report r;
+    r.id = id;
+    r.outcome = Outcome::Done;
+    r.exit_code = 0;
+    r.summary.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    r.finished_at = utc_now();
+    try {
+      record(r);
+      recovered.push_back(id);
+    } catch (const IoError&) {
+      throw;
+    } catch (const Error&) {
+      // A summary.json that does not parse is not a finished run: the sweep runs it.
+    }
+  }
+  return recovered;
 }
 
 std::vector<RunState> Catalog::states() const {
@@ -636,6 +736,20 @@ std::string catalog_summary(const std::filesystem::path& out_dir) {
       line += fmt::format("  {}: {}\n", s.text(0), n);
     }
     out += fmt::format("runs: {}\n{}", total, line);
+  }
+  {
+    // A run is finished iff its summary.json exists (docs/sweep.md): done runs whose file is gone
+    // are counted apart, as the next `shields sweep` will run them again.
+    Stmt s(cat->handle(), "SELECT id FROM runs WHERE state='done' ORDER BY plan_index");
+    std::vector<std::string> missing;
+    std::error_code ec;
+    while (s.step())
+      if (!std::filesystem::exists(out_dir / "runs" / s.text(0) / "summary.json", ec))
+        missing.push_back(s.text(0));
+    if (!missing.empty())
+      out += fmt::format("  of the done runs, {} have no summary.json (first: {}): the next "
+                         "`shields sweep` runs them again\n",
+                         missing.size(), missing.front());
   }
   {
     Stmt s(cat->handle(), "SELECT step, protocol, status, COUNT(*) FROM runs WHERE state='done' "

@@ -62,9 +62,15 @@ class Catalog {
 
   // Failed and skipped runs back to pending (--retry-failed). Returns how many.
   std::size_t reset_failed();
+  // Runs that failed on an I/O failure (exit status 5: a full disk) back to pending: every pass
+  // retries them. Returns how many.
+  std::size_t reset_io_failures();
   // Done runs whose <runs_dir>/<id>/summary.json is gone back to pending: a run is finished iff
   // its summary.json exists (docs/sweep.md), whatever the catalog says. Returns their ids.
   std::vector<std::string> reset_missing(const std::filesystem::path& runs_dir);
+  // Runs not marked done whose summary.json exists (a run that finished while its catalog update
+  // failed, on a full disk say) recorded as done from it. Returns their ids.
+  std::vector<std::string> recover_finished(const std::filesystem::path& runs_dir);
 
   std::vector<RunState> states() const;
 
@@ -85,6 +91,9 @@ class Catalog {
 
  private:
   explicit Catalog(sqlite3* db) : db_(db) {}
+  // Refuses a catalog whose meta.schema_version is not this shields' (shields::Error); false when
+  // it has none yet.
+  bool check_schema_version(const std::filesystem::path& file) const;
   void exec(const std::string& sql) const;
   sqlite3* db_ = nullptr;
 };
@@ -93,6 +102,10 @@ class Catalog {
 void export_csv(const std::filesystem::path& out_dir, std::ostream& os, bool with_blobs);
 // `shields catalog DIR`: counts by state and status, and the failed runs with their errors.
 std::string catalog_summary(const std::filesystem::path& out_dir);
+
+// Refuses (shields::Error) a catalog file that is not a regular file holding an SQLite database
+// (its 16-byte header), before anything else is opened or made.
+void check_catalog_file(const std::filesystem::path& file);
 
 // Path of the catalog in a sweep directory.
 std::filesystem::path catalog_path(const std::filesystem::path& out_dir);

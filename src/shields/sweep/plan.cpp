@@ -17,6 +17,7 @@
 #include "shields/model/error.hpp"
 #include "shields/model/spelling.hpp"
 #include "shields/protocols/registry.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/sweep/hash.hpp"
 
 namespace shields::sweep {
@@ -45,7 +46,7 @@ void check_keys(const toml::table& table, const std::vector<std::string>& allowe
   for (const auto& [key, node] : table) {
     std::string k(key.str());
     if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
-      throw Error(fmt::format("{}: unknown key '{}' in {} (did you mean '{}'?)", at(file, node), k,
+      throw Error(fmt::format("{}: unknown key '{}' in {} ({})", at(file, node), k,
                               context, closest_name(k, allowed)));
   }
 }
@@ -278,8 +279,8 @@ void collect_settings(const toml::table& t, const std::string& file,
       std::string name = s + "." + std::string(key.str());
       std::string where = at(file, val);
       if (!find_param(name))
-        throw Error(fmt::format("{}: unknown parameter '{}' (did you mean '{}'?)", where, name,
-                                closest_param(name)));
+        throw Error(fmt::format("{}: unknown parameter '{}' ({})", where, name,
+                                unknown_param_hint(name)));
       out.emplace_back(name, param_value_from_toml(val, name, where), where);
     }
   }
@@ -342,11 +343,9 @@ ChainStep parse_step(const toml::table& t, const std::string& file, const ParamS
 }
 
 std::string read_file(const std::filesystem::path& path, const std::string& what) {
+  check_input_file(path, what);
   std::ifstream in(path, std::ios::binary);
-  std::error_code ec;
-  if (!in || !std::filesystem::is_regular_file(path, ec))
-    throw Error(fmt::format("cannot read {} '{}': no such file or not readable", what,
-                            path.string()));
+  if (!in) throw Error(fmt::format("cannot read {} '{}': not readable", what, path.string()));
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
@@ -386,8 +385,8 @@ std::string resolve_param_name(std::string_view name, const std::string& where) 
     if (count > 1)
       throw Error(fmt::format("{}: '{}' is ambiguous: write section.key", where, name));
   }
-  throw Error(fmt::format("{}: unknown parameter '{}' (did you mean '{}'?)", where, name,
-                          closest_param(name)));
+  throw Error(fmt::format("{}: unknown parameter '{}' ({})", where, name,
+                          unknown_param_hint(name)));
 }
 
 Plan load_plan(const std::filesystem::path& path) {
@@ -557,11 +556,13 @@ std::vector<PlannedRun> expand_plan(const Plan& plan) {
   double n_runs = static_cast<double>(plan.replicas) * static_cast<double>(plan.chain.size());
   for (const auto& axis : plan.axes) n_runs *= static_cast<double>(axis.values.size());
   if (n_runs > static_cast<double>(max_plan_runs))
-    throw Error(fmt::format("{}: the plan expands to {:.4g} runs (points x replicas x chain "
+    throw Error(fmt::format("{}: the plan expands to {} runs (points x replicas x chain "
                             "steps), more than the {} a plan may hold (each run is a resolved "
                             "configuration in memory and a catalog row): split it into several "
                             "plans",
-                            plan.source.string(), n_runs, max_plan_runs));
+                            plan.source.string(),
+                            n_runs < 1e15 ? fmt::format("{:.0f}", n_runs) : fmt::format("{:.4g}", n_runs),
+                            max_plan_runs));
   std::size_t n_points = 1;
   for (const auto& axis : plan.axes) n_points *= axis.values.size();
   const bool seed_axis = std::any_of(plan.axes.begin(), plan.axes.end(), [](const Axis& a) {

@@ -20,6 +20,7 @@
 
 #include "shields/model/error.hpp"
 #include "shields/protocols/run.hpp"
+#include "shields/trajectory/durable_file.hpp"
 
 extern char** environ;
 
@@ -65,23 +66,6 @@ std::string read_text(const fs::path& path) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  // Write then rename, so that a killed sweep never leaves half a file.
-  fs::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw IoError(fmt::format("cannot write '{}' (disk full or no permission?)", tmp.string()));
-    }
-  }
-  fs::rename(tmp, path);
 }
 
 bool process_alive(pid_t pid) {
@@ -243,7 +227,7 @@ SpawnResult spawn_and_wait(const std::vector<std::string>& args, const RunnerOpt
   if (pid < 0) return result;  // interrupted before the start
   result.spawned = true;
   try {
-    write_text(dir / kRunPidFile, fmt::format("{} {}\n", host_name(), pid));
+    write_file_durably(dir / kRunPidFile, fmt::format("{} {}\n", host_name(), pid));
   } catch (...) {
   }
   int status = 0;
@@ -303,7 +287,7 @@ Report execute_task(const Task& task, const RunnerOptions& options, ChildRegistr
       if (resume) {
         args.insert(args.end(), {"--resume", dir.string(), "--quiet"});
       } else {
-        write_text(dir / kRunConfigFile, task.config_toml);
+        write_file_durably(dir / kRunConfigFile, task.config_toml);
         args.insert(args.end(),
                     {(dir / kRunConfigFile).string(), "--out", dir.string(), "--quiet", "--force"});
         if (!task.start_from.empty())
@@ -350,6 +334,10 @@ Report execute_task(const Task& task, const RunnerOptions& options, ChildRegistr
           fresh_only = true;
           continue;
         }
+      } else if (s.exit_code == exit_io_failure) {
+        // A full disk or a missing permission, not the run's input: the next pass retries it.
+        r.outcome = Outcome::Failed;
+        r.error = "I/O failure: " + tail;
       } else if (s.exit_code == exit_numerical) {
         r.outcome = Outcome::Failed;
         r.error = "numerical failure: " + tail;

@@ -23,10 +23,12 @@
 #include <nlohmann/json.hpp>
 
 #include "shields/model/error.hpp"
+#include "shields/model/options.hpp"
 #include "shields/sweep/catalog.hpp"
 #include "shields/sweep/graph.hpp"
 #include "shields/sweep/plan.hpp"
 #include "shields/sweep/runner.hpp"
+#include "shields/trajectory/durable_file.hpp"
 
 namespace shields::sweep {
 
@@ -86,8 +88,7 @@ class DirLock {
   explicit DirLock(const fs::path& dir) {
     const fs::path file = dir / ".sweep.lock";
     fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0)
-      throw Error(fmt::format("cannot create '{}': {}", file.string(), std::strerror(errno)));
+    if (fd_ < 0) throw_io_failure(file, "create the sweep's lock file", errno);
     // A POSIX record lock: owned by this process alone (a child that has not yet exec'd a run
     // does not share it, unlike flock), released when the process dies, and honoured over NFS.
     struct flock fl {};
@@ -254,10 +255,14 @@ RunnerOptions runner_options(const SweepOptions& opt) {
   return ro;
 }
 
-int local_slots(const SweepOptions& opt, const MpiSession& mpi) {
-  if (opt.jobs > 0) return opt.jobs;
-  if (mpi.active() && mpi.size() > 1) return 1;
-  return available_cores();
+// The slots of this process: --jobs (at most max_jobs), else every core (1 per MPI rank); never
+// more than `runs` (the plan's runs, where known) so that no thread waits for work that is not
+// there (README "Failure behaviour").
+int local_slots(const SweepOptions& opt, const MpiSession& mpi, std::size_t runs = 0) {
+  std::int64_t slots = opt.jobs ? *opt.jobs : (mpi.active() && mpi.size() > 1) ? 1 : available_cores();
+  slots = std::min(slots, max_jobs);
+  if (runs > 0) slots = std::min<std::int64_t>(slots, static_cast<std::int64_t>(runs));
+  return static_cast<int>(std::max<std::int64_t>(slots, 1));
 }
 
 // ---- worker ranks: ask rank 0 for work, one request per free slot; report with the next request.
@@ -314,6 +319,7 @@ struct Setup {
   std::size_t added = 0;
   std::size_t reset = 0;
   std::vector<std::string> missing;  // done in the catalog, summary.json gone: rerun
+  std::vector<std::string> recovered;  // finished (summary.json) but not recorded: now done
 };
 
 // Everything that can refuse the sweep, before any run starts. A bad plan writes nothing.
@@ -342,13 +348,15 @@ Setup prepare(const SweepOptions& opt) {
     throw Error(fmt::format("--out '{}' is not empty and holds no sweep catalog; choose an empty "
                             "or new directory",
                             s.out.string()));
+  if (!fresh) check_catalog_file(catalog_path(s.out));  // before runs/ and the lock are made
   fs::create_directories(s.out / "runs");
   s.lock = std::make_unique<DirLock>(s.out);
   s.catalog = Catalog::open(catalog_path(s.out), true);
   s.added = s.catalog->sync_plan(s.plan, s.runs, s.out.string());
-  if (opt.retry_failed) s.reset = s.catalog->reset_failed();
+  s.reset = opt.retry_failed ? s.catalog->reset_failed() : s.catalog->reset_io_failures();
   s.missing = s.catalog->reset_missing(s.out / "runs");
-  std::ofstream(s.out / "sweep-plan.toml", std::ios::trunc) << s.plan.text;
+  s.recovered = s.catalog->recover_finished(s.out / "runs");
+  write_file_durably(s.out / "sweep-plan.toml", s.plan.text);
   return s;
 }
 
@@ -360,7 +368,7 @@ class Coordinator {
       : opt_(opt),
         mpi_(mpi),
         s_(std::move(s)),
-        my_slots_(local_slots(opt, mpi)),
+        my_slots_(local_slots(opt, mpi, s_.runs.size())),
         slots_(mpi.gather(my_slots_)),
         hosts_(mpi.gather(host_name())),
         remote_active_(static_cast<std::size_t>(mpi.size()), 0),
@@ -403,6 +411,10 @@ class Coordinator {
       progress_.note(fmt::format("{} run(s) marked done have no summary.json (first: {}): running "
                                  "them again",
                                  s_.missing.size(), s_.missing.front()));
+    if (!s_.recovered.empty())
+      progress_.note(fmt::format("{} run(s) finished without their catalog update (first: {}): "
+                                 "recorded as done from their summary.json",
+                                 s_.recovered.size(), s_.recovered.front()));
     const std::size_t finished = graph_.count(RunGraph::State::Done) +
                                  graph_.count(RunGraph::State::Failed) +
                                  graph_.count(RunGraph::State::Skipped);
@@ -498,6 +510,8 @@ class Coordinator {
     std::string status;
     try {
       status = cat_.record(rep);
+    } catch (const IoError&) {
+      throw;  // the catalog cannot be written (a full disk): exit 5; the next pass recovers
     } catch (const Error& e) {
       rep.outcome = Outcome::Failed;
       rep.error = e.what();
@@ -590,7 +604,14 @@ int coordinator_main(const SweepOptions& opt, MpiSession& mpi) {
 
 }  // namespace
 
+void check_sweep_options(const SweepOptions& options) {
+  if (options.jobs) check_jobs(*options.jobs);
+  check_threads(options.threads_per_run);
+  check_non_negative(options.progress_interval, opt_progress_interval);
+}
+
 int run_sweep(const SweepOptions& options) {
+  check_sweep_options(options);
   MpiSession mpi(options.mpi);
   if (mpi.active() && mpi.rank() != 0) return worker_main(options, mpi);
   return coordinator_main(options, mpi);

@@ -2,7 +2,9 @@
 // `shields sweep PLAN --out DIR`: run every run of a plan, on local worker threads (each runs one
 // `shields run` process at a time) and, under mpirun, on every rank; rank 0 (or the local process)
 // schedules dynamically and alone writes DIR/catalog.sqlite. See docs/sweep.md.
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "shields/sweep/mpi.hpp"
@@ -17,7 +19,9 @@ inline constexpr int kSweepSomeFailed = 4;   // every run ended, some failed
 struct SweepOptions {
   std::filesystem::path plan;
   std::filesystem::path out;
-  int jobs = 0;              // runs at a time on this process (rank); 0: all cores (MPI: 1 per rank)
+  // Runs at a time on this process (rank), 1 to max_jobs (model/options.hpp); none: all cores (MPI:
+  // 1 per rank). Never more than the plan has runs.
+  std::optional<std::int64_t> jobs;
   int threads_per_run = 1;   // OMP_NUM_THREADS of each run
   bool retry_failed = false; // run failed and skipped runs again
   bool quiet = false;        // no progress lines
@@ -27,6 +31,9 @@ struct SweepOptions {
   MpiMode mpi = MpiMode::Auto;
   std::string command_line;  // recorded in the sessions table
 };
+
+// Refuses options out of range (OptionError, model/options.hpp); run_sweep calls it.
+void check_sweep_options(const SweepOptions& options);
 
 // Runs the sweep; returns one of the exit statuses above. A bad plan, a changed plan on an
 // existing DIR or a locked DIR throws shields::Error on rank 0 before any run starts (worker ranks

@@ -6,6 +6,7 @@
 #include <unordered_set>
 
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/text_io.hpp"
 
 namespace shields::trajectory {
@@ -139,7 +140,7 @@ void write_frame_csv(const std::filesystem::path& path, const Frame& frame) {
   out += has_forces(frame) ? "id,x,y,vx,vy,diameter,phi,fx,fy" : "id,x,y,vx,vy,diameter,phi";
   out += has_spin(frame) ? ",omega\n" : "\n";
   for (std::size_t i = 0; i < grain_count(frame); ++i) append_row(out, frame, i);
-  detail::write_file_atomically(path, out);
+  write_file_durably(path, out);
 }
 
 Frame read_frame_csv(const std::filesystem::path& path, std::optional<double> width) {

@@ -3,6 +3,7 @@
 // resumable append for restarted runs. Layout: docs/trajectory-formats.md.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <memory>
 #include <string>
 
@@ -37,7 +38,9 @@ class H5mdWriter {
   // crash, only frames complete in every element), discards the rest, and positions the writer
   // after them. n, width and the force and spin flags are taken from the file. Returns the frames
   // kept.
-  std::size_t open_append(const std::filesystem::path& path, std::int64_t after_step);
+  // With `expected`, refuses (before cutting) a file that keeps another number of frames.
+  std::size_t open_append(const std::filesystem::path& path, std::int64_t after_step,
+                          std::optional<std::size_t> expected = std::nullopt);
 
   // Adds one frame to every element and flushes the file. The frame must match n, width and the
   // force flag given at open.

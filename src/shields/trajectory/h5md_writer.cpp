@@ -8,6 +8,7 @@
 #include "shields/trajectory/h5md.hpp"
 #include "shields/trajectory/h5md_layout.hpp"
 #include "shields/trajectory/isolated_read.hpp"
+#include "shields/trajectory/text_io.hpp"
 
 namespace shields::trajectory {
 
@@ -104,6 +105,7 @@ void H5mdWriter::open(const std::filesystem::path& path, std::size_t n, double w
   if (!(width > 0.0) || !std::isfinite(width)) {
     throw Error(fmt::format("{}: width {} is not positive", path.string(), width));
   }
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are thrown with their message, not printed
   auto state = std::make_unique<State>();
   state->path = path;
   const H5Handle creation = untimed(H5P_FILE_CREATE);
@@ -152,13 +154,16 @@ std::unique_ptr<H5mdWriter::State> H5mdWriter::open_existing(const std::filesyst
   return state;
 }
 
-std::size_t H5mdWriter::open_append(const std::filesystem::path& path, std::int64_t after_step) {
+std::size_t H5mdWriter::open_append(const std::filesystem::path& path, std::int64_t after_step,
+                                    std::optional<std::size_t> expected) {
   close();
   if (!std::filesystem::exists(path))
     throw Error(path.string() + ": no such H5MD file to append to");
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (H5Fis_hdf5(path.c_str()) <= 0) throw Error(path.string() + ": not an HDF5 file");
   isolated_read(path, [&] { open_existing(path, after_step, H5F_ACC_RDONLY); });
   auto state = open_existing(path, after_step, H5F_ACC_RDWR);
+  detail::check_frames_kept(path, state->frames, expected, after_step);
   for (auto& element : state->elements) {
     for (hid_t dataset : {element.step.get(), element.time.get(), element.value.get()}) {
       set_rows(dataset, state->frames);

@@ -8,6 +8,7 @@
 #include <unordered_map>
 
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/text_io.hpp"
 
 namespace shields::trajectory {
@@ -313,7 +314,7 @@ void write_lammps_data(const std::filesystem::path& path, const Frame& frame) {
   out += header_block(frame);
   out += atoms_section(frame);
   out += velocities_section(frame);
-  detail::write_file_atomically(path, out);
+  write_file_durably(path, out);
 }
 
 Frame read_lammps_data(const std::filesystem::path& path) {

@@ -126,9 +126,11 @@ void LammpsDumpWriter::open(const std::filesystem::path& path) {
 }
 
 std::size_t LammpsDumpWriter::open_append(const std::filesystem::path& path,
-                                          std::int64_t after_step) {
+                                          std::int64_t after_step,
+                                          std::optional<std::size_t> expected) {
   close();
   const Cut cut = find_cut(path, after_step);
+  detail::check_frames_kept(path, cut.frames, expected, after_step);
   std::filesystem::resize_file(path, cut.offset);
   path_ = path;
   out_.open(path, std::ios::binary | std::ios::app);

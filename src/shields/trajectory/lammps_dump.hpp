@@ -2,6 +2,7 @@
 // LAMMPS-style text dump (one file, frames appended), readable by OVITO and LAMMPS tools.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <fstream>
 
 #include "shields/trajectory/frame.hpp"
@@ -18,7 +19,9 @@ class LammpsDumpWriter {
   void open(const std::filesystem::path& path);
   // Opens an existing dump to continue it: keeps the complete frames with TIMESTEP <= after_step,
   // cuts everything after them (later frames, a half-written last frame). Returns the number kept.
-  std::size_t open_append(const std::filesystem::path& path, std::int64_t after_step);
+  // With `expected`, refuses (before cutting) a dump that keeps another number of frames.
+  std::size_t open_append(const std::filesystem::path& path, std::int64_t after_step,
+                          std::optional<std::size_t> expected = std::nullopt);
   void append(const Frame& frame);
   void close();
   bool is_open() const { return out_.is_open(); }

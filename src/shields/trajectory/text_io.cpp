@@ -29,6 +29,15 @@ void fail_file(const std::filesystem::path& path, const std::string& message) {
   throw Error(fmt::format("{}: {}", path.string(), message));
 }
 
+void check_frames_kept(const std::filesystem::path& path, std::size_t kept,
+                       std::optional<std::size_t> expected, std::int64_t after_step) {
+  if (!expected || kept == *expected) return;
+  fail_file(path, fmt::format("cannot resume: it holds {} complete frames up to step {}, the "
+                              "checkpoint recorded {} (the trajectory was truncated or changed "
+                              "after the checkpoint)",
+                              kept, after_step, *expected));
+}
+
 std::string_view trim(std::string_view text) {
   const auto first = text.find_first_not_of(" \t\r\n");
   if (first == std::string_view::npos) return {};
@@ -97,28 +106,6 @@ std::int64_t require_int(const LineReader& reader, std::string_view text, std::s
 
 std::string format_double(double value) {
   return fmt::format("{:.17g}", value);
-}
-
-void write_file_atomically(const std::filesystem::path& path, const std::string& content) {
-  auto temporary = path;
-  temporary += ".tmp";
-  std::error_code ec;
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(fmt::format("{}: cannot open for writing", temporary.string()));
-    out << content;
-    out.flush();
-    if (!out) {
-      out.close();
-      std::filesystem::remove(temporary, ec);
-      throw IoError(fmt::format("{}: write failed (disk full?)", temporary.string()));
-    }
-  }
-  std::filesystem::rename(temporary, path, ec);
-  if (ec) {
-    std::filesystem::remove(temporary, ec);
-    throw IoError(fmt::format("{}: cannot replace: {}", path.string(), ec.message()));
-  }
 }
 
 double wrap_periodic(double x, double width) {

@@ -1,7 +1,7 @@
 #pragma once
 // Internal helpers shared by the text readers and writers of this folder: a line reader that
 // knows its file name and line number (so every parse error can name both), field splitting,
-// strict number parsing, and atomic whole-file writes.
+// strict number parsing (whole-file writes: durable_file.hpp).
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -47,9 +47,10 @@ std::int64_t require_int(const LineReader& reader, std::string_view text, std::s
 // Full precision: %.17g, enough to read back the identical double.
 std::string format_double(double value);
 
-// Writes `content` to a temporary file beside `path` and renames it over `path`, so a reader never
-// sees a half-written file. Throws shields::Error on failure.
-void write_file_atomically(const std::filesystem::path& path, const std::string& content);
+// A resume's check of a trajectory against its checkpoint, before anything is cut: throws
+// shields::Error unless `kept` (the frames with step <= after_step) is `expected` (none: no check).
+void check_frames_kept(const std::filesystem::path& path, std::size_t kept,
+                       std::optional<std::size_t> expected, std::int64_t after_step);
 
 // Throws shields::Error "PATH: message".
 [[noreturn]] void fail_file(const std::filesystem::path& path, const std::string& message);

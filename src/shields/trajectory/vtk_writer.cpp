@@ -6,6 +6,7 @@
 #include <system_error>
 
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/text_io.hpp"
 
 namespace shields::trajectory {
@@ -107,7 +108,7 @@ void write_vtp(const std::filesystem::path& path, const Frame& frame) {
   out += point_data(frame);
   out += points_and_verts(frame);
   out += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
-  detail::write_file_atomically(path, out);
+  write_file_durably(path, out);
 }
 
 std::filesystem::path VtkSeriesWriter::collection_path() const {
@@ -131,13 +132,15 @@ void VtkSeriesWriter::open(const std::filesystem::path& directory, const std::st
 }
 
 std::size_t VtkSeriesWriter::open_append(const std::filesystem::path& directory,
-                                         const std::string& basename, std::int64_t after_step) {
+                                         const std::string& basename, std::int64_t after_step,
+                                         std::optional<std::size_t> expected) {
   close();
   directory_ = directory;
   basename_ = basename;
   entries_.clear();
   detail::LineReader reader(collection_path());
   std::string line;
+  std::vector<std::string> later;
   while (reader.next(line)) {
     if (line.find("<DataSet ") == std::string::npos) continue;
     const auto file = attribute(line, "file");
@@ -151,9 +154,11 @@ std::size_t VtkSeriesWriter::open_append(const std::filesystem::path& directory,
     if (step <= after_step) {
       entries_.push_back({time, step});
     } else {
-      std::filesystem::remove(directory / file);
+      later.push_back(file);
     }
   }
+  detail::check_frames_kept(collection_path(), entries_.size(), expected, after_step);
+  for (const auto& file : later) std::filesystem::remove(directory / file);
   open_ = true;
   write_collection();
   return entries_.size();
@@ -182,7 +187,7 @@ void VtkSeriesWriter::write_collection() const {
                        format_double(entry.time), frame_path(entry.step).filename().string());
   }
   out += "  </Collection>\n</VTKFile>\n";
-  detail::write_file_atomically(collection_path(), out);
+  write_file_durably(collection_path(), out);
 }
 
 }  // namespace shields::trajectory

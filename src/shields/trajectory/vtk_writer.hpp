@@ -3,6 +3,7 @@
 // by time. See docs/trajectory-formats.md.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,8 +24,10 @@ class VtkSeriesWriter {
   void open(const std::filesystem::path& directory, const std::string& basename);
   // Continues a series from its BASE.pvd: keeps the entries with step <= after_step, deletes the
   // .vtp files of the others. Returns the number of entries kept.
+  // With `expected`, refuses (before deleting) a series that keeps another number of entries.
   std::size_t open_append(const std::filesystem::path& directory, const std::string& basename,
-                          std::int64_t after_step);
+                          std::int64_t after_step,
+                          std::optional<std::size_t> expected = std::nullopt);
   // Writes the frame's .vtp, then the updated .pvd; returns the .vtp path.
   std::filesystem::path append(const Frame& frame);
   void close();

@@ -1,0 +1,119 @@
+// protocols/run_checkpoint.cpp and protocols/run_outputs.cpp: a checkpoint whose checksum is valid
+// but whose content is not a bed of its configuration is refused before anything is written.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include "reliability.hpp"
+#include "shields/engine/contact_history.hpp"
+#include "shields/io/checkpoint.hpp"
+#include "shields/protocols/run_checkpoint.hpp"
+
+namespace fs = std::filesystem;
+using namespace shields;
+using shields::test::contains;
+using shields::test::shields_cli;
+
+namespace {
+
+using Forge = std::function<void(io::Checkpoint&)>;
+
+// A run stopped at step 2000, after its row at t = 1 (frictional with `friction`), its checkpoint changed by `forge` and
+// written again with a valid checksum; returns the resume's exit status and stderr, and checks
+// that the refusal changed no file.
+std::pair<int, std::string> resume_forged(const std::string& name, const Forge& forge,
+                                          bool friction = false) {
+  std::string text = test::small_config;
+  if (friction) text.replace(text.find("[model]\n"), 8, "[model]\nfriction = 0.5\n");
+  const auto cfg = test::write_config("forge_" + name, text);
+  const fs::path out = test::fresh_dir("forge_" + name);
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " -q --stop-at-step 2000 --out " + out.string()),
+            exit_interrupted);
+  io::Checkpoint c = io::read_checkpoint(out / "checkpoint.bin");
+  forge(c);
+  io::write_checkpoint(out / "checkpoint.bin", c);
+  const std::string before = test::read_text(out / "timeseries.csv");
+  std::string err;
+  const int rc = shields_cli("run --resume " + out.string() + " -q", &err);
+  EXPECT_EQ(test::read_text(out / "timeseries.csv"), before) << name;
+  EXPECT_FALSE(fs::exists(out / "summary.json")) << name;
+  return {rc, err};
+}
+
+template <class T>
+void set_element(io::Checkpoint& c, const std::string& key, std::size_t i, T value) {
+  auto v = c.section("state").get_vector<T>(key);
+  v.at(i) = value;
+  c.section("state").put_vector(key, v);
+}
+
+}  // namespace
+
+TEST(ReliabilityCheckpointContent, ForgedContentWithAValidChecksumIsRefused) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<std::tuple<std::string, Forge, std::string>> cases = {
+      {"width_negative", [](io::Checkpoint& c) { c.section("state").put<double>("width", -10.0); },
+       "its width -10 is not its configuration's system.width = 10"},
+      {"width_other", [](io::Checkpoint& c) { c.section("state").put<double>("width", 9.0); },
+       "system.width = 10"},
+      {"width_nan", [&](io::Checkpoint& c) { c.section("state").put<double>("width", nan); },
+       "is not its configuration's system.width"},
+      {"step_negative", [](io::Checkpoint& c) { c.section("run").put<std::int64_t>("step", -5); },
+       "step -5 is negative"},
+      {"step_zero", [](io::Checkpoint& c) { c.section("run").put<std::int64_t>("step", 0); },
+       "the checkpoint's step does not belong to these files"},
+      {"theta_negative", [](io::Checkpoint& c) { c.section("run").put<double>("theta", -1.0); },
+       "its Θ = -1"},
+      {"duplicate_id", [](io::Checkpoint& c) { set_element<std::int64_t>(c, "id", 1, c.section("state").get_vector<std::int64_t>("id")[0]); },
+       "grain ids are not 0 to 39 each once"},
+      {"y_below", [](io::Checkpoint& c) { set_element<double>(c, "y", 3, -5.0); },
+       "below the bottom wall"},
+      {"x_nan", [&](io::Checkpoint& c) { set_element<double>(c, "x", 3, nan); }, "not finite"},
+      {"x_far", [](io::Checkpoint& c) { set_element<double>(c, "x", 3, 263954.0); },
+       "grain id"},
+  };
+  for (const auto& [name, forge, message] : cases) {
+    const auto [rc, err] = resume_forged(name, forge);
+    EXPECT_EQ(rc, exit_bad_input) << name << ": " << err;
+    EXPECT_TRUE(contains(err, message)) << name << ": " << err;
+  }
+}
+
+TEST(ReliabilityCheckpointContent, ForgedContactsAreRefused) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto with_contact = [](std::int64_t second, double spring) {
+    return [=](io::Checkpoint& c) {
+      auto entries = c.section("contacts").get_vector<KeyedContact>("entries");
+      KeyedContact k;
+      k.first = 0;
+      k.second = second;
+      k.history.spring = spring;
+      entries.push_back(k);
+      c.section("contacts").put_vector("entries", entries);
+    };
+  };
+  for (const auto& [name, forge, message] :
+       std::vector<std::tuple<std::string, Forge, std::string>>{
+           {"contact_99999", with_contact(99999, 0.0), "a contact names grains 0 and 99999"},
+           {"spring_nan", with_contact(1, nan), "has spring nan"},
+           {"spring_huge", with_contact(1, 1e300), "has spring 1e+300"}}) {
+    const auto [rc, err] = resume_forged(name, forge, true);
+    EXPECT_EQ(rc, exit_bad_input) << name << ": " << err;
+    EXPECT_TRUE(contains(err, message)) << name << ": " << err;
+  }
+}
+
+TEST(ReliabilityCheckpointContent, TheLibraryRefusesWhatTheResumeRefuses) {
+  const auto cfg = test::write_config("forge_lib", test::small_config);
+  const fs::path out = test::fresh_dir("forge_lib");
+  ASSERT_EQ(shields_cli("run " + cfg.string() + " -q --stop-at-step 50 --out " + out.string()),
+            exit_interrupted);
+  io::Checkpoint c = io::read_checkpoint(out / "checkpoint.bin");
+  set_element<double>(c, "x", 0, std::numeric_limits<double>::quiet_NaN());
+  io::write_checkpoint(out / "nan.bin", c);
+  // Python's Simulation.from_checkpoint reads through read_run_checkpoint.
+  EXPECT_TRUE(contains(test::error_of([&] { read_run_checkpoint(out / "nan.bin"); }), "not finite"));
+  EXPECT_NO_THROW(read_run_checkpoint(out / "checkpoint.bin"));
+}
