@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "reliability.hpp"
+#include "shields/trajectory/frame_csv.hpp"
 
 namespace fs = std::filesystem;
 using namespace shields;
@@ -111,4 +112,26 @@ TEST(ReliabilityCli, IdenticalRunsWriteByteIdenticalH5md) {
   }
   EXPECT_GT(bytes[0].size(), 1000u);
   EXPECT_TRUE(bytes[0] == bytes[1]);
+}
+
+TEST(ReliabilityCli, RenderRefusesFramesItCannotDrawAndNamesTheMovieExtension) {
+  // A frame whose first grain has diameter 1e308: refused before the plotting code sees it.
+  const fs::path dir = test::fresh_dir("render_huge");
+  fs::create_directories(dir / "frames");
+  trajectory::Frame f;
+  f.width = 10;
+  f.id = {0, 1};
+  f.x = {2, 6};
+  f.y = {0.5, 0.5};
+  f.vx = f.vy = f.phi = {0, 0};
+  f.diameter = {1e308, 1};
+  trajectory::write_frame_csv(dir / "frames" / "frame_000000000000.csv", f);
+  std::string err;
+  EXPECT_EQ(shields_cli("render " + dir.string() + " --out " + (dir / "bed.png").string(), &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "with diameter 1e+308 is not one render can draw")) << err;
+  EXPECT_FALSE(contains(err, "Traceback")) << err;
+  EXPECT_EQ(shields_cli("render " + dir.string() + " --movie " + (dir / "m").string(), &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "m.mp4")) << err;
 }

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +20,7 @@
 #include "shields/io/trajectory_output.hpp"
 #include "shields/model/error.hpp"
 #include "shields/protocols/run_lock.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/frame_csv.hpp"
 #include "shields/trajectory/h5md.hpp"
 
@@ -85,18 +87,49 @@ void check_output_path(const std::string& option, const fs::path& out) {
     throw Error(fmt::format("{} '{}' is a directory: give a file name, e.g. '{}'", option,
                             out.string(), (out / "bed.png").string()));
   if (!out.has_extension())
-    throw Error(fmt::format("{} '{}' has no extension: give e.g. '{}.png'", option, out.string(),
-                            out.string()));
+    throw Error(fmt::format("{} '{}' has no extension: give e.g. '{}.{}'", option, out.string(),
+                            out.string(), option == "--movie" ? "mp4" : "png"));
+  shields::check_output_path(out);  // a device, fifo or socket is refused, never written
   const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
   if (!fs::is_directory(parent, ec))
     throw Error(fmt::format("{} '{}': directory '{}' does not exist", option, out.string(),
                             parent.string()));
 }
 
+// A frame render.py can draw: finite positions inside a box of a sensible size, diameters of a
+// grain (refused with the frame's time and the grain, not a traceback from the plotting code).
+trajectory::Frame renderable(trajectory::Frame f, const fs::path& dir) {
+  constexpr double max_extent = 1e6, max_diameter = 100;
+  if (!(f.width > 0 && f.width <= max_extent))
+    throw Error(fmt::format("'{}': frame at t = {} has width {}: not a bed render can draw (0 to "
+                            "{:.0e} D_s)", dir.string(), f.time, f.width, max_extent));
+  for (std::size_t i = 0; i < f.x.size(); ++i) {
+    const double d = i < f.diameter.size() ? f.diameter[i] : 1.0;
+    if (!(d > 0 && d <= max_diameter) || !std::isfinite(f.x[i]) || !std::isfinite(f.y[i]) ||
+        std::abs(f.y[i]) > max_extent)
+      throw Error(fmt::format("'{}': frame at t = {}: grain id {} at ({}, {}) with diameter {} is "
+                              "not one render can draw (diameters up to {} D_s, heights up to "
+                              "{:.0e})",
+                              dir.string(), f.time, i < f.id.size() ? f.id[i] : std::int64_t(i),
+                              f.x[i], f.y[i], d, max_diameter, max_extent));
+  }
+  return f;
+}
+
 trajectory::Frame trajectory_frame(const fs::path& dir, std::size_t index) {
-  if (fs::exists(dir / "trajectory.h5"))
-    return trajectory::read_h5md_frame(dir / "trajectory.h5", index);
-  return trajectory::read_frame_csv(csv_frames(dir).at(index));
+  if (fs::exists(dir / "trajectory.h5")) {
+    try {
+      return renderable(trajectory::read_h5md_frame(dir / "trajectory.h5", index), dir);
+    } catch (const Error& e) {
+      std::error_code ec;
+      if (fs::exists(dir / "checkpoint.bin", ec) && !fs::exists(dir / "summary.json", ec))
+        throw Error(fmt::format("{} (the run in '{}' has not finished: is it still running? Its "
+                                "trajectory.h5 cannot be read while it is written)",
+                                e.what(), dir.string()));
+      throw;
+    }
+  }
+  return renderable(trajectory::read_frame_csv(csv_frames(dir).at(index)), dir);
 }
 
 // The final state with φ computed by the engine from the run's own configuration.
@@ -228,7 +261,7 @@ void add_render_command(CLI::App& app) {
     if (!a->out.empty()) {
       trajectory::Frame f;
       if (a->frame == "last") {
-        f = frame_count(dir) ? trajectory_frame(dir, frame_count(dir) - 1) : final_frame(dir);
+        f = frame_count(dir) ? trajectory_frame(dir, frame_count(dir) - 1) : renderable(final_frame(dir), dir);
       } else {
         f = trajectory_frame(dir, parse_frame_index(a->frame, dir));
       }
