@@ -135,3 +135,29 @@ TEST(ReliabilityCli, RenderRefusesFramesItCannotDrawAndNamesTheMovieExtension) {
             exit_bad_input);
   EXPECT_TRUE(contains(err, "m.mp4")) << err;
 }
+
+TEST(ReliabilityCli, OptionsAreConvertedExactlyAndAnalyzeNamesEachDirectoryOnce) {
+  const auto cfg = test::write_config("opts", test::small_config);
+  std::string err;
+  const fs::path out = test::fresh_dir("opts");
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --stop-at-step 99999999999999999999 --out " +
+                            out.string(), &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "stop_at_step (--stop-at-step) = 99999999999999999999: out of range"))
+      << err;
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --max-wall nan --out " + out.string(), &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "max_wall (--max-wall) = nan: not a finite number")) << err;
+  EXPECT_FALSE(fs::exists(out));
+  const fs::path d = test::fresh_dir("analyze_twice");
+  fs::create_directories(d);
+  EXPECT_EQ(shields_cli("analyze " + d.string() + " " + d.string() + "/. --out " +
+                            (d / "a").string(), &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "the same directory as")) << err;
+  EXPECT_EQ(shields_cli("analyze " + d.string() + " --confidence nan --out " + (d / "a").string(),
+                        &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "confidence (--confidence) = nan")) << err;
+  EXPECT_FALSE(fs::exists(d / "a"));
+}
