@@ -109,6 +109,34 @@ TEST(ReliabilityDurable, FullDiskAtAnyMomentLeavesCompleteFilesAndAResumableChec
   }
 }
 
+TEST(ReliabilityDurable, AnH5mdTrajectoryOnAFullDiskIsAnIoFailureWithoutHdf5Diagnostics) {
+  const fs::path mount = test::fresh_dir("tmpfs_h5md");
+  SmallDisk disk(mount);
+  if (!disk.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root): not tested";
+  const auto cfg = test::write_config("tiny_h5md", tiny);
+  bool failed_once = false;
+  for (const std::uintmax_t kb : {40, 60, 80, 120}) {
+    SCOPED_TRACE(kb);
+    const fs::path out = mount / "r";
+    disk.free_all();
+    fs::remove_all(out);
+    disk.leave_free(kb * 1024);
+    std::string err;
+    const int rc = shields_cli("run " + cfg.string() + " -q --out " + out.string() +
+                                   " --set output.trajectory_interval=0.01",
+                               &err);
+    ASSERT_TRUE(rc == exit_ok || rc == exit_io_failure) << rc << ": " << err;
+    EXPECT_FALSE(contains(err, "HDF5-DIAG")) << err.substr(0, 500);
+    EXPECT_LT(err.size(), 2000u) << err.substr(0, 500);
+    if (rc == exit_io_failure) {
+      failed_once = true;
+      EXPECT_TRUE(contains(err, "I/O failure")) << err;
+      EXPECT_FALSE(fs::exists(out / "summary.json"));
+    }
+  }
+  EXPECT_TRUE(failed_once) << "no fill level made the trajectory fail";
+}
+
 TEST(ReliabilityDurable, DeviceNodesAndFifosAreNeverReplacedNorWrittenThrough) {
   io::Checkpoint c;
   c.section("run").put<std::int64_t>("step", 1);
