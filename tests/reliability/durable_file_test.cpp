@@ -56,6 +56,20 @@ class SmallDisk {
     }
   }
   void free_all() { fs::remove(dir_ / "filler"); }
+  // `dir/r` runs `shields run CONFIG -q --out dir/r EXTRA` with `kb` kB free (dir/r removed
+  // first); returns its exit status (must be 0 or 5) and its stderr in `err`.
+  int run_with_free(std::uintmax_t kb, const fs::path& config, const std::string& extra,
+                    std::string& err) {
+    const fs::path out = dir_ / "r";
+    free_all();
+    fs::remove_all(out);
+    leave_free(kb * 1024);
+    const int rc = shields::test::shields_cli("run " + config.string() + " -q --out " +
+                                                  out.string() + extra,
+                                              &err);
+    EXPECT_TRUE(rc == exit_ok || rc == exit_io_failure) << rc << ": " << err;
+    return rc;
+  }
 
  private:
   fs::path dir_;
@@ -76,12 +90,8 @@ TEST(ReliabilityDurable, FullDiskAtAnyMomentLeavesCompleteFilesAndAResumableChec
   for (const std::uintmax_t kb : {4, 12, 16, 18, 20, 21, 22, 26, 40}) {
     SCOPED_TRACE(kb);
     const fs::path out = mount / "r";
-    disk.free_all();
-    fs::remove_all(out);
-    disk.leave_free(kb * 1024);
     std::string err;
-    const int rc = shields_cli("run " + cfg.string() + " -q --out " + out.string(), &err);
-    ASSERT_TRUE(rc == exit_ok || rc == exit_io_failure) << rc << ": " << err;
+    const int rc = disk.run_with_free(kb, cfg, "", err);
     // Whatever whole file exists is complete (no empty one); no temporary is left. The appended
     // files (timeseries.csv, profiles.csv) are cut back to the checkpoint on a resume.
     std::error_code ec;
@@ -118,14 +128,8 @@ TEST(ReliabilityDurable, AnH5mdTrajectoryOnAFullDiskIsAnIoFailureWithoutHdf5Diag
   for (const std::uintmax_t kb : {40, 60, 80, 120}) {
     SCOPED_TRACE(kb);
     const fs::path out = mount / "r";
-    disk.free_all();
-    fs::remove_all(out);
-    disk.leave_free(kb * 1024);
     std::string err;
-    const int rc = shields_cli("run " + cfg.string() + " -q --out " + out.string() +
-                                   " --set output.trajectory_interval=0.01",
-                               &err);
-    ASSERT_TRUE(rc == exit_ok || rc == exit_io_failure) << rc << ": " << err;
+    const int rc = disk.run_with_free(kb, cfg, " --set output.trajectory_interval=0.01", err);
     EXPECT_FALSE(contains(err, "HDF5-DIAG")) << err.substr(0, 500);
     EXPECT_LT(err.size(), 2000u) << err.substr(0, 500);
     if (rc == exit_io_failure) {
