@@ -134,6 +134,11 @@ TEST(ReliabilityCli, RenderRefusesFramesItCannotDrawAndNamesTheMovieExtension) {
   EXPECT_EQ(shields_cli("render " + dir.string() + " --movie " + (dir / "m").string(), &err),
             exit_bad_input);
   EXPECT_TRUE(contains(err, "m.mp4")) << err;
+  // A negative size is a size, not an option.
+  EXPECT_EQ(shields_cli("render " + dir.string() + " --size -5x10 --out " + (dir / "b.png").string(),
+                        &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "size (--size) = -5x10: not positive")) << err;
 }
 
 TEST(ReliabilityCli, OptionsAreConvertedExactlyAndAnalyzeNamesEachDirectoryOnce) {

@@ -19,6 +19,7 @@
 #include "shields/io/state_file.hpp"
 #include "shields/io/trajectory_output.hpp"
 #include "shields/model/error.hpp"
+#include "shields/model/options.hpp"
 #include "shields/protocols/run_lock.hpp"
 #include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/frame_csv.hpp"
@@ -202,6 +203,23 @@ void require_color(const std::string& color, const trajectory::Frame& f, const s
                             "state)", dir));
 }
 
+// --size WIDTHxHEIGHT: positive whole pixels, at most 10000 a side (the image is held in
+// memory); checked here, before render.py, and passed as --size=W x H so that a leading '-' is
+// never read as an option.
+std::string checked_size(const std::string& text) {
+  constexpr std::int64_t max_side = 10000;
+  const OptionName name{"size", "--size"};
+  const auto x = text.find_first_of("xX");
+  if (x == std::string::npos) option_error(name, text, "give WIDTHxHEIGHT in pixels, e.g. 1200x800");
+  const std::int64_t w = parse_integer_option(text.substr(0, x), name);
+  const std::int64_t h = parse_integer_option(text.substr(x + 1), name);
+  if (w <= 0 || h <= 0) option_error(name, text, "not positive: give WIDTHxHEIGHT in pixels");
+  if (w > max_side || h > max_side)
+    option_error(name, text, fmt::format("at most {} pixels a side (the image is held in memory)",
+                                         max_side));
+  return fmt::format("{}x{}", w, h);
+}
+
 }  // namespace
 
 void add_render_command(CLI::App& app) {
@@ -243,7 +261,7 @@ void add_render_command(CLI::App& app) {
         fs::remove_all(dir, ec);
       }
     } remove_tmp{tmp};
-    const std::string size = a->size.empty() ? "" : " --size " + a->size;
+    const std::string size = a->size.empty() ? "" : " --size=" + checked_size(a->size);
     int rc = 0;
     if (!a->movie.empty()) {
       const std::size_t n = frame_count(dir);
