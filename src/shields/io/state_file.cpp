@@ -155,8 +155,8 @@ LoadedState read_state_csv(const std::filesystem::path& path, double size_ratio)
 }
 
 LoadedState read_lammps_state(const std::filesystem::path& path, double size_ratio) {
-  const trajectory::Frame f = trajectory::read_lammps_data(path);
   LoadedState out;
+  const trajectory::Frame f = trajectory::read_lammps_data(path, &out.lines);
   out.file = path.string();
   out.state.width = f.width;
   out.theta = f.theta;
@@ -168,9 +168,10 @@ LoadedState read_lammps_state(const std::filesystem::path& path, double size_rat
     if (std::abs(d - 1.0) < 1e-9) out.state.species[i] = 0;
     else if (std::abs(d - size_ratio) < 1e-9) out.state.species[i] = 1;
     else
-      throw Error(fmt::format("{}: atom {} has diameter {}, neither 1 (small) nor "
+      throw Error(fmt::format("{}:{}: atom {} has diameter {}, neither 1 (small) nor "
                               "system.size_ratio = {}",
-                              path.string(), f.id[i] + 1, d, size_ratio));
+                              path.string(), i < out.lines.size() ? out.lines[i] : 0, f.id[i] + 1,
+                              d, size_ratio));
     out.state.x[i] = f.x[i];
     out.state.y[i] = f.y[i];
     out.state.vx[i] = f.vx.empty() ? 0.0 : f.vx[i];

@@ -64,7 +64,8 @@ std::string velocities_section(const Frame& frame) {
 // Reads the file top to bottom; each member function handles one part of the format.
 class DataReader {
  public:
-  explicit DataReader(const std::filesystem::path& path) : reader_(path) {}
+  DataReader(const std::filesystem::path& path, std::vector<int>* atom_lines)
+      : reader_(path), atom_lines_(atom_lines) {}
   Frame read();
 
  private:
@@ -81,6 +82,7 @@ class DataReader {
   void parse_velocity(const std::vector<std::string_view>& fields);
 
   LineReader reader_;
+  std::vector<int>* atom_lines_ = nullptr;
   Frame frame_;
   std::optional<std::int64_t> atom_count_;
   std::optional<std::int64_t> type_count_;
@@ -263,6 +265,7 @@ void DataReader::parse_atom(const std::vector<std::string_view>& f) {
   frame_.x.push_back(detail::wrap_periodic(x, frame_.width));
   frame_.y.push_back(y);
   frame_.diameter.push_back(diameter);
+  if (atom_lines_) atom_lines_->push_back(reader_.line_number());
 }
 
 void DataReader::parse_velocity(const std::vector<std::string_view>& f) {
@@ -317,8 +320,9 @@ void write_lammps_data(const std::filesystem::path& path, const Frame& frame) {
   write_file_durably(path, out);
 }
 
-Frame read_lammps_data(const std::filesystem::path& path) {
-  return DataReader(path).read();
+Frame read_lammps_data(const std::filesystem::path& path, std::vector<int>* atom_lines) {
+  if (atom_lines) atom_lines->clear();
+  return DataReader(path, atom_lines).read();
 }
 
 }  // namespace shields::trajectory

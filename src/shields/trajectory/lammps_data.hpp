@@ -24,6 +24,8 @@ void write_lammps_data(const std::filesystem::path& path, const Frame& frame);
 // step, time and theta come from the title line when write_lammps_data wrote it, else 0.
 // Throws shields::Error "PATH:LINE: ..." on malformed input (missing header or section, wrong
 // column count, non-numeric field, non-positive diameter, atom count mismatch, unknown atom-ID).
-Frame read_lammps_data(const std::filesystem::path& path);
+// With `atom_lines`, the file line of each atom's Atoms row, in frame order (for the messages of
+// later checks).
+Frame read_lammps_data(const std::filesystem::path& path, std::vector<int>* atom_lines = nullptr);
 
 }  // namespace shields::trajectory
