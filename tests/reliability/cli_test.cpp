@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "reliability.hpp"
+#include "shields/trajectory/frame_csv.hpp"
 
 namespace fs = std::filesystem;
 using namespace shields;
@@ -111,4 +112,57 @@ TEST(ReliabilityCli, IdenticalRunsWriteByteIdenticalH5md) {
   }
   EXPECT_GT(bytes[0].size(), 1000u);
   EXPECT_TRUE(bytes[0] == bytes[1]);
+}
+
+TEST(ReliabilityCli, RenderRefusesFramesItCannotDrawAndNamesTheMovieExtension) {
+  // A frame whose first grain has diameter 1e308: refused before the plotting code sees it.
+  const fs::path dir = test::fresh_dir("render_huge");
+  fs::create_directories(dir / "frames");
+  trajectory::Frame f;
+  f.width = 10;
+  f.id = {0, 1};
+  f.x = {2, 6};
+  f.y = {0.5, 0.5};
+  f.vx = f.vy = f.phi = {0, 0};
+  f.diameter = {1e308, 1};
+  trajectory::write_frame_csv(dir / "frames" / "frame_000000000000.csv", f);
+  std::string err;
+  EXPECT_EQ(shields_cli("render " + dir.string() + " --out " + (dir / "bed.png").string(), &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "with diameter 1e+308 is not one render can draw")) << err;
+  EXPECT_FALSE(contains(err, "Traceback")) << err;
+  EXPECT_EQ(shields_cli("render " + dir.string() + " --movie " + (dir / "m").string(), &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "m.mp4")) << err;
+  // A negative size is a size, not an option.
+  EXPECT_EQ(shields_cli("render " + dir.string() + " --size -5x10 --out " + (dir / "b.png").string(),
+                        &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "size (--size) = -5x10: not positive")) << err;
+}
+
+TEST(ReliabilityCli, OptionsAreConvertedExactlyAndAnalyzeNamesEachDirectoryOnce) {
+  const auto cfg = test::write_config("opts", test::small_config);
+  std::string err;
+  const fs::path out = test::fresh_dir("opts");
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --stop-at-step 99999999999999999999 --out " +
+                            out.string(), &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "stop_at_step (--stop-at-step) = 99999999999999999999: out of range"))
+      << err;
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --max-wall nan --out " + out.string(), &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "max_wall (--max-wall) = nan: not a finite number")) << err;
+  EXPECT_FALSE(fs::exists(out));
+  const fs::path d = test::fresh_dir("analyze_twice");
+  fs::create_directories(d);
+  EXPECT_EQ(shields_cli("analyze " + d.string() + " " + d.string() + "/. --out " +
+                            (d / "a").string(), &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "the same directory as")) << err;
+  EXPECT_EQ(shields_cli("analyze " + d.string() + " --confidence nan --out " + (d / "a").string(),
+                        &err),
+            exit_bad_input);
+  EXPECT_TRUE(contains(err, "confidence (--confidence) = nan")) << err;
+  EXPECT_FALSE(fs::exists(d / "a"));
 }
