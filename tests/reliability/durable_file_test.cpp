@@ -141,6 +141,33 @@ TEST(ReliabilityDurable, AnH5mdTrajectoryOnAFullDiskIsAnIoFailureWithoutHdf5Diag
   EXPECT_TRUE(failed_once) << "no fill level made the trajectory fail";
 }
 
+TEST(ReliabilityDurable, ASweepOnAFullDiskIsAnIoFailureAndTheNextPassFinishesIt) {
+  const fs::path mount = test::fresh_dir("tmpfs_sweep");
+  SmallDisk disk(mount);
+  if (!disk.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root): not tested";
+  const auto plan = test::write_config(
+      "full_plan", "[sweep]\nreplicas = 4\n[system]\nn = 40\nwidth = 8.0\n[run]\nt_max = 0.5\n");
+  const std::string sweep = "sweep " + plan.string() + " --out " + (mount / "sw").string() +
+                            " -j 2 --no-mpi --quiet";
+  for (const std::uintmax_t kb : {120, 300, 360}) {
+    SCOPED_TRACE(kb);
+    disk.free_all();
+    fs::remove_all(mount / "sw");
+    disk.leave_free(kb * 1024);
+    std::string err;
+    const int rc = shields_cli(sweep, &err);
+    // Never "bad input": the disk, not the plan, failed.
+    EXPECT_TRUE(rc == 0 || rc == 4 || rc == exit_io_failure) << rc << ": " << err;
+    if (rc == exit_io_failure) {
+      EXPECT_TRUE(contains(err, "disk is full")) << err;
+    }
+    disk.free_all();
+    ASSERT_EQ(shields_cli(sweep, &err), 0) << err;
+    ASSERT_EQ(shields_cli("catalog " + (mount / "sw").string() + " > " + mount.string() + "/c.txt"), 0);
+    EXPECT_TRUE(contains(test::read_text(mount / "c.txt"), "done: 4")) << test::read_text(mount / "c.txt");
+  }
+}
+
 TEST(ReliabilityDurable, DeviceNodesAndFifosAreNeverReplacedNorWrittenThrough) {
   io::Checkpoint c;
   c.section("run").put<std::int64_t>("step", 1);
