@@ -148,3 +148,29 @@ def test_run_on_garbage_files_raises_shields_errors(tmp_path, small_config):
     (tmp_path / "r" / "summary.json").write_text("{not json")
     with pytest.raises(shields.Error, match="summary.json: not a summary shields wrote"):
         r.summary
+
+
+def test_a_full_disk_under_an_h5md_trajectory_is_an_error_and_the_interpreter_exits_cleanly(
+        tmp_path, small_config):
+    import subprocess
+    import sys
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(disk)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (needs root): not tested")
+    try:
+        st = os.statvfs(disk)
+        (disk / "filler").write_bytes(b"x" * (st.f_bavail * st.f_frsize - 60 * 1024))
+        code = (f"import shields\n"
+                f"try:\n"
+                f"    shields.run({str(small_config)!r}, out={str(disk / 'r')!r}, quiet=True,\n"
+                f"                set={{'output.trajectory_interval': 0.01}})\n"
+                f"except shields.Error as e:\n"
+                f"    print('refused:', e)\n")
+        p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           env=dict(os.environ))
+        assert p.returncode == 0, (p.returncode, p.stdout, p.stderr)  # no crash at exit
+        assert "refused:" in p.stdout and "disk full" in p.stdout, p.stdout
+    finally:
+        subprocess.run(["umount", "-l", str(disk)])

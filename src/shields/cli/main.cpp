@@ -1,6 +1,5 @@
 // The `shields` command: subcommands are registered from cli/cmd_*.cpp.
 #include <cstdio>
-#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <new>
@@ -35,11 +34,7 @@ int main(int argc, char** argv) {
     return shields::exit_numerical;
   } catch (const shields::IoError& e) {
     std::fprintf(stderr, "shields: I/O failure: %s\n", e.what());
-    // Every result file is closed by now (README "Failure behaviour"). HDF5's exit handler would
-    // close again a file whose close already failed on the full disk, and crash (HDF5 1.10): the
-    // process ends without the exit handlers.
-    std::fflush(nullptr);
-    std::_Exit(shields::exit_io_failure);
+    return shields::exit_io_failure;
   } catch (const shields::Error& e) {
     std::fprintf(stderr, "shields: error: %s\n", e.what());
     return shields::exit_bad_input;

@@ -9,6 +9,13 @@
 
 namespace shields::trajectory::detail {
 
+namespace {
+// Before any HDF5 call: no exit handler of HDF5's own. Every file this library opens is closed by
+// its owner; HDF5 1.10's handler would close again a file whose close already failed (a full
+// disk) and crash the process (a Python interpreter included) after the error was reported.
+const bool hdf5_without_exit_handler = (H5dont_atexit(), true);
+}  // namespace
+
 H5Handle::H5Handle(H5Handle&& other) noexcept
     : id_(std::exchange(other.id_, H5I_INVALID_HID)), closer_(other.closer_) {}
 
