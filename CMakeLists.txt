@@ -108,7 +108,8 @@ function(shields_module name)
   endif()
 endfunction()
 
-shields_module(shields_analysis DIRS analysis DEPS GSL::gsl fmt::fmt nlohmann_json::nlohmann_json SQLite::SQLite3)
+shields_module(shields_sqlite DIRS sqlite DEPS SQLite::SQLite3 fmt::fmt)
+shields_module(shields_analysis DIRS analysis DEPS GSL::gsl fmt::fmt nlohmann_json::nlohmann_json shields_sqlite)
 shields_module(shields_trajectory DIRS trajectory DEPS hdf5::hdf5 fmt::fmt)
 if(SHIELDS_FUZZ)  # libFuzzer's convention; lowers the isolated HDF5 reader's limits
   target_compile_definitions(shields_trajectory PRIVATE FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
@@ -123,7 +124,7 @@ if(SHIELDS_OPENMP)
 endif()
 shields_module(shields_core DIRS model kernels engine protocols io DEPS ${core_deps} shields_trajectory
                DEFS ${core_defs})
-set(sweep_deps shields_core SQLite::SQLite3)
+set(sweep_deps shields_core shields_sqlite)
 if(SHIELDS_MPI)
   list(APPEND sweep_deps MPI::MPI_CXX)
 endif()

@@ -225,6 +225,13 @@ TEST(ReliabilityDurable, ReadersOfACatalogWorkOnReadOnlyMediaAndASweepThereIsAnI
   std::string err;
   EXPECT_EQ(shields_cli("catalog " + out.string() + " > /dev/null", &err), 0) << err;
   EXPECT_EQ(shields_cli("catalog --csv " + out.string() + " > /dev/null", &err), 0) << err;
+  // analyze reads the catalog the same way; its tables go elsewhere.
+  const fs::path tables = test::fresh_dir("tmpfs_ro_tables");
+  EXPECT_EQ(shields_cli("analyze " + out.string() + " --out " + tables.string() + " > /dev/null",
+                        &err),
+            0)
+      << err;
+  EXPECT_TRUE(fs::exists(tables / "runs.csv"));
   EXPECT_EQ(shields_cli("sweep " + plan.string() + " --out " + out.string() + " --no-mpi", &err),
             exit_io_failure);
   EXPECT_TRUE(contains(err, "I/O failure")) << err;

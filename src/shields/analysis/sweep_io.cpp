@@ -15,6 +15,7 @@
 
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/analysis/sweep_io.hpp"
+#include "shields/sqlite/read_only.hpp"
 #include "shields/model/model.hpp"
 #include "shields/model/result_schema.hpp"
 
@@ -78,13 +79,13 @@ std::vector<RunRecord> read_catalog(const fs::path& sweep_dir) {
   if (!fs::exists(file, ec))
     throw std::runtime_error(
         fmt::format("read_catalog: no catalog at '{}' (is this a sweep directory?)", file.string()));
-  sqlite3* db = nullptr;
-  if (sqlite3_open_v2(file.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
-    std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
+  const sqlite::ReadOnly opened = sqlite::open_read_only(file);
+  sqlite3* db = opened.db;
+  if (opened.rc != SQLITE_OK) {
     sqlite3_close(db);
-    throw std::runtime_error(fmt::format("read_catalog: cannot open '{}': {}", file.string(), msg));
+    throw std::runtime_error(
+        fmt::format("read_catalog: cannot open '{}': {}", file.string(), opened.message));
   }
-  sqlite3_busy_timeout(db, 30000);
   sqlite3_stmt* st = nullptr;
   const char* sql = "SELECT * FROM runs WHERE state = 'done' ORDER BY plan_index";
   if (sqlite3_prepare_v2(db, sql, -1, &st, nullptr) != SQLITE_OK) {

@@ -1,4 +1,5 @@
 #include "shields/sweep/catalog.hpp"
+#include "shields/sqlite/read_only.hpp"
 
 #include <sqlite3.h>
 
@@ -126,16 +127,6 @@ std::vector<Column> build_columns() {
       primary == SQLITE_CANTOPEN || primary == SQLITE_NOMEM)
     throw IoError(message + (primary == SQLITE_FULL ? " (the disk is full)" : ""));
   throw Error(message);
-}
-
-// The URI `file:PATH?OPTIONS` (https://sqlite.org/uri.html: '%', '?' and '#' escaped).
-std::string sqlite_uri(const std::filesystem::path& file, const std::string& options) {
-  std::string uri = "file:";
-  for (const char c : std::filesystem::absolute(file).string()) {
-    if (c == '%' || c == '?' || c == '#') uri += fmt::format("%{:02X}", static_cast<unsigned char>(c));
-    else uri += c;
-  }
-  return uri + "?" + options;
 }
 
 sqlite3* open_database(const std::filesystem::path& file, const std::string& name, int flags) {
@@ -294,20 +285,15 @@ std::unique_ptr<Catalog> Catalog::open(const std::filesystem::path& file, bool c
     throw Error(fmt::format("no catalog at '{}' (is this a sweep directory?)", file.string()));
   if (exists) check_catalog_file(file);
   if (read_only) {
-    // A reader writes nothing: `mode=ro`, and on a read-only medium (where the WAL's shared
-    // memory file cannot be made) `immutable=1` as well.
-    std::unique_ptr<Catalog> cat;
-    for (const char* options : {"mode=ro", "mode=ro&immutable=1"}) {
-      sqlite3* db = open_database(file, sqlite_uri(file, options),
-                                  SQLITE_OPEN_READONLY | SQLITE_OPEN_URI);
-      cat.reset(new Catalog(db));
-      sqlite3_busy_timeout(db, 30000);
-      const int rc = sqlite3_exec(db, "SELECT count(*) FROM sqlite_master", nullptr, nullptr, nullptr);
-      const int primary = rc & 0xff;
-      if (rc == SQLITE_OK) break;
-      if (primary != SQLITE_CANTOPEN && primary != SQLITE_READONLY && primary != SQLITE_IOERR)
-        catalog_failure(db, rc, fmt::format(" ('{}')", file.string()));
+    // A reader writes nothing (shields/sqlite/read_only.hpp).
+    const sqlite::ReadOnly opened = sqlite::open_read_only(file);
+    if (!opened.db) {
+      const std::string text = fmt::format("cannot open catalog '{}': {}", file.string(), opened.message);
+      if ((opened.rc & 0xff) == SQLITE_CANTOPEN || (opened.rc & 0xff) == SQLITE_IOERR) throw IoError(text);
+      throw Error(text);
     }
+    std::unique_ptr<Catalog> cat(new Catalog(opened.db));
+    if (opened.rc != SQLITE_OK) catalog_failure(opened.db, opened.rc, fmt::format(" ('{}')", file.string()));
     cat->check_schema_version(file);
     return cat;
   }
