@@ -168,6 +168,7 @@ TEST(ProtocolB, MotionMobileForTHoldMaxIsPermanentFailure) {
   EXPECT_DOUBLE_EQ(r["theta_failure"].get<double>(), 0.1 * 1.1);
   EXPECT_EQ(r["events"].size(), 1u);
   EXPECT_EQ(r["events"][0]["kind"], "permanent");
+  EXPECT_DOUBLE_EQ(r["early_verdict"].get<double>(), 2.0);  // summary.json records it
 }
 
 // A bed that turned mobile but is settling when t_hold_max has passed (a_max still above 10
@@ -237,7 +238,9 @@ TEST(ProtocolB, ReachingThetaMaxEndsTheRunWithoutSettingIt) {
   EXPECT_TRUE(r["theta_failure"].is_null());
 }
 
-TEST(ProtocolB, TMaxEndsARunThatNeverFails) {
+// Neither at rest nor mobile when the horizon t_max since the event's start has passed: the run
+// ends undecided.
+TEST(ProtocolB, ACreepingBedAtTheHorizonEndsTheRunUndecided) {
   ScriptedBed bed;
   OnsetSettings s = settings();
   s.t_max = 3.0;
@@ -247,11 +250,98 @@ TEST(ProtocolB, TMaxEndsARunThatNeverFails) {
   bed.run(p, 1000);
   EXPECT_TRUE(p.ended());
   EXPECT_EQ(p.status(), "t_max");
-  EXPECT_EQ(bed.step(), 30);
+  EXPECT_EQ(bed.step(), 31);  // the event started at the crossing, t = 0.1
   EXPECT_TRUE(p.events().empty());  // the open hold is no event
 }
 
-TEST(ProtocolB, CheckpointedMidHoldItContinuesLikeTheUninterruptedOne) {
+// The rule by default (no early verdict): permanence on protocol A's clock, t_max from the
+// event's start. A flow that stops after 1500 τ_s under a 2000 τ_s horizon is temporary motion
+// and the ramp goes on; one mobile to the horizon is permanent, whatever its length.
+OnsetSettings horizon_settings() {
+  OnsetSettings s = settings();
+  s.t_hold_max = 0;
+  s.t_max = 2000;
+  return s;
+}
+
+TEST(ProtocolB, AFlowThatStopsAfter1500TauIsTemporaryUnderA2000TauHorizon) {
+  ScriptedBed bed;
+  ProtocolB p(horizon_settings());
+  p.start(bed);
+  bed.move(2.0, 0.5);  // crossing and mobile from t = 0.1
+  bed.run(p, 15000);   // t = 1500
+  ASSERT_FALSE(p.ended());
+  ASSERT_TRUE(p.holding());
+  bed.rest();
+  bed.run(p, 1);
+  ASSERT_EQ(p.events().size(), 1u);
+  EXPECT_EQ(p.events()[0].kind, OnsetEvent::temporary);
+  EXPECT_FALSE(p.ended());
+  EXPECT_DOUBLE_EQ(bed.theta(), 0.1 * 1.1);  // the ramp resumed
+  EXPECT_TRUE(std::isnan(p.theta_failure()));
+}
+
+TEST(ProtocolB, AFlowMobileToTheHorizonIsPermanent) {
+  ScriptedBed bed;
+  ProtocolB p(horizon_settings());
+  p.start(bed);
+  bed.run(p, 10);  // Θ = 0.11
+  bed.move(2.0, 0.5);
+  bed.run(p, 100000);
+  ASSERT_TRUE(p.ended());
+  EXPECT_EQ(p.status(), "failed");
+  ASSERT_EQ(p.events().size(), 1u);
+  EXPECT_EQ(p.events()[0].kind, OnsetEvent::permanent);
+  EXPECT_NEAR(p.events()[0].start, 1.1, 1e-12);
+  EXPECT_NEAR(p.events()[0].end, 1.1 + 2000, 1e-9);
+  EXPECT_DOUBLE_EQ(p.theta_failure(), 0.1 * 1.1);
+  nlohmann::json r;
+  p.results(r);
+  EXPECT_TRUE(r["early_verdict"].is_null());  // summary.json: permanence at the horizon
+}
+
+// t_m against the developed flow: v̄_g = v_inf (1 - exp(-(t - t_0) / 300)) approaches its
+// asymptote over far longer than 200 τ_s. The asymptote is the mean of the samples over the
+// second half of the horizon, and t_m the first time v̄_g reaches 90 % of it, from the crossing.
+// The early verdict at 200 τ_s reads its asymptote from 100 ... 200 τ_s after the hold opened and
+// cuts t_m short.
+TEST(ProtocolB, TheMobilisationTimeIsMeasuredAgainstTheFlowOverTheHorizon) {
+  const double v_inf = 2.0, tau = 300, t0 = 0.1;
+  auto speed = [&](double t) { return v_inf * (1 - std::exp(-(t - t0) / tau)) + 0.05; };
+  auto drive = [&](OnsetSettings s) {
+    s.sample_every = 10;  // every 1 τ
+    ScriptedBed bed;
+    ProtocolB p(s);
+    p.start(bed);
+    for (int k = 0; k < 40000 && !p.ended(); ++k) {
+      bed.move(2.0, speed((k + 1) * ScriptedBed::dt));
+      bed.run(p, 1);
+    }
+    EXPECT_EQ(p.status(), "failed");
+    return p.mobilization_time();
+  };
+  // The same computation from the closed form, sampled as the hold samples (t = 1, 2, ... τ).
+  auto expected = [&](double from, double to) {
+    double sum = 0;
+    int count = 0;
+    for (int j = 1; j * 1.0 <= to + 1e-9; ++j)
+      if (j >= from - 1e-9) sum += speed(j), ++count;
+    const double target = 0.9 * sum / count;
+    for (int j = 1;; ++j)
+      if (speed(j) >= target) return j - t0;
+  };
+  const double horizon = drive(horizon_settings());
+  EXPECT_NEAR(horizon, expected(t0 + 1000, t0 + 2000), 1e-9);
+  EXPECT_GT(horizon, 600);  // ≈ τ ln 10 = 691 of the exact asymptote
+  OnsetSettings early = horizon_settings();
+  early.t_hold_max = 200;
+  const double cut = drive(early);
+  // Mobile from the hold's first step, t = 1.1 (it opened at the end of the first window).
+  EXPECT_NEAR(cut, expected(1.1 + 100, 1.1 + 200), 1e-9);
+  EXPECT_LT(cut, 0.5 * horizon);
+}
+
+void checkpointed_mid_hold(const OnsetSettings& settings) {
   auto script = [](ScriptedBed& bed, ProtocolB& p, int from, int to) {
     for (int k = from; k < to && !p.ended(); ++k) {
       if (k < 5) bed.rest();
@@ -261,24 +351,24 @@ TEST(ProtocolB, CheckpointedMidHoldItContinuesLikeTheUninterruptedOne) {
     }
   };
   ScriptedBed whole_bed;
-  ProtocolB whole(settings());
+  ProtocolB whole(settings);
   whole.start(whole_bed);
   script(whole_bed, whole, 0, 200);
   ASSERT_EQ(whole.status(), "failed");
 
   ScriptedBed bed;
-  ProtocolB first(settings());
+  ProtocolB first(settings);
   first.start(bed);
   script(bed, first, 0, 30);
   ASSERT_TRUE(first.holding());
   // Through a checkpoint file, as a run writes it.
-  const auto dir = shields::test::fresh_dir("protocol_b_ckpt");
+  const auto dir = shields::test::fresh_dir(settings.t_hold_max > 0 ? "protocol_b_ckpt_early" : "protocol_b_ckpt");
   std::filesystem::create_directories(dir);
   const auto path = dir / "checkpoint.bin";
   shields::io::Checkpoint c;
   first.save(c.section("protocol.B"));
   shields::io::write_checkpoint(path, c);
-  ProtocolB second(settings());
+  ProtocolB second(settings);
   second.load(shields::io::read_checkpoint(path).section("protocol.B"));
   EXPECT_TRUE(second.holding());
   script(bed, second, 30, 200);
@@ -286,6 +376,13 @@ TEST(ProtocolB, CheckpointedMidHoldItContinuesLikeTheUninterruptedOne) {
   EXPECT_EQ(second.events_csv(), whole.events_csv());
   EXPECT_EQ(second.mobilization_time(), whole.mobilization_time());
   EXPECT_EQ(bed.theta(), whole_bed.theta());
+}
+
+TEST(ProtocolB, CheckpointedMidHoldItContinuesLikeTheUninterruptedOne) {
+  checkpointed_mid_hold(settings());  // the early verdict
+  OnsetSettings s = horizon_settings();
+  s.t_max = 15;  // the horizon, reached within the script
+  checkpointed_mid_hold(s);
 }
 
 TEST(ProtocolObjects, EveryChoiceOfRunProtocolHasAnImplementationAndNoOther) {

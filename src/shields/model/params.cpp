@@ -184,8 +184,10 @@ void run_rows(std::vector<ParamSpec>& t) {
   t.push_back(choice("run", "protocol", "fixed", protocol_names(), protocol_doc(),
                      "MODEL.md §6, §7"));
   t.push_back(real("run", "t_max", 100.0, "tau_s", 0, inf, true,
-                   "longest simulated time (protocol A: 'mobile at t_max' beyond it)",
-                   "MODEL.md §6.2"));
+                   "longest simulated time (protocol A: 'mobile at t_max' beyond it); protocol B: "
+                   "the horizon of each hold, from its start: a bed still mobile then is in "
+                   "permanent motion, the same clock as A's (docs/protocols.md)",
+                   "MODEL.md §6.2, §7.3"));
   t.push_back(real("run", "dt_fraction", 1.0 / 40.0, "t_c", 0, 0.2, true,
                    "time step as a fraction of the small-small collision time t_c",
                    "MODEL.md §5"));
@@ -208,10 +210,12 @@ void run_rows(std::vector<ParamSpec>& t) {
   t.push_back(real("run", "ramp_fraction", 0.01, "1", 0, inf, true,
                    "protocol B: Θ ← Θ (1 + ramp_fraction) after each quiet window",
                    "MODEL.md §7.2"));
-  t.push_back(real("run", "t_hold_max", 200.0, "tau_s", 0, inf, true,
-                   "protocol B: a hold that stays mobile this long after turning mobile (mean "
-                   "v̄_g over the second half above mobile_speed) is permanent",
-                   "MODEL.md §7.3"));
+  t.push_back(real("run", "t_hold_max", 0.0, "tau_s", 0, inf, false,
+                   "protocol B: an early verdict for quick looks, off at 0: a hold that stays "
+                   "mobile this long after turning mobile (mean v̄_g over the second half above "
+                   "mobile_speed) is permanent before the horizon t_max; biased toward low Θ_f "
+                   "and short t_m (docs/protocols.md)",
+                   "docs/protocols.md"));
   t.push_back(real("run", "theta_max", 2.0, "1", 0, inf, true,
                    "protocol B: stop without failure when Θ reaches this value", "MODEL.md §7.6"));
   t.push_back(real("run", "mobile_accel_ratio", 10.0, "1", 0, inf, true,

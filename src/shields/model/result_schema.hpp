@@ -52,6 +52,9 @@ inline const std::vector<ResultField>& result_schema() {
        "failure depth of the permanent event"},
       {"results.mobilization_time", "REAL", "tau_s", "B", "mobilization_time",
        "time from the permanent event's start to 90 % of its late-time v̄_g"},
+      {"results.early_verdict", "REAL", "tau_s", "B", "",
+       "run.t_hold_max where the early verdict was on (biased, docs/protocols.md, Permanence); null: "
+       "permanence at the horizon run.t_max from each hold's start"},
       {"results.events", "JSON", "-", "B", "",
        "every event of the ramp: theta, start, end, kind, first_mobile, failure_depth (as events.csv)"},
       {"results.final.mean_vx", "REAL", "V_s", "all", "final_mean_vx",

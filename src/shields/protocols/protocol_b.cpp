@@ -43,7 +43,7 @@ const char* event_kind_name(std::int32_t kind) {
 void ProtocolB::start(Bed& bed) { window_end_ = bed.step() + s_.window_steps; }
 
 void ProtocolB::update(Bed& bed) {
-  // First crossing of a_thresh since the bed was last at rest (MODEL.md §7.4).
+  // First crossing of a_thresh since the bed was last at rest (docs/model.md, protocol B).
   if (!crossed_ && bed.a_max() > s_.a_thresh) {
     crossed_ = true;
     cross_time_ = bed.time();
@@ -53,7 +53,6 @@ void ProtocolB::update(Bed& bed) {
     ramp(bed);
   else
     hold(bed);
-  if (!ended() && past(bed, s_.t_max)) end("t_max");
 }
 
 // At the end of each window: a bed at rest gets the next Θ; otherwise Θ is held.
@@ -70,17 +69,28 @@ void ProtocolB::ramp(Bed& bed) {
   event_.failure_depth = crossed_ ? cross_depth_ : std::nan("");
   event_.kind = OnsetEvent::open;
   mobile_since_ = -1;
-  sample_t_.clear();
-  sample_v_.clear();
+  speed_ = HoldSpeed{};
 }
 
-// Θ fixed until the bed is at rest again or the motion is permanent.
+// One sample of v̄_g during the hold: its record (t_m is read from the records) and the sums of
+// the two late-time means, over the second half of the horizon (from the event's start + t_max/2)
+// and, with the early verdict, over the second half of its clock (mobile_since_ + t_hold_max/2).
+void ProtocolB::sample(double t, double v) {
+  if (speed_.record_t.empty() || v > speed_.record_v.back()) {
+    speed_.record_t.push_back(t);
+    speed_.record_v.push_back(v);
+  }
+  if (t >= event_.start + 0.5 * s_.t_max) speed_.horizon_sum += v, ++speed_.horizon_count;
+  if (s_.t_hold_max > 0 && mobile_since_ >= 0 && t >= mobile_since_ + 0.5 * s_.t_hold_max)
+    speed_.early_sum += v, ++speed_.early_count;
+}
+
+// Θ fixed until the bed is at rest again (temporary motion or a rearrangement) or the motion is
+// permanent: still mobile when the horizon t_max since the event's start has passed, or, with the
+// early verdict run.t_hold_max > 0, t_hold_max after it turned mobile.
 void ProtocolB::hold(Bed& bed) {
   const double t = bed.time();
-  if ((bed.step() % s_.sample_every) == 0) {
-    sample_t_.push_back(t);
-    sample_v_.push_back(bed.mean_vx());
-  }
+  if ((bed.step() % s_.sample_every) == 0) sample(t, bed.mean_vx());
   const bool mobile = bed.a_max() / s_.a_thresh > s_.mobile_accel_ratio &&
                       s_.mobile_scale * bed.mean_vx() > s_.mobile_speed;
   if (mobile && event_.first_mobile < 0) event_.first_mobile = t;
@@ -91,23 +101,41 @@ void ProtocolB::hold(Bed& bed) {
     events_.push_back(event_);
     raise_theta(bed);
     mode_ = Mode::Ramp;
-  } else if (mobile_since_ >= 0 && t - mobile_since_ >= s_.t_hold_max - 1e-12) {
-    // Permanent only if the bed stayed mobile: its mean v̄_g over the second half of the
-    // t_hold_max since it turned mobile exceeds mobile_speed. A bed that is not at rest but
+    return;
+  }
+  if (s_.t_hold_max > 0 && mobile_since_ >= 0 && t - mobile_since_ >= s_.t_hold_max - 1e-12) {
+    // The early verdict: permanent only if the bed stayed mobile, its mean v̄_g over the second
+    // half of the t_hold_max since it turned mobile above mobile_speed. A bed not at rest but
     // slower than that (settling with a few rattling grains, v̄_g ~ 0) goes on holding: at rest
     // it is temporary motion; mobile again, the clock starts anew.
-    if (!(s_.mobile_scale * late_mean_speed() > s_.mobile_speed)) {
-      mobile_since_ = -1;
+    const double late = speed_.early_count ? speed_.early_sum / speed_.early_count : std::nan("");
+    if (s_.mobile_scale * late > s_.mobile_speed) {
+      fail(bed, late);
       return;
     }
-    event_.end = t;
-    event_.kind = OnsetEvent::permanent;
-    events_.push_back(event_);
-    theta_failure_ = bed.theta();
-    failure_depth_ = event_.failure_depth;
-    mobilization_time_ = time_to_mobilize();
-    end("failed");
+    mobile_since_ = -1;
+    speed_.early_sum = 0;
+    speed_.early_count = 0;
   }
+  if (t - event_.start >= s_.t_max - 1e-12) {
+    // The horizon: the protocol-A clock of "never stopped" (docs/protocols.md). Mobile over its
+    // second half, the motion is permanent; neither at rest nor mobile (a creeping bed), the run
+    // ends undecided ("t_max"), the open hold no event.
+    const double late =
+        speed_.horizon_count ? speed_.horizon_sum / speed_.horizon_count : std::nan("");
+    if (s_.mobile_scale * late > s_.mobile_speed) fail(bed, late);
+    else end("t_max");
+  }
+}
+
+void ProtocolB::fail(Bed& bed, double late_speed) {
+  event_.end = bed.time();
+  event_.kind = OnsetEvent::permanent;
+  events_.push_back(event_);
+  theta_failure_ = bed.theta();
+  failure_depth_ = event_.failure_depth;
+  mobilization_time_ = time_to_mobilize(late_speed);
+  end("failed");
 }
 
 void ProtocolB::raise_theta(Bed& bed) {
@@ -121,25 +149,13 @@ void ProtocolB::raise_theta(Bed& bed) {
   bed.set_theta(next);
 }
 
-// The mean of the v̄_g samples over the second half of the current t_hold_max clock (from
-// mobile_since_ + t_hold_max / 2); NaN without samples there.
-double ProtocolB::late_mean_speed() const {
-  const double late_from = mobile_since_ + 0.5 * s_.t_hold_max;
-  double sum = 0;
-  int count = 0;
-  for (std::size_t k = 0; k < sample_t_.size(); ++k)
-    if (sample_t_[k] >= late_from) sum += sample_v_[k], ++count;
-  return count ? sum / count : std::nan("");
-}
-
-// From the first crossing to the first time v̄_g reaches mobilization_fraction (90 %) of its
-// late-time mean (late_mean_speed of the clock that ended the hold as permanent).
-double ProtocolB::time_to_mobilize() const {
-  const double late = late_mean_speed();
-  if (!std::isfinite(late)) return std::nan("");
-  const double target = s_.mobilization_fraction * late;
-  for (std::size_t k = 0; k < sample_t_.size(); ++k)
-    if (sample_v_[k] >= target) return sample_t_[k] - event_.start;
+// From the event's start to the first sample of the hold at which v̄_g reaches
+// mobilization_fraction (90 %) of its late-time mean: the first record at or above it.
+double ProtocolB::time_to_mobilize(double late_speed) const {
+  if (!std::isfinite(late_speed)) return std::nan("");
+  const double target = s_.mobilization_fraction * late_speed;
+  for (std::size_t k = 0; k < speed_.record_t.size(); ++k)
+    if (speed_.record_v[k] >= target) return speed_.record_t[k] - event_.start;
   return std::nan("");
 }
 
@@ -193,9 +209,13 @@ void ProtocolB::save(io::CheckpointSection& s) const {
   s.put("cross_depth", cross_depth_);
   put_events(s, "events", events_);
   put_events(s, "open_event", {event_});
-  s.put_vector("sample_t", sample_t_);
-  s.put_vector("sample_v", sample_v_);
   s.put("mobile_since", mobile_since_);
+  s.put_vector("record_t", speed_.record_t);
+  s.put_vector("record_v", speed_.record_v);
+  s.put("horizon_sum", speed_.horizon_sum);
+  s.put("horizon_count", speed_.horizon_count);
+  s.put("early_sum", speed_.early_sum);
+  s.put("early_count", speed_.early_count);
 }
 
 void ProtocolB::load(const io::CheckpointSection& s) {
@@ -210,12 +230,26 @@ void ProtocolB::load(const io::CheckpointSection& s) {
   const auto open = get_events(s, "open_event");
   if (open.size() != 1) throw Error("checkpoint section 'protocol.B': no open event");
   event_ = open[0];
-  sample_t_ = s.get_vector<double>("sample_t");
-  sample_v_ = s.get_vector<double>("sample_v");
   // Checkpoints written before the clock was kept apart from first_mobile: the same thing.
   mobile_since_ = s.has("mobile_since") ? s.get<double>("mobile_since") : event_.first_mobile;
-  if (sample_t_.size() != sample_v_.size())
-    throw Error("checkpoint section 'protocol.B': sample_t and sample_v differ in length");
+  speed_ = HoldSpeed{};
+  if (s.has("record_t")) {
+    speed_.record_t = s.get_vector<double>("record_t");
+    speed_.record_v = s.get_vector<double>("record_v");
+    speed_.horizon_sum = s.get<double>("horizon_sum");
+    speed_.horizon_count = s.get<std::int64_t>("horizon_count");
+    speed_.early_sum = s.get<double>("early_sum");
+    speed_.early_count = s.get<std::int64_t>("early_count");
+    if (speed_.record_t.size() != speed_.record_v.size())
+      throw Error("checkpoint section 'protocol.B': record_t and record_v differ in length");
+  } else {
+    // A checkpoint that kept every sample of the hold: the same records and sums from them.
+    const auto t = s.get_vector<double>("sample_t");
+    const auto v = s.get_vector<double>("sample_v");
+    if (t.size() != v.size())
+      throw Error("checkpoint section 'protocol.B': sample_t and sample_v differ in length");
+    for (std::size_t k = 0; k < t.size(); ++k) sample(t[k], v[k]);
+  }
 }
 
 namespace {
@@ -228,6 +262,7 @@ void ProtocolB::results(nlohmann::json& r) const {
   r["theta_failure"] = number_or_null(theta_failure_);
   r["failure_depth"] = number_or_null(failure_depth_);
   r["mobilization_time"] = number_or_null(mobilization_time_);
+  r["early_verdict"] = number_or_null(s_.t_hold_max > 0 ? s_.t_hold_max : NAN);
   nlohmann::json ev = nlohmann::json::array();
   for (const auto& e : events_)
     ev.push_back({{"theta", e.theta},

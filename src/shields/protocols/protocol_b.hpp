@@ -1,12 +1,15 @@
 #pragma once
-// Protocol B (MODEL.md §7): onset. From a bed at rest, Θ is raised by a factor (1 + ramp_fraction)
-// after every check window in which the bed stays at rest. When a window ends with the bed not at
-// rest, Θ is held: the hold ends when the bed is at rest again (an event: "rearrangement", or
-// "temporary" if it turned mobile on the way) or when it is still mobile t_hold_max after it
-// turned mobile, its mean v̄_g over the second half of that time above mobile_speed
-// ("permanent": the run ends "failed" at Θ_failure; a bed slower than that and not at rest holds
-// on, and its clock restarts when it turns mobile again). The run also ends at theta_max ("theta_max")
-// and t_max ("t_max").
+// Protocol B (docs/model.md, docs/protocols.md): onset. From a bed at rest, Θ is raised by a factor
+// (1 + ramp_fraction) after every check window in which the bed stays at rest. When a window ends
+// with the bed not at rest, Θ is held until the bed is at rest again (an event: "rearrangement",
+// or "temporary" if it turned mobile on the way) or until the horizon t_max, counted from the
+// event's start, has passed: the same clock as protocol A's "never stopped". Then a bed whose mean
+// v̄_g over the second half of the horizon is above mobile_speed is in permanent motion (the run
+// ends "failed" at Θ_failure); one that is neither at rest nor mobile ends the run undecided
+// ("t_max"). run.t_hold_max > 0 adds an early verdict for quick looks (biased: docs/protocols.md):
+// permanent when still mobile t_hold_max after turning mobile, its mean v̄_g over the second half
+// of that time above mobile_speed (a bed slower than that holds on, its clock restarting when it
+// turns mobile again). The run also ends at theta_max ("theta_max").
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -64,8 +67,9 @@ class ProtocolB final : public Protocol {
   void ramp(Bed& bed);
   void hold(Bed& bed);
   void raise_theta(Bed& bed);
-  double late_mean_speed() const;
-  double time_to_mobilize() const;
+  void sample(double t, double v);
+  void fail(Bed& bed, double late_speed);
+  double time_to_mobilize(double late_speed) const;
 
   OnsetSettings s_;
   Mode mode_ = Mode::Ramp;
@@ -77,7 +81,14 @@ class ProtocolB final : public Protocol {
   // When the hold last turned mobile after not being mobile at the end of a t_hold_max (the
   // permanent-motion clock; event_.first_mobile keeps the first time); < 0: not mobile since.
   double mobile_since_ = -1;
-  std::vector<double> sample_t_, sample_v_;
+  // What the hold keeps of its samples of v̄_g: the records (each sample above every earlier one;
+  // t_m is the first at or above its target) and the sums of the two late-time means.
+  struct HoldSpeed {
+    std::vector<double> record_t, record_v;
+    double horizon_sum = 0, early_sum = 0;
+    std::int64_t horizon_count = 0, early_count = 0;
+  };
+  HoldSpeed speed_;
   double theta_failure_ = NAN, failure_depth_ = NAN, mobilization_time_ = NAN;
 };
 
