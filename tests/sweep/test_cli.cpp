@@ -71,9 +71,15 @@ TEST(SweepCli, PlanPrintsRunsAndRejectsTyposWithExit2) {
   const auto runs =
       shields::sweep::expand_plan(shields::sweep::load_plan(dir / "plan.toml"));
   for (const auto& r : runs) EXPECT_NE(table.find(r.id), std::string::npos) << r.id;
-  // Title, header, runs, then the cost estimate: two comment lines, a header, the plan's line
-  // and a closing comment.
-  const auto lines = lines_of(table);
+  // Notes on the plan's horizons (docs/protocols.md, Permanence: this plan's A runs get 40 τ_s,
+  // its B holds 100 τ_s and an early verdict), title, header, runs, then the cost estimate: two
+  // comment lines, a header, the plan's line and a closing comment.
+  auto lines = lines_of(table);
+  const std::string note = "plan " + (dir / "plan.toml").string() + ": note: ";
+  ASSERT_GE(lines.size(), 2u);
+  EXPECT_EQ(lines[0].rfind(note + "protocol B's permanence horizon (run.t_max = 100", 0), 0u) << table;
+  EXPECT_EQ(lines[1].rfind(note + "6 protocol-B run(s) use the early verdict", 0), 0u) << table;
+  lines.erase(lines.begin(), lines.begin() + 2);
   ASSERT_EQ(lines.size(), 2u + runs.size() + 5u) << table;
   EXPECT_EQ(lines[2 + runs.size()].rfind("# cost estimate", 0), 0u) << table;
   const std::string& plan_line = lines[2 + runs.size() + 3];
@@ -86,7 +92,7 @@ TEST(SweepCli, PlanPrintsRunsAndRejectsTyposWithExit2) {
                         {}, dir / "cost.out"),
             0);
   const std::string cost = read_file(dir / "cost.out");
-  EXPECT_EQ(lines_of(cost).size(), 7u) << cost;
+  EXPECT_EQ(lines_of(cost).size(), 7u + 2 * 2) << cost;  // and each plan's two notes
   EXPECT_NE(cost.find("given: --rates 1e6,2e6"), std::string::npos) << cost;
   EXPECT_NE(cost.find("wall on 64 cores (h)"), std::string::npos) << cost;
   EXPECT_NE(cost.find("\ntotal "), std::string::npos) << cost;

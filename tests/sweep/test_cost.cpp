@@ -60,15 +60,23 @@ TEST(SweepCost, ProtocolBRampsAtTheStaticRateAndRelaxesAndHoldsAtTheMobileRate) 
   // (Δt here and in the model may differ in the last bit: a step either way from the ceiling.)
   EXPECT_NEAR(c.particle_steps, 40 * (s_static + s_mobile), 40 * 2);
   EXPECT_NEAR(c.core_seconds, 40 * s_static / 2.0e6 + 40 * s_mobile / 1.0e6, 40 * 2 / 1.0e6);
-  // t_max caps the hold; theta_start = 0 with Θ = 0 is never raised: t_max at rest.
+  // t_max caps the early verdict's hold; without it the failing hold lasts the horizon t_max
+  // (permanence on protocol A's clock, after the failure as an A run); theta_start = 0 with Θ = 0
+  // is never raised: one check window at rest.
   const auto capped = expand_plan(parse(
       "[run]\nprotocol = \"B\"\ntheta_start = 0.1\ntheta_max = 1.0\nt_hold_max = 700.0\n"
       "t_max = 100.0\n"));
   const RunCost cc = estimate_run(capped[0].config, kRates);
-  EXPECT_NEAR(cc.static_time + cc.mobile_time, 100.0, 1e-12);
+  EXPECT_NEAR(cc.mobile_time, std::log(10.0) * 75.0 + 100.0, 1e-9);
+  const auto horizon = expand_plan(parse(
+      "[run]\nprotocol = \"B\"\ntheta_start = 0.1\ntheta_max = 1.0\nt_max = 2000.0\n"));
+  EXPECT_NEAR(estimate_run(horizon[0].config, kRates).mobile_time, std::log(10.0) * 75.0 + 2000.0,
+              1e-9);
   const auto flat =
       expand_plan(parse("[model]\ntheta = 0.0\n[run]\nprotocol = \"B\"\nt_max = 20.0\n"));
-  EXPECT_DOUBLE_EQ(estimate_run(flat[0].config, kRates).static_time, 20.0);
+  const RunCost fc = estimate_run(flat[0].config, kRates);
+  EXPECT_NEAR(fc.static_time, flat[0].config.real("run.check_window") * t_c, 1e-12);
+  EXPECT_DOUBLE_EQ(fc.mobile_time, 0.0);
 }
 
 TEST(SweepCost, PlanTotalsChainsAndWallOnPCores) {

@@ -96,7 +96,7 @@ TEST(ReproducePlans, PaperPlansHoldTheStudysCases) {
   EXPECT_EQ(replicas(size), 20);
 }
 
-TEST(ReproducePlans, MediumHoldsTheCasesAndFitsAnAfternoonOnTwoCores) {
+TEST(ReproducePlans, MediumHoldsTheCasesAndFitsANightOnTwoCores) {
   const auto cess = runs_of("medium", "cessation");
   const auto stop = runs_of("medium", "stopping");
   const auto onset = runs_of("medium", "onset");
@@ -123,9 +123,10 @@ TEST(ReproducePlans, MediumHoldsTheCasesAndFitsAnAfternoonOnTwoCores) {
   double wall = 0;
   for (const auto* runs : {&cess, &stop, &onset, &size})
     wall += wall_seconds_on(estimate_plan("medium", *runs, rates), 2);
-  // "At most about 3.5 hours": the estimate bounds protocol A from above (every A run to t_max)
-  // and counts each B hold at t_hold_max, 3.28 h with W = 100 and ten stopping replicas; the
-  // recorded actual before those was half of its estimate (docs/reproduction.md).
-  EXPECT_LE(wall, 3.5 * 3600) << wall / 3600 << " h";
+  // "A workstation overnight": the estimate bounds protocol A from above (every A run to t_max)
+  // and runs each failing B hold to its horizon t_max = 2000 τ_s (permanence on protocol A's
+  // clock, docs/protocols.md), 5.3 h; the recorded actual was half of its estimate
+  // (docs/reproduction.md).
+  EXPECT_LE(wall, 6.0 * 3600) << wall / 3600 << " h";
   EXPECT_GE(wall, 0.5 * 3600) << "medium should use its budget: " << wall / 3600 << " h";
 }

@@ -292,3 +292,64 @@ TEST(SweepRun, UnfinishedRunResumesFromItsCheckpointWithTheSameNumbers) {
   const std::string log = read_file(out / "runs" / ingested_id / "stderr.log");
   EXPECT_EQ(log.find("== sweep"), log.rfind("== sweep")) << log;
 }
+
+// Protocol B from beds that came to rest under flow (docs/protocols.md, "Starting beds"): step A
+// brings a random placement to rest at Θ_A = 0.05; B ramps from its final state at Θ_A (no
+// run.theta_start), B_given from the same bed at a given Θ. The first row of each B run's
+// timeseries holds its start Θ.
+TEST(SweepRun, ProtocolBRampsFromBedsStoppedUnderFlowAtThetaAOrAGivenTheta) {
+  TempDir dir("stopped_beds");
+  write_file(dir / "plan.toml", tiny_base() + R"(
+[sweep]
+name = "stopped_beds"
+replicas = 2
+seed = 9
+
+[[axis]]
+param = "model.theta"
+values = [0.05]
+
+[[chain]]
+name = "A"
+run = { protocol = "A" }
+
+[[chain]]
+name = "B"
+from = "A"
+when = ["stopped"]
+run = { protocol = "B", ramp_fraction = 0.2, theta_max = 0.3, t_max = 20.0 }
+
+[[chain]]
+name = "B_given"
+from = "A"
+when = ["stopped"]
+run = { protocol = "B", theta_start = 0.1, ramp_fraction = 0.2, theta_max = 0.3, t_max = 20.0 }
+)");
+  ASSERT_EQ(run_sweep(options(dir / "plan.toml", dir / "out", 2)), kSweepComplete);
+  const Rows rows = query_runs(dir / "out", {"step", "state", "status"});
+  int b_runs = 0;
+  for (const auto& [id, row] : rows) {
+    if (row.at("step") == "A") {
+      ASSERT_EQ(row.at("status"), "stopped") << id;  // the beds these B runs start from
+      continue;
+    }
+    ASSERT_EQ(row.at("state"), "done") << id;
+    std::ifstream ts(dir / "out" / "runs" / id / "timeseries.csv");
+    std::string header, first;
+    std::getline(ts, header);
+    while (!header.empty() && header[0] == '#') std::getline(ts, header);
+    std::getline(ts, first);
+    std::vector<std::string> names, values;
+    for (std::stringstream h(header), f(first); ;) {
+      std::string a, b;
+      if (!std::getline(h, a, ',') || !std::getline(f, b, ',')) break;
+      names.push_back(a), values.push_back(b);
+    }
+    const auto at = std::find(names.begin(), names.end(), "theta");
+    ASSERT_NE(at, names.end()) << header;
+    const double theta0 = std::stod(values[at - names.begin()]);
+    EXPECT_DOUBLE_EQ(theta0, row.at("step") == "B" ? 0.05 : 0.1) << id;
+    ++b_runs;
+  }
+  EXPECT_EQ(b_runs, 4);
+}

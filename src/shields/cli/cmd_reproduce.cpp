@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -141,13 +142,17 @@ void print_dry_run(const fs::path& dir, const std::vector<std::string>& plans,
                    const CostOptions& cost) {
   const sweep::Throughput rates = cost_throughput(cost);
   std::vector<sweep::PlanCost> costs;
+  std::vector<sweep::PlannedRun> every_run;  // the horizons are compared across the plans
   for (const auto& p : plans) {
     const fs::path file = dir / (p + ".toml");
     const sweep::Plan plan = sweep::load_plan(file);
-    const auto runs = sweep::expand_plan(plan);
+    auto runs = sweep::expand_plan(plan);
     std::printf("reproduce: plan %s: %zu runs\n", file.c_str(), runs.size());
     costs.push_back(sweep::estimate_plan(dir.filename().string() + "/" + p, runs, rates));
+    std::move(runs.begin(), runs.end(), std::back_inserter(every_run));
   }
+  for (const auto& note : sweep::horizon_notes(every_run))
+    std::printf("reproduce: note: %s\n", note.c_str());
   std::fputs(sweep::format_costs(costs, rates, cost_cores(cost)).c_str(), stdout);
 }
 

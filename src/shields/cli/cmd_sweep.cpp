@@ -81,6 +81,9 @@ void add_plan_command(CLI::App& app) {
     for (const auto& file : args->plans) {
       sweep::Plan plan = sweep::load_plan(file);
       std::vector<sweep::PlannedRun> runs = sweep::expand_plan(plan);
+      if (args->config.empty())
+        for (const auto& note : sweep::horizon_notes(runs))
+          std::fprintf(stderr, "plan %s: note: %s\n", file.c_str(), note.c_str());
       if (!args->config.empty()) {
         for (const auto& run : runs)
           if (run.id == args->config) {

@@ -33,13 +33,14 @@ std::pair<double, double> protocol_times(const ParamSet& config, const Model& mo
   if (theta0 <= 0) theta0 = config.real("model.theta");
   const double theta_max = config.real("run.theta_max");
   const double ramp = config.real("run.ramp_fraction");
-  if (theta0 <= 0 || theta0 >= theta_max) return {t_max, 0.0};  // never raised: t_max at rest
+  const double window = config.real("run.check_window") * model.collision_time;
+  if (theta0 <= 0 || theta0 >= theta_max) return {window, 0.0};  // never raised: one window
   const double levels = std::ceil(std::log(theta_max / theta0) / std::log1p(ramp));
-  const double t_ramp = levels * config.real("run.check_window") * model.collision_time;
-  const double t_moving =
-      std::log(theta_max / theta0) * kRelaxationPerEfold + config.real("run.t_hold_max");
-  const double static_time = std::min(t_ramp, t_max);
-  return {static_time, std::min(t_moving, t_max - static_time)};
+  // The failing hold: to the horizon t_max (permanence on protocol A's clock), or the early
+  // verdict t_hold_max where that is set.
+  const double t_hold_max = config.real("run.t_hold_max");
+  const double final_hold = t_hold_max > 0 ? std::min(t_hold_max, t_max) : t_max;
+  return {levels * window, std::log(theta_max / theta0) * kRelaxationPerEfold + final_hold};
 }
 
 std::string hours(double seconds) { return fmt::format("{:.3g}", seconds / 3600.0); }
@@ -150,7 +151,8 @@ std::string format_costs(const std::vector<PlanCost>& plans, const Throughput& r
   std::string out = fmt::format(
       "# cost estimate: protocol A runs for t_max (an upper bound: beds that stop end earlier), "
       "protocol B ramps from theta_start to theta_max with {:g} tau_s of rearranging per e-fold of "
-      "theta (recorded runs: 25 ... 204) and holds once for t_hold_max\n"
+      "theta (recorded runs: 25 ... 204) and holds once to the horizon t_max (or t_hold_max, the "
+      "early verdict, where set)\n"
       "# throughput {:.3g} (static) and {:.3g} (mobile) particle-steps per core-second; {}\n",
       kRelaxationPerEfold, rates.static_rate, rates.mobile_rate, rates.source);
   std::vector<std::string> header = {"plan", "runs", "particle-steps", "core-hours",

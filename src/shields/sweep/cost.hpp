@@ -21,8 +21,9 @@ struct Throughput {
 // a bed that stops ends earlier). For protocol B: the ramp from theta_start (or the run's Θ) to
 // theta_max, one check window per level at the static rate; at the mobile rate 75 τ_s of
 // rearranging and temporary holds per e-fold of Θ (a figure recorded from the reproduction runs,
-// which took 25 ... 204) plus one permanent hold of t_hold_max; capped by t_max (a bed that fails
-// early ends earlier). Fixed: t_max.
+// which took 25 ... 204) plus the failing hold: to the horizon t_max (the motion is permanent when
+// still mobile t_max after the hold's start, protocol A's clock), or t_hold_max where that early
+// verdict is set (a bed that never fails ends at theta_max without it). Fixed: t_max.
 struct RunCost {
   double static_time = 0;  // tau_s at the static rate
   double mobile_time = 0;  // tau_s at the mobile rate

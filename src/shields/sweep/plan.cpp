@@ -550,6 +550,33 @@ std::string point_key(const std::vector<std::pair<std::string, ParamValue>>& val
   return key;
 }
 
+std::vector<std::string> horizon_notes(const std::vector<PlannedRun>& runs) {
+  std::set<double> a_horizons, b_horizons;
+  std::size_t early = 0;
+  for (const auto& run : runs) {
+    const std::string& protocol = run.config.string("run.protocol");
+    if (protocol == "A" && run.config.real("model.theta") > 0)
+      a_horizons.insert(run.config.real("run.t_max"));
+    if (protocol == "B") {
+      b_horizons.insert(run.config.real("run.t_max"));
+      if (run.config.real("run.t_hold_max") > 0) ++early;
+    }
+  }
+  std::vector<std::string> notes;
+  if (!a_horizons.empty() && !b_horizons.empty() && a_horizons != b_horizons)
+    notes.push_back(fmt::format(
+        "protocol B's permanence horizon (run.t_max = {} tau_s from each hold's start) is not "
+        "protocol A's (run.t_max = {} tau_s at theta > 0): 'permanent' and 'never stopped' are "
+        "decided over different times (docs/protocols.md, Permanence)",
+        fmt::join(b_horizons, ", "), fmt::join(a_horizons, ", ")));
+  if (early > 0)
+    notes.push_back(fmt::format(
+        "{} protocol-B run(s) use the early verdict run.t_hold_max > 0: permanence before the "
+        "horizon, biased toward low theta_f and short t_m (docs/protocols.md, Permanence)",
+        early));
+  return notes;
+}
+
 std::vector<PlannedRun> expand_plan(const Plan& plan) {
   // Counted in floating point before anything is allocated: every run holds its resolved
   // configuration in memory (a few kB) and becomes a catalog row.

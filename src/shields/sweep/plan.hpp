@@ -86,6 +86,13 @@ Plan parse_plan(std::string_view text, const std::filesystem::path& source);
 // nesting order. Every run's configuration is validated here.
 std::vector<PlannedRun> expand_plan(const Plan& plan);
 
+// Where "permanent" in protocol B and "never stopped" in protocol A are not decided over the same
+// time (docs/protocols.md, "Permanence"): the horizons run.t_max of the protocol-A runs at Θ > 0
+// (settling runs at Θ = 0 decide nothing) and of the protocol-B runs differ, or B runs use the
+// early verdict run.t_hold_max. One line per finding, empty when they agree; `runs` may gather
+// several plans (shields reproduce).
+std::vector<std::string> horizon_notes(const std::vector<PlannedRun>& runs);
+
 // The canonical text of a point's assignments, the input of its hash.
 std::string point_key(const std::vector<std::pair<std::string, ParamValue>>& values);
 
