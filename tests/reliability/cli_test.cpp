@@ -166,3 +166,23 @@ TEST(ReliabilityCli, OptionsAreConvertedExactlyAndAnalyzeNamesEachDirectoryOnce)
   EXPECT_TRUE(contains(err, "confidence (--confidence) = nan")) << err;
   EXPECT_FALSE(fs::exists(d / "a"));
 }
+
+// A run that has not finished (a checkpoint, no summary.json) whose trajectory.h5 cannot be read,
+// as while it is being written: render says the run may still be running, not only HDF5's error.
+TEST(ReliabilityCli, RenderOfARunInProgressSaysSo) {
+  const auto cfg = test::write_config("in_progress", test::small_config);
+  const fs::path out = test::fresh_dir("in_progress");
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --quiet --stop-at-step 200 --out " +
+                        out.string() +
+                        " --set output.trajectory_interval=0.01 --set output.trajectory_format=h5md"),
+            3);
+  ASSERT_TRUE(fs::exists(out / "checkpoint.bin"));
+  ASSERT_FALSE(fs::exists(out / "summary.json"));
+  fs::resize_file(out / "trajectory.h5", fs::file_size(out / "trajectory.h5") / 2);
+  std::string err;
+  EXPECT_EQ(shields_cli("render " + out.string() + " --frame 0 --out " +
+                            (test::fresh_dir("in_progress_png").string() + ".png"),
+                        &err),
+            2);
+  EXPECT_TRUE(contains(err, "has not finished: is it still running?")) << err;
+}

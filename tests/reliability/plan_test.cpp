@@ -1,6 +1,9 @@
 // sweep/plan.cpp: bounded expansion, `when` statuses, axis counts.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <string>
+
 #include "reliability.hpp"
 #include "shields/model/model.hpp"
 #include "shields/model/params.hpp"
@@ -17,7 +20,29 @@ std::string plan_error(const std::string& text) {
   return error_of([&] { sweep::expand_plan(sweep::parse_plan(text, "plan.toml")); });
 }
 
+// This process's resident and peak resident memory (kB), from /proc/self/status; 0 where absent.
+long proc_status_kb(const std::string& field) {
+  std::ifstream in("/proc/self/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(field + ":", 0) == 0) return std::stol(line.substr(field.size() + 1));
+  return 0;
+}
+
 }  // namespace
+
+// A plan at the limit, 100 000 runs, fits in memory on a laptop: each planned run's configuration
+// is a vector of values (once 1.5 GB for the whole plan, now about 0.3 GB).
+TEST(ReliabilityPlan, APlanAtTheRunLimitExpandsInUnder600MB) {
+  const long before = proc_status_kb("VmRSS");
+  if (before == 0) GTEST_SKIP() << "no /proc/self/status: the memory is not measured";
+  const auto runs = sweep::expand_plan(sweep::parse_plan(
+      "[run]\nprotocol = \"A\"\n[sweep]\nreplicas = 2\n[[axis]]\nparam = \"model.theta\"\n"
+      "linear = { from = 0.1, to = 0.6, count = 50000 }\n",
+      "plan.toml"));
+  ASSERT_EQ(runs.size(), sweep::max_plan_runs);
+  const long grown = proc_status_kb("VmHWM") - before;
+  EXPECT_LT(grown, 600 * 1024) << grown / 1024 << " MB";
+}
 
 TEST(ReliabilityPlan, ExpansionBeyondTheCapIsRefusedBeforeAllocating) {
   // 10 theta x 100000 replicas once grew past 7 GB.

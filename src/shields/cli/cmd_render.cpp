@@ -46,8 +46,25 @@ std::vector<fs::path> csv_frames(const fs::path& dir) {
   return files;
 }
 
+// Reads the run's trajectory.h5 with `read`; where that fails in a run that has not finished (a
+// checkpoint, no summary.json), the error says the run may still be writing it.
+template <class Read>
+auto read_h5md(const fs::path& dir, Read read) {
+  try {
+    return read(dir / "trajectory.h5");
+  } catch (const Error& e) {
+    std::error_code ec;
+    if (fs::exists(dir / "checkpoint.bin", ec) && !fs::exists(dir / "summary.json", ec))
+      throw Error(fmt::format("{} (the run in '{}' has not finished: is it still running? Its "
+                              "trajectory.h5 cannot be read while it is written)",
+                              e.what(), dir.string()));
+    throw;
+  }
+}
+
 std::size_t frame_count(const fs::path& dir) {
-  if (fs::exists(dir / "trajectory.h5")) return trajectory::h5md_frame_count(dir / "trajectory.h5");
+  if (fs::exists(dir / "trajectory.h5"))
+    return read_h5md(dir, [](const fs::path& f) { return trajectory::h5md_frame_count(f); });
   return csv_frames(dir).size();
 }
 
@@ -118,18 +135,9 @@ trajectory::Frame renderable(trajectory::Frame f, const fs::path& dir) {
 }
 
 trajectory::Frame trajectory_frame(const fs::path& dir, std::size_t index) {
-  if (fs::exists(dir / "trajectory.h5")) {
-    try {
-      return renderable(trajectory::read_h5md_frame(dir / "trajectory.h5", index), dir);
-    } catch (const Error& e) {
-      std::error_code ec;
-      if (fs::exists(dir / "checkpoint.bin", ec) && !fs::exists(dir / "summary.json", ec))
-        throw Error(fmt::format("{} (the run in '{}' has not finished: is it still running? Its "
-                                "trajectory.h5 cannot be read while it is written)",
-                                e.what(), dir.string()));
-      throw;
-    }
-  }
+  if (fs::exists(dir / "trajectory.h5"))
+    return renderable(
+        read_h5md(dir, [&](const fs::path& f) { return trajectory::read_h5md_frame(f, index); }), dir);
   return renderable(trajectory::read_frame_csv(csv_frames(dir).at(index)), dir);
 }
 

@@ -416,10 +416,23 @@ const std::vector<ParamSpec>& parameter_table() {
   return table;
 }
 
+namespace {
+// Position of each parameter in parameter_table(), by full name.
+const std::map<std::string, std::size_t, std::less<>>& param_index() {
+  static const auto index = [] {
+    std::map<std::string, std::size_t, std::less<>> m;
+    const auto& table = parameter_table();
+    for (std::size_t i = 0; i < table.size(); ++i) m.emplace(table[i].name(), i);
+    return m;
+  }();
+  return index;
+}
+}  // namespace
+
 const ParamSpec* find_param(std::string_view full_name) {
-  for (const auto& p : parameter_table())
-    if (p.name() == full_name) return &p;
-  return nullptr;
+  const auto& index = param_index();
+  const auto it = index.find(full_name);
+  return it == index.end() ? nullptr : &parameter_table()[it->second];
 }
 
 std::string unknown_param_hint(std::string_view name) {
@@ -479,11 +492,9 @@ ParamValue validate_value(const ParamSpec& spec, ParamValue value, const std::st
   return value;
 }
 
-ParamSet::ParamSet() {
-  for (const auto& p : parameter_table()) {
-    values_[p.name()] = p.default_value;
-    explicit_[p.name()] = false;
-  }
+ParamSet::ParamSet() : explicit_(parameter_table().size(), false) {
+  values_.reserve(parameter_table().size());
+  for (const auto& p : parameter_table()) values_.push_back(p.default_value);
 }
 
 void ParamSet::set(std::string_view name, ParamValue value, const std::string& where) {
@@ -491,8 +502,9 @@ void ParamSet::set(std::string_view name, ParamValue value, const std::string& w
   if (!spec)
     throw Error(fmt::format("{}unknown parameter '{}' ({})", where_prefix(where),
                             name, unknown_param_hint(name)));
-  values_[spec->name()] = validate_value(*spec, std::move(value), where);
-  explicit_[spec->name()] = true;
+  const auto i = static_cast<std::size_t>(spec - parameter_table().data());
+  values_[i] = validate_value(*spec, std::move(value), where);
+  explicit_[i] = true;
 }
 
 void ParamSet::set_from_assignment(std::string_view assignment) {
@@ -609,13 +621,15 @@ ParamSet ParamSet::from_toml_string(std::string_view text, const std::string& so
 }
 
 const ParamValue& ParamSet::value(std::string_view name) const {
-  auto it = values_.find(name);
-  if (it == values_.end()) throw std::logic_error("no parameter named " + std::string(name));
-  return it->second;
+  const auto& index = param_index();
+  const auto it = index.find(name);
+  if (it == index.end()) throw std::logic_error("no parameter named " + std::string(name));
+  return values_[it->second];
 }
 bool ParamSet::explicitly_set(std::string_view name) const {
-  auto it = explicit_.find(name);
-  return it != explicit_.end() && it->second;
+  const auto& index = param_index();
+  const auto it = index.find(name);
+  return it != index.end() && explicit_[it->second];
 }
 bool ParamSet::boolean(std::string_view name) const { return std::get<bool>(value(name)); }
 std::int64_t ParamSet::integer(std::string_view name) const {

@@ -77,8 +77,10 @@ class ParamSet {
   bool operator==(const ParamSet& other) const { return values_ == other.values_; }
 
  private:
-  std::map<std::string, ParamValue, std::less<>> values_;
-  std::map<std::string, bool, std::less<>> explicit_;
+  // One value per row of parameter_table(), in its order (a plan holds one ParamSet per run: a
+  // vector, not a map of names, keeps that to a few kB each).
+  std::vector<ParamValue> values_;
+  std::vector<bool> explicit_;
 };
 
 // Check a value against a spec; throws shields::Error naming `where` and the parameter.
