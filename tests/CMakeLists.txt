@@ -60,6 +60,11 @@ if(SHIELDS_PYTHON3)
            COMMAND ${SHIELDS_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/function_lengths.py --max 120
                    ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/python)
   set_tests_properties(style.function_lengths PROPERTIES LABELS style)
+  # Sources cite the repository's docs, and only docs that exist (scripts/doc_citations.py).
+  add_test(NAME style.doc_citations
+           COMMAND ${SHIELDS_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/doc_citations.py
+                   ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/python ${PROJECT_SOURCE_DIR}/tests)
+  set_tests_properties(style.doc_citations PROPERTIES LABELS style)
 endif()
 
 # The libFuzzer harnesses of tests/fuzz, replayed over their committed corpora (seeds and every

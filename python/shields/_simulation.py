@@ -119,7 +119,7 @@ class Simulation:
         self._core.interrupt_checkpoint = "" if path is None else os.fspath(path)
 
     def step(self, steps=1):
-        """Advances `steps` time steps (MODEL.md §3, the step `shields run` takes)."""
+        """Advances `steps` time steps (docs/model.md §3, the step `shields run` takes)."""
         self._core.step(steps)
 
     def checkpoint(self, path):
@@ -182,7 +182,7 @@ class Simulation:
 
     @property
     def phi(self):
-        """(n,) local packing fraction φ_i (MODEL.md §4) at the current positions."""
+        """(n,) local packing fraction φ_i (docs/model.md §4) at the current positions."""
         return _readonly(self._core.phi)
 
     @property

@@ -17,7 +17,7 @@ struct Brute {
   std::vector<double> fx, fy, phi;
 };
 
-// Independent O(N²) evaluation over explicit periodic images, written from MODEL.md §3-§4.
+// Independent O(N²) evaluation over explicit periodic images, written from docs/model.md §3-§4.
 Brute brute_force(const State& s, const Model& m) {
   const std::size_t n = s.size();
   Brute b{std::vector<double>(n, 0.0), std::vector<double>(n, 0.0), std::vector<double>(n, 0.0)};

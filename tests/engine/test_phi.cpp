@@ -21,7 +21,7 @@ TEST(Phi, IsolatedGrainsMatchModelSanityValues) {
     if (s.species[i] == 0) EXPECT_NEAR(phi[i], 1.0 / ((1 + 2 * r) * (1 + 2 * r)), 1e-15);
     else EXPECT_NEAR(phi[i], r * r / ((3 * r) * (3 * r)), 1e-15);
   }
-  // MODEL.md §4's sanity values at its size ratio: 0.069 (small) and 1/9 (large).
+  // docs/model.md §4's sanity values at its size ratio: 0.069 (small) and 1/9 (large).
   EXPECT_NEAR(phi[s.species[0] == 0 ? 0 : 1], 0.069, 5e-4);
   EXPECT_NEAR(phi[s.species[0] == 0 ? 1 : 0], 1.0 / 9.0, 1e-12);
 }

@@ -103,7 +103,7 @@ TEST(FrictionCli, StateFileOfAFrictionalRunKeepsOmega) {
   s.omega = {0.75, -1.0 / 3.0};
   io::write_state_csv(dir / "s.csv", s, m, 1.0);
   EXPECT_EQ(io::read_state_csv(dir / "s.csv", m.size_ratio).state.omega, s.omega);
-  // Frictionless runs write no omega column (the format of MODEL.md's model is unchanged).
+  // Frictionless runs write no omega column (the format of docs/model.md's model is unchanged).
   const Model plain = test::model_with({"system.n=2"});
   io::write_state_csv(dir / "p.csv", s, plain, 1.0);
   EXPECT_EQ(read_text(dir / "p.csv").find("omega"), std::string::npos);

@@ -38,7 +38,7 @@ struct Case {
 
 }  // namespace
 
-// MODEL.md §4: a fast path must keep the relative error of φ below 1e-9 over the whole range of
+// docs/model.md §4: a fast path must keep the relative error of φ below 1e-9 over the whole range of
 // d. φ_i = (π D_i²/4 + Σ_j A_ij) / area_i with area_i <= π R_i², so an absolute error δ per lens
 // gives a relative error of φ below N δ / (π D_i²/4) for N lenses. We bound δ itself far tighter
 // (a few units in the last place of π r², the accuracy of the closed form), which the engine

@@ -1,5 +1,5 @@
 // model/model.cpp: the quantities the Model derives from the parameters, against their closed
-// forms (MODEL.md §2, §4, §5). The size ratio is the parameter table's default, not a literal.
+// forms (docs/model.md §2, §4, §5). The size ratio is the parameter table's default, not a literal.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -16,7 +16,7 @@ using shields::test::model_with;
 TEST(Model, CollisionTimeAndTimeStepFollowTheStiffness) {
   for (double k : {1000.0, 5000.0, 20000.0}) {
     const Model m = model_with({"model.stiffness=" + std::to_string(k), "run.dt_fraction=0.02"});
-    // t_c = π sqrt(m_s D_s / (2K)) with m_s = D_s = 1 (MODEL.md §5).
+    // t_c = π sqrt(m_s D_s / (2K)) with m_s = D_s = 1 (docs/model.md §5).
     EXPECT_DOUBLE_EQ(m.collision_time, std::numbers::pi / std::sqrt(2.0 * k));
     EXPECT_DOUBLE_EQ(m.dt, 0.02 * m.collision_time);
   }
@@ -37,7 +37,7 @@ TEST(Model, SpeciesOfTheSmallReference) {
   EXPECT_DOUBLE_EQ(l.drag, 0.3 * r);     // B_i = B (D_i/D)
   EXPECT_DOUBLE_EQ(l.drag_rate, 0.3 / r);
   EXPECT_DOUBLE_EQ(s.drag_rate, 0.3);
-  // φ circle: R_i = D_i/2 + D_l (MODEL.md §4).
+  // φ circle: R_i = D_i/2 + D_l (docs/model.md §4).
   EXPECT_DOUBLE_EQ(s.phi_radius, 0.5 + r);
   EXPECT_DOUBLE_EQ(l.phi_radius, 1.5 * r);
   EXPECT_DOUBLE_EQ(l.phi_area, std::numbers::pi * 2.25 * r * r);
@@ -73,9 +73,9 @@ TEST(Model, ReynoldsNumberAndSetTheta) {
 
 TEST(Model, ThresholdsAndTheSurfaceLayerComeFromTheParameters) {
   const Model d = model_with({});
-  EXPECT_EQ(d.a_thresh, 0.1);     // MODEL.md §6.3
+  EXPECT_EQ(d.a_thresh, 0.1);     // docs/protocols.md §6.3
   EXPECT_EQ(d.v_thresh, 0.01);
-  EXPECT_EQ(d.surface_bin, 1.0);  // MODEL.md §5: bins of height D_s
+  EXPECT_EQ(d.surface_bin, 1.0);  // docs/model.md §5: bins of height D_s
   const Model m =
       model_with({"model.a_thresh=0.2", "model.v_thresh=inf", "model.surface_bin=0.5"});
   EXPECT_EQ(m.a_thresh, 0.2);

@@ -1,5 +1,5 @@
 // The protocols as objects (protocols/protocol.hpp) on scripted beds: no engine, every observable
-// set by the test step by step. Mostly protocol B's state machine (MODEL.md §7).
+// set by the test step by step. Mostly protocol B's state machine (docs/protocols.md §7).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -469,14 +469,14 @@ TEST(ProtocolObjects, AStopsAtTheFirstStepAtRestAndReportsItsTime) {
   EXPECT_FALSE(results_of(*q).contains("t_stop"));
 }
 
-// The mobile criterion and the mobilisation fraction are parameters (MODEL.md §7.3, §7.5).
+// The mobile criterion and the mobilisation fraction are parameters (docs/protocols.md §7.3, §7.5).
 TEST(ProtocolB, SettingsComeFromTheParameterTable) {
   shields::ParamSet params;
   const shields::Model dflt = shields::Model::from_params(params);
   const OnsetSettings d = OnsetSettings::from(params, dflt);
-  EXPECT_EQ(d.mobile_accel_ratio, 10.0);  // MODEL.md §7.3
+  EXPECT_EQ(d.mobile_accel_ratio, 10.0);  // docs/protocols.md §7.3
   EXPECT_EQ(d.mobile_speed, 0.04);
-  EXPECT_EQ(d.mobilization_fraction, 0.9);  // MODEL.md §7.5
+  EXPECT_EQ(d.mobilization_fraction, 0.9);  // docs/protocols.md §7.5
   EXPECT_EQ(d.sample_every, std::max<std::int64_t>(1, std::llround(0.01 / dflt.dt)));
   params.set("run.mobile_accel_ratio", 30.0);
   params.set("run.mobile_speed", 0.5);

@@ -1,4 +1,4 @@
-// Protocols A and B end to end through `shields run` (MODEL.md §6, §7).
+// Protocols A and B end to end through `shields run` (docs/protocols.md §6, §7).
 #include <gtest/gtest.h>
 
 #include <cmath>

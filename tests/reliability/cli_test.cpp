@@ -1,6 +1,8 @@
 // cli: exit statuses (I/O failures, numerical blow-ups), render and analyze refusals.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include "reliability.hpp"
 #include "shields/trajectory/frame_csv.hpp"
 
@@ -185,4 +187,30 @@ TEST(ReliabilityCli, RenderOfARunInProgressSaysSo) {
                         &err),
             2);
   EXPECT_TRUE(contains(err, "has not finished: is it still running?")) << err;
+}
+
+// With stderr redirected (a batch job's log) a run writes log lines as it goes, after a header;
+// --quiet writes none, and a negative interval is refused before anything is written.
+TEST(ReliabilityCli, ARunLogsProgressLinesWhenStderrIsNotATerminal) {
+  const auto cfg = test::write_config("log_lines", test::small_config);
+  const fs::path out = test::fresh_dir("log_lines");
+  std::string err;
+  ASSERT_EQ(shields_cli("run " + cfg.string() + " --log-interval 0.001 --out " + out.string(), &err),
+            0)
+      << err;
+  EXPECT_TRUE(contains(err, "#            t      theta      mean_vx        a_max")) << err;
+  std::size_t rows = 0;
+  std::istringstream lines(err);
+  for (std::string line; std::getline(lines, line);)
+    if (line.rfind("  ", 0) == 0) ++rows;
+  EXPECT_GE(rows, 2u) << err;
+  const fs::path quiet = test::fresh_dir("log_lines_quiet");
+  ASSERT_EQ(shields_cli("run " + cfg.string() + " -q --log-interval 0.001 --out " + quiet.string(),
+                        &err),
+            0);
+  EXPECT_FALSE(contains(err, "mean_vx")) << err;
+  const fs::path bad = test::fresh_dir("log_lines_bad");
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --log-interval -1 --out " + bad.string(), &err), 2);
+  EXPECT_TRUE(contains(err, "log_interval (--log-interval)")) << err;
+  EXPECT_FALSE(fs::exists(bad / "config.toml"));
 }

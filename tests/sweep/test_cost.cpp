@@ -20,7 +20,7 @@ namespace {
 
 using sweep_test::parse;
 
-// Δt = dt_fraction x t_c, t_c = π sqrt(1 / (2 K)) (MODEL.md; model.cpp).
+// Δt = dt_fraction x t_c, t_c = π sqrt(1 / (2 K)) (docs/model.md; model.cpp).
 double dt_of(double stiffness, double dt_fraction) {
   return dt_fraction * std::numbers::pi * std::sqrt(1.0 / (2.0 * stiffness));
 }

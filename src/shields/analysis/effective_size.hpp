@@ -1,5 +1,5 @@
 #pragma once
-// Effective system size (MODEL.md §8):
+// Effective system size (docs/analysis.md):
 //   H_eff = ∫_0^{y_max} f(y) dy / f(0)          (depth integral of the fluid-force profile)
 //   W_eff = W (1 − exp(−W / (ξ D)))
 //   M_eff = W_eff H_eff / D²

@@ -1,5 +1,5 @@
 #pragma once
-// The boundary between two classes of runs along one control parameter (MODEL.md §8), e.g. Θ_c
+// The boundary between two classes of runs along one control parameter (docs/analysis.md), e.g. Θ_c
 // between beds that stop (false) and beds that never stop (true) under protocol A, or Θ_0 from
 // protocol B. `high_side[i]` is true when run i shows the outcome expected at large x.
 #include <cstddef>

@@ -1,5 +1,5 @@
 #pragma once
-// Power-law divergences near a boundary (MODEL.md §8):
+// Power-law divergences near a boundary (docs/analysis.md):
 //   side below:  y = A (x_c − x)^(−k),  x < x_c   (stopping time t_s − t_s0 vs Θ below Θ_c)
 //   side above:  y = A (x − x_c)^(−k),  x > x_c   (mobilisation time t_m vs Θ above Θ_0)
 // Least squares on ln y = ln A − k ln|x − x_c| (multiplicative scatter), x_c given or fitted.

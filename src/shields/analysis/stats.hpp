@@ -1,6 +1,6 @@
 #pragma once
 // Summary statistics on plain samples: mean, standard error, quantiles, percentile intervals and
-// probability-density histograms (e.g. the failure-depth distribution p_f(y_f), MODEL.md §8).
+// probability-density histograms (e.g. the failure-depth distribution p_f(y_f), docs/analysis.md).
 #include <cstddef>
 #include <vector>
 

@@ -1,4 +1,4 @@
-// `shields analyze`: the derived results of MODEL.md §8 from sweep catalogs (docs/analysis.md §6).
+// `shields analyze`: the derived results of docs/analysis.md from sweep catalogs (docs/analysis.md §6).
 // analyze_sweeps runs the steps of sweep_steps.hpp in order; this file holds the grouping, the
 // per-run tables, Θ_c, the Re_p crossing and the flow curves; sweep_systems.cpp the profiles, the
 // protocol-B systems and the effective sizes; sweep_families.cpp Θ_0, the families' Weibull

@@ -1,5 +1,5 @@
 #pragma once
-// From sweep catalogs to the derived results of MODEL.md §8, written as tidy tables: the layer
+// From sweep catalogs to the derived results of docs/analysis.md, written as tidy tables: the layer
 // behind `shields analyze DIR...` (docs/analysis.md §6). It reads DIR/catalog.sqlite (table `runs`)
 // and, for the done runs, their run directories (summary.json, events.csv, profiles.csv,
 // timeseries.csv); every number it writes is computed from those files with the statistics of

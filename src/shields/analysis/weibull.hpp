@@ -1,5 +1,5 @@
 #pragma once
-// Weibull weakest-link statistics of failure Shields numbers (MODEL.md §8):
+// Weibull weakest-link statistics of failure Shields numbers (docs/analysis.md):
 //   C(Θ) = 1 − exp(−((Θ − Θ_loc)/β)^α),   Θ > Θ_loc.
 // Maximum-likelihood fits with Θ_loc given or fitted, bootstrap confidence intervals, the
 // empirical CDF with median-rank plotting positions, and the Kolmogorov–Smirnov distance.

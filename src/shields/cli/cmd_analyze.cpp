@@ -1,4 +1,4 @@
-// `shields analyze DIR... [--out OUT]`: the derived results of MODEL.md §8 from one or more sweep
+// `shields analyze DIR... [--out OUT]`: the derived results of docs/analysis.md from one or more sweep
 // directories, as tidy CSV tables plus analysis.json (docs/analysis.md §6).
 #include <cstdio>
 #include <memory>

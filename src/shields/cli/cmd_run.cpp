@@ -15,7 +15,7 @@ namespace shields::cli {
 
 void add_run_command(CLI::App& app) {
   struct Args {
-    std::string config, resume, out, stop_at_step, max_wall;
+    std::string config, resume, out, stop_at_step, max_wall, log_interval;
     std::vector<std::string> sets;
     bool force = false, quiet = false;
   };
@@ -31,6 +31,9 @@ void add_run_command(CLI::App& app) {
                   "write a checkpoint and stop (exit 3) at this step");
   cmd->add_option("--max-wall", args->max_wall,
                   "write a checkpoint and stop (exit 3) after this many wall seconds");
+  cmd->add_option("--log-interval", args->log_interval,
+                  "where stderr is not a terminal (a batch job's log): a progress line every this "
+                  "many wall seconds (default 60; 0: none)");
   // Signals are recorded from the first instruction of the command (setup included).
   cmd->parse_complete_callback([] { install_stop_signals(); });
   cmd->callback([args, cmd] {
@@ -41,6 +44,8 @@ void add_run_command(CLI::App& app) {
     if (cmd->count("--stop-at-step"))
       opt.stop_at_step = parse_integer_option(args->stop_at_step, opt_stop_at_step);
     if (cmd->count("--max-wall")) opt.max_wall_seconds = parse_real_option(args->max_wall, opt_max_wall);
+    if (cmd->count("--log-interval"))
+      opt.log_interval = parse_real_option(args->log_interval, opt_log_interval);
     if (!args->resume.empty()) {
       if (!args->config.empty() || !args->sets.empty())
         throw Error("--resume DIR takes no configuration or --set: the run continues as started");

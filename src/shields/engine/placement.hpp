@@ -13,7 +13,7 @@ double uniform01(Engine& rng) {
   return static_cast<double>(rng() >> 11) * 0x1.0p-53;
 }
 
-// MODEL.md §6.1: grains at random without overlap in x in [0, W), above the wall, in a box of area
+// docs/protocols.md §6.1: grains at random without overlap in x in [0, W), above the wall, in a box of area
 // fraction model.initial_fraction; zero velocities. Depends only on the system parameters and seed.
 State random_placement(const Model& model);
 

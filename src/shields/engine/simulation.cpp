@@ -248,7 +248,7 @@ void Simulation::setup_species_tables() {
         kernels::LensTable& t = lens_table_[si * 2 + sj];
         t = kernels::LensTable::cached(R, r);
         // The fit reaches ~2e-16 of the small circle's area for any sizes tried; should it not,
-        // the closed form is used (MODEL.md §4 asks for 1e-9 of φ; the tests assume ~1e-14).
+        // the closed form is used (docs/model.md §4 asks for 1e-9 of φ; the tests assume ~1e-14).
         const double small = std::min(R, r);
         if (t.max_fit_error() > 1e-14 * std::numbers::pi * small * small) use_lens_table_ = false;
       }
@@ -323,7 +323,7 @@ PairSource Simulation::pair_source() const {
                     1.0 / state_.width,      images_of(list_)};
 }
 
-// φ_i from the lens sum of grain i (MODEL.md §4): (own disk + lenses) / area of its φ circle, the
+// φ_i from the lens sum of grain i (docs/model.md §4): (own disk + lenses) / area of its φ circle, the
 // wall region counted as empty or excluded from the area.
 double Simulation::normalised_phi(PhiWall wall, double lens_sum, int s, double y) const {
   const double area = wall == PhiWall::Empty

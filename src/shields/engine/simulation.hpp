@@ -1,5 +1,5 @@
 #pragma once
-// Simulation: the state of one bed and the engine that advances it (MODEL.md §3-§5).
+// Simulation: the state of one bed and the engine that advances it (docs/model.md §3-§5).
 //
 // One step (Strang splitting, second order and time-reversible for the conservative part):
 //   O(dt/2)  drag relaxation of v toward the fluid velocity u (below)
@@ -15,7 +15,7 @@
 // length after a first-order half step, |w| e^{-(B_i/m_i) c(|w|) h/2}: second order (local error
 // O(h³)), unconditionally stable, and exact again when c is constant.
 // Grains touching the wall (kernels::touches_wall) have v_x set to zero after every velocity
-// update, and their horizontal acceleration counts as zero (MODEL.md §1).
+// update, and their horizontal acceleration counts as zero (docs/model.md §1).
 //
 // Where the physics lives: pair laws (normal contact, lens areas of φ) and per-grain operators
 // (wall, fluid profiles, drag laws) in kernels/; the one neighbour loop and its serial and
@@ -134,7 +134,7 @@ class Simulation {
     char pad[16];  // keep two threads' partials off one cache line
   };
   // The per-grain operators that end a grain's row of the force pass: wall force, gravity and
-  // the φ normalisation (MODEL.md §3-§4).
+  // the φ normalisation (docs/model.md §3-§4).
   template <bool WithPhi, PhiWall Wall, bool Friction>
   struct GrainFinish;
   // Which pair laws a force pass runs: φ every step or not, the φ wall rule, tables or closed form.

@@ -1,5 +1,5 @@
 #pragma once
-// Checkpoints: everything needed to continue a run bit for bit (MODEL.md; DESIGN.md, MercuryDPM).
+// Checkpoints: everything needed to continue a run bit for bit (docs/model.md; DESIGN.md, MercuryDPM).
 //
 // A checkpoint is a checksummed binary file (io/binary.hpp, format version 2) holding named
 // sections, each a set of named values. Every owner writes and reads its own section, so a new

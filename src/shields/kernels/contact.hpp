@@ -1,5 +1,5 @@
 #pragma once
-// Normal contact law (MODEL.md §3): harmonic, undamped, frictionless.
+// Normal contact law (docs/model.md §3): harmonic, undamped, frictionless.
 //   grain-grain: F_ij = K (1 - r/D_ij) n_ij for r < D_ij
 // The closed forms below are the reference; HarmonicContact is the pair evaluator the engine's
 // neighbour loop runs (engine/pair_loop.hpp), for force, energy and force moments alike.

@@ -11,7 +11,7 @@
 namespace shields::kernels {
 
 using DragLaws = LawList<
-    LinearDrag,  // MODEL.md §3, the default
+    LinearDrag,  // docs/model.md §3, the default
     DallavalleDrag>;
 using DragLaw = DragLaws::Variant;
 

@@ -2,7 +2,7 @@
 // Quadratic drag with a Reynolds-dependent coefficient, Dallavalle's C_D = (0.63 + 4.8/sqrt(Re))²
 // (as YADE's HydroForceEngine uses). With Re = |u - v| D_i / ν the drag (π/8) ρ_f D_i² C_D |w| w,
 // w = u - v, is (π/8) ρ_f ν D_i (0.63 sqrt(Re) + 4.8)² w; identifying its Re -> 0 limit with the
-// model's B_i (u - v) (B_i ∝ D_i, as in MODEL.md §2):
+// model's B_i (u - v) (B_i ∝ D_i, as in docs/model.md §2):
 //   F_i = B_i (u - v) (0.63 sqrt(Re) + 4.8)² / 23.04,   Re = model.drag_reynolds |u - v| D_i,
 // with |u - v| in V_s = sqrt(g' D_s) and D_i in D_s: model.drag_reynolds = V_s D_s / ν is the
 // Reynolds number of a small grain moving at V_s through the fluid. The linear law is the limit

@@ -1,5 +1,5 @@
 #pragma once
-// The registry of fluid-velocity profiles u_x = v0 f(φ) (MODEL.md §3): one row per law, each law
+// The registry of fluid-velocity profiles u_x = v0 f(φ) (docs/model.md §3): one row per law, each law
 // one kernel file (interface: kernels/law_list.hpp, plus double operator()(double phi) and
 // bool needs_phi()), or the coupled fluid column (static constexpr bool coupled, no f: the engine
 // solves engine/fluid_column.hpp). The choice parameter model.fluid_profile lists the names in this
@@ -12,7 +12,7 @@
 namespace shields::kernels {
 
 using FluidProfiles = LawList<
-    ExponentialProfile,  // MODEL.md §3, the default
+    ExponentialProfile,  // docs/model.md §3, the default
     SmoothStepProfile,
     MixingLengthProfile>;
 using FluidProfile = FluidProfiles::Variant;

@@ -1,5 +1,5 @@
 #pragma once
-// Fluid-velocity profile of MODEL.md §3: u_x = v0 f(φ), f(φ) = exp(-b (φ - 0.5)).
+// Fluid-velocity profile of docs/model.md §3: u_x = v0 f(φ), f(φ) = exp(-b (φ - 0.5)).
 #include <cmath>
 #include <string_view>
 
@@ -7,7 +7,7 @@ namespace shields::kernels {
 
 struct ExponentialProfile {
   static constexpr std::string_view name = "exponential";
-  static constexpr std::string_view doc = "f(phi) = exp(-b (phi - 0.5)) (MODEL.md §3)";
+  static constexpr std::string_view doc = "f(phi) = exp(-b (phi - 0.5)) (docs/model.md §3)";
   double b = 0;
 
   template <class P>

@@ -1,5 +1,5 @@
 #pragma once
-// Exact geometry of the local packing fraction (MODEL.md §4).
+// Exact geometry of the local packing fraction (docs/model.md §4).
 #include <algorithm>
 #include <cmath>
 #include <numbers>

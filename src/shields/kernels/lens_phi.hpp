@@ -1,5 +1,5 @@
 #pragma once
-// Pair evaluator of the local packing fraction (MODEL.md §4): the lens A(R_si, D_sj/2, r) that
+// Pair evaluator of the local packing fraction (docs/model.md §4): the lens A(R_si, D_sj/2, r) that
 // grain j's disk cuts out of grain i's φ circle, and the lens j's circle sees of i. Table = true:
 // the fitted tables of kernels/lens_table.hpp (one sqrt per lens); false: the closed form.
 #include <cmath>

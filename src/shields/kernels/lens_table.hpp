@@ -1,5 +1,5 @@
 #pragma once
-// Fast path for the lens area of MODEL.md §4: piecewise polynomials, fitted at construction to
+// Fast path for the lens area of docs/model.md §4: piecewise polynomials, fitted at construction to
 // the closed form (evaluated in long double), for one fixed pair of radii (R, r).
 //
 // Variable: the squared centre distance r2 = d², so that the caller needs no sqrt(r2). With

@@ -1,5 +1,5 @@
 #pragma once
-// The bottom wall (MODEL.md §1, §3): a grain of diameter d at height y touches it when y < d/2.
+// The bottom wall (docs/model.md §1, §3): a grain of diameter d at height y touches it when y < d/2.
 //   force:   F = K (1 - 2 y / d) y_hat (the mirror-image contact), energy K (d/4) (1 - 2y/d)^2;
 //   rule:    a grain touching the wall does not move horizontally (infinite wall friction): its
 //            v_x is set to zero after every velocity update and its horizontal acceleration

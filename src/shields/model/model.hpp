@@ -1,6 +1,6 @@
 #pragma once
 // Model: the validated parameters of one simulation and the quantities derived from them
-// (MODEL.md §2). Units: lengths D_s, masses m_s, accelerations g'; time tau_s = sqrt(D_s/g').
+// (docs/model.md §2). Units: lengths D_s, masses m_s, accelerations g'; time tau_s = sqrt(D_s/g').
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -98,7 +98,7 @@ struct Model {
 
   // Changes Θ (protocol B) and the fluid velocity scale v0 (the coupled fluid's stress τ) with it.
   void set_theta(double new_theta);
-  // Particle Reynolds number Re_p = rep_factor Θ / Γ² (MODEL.md §2), here and for the analysis.
+  // Particle Reynolds number Re_p = rep_factor Θ / Γ² (docs/model.md §2), here and for the analysis.
   static double particle_reynolds(double rep_factor, double theta, double gamma) {
     return rep_factor * theta / (gamma * gamma);
   }

@@ -43,6 +43,7 @@ inline constexpr OptionName opt_max_wall{"max_wall", "--max-wall"};
 inline constexpr OptionName opt_jobs{"jobs", "--jobs"};
 inline constexpr OptionName opt_threads_per_run{"threads_per_run", "--threads-per-run"};
 inline constexpr OptionName opt_progress_interval{"progress_interval", "--progress-interval"};
+inline constexpr OptionName opt_log_interval{"log_interval", "--log-interval"};
 inline constexpr OptionName opt_confidence{"confidence", "--confidence"};
 inline constexpr OptionName opt_dirs{"dirs", "DIR"};
 

@@ -86,42 +86,42 @@ void add_fluid_rows(std::vector<ParamSpec>& t) {
 
 // The rows of each section, in the order `shields params` lists them.
 void system_rows(std::vector<ParamSpec>& t) {
-  // [system] MODEL.md §1
-  t.push_back(integer("system", "n", 200, 2, 1e8, "number of grains", "MODEL.md §1"));
+  // [system] docs/model.md §1
+  t.push_back(integer("system", "n", 200, 2, 1e8, "number of grains", "docs/model.md §1"));
   t.push_back(real("system", "width", 20.0, "D_s", 0, inf, true,
-                   "horizontal period W (periodic in x; at least 2 size_ratio + skin)", "MODEL.md §1"));
-  t.push_back(real("system", "size_ratio", 1.4, "1", 1, 10, false, "D_l / D_s", "MODEL.md §1"));
+                   "horizontal period W (periodic in x; at least 2 size_ratio + skin)", "docs/model.md §1"));
+  t.push_back(real("system", "size_ratio", 1.4, "1", 1, 10, false, "D_l / D_s", "docs/model.md §1"));
   t.push_back(real("system", "large_fraction", 0.5, "1", 0, 1, false,
-                   "fraction of the grains that are large (rounded to a whole number)", "MODEL.md §1"));
+                   "fraction of the grains that are large (rounded to a whole number)", "docs/model.md §1"));
   t.push_back(integer("system", "seed", 1, 0, 9.0e18,
                       "seed of the random initial placement (same seed, same configuration)",
-                      "MODEL.md §6.1"));
+                      "docs/protocols.md §6.1"));
   t.push_back(real("system", "initial_fraction", 0.25, "1", 0, 0.5, true,
                    "area fraction of the loose box the grains are placed in at random",
-                   "MODEL.md §6.1"));
+                   "docs/protocols.md §6.1"));
 }
 
 void model_rows(std::vector<ParamSpec>& t) {
-  // [model] MODEL.md §2-§4
+  // [model] docs/model.md §2-§4
   t.push_back(real("model", "theta", 0.1, "1", 0, inf, false, "Shields number Θ = B v0 / (m g')",
-                   "MODEL.md §2"));
+                   "docs/model.md §2"));
   t.push_back(real("model", "gamma", 0.25, "1", 0, inf, false,
                    "drag rate Γ = (B/m) / sqrt(g'/D); 0 (no fluid) needs theta = 0",
-                   "MODEL.md §2"));
+                   "docs/model.md §2"));
   t.push_back(real("model", "b", 4.0, "1", -50, 50, false,
-                   "fluid-profile steepness (the paper uses 2, 4 and 6)", "MODEL.md §2"));
+                   "fluid-profile steepness (the paper uses 2, 4 and 6)", "docs/model.md §2"));
   t.push_back(real("model", "stiffness", 5000.0, "m_s g'", 0, inf, true,
                    "contact stiffness K / (m_s g'); from 2.5e3 to 2e4 the bed does not change, "
                    "settling times grow 2-4 % per doubling (docs/model.md)",
-                   "MODEL.md §2"));
+                   "docs/model.md §2"));
   t.push_back(choice("model", "reference_diameter", "small", {"small", "mean"},
                      "reference grain of Θ and Γ: the small grain or the number-mean diameter",
-                     "MODEL.md §2"));
+                     "docs/model.md §2"));
   t.push_back(choice("model", "phi_wall", "empty", {"empty", "exclude"},
                      "wall region inside the φ circle: counted as empty, or excluded from its area",
-                     "MODEL.md §4"));
+                     "docs/model.md §4"));
   t.push_back(choice("model", "fluid_profile", "exponential", kernels::FluidProfiles::names(),
-                     "fluid velocity: f(φ) laws exponential (MODEL.md §3) or smooth_step, or "
+                     "fluid velocity: f(φ) laws exponential (docs/model.md §3) or smooth_step, or "
                      "mixing_length, the two-way coupled fluid column ([fluid])",
                      "docs/model.md"));
   t.push_back(real("model", "step_in_bed", 0.1, "1", 0, 1, false,
@@ -132,7 +132,7 @@ void model_rows(std::vector<ParamSpec>& t) {
   t.push_back(real("model", "step_width", 0.05, "1", 0, 1, true,
                    "smooth_step profile: width w of the step in φ", "docs/model.md"));
   t.push_back(choice("model", "drag_law", "linear", kernels::DragLaws::names(),
-                     "drag law: linear B_i (u - v) (MODEL.md §3) or dallavalle (C_D(Re))",
+                     "drag law: linear B_i (u - v) (docs/model.md §3) or dallavalle (C_D(Re))",
                      "docs/model.md"));
   t.push_back(real("model", "drag_reynolds", 1.0, "1", 0, 1e6, true,
                    "dallavalle drag: V_s D_s / ν, the Reynolds number of a small grain at "
@@ -143,16 +143,16 @@ void model_rows(std::vector<ParamSpec>& t) {
                    "times (1 - φ)^(-n) in a layer of solid fraction φ (0: none)",
                    "docs/model.md#coupled-fluid"));
   t.push_back(real("model", "a_thresh", 0.1, "g'", 0, inf, true,
-                   "rest threshold on the largest net acceleration a_max", "MODEL.md §6.3"));
+                   "rest threshold on the largest net acceleration a_max", "docs/protocols.md §6.3"));
   t.push_back(real("model", "v_thresh", 0.01, "V_s", 0, inf, true,
                    "rest threshold on every grain's speed (inf: bare a_max criterion)",
-                   "MODEL.md §6.3"));
+                   "docs/protocols.md §6.3"));
   t.back().allows_inf = true;
   t.push_back(real("model", "rep_factor", 1.0, "1", 0, inf, true,
-                   "Re_p = rep_factor * Θ / Γ² (axes and tables only)", "MODEL.md §2"));
-  // [model] tangential friction and rotation (off by default: MODEL.md is frictionless)
+                   "Re_p = rep_factor * Θ / Γ² (axes and tables only)", "docs/model.md §2"));
+  // [model] tangential friction and rotation (off by default: docs/model.md is frictionless)
   t.push_back(real("model", "friction", 0.0, "1", 0, 10, false,
-                   "Coulomb friction coefficient μ of grain contacts (0: frictionless, MODEL.md)",
+                   "Coulomb friction coefficient μ of grain contacts (0: frictionless, docs/model.md)",
                    "docs/model.md#friction"));
   t.push_back(real("model", "tangential_stiffness_ratio", 1.0 / 3.0, "1", 0, 1, true,
                    "tangential spring k_t as a fraction of the contact's normal stiffness "
@@ -162,13 +162,13 @@ void model_rows(std::vector<ParamSpec>& t) {
                    "damping ratio of the tangential spring (0: undamped, 1: critical)",
                    "docs/model.md#friction"));
   t.push_back(choice("model", "wall_friction", "infinite", {"infinite", "coulomb"},
-                     "infinite: a grain touching the wall has v_x = 0 and no spin (MODEL.md §1); "
+                     "infinite: a grain touching the wall has v_x = 0 and no spin (docs/model.md §1); "
                      "coulomb: the wall is a contact with the friction law and μ of the grains",
                      "docs/model.md#friction"));
   t.push_back(real("model", "surface_bin", 1.0, "D_s", 0, inf, true,
                    "height of the layers whose mean φ locates the bed surface y_surf (where it "
                    "falls through 0.5); depths and failure depths are measured from y_surf",
-                   "MODEL.md §5"));
+                   "docs/model.md §5"));
 }
 
 // "fixed: constant Θ for t_max; A: ...", from the protocol registry.
@@ -180,17 +180,17 @@ std::string protocol_doc() {
 }
 
 void run_rows(std::vector<ParamSpec>& t) {
-  // [run] MODEL.md §5-§7
+  // [run] docs/model.md §5-§7
   t.push_back(choice("run", "protocol", "fixed", protocol_names(), protocol_doc(),
-                     "MODEL.md §6, §7"));
+                     "docs/protocols.md §6, §7"));
   t.push_back(real("run", "t_max", 100.0, "tau_s", 0, inf, true,
                    "longest simulated time (protocol A: 'mobile at t_max' beyond it); protocol B: "
                    "the horizon of each hold, from its start: a bed still mobile then is in "
                    "permanent motion, the same clock as A's (docs/protocols.md)",
-                   "MODEL.md §6.2, §7.3"));
+                   "docs/protocols.md §6.2, §7.3"));
   t.push_back(real("run", "dt_fraction", 1.0 / 40.0, "t_c", 0, 0.2, true,
                    "time step as a fraction of the small-small collision time t_c",
-                   "MODEL.md §5"));
+                   "docs/model.md §5"));
   t.push_back(real("run", "skin", 0.3, "D_s", 0, 5, true,
                    "neighbour-list skin (performance only; results do not depend on it)",
                    "docs/model.md"));
@@ -201,15 +201,15 @@ void run_rows(std::vector<ParamSpec>& t) {
   t.push_back(text("run", "start_from", "",
                    "protocol B (or any run): a run directory or a state file to start from; "
                    "empty: random placement",
-                   "MODEL.md §7.1"));
+                   "docs/protocols.md §7.1"));
   t.push_back(real("run", "theta_start", 0.0, "1", 0, inf, false,
                    "protocol B: Θ at the start of the ramp; 0 uses the Θ of the start state",
-                   "MODEL.md §7.1"));
+                   "docs/protocols.md §7.1"));
   t.push_back(real("run", "check_window", 1.0, "t_c", 0, inf, true,
-                   "protocol B: length of one check window", "MODEL.md §7.2"));
+                   "protocol B: length of one check window", "docs/protocols.md §7.2"));
   t.push_back(real("run", "ramp_fraction", 0.01, "1", 0, inf, true,
                    "protocol B: Θ ← Θ (1 + ramp_fraction) after each quiet window",
-                   "MODEL.md §7.2"));
+                   "docs/protocols.md §7.2"));
   t.push_back(real("run", "t_hold_max", 0.0, "tau_s", 0, inf, false,
                    "protocol B: an early verdict for quick looks, off at 0: a hold that stays "
                    "mobile this long after turning mobile (mean v̄_g over the second half above "
@@ -217,15 +217,15 @@ void run_rows(std::vector<ParamSpec>& t) {
                    "and short t_m (docs/protocols.md)",
                    "docs/protocols.md"));
   t.push_back(real("run", "theta_max", 2.0, "1", 0, inf, true,
-                   "protocol B: stop without failure when Θ reaches this value", "MODEL.md §7.6"));
+                   "protocol B: stop without failure when Θ reaches this value", "docs/protocols.md §7.6"));
   t.push_back(real("run", "mobile_accel_ratio", 10.0, "1", 0, inf, true,
                    "protocol B: a held bed is mobile when a_max / a_thresh exceeds this (and "
                    "v̄_g exceeds mobile_speed)",
-                   "MODEL.md §7.3"));
+                   "docs/protocols.md §7.3"));
   t.push_back(real("run", "mobile_speed", 0.04, "V_s", 0, inf, true,
                    "protocol B: a held bed is mobile when v̄_g exceeds this (and a_max / "
                    "a_thresh exceeds mobile_accel_ratio)",
-                   "MODEL.md §7.3"));
+                   "docs/protocols.md §7.3"));
   t.push_back(choice("run", "mobile_measure", "mean_speed", {"mean_speed", "grain_flux"},
                      "protocol B: what the mobile criterion measures: mean_speed, v̄_g over all N "
                      "grains against mobile_speed (one grain at speed v adds v/N: the threshold "
@@ -240,11 +240,11 @@ void run_rows(std::vector<ParamSpec>& t) {
   t.push_back(real("run", "hold_sample_interval", 0.01, "tau_s", 0, inf, true,
                    "protocol B: interval between the samples of v̄_g during a hold (the "
                    "mobilisation time is read from them; rounded to whole steps, at least one)",
-                   "MODEL.md §7.5"));
+                   "docs/protocols.md §7.5"));
   t.push_back(real("run", "mobilization_fraction", 0.9, "1", 0, 1, true,
                    "protocol B: the mobilisation time ends when v̄_g first reaches this fraction "
                    "of its late-time mean (over the second half of the permanent hold)",
-                   "MODEL.md §7.5"));
+                   "docs/protocols.md §7.5"));
 }
 
 void output_rows(std::vector<ParamSpec>& t) {
@@ -257,7 +257,7 @@ void output_rows(std::vector<ParamSpec>& t) {
   t.push_back(real_list("output", "profile_times", "tau_s", 0,
                         "extra simulated times at which profiles are written", "docs/formats.md"));
   t.push_back(real("output", "profile_bin", 1.0, "D_s", 0, inf, true,
-                   "height of the layers of the profiles", "MODEL.md §5"));
+                   "height of the layers of the profiles", "docs/model.md §5"));
   t.push_back(real("output", "checkpoint_interval", 300.0, "wall s", 0, inf, false,
                    "wall-clock seconds between checkpoints (0: only on a signal)", "docs/formats.md"));
   t.push_back(real("output", "trajectory_interval", 0.0, "tau_s", 0, inf, false,

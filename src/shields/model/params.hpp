@@ -1,5 +1,5 @@
 #pragma once
-// The parameter table: every parameter of MODEL.md is declared once here, with its section, default,
+// The parameter table: every parameter of docs/model.md is declared once here, with its section, default,
 // unit, allowed range and documentation. The table drives the TOML parser, validation,
 // `shields params` and docs/parameters.md.
 #include <cstdint>
@@ -28,7 +28,7 @@ struct ParamSpec {
   bool max_exclusive;
   std::vector<std::string> choices;  // allowed values of a String backed by a registry (empty: any)
   std::string doc;
-  std::string reference;    // where MODEL.md or the docs define it
+  std::string reference;    // where docs/model.md or the docs define it
   // Finite-only unless set: a numeric value of +-inf is refused even where the range is unbounded
   // (the range then prints "inf)"); an inf-allowing parameter prints "inf]".
   bool allows_inf = false;

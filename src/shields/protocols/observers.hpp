@@ -1,5 +1,5 @@
 #pragma once
-// Observers of a bed (MODEL.md §5): surface height, layer profiles, failure depth.
+// Observers of a bed (docs/model.md §5): surface height, layer profiles, failure depth.
 #include <string>
 #include <vector>
 

@@ -9,11 +9,27 @@
 
 namespace shields {
 
-Progress::Progress(bool enabled) : on_(enabled && isatty(STDERR_FILENO)) {}
+Progress::Progress(bool enabled, double log_interval) : log_interval_(log_interval) {
+  if (!enabled) mode_ = Mode::off;
+  else if (isatty(STDERR_FILENO)) mode_ = Mode::terminal;
+  else if (log_interval > 0) mode_ = Mode::log;
+}
 
 void Progress::show(const Simulation& sim, double elapsed, std::int64_t steps, double t_max) {
-  if (!on_) return;
+  if (mode_ == Mode::off) return;
   const auto& o = sim.observables();
+  if (mode_ == Mode::log) {
+    if (!header_written_)
+      std::fprintf(stderr, "# %12s %10s %12s %12s %12s %10s %14s\n", "t", "theta", "mean_vx",
+                   "a_max", "step", "wall_s", "particle_steps/s");
+    header_written_ = true;
+    const double rate = elapsed > 0 ? static_cast<double>(steps) * sim.model().n / elapsed : 0.0;
+    std::fprintf(stderr, "  %12.6g %10.6g %12.5g %12.5g %12lld %10.1f %14.4g\n", sim.time(),
+                 sim.model().theta, o.mean_vx, o.a_max, static_cast<long long>(sim.step_count()),
+                 elapsed, rate);
+    std::fflush(stderr);
+    return;
+  }
   std::string eta;
   if (t_max > 0 && steps > 0) {
     const double per_step = elapsed / static_cast<double>(steps);
@@ -26,7 +42,7 @@ void Progress::show(const Simulation& sim, double elapsed, std::int64_t steps, d
 }
 
 void Progress::clear() {
-  if (on_) std::fprintf(stderr, "\r%80s\r", "");
+  if (mode_ == Mode::terminal) std::fprintf(stderr, "\r%80s\r", "");
 }
 
 }  // namespace shields

@@ -1,5 +1,7 @@
 #pragma once
-// The one-line progress display of `shields run` on a terminal (stderr), off with --quiet.
+// The progress of `shields run` on stderr, off with --quiet: one line rewritten in place on a
+// terminal; elsewhere (a batch job's log) a log line every `log_interval` wall seconds, as
+// LAMMPS's thermo output, after a header naming the columns (README "Running one simulation").
 #include <cstdint>
 
 #include "shields/engine/simulation.hpp"
@@ -8,14 +10,19 @@ namespace shields {
 
 class Progress {
  public:
-  // Shown only when `enabled` and stderr is a terminal.
-  explicit Progress(bool enabled);
+  // Nothing unless `enabled`; log lines only where stderr is not a terminal and log_interval > 0.
+  Progress(bool enabled, double log_interval);
+  // Wall seconds between calls of show that the run loop should make.
+  double interval() const { return mode_ == Mode::log ? log_interval_ : 0.5; }
   // `t_max` > 0: also the most time left if the run goes on to t_max at the rate so far.
   void show(const Simulation& sim, double elapsed, std::int64_t steps, double t_max);
   void clear();
 
  private:
-  bool on_ = false;
+  enum class Mode { off, terminal, log };
+  Mode mode_ = Mode::off;
+  double log_interval_ = 0;
+  bool header_written_ = false;
 };
 
 }  // namespace shields

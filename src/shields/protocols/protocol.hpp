@@ -1,5 +1,5 @@
 #pragma once
-// Protocols (MODEL.md §6, §7): what a run does to the bed after each step, and when it ends.
+// Protocols (docs/protocols.md §6, §7): what a run does to the bed after each step, and when it ends.
 //
 // A protocol sees the bed only through `Bed` (the run loop adapts a Simulation to it; tests drive a
 // protocol with a scripted bed), keeps its own state, saves that state in its own checkpoint section
@@ -32,7 +32,7 @@ class Bed {
   virtual void set_theta(double theta) = 0;
   virtual double a_max() const = 0;    // max_i |a_i|, g'
   virtual double mean_vx() const = 0;  // v̄_g, V_s
-  virtual bool at_rest() const = 0;    // a_max < a_thresh and every speed < v_thresh (MODEL.md §6.3)
+  virtual bool at_rest() const = 0;    // a_max < a_thresh and every speed < v_thresh (docs/protocols.md §6.3)
   // Mean depth y_surf - y_i of the grains with |a_i| > a_thresh now; NaN when there are none.
   virtual double failure_depth(double a_thresh) = 0;
 };

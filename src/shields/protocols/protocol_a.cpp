@@ -1,4 +1,4 @@
-// Protocol A (MODEL.md §6): cessation. A mobile bed at fixed Θ until it comes to rest ("stopped",
+// Protocol A (docs/protocols.md §6): cessation. A mobile bed at fixed Θ until it comes to rest ("stopped",
 // result t_stop) or t_max passes ("mobile").
 #include <cmath>
 

@@ -26,7 +26,7 @@ struct OnsetSettings {
   double t_max = 0, t_hold_max = 0, ramp_fraction = 0, theta_max = 0;
   // A hold turns mobile when a_max > mobile_accel_ratio a_thresh and mobile_scale v̄_g >
   // mobile_speed (run.mobile_accel_ratio; run.mobile_speed with mobile_scale = 1 for
-  // run.mobile_measure = mean_speed, the defaults of MODEL.md §7.3; run.mobile_flux with
+  // run.mobile_measure = mean_speed, the defaults of docs/protocols.md §7.3; run.mobile_flux with
   // mobile_scale = N D_s / W for grain_flux, docs/protocols.md).
   double mobile_accel_ratio = 10.0, mobile_speed = 0.04, mobile_scale = 1.0;
   // t_m ends when v̄_g first reaches this fraction of its late-time mean (run.mobilization_fraction).

@@ -13,6 +13,8 @@ namespace shields {
 struct RunOptions {
   std::filesystem::path out;
   bool quiet = false;
+  // Where stderr is not a terminal: a log line every this many wall seconds (0: none).
+  double log_interval = 60;
   bool force = false;                // allow writing into a non-empty directory
   // Checkpoint and stop at this step (tests, job time limits): >= 1, after a resumed checkpoint.
   std::optional<std::int64_t> stop_at_step;

@@ -29,7 +29,7 @@ RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation sim)
       bed_(sim_),
       protocol_(make_protocol(params_, sim_.model())),
       outputs_(params_, opt_.out, sim_.model()),
-      progress_(!opt_.quiet) {}
+      progress_(!opt_.quiet, opt_.log_interval) {}
 
 void RunLoop::start() {
   write_file_durably(opt_.out / "config.toml", params_.to_toml());
@@ -112,7 +112,7 @@ int RunLoop::loop() {
       write_checkpoint(wall_before_ + since_start);
       last_checkpoint = now;
     }
-    if (std::chrono::duration<double>(now - last_progress).count() > 0.5) {
+    if (std::chrono::duration<double>(now - last_progress).count() >= progress_.interval()) {
       progress_.show(sim_, since_start, sim_.step_count() - start_step, t_max);
       last_progress = now;
     }

@@ -16,7 +16,7 @@ struct RunSetup {
 };
 
 // Validates the configuration and builds the start state: run.start_from (a run directory, state
-// file or checkpoint) or the random placement of MODEL.md §6.1; run.threads. Throws shields::Error.
+// file or checkpoint) or the random placement of docs/protocols.md §6.1; run.threads. Throws shields::Error.
 RunSetup setup_run(ParamSet params);
 
 // Throws NumericalError when the last step blew up.
