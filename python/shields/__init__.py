@@ -23,7 +23,7 @@ from . import _build_info, _core
 from ._simulation import Simulation, StateArray
 
 __version__ = _core.version
-__all__ = ["Error", "NumericalError", "Simulation", "StateArray", "Run", "SweepResult", "Tables",
+__all__ = ["Error", "NumericalError", "Simulation", "StateArray", "Run", "Trajectory", "SweepResult", "Tables",
            "params", "resolved_config", "run", "resume", "sweep", "catalog", "catalog_summary",
            "analyze", "executable"]
 
@@ -137,6 +137,42 @@ class Run:
     @property
     def final_state(self):
         return self._csv("final_state.csv", comment="#")
+
+    @property
+    def trajectory(self):
+        """The run's trajectory frames (trajectory.h5 or frames/*.csv) as a Trajectory: len(),
+        indexing (negative too) and iteration give one dict per frame, numpy arrays of the grains
+        (id, x, y, vx, vy, diameter, phi; fx, fy and omega where written) and step, time, theta,
+        width. A run without one, or with a VTK or LAMMPS-dump trajectory, raises shields.Error."""
+        return Trajectory(self.dir)
+
+
+class Trajectory:
+    """The frames of a run's trajectory, read on access (see Run.trajectory)."""
+
+    def __init__(self, directory):
+        self.dir = _os.fspath(directory)
+        self._n = _core.trajectory_frame_count(self.dir)
+        if self._n == 0:
+            raise Error(f"'{self.dir}' has no trajectory frames to read: "
+                        f"{_core.trajectory_no_frames_reason(self.dir)}")
+
+    def __len__(self):
+        return self._n
+
+    def __getitem__(self, index):
+        if not isinstance(index, int):
+            raise TypeError(f"a frame index is an int, not {type(index).__name__}")
+        k = index + self._n if index < 0 else index
+        if not 0 <= k < self._n:
+            raise IndexError(f"frame {index}: the trajectory has {self._n} frames")
+        return _core.trajectory_frame(self.dir, k)
+
+    def __iter__(self):
+        return (self[k] for k in range(self._n))
+
+    def __repr__(self):
+        return f"shields.Trajectory({self.dir!r}, {self._n} frames)"
 
 
 def _finish_run(out, code):

@@ -81,3 +81,50 @@ def test_existing_directory_refused_as_by_the_cli(tmp_path, small_config):
     assert (tmp_path / "r" / "summary.json").read_bytes() == before
     shields.run(small_config, out=tmp_path / "r", quiet=True, force=True, set={"run.t_max": 0.25})
     assert shields.Run(tmp_path / "r").summary["simulated_time"] == pytest.approx(0.25, abs=1e-3)
+
+
+def test_trajectory_frames_read_back_as_numpy(tmp_path):
+    """Run.trajectory: the frames of trajectory.h5 and of frames/*.csv as dicts of numpy arrays,
+    checked against h5py and pandas reading the same files."""
+    import glob
+
+    import h5py
+    import numpy as np
+    sets = {"run.t_max": 1.0, "output.trajectory_interval": 0.25}
+    h5 = shields.run(example("fixed.toml"), out=tmp_path / "h5",
+                     set={**sets, "output.trajectory_format": "h5md"}, quiet=True)
+    traj = h5.trajectory
+    assert len(traj) >= 4
+    assert repr(traj) == f"shields.Trajectory({h5.dir!r}, {len(traj)} frames)"
+    with h5py.File(tmp_path / "h5" / "trajectory.h5", "r") as f:
+        pos = f["particles/all/position/value"][...]
+        steps = f["particles/all/position/step"][...]
+    assert pos.shape[0] == len(traj)
+    for k in (0, len(traj) - 1):
+        frame = traj[k]
+        np.testing.assert_array_equal(frame["x"], pos[k, :, 0])
+        np.testing.assert_array_equal(frame["y"], pos[k, :, 1])
+        assert frame["step"] == steps[k]
+    assert traj[-1]["time"] == traj[len(traj) - 1]["time"] > traj[0]["time"]
+    assert [fr["step"] for fr in traj] == sorted(fr["step"] for fr in traj)
+    with pytest.raises(IndexError):
+        traj[len(traj)]
+
+    csv = shields.run(example("fixed.toml"), out=tmp_path / "csv",
+                      set={**sets, "output.trajectory_format": "csv"}, quiet=True)
+    files = sorted(glob.glob(str(tmp_path / "csv" / "frames" / "*.csv")))
+    assert len(csv.trajectory) == len(files) == len(traj)
+    last = pd.read_csv(files[-1], comment="#", float_precision="round_trip")
+    np.testing.assert_array_equal(csv.trajectory[-1]["x"], last["x"].to_numpy())
+    np.testing.assert_array_equal(csv.trajectory[-1]["vx"], last["vx"].to_numpy())
+    # The two formats hold the same frames.
+    np.testing.assert_array_equal(csv.trajectory[-1]["y"], traj[-1]["y"])
+
+    bare = shields.run(example("fixed.toml"), out=tmp_path / "bare", set={"run.t_max": 0.2},
+                       quiet=True)
+    with pytest.raises(shields.Error, match="has no trajectory"):
+        bare.trajectory
+    vtk = shields.run(example("fixed.toml"), out=tmp_path / "vtk",
+                      set={**sets, "output.trajectory_format": "vtk"}, quiet=True)
+    with pytest.raises(shields.Error, match="VTK"):
+        vtk.trajectory

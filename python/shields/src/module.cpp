@@ -3,6 +3,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
@@ -14,6 +15,7 @@
 #include "shields/protocols/signals.hpp"
 #include "shields/sweep/catalog.hpp"
 #include "shields/sweep/sweep.hpp"
+#include "shields/trajectory/run_frames.hpp"
 #include "shields/version.hpp"
 
 namespace shields::python {
@@ -38,6 +40,32 @@ ParamValue to_param_value(const py::handle& v, const std::string& name) {
   if (!text && (py::hasattr(v, "__float__") || scalar_array)) return real_arg(v, option);
   throw Error("--set: " + name + ": cannot use a Python " +
               std::string(py::str(v.get_type().attr("__name__"))) + " as a parameter value");
+}
+
+template <class T>
+py::array_t<T> to_array(const std::vector<T>& v) {
+  py::array_t<T> out(static_cast<py::ssize_t>(v.size()));
+  std::copy(v.begin(), v.end(), out.mutable_data());
+  return out;
+}
+
+// One trajectory frame as a dict of numpy arrays (fx, fy and omega only where the run wrote them).
+py::dict frame_dict(const trajectory::Frame& f) {
+  py::dict d;
+  d["step"] = f.step;
+  d["time"] = f.time;
+  d["theta"] = f.theta;
+  d["width"] = f.width;
+  d["id"] = to_array(f.id);
+  d["x"] = to_array(f.x);
+  d["y"] = to_array(f.y);
+  d["vx"] = to_array(f.vx);
+  d["vy"] = to_array(f.vy);
+  d["diameter"] = to_array(f.diameter);
+  d["phi"] = to_array(f.phi);
+  if (trajectory::has_forces(f)) d["fx"] = to_array(f.fx), d["fy"] = to_array(f.fy);
+  if (trajectory::has_spin(f)) d["omega"] = to_array(f.omega);
+  return d;
 }
 
 py::dict spec_dict(const ParamSpec& p) {
@@ -194,6 +222,11 @@ PYBIND11_MODULE(_core, m) {
     return os.str();
   });
   m.def("catalog_summary", [](const std::string& dir) { return sweep::catalog_summary(dir); });
+  m.def("trajectory_frame_count", [](const std::string& dir) { return trajectory::run_frame_count(dir); });
+  m.def("trajectory_no_frames_reason", [](const std::string& dir) { return trajectory::no_frames_reason(dir); });
+  m.def("trajectory_frame", [](const std::string& dir, std::size_t index) {
+    return frame_dict(trajectory::read_run_frame(dir, index));
+  });
   // Options not given keep the library's defaults (those of `shields analyze`).
   m.def("analyze", [](const std::vector<std::string>& dirs, const std::string& out,
                       const py::dict& options) {

@@ -23,7 +23,7 @@
 #include "shields/protocols/run_lock.hpp"
 #include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/frame_csv.hpp"
-#include "shields/trajectory/h5md.hpp"
+#include "shields/trajectory/run_frames.hpp"
 
 namespace shields::cli {
 
@@ -36,51 +36,6 @@ std::string env_or(const char* name, const std::string& fallback) {
   return v && *v ? v : fallback;
 }
 
-std::vector<fs::path> csv_frames(const fs::path& dir) {
-  std::vector<fs::path> files;
-  std::error_code ec;
-  if (!fs::is_directory(dir / "frames", ec)) return files;
-  for (const auto& e : fs::directory_iterator(dir / "frames"))
-    if (e.path().extension() == ".csv") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  return files;
-}
-
-// Reads the run's trajectory.h5 with `read`; where that fails in a run that has not finished (a
-// checkpoint, no summary.json), the error says the run may still be writing it.
-template <class Read>
-auto read_h5md(const fs::path& dir, Read read) {
-  try {
-    return read(dir / "trajectory.h5");
-  } catch (const Error& e) {
-    std::error_code ec;
-    if (fs::exists(dir / "checkpoint.bin", ec) && !fs::exists(dir / "summary.json", ec))
-      throw Error(fmt::format("{} (the run in '{}' has not finished: is it still running? Its "
-                              "trajectory.h5 cannot be read while it is written)",
-                              e.what(), dir.string()));
-    throw;
-  }
-}
-
-std::size_t frame_count(const fs::path& dir) {
-  if (fs::exists(dir / "trajectory.h5"))
-    return read_h5md(dir, [](const fs::path& f) { return trajectory::h5md_frame_count(f); });
-  return csv_frames(dir).size();
-}
-
-// Why a run has no frames render can read: it wrote none, or wrote them as VTK or LAMMPS.
-std::string no_frames_reason(const fs::path& dir) {
-  std::error_code ec;
-  if (fs::exists(dir / "trajectory.pvd", ec) || fs::is_directory(dir / "trajectory", ec))
-    return "its trajectory is VTK (trajectory.pvd), which render does not read; use "
-           "output.trajectory_format = \"h5md\" or \"csv\"";
-  if (fs::exists(dir / "trajectory.dump", ec))
-    return "its trajectory is a LAMMPS dump (trajectory.dump), which render does not read; use "
-           "output.trajectory_format = \"h5md\" or \"csv\"";
-  return "it has no trajectory: run it with output.trajectory_interval > 0 and "
-         "trajectory_format h5md or csv";
-}
-
 // A frame index: digits only (no sign, no "0x"), below the run's frame count.
 std::size_t parse_frame_index(const std::string& text, const fs::path& dir) {
   const bool digits = !text.empty() && text.size() <= 18 &&
@@ -88,9 +43,9 @@ std::size_t parse_frame_index(const std::string& text, const fs::path& dir) {
   if (!digits)
     throw Error(fmt::format("--frame '{}': give a frame index (0, 1, ...) or 'last'", text));
   const std::size_t index = std::stoull(text);
-  const std::size_t n = frame_count(dir);
+  const std::size_t n = trajectory::run_frame_count(dir);
   if (n == 0) throw Error(fmt::format("--frame {}: '{}' has no frames: {}", index, dir.string(),
-                                      no_frames_reason(dir)));
+                                      trajectory::no_frames_reason(dir)));
   if (index >= n)
     throw Error(fmt::format("--frame {}: the run has {} trajectory frames (0 to {})", index, n,
                             n - 1));
@@ -135,10 +90,7 @@ trajectory::Frame renderable(trajectory::Frame f, const fs::path& dir) {
 }
 
 trajectory::Frame trajectory_frame(const fs::path& dir, std::size_t index) {
-  if (fs::exists(dir / "trajectory.h5"))
-    return renderable(
-        read_h5md(dir, [&](const fs::path& f) { return trajectory::read_h5md_frame(f, index); }), dir);
-  return renderable(trajectory::read_frame_csv(csv_frames(dir).at(index)), dir);
+  return renderable(trajectory::read_run_frame(dir, index), dir);
 }
 
 // The final state with φ computed by the engine from the run's own configuration.
@@ -295,10 +247,10 @@ void add_render_command(CLI::App& app) {
     const std::string size = a->size.empty() ? "" : " --size=" + checked_size(a->size);
     int rc = 0;
     if (!a->movie.empty()) {
-      const std::size_t n = frame_count(dir);
+      const std::size_t n = trajectory::run_frame_count(dir);
       if (n == 0)
         throw Error(fmt::format("--movie: '{}' has no frames render can read: {}", a->dir,
-                                no_frames_reason(dir)));
+                                trajectory::no_frames_reason(dir)));
       require_color(a->color, trajectory_frame(dir, 0), a->dir);
       fs::create_directories(tmp / "frames");
       fs::create_directories(tmp / "profiles");
@@ -319,7 +271,8 @@ void add_render_command(CLI::App& app) {
     if (!a->out.empty()) {
       trajectory::Frame f;
       if (a->frame == "last") {
-        f = frame_count(dir) ? trajectory_frame(dir, frame_count(dir) - 1) : renderable(final_frame(dir), dir);
+        const std::size_t n = trajectory::run_frame_count(dir);
+        f = n ? trajectory_frame(dir, n - 1) : renderable(final_frame(dir), dir);
       } else {
         f = trajectory_frame(dir, parse_frame_index(a->frame, dir));
       }
