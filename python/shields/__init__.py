@@ -25,7 +25,7 @@ from ._simulation import Simulation, StateArray
 __version__ = _core.version
 __all__ = ["Error", "NumericalError", "Simulation", "StateArray", "Run", "Trajectory", "SweepResult", "Tables",
            "params", "resolved_config", "run", "resume", "sweep", "catalog", "catalog_summary",
-           "analyze", "executable"]
+           "analyze", "executable", "read_trajectory"]
 
 Error = _core.Error
 """Bad input (unknown key, value out of range, unreadable file, ...): the CLI's message, exit 2."""
@@ -145,6 +145,15 @@ class Run:
         (id, x, y, vx, vy, diameter, phi; fx, fy and omega where written) and step, time, theta,
         width. A run without one, or with a VTK or LAMMPS-dump trajectory, raises shields.Error."""
         return Trajectory(self.dir)
+
+
+def read_trajectory(path):
+    """The frames of a trajectory as a Trajectory (see Run.trajectory): `path` is a run directory,
+    or its trajectory.h5 or frames/ directory."""
+    path = _os.fspath(path)
+    if _os.path.basename(_os.path.normpath(path)) in ("trajectory.h5", "frames"):
+        path = _os.path.dirname(_os.path.normpath(path)) or "."
+    return Trajectory(path)
 
 
 class Trajectory:

@@ -109,6 +109,8 @@ def test_trajectory_frames_read_back_as_numpy(tmp_path):
     assert [fr["step"] for fr in traj] == sorted(fr["step"] for fr in traj)
     with pytest.raises(IndexError):
         traj[len(traj)]
+    by_file = shields.read_trajectory(tmp_path / "h5" / "trajectory.h5")
+    np.testing.assert_array_equal(by_file[-1]["vx"], traj[-1]["vx"])
 
     csv = shields.run(example("fixed.toml"), out=tmp_path / "csv",
                       set={**sets, "output.trajectory_format": "csv"}, quiet=True)
