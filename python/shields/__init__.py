@@ -196,7 +196,7 @@ def _finish_run(out, code):
 
 
 def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=None,
-        max_wall=None):
+        max_wall=None, operations=None):
     """`shields run CONFIG --out OUT --set k=v ...`: runs to the end and returns a Run.
 
     config: a TOML file (None: every parameter at its default). set: {"section.key": value} (or
@@ -204,12 +204,19 @@ def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=
     force, quiet, stop_at_step, max_wall: the CLI's --force, --quiet, --stop-at-step, --max-wall.
     The GIL is released while it runs. Ctrl-C (SIGINT) writes OUT/checkpoint.bin, as the CLI does,
     and raises KeyboardInterrupt; resume(OUT) continues it bit for bit. Bad input raises Error
-    (nothing written), a numerical blow-up NumericalError."""
+    (nothing written), a numerical blow-up NumericalError.
+
+    operations: (every, callable) pairs, HOOMD's operations: each callable is called after every
+    `every`-th step and after the last with a RunState (step, time, theta, positions, velocities,
+    ids, diameters, phi, observables: copies, rows in grain-id order; valid during the call). It
+    sees the bed without changing it: the run's files are those of the same run without it.
+    Returning False stops the run with a checkpoint (exit_code 3; resume continues it); an
+    exception does the same and is raised again."""
     if out is None:
         raise Error("run: give out=DIR")
     out = _os.fspath(out)
     # stop_at_step and max_wall are converted and checked by the library, as the CLI's are.
-    code = _core.run(_path(config), set, out, force, quiet, stop_at_step, max_wall)
+    code = _core.run(_path(config), set, out, force, quiet, stop_at_step, max_wall, operations)
     return _finish_run(out, code)
 
 

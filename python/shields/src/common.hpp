@@ -4,8 +4,12 @@
 #include <csignal>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+
+#include "shields/engine/simulation.hpp"
 
 #include "shields/model/options.hpp"
 #include "shields/model/params.hpp"
@@ -40,5 +44,15 @@ class SignalDispositions {
 };
 
 void bind_simulation(py::module_& m);
+
+// The bed's arrays as numpy arrays (copies), rows in grain-id order (simulation.cpp).
+using Array = py::array_t<double>;
+Array pairs_of(const Simulation& sim, const std::vector<double>& a, const std::vector<double>& b);
+Array positions_of(const Simulation& sim);
+Array velocities_of(const Simulation& sim);
+py::array_t<std::int64_t> ids_of(const Simulation& sim);
+Array diameters_of(const Simulation& sim);
+Array phi_of(Simulation& sim);
+py::dict observables_of(const Simulation& sim);
 
 }  // namespace shields::python

@@ -95,6 +95,56 @@ RunOptions run_options(const std::string& out, bool force, bool quiet, const py:
   return opt;
 }
 
+// The bed as an operation sees it during a run (RunOperation, protocols/run.hpp): valid during
+// the call only, since the run goes on after it.
+class RunState {
+ public:
+  explicit RunState(Simulation& sim) : sim_(&sim) {}
+  Simulation& sim() const {
+    if (!sim_) throw Error("a RunState is valid only during the call of its operation");
+    return *sim_;
+  }
+  void invalidate() { sim_ = nullptr; }
+
+ private:
+  Simulation* sim_;
+};
+
+// operations: an iterable of (every, callable) pairs. Each callable gets a RunState; None or a
+// true value goes on, False stops the run with a checkpoint (exit 3). An exception stops it the
+// same way and is raised again when the run has returned (`error`).
+std::vector<RunOperation> run_operations(const py::object& operations,
+                                         const std::shared_ptr<std::exception_ptr>& error) {
+  std::vector<RunOperation> ops;
+  if (operations.is_none()) return ops;
+  for (const py::handle item : py::iterable(operations)) {
+    const auto pair = py::reinterpret_borrow<py::object>(item);
+    if (!py::isinstance<py::tuple>(pair) && !py::isinstance<py::list>(pair))
+      throw OptionError("operations: give (every, callable) pairs");
+    const py::sequence seq = pair;
+    if (seq.size() != 2 || !PyCallable_Check(seq[1].ptr()))
+      throw OptionError("operations: give (every, callable) pairs");
+    const std::int64_t every = check_operation_interval(integer_arg(seq[0], opt_operation_every));
+    auto fn = std::make_shared<py::object>(seq[1]);  // copied without the GIL: shared, not a new ref
+    ops.push_back({every, [fn, error](Simulation& sim) {
+                     py::gil_scoped_acquire gil;
+                     // Owned by Python (a callable may keep it); made invalid after the call.
+                     py::object view = py::cast(RunState(sim));
+                     RunState& state = view.cast<RunState&>();
+                     try {
+                       const py::object r = (*fn)(view);
+                       state.invalidate();
+                       return r.is_none() || py::bool_(r).cast<bool>();
+                     } catch (...) {
+                       state.invalidate();
+                       *error = std::current_exception();
+                       return false;
+                     }
+                   }});
+  }
+  return ops;
+}
+
 }  // namespace
 
 std::int64_t integer_arg(const py::handle& value, const OptionName& name) {
@@ -177,14 +227,32 @@ PYBIND11_MODULE(_core, m) {
   m.def("resolved_config", [](std::optional<std::string> config, py::object sets) {
     return make_params(config, sets).to_toml();
   });
+  py::class_<RunState>(m, "RunState")
+      .def_property_readonly("step", [](const RunState& s) { return s.sim().step_count(); })
+      .def_property_readonly("time", [](const RunState& s) { return s.sim().time(); })
+      .def_property_readonly("theta", [](const RunState& s) { return s.sim().model().theta; })
+      .def_property_readonly("positions", [](const RunState& s) { return positions_of(s.sim()); })
+      .def_property_readonly("velocities", [](const RunState& s) { return velocities_of(s.sim()); })
+      .def_property_readonly("ids", [](const RunState& s) { return ids_of(s.sim()); })
+      .def_property_readonly("diameters", [](const RunState& s) { return diameters_of(s.sim()); })
+      .def_property_readonly("phi", [](const RunState& s) { return phi_of(s.sim()); })
+      .def_property_readonly("observables", [](const RunState& s) { return observables_of(s.sim()); });
   m.def("run", [](std::optional<std::string> config, py::object sets, const std::string& out,
-                  bool force, bool quiet, py::object stop_at_step, py::object max_wall) {
+                  bool force, bool quiet, py::object stop_at_step, py::object max_wall,
+                  py::object operations) {
     ParamSet params = make_params(config, sets);
-    const RunOptions opt = run_options(out, force, quiet, stop_at_step, max_wall);
-    py::gil_scoped_release release;
-    SignalDispositions keep;
-    clear_stop_signal();  // a signal of an earlier call in this interpreter is not this run's
-    return start_run(std::move(params), opt);
+    RunOptions opt = run_options(out, force, quiet, stop_at_step, max_wall);
+    auto error = std::make_shared<std::exception_ptr>();
+    opt.operations = run_operations(operations, error);
+    int code = 0;
+    {
+      py::gil_scoped_release release;
+      SignalDispositions keep;
+      clear_stop_signal();  // a signal of an earlier call in this interpreter is not this run's
+      code = start_run(std::move(params), opt);
+    }
+    if (*error) std::rethrow_exception(*error);
+    return code;
   });
   m.def("resume", [](const std::string& out, bool quiet, py::object stop_at_step,
                      py::object max_wall) {

@@ -24,7 +24,68 @@ namespace shields::python {
 
 namespace {
 
-using Array = py::array_t<double>;
+// The bed's arrays as numpy arrays (copies), rows in grain-id order: Simulation's getters and the
+// RunState of a run's operations (run_operations.cpp) read them here.
+std::vector<std::size_t> id_order(const Simulation& sim) {
+  const auto& id = sim.state().id;
+  std::vector<std::size_t> o(id.size());
+  std::iota(o.begin(), o.end(), std::size_t{0});
+  std::sort(o.begin(), o.end(), [&](std::size_t a, std::size_t b) { return id[a] < id[b]; });
+  return o;
+}
+
+}  // namespace
+
+Array pairs_of(const Simulation& sim, const std::vector<double>& a, const std::vector<double>& b) {
+  const auto o = id_order(sim);
+  Array out({static_cast<py::ssize_t>(o.size()), py::ssize_t{2}});
+  auto r = out.mutable_unchecked<2>();
+  for (std::size_t k = 0; k < o.size(); ++k) {
+    r(k, 0) = a[o[k]];
+    r(k, 1) = b[o[k]];
+  }
+  return out;
+}
+
+namespace {
+
+template <class T, class F>
+py::array_t<T> column_of(const Simulation& sim, F value) {
+  const auto o = id_order(sim);
+  py::array_t<T> out(static_cast<py::ssize_t>(o.size()));
+  auto r = out.template mutable_unchecked<1>();
+  for (std::size_t k = 0; k < o.size(); ++k) r(k) = value(o[k]);
+  return out;
+}
+
+}  // namespace
+
+Array positions_of(const Simulation& sim) { return pairs_of(sim, sim.state().x, sim.state().y); }
+Array velocities_of(const Simulation& sim) { return pairs_of(sim, sim.state().vx, sim.state().vy); }
+py::array_t<std::int64_t> ids_of(const Simulation& sim) {
+  return column_of<std::int64_t>(sim, [&](std::size_t i) { return sim.state().id[i]; });
+}
+Array diameters_of(const Simulation& sim) {
+  const Model& m = sim.model();
+  return column_of<double>(sim, [&](std::size_t i) { return m.species[sim.state().species[i]].diameter; });
+}
+Array phi_of(Simulation& sim) {
+  const std::vector<double>& p = sim.phi();
+  return column_of<double>(sim, [&](std::size_t i) { return p[i]; });
+}
+py::dict observables_of(const Simulation& sim) {
+  const auto& o = sim.observables();
+  py::dict d;
+  d["a_max"] = o.a_max;
+  d["mean_vx"] = o.mean_vx;
+  d["max_speed"] = o.max_speed;
+  d["kinetic_energy"] = o.kinetic_energy;
+  d["contacts"] = o.contacts;
+  d["at_rest"] = sim.at_rest();
+  return d;
+}
+
+namespace {
 
 class PySimulation {
  public:
@@ -86,53 +147,19 @@ class PySimulation {
     io::write_state_csv(path, setup_.sim.state(), setup_.sim.model(), setup_.sim.time());
   }
 
-  // Grain-id order: internal index of each row.
-  std::vector<std::size_t> order() const {
-    const auto& id = setup_.sim.state().id;
-    std::vector<std::size_t> o(id.size());
-    std::iota(o.begin(), o.end(), std::size_t{0});
-    std::sort(o.begin(), o.end(), [&](std::size_t a, std::size_t b) { return id[a] < id[b]; });
-    return o;
-  }
-  Array pairs(const std::vector<double>& a, const std::vector<double>& b) const {
-    const auto o = order();
-    Array out({static_cast<py::ssize_t>(o.size()), py::ssize_t{2}});
-    auto r = out.mutable_unchecked<2>();
-    for (std::size_t k = 0; k < o.size(); ++k) {
-      r(k, 0) = a[o[k]];
-      r(k, 1) = b[o[k]];
-    }
-    return out;
-  }
-  template <class T, class F>
-  py::array_t<T> column(F value) const {
-    const auto o = order();
-    py::array_t<T> out(static_cast<py::ssize_t>(o.size()));
-    auto r = out.template mutable_unchecked<1>();
-    for (std::size_t k = 0; k < o.size(); ++k) r(k) = value(o[k]);
-    return out;
-  }
-
-  Array positions() const { return pairs(state().x, state().y); }
-  Array velocities() const { return pairs(state().vx, state().vy); }
-  Array forces() const { return pairs(setup_.sim.force_x(), setup_.sim.force_y()); }
-  py::array_t<std::int64_t> ids() const {
-    return column<std::int64_t>([&](std::size_t i) { return state().id[i]; });
-  }
+  std::vector<std::size_t> order() const { return id_order(setup_.sim); }
+  Array positions() const { return positions_of(setup_.sim); }
+  Array velocities() const { return velocities_of(setup_.sim); }
+  Array forces() const { return pairs_of(setup_.sim, setup_.sim.force_x(), setup_.sim.force_y()); }
+  py::array_t<std::int64_t> ids() const { return ids_of(setup_.sim); }
   py::array_t<std::uint8_t> species() const {
-    return column<std::uint8_t>([&](std::size_t i) { return state().species[i]; });
+    return column_of<std::uint8_t>(setup_.sim, [&](std::size_t i) { return state().species[i]; });
   }
-  Array diameters() const {
-    const Model& m = setup_.sim.model();
-    return column<double>([&](std::size_t i) { return m.species[state().species[i]].diameter; });
-  }
-  Array phi() {
-    const std::vector<double>& p = setup_.sim.phi();
-    return column<double>([&](std::size_t i) { return p[i]; });
-  }
+  Array diameters() const { return diameters_of(setup_.sim); }
+  Array phi() { return phi_of(setup_.sim); }
   Array fluid_velocity() {
     const std::vector<double>& u = setup_.sim.fluid_velocity();
-    return column<double>([&](std::size_t i) { return u[i]; });
+    return column_of<double>(setup_.sim, [&](std::size_t i) { return u[i]; });
   }
 
   // New positions and/or velocities, rows in grain-id order (as the getters give them). Checked
@@ -169,17 +196,7 @@ class PySimulation {
     setup_.sim.set_theta(theta);
   }
 
-  py::dict observables() const {
-    const auto& o = setup_.sim.observables();
-    py::dict d;
-    d["a_max"] = o.a_max;
-    d["mean_vx"] = o.mean_vx;
-    d["max_speed"] = o.max_speed;
-    d["kinetic_energy"] = o.kinetic_energy;
-    d["contacts"] = o.contacts;
-    d["at_rest"] = setup_.sim.at_rest();
-    return d;
-  }
+  py::dict observables() const { return observables_of(setup_.sim); }
   std::string profile_csv(const py::object& bin_arg) {
     const double bin = real_arg(bin_arg, {"bin", ""});  // checked by measure_profile
     Busy busy(*this);

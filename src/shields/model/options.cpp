@@ -106,6 +106,11 @@ void check_distinct_directories(const std::vector<std::filesystem::path>& dirs,
     }
 }
 
+std::int64_t check_operation_interval(std::int64_t every, const OptionName& name) {
+  if (every < 1) option_error(name, std::to_string(every), "give a step interval >= 1");
+  return every;
+}
+
 std::int64_t check_count(std::int64_t value, const OptionName& name) {
   if (value < 0) option_error(name, std::to_string(value), "give a number >= 0");
   return value;

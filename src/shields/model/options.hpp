@@ -71,6 +71,9 @@ double check_confidence(double level, const OptionName& name = opt_confidence);
 // Directories named at most once each (the same directory by two spellings included).
 void check_distinct_directories(const std::vector<std::filesystem::path>& dirs,
                                 const OptionName& name = opt_dirs);
+inline constexpr OptionName opt_operation_every{"every", ""};
+// The step interval of an operation during a run: >= 1.
+std::int64_t check_operation_interval(std::int64_t every, const OptionName& name = opt_operation_every);
 // A count >= 0 (steps to advance).
 std::int64_t check_count(std::int64_t value, const OptionName& name);
 

@@ -101,6 +101,7 @@ void check_run_options(const RunOptions& options) {
   if (options.stop_at_step) check_stop_at_step(*options.stop_at_step);
   if (options.max_wall_seconds) check_max_wall(*options.max_wall_seconds);
   check_non_negative(options.log_interval, opt_log_interval);
+  for (const auto& op : options.operations) check_operation_interval(op.every);
   if (options.out.empty()) throw OptionError("out (--out): give the run's directory");
 }
 

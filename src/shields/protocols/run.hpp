@@ -3,12 +3,25 @@
 // results: config.toml, timeseries.csv, profiles.csv, events.csv (B), final_state.csv, summary.json.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
+#include <vector>
 
 #include "shields/model/error.hpp"
 #include "shields/model/params.hpp"
 
 namespace shields {
+
+class Simulation;
+
+// An operation during a run (an analyzer, a writer, a callback: the Python module's `operations`):
+// called after every `every`-th step and after the last, it sees the bed and leaves it as it is,
+// so the run's results are those of the same run without it; returning false stops the run as
+// --stop-at-step does (a checkpoint, exit 3), to be resumed.
+struct RunOperation {
+  std::int64_t every = 1;
+  std::function<bool(Simulation&)> call;
+};
 
 struct RunOptions {
   std::filesystem::path out;
@@ -21,6 +34,7 @@ struct RunOptions {
   // Checkpoint and stop after this much wall time: > 0, finite.
   std::optional<double> max_wall_seconds;
   bool throw_numerical = false;      // a blow-up throws NumericalError instead of returning 4
+  std::vector<RunOperation> operations;
 };
 
 // Exit statuses of `shields run`: exit_ok, exit_bad_input, ... in model/error.hpp.

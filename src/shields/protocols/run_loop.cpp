@@ -31,6 +31,15 @@ RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation sim)
       outputs_(params_, opt_.out, sim_.model()),
       progress_(!opt_.quiet, opt_.log_interval) {}
 
+// The operations due after this step (docs/python.md, Operations); false when one asks to stop.
+bool RunLoop::run_operations() {
+  bool go_on = true;
+  const std::int64_t step = sim_.step_count();
+  for (const auto& op : opt_.operations)
+    if (step % op.every == 0 || protocol_->ended()) go_on = op.call(sim_) && go_on;
+  return go_on;
+}
+
 void RunLoop::start() {
   write_file_durably(opt_.out / "config.toml", params_.to_toml());
   outputs_.start(sim_);
@@ -88,15 +97,16 @@ int RunLoop::loop() {
     check_numerics(sim_);
     protocol_->update(bed_);
     outputs_.after_step(sim_, protocol_->ended());
+    const bool operation_stop = !opt_.operations.empty() && !run_operations();
     // Stop requests are looked at every 128 steps, and --stop-at-step at its own step.
-    if ((sim_.step_count() & 127) != 0 && !protocol_->ended() &&
+    if ((sim_.step_count() & 127) != 0 && !protocol_->ended() && !operation_stop &&
         sim_.step_count() != opt_.stop_at_step.value_or(-1))
       continue;
     const auto now = clock::now();
     const double since_start = std::chrono::duration<double>(now - t0).count();
     const int sig = stop_signal();
     const bool stop_requested =
-        sig != 0 || (opt_.stop_at_step && sim_.step_count() >= *opt_.stop_at_step) ||
+        sig != 0 || operation_stop || (opt_.stop_at_step && sim_.step_count() >= *opt_.stop_at_step) ||
         (opt_.max_wall_seconds && since_start >= *opt_.max_wall_seconds);
     if (stop_requested && !protocol_->ended()) {
       write_checkpoint(wall_before_ + since_start);

@@ -1,0 +1,69 @@
+"""Operations during a run (shields.run(..., operations=[(every, fn)])): they see the bed as numpy
+arrays, leave the run's files as they are without them, and can stop the run with a checkpoint."""
+import numpy as np
+import pandas as pd
+import pytest
+
+import shields
+from conftest import assert_same_run
+
+
+def test_operations_see_the_bed_and_change_nothing(small_config, tmp_path):
+    plain = shields.run(small_config, out=tmp_path / "plain", quiet=True)
+    seen = []
+
+    def record(state):
+        seen.append((state.step, state.time, state.positions, state.observables["mean_vx"]))
+
+    counted = []
+    watched = shields.run(small_config, out=tmp_path / "watched", quiet=True,
+                          operations=[(100, record), (250, lambda s: counted.append(s.step))])
+    assert watched.exit_code == 0
+    assert_same_run(plain.dir, watched.dir)
+    steps = [s for s, *_ in seen]
+    last = plain.summary["steps"]
+    assert steps == list(range(100, last, 100)) + ([last] if last % 100 else [])
+    assert counted == list(range(250, last, 250)) + ([last] if last % 250 else [])
+    # The last call saw the final state, rows in grain-id order.
+    final = pd.read_csv(tmp_path / "plain" / "final_state.csv", comment="#",
+                        float_precision="round_trip").sort_values("id")
+    np.testing.assert_array_equal(seen[-1][2][:, 0], final["x"].to_numpy())
+    np.testing.assert_array_equal(seen[-1][2][:, 1], final["y"].to_numpy())
+    # And the time series at an output time is what the operation saw there.
+    ts = plain.timeseries
+    assert seen[-1][1] == pytest.approx(ts["t"].iloc[-1], abs=1e-12)
+
+
+def test_an_operation_that_returns_false_stops_the_run_to_be_resumed(small_config, tmp_path):
+    whole = shields.run(small_config, out=tmp_path / "whole", quiet=True)
+    stopped = shields.run(small_config, out=tmp_path / "parts", quiet=True,
+                          operations=[(10, lambda s: s.step < 300)])
+    assert stopped.exit_code == 3 and stopped.checkpoint and not stopped.completed
+    resumed = shields.resume(tmp_path / "parts", quiet=True)
+    assert resumed.exit_code == 0
+    assert_same_run(whole.dir, resumed.dir)
+
+
+def test_an_exception_in_an_operation_stops_the_run_and_is_raised(small_config, tmp_path):
+    kept = []
+
+    def boom(state):
+        kept.append(state)
+        if state.step >= 200:
+            raise ValueError("seen enough")
+
+    with pytest.raises(ValueError, match="seen enough"):
+        shields.run(small_config, out=tmp_path / "boom", quiet=True, operations=[(100, boom)])
+    assert (tmp_path / "boom" / "checkpoint.bin").exists()
+    with pytest.raises(shields.Error, match="valid only during the call"):
+        kept[0].positions  # the run went on after the call
+
+
+def test_bad_operations_are_refused_before_anything_is_written(small_config, tmp_path):
+    for ops, message in [([(0, print)], "give a step interval >= 1"),
+                         ([(10,)], r"\(every, callable\) pairs"),
+                         ([(10, 5)], r"\(every, callable\) pairs"),
+                         ([5], r"\(every, callable\) pairs")]:
+        with pytest.raises(shields.Error, match=message):
+            shields.run(small_config, out=tmp_path / "bad", quiet=True, operations=ops)
+        assert not (tmp_path / "bad").exists()
