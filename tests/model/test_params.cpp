@@ -133,7 +133,7 @@ TEST(ParamRanges, OpenAndClosedBoundsAreHonoured) {
   EXPECT_NE(error_of([&] { set.set("system.n", std::int64_t{1}); }), "");  // below 2
   // Choices.
   EXPECT_TRUE(contains(error_of([&] { set.set("run.protocol", std::string("C")); }),
-                       "one of: fixed A B"));
+                       "one of: fixed A B schedule"));
   // The wrong kind.
   EXPECT_TRUE(contains(error_of([&] { set.set("model.theta", std::string("x")); }),
                        "expected real"));
@@ -143,7 +143,7 @@ TEST(ParamRanges, RangeTextShowsOpenClosedAndInfiniteEnds) {
   EXPECT_EQ(spec("system.width").range_text(), "(0.0, inf)");
   EXPECT_EQ(spec("model.v_thresh").range_text(), "(0.0, inf]");  // inf allowed
   EXPECT_EQ(spec("system.size_ratio").range_text(), "[1.0, 10.0]");
-  EXPECT_EQ(spec("run.protocol").range_text(), "one of: fixed A B");
+  EXPECT_EQ(spec("run.protocol").range_text(), "one of: fixed A B schedule");
   EXPECT_EQ(spec("output.trajectory_forces").range_text(), "true or false");
   EXPECT_EQ(spec("output.profile_times").range_text(), "each in [0.0, inf)");
 }

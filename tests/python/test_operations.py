@@ -67,3 +67,39 @@ def test_bad_operations_are_refused_before_anything_is_written(small_config, tmp
         with pytest.raises(shields.Error, match=message):
             shields.run(small_config, out=tmp_path / "bad", quiet=True, operations=ops)
         assert not (tmp_path / "bad").exists()
+
+
+def test_a_theta_schedule_given_protocol_b_s_steps_reproduces_its_ramp(small_config, tmp_path):
+    """run.protocol = "schedule" with the (t, Θ) at which a protocol-B run raised Θ, recorded by
+    an operation at every step, is that run bit for bit (final state and time series)."""
+    settle = shields.run(small_config, out=tmp_path / "settle", quiet=True,
+                         set={"run.protocol": "A", "run.t_max": 300.0, "model.theta": 0.0})
+    assert settle.summary["status"] == "stopped"
+    b_sets = {"run.start_from": settle.dir, "run.check_window": 0.5, "run.t_max": 3.0}
+    changes = []
+
+    def record(state):
+        if not changes or state.theta != changes[-1][1]:
+            changes.append((state.time, state.theta))
+
+    ramp = shields.run(small_config, out=tmp_path / "b", quiet=True, operations=[(1, record)],
+                       set={**b_sets, "run.protocol": "B", "run.theta_start": 0.02,
+                            "run.ramp_fraction": 0.3, "run.t_hold_max": 1.0})
+    assert len(changes) > 3  # the ramp raised Θ several times
+    schedule = [v for t, theta in changes[1:] for v in (t, theta)]
+    replay = shields.run(small_config, out=tmp_path / "s", quiet=True,
+                         set={**b_sets, "run.protocol": "schedule", "model.theta": 0.02,
+                              "run.theta_schedule": schedule,
+                              "run.t_max": ramp.summary["simulated_time"]})
+    assert replay.summary["status"] == "completed"
+    assert replay.summary["steps"] == ramp.summary["steps"]
+    for f in ("final_state.csv", "timeseries.csv"):
+        assert (tmp_path / "s" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
+
+
+def test_a_theta_schedule_is_checked(small_config, tmp_path):
+    for schedule, message in [([1.0], "an even count"), ([1.0, 0.2, 0.5, 0.3], "must increase")]:
+        with pytest.raises(shields.Error, match=message):
+            shields.run(small_config, out=tmp_path / "bad", quiet=True,
+                        set={"run.protocol": "schedule", "run.theta_schedule": schedule})
+        assert not (tmp_path / "bad").exists()

@@ -204,6 +204,20 @@ SignalDispositions::~SignalDispositions() {
   sigaction(SIGHUP, &old_hup_, nullptr);
 }
 
+// The RunState that operations see (run_operations above).
+static void bind_run_state(py::module_& m) {
+  py::class_<RunState>(m, "RunState")
+      .def_property_readonly("step", [](const RunState& s) { return s.sim().step_count(); })
+      .def_property_readonly("time", [](const RunState& s) { return s.sim().time(); })
+      .def_property_readonly("theta", [](const RunState& s) { return s.sim().model().theta; })
+      .def_property_readonly("positions", [](const RunState& s) { return positions_of(s.sim()); })
+      .def_property_readonly("velocities", [](const RunState& s) { return velocities_of(s.sim()); })
+      .def_property_readonly("ids", [](const RunState& s) { return ids_of(s.sim()); })
+      .def_property_readonly("diameters", [](const RunState& s) { return diameters_of(s.sim()); })
+      .def_property_readonly("phi", [](const RunState& s) { return phi_of(s.sim()); })
+      .def_property_readonly("observables", [](const RunState& s) { return observables_of(s.sim()); });
+}
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "The compiled core of the shields package (use `import shields`).";
   m.attr("version") = version;
@@ -227,16 +241,7 @@ PYBIND11_MODULE(_core, m) {
   m.def("resolved_config", [](std::optional<std::string> config, py::object sets) {
     return make_params(config, sets).to_toml();
   });
-  py::class_<RunState>(m, "RunState")
-      .def_property_readonly("step", [](const RunState& s) { return s.sim().step_count(); })
-      .def_property_readonly("time", [](const RunState& s) { return s.sim().time(); })
-      .def_property_readonly("theta", [](const RunState& s) { return s.sim().model().theta; })
-      .def_property_readonly("positions", [](const RunState& s) { return positions_of(s.sim()); })
-      .def_property_readonly("velocities", [](const RunState& s) { return velocities_of(s.sim()); })
-      .def_property_readonly("ids", [](const RunState& s) { return ids_of(s.sim()); })
-      .def_property_readonly("diameters", [](const RunState& s) { return diameters_of(s.sim()); })
-      .def_property_readonly("phi", [](const RunState& s) { return phi_of(s.sim()); })
-      .def_property_readonly("observables", [](const RunState& s) { return observables_of(s.sim()); });
+  bind_run_state(m);
   m.def("run", [](std::optional<std::string> config, py::object sets, const std::string& out,
                   bool force, bool quiet, py::object stop_at_step, py::object max_wall,
                   py::object operations) {

@@ -202,6 +202,10 @@ void run_rows(std::vector<ParamSpec>& t) {
                    "protocol B (or any run): a run directory or a state file to start from; "
                    "empty: random placement",
                    "docs/protocols.md §7.1"));
+  t.push_back(real_list("run", "theta_schedule", "1", 0,
+                        "protocol schedule: pairs t, Θ (t in tau_s, increasing): Θ from the first "
+                        "step whose time reaches each t, constant in between",
+                        "docs/protocols.md"));
   t.push_back(real("run", "theta_start", 0.0, "1", 0, inf, false,
                    "protocol B: Θ at the start of the ramp; 0 uses the Θ of the start state",
                    "docs/protocols.md §7.1"));

@@ -28,6 +28,7 @@ using ProtocolFactory = std::unique_ptr<Protocol> (*)(const ParamSet&, const Mod
 std::unique_ptr<Protocol> make_fixed_protocol(const ParamSet& params, const Model& model);
 std::unique_ptr<Protocol> make_protocol_a(const ParamSet& params, const Model& model);
 std::unique_ptr<Protocol> make_protocol_b(const ParamSet& params, const Model& model);
+std::unique_ptr<Protocol> make_schedule_protocol(const ParamSet& params, const Model& model);
 
 struct ProtocolEntry {
   const char* name;      // a choice of run.protocol
@@ -43,6 +44,8 @@ inline constexpr std::array protocol_registry{
     ProtocolEntry{"fixed", "constant Θ for t_max", "completed", false, make_fixed_protocol},
     ProtocolEntry{"A", "mobile to rest", "stopped, mobile", false, make_protocol_a},
     ProtocolEntry{"B", "ramp Θ until failure", "failed, theta_max, t_max", true, make_protocol_b},
+    ProtocolEntry{"schedule", "Θ(t) from run.theta_schedule for t_max", "completed", false,
+                  make_schedule_protocol},
 };
 
 // The row named `name`, or nullptr.

@@ -6,6 +6,7 @@
 
 #include "shields/engine/placement.hpp"
 #include "shields/io/state_file.hpp"
+#include "shields/protocols/protocol.hpp"
 #include "shields/protocols/registry.hpp"
 #include "shields/protocols/run_outputs.hpp"
 
@@ -63,6 +64,7 @@ RunSetup setup_run(ParamSet params) {
     initial = random_placement(model);
   }
   check_output_intervals(params, model.dt);
+  make_protocol(params, model);  // the protocol's own settings, checked before anything is written
   Simulation sim(model, std::move(initial));
   sim.set_threads(static_cast<int>(params.integer("run.threads")));
   return RunSetup{std::move(params), std::move(sim)};
