@@ -183,6 +183,20 @@ class Trajectory:
     def __repr__(self):
         return f"shields.Trajectory({self.dir!r}, {self._n} frames)"
 
+    def table(self):
+        """Every frame as one long DataFrame: a row per grain and frame, columns frame, step,
+        time, theta, then the frame's arrays (id, x, y, vx, vy, diameter, phi, ...)."""
+        import pandas as pd
+        parts = []
+        for k, f in enumerate(self):
+            n = len(f["x"])
+            cols = {"frame": [k] * n, "step": [f["step"]] * n, "time": [f["time"]] * n,
+                    "theta": [f["theta"]] * n}
+            cols.update({name: v for name, v in f.items()
+                         if name not in ("step", "time", "theta", "width")})
+            parts.append(pd.DataFrame(cols))
+        return pd.concat(parts, ignore_index=True)
+
 
 def _finish_run(out, code):
     if code == _RUN_SIGINT:

@@ -109,6 +109,11 @@ def test_trajectory_frames_read_back_as_numpy(tmp_path):
     assert [fr["step"] for fr in traj] == sorted(fr["step"] for fr in traj)
     with pytest.raises(IndexError):
         traj[len(traj)]
+    table = traj.table()
+    assert len(table) == sum(len(fr["x"]) for fr in traj)
+    last_rows = table[table["frame"] == len(traj) - 1]
+    np.testing.assert_array_equal(last_rows["x"].to_numpy(), traj[-1]["x"])
+    assert (last_rows["time"] == traj[-1]["time"]).all()
     by_file = shields.read_trajectory(tmp_path / "h5" / "trajectory.h5")
     np.testing.assert_array_equal(by_file[-1]["vx"], traj[-1]["vx"])
 
