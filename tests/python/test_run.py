@@ -99,6 +99,14 @@ def test_trajectory_frames_read_back_as_numpy(tmp_path):
     with h5py.File(tmp_path / "h5" / "trajectory.h5", "r") as f:
         pos = f["particles/all/position/value"][...]
         steps = f["particles/all/position/step"][...]
+        # The H5MD units module: units of the values and of the times.
+        unit = lambda d: f[d].attrs["unit"].decode() if isinstance(f[d].attrs["unit"], bytes) \
+            else str(f[d].attrs["unit"])
+        assert "units" in f["h5md/modules"]
+        assert unit("particles/all/position/value") == "D_s"
+        assert unit("particles/all/velocity/value") == "V_s"
+        assert unit("particles/all/position/time") == "tau_s"
+        assert "unit" not in f["particles/all/phi/value"].attrs
     assert pos.shape[0] == len(traj)
     for k in (0, len(traj) - 1):
         frame = traj[k]

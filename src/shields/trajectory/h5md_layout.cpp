@@ -4,14 +4,14 @@ namespace shields::trajectory::detail {
 
 std::vector<ElementSpec> element_specs(hsize_t n, bool with_forces, bool with_spin) {
   std::vector<ElementSpec> specs = {
-      {Quantity::kPosition, kPositionPath, {n, 2}, false},
-      {Quantity::kVelocity, "/particles/all/velocity", {n, 2}, false},
+      {Quantity::kPosition, kPositionPath, {n, 2}, false, "D_s"},
+      {Quantity::kVelocity, "/particles/all/velocity", {n, 2}, false, "V_s"},
       {Quantity::kId, "/particles/all/id", {n}, true},
-      {Quantity::kDiameter, "/particles/all/diameter", {n}, false},
+      {Quantity::kDiameter, "/particles/all/diameter", {n}, false, "D_s"},
       {Quantity::kPhi, "/particles/all/phi", {n}, false},
   };
-  if (with_forces) specs.push_back({Quantity::kForce, kForcePath, {n, 2}, false});
-  if (with_spin) specs.push_back({Quantity::kAngularVelocity, kSpinPath, {n}, false});
+  if (with_forces) specs.push_back({Quantity::kForce, kForcePath, {n, 2}, false, "m_s g'"});
+  if (with_spin) specs.push_back({Quantity::kAngularVelocity, kSpinPath, {n}, false, "rad/tau_s"});
   specs.push_back({Quantity::kTheta, "/observables/theta", {}, false});
   return specs;
 }

@@ -15,6 +15,9 @@ struct ElementSpec {
   std::string path;                // H5MD element group, e.g. /particles/all/position
   std::vector<hsize_t> item_dims;  // per-frame shape: {n, 2}, {n} or {} (scalar)
   bool is_integer;
+  // The H5MD units module's `unit` attribute of the value dataset (docs/trajectory-formats.md);
+  // nullptr for a dimensionless quantity or an index.
+  const char* unit = nullptr;
 };
 
 // Elements in file order: position, velocity, id, diameter, phi, [force], [angular velocity],

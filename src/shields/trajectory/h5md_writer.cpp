@@ -40,6 +40,13 @@ void write_provenance(hid_t file, const H5mdProvenance& provenance) {
   H5Handle creator = create_group(h5md.get(), "creator");
   write_string_attribute(creator.get(), "name", provenance.creator);
   write_string_attribute(creator.get(), "version", provenance.creator_version);
+  // The units module: every value and time dataset with a dimension names its unit.
+  H5Handle modules = create_group(h5md.get(), "modules");
+  H5Handle units = create_group(modules.get(), "units");
+  write_int_attribute(units.get(), "version", {1, 0});
+  write_string_attribute(units.get(), "system",
+                         "the model's units (docs/model.md §2): lengths D_s, times tau_s = "
+                         "sqrt(D_s/g'), velocities V_s = sqrt(g' D_s), forces m_s g'");
 }
 
 void write_box(hid_t file, double width) {
@@ -56,6 +63,8 @@ Element create_element(hid_t file, const ElementSpec& spec) {
   element.step = create_extensible(element.group.get(), "step", H5T_STD_I64LE, {});
   element.time = create_extensible(element.group.get(), "time", H5T_IEEE_F64LE, {});
   element.value = create_extensible(element.group.get(), "value", value_type, spec.item_dims);
+  write_string_attribute(element.time.get(), "unit", "tau_s");
+  if (spec.unit) write_string_attribute(element.value.get(), "unit", spec.unit);
   return element;
 }
 
