@@ -185,4 +185,12 @@ TEST(Spelling, ClosestNameAndClosestParameter) {
   // Nothing close: no suggestion ("fluid.foo" is no misspelling of "system.n").
   EXPECT_EQ(unknown_param_hint("fluid.foo"),
             "no parameter is close to it; `shields params` lists them all");
+  // Long keys: the shortcut gives what the distances give, on both sides of its length.
+  std::size_t longest = 0;
+  for (const auto& p : shields::parameter_table()) longest = std::max(longest, p.name().size());
+  for (const std::size_t length : {2 * longest + 1, 2 * longest + 2, std::size_t{100000}}) {
+    const std::string key = "run.t_max" + std::string(length - 5, 'x');  // the key: t_max + x...
+    EXPECT_EQ(unknown_param_hint(key), "no parameter is close to it; `shields params` lists them all")
+        << length;
+  }
 }

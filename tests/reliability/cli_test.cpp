@@ -214,3 +214,16 @@ TEST(ReliabilityCli, ARunLogsProgressLinesWhenStderrIsNotATerminal) {
   EXPECT_TRUE(contains(err, "log_interval (--log-interval)")) << err;
   EXPECT_FALSE(fs::exists(bad / "config.toml"));
 }
+
+// An unknown key of a megabyte is named by an excerpt, not echoed whole into stderr.
+TEST(ReliabilityCli, AHugeUnknownKeyIsNamedByAnExcerpt) {
+  const fs::path cfg = test::fresh_dir("huge_key").string() + ".toml";
+  test::write_text(cfg, "[model]\nk" + std::string(1000000, 'y') + " = 1\n");
+  std::string err;
+  EXPECT_EQ(shields_cli("run " + cfg.string() + " --out " + test::fresh_dir("huge_key_out").string(),
+                        &err),
+            2);
+  EXPECT_TRUE(contains(err, "unknown parameter 'model.kyyy")) << err.substr(0, 300);
+  EXPECT_TRUE(contains(err, "(1000007 characters)")) << err.substr(0, 300);
+  EXPECT_LT(err.size(), 1000u);
+}

@@ -441,6 +441,16 @@ const ParamSpec* find_param(std::string_view full_name) {
 
 std::string unknown_param_hint(std::string_view name) {
   const std::string_view key = name.substr(name.find('.') + 1);
+  // A key of at least 2 L + 2 characters, L the longest parameter name, is more than half its
+  // length away from every name and key (an edit distance is at least the difference of the
+  // lengths), so the rule below finds nothing close: said without the quadratic distances (a
+  // hostile file's 100 kB keys made each unknown key cost seconds).
+  static const std::size_t longest = [] {
+    std::size_t m = 0;
+    for (const auto& p : parameter_table()) m = std::max(m, p.name().size());
+    return m;
+  }();
+  if (key.size() >= 2 * longest + 2) return "no parameter is close to it; `shields params` lists them all";
   const ParamSpec* best = nullptr;
   std::size_t best_d = std::numeric_limits<std::size_t>::max();
   for (const auto& p : parameter_table()) {
@@ -505,7 +515,7 @@ void ParamSet::set(std::string_view name, ParamValue value, const std::string& w
   const ParamSpec* spec = find_param(name);
   if (!spec)
     throw Error(fmt::format("{}unknown parameter '{}' ({})", where_prefix(where),
-                            name, unknown_param_hint(name)));
+                            excerpt(name), unknown_param_hint(name)));
   const auto i = static_cast<std::size_t>(spec - parameter_table().data());
   values_[i] = validate_value(*spec, std::move(value), where);
   explicit_[i] = true;
@@ -529,7 +539,7 @@ void ParamSet::set_from_assignment(std::string_view assignment) {
   trim(raw);
   const ParamSpec* spec = find_param(name);
   if (!spec)
-    throw Error(fmt::format("--set: unknown parameter '{}' ({})", name,
+    throw Error(fmt::format("--set: unknown parameter '{}' ({})", excerpt(name),
                             unknown_param_hint(name)));
   set(name, parse_assignment_value(*spec, raw, "--set"), "--set");
 }
@@ -616,7 +626,7 @@ ParamSet ParamSet::from_toml_string(std::string_view text, const std::string& so
       std::string name = std::string(section.str()) + "." + std::string(key.str());
       std::string where = source_line(val.source(), source_name);
       if (!find_param(name))
-        throw Error(fmt::format("{}: unknown parameter '{}' ({})", where, name,
+        throw Error(fmt::format("{}: unknown parameter '{}' ({})", where, excerpt(name),
                                 unknown_param_hint(name)));
       set.set(name, param_value_from_toml(val, name, where), where);
     }

@@ -15,6 +15,7 @@
 #include "shields/model/params_toml.hpp"
 
 #include "shields/model/error.hpp"
+#include "shields/model/options.hpp"
 #include "shields/model/spelling.hpp"
 #include "shields/protocols/registry.hpp"
 #include "shields/trajectory/durable_file.hpp"
@@ -279,7 +280,7 @@ void collect_settings(const toml::table& t, const std::string& file,
       std::string name = s + "." + std::string(key.str());
       std::string where = at(file, val);
       if (!find_param(name))
-        throw Error(fmt::format("{}: unknown parameter '{}' ({})", where, name,
+        throw Error(fmt::format("{}: unknown parameter '{}' ({})", where, excerpt(name),
                                 unknown_param_hint(name)));
       out.emplace_back(name, param_value_from_toml(val, name, where), where);
     }
@@ -385,7 +386,7 @@ std::string resolve_param_name(std::string_view name, const std::string& where) 
     if (count > 1)
       throw Error(fmt::format("{}: '{}' is ambiguous: write section.key", where, name));
   }
-  throw Error(fmt::format("{}: unknown parameter '{}' ({})", where, name,
+  throw Error(fmt::format("{}: unknown parameter '{}' ({})", where, excerpt(name),
                           unknown_param_hint(name)));
 }
 
