@@ -210,7 +210,7 @@ def _finish_run(out, code):
 
 
 def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=None,
-        max_wall=None, operations=None):
+        max_wall=None, operations=None, schedule=None):
     """`shields run CONFIG --out OUT --set k=v ...`: runs to the end and returns a Run.
 
     config: a TOML file (None: every parameter at its default). set: {"section.key": value} (or
@@ -225,19 +225,25 @@ def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=
     ids, diameters, phi, observables: copies, rows in grain-id order; valid during the call). It
     sees the bed without changing it: the run's files are those of the same run without it.
     Returning False stops the run with a checkpoint (exit_code 3; resume continues it); an
-    exception does the same and is raised again."""
+    exception does the same and is raised again.
+
+    schedule: (every, callable), a Θ(t) schedule for run.protocol "fixed" or "schedule": the
+    callable gets a RunState after every `every`-th step and returns None (Θ unchanged) or the Θ
+    of the following steps. It is not kept in checkpoints: give it to resume again."""
     if out is None:
         raise Error("run: give out=DIR")
     out = _os.fspath(out)
     # stop_at_step and max_wall are converted and checked by the library, as the CLI's are.
-    code = _core.run(_path(config), set, out, force, quiet, stop_at_step, max_wall, operations)
+    code = _core.run(_path(config), set, out, force, quiet, stop_at_step, max_wall, operations,
+                     schedule)
     return _finish_run(out, code)
 
 
-def resume(out, quiet=False, stop_at_step=None, max_wall=None):
-    """`shields run --resume OUT`: continues an interrupted run from OUT/checkpoint.bin."""
+def resume(out, quiet=False, stop_at_step=None, max_wall=None, schedule=None):
+    """`shields run --resume OUT`: continues an interrupted run from OUT/checkpoint.bin (with the
+    run's Θ schedule function, if it had one: see run)."""
     out = _os.fspath(out)
-    code = _core.resume(out, quiet, stop_at_step, max_wall)
+    code = _core.resume(out, quiet, stop_at_step, max_wall, schedule)
     return _finish_run(out, code)
 
 

@@ -103,3 +103,47 @@ def test_a_theta_schedule_is_checked(small_config, tmp_path):
             shields.run(small_config, out=tmp_path / "bad", quiet=True,
                         set={"run.protocol": "schedule", "run.theta_schedule": schedule})
         assert not (tmp_path / "bad").exists()
+
+
+def test_a_theta_schedule_function_equals_the_table_and_resumes(small_config, tmp_path):
+    """schedule=(every, fn): Θ from a Python function, the same run as the table schedule with the
+    same times; stopped and resumed with the function again, the same run as uninterrupted."""
+    table = [0.5, 0.4, 1.0, 0.5, 2.0, 0.2]
+
+    def theta_of(state):
+        want = 0.3
+        for t, theta in zip(table[::2], table[1::2]):
+            if state.time >= t:
+                want = theta
+        return want if want != state.theta else None
+
+    by_table = shields.run(small_config, out=tmp_path / "table", quiet=True,
+                           set={"run.protocol": "schedule", "run.theta_schedule": table})
+    by_function = shields.run(small_config, out=tmp_path / "fn", quiet=True, schedule=(1, theta_of))
+    assert by_function.exit_code == 0
+    for f in ("final_state.csv", "timeseries.csv", "profiles.csv"):
+        assert (tmp_path / "fn" / f).read_bytes() == (tmp_path / "table" / f).read_bytes(), f
+    parts = shields.run(small_config, out=tmp_path / "parts", quiet=True, schedule=(1, theta_of),
+                        stop_at_step=1500)
+    assert parts.exit_code == 3
+    done = shields.resume(tmp_path / "parts", quiet=True, schedule=(1, theta_of))
+    assert done.exit_code == 0
+    assert_same_run(tmp_path / "fn", tmp_path / "parts")
+
+
+def test_a_theta_schedule_function_is_refused_where_the_protocol_sets_theta(small_config,
+                                                                            tmp_path):
+    with pytest.raises(shields.Error, match="needs run.protocol"):
+        shields.run(small_config, out=tmp_path / "a", quiet=True, set={"run.protocol": "A"},
+                    schedule=(1, lambda s: 0.2))
+    assert not (tmp_path / "a").exists()
+
+    def broken(state):
+        if state.step >= 100:
+            raise RuntimeError("no Θ for you")
+
+    with pytest.raises(RuntimeError, match="no Θ for you"):
+        shields.run(small_config, out=tmp_path / "b", quiet=True, schedule=(10, broken))
+    assert (tmp_path / "b" / "checkpoint.bin").exists()
+    with pytest.raises(shields.Error, match="schedule"):
+        shields.run(small_config, out=tmp_path / "c", quiet=True, schedule=(1, lambda s: -1.0))

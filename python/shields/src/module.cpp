@@ -110,6 +110,23 @@ class RunState {
   Simulation* sim_;
 };
 
+// fn(RunState of `sim`), with the GIL held: its result, or nullopt with the exception kept in
+// `error`. The RunState is owned by Python (fn may keep it) and made invalid after the call.
+std::optional<py::object> call_with_state(const py::object& fn, Simulation& sim,
+                                          std::exception_ptr& error) {
+  py::object view = py::cast(RunState(sim));
+  RunState& state = view.cast<RunState&>();
+  try {
+    py::object r = fn(view);
+    state.invalidate();
+    return r;
+  } catch (...) {
+    state.invalidate();
+    error = std::current_exception();
+    return std::nullopt;
+  }
+}
+
 // operations: an iterable of (every, callable) pairs. Each callable gets a RunState; None or a
 // true value goes on, False stops the run with a checkpoint (exit 3). An exception stops it the
 // same way and is raised again when the run has returned (`error`).
@@ -128,21 +145,34 @@ std::vector<RunOperation> run_operations(const py::object& operations,
     auto fn = std::make_shared<py::object>(seq[1]);  // copied without the GIL: shared, not a new ref
     ops.push_back({every, [fn, error](Simulation& sim) {
                      py::gil_scoped_acquire gil;
-                     // Owned by Python (a callable may keep it); made invalid after the call.
-                     py::object view = py::cast(RunState(sim));
-                     RunState& state = view.cast<RunState&>();
-                     try {
-                       const py::object r = (*fn)(view);
-                       state.invalidate();
-                       return r.is_none() || py::bool_(r).cast<bool>();
-                     } catch (...) {
-                       state.invalidate();
-                       *error = std::current_exception();
-                       return false;
-                     }
+                     const auto r = call_with_state(*fn, sim, *error);
+                     return r && (r->is_none() || py::bool_(*r).cast<bool>());
                    }});
   }
   return ops;
+}
+
+// schedule: None or (every, callable): the callable gets a RunState after every every-th step and
+// returns None (Θ unchanged) or the Θ of the next steps. An exception stops the run with a
+// checkpoint (through an operation at the same interval) and is raised again (`error`).
+void set_schedule(RunOptions& opt, const py::object& schedule,
+                  const std::shared_ptr<std::exception_ptr>& error) {
+  if (schedule.is_none()) return;
+  if (!py::isinstance<py::tuple>(schedule) && !py::isinstance<py::list>(schedule))
+    throw OptionError("schedule: give (every, callable)");
+  const py::sequence seq = schedule;
+  if (seq.size() != 2 || !PyCallable_Check(seq[1].ptr()))
+    throw OptionError("schedule: give (every, callable)");
+  opt.schedule_every = check_operation_interval(integer_arg(seq[0], opt_operation_every));
+  auto fn = std::make_shared<py::object>(seq[1]);
+  opt.theta_schedule = [fn, error](Simulation& sim) -> std::optional<double> {
+    if (*error) return std::nullopt;
+    py::gil_scoped_acquire gil;
+    const auto theta = call_with_state(*fn, sim, *error);
+    if (!theta || theta->is_none()) return std::nullopt;
+    return real_arg(*theta, opt_schedule);
+  };
+  opt.operations.push_back({opt.schedule_every, [error](Simulation&) { return !*error; }});
 }
 
 }  // namespace
@@ -218,6 +248,43 @@ static void bind_run_state(py::module_& m) {
       .def_property_readonly("observables", [](const RunState& s) { return observables_of(s.sim()); });
 }
 
+// shields.run and shields.resume (python/shields/__init__.py wraps them).
+static void bind_runs(py::module_& m) {
+  m.def("run", [](std::optional<std::string> config, py::object sets, const std::string& out,
+                  bool force, bool quiet, py::object stop_at_step, py::object max_wall,
+                  py::object operations, py::object schedule) {
+    ParamSet params = make_params(config, sets);
+    RunOptions opt = run_options(out, force, quiet, stop_at_step, max_wall);
+    auto error = std::make_shared<std::exception_ptr>();
+    opt.operations = run_operations(operations, error);
+    set_schedule(opt, schedule, error);
+    int code = 0;
+    {
+      py::gil_scoped_release release;
+      SignalDispositions keep;
+      clear_stop_signal();  // a signal of an earlier call in this interpreter is not this run's
+      code = start_run(std::move(params), opt);
+    }
+    if (*error) std::rethrow_exception(*error);
+    return code;
+  });
+  m.def("resume", [](const std::string& out, bool quiet, py::object stop_at_step,
+                     py::object max_wall, py::object schedule) {
+    RunOptions opt = run_options(out, false, quiet, stop_at_step, max_wall);
+    auto error = std::make_shared<std::exception_ptr>();
+    set_schedule(opt, schedule, error);
+    int code = 0;
+    {
+      py::gil_scoped_release release;
+      SignalDispositions keep;
+      clear_stop_signal();
+      code = resume_run(opt);
+    }
+    if (*error) std::rethrow_exception(*error);
+    return code;
+  });
+}
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "The compiled core of the shields package (use `import shields`).";
   m.attr("version") = version;
@@ -242,31 +309,7 @@ PYBIND11_MODULE(_core, m) {
     return make_params(config, sets).to_toml();
   });
   bind_run_state(m);
-  m.def("run", [](std::optional<std::string> config, py::object sets, const std::string& out,
-                  bool force, bool quiet, py::object stop_at_step, py::object max_wall,
-                  py::object operations) {
-    ParamSet params = make_params(config, sets);
-    RunOptions opt = run_options(out, force, quiet, stop_at_step, max_wall);
-    auto error = std::make_shared<std::exception_ptr>();
-    opt.operations = run_operations(operations, error);
-    int code = 0;
-    {
-      py::gil_scoped_release release;
-      SignalDispositions keep;
-      clear_stop_signal();  // a signal of an earlier call in this interpreter is not this run's
-      code = start_run(std::move(params), opt);
-    }
-    if (*error) std::rethrow_exception(*error);
-    return code;
-  });
-  m.def("resume", [](const std::string& out, bool quiet, py::object stop_at_step,
-                     py::object max_wall) {
-    const RunOptions opt = run_options(out, false, quiet, stop_at_step, max_wall);
-    py::gil_scoped_release release;
-    SignalDispositions keep;
-    clear_stop_signal();
-    return resume_run(opt);
-  });
+  bind_runs(m);
   // Options not given keep the library's defaults (those of `shields sweep`); never MPI.
   m.def("sweep", [](const std::string& plan, const std::string& out, const std::string& executable,
                     const py::dict& options, const std::string& command_line) {

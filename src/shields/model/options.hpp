@@ -72,6 +72,7 @@ double check_confidence(double level, const OptionName& name = opt_confidence);
 void check_distinct_directories(const std::vector<std::filesystem::path>& dirs,
                                 const OptionName& name = opt_dirs);
 inline constexpr OptionName opt_operation_every{"every", ""};
+inline constexpr OptionName opt_schedule{"schedule", ""};
 // The step interval of an operation during a run: >= 1.
 std::int64_t check_operation_interval(std::int64_t every, const OptionName& name = opt_operation_every);
 // A count >= 0 (steps to advance).

@@ -102,7 +102,17 @@ void check_run_options(const RunOptions& options) {
   if (options.max_wall_seconds) check_max_wall(*options.max_wall_seconds);
   check_non_negative(options.log_interval, opt_log_interval);
   for (const auto& op : options.operations) check_operation_interval(op.every);
+  if (options.theta_schedule) check_operation_interval(options.schedule_every);
   if (options.out.empty()) throw OptionError("out (--out): give the run's directory");
+}
+
+// A schedule function sets Θ: only for the protocols that do not own it.
+void check_schedule_protocol(const ParamSet& params, const RunOptions& options) {
+  const std::string& protocol = params.string("run.protocol");
+  if (options.theta_schedule && protocol != "fixed" && protocol != "schedule")
+    throw OptionError(fmt::format("{}: a Θ schedule needs run.protocol = \"fixed\" or "
+                                  "\"schedule\", not \"{}\" (protocol {} sets Θ itself)",
+                                  opt_schedule.text(), protocol, protocol));
 }
 
 // A signal during the setup, before the directory is touched: nothing written, exit 128 + N.
@@ -118,6 +128,7 @@ int start_run(ParamSet params, const RunOptions& options) {
   check_run_options(options);
   // Everything is validated and loaded before the directory is touched.
   RunSetup setup = setup_run(std::move(params));
+  check_schedule_protocol(setup.params, options);
   if (const int rc = signalled_in_setup()) return rc;
   const auto lock = prepare_directory(options.out, options);
   RunLoop run(std::move(setup.params), options, std::move(setup.sim));
@@ -139,6 +150,7 @@ int resume_run(const RunOptions& options) {
   if (!fs::exists(ckpt, ec))
     throw Error(fmt::format("cannot resume '{}': no checkpoint.bin there", options.out.string()));
   CheckpointedRun c = read_run_checkpoint(ckpt);
+  check_schedule_protocol(c.params, options);
   if (const int rc = signalled_in_setup()) return rc;
   if (options.stop_at_step && *options.stop_at_step <= c.sim.step_count())
     throw OptionError(fmt::format("{} = {}: the checkpoint is at step {} already; give a later step",

@@ -35,6 +35,12 @@ struct RunOptions {
   std::optional<double> max_wall_seconds;
   bool throw_numerical = false;      // a blow-up throws NumericalError instead of returning 4
   std::vector<RunOperation> operations;
+  // A Θ(t) schedule given as a function (the Python module's `schedule`): called after every
+  // `schedule_every`-th step, before the outputs of that step; a value sets Θ from the next step.
+  // Only with run.protocol = "fixed" or "schedule" (A's Θ is fixed, B ramps its own). Not kept
+  // in checkpoints: a resumed run needs it again.
+  std::function<std::optional<double>(Simulation&)> theta_schedule;
+  std::int64_t schedule_every = 1;
 };
 
 // Exit statuses of `shields run`: exit_ok, exit_bad_input, ... in model/error.hpp.

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
+#include "shields/model/options.hpp"
 #include "shields/protocols/observers.hpp"
 #include "shields/protocols/run_checkpoint.hpp"
 #include "shields/protocols/run_setup.hpp"
@@ -38,6 +39,14 @@ bool RunLoop::run_operations() {
   for (const auto& op : opt_.operations)
     if (step % op.every == 0 || protocol_->ended()) go_on = op.call(sim_) && go_on;
   return go_on;
+}
+
+// Θ from the schedule function, where it gives one (a finite value >= 0, else OptionError).
+void RunLoop::apply_schedule() {
+  const std::optional<double> theta = opt_.theta_schedule(sim_);
+  if (!theta) return;
+  check_non_negative(*theta, opt_schedule);
+  sim_.set_theta(*theta);
 }
 
 void RunLoop::start() {
@@ -96,6 +105,7 @@ int RunLoop::loop() {
     sim_.step();
     check_numerics(sim_);
     protocol_->update(bed_);
+    if (opt_.theta_schedule && sim_.step_count() % opt_.schedule_every == 0) apply_schedule();
     outputs_.after_step(sim_, protocol_->ended());
     const bool operation_stop = !opt_.operations.empty() && !run_operations();
     // Stop requests are looked at every 128 steps, and --stop-at-step at its own step.

@@ -46,6 +46,7 @@ class RunLoop {
  private:
   int loop();
   bool run_operations();
+  void apply_schedule();
   void write_checkpoint(double wall_seconds);
   void finish(std::int64_t steps_this_session, double session_wall);
 
