@@ -3,6 +3,7 @@
 //
 //   bench_step [--case full_static|full_mobile|contact_only] [--copies C] [--steps S]
 //              [--repeat R] [--threads T] [--cache DIR] [--start STATE.csv --theta T] [--motion]
+//              [--phi-tolerance E]
 //
 // The bed is the one of `shields bench` (n = 800, width 50, Γ = 0.25, settled for t = 30 τ_s from
 // the default random placement; --copies tiles it side by side as the scaling cases do). The
@@ -54,13 +55,14 @@ struct Options {
   std::string start;  // a state CSV to start from (--start)
   double theta = -1;  // Θ of a --start run
   bool motion = false;
+  double phi_tolerance = 0;  // model.phi_tolerance (--phi-tolerance)
 };
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
                "bench_step: %s\nusage: bench_step [--case full_static|full_mobile|contact_only] "
                "[--copies C] [--steps S] [--repeat R] [--threads T] [--cache DIR] "
-               "[--start STATE.csv --theta T] [--motion]\n",
+               "[--start STATE.csv --theta T] [--motion] [--phi-tolerance E]\n",
                why);
   std::exit(2);
 }
@@ -77,6 +79,7 @@ Model make_model(const Options& o, int copies, std::size_t n = 800, double width
   p.set("model.b", b);
   p.set("model.theta", theta);
   p.set("model.gamma", 0.25);
+  p.set("model.phi_tolerance", o.phi_tolerance);
   return Model::from_params(p);
 }
 
@@ -101,7 +104,9 @@ State settled_base(const Options& o) {
       get(in, s.y, n) && get(in, s.vx, n) && get(in, s.vy, n) && get(in, s.species, n) &&
       get(in, s.id, n))
     return s;
-  const Model m = make_model(o, 1);
+  Options exact = o;  // the settled bed is the exact model's, whatever the tolerance timed
+  exact.phi_tolerance = 0;
+  const Model m = make_model(exact, 1);
   std::fprintf(stderr, "bench_step: settling %s for t = 30 (cached in %s)\n", o.name.c_str(),
                path.c_str());
   Simulation sim(m, random_placement(m));
@@ -182,6 +187,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[k], "--start")) o.start = next();
     else if (!std::strcmp(argv[k], "--theta")) o.theta = std::atof(next());
     else if (!std::strcmp(argv[k], "--motion")) o.motion = true;
+    else if (!std::strcmp(argv[k], "--phi-tolerance")) o.phi_tolerance = std::atof(next());
     else usage("unknown option");
   }
   if (o.copies < 1 || o.steps < 1 || o.repeat < 1) usage("counts must be positive");
@@ -208,6 +214,7 @@ int main(int argc, char** argv) {
     sim.set_threads(o.threads);
     for (int k = 0; k < 20; ++k) sim.step();
     const auto builds = sim.neighbor_list().builds();
+    const std::int64_t evals = sim.phi_cache() ? sim.phi_cache()->evaluations() : 0;
 #ifdef SHIELDS_BENCH_CALLGRIND
     CALLGRIND_TOGGLE_COLLECT;
 #endif
@@ -226,6 +233,10 @@ int main(int argc, char** argv) {
         static_cast<long long>(sim.neighbor_list().builds() - builds),
         static_cast<double>(sim.neighbor_list().pair_count()) / static_cast<double>(start.size()),
         static_cast<double>(sim.observables().contacts) / static_cast<double>(start.size()), rate);
+    if (const LazyPhi* c = sim.phi_cache())
+      std::printf("  phi_tolerance=%g: phi evaluations per grain and step %.4f\n", o.phi_tolerance,
+                  static_cast<double>(c->evaluations() - evals) /
+                      (static_cast<double>(start.size()) * static_cast<double>(o.steps)));
   }
   std::sort(rates.begin(), rates.end());
   std::printf("best %.4e  median %.4e particle-steps/s\n", rates.back(), rates[rates.size() / 2]);

@@ -32,11 +32,11 @@ class SettingsColumns {
  public:
   explicit SettingsColumns(const std::map<std::string, int>& index)
       : common_(find(index, {"size_ratio", "large_fraction", "stiffness", "reference_diameter",
-                             "phi_wall", "fluid_profile", "step_in_bed", "step_phi", "step_width",
-                             "drag_law", "drag_reynolds", "drag_hindrance", "a_thresh", "v_thresh",
-                             "rep_factor", "friction", "tangential_stiffness_ratio",
-                             "tangential_damping", "wall_friction", "surface_bin", "dt_fraction",
-                             "t_max"})),
+                             "phi_wall", "phi_tolerance", "fluid_profile", "step_in_bed",
+                             "step_phi", "step_width", "drag_law", "drag_reynolds",
+                             "drag_hindrance", "a_thresh", "v_thresh", "rep_factor", "friction",
+                             "tangential_stiffness_ratio", "tangential_damping", "wall_friction",
+                             "surface_bin", "dt_fraction", "t_max"})),
         coupled_(find(index, {"grid_spacing", "height", "update_interval", "kappa", "phi_max",
                               "mixing_length", "van_driest_a"})),
         a_(find(index, {"initial_fraction"})),

@@ -186,4 +186,33 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
   ++builds_;
 }
 
+void NeighborList::build_subset(const NeighborList& wider, const std::vector<double>& x,
+                                const std::vector<double>& y,
+                                const std::vector<std::uint8_t>& species, double width,
+                                const PairRange& range) {
+  const std::size_t n = x.size();
+  const double inv_w = 1.0 / width;
+  const bool images = !wider.images_.empty();
+  start_.resize(n + 1);
+  neighbors_.clear();
+  images_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    start_[i] = static_cast<std::uint32_t>(neighbors_.size());
+    const double* cut2 = range.cutoff2 + species[i] * 2;
+    for (std::uint32_t k = wider.start_[i]; k < wider.start_[i + 1]; ++k) {
+      const std::uint32_t j = wider.neighbors_[k];
+      double dx = min_image(x[i] - x[j], width, inv_w);
+      if (images && wider.images_[k]) dx = other_image(dx, width);
+      const double dy = y[i] - y[j];
+      if (!(dx * dx + dy * dy < cut2[species[j]])) continue;
+      neighbors_.push_back(j);
+      if (images) images_.push_back(wider.images_[k]);
+    }
+  }
+  start_[n] = static_cast<std::uint32_t>(neighbors_.size());
+  x_ref_ = x;
+  y_ref_ = y;
+  ++builds_;
+}
+
 }  // namespace shields

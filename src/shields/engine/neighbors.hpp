@@ -40,6 +40,13 @@ class NeighborList {
              const std::vector<std::uint8_t>& species, double width, const PairRange& range,
              int threads = 1);
 
+  // The entries of `wider` (a list built at these positions with cutoffs at least range's) that
+  // lie within range: the pairs a build with range would list, in the same row order (with the
+  // image entries of `wider` where it has them). Positions are remembered as build() does.
+  void build_subset(const NeighborList& wider, const std::vector<double>& x,
+                    const std::vector<double>& y, const std::vector<std::uint8_t>& species,
+                    double width, const PairRange& range);
+
   const std::vector<std::uint32_t>& start() const { return start_; }
   const std::vector<std::uint32_t>& neighbors() const { return neighbors_; }
   // Image of each entry of neighbors() (0 minimum, 1 other); empty when each pair has one in reach.

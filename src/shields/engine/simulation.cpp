@@ -125,20 +125,6 @@ struct MomentPass {
   }
 };
 
-// The φ pass on demand: lens areas of every pair within the φ range.
-template <bool Table>
-struct PhiPass {
-  const kernels::LensPhi<Table>& lens;
-  double* acc;
-  void begin_row(std::size_t, int) {}
-  void pair(const kernels::PairGeometry& g) {
-    double ai, aj;
-    lens.areas(g, ai, aj);
-    acc[g.i] += ai;
-    acc[g.j] += aj;
-  }
-  void end_row(std::size_t) {}
-};
 
 }  // namespace
 
@@ -189,6 +175,7 @@ Simulation::Simulation(const Model& model, State initial)
   rebuild_list(true);
   if (frictional_) history_.clear(list_, state_.size());
   compute_forces();
+  if (lazy_phi_) lazy_.evaluate_all(state_, phi_.data(), lazy_geometry());
   if (coupled_) update_fluid_column();
   update_fluid_velocity();
   measure();
@@ -202,15 +189,17 @@ Simulation::Simulation(const Model& model, State internal_state, std::vector<dou
   // The list is rebuilt from the positions it was built at, in the same order: the same list, so
   // the same summation order and the same bits as the uninterrupted run.
   init_threads();
-  list_.build(list_x, list_y, state_.species, state_.width, range_, threads_);
+  build_lists(list_x, list_y);
   if (frictional_) history_.from_keyed(history, list_, state_.id);
   compute_forces();
+  if (lazy_phi_) lazy_.evaluate_all(state_, phi_.data(), lazy_geometry());
   update_fluid_velocity();
   measure();
 }
 
 void Simulation::setup_species_tables() {
   phi_every_step_ = model_.needs_phi_every_step();
+  lazy_phi_ = phi_every_step_ && model_.phi_tolerance > 0;
   for (int s = 0; s < 2; ++s) {
     const Species& sp = model_.species[s];
     mass_[s] = sp.mass;
@@ -224,17 +213,22 @@ void Simulation::setup_species_tables() {
     own_area_[s] = 0.25 * std::numbers::pi * sp.diameter * sp.diameter;
   }
   contact_ = kernels::HarmonicContact(model_.stiffness, diameter_);
-  double largest = 0;
+  double largest = 0, largest_phi = 0;
   for (int si = 0; si < 2; ++si)
     for (int sj = 0; sj < 2; ++sj) {
       const int p = si * 2 + sj;
       const double phi_range = model_.phi_range(si, sj);
       pair_phi2_[p] = phi_range * phi_range;
-      const double cut = (phi_every_step_ ? phi_range : contact_.d[p]) + model_.skin;
+      const double cut = (phi_in_pass() ? phi_range : contact_.d[p]) + model_.skin;
       range_.cutoff2[p] = cut * cut;
       largest = std::max(largest, cut);
+      const double phi_cut = phi_range + model_.skin;
+      phi_range_.cutoff2[p] = phi_cut * phi_cut;
+      largest_phi = std::max(largest_phi, phi_cut);
     }
-  range_.cell_size = largest;
+  // With the φ list beside the contact list both are built from one sort, by the larger cells.
+  range_.cell_size = lazy_phi_ ? largest_phi : largest;
+  phi_range_.cell_size = largest_phi;
 #ifdef SHIELDS_EXACT_LENS
   use_lens_table_ = false;
 #else
@@ -253,6 +247,7 @@ void Simulation::setup_species_tables() {
         if (t.max_fit_error() > 1e-14 * std::numbers::pi * small * small) use_lens_table_ = false;
       }
   }
+  if (lazy_phi_) lazy_.configure(model_.phi_tolerance, lazy_geometry());
   setup_friction();
   setup_fluid();
   select_laws();
@@ -311,9 +306,67 @@ void Simulation::rebuild_list(bool sort) {
     permute(state_.species, order_, scratch_u8_, threads_);
     permute(state_.id, order_, scratch_i64_, threads_);
     if (frictional_) permute(state_.omega, order_, scratch_d_, threads_);
+    if (lazy_phi_) {  // the cache follows its grains
+      permute(phi_, order_, scratch_d_, threads_);
+      permute(fluid_u_, order_, scratch_d_, threads_);
+      lazy_.permute(order_);
+    }
   }
-  list_.build(state_.x, state_.y, state_.species, state_.width, range_, threads_);
+  build_lists(state_.x, state_.y);
   if (frictional_) history_.from_keyed(keyed, list_, state_.id);
+}
+
+void Simulation::build_lists(const std::vector<double>& x, const std::vector<double>& y) {
+  if (!lazy_phi_) {
+    list_.build(x, y, state_.species, state_.width, range_, threads_);
+    return;
+  }
+  phi_list_.build(x, y, state_.species, state_.width, phi_range_, threads_);
+  list_.build_subset(phi_list_, x, y, state_.species, state_.width, range_);
+  lazy_.set_rows(phi_list_, state_.size());
+}
+
+LazyPhi::Geometry Simulation::lazy_geometry() const {
+  LazyPhi::Geometry g;
+  g.tables = lens_phi<true>();
+  g.exact = lens_phi<false>();
+  g.use_tables = use_lens_table_;
+  for (int s = 0; s < 2; ++s) {
+    g.phi_area[s] = phi_area_[s];
+    g.own_area[s] = own_area_[s];
+  }
+  return g;
+}
+
+// The bounds after this step's drift, φ_i and u_i = v0 f(φ_i) of the grains whose bound passed the
+// tolerance (engine/lazy_phi.hpp).
+void Simulation::advance_phi(double dt) {
+  const PairSource half{state_.x.data(),          state_.y.data(),
+                        state_.species.data(),    phi_list_.start().data(),
+                        phi_list_.neighbors().data(), state_.width,
+                        1.0 / state_.width,       images_of(phi_list_)};
+  lazy_.advance(state_, dt, phi_.data(), lazy_geometry(), half);
+  if (lazy_.all_updated()) {
+    update_fluid_velocity();
+    return;
+  }
+  const double v0 = model_.v0;
+  std::visit(
+      [&](const auto& f) {
+        if constexpr (!kernels::is_coupled_fluid<std::decay_t<decltype(f)>>)
+          for (const std::uint32_t i : lazy_.updated()) fluid_u_[i] = v0 * f(phi_[i]);
+      },
+      model_.fluid_profile);
+}
+
+void Simulation::restore_phi_cache(std::vector<double> phi, std::vector<double> bounds,
+                                   std::int64_t full_steps_left, std::int64_t backoff) {
+  if (!lazy_phi_) return;
+  phi_ = std::move(phi);
+  lazy_.set_bounds(std::move(bounds));
+  lazy_.set_mode(full_steps_left, backoff);
+  update_fluid_velocity();
+  measure();
 }
 
 PairSource Simulation::pair_source() const {
@@ -358,7 +411,7 @@ template <class Fn>
 void Simulation::with_pair_config(Fn&& fn) {
   const bool empty = model_.phi_wall == PhiWall::Empty;
   if (frictional_) {
-    if (!phi_every_step_) return fn(PairConfig<false, PhiWall::Empty, false, true>{});
+    if (!phi_in_pass()) return fn(PairConfig<false, PhiWall::Empty, false, true>{});
     if (use_lens_table_) {
       if (empty) fn(PairConfig<true, PhiWall::Empty, true, true>{});
       else fn(PairConfig<true, PhiWall::Exclude, true, true>{});
@@ -368,7 +421,7 @@ void Simulation::with_pair_config(Fn&& fn) {
     }
     return;
   }
-  if (!phi_every_step_) return fn(PairConfig<false, PhiWall::Empty, false>{});
+  if (!phi_in_pass()) return fn(PairConfig<false, PhiWall::Empty, false>{});
   if (use_lens_table_) {
     if (empty) fn(PairConfig<true, PhiWall::Empty, true>{});
     else fn(PairConfig<true, PhiWall::Exclude, true>{});
@@ -429,6 +482,15 @@ SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_full_tabula
   serial_forces<PairConfig<true, PhiWall::Empty, true>>();
 }
 
+// The frictional full model, and the contacts alone (no φ in the pass: b = 0, or φ only where it
+// changes), cloned the same way.
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_friction_tabulated() {
+  serial_forces<PairConfig<true, PhiWall::Empty, true, true>>();
+}
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_contacts() {
+  serial_forces<PairConfig<false, PhiWall::Empty, false>>();
+}
+
 void Simulation::compute_forces() {
   phi_current_ = false;
   if (parallel()) {
@@ -439,6 +501,10 @@ void Simulation::compute_forces() {
     using C = decltype(config);
     if constexpr (C::with_phi && C::table && C::wall == PhiWall::Empty && !C::friction)
       forces_full_tabulated();
+    else if constexpr (C::with_phi && C::table && C::wall == PhiWall::Empty && C::friction)
+      forces_friction_tabulated();
+    else if constexpr (!C::with_phi && !C::friction)
+      forces_contacts();
     else serial_forces<C>();
   });
 }
@@ -473,7 +539,7 @@ void Simulation::compute_phi_on_demand() {
                        phi_list.neighbors().data(), state_.width, 1.0 / state_.width,
                        images_of(phi_list)};
   const auto lens = lens_phi<Table>();
-  PhiPass<Table> pass{lens, acc.data()};
+  LensSumPass<Table> pass{lens, acc.data()};
   for_each_row(src, 0, n, pass);
   for (std::size_t k = 0; k < n; ++k)
     phi_[order[k]] = normalised_phi(model_.phi_wall, acc[k], ss[k], ys[k]);
@@ -481,6 +547,14 @@ void Simulation::compute_phi_on_demand() {
 }
 
 const std::vector<double>& Simulation::phi() {
+  if (lazy_phi_) {
+    if (!phi_current_) {
+      phi_exact_.resize(state_.size());
+      lazy_.exact(state_, phi_exact_.data(), lazy_geometry());
+      phi_current_ = true;
+    }
+    return phi_exact_;
+  }
   if (!phi_current_) {
     if (use_lens_table_) compute_phi_on_demand<true>();
     else compute_phi_on_demand<false>();
@@ -654,7 +728,7 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
   double* acc2 = accel2_.data();
   [[maybe_unused]] const double h = 0.5 * dt, v0 = model_.v0;
   // Only a law that depends on φ changes u_i from step to step (update_fluid_velocity).
-  const bool phi_law = phi_every_step_;
+  const bool phi_law = phi_in_pass();
   ObservableSums sums;
   [[maybe_unused]] double* w = state_.omega.data();
   [[maybe_unused]] const double* tq = torque_.data();
@@ -782,6 +856,7 @@ void Simulation::step() {
   history_dt_ = dt;
   compute_forces();
   history_dt_ = 0;
+  if (lazy_phi_) advance_phi(dt);
   second_half_and_measure(dt);
   ++step_;
   if (coupled_) fluid_update_after_step();
@@ -823,7 +898,7 @@ int Simulation::effective_threads(int requested) const {
   eff = 1;
 #endif
   const std::size_t n = state_.size();
-  if (n < parallel_min_n) return 1;
+  if (n < parallel_min_n || lazy_phi_) return 1;  // φ only where it changes: serial
   // At least ~1000 grains a block: below that the spill and the fork cost more than they save.
   const std::size_t cap = std::min<std::size_t>(max_threads, std::max<std::size_t>(1, n / 1000));
   return static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(std::max(eff, 1)), cap));

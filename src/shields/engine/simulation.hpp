@@ -26,6 +26,7 @@
 
 #include "shields/engine/contact_history.hpp"
 #include "shields/engine/fluid_column.hpp"
+#include "shields/engine/lazy_phi.hpp"
 #include "shields/engine/neighbors.hpp"
 #include "shields/engine/pair_loop.hpp"
 #include "shields/engine/state.hpp"
@@ -74,8 +75,18 @@ class Simulation {
 
   // φ_i, fluid velocity u_i = v0 f(φ_i) and |a_i|² at the current positions (internal order).
   // φ is kept current every step when the fluid law needs it; otherwise it is computed on demand.
+  // With model.phi_tolerance > 0, phi() is the exact φ (on demand) and fluid_velocity() the u_i
+  // the drag uses, from the φ_i of each grain's last evaluation (drag_phi(), engine/lazy_phi.hpp).
   const std::vector<double>& phi();
   const std::vector<double>& fluid_velocity();
+  // φ only where it changes (model.phi_tolerance > 0, engine/lazy_phi.hpp): the φ_i the drag
+  // uses, within the tolerance of phi(); null cache and phi() itself otherwise.
+  const LazyPhi* phi_cache() const { return lazy_phi_ ? &lazy_ : nullptr; }
+  const std::vector<double>& drag_phi() { return lazy_phi_ ? phi_ : phi(); }
+  const std::vector<double>& cached_phi() const { return phi_; }  // with phi_cache() only
+  // Restores the φ_i, bounds and mode of a checkpoint (internal order) and the u_i from them.
+  void restore_phi_cache(std::vector<double> phi, std::vector<double> bounds,
+                         std::int64_t full_steps_left, std::int64_t backoff);
   const std::vector<double>& accel2() const { return accel2_; }
   const std::vector<double>& force_x() const { return fx_; }  // contact + wall + gravity
   const std::vector<double>& force_y() const { return fy_; }
@@ -148,6 +159,11 @@ class Simulation {
   void setup_species_tables();
   void select_laws();
   void rebuild_list(bool sort);
+  void build_lists(const std::vector<double>& x, const std::vector<double>& y);
+  // The pair loop sums φ: the fluid law needs it every step and no tolerance defers it.
+  bool phi_in_pass() const { return phi_every_step_ && !lazy_phi_; }
+  LazyPhi::Geometry lazy_geometry() const;
+  void advance_phi(double dt);
   PairSource pair_source() const;
   template <class Fn>
   void with_pair_config(Fn&& fn);
@@ -164,6 +180,8 @@ class Simulation {
 
   void compute_forces();
   void forces_full_tabulated();  // serial_forces<PairConfig<true, PhiWall::Empty, true>>, per ISA
+  void forces_friction_tabulated();  // the same with friction, per ISA
+  void forces_contacts();            // serial_forces<PairConfig<false, ...>> (b = 0, φ tolerance)
   template <class Config>
   void serial_forces();
   template <bool Table>
@@ -223,6 +241,12 @@ class Simulation {
   bool phi_current_ = false;
   NeighborList list_;
   PairRange range_{};
+  // φ only where it changes: the φ list (range + skin) beside the contact list_, the cache.
+  bool lazy_phi_ = false;
+  NeighborList phi_list_;
+  PairRange phi_range_{};
+  LazyPhi lazy_;
+  std::vector<double> phi_exact_;
 
   std::vector<double> fx_, fy_, phi_, fluid_u_, accel2_;
   // Coupled fluid: the column, the drag hindrance of each grain (1 unless hindered).

@@ -139,6 +139,15 @@ Model Model::from_params(const ParamSet& p) {
     sp.phi_area = std::numbers::pi * sp.phi_radius * sp.phi_radius;
   }
   if (m.coupled_fluid()) set_coupled_fluid(m, p);
+  m.phi_tolerance = p.real("model.phi_tolerance");
+  if (m.phi_tolerance > 0 && m.phi_wall != PhiWall::Empty)
+    throw Error(fmt::format("model.phi_tolerance = {} needs model.phi_wall = 'empty' (its bound "
+                            "on the change of φ_i has no wall term)",
+                            m.phi_tolerance));
+  if (m.phi_tolerance > 0 && m.coupled_fluid())
+    throw Error(fmt::format("model.phi_tolerance = {} needs a fluid law u_i = v0 f(φ_i): the "
+                            "coupled fluid ('mixing_length') takes u from its column",
+                            m.phi_tolerance));
   if (p.real("model.drag_hindrance") > 0 &&
       !(m.coupled_fluid() && std::holds_alternative<kernels::DallavalleDrag>(m.drag_law)))
     throw Error("model.drag_hindrance > 0 needs model.drag_law = 'dallavalle' and "

@@ -62,6 +62,8 @@ struct Model {
   double stiffness = 0;
   ReferenceDiameter reference = ReferenceDiameter::Small;
   PhiWall phi_wall = PhiWall::Empty;
+  // φ_i re-evaluated only when its bound passes this (0: every step; docs/model.md §4).
+  double phi_tolerance = 0;
   kernels::FluidProfile fluid_profile;  // registry kernels/fluid.hpp (model.fluid_profile)
   kernels::DragLaw drag_law;           // registry kernels/drag.hpp (model.drag_law)
   double a_thresh = 0;

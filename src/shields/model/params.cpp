@@ -120,6 +120,12 @@ void model_rows(std::vector<ParamSpec>& t) {
   t.push_back(choice("model", "phi_wall", "empty", {"empty", "exclude"},
                      "wall region inside the φ circle: counted as empty, or excluded from its area",
                      "docs/model.md §4"));
+  t.push_back(real("model", "phi_tolerance", 0.0, "1", 0, 0.1, false,
+                   "φ only where it changes: φ_i (and u_i) recomputed when a bound on its change "
+                   "since its last evaluation passes this; 0: every step (the exact model). The "
+                   "drag then sees u_i within a relative b·tolerance; needs phi_wall = empty and "
+                   "an f(φ) fluid law",
+                   "docs/model.md §4"));
   t.push_back(choice("model", "fluid_profile", "exponential", kernels::FluidProfiles::names(),
                      "fluid velocity: f(φ) laws exponential (docs/model.md §3) or smooth_step, or "
                      "mixing_length, the two-way coupled fluid column ([fluid])",

@@ -23,6 +23,13 @@ io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& s
   io::put_run(c, run);
   io::put_state(c, sim.state(), sim.neighbor_list().x_ref(), sim.neighbor_list().y_ref());
   if (sim.model().frictional()) io::put_contacts(c, sim.keyed_history());
+  if (const LazyPhi* cache = sim.phi_cache()) {  // φ only where it changes (engine/lazy_phi.hpp)
+    io::CheckpointSection& s = c.section("phi");
+    s.put_vector("phi", sim.cached_phi());
+    s.put_vector("bound", cache->bounds());
+    s.put("full_steps_left", cache->full_steps_left());
+    s.put("backoff", cache->backoff());
+  }
   if (const FluidColumn* f = sim.fluid_column()) {
     io::CheckpointSection& s = c.section("fluid");
     s.put_vector("u", f->face_velocity());
@@ -119,6 +126,33 @@ Simulation restored_simulation(const io::Checkpoint& c, const io::RunInfo& run,
   Simulation sim(model, std::move(s.state), std::move(s.list_x), std::move(s.list_y), run.step,
                  std::move(contacts));
   sim.set_threads(static_cast<int>(params.integer("run.threads")));
+  if (sim.phi_cache()) {
+    if (!c.has_section("phi"))
+      throw Error(fmt::format("checkpoint '{}' of a run with model.phi_tolerance > 0 has no φ "
+                              "cache (section 'phi')",
+                              c.source));
+    const io::CheckpointSection& f = c.section("phi");
+    std::vector<double> phi = f.get_vector<double>("phi"), bound = f.get_vector<double>("bound");
+    if (phi.size() != sim.state().size() || bound.size() != sim.state().size())
+      throw Error(fmt::format("checkpoint '{}' is unusable: its φ cache holds {} and {} values "
+                              "for {} grains",
+                              c.source, phi.size(), bound.size(), sim.state().size()));
+    for (std::size_t i = 0; i < phi.size(); ++i)
+      if (!(std::isfinite(phi[i]) && phi[i] >= 0 && bound[i] >= 0 &&
+            bound[i] <= sim.model().phi_tolerance))
+        throw Error(fmt::format("checkpoint '{}' is unusable: grain {} of its φ cache has φ = {} "
+                                "and bound {} (finite, >= 0, bound <= model.phi_tolerance = {})",
+                                c.source, sim.state().id[i], phi[i], bound[i],
+                                sim.model().phi_tolerance));
+    const auto full_left = f.get<std::int64_t>("full_steps_left");
+    const auto backoff = f.get<std::int64_t>("backoff");
+    if (full_left < 0 || full_left >= LazyPhi::max_backoff || backoff < 1 ||
+        backoff > LazyPhi::max_backoff)
+      throw Error(fmt::format("checkpoint '{}' is unusable: its φ cache's mode ({}, {}) is out "
+                              "of range",
+                              c.source, full_left, backoff));
+    sim.restore_phi_cache(std::move(phi), std::move(bound), full_left, backoff);
+  }
   if (model.coupled_fluid()) {
     if (!c.has_section("fluid"))
       throw Error(fmt::format("checkpoint '{}' of a run with the coupled fluid has no fluid "
