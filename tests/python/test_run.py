@@ -139,7 +139,4 @@ def test_trajectory_frames_read_back_as_numpy(tmp_path):
                        quiet=True)
     with pytest.raises(shields.Error, match="has no trajectory"):
         bare.trajectory
-    vtk = shields.run(example("fixed.toml"), out=tmp_path / "vtk",
-                      set={**sets, "output.trajectory_format": "vtk"}, quiet=True)
-    with pytest.raises(shields.Error, match="VTK"):
-        vtk.trajectory
+    # VTK and LAMMPS-dump trajectories: tests/python/test_trajectory_formats.py.

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -116,7 +118,93 @@ Cut find_cut(const std::filesystem::path& path, std::int64_t after_step) {
   return cut;
 }
 
+// The next line, or a failure naming what the frame lacks.
+std::string expect_line(DumpScanner& scanner, const char* what) {
+  std::string line;
+  if (!scanner.next(line)) scanner.fail(fmt::format("the file ends before {}", what));
+  return line;
+}
+
+void expect_item(DumpScanner& scanner, const std::string& item) {
+  if (expect_line(scanner, item.c_str()) != item) scanner.fail(fmt::format("expected '{}'", item));
+}
+
+std::vector<double> numbers(DumpScanner& scanner, const std::string& line, std::size_t count,
+                            const char* what) {
+  const auto fields = detail::split_whitespace(line);
+  if (fields.size() != count)
+    scanner.fail(fmt::format("{}: {} fields, expected {}", what, fields.size(), count));
+  std::vector<double> out;
+  for (auto f : fields) {
+    const auto v = detail::parse_double(f);
+    if (!v) scanner.fail(fmt::format("{}: '{}' is not a finite number", what, f));
+    out.push_back(*v);
+  }
+  return out;
+}
+
+// One frame, its "ITEM: TIMESTEP" line read, laid out as frame_header and frame_rows write it.
+Frame parse_frame(DumpScanner& scanner) {
+  const auto step = detail::parse_int(detail::trim(expect_line(scanner, "the TIMESTEP value")));
+  if (!step) scanner.fail("TIMESTEP value is not an integer");
+  expect_item(scanner, "ITEM: NUMBER OF ATOMS");
+  const auto atoms = detail::parse_int(detail::trim(expect_line(scanner, "NUMBER OF ATOMS")));
+  if (!atoms || *atoms <= 0) scanner.fail("NUMBER OF ATOMS is not a count of grains");
+  expect_item(scanner, "ITEM: BOX BOUNDS pp ff pp");
+  const auto x_bounds = numbers(scanner, expect_line(scanner, "the x bounds"), 2, "x bounds");
+  if (x_bounds[0] != 0 || !(x_bounds[1] > 0)) scanner.fail("x bounds: expected 0 W with W > 0");
+  numbers(scanner, expect_line(scanner, "the y bounds"), 2, "y bounds");
+  numbers(scanner, expect_line(scanner, "the z bounds"), 2, "z bounds");
+  const std::string columns = expect_line(scanner, "ITEM: ATOMS");
+  const std::string plain = "ITEM: ATOMS id type x y z vx vy vz radius phi";
+  const bool spin = columns == plain + " omegax omegay omegaz";
+  if (columns != plain && !spin)
+    scanner.fail(fmt::format("expected '{}' (and omegax omegay omegaz)", plain));
+  const auto n = static_cast<std::size_t>(*atoms);
+  Frame f = make_frame(n, x_bounds[1]);
+  f.step = *step;
+  f.time = f.theta = std::numeric_limits<double>::quiet_NaN();  // not in a dump
+  if (spin) f.omega.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto v = numbers(scanner, expect_line(scanner, "every grain's row"), spin ? 13 : 10, "atom row");
+    if (v[0] < 1 || v[0] != std::floor(v[0])) scanner.fail("atom row: id is not an integer >= 1");
+    f.id[i] = static_cast<std::int64_t>(v[0]) - 1;
+    f.x[i] = v[2], f.y[i] = v[3], f.vx[i] = v[5], f.vy[i] = v[6];
+    f.diameter[i] = 2 * v[8];  // frame_rows writes 0.5 D_i: exact both ways
+    f.phi[i] = v[9];
+    if (spin) f.omega[i] = v[12];
+  }
+  return f;
+}
+
 }  // namespace
+
+std::size_t lammps_dump_frame_count(const std::filesystem::path& path) {
+  DumpScanner scanner(path);
+  std::size_t frames = 0;
+  std::string line;
+  while (scanner.next(line)) {
+    if (line != "ITEM: TIMESTEP") scanner.fail("expected 'ITEM: TIMESTEP' at the start of a frame");
+    std::int64_t step = 0;
+    if (!skip_frame(scanner, step)) break;  // a half-written last frame is not counted
+    ++frames;
+  }
+  return frames;
+}
+
+Frame read_lammps_dump_frame(const std::filesystem::path& path, std::size_t index) {
+  DumpScanner scanner(path);
+  std::string line;
+  for (std::size_t k = 0;; ++k) {
+    if (!scanner.next(line))
+      detail::fail_file(path, fmt::format("has {} complete frames: no frame {}", k, index));
+    if (line != "ITEM: TIMESTEP") scanner.fail("expected 'ITEM: TIMESTEP' at the start of a frame");
+    if (k == index) return parse_frame(scanner);
+    std::int64_t step = 0;
+    if (!skip_frame(scanner, step))
+      detail::fail_file(path, fmt::format("has {} complete frames: no frame {}", k, index));
+  }
+}
 
 void LammpsDumpWriter::open(const std::filesystem::path& path) {
   close();

@@ -31,4 +31,12 @@ class LammpsDumpWriter {
   std::ofstream out_;
 };
 
+// Reads back a dump that LammpsDumpWriter wrote (docs/formats.md), exactly that layout: the
+// number of complete frames, and frame `index` (id = dump id - 1; diameter = 2 radius; x, y, vx,
+// vy, phi, omega where written; width from the x bounds). A dump holds neither the time nor Θ:
+// the frame's time and theta are NaN (the Python module takes the time from the run's
+// config.toml). Throws shields::Error "PATH: line N: ..." on anything the writer does not write.
+std::size_t lammps_dump_frame_count(const std::filesystem::path& path);
+Frame read_lammps_dump_frame(const std::filesystem::path& path, std::size_t index);
+
 }  // namespace shields::trajectory

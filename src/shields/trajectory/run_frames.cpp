@@ -8,6 +8,8 @@
 #include "shields/model/error.hpp"
 #include "shields/trajectory/frame_csv.hpp"
 #include "shields/trajectory/h5md.hpp"
+#include "shields/trajectory/lammps_dump.hpp"
+#include "shields/trajectory/vtk_reader.hpp"
 
 namespace shields::trajectory {
 
@@ -39,22 +41,60 @@ auto read_h5md(const fs::path& dir, Read read) {
   }
 }
 
-}  // namespace
+// Where a run keeps its frames (output.trajectory_format; docs/formats.md).
+enum class Source { h5md, csv, vtk, dump, none };
 
-std::size_t run_frame_count(const fs::path& dir) {
-  if (fs::exists(dir / "trajectory.h5"))
-    return read_h5md(dir, [](const fs::path& f) { return h5md_frame_count(f); });
-  return csv_frames(dir).size();
+Source source_of(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir / "trajectory.h5", ec)) return Source::h5md;
+  if (!csv_frames(dir).empty()) return Source::csv;
+  if (fs::exists(dir / "trajectory" / "frame.pvd", ec)) return Source::vtk;
+  if (fs::exists(dir / "trajectory.dump", ec)) return Source::dump;
+  return Source::none;
 }
 
-Frame read_run_frame(const fs::path& dir, std::size_t index) {
-  if (fs::exists(dir / "trajectory.h5"))
+}  // namespace
+
+std::size_t any_frame_count(const fs::path& dir) {
+  switch (source_of(dir)) {
+    case Source::h5md: return read_h5md(dir, [](const fs::path& f) { return h5md_frame_count(f); });
+    case Source::csv: return csv_frames(dir).size();
+    case Source::vtk: return vtk_series_files(dir / "trajectory" / "frame.pvd").size();
+    case Source::dump: return lammps_dump_frame_count(dir / "trajectory.dump");
+    case Source::none: break;
+  }
+  return 0;
+}
+
+namespace {
+
+Frame read_any_frame(const fs::path& dir, std::size_t index, Source source) {
+  if (source == Source::h5md)
     return read_h5md(dir, [&](const fs::path& f) { return read_h5md_frame(f, index); });
-  const auto files = csv_frames(dir);
+  if (source == Source::dump) return read_lammps_dump_frame(dir / "trajectory.dump", index);
+  const auto files = source == Source::vtk ? vtk_series_files(dir / "trajectory" / "frame.pvd")
+                                           : csv_frames(dir);
   if (index >= files.size())
     throw Error(fmt::format("'{}' has {} trajectory frames: no frame {}", dir.string(),
                             files.size(), index));
-  return read_frame_csv(files[index]);
+  return source == Source::vtk ? read_vtp(files[index]) : read_frame_csv(files[index]);
+}
+
+}  // namespace
+
+Frame read_any_frame(const fs::path& dir, std::size_t index) {
+  return read_any_frame(dir, index, source_of(dir));
+}
+
+std::size_t run_frame_count(const fs::path& dir) {
+  const Source source = source_of(dir);
+  return source == Source::h5md || source == Source::csv ? any_frame_count(dir) : 0;
+}
+
+Frame read_run_frame(const fs::path& dir, std::size_t index) {
+  // H5MD, else CSV frames (none: the error of an index past the end).
+  const Source source = source_of(dir);
+  return read_any_frame(dir, index, source == Source::h5md ? Source::h5md : Source::csv);
 }
 
 std::string no_frames_reason(const fs::path& dir) {

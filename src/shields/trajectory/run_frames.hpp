@@ -19,4 +19,10 @@ Frame read_run_frame(const std::filesystem::path& dir, std::size_t index);
 // Why a run has no frames to read back: none written, or written as VTK or a LAMMPS dump.
 std::string no_frames_reason(const std::filesystem::path& dir);
 
+// Every format a run writes (the Python module's read_trajectory): also trajectory/frame.pvd
+// (VTK, vtk_reader.hpp) and trajectory.dump (LAMMPS, lammps_dump.hpp; its frames have neither
+// time nor Θ: NaN). Frames of a VTK series are in its collection's order.
+std::size_t any_frame_count(const std::filesystem::path& dir);
+Frame read_any_frame(const std::filesystem::path& dir, std::size_t index);
+
 }  // namespace shields::trajectory

@@ -104,6 +104,15 @@ std::int64_t require_int(const LineReader& reader, std::string_view text, std::s
   return *value;
 }
 
+std::string xml_attribute(const std::string& element, const std::string& name) {
+  const auto key = " " + name + "=\"";
+  const auto start = element.find(key);
+  if (start == std::string::npos) return {};
+  const auto begin = start + key.size();
+  const auto end = element.find('"', begin);
+  return end == std::string::npos ? std::string() : element.substr(begin, end - begin);
+}
+
 std::string format_double(double value) {
   return fmt::format("{:.17g}", value);
 }

@@ -36,6 +36,10 @@ std::string_view strip_comment(std::string_view text);
 std::vector<std::string_view> split_whitespace(std::string_view text);
 std::vector<std::string_view> split_commas(std::string_view text);  // fields trimmed
 
+// The value of attribute `name` of a one-line XML element (the VTK files of vtk_writer.hpp), or
+// "" when absent.
+std::string xml_attribute(const std::string& element, const std::string& name);
+
 // Whole-field, finite numbers only ("1e3" yes, "1e3x", "", "nan", "inf" no).
 std::optional<double> parse_double(std::string_view text);
 std::optional<std::int64_t> parse_int(std::string_view text);

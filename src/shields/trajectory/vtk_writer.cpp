@@ -82,15 +82,6 @@ std::string points_and_verts(const Frame& frame) {
   return out + "      </Verts>\n";
 }
 
-// Pulls the value of attribute `name` out of a one-line XML element, or "" when absent.
-std::string attribute(const std::string& element, const std::string& name) {
-  const auto key = " " + name + "=\"";
-  const auto start = element.find(key);
-  if (start == std::string::npos) return {};
-  const auto begin = start + key.size();
-  return element.substr(begin, element.find('"', begin) - begin);
-}
-
 }  // namespace
 
 void write_vtp(const std::filesystem::path& path, const Frame& frame) {
@@ -143,14 +134,14 @@ std::size_t VtkSeriesWriter::open_append(const std::filesystem::path& directory,
   std::vector<std::string> later;
   while (reader.next(line)) {
     if (line.find("<DataSet ") == std::string::npos) continue;
-    const auto file = attribute(line, "file");
+    const auto file = detail::xml_attribute(line, "file");
     const auto prefix = basename + "_";
     if (file.rfind(prefix, 0) != 0 || file.size() < prefix.size() + 9) {
       reader.fail(fmt::format("data set file '{}' is not named {}<step>.vtp", file, prefix));
     }
     const auto step =
         detail::require_int(reader, file.substr(prefix.size(), 9), "step in file name");
-    const auto time = detail::require_double(reader, attribute(line, "timestep"), "timestep");
+    const auto time = detail::require_double(reader, detail::xml_attribute(line, "timestep"), "timestep");
     if (step <= after_step) {
       entries_.push_back({time, step});
     } else {

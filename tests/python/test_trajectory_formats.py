@@ -1,0 +1,119 @@
+"""shields.read_trajectory for the VTK series and LAMMPS dumps a run writes: the frames of the
+same run written as H5MD and CSV, to the written precision (all four formats write doubles in
+round-trip precision, so: equal), and malformed files refused with the file and line."""
+import os
+import re
+import shutil
+
+import numpy as np
+import pytest
+
+import shields
+from conftest import example
+
+SETS = {"run.t_max": 1.0, "output.trajectory_interval": 0.25, "output.trajectory_forces": True}
+GRAIN_ARRAYS = ("id", "x", "y", "vx", "vy", "diameter", "phi")
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("formats")
+    out = {}
+    for fmt in ("h5md", "csv", "vtk", "lammps"):
+        out[fmt] = shields.run(example("fixed.toml"), out=base / fmt, quiet=True,
+                               set={**SETS, "output.trajectory_format": fmt}).dir
+    return out
+
+
+@pytest.mark.parametrize("fmt", ["vtk", "lammps"])
+def test_the_frames_are_those_of_h5md_and_csv(runs, fmt):
+    h5, csv, other = (shields.read_trajectory(runs[k]) for k in ("h5md", "csv", fmt))
+    assert len(other) == len(h5) == len(csv) >= 4
+    for a, b, c in zip(other, h5, csv):
+        assert a["step"] == b["step"] == c["step"] and a["width"] == b["width"]
+        for name in GRAIN_ARRAYS:
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+            np.testing.assert_array_equal(a[name], c[name], err_msg=name)
+        assert a["time"] == b["time"]  # a dump's: step * dt of the run's config.toml
+        if fmt == "vtk":
+            assert a["theta"] == b["theta"]
+            np.testing.assert_array_equal(a["fx"], b["fx"])
+            np.testing.assert_array_equal(a["fy"], b["fy"])
+        else:
+            assert np.isnan(a["theta"]) and "fx" not in a  # a dump holds neither
+
+
+def test_read_trajectory_takes_the_files_themselves(runs):
+    last = shields.read_trajectory(runs["h5md"])[-1]
+    for path in (os.path.join(runs["vtk"], "trajectory"),
+                 os.path.join(runs["vtk"], "trajectory", "frame.pvd"),
+                 os.path.join(runs["lammps"], "trajectory.dump")):
+        np.testing.assert_array_equal(shields.read_trajectory(path)[-1]["x"], last["x"])
+
+
+def copy_run(src, dst):
+    shutil.copytree(src, dst)
+    return str(dst)
+
+
+def edit(path, old, new, count=1):
+    with open(path) as f:
+        text = f.read()
+    assert old in text, old
+    with open(path, "w") as f:
+        f.write(text.replace(old, new, count))
+
+
+def test_malformed_vtk_files_are_refused_naming_file_and_line(runs, tmp_path):
+    d = copy_run(runs["vtk"], tmp_path / "bad_vtk")
+    pvd = os.path.join(d, "trajectory", "frame.pvd")
+    vtp = sorted(p for p in os.listdir(os.path.join(d, "trajectory")) if p.endswith(".vtp"))
+    first = os.path.join(d, "trajectory", vtp[0])
+    with open(first) as f:
+        good = f.read()
+    with open(first, "w") as f:  # the first phi value replaced
+        f.write(re.sub(r'(Name="phi" format="ascii">\n\s+)\S+', r"\1abc", good, count=1))
+    traj = shields.read_trajectory(d)
+    with pytest.raises(shields.Error, match=r"frame_000000000\.vtp: line \d+: DataArray 'phi': "
+                                            r"'abc' is not a finite number"):
+        traj[0]
+    with open(first, "w") as f:  # one value more
+        f.write(good.replace('Name="phi" format="ascii">\n', 'Name="phi" format="ascii">\n 0.5', 1))
+    with pytest.raises(shields.Error, match=r"DataArray 'phi' has 201 values of 1 component\(s\); "
+                                            r"expected 200 of 1"):
+        traj[0]
+    edit(first, 'Name="radius"', 'Name="size"')
+    with pytest.raises(shields.Error, match="no DataArray 'radius': not a .vtp frame shields wrote"):
+        traj[0]
+    edit(pvd, vtp[1], "missing.vtp")
+    with pytest.raises(shields.Error, match="missing.vtp"):
+        traj[1]
+    edit(pvd, 'type="Collection"', 'type="PolyData"')
+    with pytest.raises(shields.Error, match=r"frame\.pvd.*not a VTK Collection"):
+        shields.read_trajectory(d)
+
+
+def test_malformed_lammps_dumps_are_refused_naming_file_and_line(runs, tmp_path):
+    d = copy_run(runs["lammps"], tmp_path / "bad_dump")
+    dump = os.path.join(d, "trajectory.dump")
+    n = len(shields.read_trajectory(d))
+    with open(dump) as f:
+        lines = f.read().splitlines(keepends=True)
+    # A half-written last frame (a run stopped while writing it) is not counted.
+    with open(dump, "w") as f:
+        f.writelines(lines[:-3])
+    assert len(shields.read_trajectory(d)) == n - 1
+    with open(dump, "w") as f:
+        f.writelines(lines)
+    first_row = lines[9]
+    edit(dump, first_row, " ".join(first_row.split()[:-1]) + "\n")
+    with pytest.raises(shields.Error, match=r"trajectory\.dump: line 10: atom row: 9 fields, "
+                                            r"expected 10"):
+        shields.read_trajectory(d)[0]
+    edit(dump, "ITEM: BOX BOUNDS pp ff pp", "ITEM: BOX BOUNDS pp pp pp")
+    with pytest.raises(shields.Error, match=r"line 5: expected 'ITEM: BOX BOUNDS pp ff pp'"):
+        shields.read_trajectory(d)[0]
+    with open(dump, "w") as f:
+        f.write("not a dump\n")
+    with pytest.raises(shields.Error, match="line 1: expected 'ITEM: TIMESTEP'"):
+        shields.read_trajectory(d)
