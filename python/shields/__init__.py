@@ -23,7 +23,8 @@ from . import _build_info, _core
 from ._simulation import Simulation, StateArray
 
 __version__ = _core.version
-__all__ = ["Error", "NumericalError", "Simulation", "StateArray", "Run", "Trajectory", "SweepResult", "Tables",
+EngineView = _core.EngineView
+__all__ = ["Error", "NumericalError", "Simulation", "EngineView", "StateArray", "Run", "Trajectory", "SweepResult", "Tables",
            "params", "resolved_config", "run", "resume", "sweep", "catalog", "catalog_summary",
            "analyze", "executable", "read_trajectory"]
 
@@ -140,19 +141,27 @@ class Run:
 
     @property
     def trajectory(self):
-        """The run's trajectory frames (trajectory.h5 or frames/*.csv) as a Trajectory: len(),
-        indexing (negative too) and iteration give one dict per frame, numpy arrays of the grains
-        (id, x, y, vx, vy, diameter, phi; fx, fy and omega where written) and step, time, theta,
-        width. A run without one, or with a VTK or LAMMPS-dump trajectory, raises shields.Error."""
+        """The run's trajectory frames (trajectory.h5, frames/*.csv, the VTK series
+        trajectory/frame.pvd or trajectory.dump) as a Trajectory: len(), indexing (negative too)
+        and iteration give one dict per frame, numpy arrays of the grains (id, x, y, vx, vy,
+        diameter, phi; fx, fy, omega and species where written) and step, time, theta, width.
+        A LAMMPS dump holds neither time nor Θ: time is step * dt of the run's config.toml, theta
+        NaN. A run without a trajectory raises shields.Error."""
         return Trajectory(self.dir)
 
 
 def read_trajectory(path):
     """The frames of a trajectory as a Trajectory (see Run.trajectory): `path` is a run directory,
-    or its trajectory.h5 or frames/ directory."""
-    path = _os.fspath(path)
-    if _os.path.basename(_os.path.normpath(path)) in ("trajectory.h5", "frames"):
-        path = _os.path.dirname(_os.path.normpath(path)) or "."
+    or its trajectory.h5, frames/ directory, trajectory.dump, trajectory/ (VTK) directory or
+    trajectory/frame.pvd."""
+    path = _os.path.normpath(_os.fspath(path))
+    name = _os.path.basename(path)
+    if name == "frame.pvd":
+        path = _os.path.dirname(path) or "."
+        name = _os.path.basename(path)
+    if name in ("trajectory.h5", "frames", "trajectory.dump") or (
+            name == "trajectory" and _os.path.exists(_os.path.join(path, "frame.pvd"))):
+        path = _os.path.dirname(path) or "."
     return Trajectory(path)
 
 

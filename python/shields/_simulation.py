@@ -1,6 +1,8 @@
 """shields.Simulation: one bed and the engine that advances it (engine/simulation.hpp)."""
 
+import json
 import os
+import tempfile
 
 import numpy as np
 
@@ -141,6 +143,54 @@ class Simulation:
             return None if a is None else np.ascontiguousarray(a, dtype=np.float64)
 
         self._core.set_state(arr(positions), arr(velocities), float(max_overlap))
+
+    def run(self, protocol=None, out=None, set=None, operations=None, schedule=None,
+            force=False, quiet=True, stop_at_step=None, max_wall=None):
+        """Runs a registered protocol (fixed, A, B, schedule) on this bed with the run loop of
+        `shields run`, and returns its result as a dict (docs/python.md, "Protocols on a
+        Simulation").
+
+        protocol: run.protocol (None: the configuration's); set: run.* and output.* settings
+        ({"run.t_max": 50}; a setting of the bed is refused). out: the directory of the run's
+        files (config.toml, timeseries.csv, ..., summary.json; None: a temporary directory,
+        removed afterwards). operations, schedule, force, quiet, stop_at_step, max_wall: as in
+        shields.run. The bed is left where the run ended or stopped.
+
+        Returns {"status", "completed", "exit_code", "results", "summary", "dir", "checkpoint"}:
+        status and results are summary.json's (A: t_stop; B: theta_failure, ...), None when
+        the run was stopped before its end (exit_code 3: an operation returned False,
+        stop_at_step, max_wall)."""
+        if out is None:
+            with tempfile.TemporaryDirectory(prefix="shields-simulation-run-") as d:
+                return self._run(protocol, d, set, operations, schedule, False, quiet,
+                                 stop_at_step, max_wall, keep=False)
+        return self._run(protocol, os.fspath(out), set, operations, schedule, force, quiet,
+                         stop_at_step, max_wall, keep=True)
+
+    def _run(self, protocol, out, set, operations, schedule, force, quiet, stop_at_step,
+             max_wall, keep):
+        code = self._core.run(protocol, set, out, bool(force), bool(quiet), stop_at_step,
+                              max_wall, operations, schedule)
+        summary_path = os.path.join(out, "summary.json")
+        summary = None
+        if os.path.exists(summary_path):
+            with open(summary_path) as f:
+                summary = json.load(f)
+        checkpoint = os.path.join(out, "checkpoint.bin")
+        checkpoint = checkpoint if keep and os.path.exists(checkpoint) else None
+        if code in (130, 143):  # SIGINT, SIGTERM: stopped with a checkpoint (kept with out)
+            where = f"; checkpoint written to {checkpoint}" if checkpoint else ""
+            raise KeyboardInterrupt(f"Simulation.run stopped at step {self.step_count}{where}")
+        return {"status": summary["status"] if summary else None,
+                "completed": summary is not None, "exit_code": code,
+                "results": summary["results"] if summary else None, "summary": summary,
+                "dir": out if keep else None, "checkpoint": checkpoint}
+
+    def view(self):
+        """Zero-copy, read-only views of the engine's arrays in its internal order, valid until
+        the next step or set_state (an EngineView: ids, species, x, y, vx, vy, omega, fx, fy;
+        valid, step, check()). See docs/python.md, "Views"."""
+        return self._core.view()
 
     @property
     def positions(self):

@@ -53,6 +53,18 @@ def assert_same_run(a, b, files=("config.toml", "timeseries.csv", "profiles.csv"
     assert summary_without_timing(a) == summary_without_timing(b)
 
 
+def schedule_function(table, theta0):
+    """A schedule=(every, fn) function giving the Θ of a run.theta_schedule table [t0, Θ0, t1, Θ1,
+    ...] (theta0 before t0): None where Θ is already that."""
+    def theta_of(state):
+        want = theta0
+        for t, theta in zip(table[::2], table[1::2]):
+            if state.time >= t:
+                want = theta
+        return want if want != state.theta else None
+    return theta_of
+
+
 def run_python(code, **kw):
     """Starts `python3 -c code` with this process's environment (PYTHONPATH included)."""
     return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 import shields
-from conftest import assert_same_run
+from conftest import assert_same_run, schedule_function
 
 
 def test_operations_see_the_bed_and_change_nothing(small_config, tmp_path):
@@ -110,12 +110,7 @@ def test_a_theta_schedule_function_equals_the_table_and_resumes(small_config, tm
     same times; stopped and resumed with the function again, the same run as uninterrupted."""
     table = [0.5, 0.4, 1.0, 0.5, 2.0, 0.2]
 
-    def theta_of(state):
-        want = 0.3
-        for t, theta in zip(table[::2], table[1::2]):
-            if state.time >= t:
-                want = theta
-        return want if want != state.theta else None
+    theta_of = schedule_function(table, 0.3)
 
     by_table = shields.run(small_config, out=tmp_path / "table", quiet=True,
                            set={"run.protocol": "schedule", "run.theta_schedule": table})

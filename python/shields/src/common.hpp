@@ -2,6 +2,9 @@
 // Shared pieces of the shields._core extension (pybind11): configurations from Python arguments
 // and the signal dispositions around calls into the run and sweep code.
 #include <csignal>
+#include <exception>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,6 +16,7 @@
 
 #include "shields/model/options.hpp"
 #include "shields/model/params.hpp"
+#include "shields/protocols/run.hpp"
 
 namespace shields::python {
 
@@ -28,6 +32,20 @@ std::int64_t integer_arg(const py::handle& value, const OptionName& name);
 double real_arg(const py::handle& value, const OptionName& name);
 
 ParamSet make_params(const std::optional<std::string>& config, const py::object& sets);
+// `sets` applied to `params` as make_params applies them; `check(name)` (if given) after each.
+void apply_sets(ParamSet& params, const py::object& sets,
+                const std::function<void(const std::string&)>& check);
+
+// The options of a run from Python (shields.run, Simulation.run): the CLI's, checked by the
+// library; a blow-up throws NumericalError.
+RunOptions run_options(const std::string& out, bool force, bool quiet,
+                       const py::object& stop_at_step, const py::object& max_wall);
+// run(opt) with the GIL released and Python's signal dispositions kept, `operations` ((every,
+// callable) pairs or None) and `schedule` ((every, callable) or None) added to `opt` as the run
+// loop's operations and Θ schedule (docs/python.md): shields.run, resume and Simulation.run. An
+// exception in a callable stops the run and is raised again once the run has returned.
+int run_with_callbacks(RunOptions opt, const py::object& operations, const py::object& schedule,
+                       const std::function<int(const RunOptions&)>& run);
 
 // Saves the dispositions of SIGINT, SIGTERM and SIGHUP and restores them on destruction: the run code
 // installs its own handlers (a first signal checkpoints and stops), which must not outlive the

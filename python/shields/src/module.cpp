@@ -1,5 +1,7 @@
 // shields._core: the C++ library's entry points for the Python package (python/shields/*.py wraps
 // them: DataFrames, exceptions, paths). Nothing here computes anything the library does not.
+#include <cmath>
+#include <filesystem>
 #include <sstream>
 #include <stdexcept>
 
@@ -10,6 +12,7 @@
 #include "common.hpp"
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/model/error.hpp"
+#include "shields/model/model.hpp"
 #include "shields/protocols/run.hpp"
 #include "shields/protocols/run_setup.hpp"
 #include "shields/protocols/signals.hpp"
@@ -82,6 +85,8 @@ py::dict spec_dict(const ParamSpec& p) {
   return d;
 }
 
+}  // namespace
+
 RunOptions run_options(const std::string& out, bool force, bool quiet, const py::object& stop_at_step,
                        const py::object& max_wall) {
   RunOptions opt;
@@ -94,6 +99,8 @@ RunOptions run_options(const std::string& out, bool force, bool quiet, const py:
   opt.throw_numerical = true;  // NumericalError with its message, not status 4
   return opt;
 }
+
+namespace {
 
 // The bed as an operation sees it during a run (RunOperation, protocols/run.hpp): valid during
 // the call only, since the run goes on after it.
@@ -130,6 +137,7 @@ std::optional<py::object> call_with_state(const py::object& fn, Simulation& sim,
 // operations: an iterable of (every, callable) pairs. Each callable gets a RunState; None or a
 // true value goes on, False stops the run with a checkpoint (exit 3). An exception stops it the
 // same way and is raised again when the run has returned (`error`).
+
 std::vector<RunOperation> run_operations(const py::object& operations,
                                          const std::shared_ptr<std::exception_ptr>& error) {
   std::vector<RunOperation> ops;
@@ -207,9 +215,9 @@ double real_arg(const py::handle& value, const OptionName& name) {
   return v;
 }
 
-ParamSet make_params(const std::optional<std::string>& config, const py::object& sets) {
-  ParamSet params = config && !config->empty() ? ParamSet::from_toml_file(*config) : ParamSet();
-  if (sets.is_none()) return params;
+void apply_sets(ParamSet& params, const py::object& sets,
+                const std::function<void(const std::string&)>& check) {
+  if (sets.is_none()) return;
   py::iterable items = py::hasattr(sets, "items") ? py::iterable(sets.attr("items")()) : sets;
   for (auto item : items) {
     auto pair = item.cast<py::tuple>();
@@ -219,7 +227,13 @@ ParamSet make_params(const std::optional<std::string>& config, const py::object&
       params.set_from_assignment(name + "=" + pair[1].cast<std::string>());
     else
       params.set(name, to_param_value(pair[1], name), "--set");
+    if (check) check(name);
   }
+}
+
+ParamSet make_params(const std::optional<std::string>& config, const py::object& sets) {
+  ParamSet params = config && !config->empty() ? ParamSet::from_toml_file(*config) : ParamSet();
+  apply_sets(params, sets, {});
   return params;
 }
 
@@ -248,40 +262,37 @@ static void bind_run_state(py::module_& m) {
       .def_property_readonly("observables", [](const RunState& s) { return observables_of(s.sim()); });
 }
 
+int run_with_callbacks(RunOptions opt, const py::object& operations, const py::object& schedule,
+                       const std::function<int(const RunOptions&)>& run) {
+  auto error = std::make_shared<std::exception_ptr>();
+  opt.operations = run_operations(operations, error);
+  set_schedule(opt, schedule, error);
+  int code = 0;
+  {
+    py::gil_scoped_release release;
+    SignalDispositions keep;
+    clear_stop_signal();  // a signal of an earlier call in this interpreter is not this run's
+    code = run(opt);
+  }
+  if (*error) std::rethrow_exception(*error);
+  return code;
+}
+
 // shields.run and shields.resume (python/shields/__init__.py wraps them).
 static void bind_runs(py::module_& m) {
   m.def("run", [](std::optional<std::string> config, py::object sets, const std::string& out,
                   bool force, bool quiet, py::object stop_at_step, py::object max_wall,
                   py::object operations, py::object schedule) {
     ParamSet params = make_params(config, sets);
-    RunOptions opt = run_options(out, force, quiet, stop_at_step, max_wall);
-    auto error = std::make_shared<std::exception_ptr>();
-    opt.operations = run_operations(operations, error);
-    set_schedule(opt, schedule, error);
-    int code = 0;
-    {
-      py::gil_scoped_release release;
-      SignalDispositions keep;
-      clear_stop_signal();  // a signal of an earlier call in this interpreter is not this run's
-      code = start_run(std::move(params), opt);
-    }
-    if (*error) std::rethrow_exception(*error);
-    return code;
+    return run_with_callbacks(run_options(out, force, quiet, stop_at_step, max_wall), operations,
+                              schedule, [&](const RunOptions& opt) {
+                                return start_run(std::move(params), opt);
+                              });
   });
   m.def("resume", [](const std::string& out, bool quiet, py::object stop_at_step,
                      py::object max_wall, py::object schedule) {
-    RunOptions opt = run_options(out, false, quiet, stop_at_step, max_wall);
-    auto error = std::make_shared<std::exception_ptr>();
-    set_schedule(opt, schedule, error);
-    int code = 0;
-    {
-      py::gil_scoped_release release;
-      SignalDispositions keep;
-      clear_stop_signal();
-      code = resume_run(opt);
-    }
-    if (*error) std::rethrow_exception(*error);
-    return code;
+    return run_with_callbacks(run_options(out, false, quiet, stop_at_step, max_wall), py::none(),
+                              schedule, [](const RunOptions& opt) { return resume_run(opt); });
   });
 }
 
@@ -338,10 +349,17 @@ PYBIND11_MODULE(_core, m) {
     return os.str();
   });
   m.def("catalog_summary", [](const std::string& dir) { return sweep::catalog_summary(dir); });
-  m.def("trajectory_frame_count", [](const std::string& dir) { return trajectory::run_frame_count(dir); });
-  m.def("trajectory_no_frames_reason", [](const std::string& dir) { return trajectory::no_frames_reason(dir); });
+  m.def("trajectory_frame_count", [](const std::string& dir) { return trajectory::any_frame_count(dir); });
+  m.def("trajectory_no_frames_reason", [](const std::string&) {
+    return std::string("it has no trajectory: run it with output.trajectory_interval > 0");
+  });
   m.def("trajectory_frame", [](const std::string& dir, std::size_t index) {
-    return frame_dict(trajectory::read_run_frame(dir, index));
+    trajectory::Frame f = trajectory::read_any_frame(dir, index);
+    // A LAMMPS dump has no time: the engine's step x dt of the run's configuration, if there.
+    const std::filesystem::path config = std::filesystem::path(dir) / "config.toml";
+    if (std::isnan(f.time) && std::filesystem::exists(config))
+      f.time = static_cast<double>(f.step) * Model::from_params(ParamSet::from_toml_file(config)).dt;
+    return frame_dict(f);
   });
   // Options not given keep the library's defaults (those of `shields analyze`).
   m.def("analyze", [](const std::vector<std::string>& dirs, const std::string& out,

@@ -17,6 +17,8 @@
 #include "shields/io/checkpoint.hpp"
 #include "shields/io/state_file.hpp"
 #include "shields/protocols/observers.hpp"
+#include "shields/protocols/registry.hpp"
+#include "shields/protocols/run.hpp"
 #include "shields/protocols/run_checkpoint.hpp"
 #include "shields/protocols/run_setup.hpp"
 
@@ -86,6 +88,28 @@ py::dict observables_of(const Simulation& sim) {
 }
 
 namespace {
+
+// The settings a Simulation.run may change: those of the run (its protocol's and its outputs'),
+// not those of the bed and its engine, which the Simulation holds already (docs/python.md).
+void check_run_setting(const std::string& name) {
+  static const char* const bed_settings[] = {"run.dt_fraction", "run.skin", "run.threads",
+                                             "run.start_from", "run.theta_start"};
+  const bool run_section = name.rfind("run.", 0) == 0 || name.rfind("output.", 0) == 0;
+  if (run_section && std::find(std::begin(bed_settings), std::end(bed_settings), name) ==
+                         std::end(bed_settings))
+    return;
+  throw Error("Simulation.run: set: '" + name + "' is a setting of the bed, which this "
+              "Simulation holds already: give it to shields.Simulation(...)" +
+              (name == "model.theta" ? std::string(" or set sim.theta") : std::string()) +
+              "; run() takes the run.* and output.* settings of the protocol and its outputs");
+}
+
+// What keeps the memory of a Simulation's views alive (docs/python.md, "Views"): the arrays hold
+// the Python Simulation (so the engine lives), and the engine that set_state replaced lives in
+// the anchor its views hold.
+struct ViewAnchor {
+  std::unique_ptr<Simulation> retired;
+};
 
 class PySimulation {
  public:
@@ -187,6 +211,34 @@ class PySimulation {
     restart(std::move(s));
   }
 
+  // Simulation.run (docs/python.md): the protocol of the configuration (or `protocol`), with the
+  // run.* and output.* settings `sets`, on this bed, by the run loop of `shields run`.
+  int run(const std::optional<std::string>& protocol, const py::object& sets,
+          const std::string& out, bool force, bool quiet, const py::object& stop_at_step,
+          const py::object& max_wall, const py::object& operations, const py::object& schedule) {
+    Busy busy(*this);
+    ParamSet params = setup_.params;
+    if (protocol) params.set("run.protocol", *protocol, "protocol");
+    apply_sets(params, sets, check_run_setting);
+    const double theta = setup_.sim.model().theta;
+    if (params.real("model.theta") != theta) params.set("model.theta", theta, "Simulation.theta");
+    const std::string& name = params.string("run.protocol");
+    if (find_protocol(name)->continues_a_bed && !(theta > 0))
+      throw Error("Simulation.run: protocol " + name + " raises Θ from the bed's: this "
+                  "Simulation is at Θ = 0; set sim.theta > 0 first");
+    return run_with_callbacks(run_options(out, force, quiet, stop_at_step, max_wall), operations,
+                              schedule, [&](const RunOptions& opt) {
+                                return run_simulation(std::move(params), opt, setup_.sim);
+                              });
+  }
+
+  // Views (docs/python.md): valid while view_key() is the one they were taken at; the steps of
+  // step() and run() may re-sort the engine's arrays, set_state replaces them.
+  std::pair<std::int64_t, std::int64_t> view_key() const {
+    return {restarts_, setup_.sim.step_count()};
+  }
+  const std::shared_ptr<ViewAnchor>& anchor() const { return anchor_; }
+
   double theta() const { return setup_.sim.model().theta; }
   void set_theta(double theta) {
     Busy busy(*this);
@@ -229,16 +281,86 @@ class PySimulation {
     std::vector<double> lx = s.x, ly = s.y;  // the list is built at the new positions
     Simulation fresh(old.model(), std::move(s), std::move(lx), std::move(ly), old.step_count());
     fresh.set_threads(old.requested_threads());
+    if (anchor_.use_count() > 1) {  // views of the old engine exist: their memory stays
+      anchor_->retired = std::make_unique<Simulation>(std::move(setup_.sim));
+      anchor_ = std::make_shared<ViewAnchor>();
+    }
     setup_.sim = std::move(fresh);
+    ++restarts_;
   }
 
   RunSetup setup_;
   std::atomic<bool> busy_{false};
+  std::int64_t restarts_ = 0;
+  std::shared_ptr<ViewAnchor> anchor_ = std::make_shared<ViewAnchor>();
 };
+
+// Zero-copy, read-only views of the engine's arrays in its internal order (docs/python.md,
+// "Views"): each array's base is this object, which holds the Python Simulation and the anchor of
+// the engine's memory, so no array outlives the memory it shows. Its accessors refuse once the
+// Simulation has stepped or its state was set (the arrays taken before then show whatever the
+// engine's buffers hold: `valid` tells).
+class EngineView {
+ public:
+  EngineView(py::object owner, const PySimulation& sim)
+      : owner_(std::move(owner)), sim_(sim), anchor_(sim.anchor()), key_(sim.view_key()) {}
+  bool valid() const { return sim_.view_key() == key_; }
+  std::int64_t step() const { return key_.second; }
+  void check() const {
+    if (!valid())
+      throw Error("this Simulation.view() was taken at step " + std::to_string(key_.second) +
+                  (key_.first != sim_.view_key().first ? " before a set_state" : "") +
+                  "; the simulation is at step " + std::to_string(sim_.view_key().second) +
+                  ": its arrays may show other grains or fields now; take a new view");
+  }
+  const Simulation& sim() const {
+    check();
+    return sim_.sim();
+  }
+
+ private:
+  py::object owner_;
+  const PySimulation& sim_;
+  std::shared_ptr<ViewAnchor> anchor_;
+  std::pair<std::int64_t, std::int64_t> key_;
+};
+
+// A read-only array over `v`, owned by the view `self`.
+template <class T>
+py::array view_of(const py::object& self, const std::vector<T>& v) {
+  py::array a(py::dtype::of<T>(), {static_cast<py::ssize_t>(v.size())}, {}, v.data(), self);
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return a;
+}
+
+template <class F>
+auto view_field(F field) {
+  return [field](const py::object& self) {
+    const EngineView& v = self.cast<const EngineView&>();
+    return view_of(self, field(v.sim()));
+  };
+}
+
+void bind_engine_view(py::module_& m) {
+  py::class_<EngineView>(m, "EngineView")
+      .def_property_readonly("valid", &EngineView::valid)
+      .def_property_readonly("step", &EngineView::step)
+      .def("check", &EngineView::check)
+      .def_property_readonly("ids", view_field([](const Simulation& s) -> auto& { return s.state().id; }))
+      .def_property_readonly("species", view_field([](const Simulation& s) -> auto& { return s.state().species; }))
+      .def_property_readonly("x", view_field([](const Simulation& s) -> auto& { return s.state().x; }))
+      .def_property_readonly("y", view_field([](const Simulation& s) -> auto& { return s.state().y; }))
+      .def_property_readonly("vx", view_field([](const Simulation& s) -> auto& { return s.state().vx; }))
+      .def_property_readonly("vy", view_field([](const Simulation& s) -> auto& { return s.state().vy; }))
+      .def_property_readonly("omega", view_field([](const Simulation& s) -> auto& { return s.state().omega; }))
+      .def_property_readonly("fx", view_field([](const Simulation& s) -> auto& { return s.force_x(); }))
+      .def_property_readonly("fy", view_field([](const Simulation& s) -> auto& { return s.force_y(); }));
+}
 
 }  // namespace
 
 void bind_simulation(py::module_& m) {
+  bind_engine_view(m);
   py::class_<PySimulation>(m, "Simulation")
       .def(py::init(&PySimulation::create), py::arg("config"), py::arg("sets"),
            py::arg("start_from"), py::arg("threads"))
@@ -248,6 +370,10 @@ void bind_simulation(py::module_& m) {
       .def("write_state", &PySimulation::write_state)
       .def("set_state", &PySimulation::set_state, py::arg("positions"), py::arg("velocities"),
            py::arg("max_overlap"))
+      .def("run", &PySimulation::run)
+      .def("view", [](py::object self) {
+        return EngineView(self, self.cast<const PySimulation&>());
+      })
       .def_readwrite("interrupt_checkpoint", &PySimulation::interrupt_checkpoint_)
       .def_property_readonly("positions", &PySimulation::positions)
       .def_property_readonly("velocities", &PySimulation::velocities)

@@ -14,6 +14,7 @@
 #include "shields/protocols/run_checkpoint.hpp"
 #include "shields/protocols/run_lock.hpp"
 #include "shields/protocols/run_loop.hpp"
+#include "shields/protocols/run_outputs.hpp"
 #include "shields/protocols/run_setup.hpp"
 #include "shields/protocols/signals.hpp"
 
@@ -123,17 +124,41 @@ int signalled_in_setup() {
   return exit_signalled(sig);
 }
 
+namespace {
+
+// A fresh run in options.out, its options checked, of the bed `make_loop` gives the run loop:
+// start_run and run_simulation.
+template <class MakeLoop>
+int run_fresh(const ParamSet& params, const RunOptions& options, MakeLoop make_loop) {
+  check_schedule_protocol(params, options);
+  if (const int rc = signalled_in_setup()) return rc;
+  const auto lock = prepare_directory(options.out, options);
+  RunLoop run = make_loop();
+  run.start();
+  return run.execute();
+}
+
+}  // namespace
+
 int start_run(ParamSet params, const RunOptions& options) {
   install_stop_signals();
   check_run_options(options);
   // Everything is validated and loaded before the directory is touched.
   RunSetup setup = setup_run(std::move(params));
-  check_schedule_protocol(setup.params, options);
-  if (const int rc = signalled_in_setup()) return rc;
-  const auto lock = prepare_directory(options.out, options);
-  RunLoop run(std::move(setup.params), options, std::move(setup.sim));
-  run.start();
-  return run.execute();
+  return run_fresh(setup.params, options, [&] {
+    return RunLoop(std::move(setup.params), options, std::move(setup.sim));
+  });
+}
+
+int run_simulation(ParamSet params, const RunOptions& options, Simulation& sim) {
+  install_stop_signals();
+  check_run_options(options);
+  // What setup_run checks of a configuration, before the directory is touched.
+  check_output_intervals(params, sim.model().dt);
+  make_protocol(params, sim.model());
+  return run_fresh(params, options, [&] {
+    return RunLoop(std::move(params), options, sim, RunLoop::Borrowed{});
+  });
 }
 
 int resume_run(const RunOptions& options) {

@@ -50,6 +50,11 @@ void check_run_options(const RunOptions& options);
 
 // Starts a run. Validates everything before writing anything.
 int start_run(ParamSet params, const RunOptions& options);
+// Runs the protocol of `params` on a bed already in memory (the Python module's Simulation.run,
+// docs/python.md): as start_run, with `sim` as the start state in place of setup_run's, which
+// `params` must describe (system.n, the model). `sim` is left at the step where the run ended or
+// stopped (also when it throws).
+int run_simulation(ParamSet params, const RunOptions& options, Simulation& sim);
 // Continues the run in options.out from its checkpoint.
 int resume_run(const RunOptions& options);
 

@@ -24,9 +24,17 @@ double SimulationBed::failure_depth(double a_thresh) {
 }
 
 RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation sim)
+    : RunLoop(std::move(params), options, std::make_unique<Simulation>(std::move(sim)), nullptr) {}
+
+RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation& sim, Borrowed)
+    : RunLoop(std::move(params), options, nullptr, &sim) {}
+
+RunLoop::RunLoop(ParamSet params, const RunOptions& options, std::unique_ptr<Simulation> own,
+                 Simulation* borrowed)
     : params_(std::move(params)),
       opt_(options),
-      sim_(std::move(sim)),
+      own_(std::move(own)),
+      sim_(borrowed ? *borrowed : *own_),
       bed_(sim_),
       protocol_(make_protocol(params_, sim_.model())),
       outputs_(params_, opt_.out, sim_.model()),

@@ -35,6 +35,10 @@ class SimulationBed final : public Bed {
 class RunLoop {
  public:
   RunLoop(ParamSet params, const RunOptions& options, Simulation sim);
+  // A run of a bed that its caller owns and keeps (run_simulation, run.hpp): `sim` outlives the
+  // loop, which leaves it at the step where the run ended or stopped.
+  struct Borrowed {};
+  RunLoop(ParamSet params, const RunOptions& options, Simulation& sim, Borrowed);
   // A fresh run: config.toml, empty output files, the protocol's start, and a first checkpoint
   // (so that a run stopped by a full disk at any moment can be resumed).
   void start();
@@ -50,9 +54,13 @@ class RunLoop {
   void write_checkpoint(double wall_seconds);
   void finish(std::int64_t steps_this_session, double session_wall);
 
+  RunLoop(ParamSet params, const RunOptions& options, std::unique_ptr<Simulation> own,
+          Simulation* borrowed);
+
   ParamSet params_;
   RunOptions opt_;
-  Simulation sim_;
+  std::unique_ptr<Simulation> own_;  // the bed of a run that owns it (null: borrowed)
+  Simulation& sim_;
   SimulationBed bed_;
   std::unique_ptr<Protocol> protocol_;
   RunOutputs outputs_;
