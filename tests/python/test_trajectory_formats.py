@@ -117,3 +117,28 @@ def test_malformed_lammps_dumps_are_refused_naming_file_and_line(runs, tmp_path)
         f.write("not a dump\n")
     with pytest.raises(shields.Error, match="line 1: expected 'ITEM: TIMESTEP'"):
         shields.read_trajectory(d)
+
+
+def test_h5md_species_element(runs, tmp_path):
+    """particles/all/species (H5MD 1.1): one integer per grain, time-independent, 0 small and 1
+    large, read back into every frame; a file without it (older runs) reads as before."""
+    import h5py
+    path = os.path.join(runs["h5md"], "trajectory.h5")
+    with h5py.File(path, "r") as f:
+        species = f["particles/all/species"]
+        assert isinstance(species, h5py.Dataset) and species.dtype.kind == "i"
+        values = species[...]
+        ids = f["particles/all/id/value"][0]
+        diameters = f["particles/all/diameter/value"][0]
+    assert values.shape == ids.shape
+    np.testing.assert_array_equal(values, (diameters > 1).astype(values.dtype))
+    assert set(values) == {0, 1}
+    traj = shields.read_trajectory(path)
+    for frame in (traj[0], traj[-1]):
+        np.testing.assert_array_equal(frame["species"], values)
+    old = copy_run(runs["h5md"], tmp_path / "old")
+    with h5py.File(os.path.join(old, "trajectory.h5"), "a") as f:
+        del f["particles/all/species"]
+    frame = shields.read_trajectory(old)[-1]
+    assert "species" not in frame
+    np.testing.assert_array_equal(frame["x"], traj[-1]["x"])

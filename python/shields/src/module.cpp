@@ -68,6 +68,7 @@ py::dict frame_dict(const trajectory::Frame& f) {
   d["phi"] = to_array(f.phi);
   if (trajectory::has_forces(f)) d["fx"] = to_array(f.fx), d["fy"] = to_array(f.fy);
   if (trajectory::has_spin(f)) d["omega"] = to_array(f.omega);
+  if (!f.species.empty()) d["species"] = to_array(f.species);
   return d;
 }
 

@@ -35,6 +35,7 @@ trajectory::Frame make_frame(Simulation& sim, bool with_forces) {
   if (with_forces) f.fx.resize(n), f.fy.resize(n);
   const bool spin = sim.model().frictional();
   if (spin) f.omega.resize(n);
+  f.species.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = order[k];
     f.id[k] = s.id[i];
@@ -43,6 +44,7 @@ trajectory::Frame make_frame(Simulation& sim, bool with_forces) {
     f.vx[k] = s.vx[i];
     f.vy[k] = s.vy[i];
     f.diameter[k] = sim.model().species[s.species[i]].diameter;
+    f.species[k] = s.species[i];
     f.phi[k] = phi[i];
     if (spin) f.omega[k] = s.omega[i];
     if (with_forces) {

@@ -32,6 +32,7 @@ void check_frame(const Frame& frame, const char* context) {
     check_length(context, "fy", frame.fy.size(), n);
   }
   if (has_spin(frame)) check_length(context, "omega", frame.omega.size(), n);
+  if (!frame.species.empty()) check_length(context, "species", frame.species.size(), n);
   if (!(frame.width > 0.0) || !std::isfinite(frame.width)) {
     throw Error(fmt::format("{}: frame width {} is not a positive number", context, frame.width));
   }

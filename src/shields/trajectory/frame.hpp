@@ -16,6 +16,7 @@ struct Frame {
   std::vector<std::int64_t> id;
   std::vector<double> x, y, vx, vy, diameter, phi, fx, fy;  // fx, fy may be empty
   std::vector<double> omega;  // angular velocity; empty for frictionless runs (no rotation)
+  std::vector<std::int64_t> species;  // 0 small, 1 large; empty where not known (a CSV frame)
 };
 
 // Number of grains (the length of x).

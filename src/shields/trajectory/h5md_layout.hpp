@@ -28,6 +28,9 @@ inline const char* kParticles = "/particles/all";
 inline const char* kForcePath = "/particles/all/force";
 inline const char* kSpinPath = "/particles/all/angular_velocity";
 inline const char* kPositionPath = "/particles/all/position";
+// H5MD 1.1's species element, time-independent (the grains are stored in id order): a dataset
+// of one integer per grain, 0 small, 1 large (docs/formats.md). Absent in older files.
+inline const char* kSpeciesPath = "/particles/all/species";
 
 // An opened element: its group and its step, time and value datasets.
 struct Element {

@@ -62,6 +62,13 @@ Frame read_frame_unisolated(const std::filesystem::path& path, std::size_t index
              rows.data(spec.quantity), spec.item_dims, spec.path + "/value");
   }
   rows.to_frame(frame);
+  if (link_exists(file.get(), kSpeciesPath)) {
+    H5Handle species = open_dataset(file.get(), kSpeciesPath);
+    frame.species = read_all_int64(species.get());
+    if (frame.species.size() != dims[1])
+      throw Error(fmt::format("{}: {} holds {} values for {} grains", path.string(), kSpeciesPath,
+                              frame.species.size(), dims[1]));
+  }
   H5Handle edges = open_dataset(file.get(), std::string(kParticles) + "/box/edges");
   frame.width = read_all_doubles(edges.get()).at(0);
   return frame;

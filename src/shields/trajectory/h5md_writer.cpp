@@ -188,6 +188,8 @@ void H5mdWriter::append(const Frame& frame) {
   if (!state_) throw Error("H5MD writer: append() before open()");
   State& s = *state_;
   check_matches(frame, s.n, s.width, s.with_forces, s.with_spin, s.path);
+  if (!frame.species.empty() && !link_exists(s.file.get(), kSpeciesPath))
+    write_fixed_int64(s.file.get(), kSpeciesPath, frame.species);
   FrameRows rows = FrameRows::from_frame(frame);
   for (auto& element : s.elements) {
     write_row(element.step.get(), H5T_NATIVE_INT64, s.frames, &frame.step);

@@ -126,16 +126,28 @@ void write_int_attribute(hid_t object, const std::string& name, const std::vecto
   write_attribute(object, name, H5T_NATIVE_INT, space.get(), values.data());
 }
 
-void write_fixed_doubles(hid_t parent, const std::string& name, const std::vector<double>& values) {
-  const hsize_t count = values.size();
+namespace {
+
+void write_fixed(hid_t parent, const std::string& name, hid_t file_type, hid_t memory_type,
+                 hsize_t count, const void* values) {
   H5Handle space = check_id(H5Screate_simple(1, &count, nullptr), H5Sclose, "array space");
   H5Handle properties = untimed(H5P_DATASET_CREATE);
-  H5Handle dataset = check_id(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.get(),
+  H5Handle dataset = check_id(H5Dcreate2(parent, name.c_str(), file_type, space.get(),
                                          H5P_DEFAULT, properties.get(), H5P_DEFAULT),
                               H5Dclose, "cannot create dataset " + name);
-  check_status(
-      H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
-      "cannot write dataset " + name);
+  check_status(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values),
+               "cannot write dataset " + name);
+}
+
+}  // namespace
+
+void write_fixed_doubles(hid_t parent, const std::string& name, const std::vector<double>& values) {
+  write_fixed(parent, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.size(), values.data());
+}
+
+void write_fixed_int64(hid_t parent, const std::string& name,
+                       const std::vector<std::int64_t>& values) {
+  write_fixed(parent, name, H5T_STD_I64LE, H5T_NATIVE_INT64, values.size(), values.data());
 }
 
 std::vector<hsize_t> dataset_dims(hid_t dataset) {

@@ -47,6 +47,7 @@ void write_int_attribute(hid_t object, const std::string& name, const std::vecto
 
 // A fixed dataset of doubles, 1-D.
 void write_fixed_doubles(hid_t parent, const std::string& name, const std::vector<double>& values);
+void write_fixed_int64(hid_t parent, const std::string& name, const std::vector<std::int64_t>& values);
 std::vector<double> read_all_doubles(hid_t dataset);
 std::vector<std::int64_t> read_all_int64(hid_t dataset);
 
