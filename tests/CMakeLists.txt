@@ -51,6 +51,8 @@ if(SHIELDS_PYTHON)
     set_tests_properties(python.${name} PROPERTIES LABELS python ENVIRONMENT
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SHIELDS_SOURCE_DIR=${PROJECT_SOURCE_DIR};SHIELDS_BINARY=${PROJECT_BINARY_DIR}/bin/shields;SHIELDS_BUILD_DIR=${PROJECT_BINARY_DIR};SHIELDS_PYTHON_INSTALL_DIR=${SHIELDS_PYTHON_INSTALL_DIR};CMAKE_COMMAND=${CMAKE_COMMAND}")
   endforeach()
+  # pip's fresh path compiles the library in its own tree: minutes, so not in `make test`.
+  set_tests_properties(python.test_pip_install_fresh PROPERTIES LABELS "python;long" TIMEOUT 3600)
 endif()
 
 # Code shape: no function under src/ or python/ longer than 120 lines (scripts/function_lengths.py).
