@@ -79,6 +79,28 @@ TEST(SweepCost, ProtocolBRampsAtTheStaticRateAndRelaxesAndHoldsAtTheMobileRate) 
   EXPECT_DOUBLE_EQ(fc.mobile_time, 0.0);
 }
 
+TEST(SweepCost, AToleranceForPhiScalesEachRateByItsRecordedFactor) {
+  const std::string b_run =
+      "[system]\nn = 40\nwidth = 10.0\n[run]\nprotocol = \"B\"\ntheta_start = 0.1\n"
+      "theta_max = 1.0\nt_hold_max = 7.0\nt_max = 500.0\n";
+  const RunCost exact = estimate_run(expand_plan(parse(b_run))[0].config, kRates);
+  const RunCost tol =
+      estimate_run(expand_plan(parse(b_run + "[model]\nphi_tolerance = 0.001\n"))[0].config, kRates);
+  EXPECT_DOUBLE_EQ(tol.particle_steps, exact.particle_steps);
+  const double n_static = 40 * std::ceil(exact.static_time / dt_of(5000.0, 1.0 / 40.0));
+  const double static_s = n_static / kRates.static_rate;
+  const double mobile_s = exact.core_seconds - static_s;
+  EXPECT_NEAR(tol.core_seconds,
+              static_s / kRates.tolerant_static_factor + mobile_s / kRates.tolerant_mobile_factor,
+              1e-9 * exact.core_seconds);
+  // b = 0 needs no φ: the tolerance changes nothing.
+  const RunCost flat = estimate_run(
+      expand_plan(parse(b_run + "[model]\nb = 0.0\nphi_tolerance = 0.001\n"))[0].config, kRates);
+  const RunCost flat_exact =
+      estimate_run(expand_plan(parse(b_run + "[model]\nb = 0.0\n"))[0].config, kRates);
+  EXPECT_DOUBLE_EQ(flat.core_seconds, flat_exact.core_seconds);
+}
+
 TEST(SweepCost, PlanTotalsChainsAndWallOnPCores) {
   const Plan plan = parse(sweep_test::twelve_run_plan());
   const auto runs = expand_plan(plan);

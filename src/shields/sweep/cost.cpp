@@ -59,7 +59,10 @@ RunCost estimate_run(const ParamSet& config, const Throughput& rates) {
   const double s_static = std::ceil(t_static / model.dt), s_mobile = std::ceil(t_mobile / model.dt);
   c.steps = s_static + s_mobile;
   c.particle_steps = n * c.steps;
-  c.core_seconds = n * s_static / rates.static_rate + n * s_mobile / rates.mobile_rate;
+  const bool tolerant = model.phi_tolerance > 0 && model.needs_phi_every_step();
+  const double fs = tolerant ? rates.tolerant_static_factor : 1.0;
+  const double fm = tolerant ? rates.tolerant_mobile_factor : 1.0;
+  c.core_seconds = n * s_static / (rates.static_rate * fs) + n * s_mobile / (rates.mobile_rate * fm);
   return c;
 }
 

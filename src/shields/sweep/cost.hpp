@@ -15,6 +15,10 @@ struct Throughput {
   double static_rate = 0;  // a bed at rest (protocol B's ramp)
   double mobile_rate = 0;  // a bed in motion (protocol A, B's holds, fixed runs)
   std::string source;      // where the numbers come from, printed with every estimate
+  // With model.phi_tolerance > 0 (docs/model.md §4) each rate is multiplied by its factor: the
+  // recorded ratio of whole runs with ε = 1e-3 to the exact model's (docs/sweep.md, Costs).
+  double tolerant_static_factor = 2.29;
+  double tolerant_mobile_factor = 0.89;
 };
 
 // The simulated time one run can take and what it costs. For protocol A: t_max (an upper bound;
