@@ -16,7 +16,7 @@
 #include "shields/model/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/model/spelling.hpp"
-#include "shields/protocols/registry.hpp"
+#include "shields/model/protocol_table.hpp"
 #include "shields/trajectory/durable_file.hpp"
 
 namespace shields {

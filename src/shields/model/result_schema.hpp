@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "shields/protocols/registry.hpp"
+#include "shields/model/protocol_table.hpp"
 
 namespace shields {
 

@@ -14,7 +14,7 @@ void Protocol::end(std::string status) {
   const std::vector<std::string> allowed = e ? statuses_of(*e) : std::vector<std::string>{};
   if (std::find(allowed.begin(), allowed.end(), status) == allowed.end())
     throw std::logic_error(fmt::format("protocol {} ends with status '{}', which its registry row "
-                                       "(registry.hpp) does not list",
+                                       "(model/protocol_table.hpp) does not list",
                                        name(), status));
   ended_ = true;
   status_ = std::move(status);
@@ -22,7 +22,7 @@ void Protocol::end(std::string status) {
 
 std::unique_ptr<Protocol> make_protocol(const ParamSet& params, const Model& model) {
   const std::string& name = params.string("run.protocol");
-  if (const ProtocolEntry* e = find_protocol(name)) return e->make(params, model);
+  if (const ProtocolFactory make = find_factory(name)) return make(params, model);
   throw Error(fmt::format("run.protocol = '{}' has no implementation", name));
 }
 

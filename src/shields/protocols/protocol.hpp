@@ -6,7 +6,8 @@
 // ("protocol.<name>"), and fills its own result fields of summary.json. The run loop calls
 // `start` once on a fresh run, `update` after every step until `ended()`, and `results` /
 // `write_files` at the end. A protocol is one file (protocol_<name>.cpp) and one row of
-// protocol_registry (registry.hpp), from which run.protocol takes its choices.
+// protocol_registry (model/protocol_table.hpp; factories in registry.hpp), from which run.protocol
+// takes its choices.
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -69,7 +70,7 @@ class Protocol {
   std::string status_ = "running";
 };
 
-// The protocol that run.protocol names (a row of protocol_registry, registry.hpp).
+// The protocol that run.protocol names (a row of protocol_registry, model/protocol_table.hpp).
 std::unique_ptr<Protocol> make_protocol(const ParamSet& params, const Model& model);
 
 }  // namespace shields

@@ -1,20 +1,12 @@
 #pragma once
-// The protocols, one row each: the name run.protocol takes, what the protocol does, how its runs
-// end (summary.json "status"), and the factory that its file, protocol_<name>.cpp, defines.
-//
-// Everything that lists the protocols or their statuses reads this table: the choices and the
-// documentation of run.protocol (model/params.cpp, so `shields params`, docs/parameters.md and the
-// refusal of an unknown name), the meaning of summary.json's "protocol" and "status"
-// (model/result_schema.hpp, so `shields schema`, docs/formats.md), the statuses a sweep chain's
-// `when` may name (sweep/plan.cpp), `shields run --help`, make_protocol (protocol.hpp), and
-// Protocol::end, which refuses a status its row does not list.
-// Header-only and free of the protocol classes, so that the parameter table can read it.
-#include <algorithm>
+// The factory of each protocol of model/protocol_table.hpp, in the table's order (checked below);
+// each is defined in its file, protocol_<name>.cpp. A new protocol: a row there, a factory here.
 #include <array>
 #include <memory>
 #include <string>
 #include <string_view>
-#include <vector>
+
+#include "shields/model/protocol_table.hpp"
 
 namespace shields {
 
@@ -30,67 +22,34 @@ std::unique_ptr<Protocol> make_protocol_a(const ParamSet& params, const Model& m
 std::unique_ptr<Protocol> make_protocol_b(const ParamSet& params, const Model& model);
 std::unique_ptr<Protocol> make_schedule_protocol(const ParamSet& params, const Model& model);
 
-struct ProtocolEntry {
-  const char* name;      // a choice of run.protocol
-  const char* summary;   // what a run of it does, for the parameter's documentation
-  const char* statuses;  // how its runs end, ", "-separated: the values of summary.json "status"
-  // Whether it continues a bed: it needs run.start_from and starts at run.theta_start, or (0) at
-  // the Θ the start state was made at (protocols/run_setup.cpp).
-  bool continues_a_bed;
+struct ProtocolFactoryEntry {
+  const char* name;
   ProtocolFactory make;
 };
 
-inline constexpr std::array protocol_registry{
-    ProtocolEntry{"fixed", "constant Θ for t_max", "completed", false, make_fixed_protocol},
-    ProtocolEntry{"A", "mobile to rest", "stopped, mobile", false, make_protocol_a},
-    ProtocolEntry{"B", "ramp Θ until failure", "failed, theta_max, t_max", true, make_protocol_b},
-    ProtocolEntry{"schedule", "Θ(t) from run.theta_schedule for t_max", "completed", false,
-                  make_schedule_protocol},
+inline constexpr std::array protocol_factories{
+    ProtocolFactoryEntry{"fixed", make_fixed_protocol},
+    ProtocolFactoryEntry{"A", make_protocol_a},
+    ProtocolFactoryEntry{"B", make_protocol_b},
+    ProtocolFactoryEntry{"schedule", make_schedule_protocol},
 };
 
-// The row named `name`, or nullptr.
-inline const ProtocolEntry* find_protocol(const std::string& name) {
-  for (const auto& e : protocol_registry)
-    if (name == e.name) return &e;
+// One factory per row of the table, in its order.
+constexpr bool factories_match_table() {
+  if (protocol_factories.size() != protocol_registry.size()) return false;
+  for (std::size_t k = 0; k < protocol_factories.size(); ++k)
+    if (std::string_view(protocol_factories[k].name) != std::string_view(protocol_registry[k].name))
+      return false;
+  return true;
+}
+static_assert(factories_match_table(),
+              "protocols/registry.hpp: one factory per row of model/protocol_table.hpp, in order");
+
+// The factory of the protocol named `name`, or nullptr.
+inline ProtocolFactory find_factory(const std::string& name) {
+  for (const auto& f : protocol_factories)
+    if (name == f.name) return f.make;
   return nullptr;
-}
-
-// The names, in registry order.
-inline std::vector<std::string> protocol_names() {
-  std::vector<std::string> names;
-  for (const auto& e : protocol_registry) names.emplace_back(e.name);
-  return names;
-}
-
-// The statuses of one row.
-inline std::vector<std::string> statuses_of(const ProtocolEntry& e) {
-  std::vector<std::string> out;
-  for (std::string_view rest = e.statuses; !rest.empty();) {
-    const std::size_t comma = rest.find(", ");
-    out.emplace_back(rest.substr(0, comma));
-    rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 2);
-  }
-  return out;
-}
-
-// Every status of every protocol, in registry order, each once: the values of summary.json
-// "status" and of a sweep chain's `when`.
-inline std::vector<std::string> run_statuses() {
-  std::vector<std::string> out;
-  for (const auto& e : protocol_registry)
-    for (auto& s : statuses_of(e))
-      if (std::find(out.begin(), out.end(), s) == out.end()) out.push_back(std::move(s));
-  return out;
-}
-
-// "fixed, A or B".
-inline std::string protocol_name_list() {
-  std::string out;
-  for (std::size_t k = 0; k < protocol_registry.size(); ++k) {
-    if (k > 0) out += k + 1 == protocol_registry.size() ? " or " : ", ";
-    out += protocol_registry[k].name;
-  }
-  return out;
 }
 
 }  // namespace shields
