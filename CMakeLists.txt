@@ -122,8 +122,30 @@ set(core_defs)
 if(SHIELDS_OPENMP)
   set(core_defs SHIELDS_HAVE_OPENMP=1)
 endif()
-shields_module(shields_core DIRS model kernels engine protocols io DEPS ${core_deps} shields_trajectory
+# The layers under the run (scripts/check_layers.py holds the includes each may make; docs/model.md,
+# "Layers"): kernels, model, engine, io, protocols (the run around the protocols), each linking
+# only the layers below it; shields_core is all of them.
+shields_module(shields_kernels DIRS kernels DEPS fmt::fmt)
+shields_module(shields_model DIRS model DEPS shields_kernels shields_trajectory PkgConfig::TOMLPP
+               fmt::fmt nlohmann_json::nlohmann_json)
+shields_module(shields_engine DIRS engine DEPS shields_model shields_kernels ${core_deps}
                DEFS ${core_defs})
+shields_module(shields_io DIRS io DEPS shields_engine shields_model shields_trajectory)
+shields_module(shields_run DIRS protocols DEPS shields_io shields_engine shields_model)
+add_library(shields_core INTERFACE)
+target_link_libraries(shields_core INTERFACE shields_run shields_io shields_engine shields_model
+                      shields_kernels)
+# The build fails on an include that runs up the layers.
+find_program(SHIELDS_LAYER_PYTHON NAMES python3)
+if(SHIELDS_LAYER_PYTHON)
+  add_custom_target(check_layers ALL
+                    COMMAND ${SHIELDS_LAYER_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py
+                            ${SRC}
+                    COMMENT "Checking the layers' includes (scripts/check_layers.py)")
+  add_dependencies(shields_kernels check_layers)
+else()
+  message(STATUS "python3 not found: the layers' includes are not checked at build time")
+endif()
 set(sweep_deps shields_core shields_sqlite)
 if(SHIELDS_MPI)
   list(APPEND sweep_deps MPI::MPI_CXX)

@@ -67,6 +67,11 @@ if(SHIELDS_PYTHON3)
            COMMAND ${SHIELDS_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/doc_citations.py
                    ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/python ${PROJECT_SOURCE_DIR}/tests)
   set_tests_properties(style.doc_citations PROPERTIES LABELS style)
+  # No include runs up the layers (scripts/check_layers.py; also a step of the build).
+  add_test(NAME style.layers
+           COMMAND ${SHIELDS_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py
+                   ${PROJECT_SOURCE_DIR}/src)
+  set_tests_properties(style.layers PROPERTIES LABELS style)
 endif()
 
 # The libFuzzer harnesses of tests/fuzz, replayed over their committed corpora (seeds and every
