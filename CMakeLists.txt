@@ -109,7 +109,8 @@ function(shields_module name)
 endfunction()
 
 shields_module(shields_sqlite DIRS sqlite DEPS SQLite::SQLite3 fmt::fmt)
-shields_module(shields_analysis DIRS analysis DEPS GSL::gsl fmt::fmt nlohmann_json::nlohmann_json shields_sqlite)
+shields_module(shields_analysis DIRS analysis DEPS GSL::gsl fmt::fmt nlohmann_json::nlohmann_json shields_sqlite
+               shields_model)
 shields_module(shields_trajectory DIRS trajectory DEPS hdf5::hdf5 fmt::fmt)
 if(SHIELDS_FUZZ)  # libFuzzer's convention; lowers the isolated HDF5 reader's limits
   target_compile_definitions(shields_trajectory PRIVATE FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)

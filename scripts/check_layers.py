@@ -18,7 +18,7 @@ LAYERS = {
     "engine": ["model", "kernels"],                    # the simulation
     "io": ["engine", "model", "kernels", "trajectory"],  # checkpoints, state files
     "protocols": ["io", "engine", "model", "kernels", "trajectory"],  # the run around a protocol
-    "analysis": ["model", "sqlite"],                   # tables from catalogs (model: headers)
+    "analysis": ["model", "sqlite"],                   # tables from catalogs
     "sweep": ["protocols", "io", "engine", "model", "kernels", "trajectory", "sqlite"],
     "cli": ["sweep", "analysis", "protocols", "io", "engine", "model", "kernels", "trajectory",
             "sqlite"],

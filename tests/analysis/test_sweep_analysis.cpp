@@ -8,12 +8,16 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+
+#include "shields/model/params.hpp"
+#include "shields/model/protocol_table.hpp"
 #include <nlohmann/json.hpp>
 
 #include "shields/analysis/sweep_analysis.hpp"
@@ -263,6 +267,40 @@ TEST_F(SweepAnalysis, NoDoneRunsIsAnError) {
   write_catalog({});
   EXPECT_THROW(shields::analysis::analyze_sweeps({dir_}, dir_ / "analysis"), std::runtime_error);
   EXPECT_THROW(shields::analysis::read_catalog(dir_ / "nowhere"), std::runtime_error);
+}
+
+TEST_F(SweepAnalysis, TheParameterTableSaysWhichSettingsDefineAMeasurement) {
+  // A row marked in the table (model.phi_tolerance: "all") splits runs the analysis would pool;
+  // an unmarked one (run.skin, performance only) does not.
+  FakeRun a1{"a1", "A", "A", "stopped", 0.1}, a2{"a2", "A", "A", "stopped", 0.1};
+  a1.t_stop = 50, a2.t_stop = 60;
+  a1.columns["phi_tolerance"] = "0.0", a2.columns["phi_tolerance"] = "0.001";
+  write_catalog({a1, a2});
+  shields::analysis::SweepAnalysisOptions opt;
+  opt.n_boot = 0;
+  try {
+    shields::analysis::analyze_sweeps({dir_}, dir_ / "analysis", opt);
+    FAIL() << "pooled two phi tolerances";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("differ in phi_tolerance"), std::string::npos) << e.what();
+  }
+  fs::remove(dir_ / "catalog.sqlite");
+  a1.columns = {{"skin", "0.3"}}, a2.columns = {{"skin", "0.5"}};
+  write_catalog({a1, a2});
+  EXPECT_NO_THROW(shields::analysis::analyze_sweeps({dir_}, dir_ / "analysis", opt));
+  // Every marked row is a catalog column, and names every run, the coupled fluid or a protocol.
+  std::set<std::string> columns;
+  for (const auto& c : shields::sweep::column_table()) columns.insert(c.name);
+  int marked = 0;
+  for (const auto& spec : shields::parameter_table()) {
+    if (spec.measurement.empty()) continue;
+    ++marked;
+    EXPECT_TRUE(columns.count(spec.key)) << spec.name();
+    EXPECT_TRUE(spec.measurement == "all" || spec.measurement == "coupled" ||
+                shields::find_protocol(spec.measurement))
+        << spec.name() << ": " << spec.measurement;
+  }
+  EXPECT_GE(marked, 40);
 }
 
 TEST_F(SweepAnalysis, RunsOfOneSystemThatDifferInAProtocolSettingAreRefused) {

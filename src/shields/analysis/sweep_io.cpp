@@ -15,6 +15,7 @@
 
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/analysis/sweep_io.hpp"
+#include "shields/model/params.hpp"
 #include "shields/sqlite/read_only.hpp"
 #include "shields/model/model.hpp"
 #include "shields/model/result_schema.hpp"
@@ -27,22 +28,21 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 namespace {
 
 // The parameters that define the measurement besides the system's key (RunRecord::settings), as
-// (column, value); a column missing from an older catalog is left out.
+// (column, value): the rows of the parameter table that say so (ParamSpec::measurement), every
+// run's, the coupled fluid's and each protocol's; a column missing from an older catalog is left
+// out.
 class SettingsColumns {
  public:
-  explicit SettingsColumns(const std::map<std::string, int>& index)
-      : common_(find(index, {"size_ratio", "large_fraction", "stiffness", "reference_diameter",
-                             "phi_wall", "phi_tolerance", "fluid_profile", "step_in_bed",
-                             "step_phi", "step_width", "drag_law", "drag_reynolds",
-                             "drag_hindrance", "a_thresh", "v_thresh", "rep_factor", "friction",
-                             "tangential_stiffness_ratio", "tangential_damping", "wall_friction",
-                             "surface_bin", "dt_fraction", "t_max"})),
-        coupled_(find(index, {"grid_spacing", "height", "update_interval", "kappa", "phi_max",
-                              "mixing_length", "van_driest_a"})),
-        a_(find(index, {"initial_fraction"})),
-        b_(find(index, {"theta_start", "check_window", "ramp_fraction", "t_hold_max", "theta_max",
-                        "mobile_accel_ratio", "mobile_speed", "mobile_measure", "mobile_flux",
-                        "hold_sample_interval", "mobilization_fraction"})) {}
+  explicit SettingsColumns(const std::map<std::string, int>& index) {
+    for (const ParamSpec& spec : parameter_table()) {
+      if (spec.measurement.empty()) continue;
+      const auto it = index.find(spec.key);
+      if (it == index.end()) continue;
+      if (spec.measurement == "all") common_.emplace_back(spec.key, it->second);
+      else if (spec.measurement == "coupled") coupled_.emplace_back(spec.key, it->second);
+      else by_protocol_[spec.measurement].emplace_back(spec.key, it->second);
+    }
+  }
 
   std::vector<std::pair<std::string, std::string>> of(sqlite3_stmt* st, const std::string& protocol,
                                                       bool coupled) const {
@@ -55,20 +55,14 @@ class SettingsColumns {
     };
     add(common_);
     if (coupled) add(coupled_);
-    if (protocol == "A") add(a_);
-    if (protocol == "B") add(b_);
+    if (const auto it = by_protocol_.find(protocol); it != by_protocol_.end()) add(it->second);
     return out;
   }
 
  private:
   using Cols = std::vector<std::pair<std::string, int>>;
-  static Cols find(const std::map<std::string, int>& index, std::initializer_list<const char*> names) {
-    Cols cols;
-    for (const char* name : names)
-      if (const auto it = index.find(name); it != index.end()) cols.emplace_back(name, it->second);
-    return cols;
-  }
-  Cols common_, coupled_, a_, b_;
+  Cols common_, coupled_;
+  std::map<std::string, Cols> by_protocol_;
 };
 
 }  // namespace
