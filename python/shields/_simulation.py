@@ -261,7 +261,8 @@ class Simulation:
 
     @property
     def observables(self):
-        """a_max, mean_vx, max_speed, kinetic_energy, contacts of the last step, and at_rest."""
+        """The step observables of the last step (mean_vx, a_max, max_speed, kinetic_energy,
+        contacts, and rotational_energy with friction; model/observables.hpp), and at_rest."""
         return self._core.observables
 
     @property

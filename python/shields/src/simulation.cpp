@@ -78,11 +78,11 @@ Array phi_of(Simulation& sim) {
 py::dict observables_of(const Simulation& sim) {
   const auto& o = sim.observables();
   py::dict d;
-  d["a_max"] = o.a_max;
-  d["mean_vx"] = o.mean_vx;
-  d["max_speed"] = o.max_speed;
-  d["kinetic_energy"] = o.kinetic_energy;
-  d["contacts"] = o.contacts;
+  for (const Observable& ob : step_observables) {  // model/observables.hpp
+    if (ob.frictional_only && !sim.model().frictional()) continue;
+    if (ob.count) d[ob.name] = ob.count(o);
+    else d[ob.name] = ob.real(o);
+  }
   d["at_rest"] = sim.at_rest();
   return d;
 }

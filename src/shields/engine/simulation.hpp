@@ -35,17 +35,9 @@
 #include "shields/kernels/lens_table.hpp"
 #include "shields/kernels/tangential_contact.hpp"
 #include "shields/model/model.hpp"
+#include "shields/model/observables.hpp"
 
 namespace shields {
-
-struct StepObservables {
-  double a_max = 0;        // max_i |a_i| (x dropped for wall grains), g'
-  double mean_vx = 0;      // mean horizontal grain velocity, V_s
-  double max_speed = 0;    // max_i |v_i|, V_s
-  double kinetic_energy = 0;     // translational
-  double rotational_energy = 0;  // Σ ½ I_i ω_i² (zero without friction)
-  std::int64_t contacts = 0;  // grain-grain + grain-wall contacts
-};
 
 // Per-grain force-moment tensor M^i = (1/r_i) Σ_j F^ij ⊗ r^ij (r_i grain radius, r^ij branch
 // vector to the contact point), components xx, xy, yx, yy.

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "shields/model/observables.hpp"
 #include "shields/model/protocol_table.hpp"
 
 namespace shields {
@@ -29,8 +30,19 @@ inline std::string protocol_statuses() {
   return out;
 }
 
+// The results.final.* rows: the step observables summary.json keeps (model/observables.hpp).
+inline std::vector<ResultField> final_observable_fields() {
+  std::vector<ResultField> out;
+  for (const Observable& o : step_observables)
+    if (o.catalog)
+      out.push_back({std::string("results.final.") + o.name, o.type, o.unit, "all", o.catalog,
+                     std::string(o.meaning) + " at the end"});
+  return out;
+}
+
 inline const std::vector<ResultField>& result_schema() {
-  static const std::vector<ResultField> fields = {
+  static const std::vector<ResultField> fields = [] {
+    std::vector<ResultField> f = {
       {"shields_version", "TEXT", "-", "all", "", "version of shields that ran it"},
       {"protocol", "TEXT", "-", "all", "", "run.protocol: " + protocol_name_list()},
       {"status", "TEXT", "-", "all", "status", "how the run ended: " + protocol_statuses()},
@@ -57,14 +69,9 @@ inline const std::vector<ResultField>& result_schema() {
        "permanence at the horizon run.t_max from each hold's start"},
       {"results.events", "JSON", "-", "B", "",
        "every event of the ramp: theta, start, end, kind, first_mobile, failure_depth (as events.csv)"},
-      {"results.final.mean_vx", "REAL", "V_s", "all", "final_mean_vx",
-       "mean horizontal grain velocity v̄_g at the end"},
-      {"results.final.a_max", "REAL", "g'", "all", "final_a_max", "largest |a_i| at the end"},
-      {"results.final.max_speed", "REAL", "V_s", "all", "", "largest |v_i| at the end"},
-      {"results.final.kinetic_energy", "REAL", "m_s V_s^2", "all", "final_kinetic_energy",
-       "kinetic energy at the end"},
-      {"results.final.contacts", "INTEGER", "1", "all", "final_contacts",
-       "grain-grain and grain-wall contacts at the end"},
+    };
+    for (ResultField& r : final_observable_fields()) f.push_back(std::move(r));
+    const std::vector<ResultField> rest = {
       {"results.final.surface_height", "REAL", "D_s", "all", "final_surface_height",
        "bed surface height y_surf at the end"},
       {"performance.wall_seconds", "REAL", "s", "all", "wall_seconds",
@@ -73,7 +80,10 @@ inline const std::vector<ResultField>& result_schema() {
        "grains × steps per wall second of the last segment", false},
       {"performance.neighbor_list_builds", "INTEGER", "1", "all", "",
        "neighbour-list builds of the last segment", false},
-  };
+    };
+    f.insert(f.end(), rest.begin(), rest.end());
+    return f;
+  }();
   return fields;
 }
 

@@ -145,9 +145,14 @@ void RunOutputs::start(Simulation& sim) {
   profiles_.open(dir_ / "profiles.csv");
   // Frictional runs add the rotational kinetic energy (docs/formats.md).
   // The coupled fluid adds the transport rate q and q* (docs/formats.md).
-  ts_.write(std::string("t,theta,mean_vx,a_max,max_speed,kinetic_energy,contacts,surface_height") +
-            (sim.model().frictional() ? ",rotational_energy" : "") +
-            (sim.model().coupled_fluid() ? ",q,q_star\n" : "\n"));
+  // The columns: t, Θ, the step observables (model/observables.hpp), y_surf, the frictional ones.
+  std::string header = "t,theta";
+  for (const Observable& o : step_observables)
+    if (!o.frictional_only) header += std::string(",") + o.name;
+  header += ",surface_height";
+  for (const Observable& o : step_observables)
+    if (o.frictional_only && sim.model().frictional()) header += std::string(",") + o.name;
+  ts_.write(header + (sim.model().coupled_fluid() ? ",q,q_star\n" : "\n"));
   if (trajectory_every_)
     trajectory_.open(dir_, trajectory_format_, sim.state().size(), sim.state().width,
                      trajectory_forces_, sim.model().frictional());
@@ -219,13 +224,25 @@ void RunOutputs::timeseries_row(Simulation& sim) {
   last_ts_step_ = sim.step_count();
   const auto& o = sim.observables();
   const double ys = surface_height(sim);
-  require_finite({sim.time(), sim.model().theta, o.mean_vx, o.a_max, o.max_speed, o.kinetic_energy,
-                  ys, o.rotational_energy},
-                 [&] { return fmt::format("timeseries.csv (t = {}, step {})", sim.time(), sim.step_count()); });
-  std::string row = fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g}",
-                                sim.time(), sim.model().theta, o.mean_vx, o.a_max, o.max_speed,
-                                o.kinetic_energy, o.contacts, ys);
-  if (sim.model().frictional()) row += fmt::format(",{:.17g}", o.rotational_energy);
+  const auto where = [&] {
+    return fmt::format("timeseries.csv (t = {}, step {})", sim.time(), sim.step_count());
+  };
+  require_finite({sim.time(), sim.model().theta, ys}, where);
+  std::string row = fmt::format("{:.17g},{:.17g}", sim.time(), sim.model().theta);
+  const auto add = [&](const Observable& ob) {
+    if (ob.count) {
+      row += fmt::format(",{}", ob.count(o));
+      return;
+    }
+    const double v = ob.real(o);
+    require_finite({v}, where);
+    row += fmt::format(",{:.17g}", v);
+  };
+  for (const Observable& ob : step_observables)
+    if (!ob.frictional_only) add(ob);
+  row += fmt::format(",{:.17g}", ys);
+  for (const Observable& ob : step_observables)
+    if (ob.frictional_only && sim.model().frictional()) add(ob);
   if (sim.model().coupled_fluid()) {
     const double q = transport_rate(sim);
     const double q_star = dimensionless_transport_rate(sim.model(), q);

@@ -70,11 +70,11 @@ nlohmann::json run_summary(const ParamSet& params, Simulation& sim, const Protoc
   nlohmann::json own = nlohmann::json::object();
   protocol.results(own);
   for (const auto& [key, value] : own.items()) s.set(fmt::format("results.{}", key), value);
-  s.set("results.final.mean_vx", o.mean_vx);
-  s.set("results.final.a_max", o.a_max);
-  s.set("results.final.max_speed", o.max_speed);
-  s.set("results.final.kinetic_energy", o.kinetic_energy);
-  s.set("results.final.contacts", o.contacts);
+  for (const Observable& ob : step_observables) {  // model/observables.hpp
+    if (!ob.catalog) continue;
+    if (ob.count) s.set(fmt::format("results.final.{}", ob.name), ob.count(o));
+    else s.set(fmt::format("results.final.{}", ob.name), ob.real(o));
+  }
   s.set("results.final.surface_height", surface_height(sim));
   const double rate = perf.session_wall_seconds > 0
                           ? static_cast<double>(perf.steps_this_session) *
