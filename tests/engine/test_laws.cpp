@@ -122,3 +122,25 @@ TEST(EngineLaws, MovedSimulationStepsBitwiseLikeTheOriginal) {
 }
 
 }  // namespace
+
+TEST(EngineLaws, SetThetaChangesTheDriveAndLeavesTheModelAsConfigured) {
+  // Protocols change Θ through the Simulation's Drive (Θ, v0, τ); the Model stays model.theta.
+  const Model m = model_with({"system.n=40", "system.width=10", "model.theta=0.3",
+                              "model.gamma=0.25"});
+  Simulation sim(m, test::settled_bed(m, 200));
+  EXPECT_EQ(sim.theta(), 0.3);
+  sim.set_theta(0.6);
+  EXPECT_EQ(sim.theta(), 0.6);
+  EXPECT_EQ(sim.model().theta, 0.3);
+  EXPECT_EQ(sim.model().v0, m.v0);
+  const Drive d = m.drive_at(0.6);
+  EXPECT_EQ(sim.drive().v0, d.v0);
+  EXPECT_DOUBLE_EQ(d.v0, 2.0 * m.v0);  // v0 = Θ m g' / B
+  EXPECT_DOUBLE_EQ(d.fluid_stress, 2.0 * m.fluid.stress);
+  // u_i = v0 f(φ_i) at the new Θ; a model set to Θ before the run drives the same bed alike.
+  Model at = m;
+  at.set_theta(0.6);
+  Simulation same(at, sim.state());
+  EXPECT_EQ(same.drive().v0, sim.drive().v0);
+  EXPECT_EQ(same.fluid_velocity(), sim.fluid_velocity());
+}

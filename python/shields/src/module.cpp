@@ -254,7 +254,7 @@ static void bind_run_state(py::module_& m) {
   py::class_<RunState>(m, "RunState")
       .def_property_readonly("step", [](const RunState& s) { return s.sim().step_count(); })
       .def_property_readonly("time", [](const RunState& s) { return s.sim().time(); })
-      .def_property_readonly("theta", [](const RunState& s) { return s.sim().model().theta; })
+      .def_property_readonly("theta", [](const RunState& s) { return s.sim().theta(); })
       .def_property_readonly("positions", [](const RunState& s) { return positions_of(s.sim()); })
       .def_property_readonly("velocities", [](const RunState& s) { return velocities_of(s.sim()); })
       .def_property_readonly("ids", [](const RunState& s) { return ids_of(s.sim()); })

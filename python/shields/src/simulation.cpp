@@ -168,7 +168,8 @@ class PySimulation {
     io::write_checkpoint(path, simulation_checkpoint(setup_.params, setup_.sim, 0.0));
   }
   void write_state(const std::string& path) const {
-    io::write_state_csv(path, setup_.sim.state(), setup_.sim.model(), setup_.sim.time());
+    io::write_state_csv(path, setup_.sim.state(), setup_.sim.model(), setup_.sim.time(),
+                        setup_.sim.theta());
   }
 
   std::vector<std::size_t> order() const { return id_order(setup_.sim); }
@@ -220,7 +221,7 @@ class PySimulation {
     ParamSet params = setup_.params;
     if (protocol) params.set("run.protocol", *protocol, "protocol");
     apply_sets(params, sets, check_run_setting);
-    const double theta = setup_.sim.model().theta;
+    const double theta = setup_.sim.theta();
     if (params.real("model.theta") != theta) params.set("model.theta", theta, "Simulation.theta");
     const std::string& name = params.string("run.protocol");
     if (find_protocol(name)->continues_a_bed && !(theta > 0))
@@ -239,7 +240,7 @@ class PySimulation {
   }
   const std::shared_ptr<ViewAnchor>& anchor() const { return anchor_; }
 
-  double theta() const { return setup_.sim.model().theta; }
+  double theta() const { return setup_.sim.theta(); }
   void set_theta(double theta) {
     Busy busy(*this);
     ParamSet check = setup_.params;  // validates Θ as the configuration would
@@ -279,7 +280,9 @@ class PySimulation {
   void restart(State s) {
     const Simulation& old = setup_.sim;
     std::vector<double> lx = s.x, ly = s.y;  // the list is built at the new positions
-    Simulation fresh(old.model(), std::move(s), std::move(lx), std::move(ly), old.step_count());
+    Model model = old.model();  // the bed restarts at the Θ it is driven at now
+    model.set_theta(old.theta());
+    Simulation fresh(model, std::move(s), std::move(lx), std::move(ly), old.step_count());
     fresh.set_threads(old.requested_threads());
     if (anchor_.use_count() > 1) {  // views of the old engine exist: their memory stays
       anchor_->retired = std::make_unique<Simulation>(std::move(setup_.sim));

@@ -53,7 +53,7 @@ void Simulation::update_fluid_column() {
         }
       },
       model_.drag_law);
-  column_.solve(model_.fluid.stress);
+  column_.solve(drive_.fluid_stress);
   fluid_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ++fluid_updates_;
 }

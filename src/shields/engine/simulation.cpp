@@ -115,7 +115,7 @@ struct MomentPass {
 
 
 Simulation::Simulation(const Model& model, State initial)
-    : model_(model), state_(std::move(initial)) {
+    : model_(model), drive_(model.drive()), state_(std::move(initial)) {
   setup_species_tables();
   init_threads();
   rebuild_list(true);
@@ -130,7 +130,7 @@ Simulation::Simulation(const Model& model, State initial)
 Simulation::Simulation(const Model& model, State internal_state, std::vector<double> list_x,
                        std::vector<double> list_y, std::int64_t step,
                        const std::vector<KeyedContact>& history)
-    : model_(model), state_(std::move(internal_state)), step_(step) {
+    : model_(model), drive_(model.drive()), state_(std::move(internal_state)), step_(step) {
   setup_species_tables();
   // The list is rebuilt from the positions it was built at, in the same order: the same list, so
   // the same summation order and the same bits as the uninterrupted run.
@@ -233,7 +233,7 @@ void Simulation::set_gravity(double g) {
 }
 
 void Simulation::set_theta(double theta) {
-  model_.set_theta(theta);
+  drive_ = model_.drive_at(theta);
   if (coupled_) update_fluid_column();
   update_fluid_velocity();
   measure();
@@ -296,7 +296,7 @@ void Simulation::advance_phi(double dt) {
     update_fluid_velocity();
     return;
   }
-  const double v0 = model_.v0;
+  const double v0 = drive_.v0;
   std::visit(
       [&](const auto& f) {
         if constexpr (!kernels::is_coupled_fluid<std::decay_t<decltype(f)>>)
@@ -438,7 +438,7 @@ const std::vector<double>& Simulation::phi() {
 const std::vector<double>& Simulation::fluid_velocity() { return fluid_u_; }
 
 void Simulation::update_fluid_velocity() {
-  const double v0 = model_.v0;
+  const double v0 = drive_.v0;
   std::visit(
       [&](const auto& f) {
         if constexpr (kernels::is_coupled_fluid<std::decay_t<decltype(f)>>) {
@@ -599,7 +599,7 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
   double* fu = fluid_u_.data();
   double* hind = hindrance_.data();
   double* acc2 = accel2_.data();
-  [[maybe_unused]] const double h = 0.5 * dt, v0 = model_.v0;
+  [[maybe_unused]] const double h = 0.5 * dt, v0 = drive_.v0;
   // Only a law that depends on φ changes u_i from step to step (update_fluid_velocity).
   const bool phi_law = phi_in_pass();
   ObservableSums sums;

@@ -53,7 +53,11 @@ class Simulation {
              std::vector<double> list_y, std::int64_t step,
              const std::vector<KeyedContact>& history = {});
 
+  // The model as configured: it does not change during a run (its theta is model.theta).
   const Model& model() const { return model_; }
+  // What drives the bed now: Θ, v0 and the coupled fluid's τ (set_theta changes it).
+  const Drive& drive() const { return drive_; }
+  double theta() const { return drive_.theta; }
   const State& state() const { return state_; }  // internal order
   double time() const { return static_cast<double>(step_) * model_.dt; }
   std::int64_t step_count() const { return step_; }
@@ -225,7 +229,8 @@ class Simulation {
   void combine_observables(const Partial* parts, int count);
   bool parallel() const { return threads_ > 1; }
 
-  Model model_;
+  Model model_;  // as configured, never changed (the run's Θ is drive_)
+  Drive drive_;
   State state_;
   std::int64_t step_ = 0;
   double gravity_ = 1.0;

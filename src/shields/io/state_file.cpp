@@ -18,12 +18,12 @@
 namespace shields::io {
 
 void write_state_csv(const std::filesystem::path& path, const State& state, const Model& model,
-                     double time) {
+                     double time, double theta) {
   const State s = state.sorted_by_id();
   std::string out;
   out += "# shields state\n";
   out += fmt::format("# width = {:.17g}\n# theta = {:.17g}\n# time = {:.17g}\n", s.width,
-                     model.theta, time);
+                     theta, time);
   // Frictional runs add the angular velocity; frictionless ones have none (docs/formats.md).
   const bool spin = model.frictional();
   out += spin ? "id,species,diameter,x,y,vx,vy,omega\n" : "id,species,diameter,x,y,vx,vy\n";

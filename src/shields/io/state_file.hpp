@@ -18,9 +18,14 @@ struct LoadedState {
 };
 
 // Columns id,species (0 small, 1 large),diameter,x,y,vx,vy, and omega in a frictional run; grains in
-// id order; doubles in round-trip precision.
+// id order; doubles in round-trip precision. The header's Θ is `theta`: a simulation's current Θ
+// (Simulation::theta()), or the model's configured one in the overload without it.
 void write_state_csv(const std::filesystem::path& path, const State& state, const Model& model,
-                     double time);
+                     double time, double theta);
+inline void write_state_csv(const std::filesystem::path& path, const State& state,
+                            const Model& model, double time) {
+  write_state_csv(path, state, model, time, model.theta);
+}
 
 // Reads a state CSV (any column order; needs x, y, diameter; vx, vy, id optional). Species are
 // inferred from diameters, which must equal 1 (small) or model.size_ratio (large).

@@ -26,7 +26,7 @@ trajectory::Frame make_frame(Simulation& sim, bool with_forces) {
   for (std::size_t i = 0; i < n; ++i) order[static_cast<std::size_t>(s.id[i])] = i;
   trajectory::Frame f;
   f.time = sim.time();
-  f.theta = sim.model().theta;
+  f.theta = sim.theta();
   f.width = s.width;
   f.step = sim.step_count();
   f.id.resize(n);

@@ -205,11 +205,22 @@ void Model::check_time_step(const Model& m, double t_max) {
         m.dt, t_max));
 }
 
-void Model::set_theta(double new_theta) {
-  theta = new_theta;
+Drive Model::drive_at(double new_theta) const {
+  Drive d;
+  d.theta = new_theta;
   // v0 = Θ m g' / B with g' = 1; without fluid (Γ = 0) there is no fluid velocity.
-  v0 = drag_ref > 0 ? theta * m_ref / drag_ref : 0.0;
-  fluid.stress = theta * fluid.grain_density * d_ref;  // τ = Θ ρ_g g' D
+  d.v0 = drag_ref > 0 ? new_theta * m_ref / drag_ref : 0.0;
+  d.fluid_stress = new_theta * fluid.grain_density * d_ref;  // τ = Θ ρ_g g' D
+  return d;
+}
+
+Drive Model::drive() const { return drive_at(theta); }
+
+void Model::set_theta(double new_theta) {
+  const Drive d = drive_at(new_theta);
+  theta = d.theta;
+  v0 = d.v0;
+  fluid.stress = d.fluid_stress;
 }
 
 }  // namespace shields

@@ -37,13 +37,22 @@ struct CoupledFluid {
   double grain_density = 0;  // ρ_g
   double density = 0;        // ρ_f
   double viscosity = 0;      // ν
-  double stress = 0;         // τ = Θ (ρ_g - ρ_f) g D = Θ ρ_g g' D
+  double stress = 0;        // τ = Θ (ρ_g - ρ_f) g D = Θ ρ_g g' D
   double spacing = 0;        // fluid.grid_spacing
   std::int64_t cells = 0;    // round(fluid.height / fluid.grid_spacing)
   std::int64_t update_interval = 1;
   double kappa = 0.41, phi_max = 0.84;
   bool van_driest = false;
   double van_driest_a = 26;
+};
+
+// What a run drives the bed with (docs/model.md §2): the Shields number Θ, the fluid velocity
+// scale v0 = Θ m g' / B and the coupled fluid's stress τ = Θ ρ_g g' D. Protocols change it during
+// a run (Simulation::set_theta, Simulation::drive()); the Model stays as configured.
+struct Drive {
+  double theta = 0;
+  double v0 = 0;
+  double fluid_stress = 0;
 };
 
 struct Model {
@@ -80,7 +89,7 @@ struct Model {
   double d_ref = 1;           // reference diameter D
   double m_ref = 1;           // m = m_s (D/D_s)^2
   double drag_ref = 0;        // B = Γ m sqrt(g'/D)
-  double v0 = 0;              // v0 = Θ m g' / B
+  double v0 = 0;             // v0 = Θ m g' / B
   double collision_time = 0;  // t_c = pi sqrt(m_s D_s / (2K))
   double dt = 0;
   double skin = 0;
@@ -98,12 +107,17 @@ struct Model {
   // dt > t_max, or more than max_run_steps steps to t_max (shields::Error saying which).
   static void check_time_step(const Model& m, double t_max);
 
-  // Changes Θ (protocol B) and the fluid velocity scale v0 (the coupled fluid's stress τ) with it.
+  // Sets the configured Θ, and the fluid velocity scale v0 (the coupled fluid's stress τ) with it:
+  // a model at another Θ, made before a run. During a run Θ changes in the Simulation's Drive.
   void set_theta(double new_theta);
+  // The drive at Θ (Drive below); drive() at the configured Θ.
+  struct Drive drive_at(double theta) const;
+  struct Drive drive() const;
   // Particle Reynolds number Re_p = rep_factor Θ / Γ² (docs/model.md §2), here and for the analysis.
   static double particle_reynolds(double rep_factor, double theta, double gamma) {
     return rep_factor * theta / (gamma * gamma);
   }
+  // At the configured Θ (a run: particle_reynolds with Simulation::theta()).
   double reynolds() const { return particle_reynolds(rep_factor, theta, gamma); }
   // Γ of the coupled fluid: the Stokes drag rate of a sphere, 17.28 ν / (s D²), in units of
   // sqrt(g'/D), with ν = sqrt(s D³) / Ga (D cancels): 17.28 / (Ga sqrt(s)).

@@ -56,7 +56,7 @@ Profile measure_profile(Simulation& sim, double bin) {
   const auto moments = sim.grain_moments();
   Profile p;
   p.time = sim.time();
-  p.theta = m.theta;
+  p.theta = sim.theta();
   p.surface_height = surface_height(s.y, phi, m.surface_bin);
   p.spin = m.frictional();
   p.coupled = m.coupled_fluid();

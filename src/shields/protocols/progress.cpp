@@ -25,7 +25,7 @@ void Progress::show(const Simulation& sim, double elapsed, std::int64_t steps, d
     header_written_ = true;
     const double rate = elapsed > 0 ? static_cast<double>(steps) * sim.model().n / elapsed : 0.0;
     std::fprintf(stderr, "  %12.6g %10.6g %12.5g %12.5g %12lld %10.1f %14.4g\n", sim.time(),
-                 sim.model().theta, o.mean_vx, o.a_max, static_cast<long long>(sim.step_count()),
+                 sim.theta(), o.mean_vx, o.a_max, static_cast<long long>(sim.step_count()),
                  elapsed, rate);
     std::fflush(stderr);
     return;
@@ -37,7 +37,7 @@ void Progress::show(const Simulation& sim, double elapsed, std::int64_t steps, d
     eta = fmt::format(" | at most {:.0f} s left", left);
   }
   std::fprintf(stderr, "\r t = %-10.4g Θ = %-8.4g v̄ = %-9.3g a_max = %-9.3g%s   ", sim.time(),
-               sim.model().theta, o.mean_vx, o.a_max, eta.c_str());
+               sim.theta(), o.mean_vx, o.a_max, eta.c_str());
   std::fflush(stderr);
 }
 

@@ -18,7 +18,7 @@ io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& s
   run.config_toml = params.to_toml();
   run.step = sim.step_count();
   run.dt = sim.model().dt;
-  run.theta = sim.model().theta;
+  run.theta = sim.theta();
   run.wall_seconds = wall_seconds;
   io::put_run(c, run);
   io::put_state(c, sim.state(), sim.neighbor_list().x_ref(), sim.neighbor_list().y_ref());

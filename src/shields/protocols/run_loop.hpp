@@ -21,7 +21,7 @@ class SimulationBed final : public Bed {
   explicit SimulationBed(Simulation& sim) : sim_(sim) {}
   double time() const override { return sim_.time(); }
   std::int64_t step() const override { return sim_.step_count(); }
-  double theta() const override { return sim_.model().theta; }
+  double theta() const override { return sim_.theta(); }
   void set_theta(double theta) override { sim_.set_theta(theta); }
   double a_max() const override { return sim_.observables().a_max; }
   double mean_vx() const override { return sim_.observables().mean_vx; }

@@ -227,8 +227,8 @@ void RunOutputs::timeseries_row(Simulation& sim) {
   const auto where = [&] {
     return fmt::format("timeseries.csv (t = {}, step {})", sim.time(), sim.step_count());
   };
-  require_finite({sim.time(), sim.model().theta, ys}, where);
-  std::string row = fmt::format("{:.17g},{:.17g}", sim.time(), sim.model().theta);
+  require_finite({sim.time(), sim.theta(), ys}, where);
+  std::string row = fmt::format("{:.17g},{:.17g}", sim.time(), sim.theta());
   const auto add = [&](const Observable& ob) {
     if (ob.count) {
       row += fmt::format(",{}", ob.count(o));
@@ -264,7 +264,7 @@ void RunOutputs::profile(Simulation& sim) {
 void RunOutputs::finish(Simulation& sim) {
   ts_.flush_and_size();
   profiles_.flush_and_size();
-  io::write_state_csv(dir_ / "final_state.csv", sim.state(), sim.model(), sim.time());
+  io::write_state_csv(dir_ / "final_state.csv", sim.state(), sim.model(), sim.time(), sim.theta());
 }
 
 }  // namespace shields

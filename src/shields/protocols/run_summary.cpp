@@ -62,10 +62,10 @@ nlohmann::json run_summary(const ParamSet& params, Simulation& sim, const Protoc
   s.set("dt", m.dt);
   s.set("n", m.n);
   s.set("width", m.width);
-  s.set("theta", m.theta);
+  s.set("theta", sim.theta());
   s.set("gamma", m.gamma);
   s.set("b", m.b);
-  s.set("reynolds", m.reynolds());
+  s.set("reynolds", Model::particle_reynolds(m.rep_factor, sim.theta(), m.gamma));  // at the final Θ
   s.set("lens", sim.uses_lens_tables() ? "table" : "exact");
   nlohmann::json own = nlohmann::json::object();
   protocol.results(own);
