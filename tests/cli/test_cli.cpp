@@ -169,6 +169,30 @@ TEST(Cli, BenchPrintsTheJsonOfEveryCaseAndRefusesBadOptions) {
   fs::remove(out);
 }
 
+// `shields bench --case ramp_static --phi-tolerance E`: the bed come to rest under the flow
+// (cached), driven on below failure, with the φ tolerance; a tolerance out of range is refused naming the parameter.
+TEST(Cli, BenchRampCaseStartsAtRestAndTakesAPhiTolerance) {
+  const fs::path cache = fresh_dir("bench_rest_cache");
+  const fs::path out = fresh_dir("bench_rest") += ".json";
+  const std::string env = "SHIELDS_BENCH_CACHE=" + cache.string() + " ";
+  std::string err;
+  ASSERT_EQ(shields_cli("bench --quick --case ramp_static --phi-tolerance 0.001 --json > " +
+                            out.string(),
+                        &err, env),
+            0)
+      << err;
+  EXPECT_TRUE(fs::exists(cache / "rest_n800_w50_b4_theta0.35_gamma0.25_mu0_t20.csv")) << err;
+  const auto j = nlohmann::json::parse(read_text(out));
+  ASSERT_EQ(j["cases"].size(), 1u);
+  EXPECT_EQ(j["cases"][0]["start"], "at_rest");
+  EXPECT_EQ(j["cases"][0]["phi_tolerance"], 0.001);
+  EXPECT_EQ(j["cases"][0]["theta"], 0.35);
+  EXPECT_EQ(shields_cli("bench --quick --case ramp_static --phi-tolerance 0.5", &err, env), 2);
+  EXPECT_NE(err.find("model.phi_tolerance"), std::string::npos) << err;
+  fs::remove_all(cache);
+  fs::remove(out);
+}
+
 // `shields bench --case mobile_developed`: the long-mobile bed is made once, cached as a state CSV
 // in SHIELDS_BENCH_CACHE and read back by the next invocation; the JSON gives the rebuild rhythm.
 TEST(Cli, BenchDevelopedMobileBedIsCachedAndReportsItsRebuildRhythm) {
@@ -195,7 +219,7 @@ TEST(Cli, BenchDevelopedMobileBedIsCachedAndReportsItsRebuildRhythm) {
   EXPECT_LT(c["steps_per_list_build"].get<double>(), 200.0);
   const auto written = fs::last_write_time(file);
   ASSERT_EQ(shields_cli("bench --quick --case mobile_developed > /dev/null", &err, env), 0) << err;
-  EXPECT_NE(err.find("developed bed from"), std::string::npos) << err;
+  EXPECT_NE(err.find("start state from"), std::string::npos) << err;
   EXPECT_EQ(fs::last_write_time(file), written);
   // A cache file that does not hold the bed is made again, not trusted.
   { std::ofstream(file) << "garbage\n"; }

@@ -16,6 +16,13 @@
 // or ~/.cache/shields/bench), named by its parameters; the 12 800-grain case tiles it 16 times and
 // runs 20 tau_s more (2 with --quick) so that the copies decorrelate. The measured block of these
 // cases runs for at least 5 s (0.3 s with --quick), hundreds of list builds of their rhythm.
+//
+// ramp_static is the bed protocol B holds for most of its steps: the 800-grain bed released at
+// Θ = 0.35 (below its failure) that has come to rest under the flow, as protocol A stops it (a_max
+// and max |v| below the thresholds; at most 800 tau_s, 20 with --quick; cached like the developed
+// bed), and driven on at that Θ. --phi-tolerance E
+// runs every case with model.phi_tolerance = E (docs/model.md §4; the start states are the exact
+// model's).
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -52,6 +59,8 @@ struct BenchCase {
   double friction = 0;  // model.friction μ (0: the frictionless model)
   bool fluid = false;   // the coupled mixing-length fluid with the Dallavalle drag
   bool developed = false;  // start from the long-mobile bed (module comment), not a settled one
+  bool at_rest = false;    // start from the bed settled at Θ = 0 until at rest (ramp_static)
+  double phi_tolerance = 0;  // model.phi_tolerance (--phi-tolerance)
 };
 
 struct BenchResult {
@@ -92,6 +101,8 @@ std::vector<BenchCase> reference_cases() {
       // A bed mobile for 300 tau_s at Θ = 0.5 (the runs of a sweep that never stop), and 16 tiles.
       {"mobile_developed", base_n, base_width, 4.0, 0.5, 0.25, 0, 0, false, true},
       {"mobile_developed_12800", 16 * base_n, 16 * base_width, 4.0, 0.5, 0.25, 0, 0, false, true},
+      // Protocol B's hold: a bed come to rest under the flow, driven on below its failure.
+      {"ramp_static", base_n, base_width, 4.0, 0.35, 0.25, 0, 0, false, false, true},
   };
   for (std::int64_t n : {800, 3200, 12800, 51200})
     cases.push_back({"scaling_N", n, static_cast<double>(n) / 16.0, 4.0, 0.3, 0.25});
@@ -119,6 +130,7 @@ Model make_model(const BenchCase& c) {
   p.set("model.b", c.b);
   p.set("model.theta", c.theta);
   p.set("model.friction", c.friction);
+  p.set("model.phi_tolerance", c.phi_tolerance);
   if (c.fluid) {  // Γ is derived from the fluid's s and Ga (defaults)
     p.set("model.fluid_profile", std::string("mixing_length"));
     p.set("model.drag_law", std::string("dallavalle"));
@@ -204,7 +216,7 @@ class StartStates {
     const std::int64_t copies = c.n / base_n;
     if (copies * base_n != c.n || c.width != base_width * static_cast<double>(copies))
       throw Error("bench: a case must be a whole number of 800-grain, width-50 tiles");
-    const State& base = c.developed ? developed(c) : settled(c);
+    const State& base = c.developed || c.at_rest ? released(c) : settled(c);
     if (copies == 1) return base;
     const auto key = std::make_tuple(c.n, c.b, c.theta, c.gamma, c.friction, c.fluid, c.developed);
     if (auto it = tiled_.find(key); it != tiled_.end()) return it->second;
@@ -212,17 +224,21 @@ class StartStates {
                                            : (quick_ ? 50 : 300);
     say("bench: tiling %lld copies, running %lld steps ...\n", static_cast<long long>(copies),
         static_cast<long long>(steps));
-    Simulation sim(make_model(c), tile_side_by_side(base, static_cast<int>(copies)));
+    BenchCase exact = c;  // start states are the exact model's
+    exact.phi_tolerance = 0;
+    Simulation sim(make_model(exact), tile_side_by_side(base, static_cast<int>(copies)));
     sim.set_threads(threads_);
     run_for(sim, steps);
     return tiled_.emplace(key, sim.state()).first->second;
   }
 
  private:
+  // The 800-grain exact model of a case (its start states are made without a φ tolerance).
   static BenchCase base_of(const BenchCase& c) {
     BenchCase base = c;
     base.n = base_n;
     base.width = base_width;
+    base.phi_tolerance = 0;
     return base;
   }
 
@@ -245,56 +261,76 @@ class StartStates {
     return settled_.emplace(key, sim.state()).first->second;
   }
 
-  // The 800-grain bed after develop time of mobility at the case's Θ, from the disk cache when it
-  // holds it.
-  const State& developed(const BenchCase& c) {
+  // The 800-grain bed released from the random placement at the case's Θ and run for develop time
+  // (the developed cases) or until it is at rest (ramp_static), from the disk cache when it holds
+  // it.
+  const State& released(const BenchCase& c) {
+    auto& memo = c.at_rest ? rest_ : developed_;
     const auto key = std::make_tuple(c.b, c.theta, c.gamma, c.friction, c.fluid);
-    if (auto it = developed_.find(key); it != developed_.end()) return it->second;
+    if (auto it = memo.find(key); it != memo.end()) return it->second;
     const Model m = make_model(base_of(c));
-    const double t = quick_ ? 10.0 : 300.0;
-    const std::filesystem::path file =
-        bench_cache_dir() / fmt::format("developed_n{}_w{}_b{}_theta{}_gamma{}_mu{}_t{}.csv",
-                                        base_n, base_width, c.b, c.theta, c.gamma, c.friction, t);
+    const double t = c.at_rest ? (quick_ ? 20.0 : 800.0) : (quick_ ? 10.0 : 300.0);
+    const std::string name =
+        fmt::format("{}_n{}_w{}_b{}_theta{}_gamma{}_mu{}_t{}.csv", c.at_rest ? "rest" : "developed",
+                    base_n, base_width, c.b, c.theta, c.gamma, c.friction, t);
+    State state = cached(name, m, t, [&] {
+      say(c.at_rest ? "bench: releasing n=%lld b=%g at theta=%g until at rest (at most t=%g) ...\n"
+                    : "bench: developing n=%lld b=%g theta=%g for t=%g ...\n",
+          static_cast<long long>(base_n), c.b, c.theta, t);
+      Simulation sim(m, random_placement(m));
+      const std::int64_t steps = steps_for_time(m, t);
+      for (std::int64_t k = 0; k < steps && !(c.at_rest && k > 1000 && sim.at_rest()); ++k)
+        sim.step();
+      return sim.state();
+    });
+    return memo.emplace(key, std::move(state)).first->second;
+  }
+
+  // A start state from the cache file `name` (a state CSV written at time `t`), or made by `make`
+  // and cached there.
+  template <class Make>
+  State cached(const std::string& name, const Model& m, double t, Make&& make) {
+    const std::filesystem::path file = bench_cache_dir() / name;
     std::error_code ec;
     if (std::filesystem::exists(file, ec)) {
       try {
         io::LoadedState loaded = io::read_state_csv(file, m.size_ratio);
         if (loaded.state.size() == static_cast<std::size_t>(base_n) &&
             loaded.state.width == base_width && loaded.time == t) {
-          say("bench: developed bed from %s\n", file.c_str());
-          return developed_.emplace(key, std::move(loaded.state)).first->second;
+          say("bench: start state from %s\n", file.c_str());
+          return std::move(loaded.state);
         }
       } catch (const Error&) {
       }
       say("bench: %s does not hold this bed; making it again\n", file.c_str());
     }
-    say("bench: developing n=%lld b=%g theta=%g for t=%g (cached in %s) ...\n",
-        static_cast<long long>(base_n), c.b, c.theta, t, file.c_str());
-    Simulation sim(m, random_placement(m));
-    run_for(sim, steps_for_time(m, t));
-    const State& state = developed_.emplace(key, sim.state()).first->second;
+    State state = make();
     try {
       std::filesystem::create_directories(file.parent_path());
       const auto tmp = std::filesystem::path(file) += ".tmp";
       io::write_state_csv(tmp, state, m, t);
       std::filesystem::rename(tmp, file);
+      say("bench: cached in %s\n", file.c_str());
     } catch (const std::exception& e) {
-      say("bench: could not cache the developed bed (%s); going on without\n", e.what());
+      say("bench: could not cache the start state (%s); going on without\n", e.what());
     }
     return state;
   }
 
   bool quick_, progress_;
   int threads_;
-  std::map<std::tuple<double, double, double, double, bool>, State> settled_, developed_;
+  std::map<std::tuple<double, double, double, double, bool>, State> settled_, developed_, rest_;
   std::map<std::tuple<std::int64_t, double, double, double, double, bool, bool>, State> tiled_;
 };
 
 std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool progress,
-                                   int threads, int repeat) {
+                                   int threads, int repeat, double phi_tolerance) {
   std::vector<BenchCase> cases;
-  for (const auto& c : reference_cases())
-    if (only.empty() || c.name == only) cases.push_back(c);
+  for (auto c : reference_cases())
+    if (only.empty() || c.name == only) {
+      c.phi_tolerance = phi_tolerance;
+      cases.push_back(c);
+    }
   if (cases.empty())
     throw Error(fmt::format("bench: no case '{}' (cases: {})", only, case_names()));
   StartStates start_states(quick, progress, threads);
@@ -330,6 +366,7 @@ void add_bench_command(CLI::App& app) {
     std::string only;
     int threads = 0;
     int repeat = 1;
+    double phi_tolerance = 0;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -344,9 +381,12 @@ void add_bench_command(CLI::App& app) {
                   "measure every case this many times, in turn, and report each case's best "
                   "(for noisy, shared machines)")
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--phi-tolerance", args->phi_tolerance,
+                  "run the cases with model.phi_tolerance = E (docs/model.md §4; default 0, the "
+                  "exact model)");
   cmd->callback([args] {
-    const auto results =
-        run_cases(args->only, args->quick, /*progress=*/true, args->threads, args->repeat);
+    const auto results = run_cases(args->only, args->quick, /*progress=*/true, args->threads,
+                                   args->repeat, args->phi_tolerance);
     if (args->json) {
       nlohmann::json cases = nlohmann::json::array();
       for (const auto& r : results)
@@ -362,7 +402,10 @@ void add_bench_command(CLI::App& app) {
                          {"measured_seconds", r.seconds},
                          {"measured_list_builds", r.list_builds},
                          {"steps_per_list_build", r.steps_per_list_build()},
-                         {"start", r.c.developed ? "developed_mobile" : "settled"},
+                         {"start", r.c.developed ? "developed_mobile"
+                                   : r.c.at_rest  ? "at_rest"
+                                                  : "settled"},
+                         {"phi_tolerance", r.c.phi_tolerance},
                          {"measured_cpu_seconds", r.cpu_seconds},
                          {"particle_steps_per_second", r.rate},
                          {"particle_steps_per_cpu_second", r.cpu_rate},
