@@ -148,26 +148,24 @@ void LazyPhi::advance(const State& s, double dt, double* phi, const Geometry& g,
   const std::uint8_t* sp = s.species.data();
   const double* sx = step_x_.data();
   const double* sy = step_y_.data();
-  std::size_t due = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double b = bound_[i] + row_increment(nb_.data(), start_[i], start_[i + 1], sp,
                                                chord_ + sp[i] * 2, sx, sy, sx[i], sy[i]);
     bound_[i] = b;
-    due += b > tolerance_;
+    if (b > tolerance_) updated_.push_back(static_cast<std::uint32_t>(i));  // due
   }
-  if (3 * due > n) {  // most of the bed is due: evaluate it all, and stay so for a while
+  if (3 * updated_.size() > n) {  // most of the bed is due: evaluate it all, and stay so a while
+    updated_.clear();
     evaluate_half(s, phi, g, half);
     full_left_ = backoff_ - 1;
     backoff_ = std::min(2 * backoff_, max_backoff);
     return;
   }
   backoff_ = 1;
-  for (std::size_t i = 0; i < n; ++i)
-    if (bound_[i] > tolerance_) {
-      phi[i] = phi_of(s, i, g);
-      bound_[i] = 0.0;
-      updated_.push_back(static_cast<std::uint32_t>(i));
-    }
+  for (const std::uint32_t i : updated_) {
+    phi[i] = phi_of(s, i, g);
+    bound_[i] = 0.0;
+  }
   evaluations_ += static_cast<std::int64_t>(updated_.size());
 }
 

@@ -287,11 +287,7 @@ LazyPhi::Geometry Simulation::lazy_geometry() const {
 // The bounds after this step's drift, φ_i and u_i = v0 f(φ_i) of the grains whose bound passed the
 // tolerance (engine/lazy_phi.hpp).
 void Simulation::advance_phi(double dt) {
-  const PairSource half{state_.x.data(),          state_.y.data(),
-                        state_.species.data(),    phi_list_.start().data(),
-                        phi_list_.neighbors().data(), state_.width,
-                        1.0 / state_.width,       images_of(phi_list_)};
-  lazy_.advance(state_, dt, phi_.data(), lazy_geometry(), half);
+  lazy_.advance(state_, dt, phi_.data(), lazy_geometry(), pair_source(phi_list_));
   if (lazy_.all_updated()) {
     update_fluid_velocity();
     return;
@@ -315,11 +311,11 @@ void Simulation::restore_phi_cache(std::vector<double> phi, std::vector<double> 
   measure();
 }
 
-PairSource Simulation::pair_source() const {
-  return PairSource{state_.x.data(),        state_.y.data(),
-                    state_.species.data(),  list_.start().data(),
-                    list_.neighbors().data(), state_.width,
-                    1.0 / state_.width,      images_of(list_)};
+PairSource Simulation::pair_source(const NeighborList& list) const {
+  return PairSource{state_.x.data(),       state_.y.data(),
+                    state_.species.data(), list.start().data(),
+                    list.neighbors().data(), state_.width,
+                    1.0 / state_.width,     images_of(list)};
 }
 
 // φ_i from the lens sum of grain i (docs/model.md §4): (own disk + lenses) / area of its φ circle, the

@@ -160,7 +160,8 @@ class Simulation {
   bool phi_in_pass() const { return phi_every_step_ && !lazy_phi_; }
   LazyPhi::Geometry lazy_geometry() const;
   void advance_phi(double dt);
-  PairSource pair_source() const;
+  PairSource pair_source() const { return pair_source(list_); }
+  PairSource pair_source(const NeighborList& list) const;  // the grains over `list`
   template <class Fn>
   void with_pair_config(Fn&& fn);
   template <class Config, class Sink, class Fn>

@@ -25,13 +25,16 @@ struct ProtocolEntry {
   // Whether it continues a bed: it needs run.start_from and starts at run.theta_start, or (0) at
   // the Θ the start state was made at (protocols/run_setup.cpp).
   bool continues_a_bed;
+  // Whether a Θ schedule function (RunOptions::theta_schedule, the Python `schedule`) may drive
+  // it: false for the protocols that set or hold Θ themselves (A holds it, B ramps it).
+  bool takes_a_schedule;
 };
 
 inline constexpr std::array protocol_registry{
-    ProtocolEntry{"fixed", "constant Θ for t_max", "completed", false},
-    ProtocolEntry{"A", "mobile to rest", "stopped, mobile", false},
-    ProtocolEntry{"B", "ramp Θ until failure", "failed, theta_max, t_max", true},
-    ProtocolEntry{"schedule", "Θ(t) from run.theta_schedule for t_max", "completed", false},
+    ProtocolEntry{"fixed", "constant Θ for t_max", "completed", false, true},
+    ProtocolEntry{"A", "mobile to rest", "stopped, mobile", false, false},
+    ProtocolEntry{"B", "ramp Θ until failure", "failed, theta_max, t_max", true, false},
+    ProtocolEntry{"schedule", "Θ(t) from run.theta_schedule for t_max", "completed", false, true},
 };
 
 // The row named `name`, or nullptr.

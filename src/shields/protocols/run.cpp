@@ -107,10 +107,11 @@ void check_run_options(const RunOptions& options) {
   if (options.out.empty()) throw OptionError("out (--out): give the run's directory");
 }
 
-// A schedule function sets Θ: only for the protocols that do not own it.
+// A schedule function sets Θ: only for the protocols whose row takes one (model/protocol_table.hpp).
 void check_schedule_protocol(const ParamSet& params, const RunOptions& options) {
   const std::string& protocol = params.string("run.protocol");
-  if (options.theta_schedule && protocol != "fixed" && protocol != "schedule")
+  const ProtocolEntry* e = find_protocol(protocol);
+  if (options.theta_schedule && !(e && e->takes_a_schedule))
     throw OptionError(fmt::format("{}: a Θ schedule needs run.protocol = \"fixed\" or "
                                   "\"schedule\", not \"{}\" (protocol {} sets Θ itself)",
                                   opt_schedule.text(), protocol, protocol));
