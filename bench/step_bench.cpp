@@ -3,7 +3,7 @@
 //
 //   bench_step [--case full_static|full_mobile|contact_only] [--copies C] [--steps S]
 //              [--repeat R] [--threads T] [--cache DIR] [--start STATE.csv --theta T] [--motion]
-//              [--phi-tolerance E]
+//              [--phi-tolerance E] [--set KEY=VALUE ...]
 //
 // The bed is the one of `shields bench` (n = 800, width 50, Γ = 0.25, settled for t = 30 τ_s from
 // the default random placement; --copies tiles it side by side as the scaling cases do). The
@@ -13,6 +13,9 @@
 // --start runs from a state CSV instead (its n and width; b = 4, Γ = 0.25, Θ from --theta), e.g.
 // the developed mobile bed that `shields bench --case mobile_developed` caches
 // ($SHIELDS_BENCH_CACHE, docs/performance.md), so that a profile sees a mobile bed's rebuilds.
+// --set changes a parameter of the timed model (e.g. model.friction=0.5, the friction_static
+// case of `shields bench`; model.fluid_profile=mixing_length, the coupled fluid) on the same
+// settled bed (settled without them), so that callgrind counts every law's step.
 // --motion times nothing: it follows every pair within the φ range (by grain ids) over the steps
 // and prints the distribution of |d(t + dt) - d(t)| and, for a per-pair cache of the lens about
 // a reference distance d0, the fraction of evaluations with |d - d0| beyond a window, d0 reset
@@ -56,13 +59,14 @@ struct Options {
   double theta = -1;  // Θ of a --start run
   bool motion = false;
   double phi_tolerance = 0;  // model.phi_tolerance (--phi-tolerance)
+  std::vector<std::string> sets;  // KEY=VALUE of the timed model (--set)
 };
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
                "bench_step: %s\nusage: bench_step [--case full_static|full_mobile|contact_only] "
                "[--copies C] [--steps S] [--repeat R] [--threads T] [--cache DIR] "
-               "[--start STATE.csv --theta T] [--motion] [--phi-tolerance E]\n",
+               "[--start STATE.csv --theta T] [--motion] [--phi-tolerance E] [--set KEY=VALUE]\n",
                why);
   std::exit(2);
 }
@@ -80,6 +84,7 @@ Model make_model(const Options& o, int copies, std::size_t n = 800, double width
   p.set("model.theta", theta);
   p.set("model.gamma", 0.25);
   p.set("model.phi_tolerance", o.phi_tolerance);
+  for (const std::string& a : o.sets) p.set_from_assignment(a);
   return Model::from_params(p);
 }
 
@@ -106,6 +111,7 @@ State settled_base(const Options& o) {
     return s;
   Options exact = o;  // the settled bed is the exact model's, whatever the tolerance timed
   exact.phi_tolerance = 0;
+  exact.sets.clear();
   const Model m = make_model(exact, 1);
   std::fprintf(stderr, "bench_step: settling %s for t = 30 (cached in %s)\n", o.name.c_str(),
                path.c_str());
@@ -188,6 +194,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[k], "--theta")) o.theta = std::atof(next());
     else if (!std::strcmp(argv[k], "--motion")) o.motion = true;
     else if (!std::strcmp(argv[k], "--phi-tolerance")) o.phi_tolerance = std::atof(next());
+    else if (!std::strcmp(argv[k], "--set")) o.sets.emplace_back(next());
     else usage("unknown option");
   }
   if (o.copies < 1 || o.steps < 1 || o.repeat < 1) usage("counts must be positive");

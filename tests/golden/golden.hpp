@@ -316,14 +316,15 @@ inline std::vector<Case> cases() {
                  return run(m, random_placement(m), 2.0);
                }});
   // Every registered law beyond the seed's model (friction with both wall rules, the smooth-step
-  // and coupled fluid profiles, the Dallavalle drag): forces, energies and moments of the bed,
+  // and coupled fluid profiles, the Dallavalle drag, the cohesion pair law): forces, energies and moments of the bed,
   // and a short run, so that the laws stay bit for bit when the engine is restructured.
   for (const auto& [name, extra] : std::vector<std::pair<std::string, std::vector<std::string>>>{
            {"friction", {"model.friction=0.5"}},
            {"friction_coulomb_wall", {"model.friction=0.5", "model.wall_friction=coulomb"}},
            {"smooth_step", {"model.fluid_profile=smooth_step"}},
            {"mixing_length", {"model.fluid_profile=mixing_length"}},
-           {"dallavalle", {"model.drag_law=dallavalle"}}}) {
+           {"dallavalle", {"model.drag_law=dallavalle"}},
+           {"cohesion", {"model.cohesion=0.5", "model.cohesion_range=0.2"}}}) {
     c.push_back({"forces_bed_" + name, [extra](const State& bed) {
                    ParamSet p = test::params_with({"system.n=400", "system.width=30"});
                    for (const auto& a : extra) p.set_from_assignment(a);

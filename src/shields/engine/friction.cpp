@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "shields/engine/simulation.hpp"
+#include "shields/engine/simulation_passes.hpp"
 #include "shields/kernels/contact.hpp"
 
 namespace shields {
@@ -40,12 +41,13 @@ void Simulation::setup_friction() {
   }
 }
 
-kernels::TangentialContact Simulation::tangential_contact() {
+kernels::TangentialContact Simulation::tangential_contact() const {
   kernels::TangentialContact t;
   t.vx = state_.vx.data();
   t.vy = state_.vy.data();
   t.omega = state_.omega.data();
-  t.history = history_.pairs();
+  // Written only by the force pass (kAdvance), which runs in the non-const step.
+  t.history = const_cast<kernels::TangentialHistory*>(history_.pairs());
   t.dt = history_dt_;
   t.K = contact_.K;
   for (int p = 0; p < 4; ++p) {
@@ -62,19 +64,13 @@ std::vector<KeyedContact> Simulation::keyed_history() const {
   return history_.to_keyed(list_, state_.id);
 }
 
+// The tangential law's share of potential_energy(): its springs and the Coulomb wall's.
 double Simulation::tangential_energy() const {
   if (!frictional_) return 0.0;
-  const std::size_t n = state_.size();
-  const kernels::TangentialHistory* hist = history_.pairs();
-  double u = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const int si = state_.species[i];
-    for (std::uint32_t k = list_.start()[i]; k < list_.start()[i + 1]; ++k)
-      u += kernels::tangential_energy(pair_law_[si * 2 + state_.species[list_.neighbors()[k]]],
-                                      hist[k].spring);
-    u += kernels::tangential_energy(wall_law_[si], history_.walls()[i].spring);
-  }
-  return u;
+  const GrainTerms<true> terms{*this};
+  EnergyPass pass{terms, std::tuple{tangential_contact()}};
+  for_each_row(pair_source(), 0, state_.size(), pass);
+  return pass.total();
 }
 
 }  // namespace shields

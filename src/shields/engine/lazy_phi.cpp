@@ -55,8 +55,7 @@ double LazyPhi::lens_sum(const State& s, std::size_t i, const kernels::LensPhi<T
     const double r2 = dx * dx + dy * dy;
     const int p = si * 2 + s.species[j];
     if (!(r2 < lens.range2[p])) continue;
-    if constexpr (Table) sum += lens.table[p](r2);
-    else sum += kernels::lens_area(lens.radius[si], lens.half_d[s.species[j]], std::sqrt(r2));
+    sum += lens.area_i(kernels::PairGeometry{i, j, k, si, s.species[j], p, dx, dy, r2});
   }
   return sum;
 }
@@ -112,10 +111,10 @@ void LazyPhi::evaluate_half(const State& s, double* phi, const Geometry& g,
   const std::size_t n = s.size();
   std::fill(phi, phi + n, 0.0);
   if (g.use_tables) {
-    LensSumPass<true> pass{g.tables, phi};
+    PhiPass<kernels::LensPhi<true>> pass{{g.tables}, phi};
     for_each_row(half, 0, n, pass);
   } else {
-    LensSumPass<false> pass{g.exact, phi};
+    PhiPass<kernels::LensPhi<false>> pass{{g.exact}, phi};
     for_each_row(half, 0, n, pass);
   }
   for (std::size_t i = 0; i < n; ++i) {

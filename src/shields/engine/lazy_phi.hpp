@@ -28,23 +28,6 @@
 
 namespace shields {
 
-// The lens sums of every pair of a half list within the φ range (for_each_row): φ on demand, and
-// the evaluation of every φ_i at once here.
-template <bool Table>
-struct LensSumPass {
-  const kernels::LensPhi<Table>& lens;
-  double* acc;
-  void begin_row(std::size_t, int) {}
-  void pair(const kernels::PairGeometry& g) {
-    if (!(g.r2 < lens.range2[g.p])) return;
-    double ai, aj;
-    lens.areas(g, ai, aj);
-    acc[g.i] += ai;
-    acc[g.j] += aj;
-  }
-  void end_row(std::size_t) {}
-};
-
 class LazyPhi {
  public:
   // The lens sum's evaluators (tables or the closed form) and the per-species areas.

@@ -16,20 +16,20 @@
 // spill (those below defer_end); after a barrier the spill is added in block order and the
 // deferred rows finalised. The sums' order depends on n, the list and the thread count only.
 //
-// A pair law (kernels/contact.hpp, kernels/lens_phi.hpp) is an evaluator
-//   template <class Sink> int operator()(const kernels::PairGeometry& g, kernels::GrainSums& on_i,
-//                                        Sink& out) const;
-// that adds its contribution to grain i to on_i, sends grain j's through out.add_force(j, fx, fy)
-// / out.add_phi(j, a) / out.add_torque(j, t) (forces on i and j need not be opposite in torque),
-// and returns the number of contacts it counts. To add one (e.g. a tangential spring with
-// history): write the evaluator in kernels/ (it may hold pointers to velocities, angular
-// velocities and a per-contact history store, indexed by g.slot, the pair's position in the
-// current list, or by the grains' ids), and add it to the law list of the ForcePass the engine
-// builds in Simulation::with_force_pass (simulation.cpp). GrainSums carries the row's torque, and
-// the sinks already route torques (to `tq` when it is not null).
+// A pair law (kernels/pair.hpp: the contract; kernels/contact.hpp, lens_phi.hpp,
+// tangential_contact.hpp, cohesion.hpp) returns one contribution per pair: force on i, torques on
+// i and j, energy, lens areas, contact point. The passes below consume it, each for what it needs:
+// ForcePass (forces, torques and φ of a step, through a sink), EnergyPass, MomentPass (force
+// moments) and PhiPass (φ on demand). A pass runs the laws of a type list in turn on each pair;
+// which laws a model runs is chosen in engine/simulation_passes.hpp. Each law may also have a part
+// on each grain alone (the wall, gravity), which the per-grain operators `finish` / `terms` of the
+// passes add at the end of a row.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <tuple>
+#include <type_traits>
+#include <utility>
 
 #include "shields/engine/periodic.hpp"
 #include "shields/kernels/pair.hpp"
@@ -125,18 +125,38 @@ struct SpillSink {
 template <class Sink, class Finish, class... Laws>
 struct ForcePass {
   static constexpr bool with_phi = Finish::with_phi;
+  static constexpr unsigned need = kernels::kForce | kernels::kPhi | kernels::kAdvance;
   Sink out;
   const Finish& finish;
   std::size_t defer_end;
-  std::tuple<const Laws&...> laws;
+  std::tuple<Laws...> laws;
   kernels::GrainSums sum{};
   std::int64_t contacts = 0;
 
-  ForcePass(Sink sink, const Finish& f, std::size_t defer, const Laws&... l)
-      : out(sink), finish(f), defer_end(defer), laws(l...) {}
+  ForcePass(Sink sink, const Finish& f, std::size_t defer, std::tuple<Laws...> l)
+      : out(sink), finish(f), defer_end(defer), laws(std::move(l)) {}
   void begin_row(std::size_t, int) { sum = kernels::GrainSums{}; }
   void pair(const kernels::PairGeometry& g) {
-    std::apply([&](const auto&... law) { contacts += (law(g, sum, out) + ...); }, laws);
+    std::apply([&](const auto&... law) { (add(law, g), ...); }, laws);
+  }
+  template <class L>
+  void add(const L& law, const kernels::PairGeometry& g) {
+    kernels::PairTerms t;
+    if (!law.template evaluate<need>(g, t)) return;
+    if constexpr ((L::provides & kernels::kForce) != 0) {
+      sum.fx += t.fx;
+      sum.fy += t.fy;
+      out.add_force(g.j, -t.fx, -t.fy);
+    }
+    if constexpr ((L::provides & kernels::kTorque) != 0) {
+      sum.torque += t.torque_i;
+      out.add_torque(g.j, t.torque_j);
+    }
+    if constexpr ((L::provides & kernels::kPhi) != 0) {
+      sum.phi += t.phi_i;
+      out.add_phi(g.j, t.phi_j);
+    }
+    if constexpr ((L::provides & kernels::kContact) != 0) ++contacts;
   }
   void end_row(std::size_t i) {
     out.a.fx[i] += sum.fx;
@@ -144,6 +164,116 @@ struct ForcePass {
     if (out.a.tq) out.a.tq[i] += sum.torque;
     if constexpr (with_phi) out.a.phi[i] += sum.phi;
     if (i >= defer_end) contacts += finish(i);
+  }
+};
+
+// The potential energy: each law's pair energies and its per-grain part (terms.energy<L>: the
+// wall, gravity) summed apart, law by law in the list's order, then added up in that order.
+template <class Terms, class... Laws>
+struct EnergyPass {
+  const Terms& terms;
+  std::tuple<Laws...> laws;
+  double u[sizeof...(Laws)] = {};
+
+  void begin_row(std::size_t, int) {}
+  void pair(const kernels::PairGeometry& g) { each([&](const auto& law, double& acc) {
+      using L = std::decay_t<decltype(law)>;
+      if constexpr ((L::provides & kernels::kEnergy) != 0) {
+        kernels::PairTerms t;
+        if (law.template evaluate<kernels::kEnergy>(g, t)) acc += t.energy;
+      }
+    });
+  }
+  void end_row(std::size_t i) {
+    each([&](const auto& law, double& acc) {
+      terms.template add_energy<std::decay_t<decltype(law)>>(i, acc);
+    });
+  }
+  double total() const {
+    double sum = 0;
+    for (const double v : u) sum += v;
+    return sum;
+  }
+
+ private:
+  template <class F>
+  void each(F&& f) {
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      (f(std::get<I>(laws), u[I]), ...);
+    }(std::index_sequence_for<Laws...>{});
+  }
+};
+
+// Per-grain force-moment tensor M^i = (1/r_i) Σ_j F^ij ⊗ b^ij (r_i grain radius, b^ij the branch
+// vector from i's centre to the contact point), components xx, xy, yx, yy: every law's force on
+// the pair at the contact point the laws report, then the per-grain part (terms.add_moment: the
+// wall's contact below the grain).
+template <class Terms, class... Laws>
+struct MomentPass {
+  const Terms& terms;
+  std::tuple<Laws...> laws;
+  const double* diameter;
+  std::array<double, 4>* m;
+
+  void begin_row(std::size_t, int) {}
+  void pair(const kernels::PairGeometry& g) {
+    double fx = 0, fy = 0, arm = 0;
+    bool acts = false;
+    std::apply([&](const auto&... law) { (add(law, g, fx, fy, arm, acts), ...); }, laws);
+    if (!acts) return;
+    const double wi = arm, wj = 1.0 - wi;
+    const double bix = -wi * g.dx, biy = -wi * g.dy;  // branch vector of i
+    const double bjx = wj * g.dx, bjy = wj * g.dy;    // branch vector of j (force on j is -F)
+    const double inv_ri = 2.0 / diameter[g.si], inv_rj = 2.0 / diameter[g.sj];
+    std::array<double, 4>& mi = m[g.i];
+    std::array<double, 4>& mj = m[g.j];
+    mi[0] += inv_ri * fx * bix;
+    mi[1] += inv_ri * fx * biy;
+    mi[2] += inv_ri * fy * bix;
+    mi[3] += inv_ri * fy * biy;
+    mj[0] += inv_rj * (-fx) * bjx;
+    mj[1] += inv_rj * (-fx) * bjy;
+    mj[2] += inv_rj * (-fy) * bjx;
+    mj[3] += inv_rj * (-fy) * bjy;
+  }
+  void end_row(std::size_t i) { terms.add_moment(i, m[i]); }
+
+ private:
+  template <class L>
+  static void add(const L& law, const kernels::PairGeometry& g, double& fx, double& fy,
+                  double& arm, bool& acts) {
+    if constexpr ((L::provides & kernels::kForce) != 0) {
+      kernels::PairTerms t;
+      if (!law.template evaluate<kernels::kForce | kernels::kBranch>(g, t)) return;
+      fx += t.fx;
+      fy += t.fy;
+      arm = t.arm;
+      acts = true;
+    }
+  }
+};
+
+// φ's lens sums of every pair (φ on demand, and every φ_i at once where φ is kept only where it
+// changes): the laws' areas seen by i and by j into acc.
+template <class... Laws>
+struct PhiPass {
+  std::tuple<Laws...> laws;
+  double* acc;
+  void begin_row(std::size_t, int) {}
+  void pair(const kernels::PairGeometry& g) {
+    std::apply([&](const auto&... law) { (add(law, g), ...); }, laws);
+  }
+  void end_row(std::size_t) {}
+
+ private:
+  template <class L>
+  void add(const L& law, const kernels::PairGeometry& g) {
+    if constexpr ((L::provides & kernels::kPhi) != 0) {
+      kernels::PairTerms t;
+      if (!law.template evaluate<kernels::kPhi>(g, t)) return;
+      acc[g.i] += t.phi_i;
+      acc[g.j] += t.phi_j;
+    }
   }
 };
 

@@ -44,73 +44,6 @@ void permute(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::ve
 }
 
 
-// The energy pass: contact energies of every pair, then the wall and gravitational energy of the
-// row's grain.
-struct EnergyPass {
-  const kernels::HarmonicContact& contact;
-  const std::uint8_t* species;
-  const double* y;
-  const double* diameter;
-  const double* mass;
-  double gravity;
-  double u = 0;
-  void begin_row(std::size_t, int) {}
-  void pair(const kernels::PairGeometry& g) { u += contact.energy(g); }
-  void end_row(std::size_t i) {
-    const int s = species[i];
-    u += kernels::wall_energy(contact.K, diameter[s], y[i]);
-    u += mass[s] * gravity * y[i];
-  }
-};
-
-// The force-moment pass: M^i += (1/r_i) F^ij ⊗ r^ij for every contact, the wall contact at the end
-// of the row.
-struct MomentPass {
-  const kernels::HarmonicContact& contact;
-  const std::uint8_t* species;
-  const double* y;
-  const double* diameter;
-  GrainMoment* m;
-  const kernels::TangentialHistory* tangential = nullptr;  // per slot, frictional runs
-  const kernels::TangentialHistory* wall = nullptr;        // per grain, Coulomb wall
-  void begin_row(std::size_t, int) {}
-  void pair(const kernels::PairGeometry& g) {
-    if (!contact.touching(g)) return;
-    const double f = contact.scale(g);  // F^ij = f (dx, dy)
-    double fx = f * g.dx, fy = f * g.dy;
-    if (tangential) {  // plus the tangential force F_t t̂, t̂ = (-dy, dx) / r
-      const double ft = tangential[g.slot].force / std::sqrt(g.r2);
-      fx -= ft * g.dy;
-      fy += ft * g.dx;
-    }
-    // Contact point divides the centre line in the ratio of the radii.
-    const double wi = diameter[g.si] / (diameter[g.si] + diameter[g.sj]);
-    const double wj = 1.0 - wi;
-    const double bix = -wi * g.dx, biy = -wi * g.dy;  // branch vector of i
-    const double bjx = wj * g.dx, bjy = wj * g.dy;    // branch vector of j (force on j is -F)
-    const double inv_ri = 2.0 / diameter[g.si], inv_rj = 2.0 / diameter[g.sj];
-    GrainMoment& mi = m[g.i];
-    GrainMoment& mj = m[g.j];
-    mi[0] += inv_ri * fx * bix;
-    mi[1] += inv_ri * fx * biy;
-    mi[2] += inv_ri * fy * bix;
-    mi[3] += inv_ri * fy * biy;
-    mj[0] += inv_rj * (-fx) * bjx;
-    mj[1] += inv_rj * (-fx) * bjy;
-    mj[2] += inv_rj * (-fy) * bjx;
-    mj[3] += inv_rj * (-fy) * bjy;
-  }
-  void end_row(std::size_t i) {
-    // Wall: the contact point is y = 0 (midway to the mirror image), straight below the centre.
-    const double d = diameter[species[i]];
-    const double fw = kernels::wall_force(contact.K, d, y[i]);
-    if (fw > 0) m[i][3] += (2.0 / d) * fw * (-y[i]);
-    // Coulomb wall: the tangential force (-F_t, 0) at the branch (0, -y).
-    if (wall && fw > 0) m[i][1] += (2.0 / d) * wall[i].force * y[i];
-  }
-};
-
-
 }  // namespace
 
 
@@ -165,7 +98,12 @@ void Simulation::setup_species_tables() {
       const int p = si * 2 + sj;
       const double phi_range = model_.phi_range(si, sj);
       pair_phi2_[p] = phi_range * phi_range;
-      const double cut = (phi_in_pass() ? phi_range : contact_.d[p]) + model_.skin;
+      // The list reaches the farthest law: φ's range where the pass sums φ, else the contact or
+      // an optional law's reach (cohesion: model.cohesion_range caps it at the φ range).
+      double reach = contact_.d[p];
+      std::apply([&](const auto&... law) { ((law ? void(reach = std::max(reach, law->reach(p))) : void()), ...); },
+                 model_.pair_laws);
+      const double cut = (phi_in_pass() ? std::max(phi_range, reach) : reach) + model_.skin;
       range_.cutoff2[p] = cut * cut;
       largest = std::max(largest, cut);
       const double phi_cut = phi_range + model_.skin;
@@ -348,16 +286,16 @@ void Simulation::serial_forces() {
 // inlines the whole pair loop into each version). Without FMA contraction (CMakeLists.txt:
 // -ffp-contract=off) both give the same bits.
 SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_full_tabulated() {
-  serial_forces<PairConfig<true, PhiWall::Empty, true>>();
+  serial_forces<FullTabulated>();
 }
 
 // The frictional full model, and the contacts alone (no φ in the pass: b = 0, or φ only where it
 // changes), cloned the same way.
 SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_friction_tabulated() {
-  serial_forces<PairConfig<true, PhiWall::Empty, true, true>>();
+  serial_forces<FrictionTabulated>();
 }
 SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_contacts() {
-  serial_forces<PairConfig<false, PhiWall::Empty, false>>();
+  serial_forces<ContactsOnly>();
 }
 
 void Simulation::compute_forces() {
@@ -368,12 +306,9 @@ void Simulation::compute_forces() {
   }
   with_pair_config([this](auto config) {
     using C = decltype(config);
-    if constexpr (C::with_phi && C::table && C::wall == PhiWall::Empty && !C::friction)
-      forces_full_tabulated();
-    else if constexpr (C::with_phi && C::table && C::wall == PhiWall::Empty && C::friction)
-      forces_friction_tabulated();
-    else if constexpr (!C::with_phi && !C::friction)
-      forces_contacts();
+    if constexpr (std::is_same_v<C, FullTabulated>) forces_full_tabulated();
+    else if constexpr (std::is_same_v<C, FrictionTabulated>) forces_friction_tabulated();
+    else if constexpr (std::is_same_v<C, ContactsOnly>) forces_contacts();
     else serial_forces<C>();
   });
 }
@@ -407,8 +342,7 @@ void Simulation::compute_phi_on_demand() {
   const PairSource src{xs.data(), ys.data(), ss.data(), phi_list.start().data(),
                        phi_list.neighbors().data(), state_.width, 1.0 / state_.width,
                        images_of(phi_list)};
-  const auto lens = lens_phi<Table>();
-  LensSumPass<Table> pass{lens, acc.data()};
+  PhiPass<kernels::LensPhi<Table>> pass{{lens_phi<Table>()}, acc.data()};
   for_each_row(src, 0, n, pass);
   for (std::size_t k = 0; k < n; ++k)
     phi_[order[k]] = normalised_phi(model_.phi_wall, acc[k], ss[k], ys[k]);
@@ -731,20 +665,31 @@ void Simulation::step() {
   if (coupled_) fluid_update_after_step();
 }
 
+// Every law's pair energies and per-grain parts (EnergyPass), added law by law.
 double Simulation::potential_energy() const {
-  EnergyPass pass{contact_, state_.species.data(), state_.y.data(), diameter_, mass_, gravity_};
-  for_each_row(pair_source(), 0, state_.size(), pass);
-  return pass.u + tangential_energy();
+  double u = 0;
+  with_pair_config(
+      [&](auto config) {
+        using C = decltype(config);
+        const GrainTerms<C::friction> terms{*this};
+        EnergyPass pass{terms, laws_of(typename C::laws{})};
+        for_each_row(pair_source(), 0, state_.size(), pass);
+        u = pass.total();
+      },
+      false);
+  return u;
 }
 
 std::vector<GrainMoment> Simulation::grain_moments() const {
   std::vector<GrainMoment> m(state_.size(), GrainMoment{0, 0, 0, 0});
-  MomentPass pass{contact_, state_.species.data(), state_.y.data(), diameter_, m.data()};
-  if (frictional_) {
-    pass.tangential = history_.pairs();
-    if (wall_coulomb_) pass.wall = history_.walls();
-  }
-  for_each_row(pair_source(), 0, state_.size(), pass);
+  with_pair_config(
+      [&](auto config) {
+        using C = decltype(config);
+        const GrainTerms<C::friction> terms{*this};
+        MomentPass pass{terms, laws_of(typename C::laws{}), diameter_, m.data()};
+        for_each_row(pair_source(), 0, state_.size(), pass);
+      },
+      false);
   return m;
 }
 

@@ -22,6 +22,9 @@
 // threaded policies in engine/pair_loop.hpp; the fused per-grain passes of the step below.
 #include <array>
 #include <cstdint>
+#include <optional>
+#include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include "shields/engine/contact_history.hpp"
@@ -33,6 +36,7 @@
 #include "shields/kernels/contact.hpp"
 #include "shields/kernels/lens_phi.hpp"
 #include "shields/kernels/lens_table.hpp"
+#include "shields/kernels/pair_laws.hpp"
 #include "shields/kernels/tangential_contact.hpp"
 #include "shields/model/model.hpp"
 #include "shields/model/observables.hpp"
@@ -144,13 +148,27 @@ class Simulation {
   // the φ normalisation (docs/model.md §3-§4).
   template <bool WithPhi, PhiWall Wall, bool Friction>
   struct GrainFinish;
-  // Which pair laws a force pass runs: φ every step or not, the φ wall rule, tables or closed form.
-  // Friction: the tangential law joins the pair laws and the Coulomb wall the grain operators.
-  template <bool WithPhi, PhiWall Wall, bool Table, bool Friction = false>
+  // The per-grain parts of the laws in the energy and moment passes (wall, gravity).
+  template <bool Friction>
+  struct GrainTerms;
+  // The pair laws a pass runs (a type list, composed in with_pair_config) and the wall rule of φ's
+  // normalisation: with_phi when the lens areas are among them, friction with the tangential law
+  // (which brings the Coulomb wall to the grain operators and the torques).
+  template <PhiWall Wall, class... Laws>
   struct PairConfig {
-    static constexpr bool with_phi = WithPhi, table = Table, friction = Friction;
+    using laws = kernels::TypeList<Laws...>;
     static constexpr PhiWall wall = Wall;
+    static constexpr bool with_phi =
+        (std::is_same_v<Laws, kernels::LensPhi<true>> || ...) ||
+        (std::is_same_v<Laws, kernels::LensPhi<false>> || ...);
+    static constexpr bool table = (std::is_same_v<Laws, kernels::LensPhi<true>> || ...);
+    static constexpr bool friction = (std::is_same_v<Laws, kernels::TangentialContact> || ...);
   };
+  // The configurations compiled for the AVX2 clones (forces_full_tabulated and its kin).
+  using FullTabulated = PairConfig<PhiWall::Empty, kernels::HarmonicContact, kernels::LensPhi<true>>;
+  using FrictionTabulated = PairConfig<PhiWall::Empty, kernels::HarmonicContact,
+                                       kernels::LensPhi<true>, kernels::TangentialContact>;
+  using ContactsOnly = PairConfig<PhiWall::Empty, kernels::HarmonicContact>;
 
   void setup_species_tables();
   void select_laws();
@@ -163,22 +181,40 @@ class Simulation {
   PairSource pair_source() const { return pair_source(list_); }
   PairSource pair_source(const NeighborList& list) const;  // the grains over `list`
   template <class Fn>
-  void with_pair_config(Fn&& fn);
+  void with_pair_config(Fn&& fn, bool with_phi = true) const;
   template <class Config, class Sink, class Fn>
   void with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn);
   template <class Config>
   GrainFinish<Config::with_phi, Config::wall, Config::friction> grain_finish();
+  // The law objects of a type list, made for one pass (simulation_passes.hpp).
+  template <class... L>
+  std::tuple<L...> laws_of(kernels::TypeList<L...>) const;
+  const kernels::HarmonicContact& law_of(std::type_identity<kernels::HarmonicContact>) const {
+    return contact_;
+  }
+  template <bool Table>
+  kernels::LensPhi<Table> law_of(std::type_identity<kernels::LensPhi<Table>>) const {
+    return lens_phi<Table>();
+  }
+  kernels::TangentialContact law_of(std::type_identity<kernels::TangentialContact>) const {
+    return tangential_contact();
+  }
+  template <class L>  // an optional law of the model (kernels/pair_laws.hpp)
+  const L& law_of(std::type_identity<L>) const {
+    return *std::get<std::optional<L>>(model_.pair_laws);
+  }
   // Friction (engine/friction.cpp, docs/model.md "Friction").
   void setup_friction();
-  kernels::TangentialContact tangential_contact();
+  // The tangential law over this bed's springs (a pass without kAdvance only reads them).
+  kernels::TangentialContact tangential_contact() const;
   template <bool Table>
   kernels::LensPhi<Table> lens_phi() const;
   double normalised_phi(PhiWall wall, double lens_sum, int s, double y) const;
 
   void compute_forces();
-  void forces_full_tabulated();  // serial_forces<PairConfig<true, PhiWall::Empty, true>>, per ISA
-  void forces_friction_tabulated();  // the same with friction, per ISA
-  void forces_contacts();            // serial_forces<PairConfig<false, ...>> (b = 0, φ tolerance)
+  void forces_full_tabulated();      // serial_forces<FullTabulated>, per ISA
+  void forces_friction_tabulated();  // serial_forces<FrictionTabulated>, per ISA
+  void forces_contacts();            // serial_forces<ContactsOnly> (b = 0, φ tolerance)
   template <class Config>
   void serial_forces();
   template <bool Table>

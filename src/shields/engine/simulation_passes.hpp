@@ -1,11 +1,15 @@
 #pragma once
-// The engine's force passes, shared by the serial step (simulation.cpp) and the threaded policy
-// (simulation_threads.cpp): which pair laws a model runs (with_pair_config), the force pass of a
-// configuration (with_force_pass: the contact, the lens areas when φ is summed in the pass, the
-// tangential law), and the per-grain operators that end a row (GrainFinish). Internal to engine/.
+// The engine's passes, shared by the serial step (simulation.cpp) and the threaded policy
+// (simulation_threads.cpp): which pair laws a model runs (with_pair_config: a type list composed
+// from the model, one slot per law), the force pass of a configuration (with_force_pass), and the
+// per-grain operators that end a row (GrainFinish for forces and φ, GrainTerms for the energy and
+// force moments of the wall and gravity). Internal to engine/.
 #include <cstdint>
+#include <type_traits>
+#include <variant>
 
 #include "shields/engine/simulation.hpp"
+#include "shields/kernels/pair_laws.hpp"
 #include "shields/kernels/tangential_contact.hpp"
 #include "shields/kernels/wall.hpp"
 
@@ -35,6 +39,46 @@ inline int team_size() {
 #else
   return 1;
 #endif
+}
+
+// A choice for one slot of the pair-law list: law T (void: none), and for the φ slot the wall rule
+// of the φ normalisation.
+template <class T, PhiWall W = PhiWall::Empty>
+struct LawSlot {
+  using type = T;
+  static constexpr PhiWall wall = W;
+};
+template <class T>
+inline constexpr bool is_lens = false;
+template <bool Table>
+inline constexpr bool is_lens<kernels::LensPhi<Table>> = true;
+
+// Calls fn(Simulation::PairConfig<W, Chosen..., one type per slot>{}) for the alternative each
+// slot (a std::variant of LawSlot) holds.
+template <template <PhiWall, class...> class Config, PhiWall W, class... Chosen, class Fn>
+void compose(kernels::TypeList<Chosen...>, Fn& fn) {
+  fn(Config<W, Chosen...>{});
+}
+template <template <PhiWall, class...> class Config, PhiWall W, class... Chosen, class Fn,
+          class Slot, class... Slots>
+void compose(kernels::TypeList<Chosen...>, Fn& fn, const Slot& slot, const Slots&... rest) {
+  std::visit(
+      [&](auto choice) {
+        using C = decltype(choice);
+        using T = typename C::type;
+        if constexpr (std::is_void_v<T>)
+          compose<Config, W>(kernels::TypeList<Chosen...>{}, fn, rest...);
+        else
+          compose<Config, is_lens<T> ? C::wall : W>(kernels::TypeList<Chosen..., T>{}, fn, rest...);
+      },
+      slot);
+}
+
+// The slot of an optional law of the model (kernels/pair_laws.hpp): on where the model has it.
+template <class L>
+std::variant<LawSlot<void>, LawSlot<L>> optional_slot(const std::optional<L>& law) {
+  if (law) return LawSlot<L>{};
+  return LawSlot<void>{};
 }
 
 }  // namespace engine_detail
@@ -79,6 +123,33 @@ struct Simulation::GrainFinish {
   }
 };
 
+// The per-grain parts of the laws in the energy and force-moment passes: the normal contact's
+// wall and gravity, and the Coulomb wall's spring with the tangential law.
+template <bool Friction>
+struct Simulation::GrainTerms {
+  const Simulation& sim;
+  template <class L>
+  void add_energy(std::size_t i, double& u) const {
+    const int s = sim.state_.species[i];
+    const double y = sim.state_.y[i];
+    if constexpr (std::is_same_v<L, kernels::HarmonicContact>) {
+      u += kernels::wall_energy(sim.contact_.K, sim.diameter_[s], y);
+      u += sim.mass_[s] * sim.gravity_ * y;
+    } else if constexpr (std::is_same_v<L, kernels::TangentialContact>) {
+      u += kernels::tangential_energy(sim.wall_law_[s], sim.history_.walls()[i].spring);
+    }
+  }
+  // The wall: the contact point is y = 0 (midway to the mirror image), straight below the centre;
+  // the Coulomb wall's tangential force (-F_t, 0) acts there too.
+  void add_moment(std::size_t i, GrainMoment& m) const {
+    const double d = sim.diameter_[sim.state_.species[i]], y = sim.state_.y[i];
+    const double fw = kernels::wall_force(sim.contact_.K, d, y);
+    if (fw > 0) m[3] += (2.0 / d) * fw * (-y);
+    if constexpr (Friction)
+      if (sim.wall_coulomb_ && fw > 0) m[1] += (2.0 / d) * sim.history_.walls()[i].force * y;
+  }
+};
+
 // The lens evaluator over this simulation's tables (made per pass: its views point into *this,
 // which may move).
 template <bool Table>
@@ -100,56 +171,52 @@ Simulation::GrainFinish<Config::with_phi, Config::wall, Config::friction> Simula
       torque_.data(), history_.walls()};
 }
 
-// Calls fn(PairConfig<...>{}) for the pair laws this model runs.
-template <class Fn>
-void Simulation::with_pair_config(Fn&& fn) {
-  const bool empty = model_.phi_wall == PhiWall::Empty;
-  if (frictional_) {
-    if (!phi_in_pass()) return fn(PairConfig<false, PhiWall::Empty, false, true>{});
-    if (use_lens_table_) {
-      if (empty) fn(PairConfig<true, PhiWall::Empty, true, true>{});
-      else fn(PairConfig<true, PhiWall::Exclude, true, true>{});
-    } else {
-      if (empty) fn(PairConfig<true, PhiWall::Empty, false, true>{});
-      else fn(PairConfig<true, PhiWall::Exclude, false, true>{});
-    }
-    return;
-  }
-  if (!phi_in_pass()) return fn(PairConfig<false, PhiWall::Empty, false>{});
-  if (use_lens_table_) {
-    if (empty) fn(PairConfig<true, PhiWall::Empty, true>{});
-    else fn(PairConfig<true, PhiWall::Exclude, true>{});
-  } else {
-    if (empty) fn(PairConfig<true, PhiWall::Empty, false>{});
-    else fn(PairConfig<true, PhiWall::Exclude, false>{});
-  }
+// The laws of a configuration, made for this pass (their views point into *this, which may move).
+template <class... L>
+std::tuple<L...> Simulation::laws_of(kernels::TypeList<L...>) const {
+  return {law_of(std::type_identity<L>{})...};
 }
 
-// Calls fn(pass) with the force pass of Config: the normal contact, the lens areas of φ when φ is
-// needed every step, and the per-grain operators. New pair laws join the law list here.
+// Calls fn(PairConfig<...>{}) with the pair laws this model runs, a type list composed slot by
+// slot: the normal contact; the lens areas of φ where the pass sums φ (tables or the closed form,
+// and the wall rule of its normalisation); the tangential law with friction; each optional law of
+// the model (kernels/pair_laws.hpp). with_phi = false leaves the φ slot empty (the energy and
+// moment passes, which φ does not enter).
+template <class Fn>
+void Simulation::with_pair_config(Fn&& fn, bool with_phi) const {
+  using engine_detail::LawSlot;
+  using kernels::LensPhi;
+  std::variant<LawSlot<void>, LawSlot<LensPhi<true>, PhiWall::Empty>,
+               LawSlot<LensPhi<true>, PhiWall::Exclude>, LawSlot<LensPhi<false>, PhiWall::Empty>,
+               LawSlot<LensPhi<false>, PhiWall::Exclude>>
+      phi;
+  if (with_phi && phi_in_pass()) {
+    const bool empty = model_.phi_wall == PhiWall::Empty;
+    if (use_lens_table_) {
+      if (empty) phi.emplace<1>();
+      else phi.emplace<2>();
+    } else {
+      if (empty) phi.emplace<3>();
+      else phi.emplace<4>();
+    }
+  }
+  std::variant<LawSlot<void>, LawSlot<kernels::TangentialContact>> tangential;
+  if (frictional_) tangential.emplace<1>();
+  std::apply(
+      [&](const auto&... optional) {
+        engine_detail::compose<PairConfig, PhiWall::Empty>(
+            kernels::TypeList<kernels::HarmonicContact>{}, fn, phi, tangential,
+            engine_detail::optional_slot(optional)...);
+      },
+      model_.pair_laws);
+}
+
+// Calls fn(pass) with the force pass of Config: its pair laws and the per-grain operators.
 template <class Config, class Sink, class Fn>
 void Simulation::with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn) {
   const auto finish = grain_finish<Config>();
-  if constexpr (Config::with_phi) {
-    const auto lens = lens_phi<Config::table>();
-    if constexpr (Config::friction) {
-      const kernels::TangentialContact tangential = tangential_contact();
-      ForcePass pass(sink, finish, defer_end, contact_, lens, tangential);
-      fn(pass);
-    } else {
-      ForcePass pass(sink, finish, defer_end, contact_, lens);
-      fn(pass);
-    }
-  } else {
-    if constexpr (Config::friction) {
-      const kernels::TangentialContact tangential = tangential_contact();
-      ForcePass pass(sink, finish, defer_end, contact_, tangential);
-      fn(pass);
-    } else {
-      ForcePass pass(sink, finish, defer_end, contact_);
-      fn(pass);
-    }
-  }
+  ForcePass pass(sink, finish, defer_end, laws_of(typename Config::laws{}));
+  fn(pass);
 }
 
 }  // namespace shields

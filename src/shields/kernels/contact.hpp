@@ -1,8 +1,8 @@
 #pragma once
 // Normal contact law (docs/model.md §3): harmonic, undamped, frictionless.
 //   grain-grain: F_ij = K (1 - r/D_ij) n_ij for r < D_ij
-// The closed forms below are the reference; HarmonicContact is the pair evaluator the engine's
-// neighbour loop runs (engine/pair_loop.hpp), for force, energy and force moments alike.
+// The closed forms below are the reference; HarmonicContact is the pair law (kernels/pair.hpp) the
+// engine's passes run, for force, energy and force moments alike.
 #include <cmath>
 #include <cstdint>
 
@@ -23,10 +23,12 @@ inline double contact_energy(double stiffness, double d_ij, double r) {
   return 0.5 * stiffness * d_ij * s * s;
 }
 
-// Pair evaluator of the harmonic normal contact, per species pair p = s_i * 2 + s_j.
+// The harmonic normal contact as a pair law (kernels/pair.hpp), per species pair p = s_i * 2 + s_j.
 struct HarmonicContact {
+  static constexpr unsigned provides = kForce | kEnergy | kBranch | kContact;
   double K = 0;
   double d[4] = {}, d2[4] = {}, inv_d[4] = {};
+  double arm[4] = {};  // D_i / (D_i + D_j): the contact point splits the centre line as D_i : D_j
 
   HarmonicContact() = default;
   HarmonicContact(double stiffness, const double diameter[2]) : K(stiffness) {
@@ -36,25 +38,25 @@ struct HarmonicContact {
         d[p] = 0.5 * (diameter[si] + diameter[sj]);
         d2[p] = d[p] * d[p];
         inv_d[p] = 1.0 / d[p];
+        arm[p] = diameter[si] / (diameter[si] + diameter[sj]);
       }
   }
 
   bool touching(const PairGeometry& g) const { return g.r2 < d2[g.p]; }
   // F on i = scale (dx, dy) for a touching pair: K (1 - r/D_ij) / r.
   double scale(const PairGeometry& g) const { return K * (1.0 / std::sqrt(g.r2) - inv_d[g.p]); }
-  double energy(const PairGeometry& g) const {
-    return contact_energy(K, d[g.p], std::sqrt(g.r2));
-  }
 
-  // The force pass: adds F to i and -F to j, counts the contact.
-  template <class Sink>
-  int operator()(const PairGeometry& g, GrainSums& on_i, Sink& out) const {
-    if (!touching(g)) return 0;
-    const double f = scale(g);
-    on_i.fx += f * g.dx;
-    on_i.fy += f * g.dy;
-    out.add_force(g.j, -(f * g.dx), -(f * g.dy));
-    return 1;
+  template <unsigned Need>
+  bool evaluate(const PairGeometry& g, PairTerms& t) const {
+    if (!touching(g)) return false;
+    if constexpr ((Need & kForce) != 0) {
+      const double f = scale(g);
+      t.fx = f * g.dx;
+      t.fy = f * g.dy;
+    }
+    if constexpr ((Need & kEnergy) != 0) t.energy = contact_energy(K, d[g.p], std::sqrt(g.r2));
+    if constexpr ((Need & kBranch) != 0) t.arm = arm[g.p];
+    return true;
   }
 };
 

@@ -1,5 +1,5 @@
 #pragma once
-// Pair evaluator of the local packing fraction (docs/model.md §4): the lens A(R_si, D_sj/2, r) that
+// Pair law of the local packing fraction (docs/model.md §4): the lens A(R_si, D_sj/2, r) that
 // grain j's disk cuts out of grain i's φ circle, and the lens j's circle sees of i. Table = true:
 // the fitted tables of kernels/lens_table.hpp (one sqrt per lens); false: the closed form.
 #include <cmath>
@@ -12,6 +12,7 @@ namespace shields::kernels {
 
 template <bool Table>
 struct LensPhi {
+  static constexpr unsigned provides = kPhi;
   LensView table[4] = {};  // [si * 2 + sj]: A(R_si, D_sj/2, d)
   double radius[2] = {};                             // R_s, φ-circle radius
   double half_d[2] = {};                             // D_s / 2
@@ -30,15 +31,17 @@ struct LensPhi {
     }
   }
 
-  template <class Sink>
-  int operator()(const PairGeometry& g, GrainSums& on_i, Sink& out) const {
-    if (g.r2 < range2[g.p]) {
-      double ai, aj;
-      areas(g, ai, aj);
-      on_i.phi += ai;
-      out.add_phi(g.j, aj);
-    }
-    return 0;
+  // The lens area grain i's φ circle sees (one side: φ of one grain over its full row).
+  double area_i(const PairGeometry& g) const {
+    if constexpr (Table) return table[g.p](g.r2);
+    else return lens_area(radius[g.si], half_d[g.sj], std::sqrt(g.r2));
+  }
+
+  template <unsigned Need>
+  bool evaluate(const PairGeometry& g, PairTerms& t) const {
+    if (!(g.r2 < range2[g.p])) return false;
+    if constexpr ((Need & kPhi) != 0) areas(g, t.phi_i, t.phi_j);
+    return true;
   }
 };
 

@@ -1,6 +1,17 @@
 #pragma once
-// What the engine's one neighbour loop (engine/pair_loop.hpp) hands to a pair evaluator, and what
-// an evaluator adds to the row's grain i.
+// The pair-law contract: what the engine's one neighbour loop (engine/pair_loop.hpp) hands to a
+// pair law, and the one contribution a law returns for a pair, which every pass consumes (forces,
+// energy, force moments, φ).
+//
+// A pair law is a type with
+//   static constexpr unsigned provides;   // the PairPart bits it fills in
+//   template <unsigned Need> bool evaluate(const PairGeometry& g, PairTerms& t) const;
+// evaluate returns whether the law acts on the pair (a contact law: the grains touch; φ: the pair
+// is within the φ range) and then fills in the parts of t that Need asks for and the law
+// provides; the others keep their zero. Need carries kAdvance only in the force pass of the
+// engine, where a law with history may change it (a spring advances, an open contact forgets its
+// spring); every other pass reads. The engine composes the model's laws as a type list
+// (engine/simulation_passes.hpp) and runs them in turn on each pair.
 #include <cstddef>
 #include <cstdint>
 
@@ -15,6 +26,28 @@ struct PairGeometry {
   std::size_t i, j, slot;
   int si, sj, p;  // species, and the species pair p = si * 2 + sj
   double dx, dy, r2;
+};
+
+// The parts of a contribution: what a law provides and what a pass needs.
+enum PairPart : unsigned {
+  kForce = 1,    // force on i (j feels the opposite), and the torques where the law has them
+  kTorque = 2,   // provides only: the law's torques are not zero
+  kEnergy = 4,   // the pair's potential energy
+  kPhi = 8,      // the lens areas of φ seen by i and by j
+  kBranch = 16,  // the contact point (force moments)
+  kContact = 32, // provides only: an acting pair counts as a contact
+  kAdvance = 64, // need only: the force pass of the engine (a law with history updates it)
+};
+
+// One law's contribution to a pair.
+struct PairTerms {
+  double fx = 0, fy = 0;              // force on i; j feels (-fx, -fy)
+  double torque_i = 0, torque_j = 0;  // torques on i and on j
+  double energy = 0;
+  double phi_i = 0, phi_j = 0;        // lens areas cut out of i's and j's φ circles
+  // The contact point lies at r_i - arm (dx, dy): branch vectors b_i = -arm (dx, dy) from i and
+  // b_j = (1 - arm) (dx, dy) from j.
+  double arm = 0;
 };
 
 // The row sums of grain i: force, torque (for laws with rotation) and the lens areas of φ.

@@ -1,7 +1,6 @@
 #pragma once
-// The tangential contact as a pair evaluator of the engine's neighbour loop
-// (engine/pair_loop.hpp): the Cundall–Strack law of kernels/tangential.hpp on every touching pair,
-// with the pair's spring in a history store indexed by its slot in the current list
+// The tangential contact as a pair law (kernels/pair.hpp): the Cundall–Strack law of
+// kernels/tangential.hpp on every touching pair, with the pair's spring in a history store indexed by its slot in the current list
 // (engine/contact_history.hpp), and the Coulomb wall as a per-grain operator.
 #include <cmath>
 
@@ -12,6 +11,7 @@
 namespace shields::kernels {
 
 struct TangentialContact {
+  static constexpr unsigned provides = kForce | kTorque | kEnergy | kBranch;
   const double* vx = nullptr;  // half-step velocities and spins (the force pass of a step)
   const double* vy = nullptr;
   const double* omega = nullptr;
@@ -21,32 +21,38 @@ struct TangentialContact {
   double d[4] = {}, d2[4] = {}, arm[4] = {};  // D_ij, D_ij², a_i / r = D_i / (D_i + D_j)
   TangentialLaw law[4];
 
-  // F_t t̂ on i (t̂ = (−n_y, n_x)), the opposite on j, torques −a_i F_t and −a_j F_t. Counts no
-  // contact (the normal law does).
-  template <class Sink>
-  int operator()(const PairGeometry& g, GrainSums& on_i, Sink& out) const {
+  // F_t t̂ on i (t̂ = (−n_y, n_x)), the opposite on j, torques −a_i F_t and −a_j F_t, the spring's
+  // energy ½ k_t ξ². Counts no contact (the normal law does). With kAdvance (the force pass of
+  // the engine) an open contact forgets its spring, and with dt > 0 the spring advances.
+  template <unsigned Need>
+  bool evaluate(const PairGeometry& g, PairTerms& t) const {
     TangentialHistory& h = history[g.slot];
     if (!(g.r2 < d2[g.p])) {
-      h = {};  // an open contact forgets its spring
-      return 0;
+      if constexpr ((Need & kAdvance) != 0) h = {};
+      return false;
     }
-    const double r = std::sqrt(g.r2), nx = g.dx / r, ny = g.dy / r;
-    const double ai = arm[g.p] * r, aj = r - ai;
-    double f = h.force;
-    if (dt > 0) {
-      const double vt = tangential_velocity(nx, ny, vx[g.i] - vx[g.j], vy[g.i] - vy[g.j],
-                                            omega[g.i], ai, omega[g.j], aj);
-      const TangentialResult res =
-          tangential_step(law[g.p], contact_force(K, d[g.p], r), vt, h.spring, dt);
-      h = {res.spring, res.force};
-      f = res.force;
+    if constexpr ((Need & kEnergy) != 0) t.energy = tangential_energy(law[g.p], h.spring);
+    if constexpr ((Need & (kForce | kBranch)) != 0) {
+      const double r = std::sqrt(g.r2), nx = g.dx / r, ny = g.dy / r;
+      const double ai = arm[g.p] * r, aj = r - ai;
+      double f = h.force;
+      if constexpr ((Need & kAdvance) != 0) {
+        if (dt > 0) {
+          const double vt = tangential_velocity(nx, ny, vx[g.i] - vx[g.j], vy[g.i] - vy[g.j],
+                                                omega[g.i], ai, omega[g.j], aj);
+          const TangentialResult res =
+              tangential_step(law[g.p], contact_force(K, d[g.p], r), vt, h.spring, dt);
+          h = {res.spring, res.force};
+          f = res.force;
+        }
+      }
+      t.fx = -(f * ny);
+      t.fy = f * nx;
+      t.torque_i = -(ai * f);
+      t.torque_j = -(aj * f);
+      t.arm = arm[g.p];
     }
-    on_i.fx -= f * ny;
-    on_i.fy += f * nx;
-    on_i.torque -= ai * f;
-    out.add_force(g.j, f * ny, -(f * nx));
-    out.add_torque(g.j, -(aj * f));
-    return 0;
+    return true;
   }
 };
 

@@ -138,6 +138,7 @@ Model Model::from_params(const ParamSet& p) {
     sp.phi_radius = 0.5 * sp.diameter + d_large;
     sp.phi_area = std::numbers::pi * sp.phi_radius * sp.phi_radius;
   }
+  m.pair_laws = kernels::OptionalPairLaws::make(p, diameters);
   if (m.coupled_fluid()) set_coupled_fluid(m, p);
   m.phi_tolerance = p.real("model.phi_tolerance");
   if (m.phi_tolerance > 0 && m.phi_wall != PhiWall::Empty)

@@ -9,6 +9,7 @@
 
 #include "shields/kernels/drag.hpp"
 #include "shields/kernels/fluid.hpp"
+#include "shields/kernels/pair_laws.hpp"
 #include "shields/model/params.hpp"
 
 namespace shields {
@@ -83,6 +84,8 @@ struct Model {
   double tangential_stiffness_ratio = 1.0 / 3;  // k_t / k_n
   double tangential_damping = 0;                // damping ratio ζ_t
   WallFriction wall_friction = WallFriction::Infinite;
+  // The optional pair laws the parameters switch on (registry kernels/pair_laws.hpp: cohesion).
+  kernels::PairLawSet pair_laws;
   CoupledFluid fluid;  // used when fluid_profile is mixing_length
   double surface_bin = 1;  // layer height of the surface search y_surf (model.surface_bin), D_s
   // derived

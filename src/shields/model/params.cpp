@@ -177,6 +177,15 @@ void model_rows(std::vector<ParamSpec>& t) {
                      "infinite: a grain touching the wall has v_x = 0 and no spin (docs/model.md §1); "
                      "coulomb: the wall is a contact with the friction law and μ of the grains",
                      "docs/model.md#friction"), "all"));
+  // [model] short-range cohesion (off by default; docs/model.md, "Cohesion")
+  t.push_back(measured(real("model", "cohesion", 0.0, "m_s g'", 0, 1e4, false,
+                   "cohesion: pull F_c of the linear attraction between grains, as the Bond number "
+                   "F_c / (m_s g') (0: no cohesion)",
+                   "docs/model.md#cohesion"), "all"));
+  t.push_back(measured(real("model", "cohesion_range", 0.05, "D_ij", 0, 1, true,
+                   "cohesion: range ℓ_ij / D_ij beyond contact over which the pull falls linearly "
+                   "to zero",
+                   "docs/model.md#cohesion"), "all"));
   t.push_back(measured(real("model", "surface_bin", 1.0, "D_s", 0, inf, true,
                    "height of the layers whose mean φ locates the bed surface y_surf (where it "
                    "falls through 0.5); depths and failure depths are measured from y_surf",
