@@ -8,9 +8,7 @@
 namespace shields {
 
 void Simulation::setup_fluid() {
-  coupled_ = model_.coupled_fluid();
-  hindered_ = false;
-  if (!coupled_) return;
+  if (!ff_.coupled) return;
   const CoupledFluid& f = model_.fluid;
   FluidColumnParams p;
   p.spacing = f.spacing;
@@ -23,12 +21,6 @@ void Simulation::setup_fluid() {
   p.van_driest_a = f.van_driest_a;
   p.width = state_.width;
   column_ = FluidColumn(p);
-  std::visit(
-      [this](const auto& drag) {
-        if constexpr (requires { drag.hindrance_exponent; })
-          hindered_ = drag.hindrance_exponent != 0;
-      },
-      model_.drag_law);
 }
 
 void Simulation::update_fluid_column() {
@@ -39,7 +31,7 @@ void Simulation::update_fluid_column() {
   const double* vy = state_.vy.data();
   const std::uint8_t* sp = state_.species.data();
   column_.begin_grains();
-  for (std::size_t i = 0; i < n; ++i) column_.add_solid(y[i], 0.5 * diameter_[sp[i]]);
+  for (std::size_t i = 0; i < n; ++i) column_.add_solid(y[i], 0.5 * ff_.diameter[sp[i]]);
   column_.finish_solid();
   // Each grain's drag, linear in u at its present slip (exact for the linear law).
   std::visit(
@@ -47,7 +39,7 @@ void Simulation::update_fluid_column() {
         for (std::size_t i = 0; i < n; ++i) {
           const int s = sp[i];
           const double wx = column_.velocity(y[i]) - vx[i], wy = -vy[i];
-          const double b = drag_[s] * drag.factor(s, wx * wx + wy * wy) *
+          const double b = ff_.drag[s] * drag.factor(s, wx * wx + wy * wy) *
                            drag.hindrance(column_.solid_fraction(y[i]));
           column_.add_drag(y[i], b, vx[i]);
         }
@@ -62,7 +54,7 @@ void Simulation::fluid_velocity_from_column() {
   const std::size_t n = state_.size();
   const double* y = state_.y.data();
   for (std::size_t i = 0; i < n; ++i) fluid_u_[i] = column_.velocity(y[i]);
-  if (!hindered_) return;
+  if (!ff_.hindered) return;
   std::visit(
       [&](const auto& drag) {
         for (std::size_t i = 0; i < n; ++i)

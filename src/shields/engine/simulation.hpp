@@ -1,5 +1,11 @@
 #pragma once
-// Simulation: the state of one bed and the engine that advances it (docs/model.md §3-§5).
+// Simulation: one bed and the engine that advances it (docs/model.md §3-§5, "The engine's
+// parts"), in the parts OpenMM gives a simulation: the force field (engine/force_field.hpp: the
+// laws and tables, made from the const Model), the per-run drive (Θ, v0: model/model.hpp Drive,
+// changed by set_theta), the bed state (positions, velocities, spins, contact springs), the
+// integrator (the splitting below, engine/integrator.cpp; the fluid coupling,
+// engine/fluid_coupling.cpp) and the back end that executes the passes (engine/backend.hpp:
+// serial or threaded).
 //
 // One step (Strang splitting, second order and time-reversible for the conservative part):
 //   O(dt/2)  drag relaxation of v toward the fluid velocity u (below)
@@ -17,18 +23,22 @@
 // Grains touching the wall (kernels::touches_wall) have v_x set to zero after every velocity
 // update, and their horizontal acceleration counts as zero (docs/model.md §1).
 //
-// Where the physics lives: pair laws (normal contact, lens areas of φ) and per-grain operators
-// (wall, fluid profiles, drag laws) in kernels/; the one neighbour loop and its serial and
-// threaded policies in engine/pair_loop.hpp; the fused per-grain passes of the step below.
+// Where the physics lives: pair laws (kernels/pair.hpp's contract: contact, lens areas of φ,
+// tangential spring, cohesion) and per-grain operators (wall, fluid profiles, drag laws) in
+// kernels/; the one neighbour loop and the passes that consume the laws' contributions in
+// engine/pair_loop.hpp; which laws run in engine/simulation_passes.hpp.
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <variant>
 #include <tuple>
 #include <type_traits>
 #include <vector>
 
+#include "shields/engine/backend.hpp"
 #include "shields/engine/contact_history.hpp"
 #include "shields/engine/fluid_column.hpp"
+#include "shields/engine/force_field.hpp"
 #include "shields/engine/lazy_phi.hpp"
 #include "shields/engine/neighbors.hpp"
 #include "shields/engine/pair_loop.hpp"
@@ -81,8 +91,8 @@ class Simulation {
   const std::vector<double>& fluid_velocity();
   // φ only where it changes (model.phi_tolerance > 0, engine/lazy_phi.hpp): the φ_i the drag
   // uses, within the tolerance of phi(); null cache and phi() itself otherwise.
-  const LazyPhi* phi_cache() const { return lazy_phi_ ? &lazy_ : nullptr; }
-  const std::vector<double>& drag_phi() { return lazy_phi_ ? phi_ : phi(); }
+  const LazyPhi* phi_cache() const { return ff_.lazy_phi ? &lazy_ : nullptr; }
+  const std::vector<double>& drag_phi() { return ff_.lazy_phi ? phi_ : phi(); }
   const std::vector<double>& cached_phi() const { return phi_; }  // with phi_cache() only
   // Restores the φ_i, bounds and mode of a checkpoint (internal order) and the u_i from them.
   void restore_phi_cache(std::vector<double> phi, std::vector<double> bounds,
@@ -102,7 +112,7 @@ class Simulation {
   // The coupled fluid (model.fluid_profile = "mixing_length"; engine/fluid_coupling.cpp): the
   // column, solved at construction, on every change of Θ and after every fluid.update_interval-th
   // step from the grains' solid fraction and drag; null for the other fluid laws.
-  const FluidColumn* fluid_column() const { return coupled_ ? &column_ : nullptr; }
+  const FluidColumn* fluid_column() const { return ff_.coupled ? &column_ : nullptr; }
   // Restores the column of a checkpoint (FluidColumn::restore) and the grains' u_i from it.
   void restore_fluid(std::vector<double> u, std::vector<double> phi, std::vector<double> drag,
                      double tau);
@@ -116,7 +126,7 @@ class Simulation {
 
   const NeighborList& neighbor_list() const { return list_; }
   // Whether φ uses the fast lens tables (false: the closed form; SHIELDS_LENS=exact).
-  bool uses_lens_tables() const { return use_lens_table_; }
+  bool uses_lens_tables() const { return ff_.use_lens_table; }
 
   // For tests: switch gravity off (its acceleration in units of g').
   void set_gravity(double g);
@@ -125,25 +135,26 @@ class Simulation {
   // default, default_threads(): the environment variable SHIELDS_THREADS (read once per process)
   // if it is a positive integer, else omp_get_max_threads() if OMP_NUM_THREADS is set, else 1
   // (threads are opt-in); 1 without OpenMP. Runs with fewer than `parallel_min_n` grains always
-  // use one thread (the serial policy); at most one thread per 1000 grains. Results are bitwise
+  // use one thread (the serial back end); at most one thread per 1000 grains. Results are bitwise
   // reproducible for a given thread count; different counts add the pair forces in a different
   // order (round-off differences, ~1e-14 relative after a few hundred steps). The neighbour list
   // is the same for any count. Changing the count recomputes the forces, φ and observables at the
   // current positions, so a restored run that sets the count after construction continues bit
   // for bit like the run it resumes (same count).
   void set_threads(int t);
-  int threads() const { return threads_; }  // threads actually used by step() (1 below the threshold)
+  // Threads actually used by step() (1 below the threshold: the serial back end).
+  int threads() const {
+    return std::visit([](const auto& b) { return b.threads(); }, backend_);
+  }
   int requested_threads() const { return requested_threads_; }
   static int default_threads();
   static constexpr std::size_t parallel_min_n = 4000;
   static constexpr int max_threads = 256;
 
  private:
-  struct Partial {
-    double a2max = 0, v2max = 0, sum_vx = 0, ke = 0, rke = 0;
-    std::int64_t contacts = 0;
-    char pad[16];  // keep two threads' partials off one cache line
-  };
+  friend class SerialBackend;
+  friend class ThreadedBackend;
+  using Partial = BlockSums;
   // The per-grain operators that end a grain's row of the force pass: wall force, gravity and
   // the φ normalisation (docs/model.md §3-§4).
   template <bool WithPhi, PhiWall Wall, bool Friction>
@@ -170,13 +181,11 @@ class Simulation {
                                        kernels::LensPhi<true>, kernels::TangentialContact>;
   using ContactsOnly = PairConfig<PhiWall::Empty, kernels::HarmonicContact>;
 
-  void setup_species_tables();
+  // The bed's per-grain arrays and the parts that need it (the force field is made first).
+  void setup_bed();
   void select_laws();
   void rebuild_list(bool sort);
   void build_lists(const std::vector<double>& x, const std::vector<double>& y);
-  // The pair loop sums φ: the fluid law needs it every step and no tolerance defers it.
-  bool phi_in_pass() const { return phi_every_step_ && !lazy_phi_; }
-  LazyPhi::Geometry lazy_geometry() const;
   void advance_phi(double dt);
   PairSource pair_source() const { return pair_source(list_); }
   PairSource pair_source(const NeighborList& list) const;  // the grains over `list`
@@ -190,11 +199,11 @@ class Simulation {
   template <class... L>
   std::tuple<L...> laws_of(kernels::TypeList<L...>) const;
   const kernels::HarmonicContact& law_of(std::type_identity<kernels::HarmonicContact>) const {
-    return contact_;
+    return ff_.contact;
   }
   template <bool Table>
   kernels::LensPhi<Table> law_of(std::type_identity<kernels::LensPhi<Table>>) const {
-    return lens_phi<Table>();
+    return ff_.lens_phi<Table>();
   }
   kernels::TangentialContact law_of(std::type_identity<kernels::TangentialContact>) const {
     return tangential_contact();
@@ -203,15 +212,13 @@ class Simulation {
   const L& law_of(std::type_identity<L>) const {
     return *std::get<std::optional<L>>(model_.pair_laws);
   }
-  // Friction (engine/friction.cpp, docs/model.md "Friction").
+  // Friction (engine/friction.cpp, docs/model.md "Friction"): the spins and torques of the bed.
   void setup_friction();
   // The tangential law over this bed's springs (a pass without kAdvance only reads them).
   kernels::TangentialContact tangential_contact() const;
-  template <bool Table>
-  kernels::LensPhi<Table> lens_phi() const;
-  double normalised_phi(PhiWall wall, double lens_sum, int s, double y) const;
 
   void compute_forces();
+  void serial_forces_dispatch();     // the serial back end's force pass for this model
   void forces_full_tabulated();      // serial_forces<FullTabulated>, per ISA
   void forces_friction_tabulated();  // serial_forces<FrictionTabulated>, per ISA
   void forces_contacts();            // serial_forces<ContactsOnly> (b = 0, φ tolerance)
@@ -227,9 +234,10 @@ class Simulation {
   void fluid_velocity_from_column();     // u_i (and the hindrance) of every grain from the column
   void fluid_update_after_step();        // every fluid.update_interval steps: solve, u_i, observables
 
-  // The fused per-grain passes of step(), instantiated per fluid profile and drag law:
-  // O(dt/2) B(dt/2) A(dt) plus the list displacement test (returns the largest squared
-  // displacement), and u_i, B(dt/2), O(dt/2) plus the observables.
+  // The integrator's fused per-grain passes (engine/integrator.cpp), instantiated per fluid
+  // profile and drag law: O(dt/2) B(dt/2) A(dt) plus the list displacement test (returns the
+  // largest squared displacement), and u_i, B(dt/2), O(dt/2) plus the observables. The back end
+  // runs them over its blocks of grains.
   template <class Drag>
   void relax(const Drag& drag, int s, double u, double hind, bool wall, double h, double& vx,
              double& vy) const;
@@ -250,76 +258,48 @@ class Simulation {
   FirstHalf first_half_ = nullptr;
   SecondHalf second_half_ = nullptr;
   MeasureRows measure_rows_ = nullptr;
-  bool first_half_and_drift(double dt);
-  void second_half_and_measure(double dt);
-
-  // Threaded policy: grains split into threads_ contiguous blocks [block_[t], block_[t+1]).
-  void update_partition();
-  void init_threads();
-  int effective_threads(int requested) const;
-  template <class Config>
-  std::int64_t finalize_rows(std::size_t i0, std::size_t i1, std::size_t b);
-  template <class Config>
-  void threaded_forces(bool then_second_half, double dt);
-  void threaded_forces_dispatch(bool then_second_half, double dt);
-  bool threaded_first_half(double dt);
+  // Whether a grain moved more than half the skin since the list was built (largest squared
+  // displacement d2max of the first half).
+  bool list_outdated(double d2max) const;
   void combine_observables(const Partial* parts, int count);
-  bool parallel() const { return threads_ > 1; }
 
-  Model model_;  // as configured, never changed (the run's Θ is drive_)
+  // The back end (engine/backend.hpp): serial, or threaded from parallel_min_n grains.
+  int effective_threads(int requested) const;
+  void choose_backend(int threads);
+
+  Model model_;     // as configured, never changed (the run's Θ is drive_)
+  ForceField ff_;   // made from model_, never changed (engine/force_field.hpp)
   Drive drive_;
+  // The bed state: positions, velocities, spins (state_), the step, the contact springs.
   State state_;
   std::int64_t step_ = 0;
+  ContactHistory history_;
   double gravity_ = 1.0;
-  bool phi_every_step_ = true;
   bool phi_current_ = false;
   NeighborList list_;
-  PairRange range_{};
   // φ only where it changes: the φ list (range + skin) beside the contact list_, the cache.
-  bool lazy_phi_ = false;
   NeighborList phi_list_;
-  PairRange phi_range_{};
   LazyPhi lazy_;
   std::vector<double> phi_exact_;
 
+  // Per grain: the forces, φ and fluid velocity at the current positions, |a|².
   std::vector<double> fx_, fy_, phi_, fluid_u_, accel2_;
   // Coupled fluid: the column, the drag hindrance of each grain (1 unless hindered).
-  bool coupled_ = false, hindered_ = false;
   FluidColumn column_;
   std::vector<double> hindrance_;
   double fluid_seconds_ = 0;
   std::int64_t fluid_updates_ = 0;
-  // Friction (docs/model.md, "Friction"): off when model_.frictional() is false.
-  bool frictional_ = false, spin_ = false, wall_pins_ = true, wall_coulomb_ = false;
-  double history_dt_ = 0;  // step length the springs advance by in the next force pass
+  // Friction: the torques, and the step the springs advance by in the next force pass.
+  double history_dt_ = 0;
   std::vector<double> torque_;
-  ContactHistory history_;
-  kernels::TangentialLaw pair_law_[4], wall_law_[2];
-  double arm_fraction_[4];  // a_i / r for pair p: the contact point splits r as D_i : D_j
-  double inv_inertia_[2], inertia_[2];
   StepObservables obs_;
 
   int requested_threads_ = 0;  // 0: default_threads()
-  int threads_ = 1;
-  std::vector<std::size_t> block_;       // threads_ + 1 block bounds
-  std::vector<std::size_t> reach_;       // per block: 1 + the largest j its rows write (>= block end)
-  std::vector<std::size_t> defer_end_;   // per block: rows below it get earlier blocks' spill
-  std::vector<std::size_t> spill_off_;   // per block: offset of its spill in spill_*_
-  std::vector<double> spill_fx_, spill_fy_, spill_phi_, spill_tq_;
-  std::vector<Partial> partial_;
-  std::int64_t partition_builds_ = -1;   // list_.builds() the partition was made for
-
-  // Species tables.
-  double mass_[2], inv_mass_[2], drag_rate_[2], drag_[2], relax_[2], diameter_[2], phi_radius_[2],
-      phi_area_[2], own_area_[2];
-  double pair_phi2_[4];
-  // The pair laws.
-  kernels::HarmonicContact contact_;
-  // Fast lens areas (kernels/lens_table.hpp), table [s_i * 2 + s_j] for A(R_si, D_sj/2, d);
-  // unused when SHIELDS_LENS=exact is set in the environment (or SHIELDS_EXACT_LENS at build
-  // time), or when a table misses its accuracy target: then the closed form kernels::lens_area.
-  std::array<kernels::LensTable, 4> lens_table_;
-  bool use_lens_table_ = true;
+  std::variant<SerialBackend, ThreadedBackend> backend_;
+  template <class F>
+  decltype(auto) on_backend(F&& f) {
+    return std::visit([&](auto& b) -> decltype(auto) { return f(b); }, backend_);
+  }
 
   // Scratch for the spatial sort.
   std::vector<std::uint32_t> order_;

@@ -1,6 +1,6 @@
 #pragma once
 // The engine's passes, shared by the serial step (simulation.cpp) and the threaded policy
-// (simulation_threads.cpp): which pair laws a model runs (with_pair_config: a type list composed
+// (backend_threaded.cpp): which pair laws a model runs (with_pair_config: a type list composed
 // from the model, one slot per law), the force pass of a configuration (with_force_pass), and the
 // per-grain operators that end a row (GrainFinish for forces and φ, GrainTerms for the energy and
 // force moments of the wall and gravity). Internal to engine/.
@@ -97,28 +97,28 @@ struct Simulation::GrainFinish {
   kernels::TangentialHistory* wall_history = nullptr;
   int operator()(std::size_t i) const {
     const int s = species[i];
-    const double yi = y[i], d = sim.diameter_[s];
+    const double yi = y[i], d = sim.ff_.diameter[s];
     int contacts = 0;
     if (kernels::touches_wall(d, yi)) {
-      fy[i] += kernels::wall_force(sim.contact_.K, d, yi);
+      fy[i] += kernels::wall_force(sim.ff_.contact.K, d, yi);
       contacts = 1;
     }
     if constexpr (Friction) {
-      if (sim.wall_coulomb_) {
+      if (sim.ff_.wall_coulomb) {
         kernels::TangentialHistory& h = wall_history[i];
         if (!kernels::touches_wall(d, yi)) {
           h = {};
         } else {
           const double f = kernels::wall_tangential(
-              sim.wall_law_[s], sim.contact_.K, d, yi, sim.state_.vx[i], sim.state_.vy[i],
+              sim.ff_.wall_law[s], sim.ff_.contact.K, d, yi, sim.state_.vx[i], sim.state_.vy[i],
               sim.state_.omega[i], h, sim.history_dt_);
           fx[i] -= f;
           tq[i] -= yi * f;
         }
       }
     }
-    fy[i] -= sim.mass_[s] * sim.gravity_;
-    if constexpr (WithPhi) phi[i] = sim.normalised_phi(Wall, phi[i], s, yi);
+    fy[i] -= sim.ff_.mass[s] * sim.gravity_;
+    if constexpr (WithPhi) phi[i] = sim.ff_.normalised_phi(Wall, phi[i], s, yi);
     return contacts;
   }
 };
@@ -133,36 +133,22 @@ struct Simulation::GrainTerms {
     const int s = sim.state_.species[i];
     const double y = sim.state_.y[i];
     if constexpr (std::is_same_v<L, kernels::HarmonicContact>) {
-      u += kernels::wall_energy(sim.contact_.K, sim.diameter_[s], y);
-      u += sim.mass_[s] * sim.gravity_ * y;
+      u += kernels::wall_energy(sim.ff_.contact.K, sim.ff_.diameter[s], y);
+      u += sim.ff_.mass[s] * sim.gravity_ * y;
     } else if constexpr (std::is_same_v<L, kernels::TangentialContact>) {
-      u += kernels::tangential_energy(sim.wall_law_[s], sim.history_.walls()[i].spring);
+      u += kernels::tangential_energy(sim.ff_.wall_law[s], sim.history_.walls()[i].spring);
     }
   }
   // The wall: the contact point is y = 0 (midway to the mirror image), straight below the centre;
   // the Coulomb wall's tangential force (-F_t, 0) acts there too.
   void add_moment(std::size_t i, GrainMoment& m) const {
-    const double d = sim.diameter_[sim.state_.species[i]], y = sim.state_.y[i];
-    const double fw = kernels::wall_force(sim.contact_.K, d, y);
+    const double d = sim.ff_.diameter[sim.state_.species[i]], y = sim.state_.y[i];
+    const double fw = kernels::wall_force(sim.ff_.contact.K, d, y);
     if (fw > 0) m[3] += (2.0 / d) * fw * (-y);
     if constexpr (Friction)
-      if (sim.wall_coulomb_ && fw > 0) m[1] += (2.0 / d) * sim.history_.walls()[i].force * y;
+      if (sim.ff_.wall_coulomb && fw > 0) m[1] += (2.0 / d) * sim.history_.walls()[i].force * y;
   }
 };
-
-// The lens evaluator over this simulation's tables (made per pass: its views point into *this,
-// which may move).
-template <bool Table>
-kernels::LensPhi<Table> Simulation::lens_phi() const {
-  kernels::LensPhi<Table> lens;
-  for (int p = 0; p < 4; ++p) lens.table[p] = lens_table_[p].view();
-  for (int s = 0; s < 2; ++s) {
-    lens.radius[s] = phi_radius_[s];
-    lens.half_d[s] = 0.5 * diameter_[s];
-  }
-  for (int p = 0; p < 4; ++p) lens.range2[p] = pair_phi2_[p];
-  return lens;
-}
 
 template <class Config>
 Simulation::GrainFinish<Config::with_phi, Config::wall, Config::friction> Simulation::grain_finish() {
@@ -190,9 +176,9 @@ void Simulation::with_pair_config(Fn&& fn, bool with_phi) const {
                LawSlot<LensPhi<true>, PhiWall::Exclude>, LawSlot<LensPhi<false>, PhiWall::Empty>,
                LawSlot<LensPhi<false>, PhiWall::Exclude>>
       phi;
-  if (with_phi && phi_in_pass()) {
+  if (with_phi && ff_.phi_in_pass()) {
     const bool empty = model_.phi_wall == PhiWall::Empty;
-    if (use_lens_table_) {
+    if (ff_.use_lens_table) {
       if (empty) phi.emplace<1>();
       else phi.emplace<2>();
     } else {
@@ -201,7 +187,7 @@ void Simulation::with_pair_config(Fn&& fn, bool with_phi) const {
     }
   }
   std::variant<LawSlot<void>, LawSlot<kernels::TangentialContact>> tangential;
-  if (frictional_) tangential.emplace<1>();
+  if (ff_.frictional) tangential.emplace<1>();
   std::apply(
       [&](const auto&... optional) {
         engine_detail::compose<PairConfig, PhiWall::Empty>(

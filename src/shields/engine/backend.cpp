@@ -1,0 +1,88 @@
+// Which back end a Simulation runs on (engine/backend.hpp), and the serial back end.
+#include <algorithm>
+#include <cstdlib>
+
+#include "shields/engine/backend.hpp"
+#include "shields/engine/simulation.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace shields {
+
+int Simulation::default_threads() {
+  // Threads are opt-in: SHIELDS_THREADS, else OMP_NUM_THREADS when it is set explicitly (then
+  // omp_get_max_threads(), which follows it), else one. Several runs often share the machine (the
+  // sweep driver runs one per core), and libgomp's spinning waits make an oversubscribed threaded
+  // run several times slower than a serial one (docs/performance.md).
+  static const int t = [] {
+    auto positive = [](const char* e) -> long {
+      if (!e) return 0;
+      char* end = nullptr;
+      const long v = std::strtol(e, &end, 10);
+      return end != e && (*end == '\0' || *end == ',') && v > 0 ? v : 0;
+    };
+    if (const long v = positive(std::getenv("SHIELDS_THREADS")))
+      return static_cast<int>(std::min<long>(v, max_threads));
+#ifdef _OPENMP
+    if (positive(std::getenv("OMP_NUM_THREADS")))
+      return std::clamp(omp_get_max_threads(), 1, max_threads);
+#endif
+    return 1;
+  }();
+  return t;
+}
+
+int Simulation::effective_threads(int requested) const {
+  int eff = requested > 0 ? requested : default_threads();
+#ifndef _OPENMP
+  eff = 1;
+#endif
+  const std::size_t n = state_.size();
+  if (n < parallel_min_n || ff_.lazy_phi) return 1;  // φ only where it changes: serial
+  // At least ~1000 grains a block: below that the spill and the fork cost more than they save.
+  const std::size_t cap = std::min<std::size_t>(max_threads, std::max<std::size_t>(1, n / 1000));
+  return static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(std::max(eff, 1)), cap));
+}
+
+void Simulation::choose_backend(int threads) {
+  if (threads > 1) backend_.emplace<ThreadedBackend>(threads);
+  else backend_.emplace<SerialBackend>();
+}
+
+void Simulation::set_threads(int t) {
+  requested_threads_ = t > 0 ? t : 0;
+  const int eff = effective_threads(requested_threads_);
+  if (eff == threads()) return;
+  choose_backend(eff);
+  // Forces, φ and observables as a run with this count from the start would have them, so that a
+  // restored run that sets its count after construction continues bit for bit.
+  compute_forces();
+  update_fluid_velocity();
+  measure();
+}
+
+void SerialBackend::forces(Simulation& sim) { sim.serial_forces_dispatch(); }
+
+bool SerialBackend::first_half(Simulation& sim, double dt) {
+  const bool have_ref = sim.list_.x_ref().size() == sim.state_.size();
+  const double d2max = (sim.*sim.first_half_)(0, sim.state_.size(), dt, have_ref);
+  return !have_ref || sim.list_outdated(d2max);
+}
+
+void SerialBackend::forces_and_second_half(Simulation& sim, double dt) {
+  sim.compute_forces();
+  if (sim.ff_.lazy_phi) sim.advance_phi(dt);
+  BlockSums p;
+  (sim.*sim.second_half_)(0, sim.state_.size(), dt, p);
+  sim.combine_observables(&p, 1);
+}
+
+void SerialBackend::measure(Simulation& sim) {
+  BlockSums p;
+  (sim.*sim.measure_rows_)(0, sim.state_.size(), p);
+  sim.combine_observables(&p, 1);
+}
+
+}  // namespace shields

@@ -1,0 +1,254 @@
+// The integrator of the Simulation (header of engine/simulation.hpp, docs/model.md §5): the
+// fused per-grain passes of a step, instantiated per fluid profile and drag law, and the
+// observables they measure. The back ends (engine/backend.hpp) run them over blocks of grains.
+#include <algorithm>
+#include <cmath>
+#include <variant>
+
+#include "shields/engine/simulation.hpp"
+#include "shields/kernels/wall.hpp"
+
+namespace shields {
+
+// The fused per-grain passes for the model's fluid profile and drag law (every law on the same
+// fast path: a law added to a registry is instantiated here by std::visit).
+void Simulation::select_laws() {
+  std::visit(
+      [this](const auto& fluid, const auto& drag) {
+        using F = std::decay_t<decltype(fluid)>;
+        using D = std::decay_t<decltype(drag)>;
+        if (ff_.spin) {
+          first_half_ = &Simulation::first_half_rows<D, true>;
+          second_half_ = &Simulation::second_half_rows<F, D, true>;
+          measure_rows_ = &Simulation::measure_rows<D, true>;
+        } else {
+          first_half_ = &Simulation::first_half_rows<D, false>;
+          second_half_ = &Simulation::second_half_rows<F, D, false>;
+          measure_rows_ = &Simulation::measure_rows<D, false>;
+        }
+      },
+      model_.fluid_profile, model_.drag_law);
+}
+
+// O(h) for one grain: relaxation of (vx, vy) toward (u, 0) under the drag law (header).
+template <class Drag>
+inline void Simulation::relax(const Drag& drag, int s, double u, double hind, bool wall, double h,
+                              double& vx, double& vy) const {
+  if constexpr (Drag::linear) {
+    const double e = ff_.relax[s];  // e^{-(B_i/m_i) dt/2}
+    (void)drag, (void)h, (void)hind;
+    vx = wall ? 0.0 : u + (vx - u) * e;
+    vy *= e;
+  } else {
+    const double wx = vx - u, wy = vy, w2 = wx * wx + wy * wy, g = ff_.drag_rate[s] * h * hind;
+    const double e_half = std::exp(-0.5 * g * drag.factor(s, w2));
+    const double e = std::exp(-g * drag.factor(s, w2 * e_half * e_half));
+    vx = wall ? 0.0 : u + wx * e;
+    vy = wy * e;
+  }
+}
+
+template <class Drag, bool Spin>
+double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref) {
+  const Drag& drag = std::get<Drag>(model_.drag_law);
+  double* x = state_.x.data();
+  double* y = state_.y.data();
+  double* vx = state_.vx.data();
+  double* vy = state_.vy.data();
+  const std::uint8_t* sp = state_.species.data();
+  const double* fx = fx_.data();
+  const double* fy = fy_.data();
+  const double* fu = fluid_u_.data();
+  const double* hind = hindrance_.data();
+  const double W = state_.width, inv_w = 1.0 / W, h = 0.5 * dt;
+  const double* xr = list_.x_ref().data();
+  const double* yr = list_.y_ref().data();
+  double d2max = 0;
+  [[maybe_unused]] double* w = state_.omega.data();
+  [[maybe_unused]] const double* tq = torque_.data();
+  for (std::size_t i = i0; i < i1; ++i) {
+    const int s = sp[i];
+    bool wall = kernels::touches_wall(ff_.diameter[s], y[i]);
+    if constexpr (Spin) {
+      // The wall pins v_x (and the spin) only in the infinite-friction mode; B(dt/2) for ω.
+      wall = wall && ff_.wall_pins;
+      if (ff_.frictional) w[i] = wall ? 0.0 : w[i] + tq[i] * ff_.inv_inertia[s] * h;
+    }
+    // O(dt/2).
+    double vxi = vx[i], vyi = vy[i];
+    relax(drag, s, fu[i], hind[i], wall, h, vxi, vyi);
+    // B(dt/2).
+    const double c = ff_.inv_mass[s] * h;
+    vxi = wall ? 0.0 : vxi + fx[i] * c;
+    vyi += fy[i] * c;
+    vx[i] = vxi;
+    vy[i] = vyi;
+    // A(dt): drift, x wrapped into [0, W).
+    double xi = x[i] + vxi * dt;
+    if (xi >= W) xi -= W;
+    else if (xi < 0.0) xi += W;
+    x[i] = xi;
+    const double yi = y[i] + vyi * dt;
+    y[i] = yi;
+    // Displacement since the last list build.
+    if (have_ref) {
+      const double dx = min_image(xi - xr[i], W, inv_w);
+      const double dy = yi - yr[i];
+      d2max = std::max(d2max, dx * dx + dy * dy);
+    }
+  }
+  return d2max;
+}
+
+bool Simulation::list_outdated(double d2max) const {
+  return d2max > 0.25 * model_.skin * model_.skin;
+}
+
+namespace {
+
+// The observables' partial sums over a range of grains.
+struct ObservableSums {
+  double a2max = 0, v2max = 0, sum_vx = 0, ke = 0, rke = 0;
+  // One grain: acceleration (a_x counts as zero on the wall), velocity, mass.
+  void add(double ax, double ay, bool wall, double vx, double vy, double mass, double& a2_out) {
+    if (wall) ax = 0.0;
+    const double a2 = ax * ax + ay * ay;
+    a2_out = a2;
+    a2max = std::max(a2max, a2);
+    const double v2 = vx * vx + vy * vy;
+    v2max = std::max(v2max, v2);
+    sum_vx += vx;
+    ke += 0.5 * mass * v2;
+  }
+  template <class P>
+  void store(P& p) const {
+    p.a2max = a2max;
+    p.v2max = v2max;
+    p.sum_vx = sum_vx;
+    p.ke = ke;
+    p.rke = rke;
+  }
+};
+
+}  // namespace
+
+// Drag acceleration of grain i, (B_i/m_i) c h (u - v_x, -v_y) with h the hindrance (1 but for a
+// hindered Dallavalle drag), returned as (dax, g c h v_y).
+template <class Drag>
+inline void Simulation::drag_acceleration(const Drag& drag, int s, double u, double hind,
+                                          double vx, double vy, double& dax, double& day) const {
+  const double g = ff_.drag_rate[s];
+  if constexpr (Drag::linear) {
+    (void)drag, (void)hind;
+    dax = g * (u - vx);
+    day = g * vy;
+  } else {
+    const double wx = u - vx, gc = g * drag.factor(s, wx * wx + vy * vy) * hind;
+    dax = gc * wx;
+    day = gc * vy;
+  }
+}
+
+template <class Fluid, class Drag, bool Spin>
+void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& part) {
+  const Fluid& fluid = std::get<Fluid>(model_.fluid_profile);
+  const Drag& drag = std::get<Drag>(model_.drag_law);
+  double* vx = state_.vx.data();
+  double* vy = state_.vy.data();
+  const double* y = state_.y.data();
+  const std::uint8_t* sp = state_.species.data();
+  const double* fx = fx_.data();
+  const double* fy = fy_.data();
+  [[maybe_unused]] const double* phi = phi_.data();
+  double* fu = fluid_u_.data();
+  double* hind = hindrance_.data();
+  double* acc2 = accel2_.data();
+  [[maybe_unused]] const double h = 0.5 * dt, v0 = drive_.v0;
+  // Only a law that depends on φ changes u_i from step to step (update_fluid_velocity).
+  const bool phi_law = ff_.phi_in_pass();
+  ObservableSums sums;
+  [[maybe_unused]] double* w = state_.omega.data();
+  [[maybe_unused]] const double* tq = torque_.data();
+  for (std::size_t i = i0; i < i1; ++i) {
+    const int s = sp[i];
+    bool wall = kernels::touches_wall(ff_.diameter[s], y[i]);
+    if constexpr (Spin) {
+      wall = wall && ff_.wall_pins;
+      if (ff_.frictional) {
+        const double wi = wall ? 0.0 : w[i] + tq[i] * ff_.inv_inertia[s] * h;
+        w[i] = wi;
+        sums.rke += 0.5 * ff_.inertia[s] * wi * wi;
+      }
+    }
+    double u;
+    if constexpr (kernels::is_coupled_fluid<Fluid>) {
+      // The coupled fluid: u of the column at the grain's height (fluid_coupling.cpp).
+      (void)fluid, (void)phi_law;
+      u = column_.velocity(y[i]);
+      fu[i] = u;
+      if (ff_.hindered) hind[i] = drag.hindrance(column_.solid_fraction(y[i]));
+    } else if (phi_law) {
+      u = v0 * fluid(phi[i]);
+      fu[i] = u;
+    } else {
+      u = fu[i];
+    }
+    // B(dt/2) then O(dt/2).
+    const double c = ff_.inv_mass[s] * h;
+    double vxi = wall ? 0.0 : vx[i] + fx[i] * c;
+    double vyi = vy[i] + fy[i] * c;
+    relax(drag, s, u, hind[i], wall, h, vxi, vyi);
+    vx[i] = vxi;
+    vy[i] = vyi;
+    double dax, day;
+    drag_acceleration(drag, s, u, hind[i], vxi, vyi, dax, day);
+    sums.add(fx[i] * ff_.inv_mass[s] + dax, fy[i] * ff_.inv_mass[s] - day, wall, vxi, vyi, ff_.mass[s],
+             acc2[i]);
+  }
+  sums.store(part);
+}
+
+template <class Drag, bool Spin>
+void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
+  const Drag& drag = std::get<Drag>(model_.drag_law);
+  const double* vx = state_.vx.data();
+  const double* vy = state_.vy.data();
+  const double* y = state_.y.data();
+  const std::uint8_t* sp = state_.species.data();
+  const double* fx = fx_.data();
+  const double* fy = fy_.data();
+  double* acc2 = accel2_.data();
+  ObservableSums sums;
+  for (std::size_t i = i0; i < i1; ++i) {
+    const int s = sp[i];
+    bool wall = kernels::touches_wall(ff_.diameter[s], y[i]);
+    if constexpr (Spin) {
+      wall = wall && ff_.wall_pins;
+      sums.rke += 0.5 * ff_.inertia[s] * state_.omega[i] * state_.omega[i];
+    }
+    double dax, day;
+    drag_acceleration(drag, s, fluid_u_[i], hindrance_[i], vx[i], vy[i], dax, day);
+    sums.add(fx[i] * ff_.inv_mass[s] + dax, fy[i] * ff_.inv_mass[s] - day, wall, vx[i], vy[i],
+             ff_.mass[s], acc2[i]);
+  }
+  sums.store(part);
+}
+
+void Simulation::combine_observables(const Partial* parts, int count) {
+  const std::size_t n = state_.size();
+  double a2max = 0, v2max = 0, sum_vx = 0, ke = 0, rke = 0;
+  for (int b = 0; b < count; ++b) {
+    a2max = std::max(a2max, parts[b].a2max);
+    v2max = std::max(v2max, parts[b].v2max);
+    sum_vx += parts[b].sum_vx;
+    ke += parts[b].ke;
+    rke += parts[b].rke;
+  }
+  obs_.rotational_energy = rke;
+  obs_.a_max = std::sqrt(a2max);
+  obs_.max_speed = std::sqrt(v2max);
+  obs_.mean_vx = n ? sum_vx / static_cast<double>(n) : 0.0;
+  obs_.kinetic_energy = ke;
+}
+
+}  // namespace shields
