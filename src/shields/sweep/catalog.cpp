@@ -1,5 +1,6 @@
 #include "shields/sweep/catalog.hpp"
 #include "shields/sqlite/read_only.hpp"
+#include "shields/sweep/catalog_statement.hpp"
 
 #include <sqlite3.h>
 
@@ -23,10 +24,6 @@ namespace {
 
 using nlohmann::json;
 
-bool is_param_section(const std::string& s) {
-  return s == "system" || s == "model" || s == "fluid" || s == "run";
-}
-
 // The node at a '.'-separated path of a summary.json, or nullptr.
 const json* find_path(const json& j, const std::string& path) {
   const json* node = &j;
@@ -42,93 +39,6 @@ const json* find_path(const json& j, const std::string& path) {
   return node;
 }
 
-// The catalog column of a result field (result_schema.hpp).
-Column result_column(const ResultField& f) {
-  std::string doc = f.meaning + " (summary.json `" + f.path + "`";
-  if (f.unit != "-" && f.unit != "1") doc += ", " + f.unit;
-  if (f.protocols != "all") doc += "; protocol " + f.protocols;
-  doc += ")";
-  return {f.column, f.type, doc, "", f.path};
-}
-
-std::vector<Column> build_columns() {
-  std::vector<Column> c = {
-      {"id", "TEXT", "run id: p<12 hex digits of the point hash>-r<replica>-<step>; also the "
-                     "directory name under runs/", ""},
-      {"plan_index", "INTEGER", "position in the expanded plan (points x replicas x steps)", ""},
-      {"point", "INTEGER", "ordinal of the point (cartesian product of the axes, first axis "
-                           "slowest); may change when points are added", ""},
-      {"point_hash", "TEXT", "64-bit FNV-1a hash of the point's axis assignments (hex)", ""},
-      {"replica", "INTEGER", "replica index, 0-based", ""},
-      {"step", "TEXT", "chain step name", ""},
-      {"step_index", "INTEGER", "position of the step in the chain", ""},
-      {"upstream", "TEXT", "id of the run whose final state this run starts from (NULL: none)", ""},
-      {"upstream_when", "TEXT", "required protocol status of the upstream run, '|'-separated "
-                                "(NULL: any)", ""},
-      {"axes", "TEXT", "the point's axis values, a JSON object keyed by parameter name", ""},
-  };
-  // State, then the result columns of the schema (status first), then bookkeeping with the
-  // schema's timing columns.
-  std::vector<Column> tail = {{"state", "TEXT", "pending | running | done | failed | skipped", ""},
-                              result_column(*result_field("status"))};
-  tail.push_back({"error", "TEXT", "why a run failed or was skipped (the end of its stderr.log)", ""});
-  tail.push_back({"exit_code", "INTEGER",
-                  "exit status of the last `shields run` (0 finished, 2 bad input, 3 interrupted, "
-                  "4 numerical failure; 128+N killed by signal N)",
-                  ""});
-  for (const auto& f : result_schema())
-    if (!f.column.empty() && f.deterministic && f.path != "status") tail.push_back(result_column(f));
-  tail.push_back({"output", "TEXT", "the run directory, relative to DIR", ""});
-  for (const auto& f : result_schema())
-    if (!f.column.empty() && !f.deterministic) tail.push_back(result_column(f));
-  const std::vector<Column> bookkeeping = {
-      {"elapsed_seconds", "REAL", "wall seconds the sweep spent on the run, all attempts", ""},
-      {"cpu_seconds", "REAL", "CPU seconds (user + system) of the run's `shields run` processes, "
-                              "all attempts: its actual cost in core-seconds", ""},
-      {"attempts", "INTEGER", "times the run was handed to a worker", ""},
-      {"resumes", "INTEGER", "times it was resumed from a checkpoint", ""},
-      {"started_at", "TEXT", "UTC start of the last attempt (ISO 8601)", ""},
-      {"finished_at", "TEXT", "UTC end (ISO 8601)", ""},
-      {"host", "TEXT", "host name of the worker that ran it", ""},
-      {"worker", "TEXT", "worker: local.<slot> or rank<r>.<slot>", ""},
-      {"version", "TEXT", "shields version that ran it", ""},
-      {"config", "TEXT", "the resolved configuration (TOML, every parameter)", ""},
-      {"summary", "TEXT", "the run's summary.json", ""},
-  };
-  tail.insert(tail.end(), bookkeeping.begin(), bookkeeping.end());
-  // Parameter columns take the bare key unless it is taken by a fixed column.
-  std::set<std::string> names;
-  for (const auto& col : c) names.insert(col.name);
-  for (const auto& col : tail) names.insert(col.name);
-  for (const auto& p : parameter_table()) {
-    if (!is_param_section(p.section)) continue;
-    std::string name = p.key;
-    if (names.count(name)) name = p.section + "_" + p.key;
-    names.insert(name);
-    std::string type = "TEXT";
-    if (p.kind == ParamKind::Int || p.kind == ParamKind::Bool) type = "INTEGER";
-    if (p.kind == ParamKind::Real) type = "REAL";
-    std::string doc = "parameter " + p.name() + ": " + p.doc;
-    if (p.name() == "system.seed") doc = "parameter system.seed: the run's derived seed";
-    if (p.name() == "run.start_from")
-      doc = "parameter run.start_from as planned (a chained run's start is `upstream`)";
-    c.push_back({name, type, doc, p.name()});
-  }
-  c.insert(c.end(), tail.begin(), tail.end());
-  return c;
-}
-
-// A failure of SQLite: the disk or the file system (full, read-only, unreadable) is an I/O failure
-// (IoError, exit 5: README "Failure behaviour"), anything else a bad catalog (Error, exit 2).
-[[noreturn]] void catalog_failure(sqlite3* db, int rc, const std::string& what) {
-  const int primary = rc & 0xff;
-  const std::string message = fmt::format("catalog: {}{}", db ? sqlite3_errmsg(db) : sqlite3_errstr(rc), what);
-  if (primary == SQLITE_FULL || primary == SQLITE_IOERR || primary == SQLITE_READONLY ||
-      primary == SQLITE_CANTOPEN || primary == SQLITE_NOMEM)
-    throw IoError(message + (primary == SQLITE_FULL ? " (the disk is full)" : ""));
-  throw Error(message);
-}
-
 sqlite3* open_database(const std::filesystem::path& file, const std::string& name, int flags) {
   sqlite3* db = nullptr;
   if (const int rc = sqlite3_open_v2(name.c_str(), &db, flags, nullptr); rc != SQLITE_OK) {
@@ -140,86 +50,6 @@ sqlite3* open_database(const std::filesystem::path& file, const std::string& nam
   }
   return db;
 }
-
-// RAII prepared statement.
-class Stmt {
- public:
-  Stmt(sqlite3* db, const std::string& sql) : db_(db) {
-    if (const int rc = sqlite3_prepare_v2(db, sql.c_str(), -1, &s_, nullptr); rc != SQLITE_OK)
-      catalog_failure(db, rc, fmt::format(" (in: {})", sql.substr(0, 120)));
-  }
-  ~Stmt() { sqlite3_finalize(s_); }
-  Stmt(const Stmt&) = delete;
-  Stmt& operator=(const Stmt&) = delete;
-  sqlite3_stmt* get() { return s_; }
-  void bind(int i, const std::string& v) {
-    sqlite3_bind_text(s_, i, v.c_str(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
-  }
-  void bind(int i, const char* v) { bind(i, std::string(v)); }
-  void bind(int i, double v) {
-    if (std::isfinite(v)) sqlite3_bind_double(s_, i, v);
-    else if (std::isnan(v)) sqlite3_bind_null(s_, i);
-    else sqlite3_bind_double(s_, i, v);  // SQLite stores +-Inf
-  }
-  void bind(int i, std::int64_t v) { sqlite3_bind_int64(s_, i, v); }
-  void bind(int i, int v) { sqlite3_bind_int64(s_, i, v); }
-  void bind_null(int i) { sqlite3_bind_null(s_, i); }
-  void bind_value(int i, const ParamValue& v) {
-    std::visit(
-        [&](const auto& x) {
-          using T = std::decay_t<decltype(x)>;
-          if constexpr (std::is_same_v<T, bool>) bind(i, std::int64_t{x ? 1 : 0});
-          else if constexpr (std::is_same_v<T, std::int64_t>) bind(i, x);
-          else if constexpr (std::is_same_v<T, double>) bind(i, x);
-          else if constexpr (std::is_same_v<T, std::string>) bind(i, x);
-          else bind(i, format_value(v));
-        },
-        v);
-  }
-  // Binds a JSON number or null.
-  void bind_json(int i, const json* j) {
-    if (!j || j->is_null()) bind_null(i);
-    else if (j->is_number_integer()) bind(i, j->get<std::int64_t>());
-    else if (j->is_number()) bind(i, j->get<double>());
-    else if (j->is_string()) bind(i, j->get<std::string>());
-    else bind(i, j->dump());
-  }
-  bool step() {
-    int rc = sqlite3_step(s_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    catalog_failure(db_, rc, "");
-  }
-  std::string text(int col) {
-    const unsigned char* t = sqlite3_column_text(s_, col);
-    return t ? reinterpret_cast<const char*>(t) : "";
-  }
-  bool null(int col) { return sqlite3_column_type(s_, col) == SQLITE_NULL; }
-
- private:
-  sqlite3* db_;
-  sqlite3_stmt* s_ = nullptr;
-};
-
-class Transaction {
- public:
-  explicit Transaction(sqlite3* db) : db_(db) { run("BEGIN IMMEDIATE"); }
-  ~Transaction() {
-    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-  }
-  void commit() {
-    run("COMMIT");
-    done_ = true;
-  }
-
- private:
-  void run(const char* sql) {
-    if (const int rc = sqlite3_exec(db_, sql, nullptr, nullptr, nullptr); rc != SQLITE_OK)
-      catalog_failure(db_, rc, fmt::format(" (in: {})", sql));
-  }
-  sqlite3* db_;
-  bool done_ = false;
-};
 
 std::string json_axes(const PlannedRun& run) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
@@ -256,11 +86,6 @@ std::string config_difference(const std::string& stored, const ParamSet& now,
 }
 
 }  // namespace
-
-const std::vector<Column>& column_table() {
-  static const std::vector<Column> table = build_columns();
-  return table;
-}
 
 void check_catalog_file(const std::filesystem::path& file) {
   check_input_file(file, "catalog");
@@ -662,101 +487,6 @@ void Catalog::end_session(std::int64_t session, const std::string& outcome, int 
   s.bind(4, failed);
   s.bind(5, session);
   s.step();
-}
-
-void export_csv(const std::filesystem::path& out_dir, std::ostream& os, bool with_blobs) {
-  auto cat = Catalog::open(catalog_path(out_dir), false, true);
-  std::vector<std::string> cols;
-  for (const auto& c : column_table())
-    if (with_blobs || (c.name != "config" && c.name != "summary")) cols.push_back(c.name);
-  std::string sql = "SELECT ";
-  for (const auto& c : cols) sql += c + ", ";
-  sql.resize(sql.size() - 2);
-  sql += " FROM runs ORDER BY plan_index";
-  Stmt s(cat->handle(), sql);
-  auto field = [](const std::string& v) {
-    if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
-    std::string q = "\"";
-    for (char c : v) {
-      if (c == '"') q += '"';
-      q += c;
-    }
-    return q + "\"";
-  };
-  for (std::size_t i = 0; i < cols.size(); ++i) os << (i ? "," : "") << cols[i];
-  os << "\n";
-  while (s.step()) {
-    for (std::size_t i = 0; i < cols.size(); ++i) {
-      if (i) os << ",";
-      const int c = static_cast<int>(i);
-      switch (sqlite3_column_type(s.get(), c)) {
-        case SQLITE_NULL: break;
-        case SQLITE_INTEGER: os << sqlite3_column_int64(s.get(), c); break;
-        case SQLITE_FLOAT: {
-          double v = sqlite3_column_double(s.get(), c);
-          if (std::isinf(v)) os << (v > 0 ? "inf" : "-inf");
-          else os << fmt::format("{}", v);
-          break;
-        }
-        default: os << field(s.text(c)); break;
-      }
-    }
-    os << "\n";
-  }
-}
-
-std::string catalog_summary(const std::filesystem::path& out_dir) {
-  auto cat = Catalog::open(catalog_path(out_dir), false, true);
-  std::string out = fmt::format("catalog {}\n", catalog_path(out_dir).string());
-  {
-    Stmt s(cat->handle(), "SELECT value FROM meta WHERE key='plan_file'");
-    if (s.step()) out += fmt::format("plan: {}\n", s.text(0));
-  }
-  int total = 0;
-  {
-    Stmt s(cat->handle(), "SELECT state, COUNT(*) FROM runs GROUP BY state ORDER BY state");
-    std::string line;
-    while (s.step()) {
-      int n = sqlite3_column_int(s.get(), 1);
-      total += n;
-      line += fmt::format("  {}: {}\n", s.text(0), n);
-    }
-    out += fmt::format("runs: {}\n{}", total, line);
-  }
-  {
-    // A run is finished iff its summary.json exists (docs/sweep.md): done runs whose file is gone
-    // are counted apart, as the next `shields sweep` will run them again.
-    Stmt s(cat->handle(), "SELECT id FROM runs WHERE state='done' ORDER BY plan_index");
-    std::vector<std::string> missing;
-    std::error_code ec;
-    while (s.step())
-      if (!std::filesystem::exists(out_dir / "runs" / s.text(0) / "summary.json", ec))
-        missing.push_back(s.text(0));
-    if (!missing.empty())
-      out += fmt::format("  of the done runs, {} have no summary.json (first: {}): the next "
-                         "`shields sweep` runs them again\n",
-                         missing.size(), missing.front());
-  }
-  {
-    Stmt s(cat->handle(), "SELECT step, protocol, status, COUNT(*) FROM runs WHERE state='done' "
-                          "GROUP BY step, protocol, status ORDER BY MIN(step_index), status");
-    bool any = false;
-    while (s.step()) {
-      if (!any) out += "done by step and status:\n", any = true;
-      out += fmt::format("  {} (protocol {}): {} {}\n", s.text(0), s.text(1), s.text(2),
-                         sqlite3_column_int(s.get(), 3));
-    }
-  }
-  {
-    Stmt s(cat->handle(), "SELECT id, state, error FROM runs WHERE state IN ('failed','skipped') "
-                          "ORDER BY plan_index LIMIT 20");
-    bool any = false;
-    while (s.step()) {
-      if (!any) out += "failed and skipped runs:\n", any = true;
-      out += fmt::format("  {} {}: {}\n", s.text(0), s.text(1), s.text(2));
-    }
-  }
-  return out;
 }
 
 }  // namespace shields::sweep
