@@ -1,4 +1,4 @@
-// sweep/plan.cpp: bounded expansion, `when` statuses, axis counts.
+// sweep/plan.cpp and sweep/plan_expand.cpp: bounded expansion, `when` statuses, axis counts.
 #include <gtest/gtest.h>
 
 #include <fstream>
