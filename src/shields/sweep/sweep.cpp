@@ -5,10 +5,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
 #include <cerrno>
 #include <chrono>
-#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -16,7 +14,6 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <thread>
 
 #include <fmt/format.h>
@@ -26,14 +23,15 @@
 #include "shields/model/options.hpp"
 #include "shields/sweep/catalog.hpp"
 #include "shields/sweep/graph.hpp"
+#include "shields/sweep/local_pool.hpp"
 #include "shields/sweep/plan.hpp"
 #include "shields/sweep/runner.hpp"
+#include "shields/sweep/sweep_progress.hpp"
 #include "shields/trajectory/durable_file.hpp"
 
 namespace shields::sweep {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
 
 int available_cores() {
   cpu_set_t set;
@@ -114,138 +112,6 @@ class DirLock {
 
  private:
   int fd_ = -1;
-};
-
-// ---- worker threads of this process: each runs one task (one child process) at a time.
-class LocalPool {
- public:
-  LocalPool(int slots, const RunnerOptions& options, ChildRegistry& children,
-            const std::string& prefix)
-      : options_(options), children_(children) {
-    for (int k = 0; k < slots; ++k)
-      threads_.emplace_back([this, name = fmt::format("{}.{}", prefix, k)] { work(name); });
-  }
-  ~LocalPool() {
-    {
-      std::lock_guard lock(mutex_);
-      stop_ = true;
-    }
-    task_cv_.notify_all();
-    for (auto& t : threads_) t.join();
-  }
-  int slots() const { return static_cast<int>(threads_.size()); }
-  int busy() const { return busy_; }
-  int free() const { return slots() - busy_; }
-
-  void submit(Task task) {
-    {
-      std::lock_guard lock(mutex_);
-      tasks_.push_back(std::move(task));
-    }
-    ++busy_;
-    task_cv_.notify_one();
-  }
-
-  // A finished task, waiting at most `timeout` for one.
-  std::optional<Report> wait(std::chrono::milliseconds timeout) {
-    std::unique_lock lock(mutex_);
-    if (done_.empty()) done_cv_.wait_for(lock, timeout, [this] { return !done_.empty(); });
-    if (done_.empty()) return std::nullopt;
-    Report r = std::move(done_.front());
-    done_.pop_front();
-    --busy_;
-    return r;
-  }
-
- private:
-  void work(const std::string& name) {
-    for (;;) {
-      Task task;
-      {
-        std::unique_lock lock(mutex_);
-        task_cv_.wait(lock, [this] { return stop_ || !tasks_.empty(); });
-        if (tasks_.empty()) return;
-        task = std::move(tasks_.front());
-        tasks_.pop_front();
-      }
-      Report r = execute_task(task, options_, children_, name);
-      {
-        std::lock_guard lock(mutex_);
-        done_.push_back(std::move(r));
-      }
-      done_cv_.notify_all();
-    }
-  }
-
-  RunnerOptions options_;
-  ChildRegistry& children_;
-  std::vector<std::thread> threads_;
-  std::mutex mutex_;
-  std::condition_variable task_cv_, done_cv_;
-  std::deque<Task> tasks_;
-  std::deque<Report> done_;
-  bool stop_ = false;
-  int busy_ = 0;  // touched by the owning thread only
-};
-
-std::string clock_text(double seconds) {
-  if (!(seconds >= 0) || seconds > 1e9) return "?";
-  auto s = static_cast<long long>(seconds + 0.5);
-  if (s >= 86400) return fmt::format("{}d{:02}:{:02}:{:02}", s / 86400, s % 86400 / 3600, s % 3600 / 60, s % 60);
-  return fmt::format("{}:{:02}:{:02}", s / 3600, s % 3600 / 60, s % 60);
-}
-
-// ---- progress lines on stderr: counts and an estimate of the time left.
-class Progress {
- public:
-  Progress(bool quiet, double interval) : quiet_(quiet), interval_(interval) {}
-
-  void finished_one(bool spawned) {
-    if (spawned) ++finished_this_session_;
-  }
-
-  void print(const RunGraph& g, std::size_t running, bool force) {
-    if (quiet_) return;
-    const auto now = Clock::now();
-    const double since = std::chrono::duration<double>(now - last_).count();
-    const std::size_t done = g.count(RunGraph::State::Done);
-    const std::size_t failed = g.count(RunGraph::State::Failed);
-    const std::size_t skipped = g.count(RunGraph::State::Skipped);
-    const std::array<std::size_t, 4> counts = {done, failed, skipped, running};
-    // A line when the counts change (at most one per interval), else a heartbeat every minute.
-    if (printed_ && counts == last_counts_ && (force || since < std::max(interval_, 60.0))) return;
-    if (!force && printed_ && since < interval_) return;
-    last_ = now;
-    last_counts_ = counts;
-    printed_ = true;
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
-    const std::size_t left = g.size() - done - failed - skipped;
-    std::string eta = "?";
-    if (left == 0) eta = "0:00:00";
-    else if (finished_this_session_ > 0)
-      eta = clock_text(elapsed / static_cast<double>(finished_this_session_) *
-                       static_cast<double>(left));
-    std::fprintf(stderr,
-                 "sweep: %zu/%zu done, %zu failed, %zu skipped, %zu running, %zu to go; "
-                 "elapsed %s, left ~%s\n",
-                 done, g.size(), failed, skipped, running, left - std::min(left, running),
-                 clock_text(elapsed).c_str(), eta.c_str());
-    std::fflush(stderr);
-  }
-
-  void note(const std::string& text) {
-    if (quiet_) return;
-    std::fprintf(stderr, "sweep: %s\n", text.c_str());
-    std::fflush(stderr);
-  }
-
- private:
-  bool quiet_;
-  double interval_;
-  bool printed_ = false;
-  std::size_t finished_this_session_ = 0;
-  std::array<std::size_t, 4> last_counts_ = {0, 0, 0, 0};
-  Clock::time_point start_ = Clock::now(), last_ = Clock::now();
 };
 
 RunnerOptions runner_options(const SweepOptions& opt) {
@@ -574,7 +440,7 @@ class Coordinator {
   RunGraph graph_;
   std::int64_t session_ = 0;
   std::map<std::string, std::size_t> index_;
-  Progress progress_;
+  SweepProgress progress_;
   std::string local_name_;
   std::unique_ptr<SignalGuard> signals_;
   ChildRegistry children_;
