@@ -1,5 +1,6 @@
-// model/params.cpp: the parameter table, TOML and --set parsing, validation against the ranges,
-// the canonical value text, and the "did you mean" of unknown names (model/spelling.hpp).
+// model/params.cpp and model/param_rows.cpp: the parameter table, TOML and --set parsing,
+// validation against the ranges, the canonical value text, and the "did you mean" of unknown
+// names (model/spelling.hpp).
 #include <gtest/gtest.h>
 
 #include <cmath>

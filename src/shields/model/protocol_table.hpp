@@ -5,7 +5,7 @@
 // (protocols/registry.hpp pairs one factory with each row, checked at compile time).
 //
 // Everything that lists the protocols or their statuses reads this table: the choices and the
-// documentation of run.protocol (model/params.cpp, so `shields params`, docs/parameters.md and the
+// documentation of run.protocol (model/param_rows.cpp, so `shields params`, docs/parameters.md and the
 // refusal of an unknown name), the meaning of summary.json's "protocol" and "status"
 // (model/result_schema.hpp, so `shields schema`, docs/formats.md), the statuses a sweep chain's
 // `when` may name (sweep/plan.cpp), `shields run --help`, make_protocol (protocols/protocol.hpp),
