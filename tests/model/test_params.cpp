@@ -8,6 +8,8 @@
 #include <limits>
 #include <set>
 
+#include "shields/kernels/drag.hpp"
+#include "shields/kernels/fluid.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/params.hpp"
 #include "shields/model/spelling.hpp"
@@ -53,6 +55,30 @@ TEST(ParamTable, NamesAreUniqueSectionsContiguousAndEveryDefaultInItsOwnRange) {
     EXPECT_EQ(find_param(p.name()), &p);
   }
   EXPECT_EQ(find_param("system.nonsense"), nullptr);
+}
+
+namespace {
+// The row `name` offers exactly the laws of Laws, and its doc, after `what`, names each with the
+// law's own doc: a law added to the registry is documented with no edit to the rows.
+template <class Laws>
+void expect_choices_from_the_laws(const char* name, const std::string& what) {
+  const ParamSpec& p = spec(name);
+  EXPECT_EQ(p.doc.rfind(what, 0), 0u) << p.doc;
+  const auto names = Laws::names();
+  const auto docs = Laws::docs();
+  EXPECT_EQ(p.choices, names) << name;
+  ASSERT_EQ(docs.size(), names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    EXPECT_FALSE(docs[i].empty()) << names[i];
+    EXPECT_TRUE(contains(p.doc, names[i] + ": " + docs[i])) << name << ": " << p.doc;
+  }
+}
+}  // namespace
+
+TEST(ParamTable, LawChoicesAreDocumentedByTheLawsRows) {
+  expect_choices_from_the_laws<kernels::FluidProfiles>("model.fluid_profile",
+                                                       "fluid velocity profile: ");
+  expect_choices_from_the_laws<kernels::DragLaws>("model.drag_law", "drag law: ");
 }
 
 TEST(ParamTable, AFreshSetHoldsEveryDefaultAndNothingExplicit) {

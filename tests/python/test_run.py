@@ -14,12 +14,14 @@ def test_version_and_params():
     table = shields.params()
     assert list(table.columns) == ["name", "section", "key", "kind", "default", "unit", "range",
                                    "doc", "reference"]
-    # Row for row the table of `shields params --markdown` (the same parameter table).
+    # Row for row the table of `shields params --markdown` (the same parameter table; a '|' in a
+    # doc is escaped there).
     markdown = cli("params", "--markdown").stdout.splitlines()
     assert len(table) > 30
     for row in table.itertuples():
+        doc = row.doc.replace("|", "\\|")
         line = (f"| `{row.key}` | {row.kind} | `{row.default}` | {row.unit} | {row.range} | "
-                f"{row.doc} | {row.reference} |")
+                f"{doc} | {row.reference} |")
         assert line in markdown, line
     theta = table.set_index("name").loc["model.theta"]
     assert theta["section"] == "model" and theta["range"] == "[0.0, inf)"

@@ -18,6 +18,8 @@ struct LawList {
   using Variant = std::variant<Laws...>;
 
   static std::vector<std::string> names() { return {std::string(Laws::name)...}; }
+  // Each law's doc, in the order of names(): the documentation of the choice parameter.
+  static std::vector<std::string> docs() { return {std::string(Laws::doc)...}; }
 
   // The law called `name`, built from `params`; throws std::invalid_argument for an unknown name.
   template <class P>

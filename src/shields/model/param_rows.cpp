@@ -51,6 +51,29 @@ ParamSpec real_list(std::string section, std::string key, std::string unit, doub
                    std::move(unit), lo, inf, false, false, {}, std::move(doc), std::move(ref)};
 }
 
+// "name: doc; name: doc", each choice with its doc, in registry order.
+std::string choices_doc(const std::vector<std::string>& names,
+                        const std::vector<std::string>& docs) {
+  std::string doc;
+  for (std::size_t i = 0; i < names.size(); ++i)
+    doc += fmt::format("{}{}: {}", i ? "; " : "", names[i], docs[i]);
+  return doc;
+}
+
+// "fixed: constant Θ for t_max; A: ...", from the protocol registry.
+std::string protocol_doc() {
+  std::vector<std::string> summaries;
+  for (const auto& e : protocol_registry) summaries.emplace_back(e.summary);
+  return choices_doc(protocol_names(), summaries);
+}
+
+// "what: name: doc; ...", from a law registry (kernels/law_list.hpp): a law added to the
+// registry is documented in `shields params` with no edit here.
+template <class Laws>
+std::string laws_doc(const std::string& what) {
+  return what + ": " + choices_doc(Laws::names(), Laws::docs());
+}
+
 // [fluid] the coupled mixing-length fluid (model.fluid_profile = "mixing_length").
 void add_fluid_rows(std::vector<ParamSpec>& t) {
   t.push_back(real("fluid", "density_ratio", 2.65, "1", 1, 1e6, true,
@@ -126,8 +149,7 @@ void model_rows(std::vector<ParamSpec>& t) {
                    "an f(φ) fluid law",
                    "docs/model.md §4"), "all"));
   t.push_back(measured(choice("model", "fluid_profile", "exponential", kernels::FluidProfiles::names(),
-                     "fluid velocity: f(φ) laws exponential (docs/model.md §3) or smooth_step, or "
-                     "mixing_length, the two-way coupled fluid column ([fluid])",
+                     laws_doc<kernels::FluidProfiles>("fluid velocity profile"),
                      "docs/model.md"), "all"));
   t.push_back(measured(real("model", "step_in_bed", 0.1, "1", 0, 1, false,
                    "smooth_step profile: f inside the bed, as a fraction of v0", "docs/model.md"), "all"));
@@ -137,7 +159,7 @@ void model_rows(std::vector<ParamSpec>& t) {
   t.push_back(measured(real("model", "step_width", 0.05, "1", 0, 1, true,
                    "smooth_step profile: width w of the step in φ", "docs/model.md"), "all"));
   t.push_back(measured(choice("model", "drag_law", "linear", kernels::DragLaws::names(),
-                     "drag law: linear B_i (u - v) (docs/model.md §3) or dallavalle (C_D(Re))",
+                     laws_doc<kernels::DragLaws>("drag law"),
                      "docs/model.md"), "all"));
   t.push_back(measured(real("model", "drag_reynolds", 1.0, "1", 0, 1e6, true,
                    "dallavalle drag: V_s D_s / ν, the Reynolds number of a small grain at "
@@ -176,13 +198,6 @@ void model_rows(std::vector<ParamSpec>& t) {
                    "docs/model.md §5"), "all"));
 }
 
-// "fixed: constant Θ for t_max; A: ...", from the protocol registry.
-std::string protocol_doc() {
-  std::string doc;
-  for (const auto& e : protocol_registry)
-    doc += fmt::format("{}{}: {}", doc.empty() ? "" : "; ", e.name, e.summary);
-  return doc;
-}
 
 void run_rows(std::vector<ParamSpec>& t) {
   // [run] docs/model.md §5-§7
