@@ -81,7 +81,9 @@ TEST(Cohesion, PairForceAndEnergyAreTheClosedForms) {
       const double u = (r < d ? 0.5 * K * d * (1 - r / d) * (1 - r / d) : 0.0) + cohesion_energy(r, d);
       EXPECT_NEAR(sim.potential_energy(), u, 1e-13 * (1 + std::abs(u))) << si << sj << " r/D " << r / d;
       // A pull counts no contact; a touching pair does (r = D itself is left to round-off).
-      if (r != d) EXPECT_EQ(sim.observables().contacts, r < d ? 1 : 0);
+      if (r != d) {
+        EXPECT_EQ(sim.observables().contacts, r < d ? 1 : 0);
+      }
     }
   }
 }

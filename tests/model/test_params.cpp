@@ -3,6 +3,8 @@
 // names (model/spelling.hpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -12,6 +14,7 @@
 #include "shields/kernels/fluid.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/params.hpp"
+#include "shields/model/protocol_table.hpp"
 #include "shields/model/spelling.hpp"
 
 using namespace shields;
@@ -79,6 +82,38 @@ TEST(ParamTable, LawChoicesAreDocumentedByTheLawsRows) {
   expect_choices_from_the_laws<kernels::FluidProfiles>("model.fluid_profile",
                                                        "fluid velocity profile: ");
   expect_choices_from_the_laws<kernels::DragLaws>("model.drag_law", "drag law: ");
+}
+
+TEST(ParamTable, AProtocolsRowDeclaresItsOwnParameters) {
+  // Protocol B's ramp and holds and the schedule's table are rows of their protocols' rows of
+  // model/protocol_table.hpp: the table holds each of them once, in the [run] section, in the
+  // protocols' order at its end, and a row measured for one protocol comes from that protocol.
+  const auto& table = parameter_table();
+  std::vector<std::string> declared;
+  for (const auto& e : protocol_registry) {
+    if (!e.parameters) continue;
+    std::vector<ParamSpec> rows;
+    e.parameters(rows);
+    ASSERT_FALSE(rows.empty()) << e.name;
+    for (const auto& r : rows) {
+      EXPECT_EQ(r.section, "run") << r.key;
+      EXPECT_TRUE(r.measurement.empty() || r.measurement == e.name) << r.key;
+      declared.push_back(r.section + "." + r.key);
+    }
+  }
+  std::vector<std::string> run_tail;
+  for (const auto& r : table)
+    if (r.section == "run") run_tail.push_back(r.section + "." + r.key);
+  ASSERT_GE(run_tail.size(), declared.size());
+  run_tail.erase(run_tail.begin(), run_tail.end() - static_cast<std::ptrdiff_t>(declared.size()));
+  EXPECT_EQ(run_tail, declared);
+  // B's rows are there (e.g. the ramp) and B's measured rows are all B's own.
+  EXPECT_NE(std::find(declared.begin(), declared.end(), "run.ramp_fraction"), declared.end());
+  for (const auto& r : table) {
+    if (r.section == "run" && r.measurement == "B") {
+      EXPECT_NE(std::find(declared.begin(), declared.end(), "run." + r.key), declared.end()) << r.key;
+    }
+  }
 }
 
 TEST(ParamTable, AFreshSetHoldsEveryDefaultAndNothingExplicit) {

@@ -11,45 +11,14 @@
 
 #include "shields/kernels/drag.hpp"
 #include "shields/kernels/fluid.hpp"
+#include "shields/model/param_builders.hpp"
 #include "shields/model/protocol_table.hpp"
 
 namespace shields {
 
 namespace {
 
-constexpr double inf = std::numeric_limits<double>::infinity();
-
-ParamSpec real(std::string section, std::string key, double def, std::string unit, double lo,
-               double hi, bool lo_open, std::string doc, std::string ref) {
-  return ParamSpec{std::move(section), std::move(key), ParamKind::Real, def, std::move(unit), lo,
-                   hi, lo_open, false, {}, std::move(doc), std::move(ref)};
-}
-ParamSpec integer(std::string section, std::string key, std::int64_t def, double lo, double hi,
-                  std::string doc, std::string ref) {
-  return ParamSpec{std::move(section), std::move(key), ParamKind::Int, def, "1", lo, hi, false,
-                   false, {}, std::move(doc), std::move(ref)};
-}
-ParamSpec choice(std::string section, std::string key, std::string def,
-                 std::vector<std::string> choices, std::string doc, std::string ref) {
-  return ParamSpec{std::move(section), std::move(key), ParamKind::String, std::move(def), "-", 0, 0,
-                   false, false, std::move(choices), std::move(doc), std::move(ref)};
-}
-ParamSpec text(std::string section, std::string key, std::string def, std::string doc,
-               std::string ref) {
-  return ParamSpec{std::move(section), std::move(key), ParamKind::String, std::move(def), "-", 0, 0,
-                   false, false, {}, std::move(doc), std::move(ref)};
-}
-// A row that defines the measurement (ParamSpec::measurement).
-ParamSpec measured(ParamSpec spec, std::string which) {
-  spec.measurement = std::move(which);
-  return spec;
-}
-
-ParamSpec real_list(std::string section, std::string key, std::string unit, double lo,
-                    std::string doc, std::string ref) {
-  return ParamSpec{std::move(section), std::move(key), ParamKind::RealList, std::vector<double>{},
-                   std::move(unit), lo, inf, false, false, {}, std::move(doc), std::move(ref)};
-}
+using namespace param_rows;
 
 // "name: doc; name: doc", each choice with its doc, in registry order.
 std::string choices_doc(const std::vector<std::string>& names,
@@ -231,53 +200,9 @@ void run_rows(std::vector<ParamSpec>& t) {
                    "protocol B (or any run): a run directory or a state file to start from; "
                    "empty: random placement",
                    "docs/protocols.md §7.1"));
-  t.push_back(real_list("run", "theta_schedule", "1", 0,
-                        "protocol schedule: pairs t, Θ (t in tau_s, increasing): Θ from the first "
-                        "step whose time reaches each t, constant in between",
-                        "docs/protocols.md"));
-  t.push_back(measured(real("run", "theta_start", 0.0, "1", 0, inf, false,
-                   "protocol B: Θ at the start of the ramp; 0 uses the Θ of the start state",
-                   "docs/protocols.md §7.1"), "B"));
-  t.push_back(measured(real("run", "check_window", 1.0, "t_c", 0, inf, true,
-                   "protocol B: length of one check window", "docs/protocols.md §7.2"), "B"));
-  t.push_back(measured(real("run", "ramp_fraction", 0.01, "1", 0, inf, true,
-                   "protocol B: Θ ← Θ (1 + ramp_fraction) after each quiet window",
-                   "docs/protocols.md §7.2"), "B"));
-  t.push_back(measured(real("run", "t_hold_max", 0.0, "tau_s", 0, inf, false,
-                   "protocol B: an early verdict for quick looks, off at 0: a hold that stays "
-                   "mobile this long after turning mobile (mean v̄_g over the second half above "
-                   "mobile_speed) is permanent before the horizon t_max; biased toward low Θ_f "
-                   "and short t_m (docs/protocols.md)",
-                   "docs/protocols.md"), "B"));
-  t.push_back(measured(real("run", "theta_max", 2.0, "1", 0, inf, true,
-                   "protocol B: stop without failure when Θ reaches this value", "docs/protocols.md §7.6"), "B"));
-  t.push_back(measured(real("run", "mobile_accel_ratio", 10.0, "1", 0, inf, true,
-                   "protocol B: a held bed is mobile when a_max / a_thresh exceeds this (and "
-                   "v̄_g exceeds mobile_speed)",
-                   "docs/protocols.md §7.3"), "B"));
-  t.push_back(measured(real("run", "mobile_speed", 0.04, "V_s", 0, inf, true,
-                   "protocol B: a held bed is mobile when v̄_g exceeds this (and a_max / "
-                   "a_thresh exceeds mobile_accel_ratio)",
-                   "docs/protocols.md §7.3"), "B"));
-  t.push_back(measured(choice("run", "mobile_measure", "mean_speed", {"mean_speed", "grain_flux"},
-                     "protocol B: what the mobile criterion measures: mean_speed, v̄_g over all N "
-                     "grains against mobile_speed (one grain at speed v adds v/N: the threshold "
-                     "depends on N), or grain_flux, q = v̄_g N D_s / W per unit bed width against "
-                     "mobile_flux (one grain adds v D_s / W: independent of the bed's depth)",
-                     "docs/protocols.md"), "B"));
-  t.push_back(measured(real("run", "mobile_flux", 0.32, "V_s", 0, inf, true,
-                   "protocol B with mobile_measure = grain_flux: a held bed is mobile when "
-                   "q = v̄_g N D_s / W exceeds this (0.32 is mobile_speed's 0.04 at the fill "
-                   "height N D_s / W = 8 of the plans)",
-                   "docs/protocols.md"), "B"));
-  t.push_back(measured(real("run", "hold_sample_interval", 0.01, "tau_s", 0, inf, true,
-                   "protocol B: interval between the samples of v̄_g during a hold (the "
-                   "mobilisation time is read from them; rounded to whole steps, at least one)",
-                   "docs/protocols.md §7.5"), "B"));
-  t.push_back(measured(real("run", "mobilization_fraction", 0.9, "1", 0, 1, true,
-                   "protocol B: the mobilisation time ends when v̄_g first reaches this fraction "
-                   "of its late-time mean (over the second half of the permanent hold)",
-                   "docs/protocols.md §7.5"), "B"));
+  // Each protocol's own rows, from its row of the protocol table (model/protocol_table.hpp).
+  for (const auto& e : protocol_registry)
+    if (e.parameters) e.parameters(t);
 }
 
 void output_rows(std::vector<ParamSpec>& t) {

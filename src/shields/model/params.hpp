@@ -35,7 +35,7 @@ struct ParamSpec {
   // Whether the value defines the measurement besides a system's key, so that the analysis never
   // pools runs that differ in it (analysis/sweep_io.cpp): "" no; "all" every run; "coupled" the
   // runs of the coupled fluid; a protocol's name (model/protocol_table.hpp) that protocol's runs.
-  std::string measurement;
+  std::string measurement = {};
 
   std::string name() const { return section + "." + key; }
   std::string range_text() const;  // "(0, inf)", "one of: small, mean", ...

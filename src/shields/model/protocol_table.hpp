@@ -1,6 +1,7 @@
 #pragma once
 // The protocols, one row each: the name run.protocol takes, what the protocol does, how its runs
-// end (summary.json "status"), and whether it continues a bed. The model layer holds the table
+// end (summary.json "status"), whether it continues a bed or takes a Θ schedule, and its own
+// parameter rows (the table's [run] section lists them after the common rows, in this order). The model layer holds the table
 // (what each protocol is); the protocols layer holds their classes and factories
 // (protocols/registry.hpp pairs one factory with each row, checked at compile time).
 //
@@ -16,7 +17,70 @@
 #include <string_view>
 #include <vector>
 
+#include "shields/model/param_builders.hpp"
+
 namespace shields {
+
+// The parameter rows of the protocols that have their own (ProtocolEntry::parameters).
+namespace protocol_rows {
+using namespace param_rows;
+
+// Protocol B (docs/protocols.md §7): the ramp, the holds and the mobile criterion.
+inline void ramp_rows(std::vector<ParamSpec>& t) {
+  t.push_back(measured(real("run", "theta_start", 0.0, "1", 0, inf, false,
+                   "protocol B: Θ at the start of the ramp; 0 uses the Θ of the start state",
+                   "docs/protocols.md §7.1"), "B"));
+  t.push_back(measured(real("run", "check_window", 1.0, "t_c", 0, inf, true,
+                   "protocol B: length of one check window", "docs/protocols.md §7.2"), "B"));
+  t.push_back(measured(real("run", "ramp_fraction", 0.01, "1", 0, inf, true,
+                   "protocol B: Θ ← Θ (1 + ramp_fraction) after each quiet window",
+                   "docs/protocols.md §7.2"), "B"));
+  t.push_back(measured(real("run", "t_hold_max", 0.0, "tau_s", 0, inf, false,
+                   "protocol B: an early verdict for quick looks, off at 0: a hold that stays "
+                   "mobile this long after turning mobile (mean v̄_g over the second half above "
+                   "mobile_speed) is permanent before the horizon t_max; biased toward low Θ_f "
+                   "and short t_m (docs/protocols.md)",
+                   "docs/protocols.md"), "B"));
+  t.push_back(measured(real("run", "theta_max", 2.0, "1", 0, inf, true,
+                   "protocol B: stop without failure when Θ reaches this value", "docs/protocols.md §7.6"), "B"));
+  t.push_back(measured(real("run", "mobile_accel_ratio", 10.0, "1", 0, inf, true,
+                   "protocol B: a held bed is mobile when a_max / a_thresh exceeds this (and "
+                   "v̄_g exceeds mobile_speed)",
+                   "docs/protocols.md §7.3"), "B"));
+  t.push_back(measured(real("run", "mobile_speed", 0.04, "V_s", 0, inf, true,
+                   "protocol B: a held bed is mobile when v̄_g exceeds this (and a_max / "
+                   "a_thresh exceeds mobile_accel_ratio)",
+                   "docs/protocols.md §7.3"), "B"));
+  t.push_back(measured(choice("run", "mobile_measure", "mean_speed", {"mean_speed", "grain_flux"},
+                     "protocol B: what the mobile criterion measures: mean_speed, v̄_g over all N "
+                     "grains against mobile_speed (one grain at speed v adds v/N: the threshold "
+                     "depends on N), or grain_flux, q = v̄_g N D_s / W per unit bed width against "
+                     "mobile_flux (one grain adds v D_s / W: independent of the bed's depth)",
+                     "docs/protocols.md"), "B"));
+  t.push_back(measured(real("run", "mobile_flux", 0.32, "V_s", 0, inf, true,
+                   "protocol B with mobile_measure = grain_flux: a held bed is mobile when "
+                   "q = v̄_g N D_s / W exceeds this (0.32 is mobile_speed's 0.04 at the fill "
+                   "height N D_s / W = 8 of the plans)",
+                   "docs/protocols.md"), "B"));
+  t.push_back(measured(real("run", "hold_sample_interval", 0.01, "tau_s", 0, inf, true,
+                   "protocol B: interval between the samples of v̄_g during a hold (the "
+                   "mobilisation time is read from them; rounded to whole steps, at least one)",
+                   "docs/protocols.md §7.5"), "B"));
+  t.push_back(measured(real("run", "mobilization_fraction", 0.9, "1", 0, 1, true,
+                   "protocol B: the mobilisation time ends when v̄_g first reaches this fraction "
+                   "of its late-time mean (over the second half of the permanent hold)",
+                   "docs/protocols.md §7.5"), "B"));
+}
+
+// The schedule protocol: Θ(t) from a table.
+inline void schedule_rows(std::vector<ParamSpec>& t) {
+  t.push_back(real_list("run", "theta_schedule", "1", 0,
+                        "protocol schedule: pairs t, Θ (t in tau_s, increasing): Θ from the first "
+                        "step whose time reaches each t, constant in between",
+                        "docs/protocols.md"));
+}
+
+}  // namespace protocol_rows
 
 struct ProtocolEntry {
   const char* name;      // a choice of run.protocol
@@ -28,13 +92,17 @@ struct ProtocolEntry {
   // Whether a Θ schedule function (RunOptions::theta_schedule, the Python `schedule`) may drive
   // it: false for the protocols that set or hold Θ themselves (A holds it, B ramps it).
   bool takes_a_schedule;
+  // Its own parameter rows, or null (the common rows of [run] serve it).
+  void (*parameters)(std::vector<ParamSpec>&) = nullptr;
 };
 
 inline constexpr std::array protocol_registry{
     ProtocolEntry{"fixed", "constant Θ for t_max", "completed", false, true},
     ProtocolEntry{"A", "mobile to rest", "stopped, mobile", false, false},
-    ProtocolEntry{"B", "ramp Θ until failure", "failed, theta_max, t_max", true, false},
-    ProtocolEntry{"schedule", "Θ(t) from run.theta_schedule for t_max", "completed", false, true},
+    ProtocolEntry{"B", "ramp Θ until failure", "failed, theta_max, t_max", true, false,
+                  protocol_rows::ramp_rows},
+    ProtocolEntry{"schedule", "Θ(t) from run.theta_schedule for t_max", "completed", false, true,
+                  protocol_rows::schedule_rows},
 };
 
 // The row named `name`, or nullptr.
