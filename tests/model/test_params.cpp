@@ -116,6 +116,41 @@ TEST(ParamTable, AProtocolsRowDeclaresItsOwnParameters) {
   }
 }
 
+TEST(ProtocolTable, TheAnalysisReadsRolesAndOutcomesFromTheRows) {
+  // The analysis never names a protocol or a status: each row says what it measures and which of
+  // its statuses mean rest, still mobile and failure, and those are statuses it lists.
+  int cessation = 0, onset = 0;
+  for (const auto& e : protocol_registry) {
+    const auto statuses = statuses_of(e);
+    for (const char* s : {e.rest, e.mobile, e.failed}) {
+      if (s) {
+        EXPECT_NE(std::find(statuses.begin(), statuses.end(), s), statuses.end()) << e.name << s;
+      }
+    }
+    EXPECT_EQ(role_of(e.name), e.role);
+    cessation += e.role == StudyRole::Cessation;
+    onset += e.role == StudyRole::Onset;
+    if (e.role == StudyRole::Cessation) {
+      EXPECT_EQ(outcome_of(e.name, e.rest), RunOutcome::Rest);
+      EXPECT_EQ(outcome_of(e.name, e.mobile), RunOutcome::Mobile);
+    }
+    if (e.role == StudyRole::Onset) {
+      EXPECT_EQ(outcome_of(e.name, e.failed), RunOutcome::Failed);
+    }
+    for (const auto& s : statuses) {
+      const bool named = (e.rest && s == e.rest) || (e.mobile && s == e.mobile) ||
+                         (e.failed && s == e.failed);
+      if (!named) {
+        EXPECT_EQ(outcome_of(e.name, s), RunOutcome::Other) << e.name << " " << s;
+      }
+    }
+  }
+  EXPECT_EQ(cessation, 1);
+  EXPECT_EQ(onset, 1);
+  EXPECT_EQ(role_of("no such protocol"), StudyRole::None);
+  EXPECT_EQ(outcome_of("no such protocol", "stopped"), RunOutcome::Other);
+}
+
 TEST(ParamTable, AFreshSetHoldsEveryDefaultAndNothingExplicit) {
   const ParamSet set;
   for (const auto& p : parameter_table()) {

@@ -210,11 +210,11 @@ void check_one_measurement(const Key& k, const std::vector<const RunRecord*>& rs
 RunGroups group_runs(const std::vector<RunRecord>& runs) {
   RunGroups g;
   for (const auto& r : runs)
-    if (r.protocol == "A" && r.theta == 0 && r.status == "stopped")
+    if (r.role() == StudyRole::Cessation && r.theta == 0 && r.outcome() == RunOutcome::Rest)
       g.ts0[{key_of(r), r.seed}] = r.t_stop;
   for (const auto& r : runs) {
-    if (r.protocol == "A" && r.theta > 0) g.a[key_of(r)].push_back(&r);
-    if (r.protocol == "B") {
+    if (r.role() == StudyRole::Cessation && r.theta > 0) g.a[key_of(r)].push_back(&r);
+    if (r.role() == StudyRole::Onset) {
       g.b[key_of(r)].push_back(&r);
       g.events[&r] = read_events(r.dir);
     }
@@ -234,13 +234,13 @@ std::pair<Table, Table> run_tables(const std::vector<RunRecord>& runs, const Run
   for (const auto& r : runs) {
     const Key k = key_of(r);
     double s0 = kNaN;
-    if (r.protocol == "A") {
+    if (r.role() == StudyRole::Cessation) {
       auto it = g.ts0.find({k, r.seed});
       if (it != g.ts0.end()) s0 = it->second;
     }
-    const double excess = (r.status == "stopped" && r.theta > 0) ? r.t_stop - s0 : kNaN;
-    const BEvents* ev = r.protocol == "B" ? &g.events.at(&r) : nullptr;
-    const double theta_row = r.protocol == "B" ? r.theta_failure : r.theta;
+    const double excess = (r.outcome() == RunOutcome::Rest && r.theta > 0) ? r.t_stop - s0 : kNaN;
+    const BEvents* ev = r.role() == StudyRole::Onset ? &g.events.at(&r) : nullptr;
+    const double theta_row = r.role() == StudyRole::Onset ? r.theta_failure : r.theta;
     runs_t.rows.push_back({r.sweep, r.id, r.step, r.protocol, r.status, num(r.gamma), num(r.b),
                            std::to_string(r.n), num(r.width), std::to_string(r.seed),
                            std::to_string(r.replica), num(theta_row),
@@ -249,13 +249,13 @@ std::pair<Table, Table> run_tables(const std::vector<RunRecord>& runs, const Run
                            num(ev ? ev->first_mobile_theta : kNaN),
                            ev ? ev->first_mobile_kind : "", num(r.failure_depth),
                            num(r.mobilization_time), num(r.simulated_time), num(r.wall_seconds)});
-    if (r.protocol == "A" && r.theta > 0)
-      marks_t.rows.push_back(row(k, {"A", num(r.theta), num(re_p(r.rep_factor, r.theta, k.gamma)),
-                                     r.status == "stopped" ? "stopped" : "mobile", r.id}));
+    if (r.role() == StudyRole::Cessation && r.theta > 0)
+      marks_t.rows.push_back(row(k, {r.protocol, num(r.theta),
+                                     num(re_p(r.rep_factor, r.theta, k.gamma)), r.status, r.id}));
     if (ev)
       for (const auto& [th, kind] : ev->marks)
         marks_t.rows.push_back(
-            row(k, {"B", num(th), num(re_p(r.rep_factor, th, k.gamma)), kind, r.id}));
+            row(k, {r.protocol, num(th), num(re_p(r.rep_factor, th, k.gamma)), kind, r.id}));
   }
   return {runs_t, marks_t};
 }
@@ -268,10 +268,10 @@ BoundaryRow classify_boundary(const std::vector<const RunRecord*>& rs, double zq
   std::vector<bool> mobile;
   double max_stopped = kNaN, min_mobile = kNaN;
   for (const RunRecord* r : rs) {
-    if (r->status != "stopped" && r->status != "mobile") continue;
+    if (r->outcome() != RunOutcome::Rest && r->outcome() != RunOutcome::Mobile) continue;
     x.push_back(r->theta);
-    mobile.push_back(r->status == "mobile");
-    if (r->status == "stopped")
+    mobile.push_back(r->outcome() == RunOutcome::Mobile);
+    if (r->outcome() == RunOutcome::Rest)
       max_stopped = std::isnan(max_stopped) ? r->theta : std::max(max_stopped, r->theta);
     else
       min_mobile = std::isnan(min_mobile) ? r->theta : std::min(min_mobile, r->theta);
@@ -313,7 +313,7 @@ void stopping_time_power_laws(const Key& k, const std::vector<const RunRecord*>&
                               Report& rep) {
   std::vector<double> px, py;
   for (const RunRecord* r : rs) {
-    if (r->status != "stopped") continue;
+    if (r->outcome() != RunOutcome::Rest) continue;
     auto it = g.ts0.find({k, r->seed});
     if (it == g.ts0.end()) continue;
     const double e = r->t_stop - it->second;
@@ -469,7 +469,7 @@ Table flow_curves_step(const RunGroups& g, std::size_t flow_times) {
         int cnt = 0;
         for (std::size_t i = 0; i < t.size(); ++i)
           if (t[i] > tt - half && t[i] <= tt + 1e-9 && std::isfinite(v[i])) sum += v[i], ++cnt;
-        const bool rest = r->status == "stopped" && tt > r->t_stop;
+        const bool rest = r->outcome() == RunOutcome::Rest && tt > r->t_stop;
         double vx = cnt ? sum / cnt : kNaN;
         if (rest) vx = v.back();
         if (std::isnan(vx)) continue;

@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include "shields/model/protocol_table.hpp"
+
 namespace shields::analysis {
 
 // One done run of a sweep catalog, with what the analysis needs (NaN where the catalog has NULL).
@@ -36,6 +38,11 @@ struct RunRecord {
   // (grains, contacts, fluid, thresholds, t_max and the protocol's own settings), in one fixed
   // order: the runs of one system must agree in them (group_runs).
   std::vector<std::pair<std::string, std::string>> settings;
+
+  // What the protocol's row says of the run (model/protocol_table.hpp): the analysis dispatches on
+  // these, never on protocol names or status words.
+  StudyRole role() const { return role_of(protocol); }
+  RunOutcome outcome() const { return outcome_of(protocol, status); }
 };
 
 // The done runs of DIR/catalog.sqlite, in plan order. Throws std::runtime_error

@@ -32,7 +32,7 @@ std::string what(const std::exception& ex) { return ex.what(); }
 std::vector<double> failures_of(const std::vector<const RunRecord*>& rs) {
   std::vector<double> v;
   for (const RunRecord* r : rs)
-    if (r->status == "failed" && std::isfinite(r->theta_failure)) v.push_back(r->theta_failure);
+    if (r->outcome() == RunOutcome::Failed && std::isfinite(r->theta_failure)) v.push_back(r->theta_failure);
   return v;
 }
 
@@ -261,9 +261,9 @@ std::vector<ReplicaPoint> stopping_replicas(const Key& k, const std::vector<cons
   std::map<double, ReplicaPoint> at;
   for (const RunRecord* r : rs) {
     ReplicaPoint& p = at.try_emplace(r->theta, ReplicaPoint{r->theta, {}, 0, group}).first->second;
-    if (r->status == "mobile") {
+    if (r->outcome() == RunOutcome::Mobile) {
       ++p.censored;
-    } else if (r->status == "stopped") {
+    } else if (r->outcome() == RunOutcome::Rest) {
       auto it = g.ts0.find({k, r->seed});
       if (it != g.ts0.end()) p.y.push_back(r->t_stop - it->second);
     }
@@ -337,7 +337,7 @@ void mobilization_means_step(const std::vector<SizeData>& sizes, const RunGroups
       if (s.k.gamma != f.first || s.k.b != f.second) continue;
       std::vector<double> tm;
       for (const RunRecord* r : g.b.at(s.k))
-        if (r->status == "failed" && std::isfinite(r->mobilization_time)) tm.push_back(r->mobilization_time);
+        if (r->outcome() == RunOutcome::Failed && std::isfinite(r->mobilization_time)) tm.push_back(r->mobilization_time);
       if (tm.size() < 2 || !(s.mean_f > x0)) continue;
       x.push_back(s.mean_f), y.push_back(mean(tm)), se.push_back(standard_error(tm));
       rep.power_law_mean_points.rows.push_back(family_row(

@@ -159,7 +159,7 @@ SystemSamples collect_samples(const Key& k, const std::vector<const RunRecord*>&
   const RunRecord* rep_static = nullptr;
   const RunRecord* rep_mobile = nullptr;
   for (const RunRecord* r : rs) {
-    if (r->status == "failed" && std::isfinite(r->theta_failure)) {
+    if (r->outcome() == RunOutcome::Failed && std::isfinite(r->theta_failure)) {
       s.theta_f.push_back(r->theta_failure);
       if (std::isfinite(r->failure_depth)) s.depths.push_back(r->failure_depth);
       if (std::isfinite(r->mobilization_time) && r->mobilization_time > 0) {
@@ -344,9 +344,9 @@ void profiles_a_step(const RunGroups& g, Report& rep) {
     const RunRecord* mo = nullptr;
     Ratios ra;
     for (const RunRecord* r : rs) {
-      if (r->status == "stopped" && (!st || r->theta > st->theta)) st = r;
-      if (r->status == "mobile" && (!mo || r->theta > mo->theta)) mo = r;
-      if (r->status == "stopped") add_ratio(ra, *r, read_snapshot(r->dir, false));
+      if (r->outcome() == RunOutcome::Rest && (!st || r->theta > st->theta)) st = r;
+      if (r->outcome() == RunOutcome::Mobile && (!mo || r->theta > mo->theta)) mo = r;
+      if (r->outcome() == RunOutcome::Rest) add_ratio(ra, *r, read_snapshot(r->dir, false));
     }
     if (st) add_profile(rep, k, "static", *st, read_snapshot(st->dir, false));
     if (mo) add_profile(rep, k, "mobile", *mo, read_snapshot(mo->dir, false));
@@ -392,7 +392,7 @@ double family_location(const std::vector<const SizeData*>& members, const RunGro
   double min_f = kNaN;  // the smallest Θ_f of the family
   for (const SizeData* s : members)
     for (const RunRecord* r : g.b.at(s->k))
-      if (r->status == "failed" && !(r->theta_failure >= min_f)) min_f = r->theta_failure;
+      if (r->outcome() == RunOutcome::Failed && !(r->theta_failure >= min_f)) min_f = r->theta_failure;
   if (tc.has_value() && min_f > tc->second.value) {
     kind = "theta_c";
     return tc->second.value;

@@ -82,6 +82,13 @@ inline void schedule_rows(std::vector<ParamSpec>& t) {
 
 }  // namespace protocol_rows
 
+// What a protocol measures for the study's analysis (docs/analysis.md): cessation (a mobile bed
+// at fixed Θ comes to rest or stays mobile: Θ_c, t_s), onset (a static bed under a rising Θ
+// fails: Θ_f, t_m), or neither.
+enum class StudyRole { None, Cessation, Onset };
+// What a run's status means to the analysis.
+enum class RunOutcome { Rest, Mobile, Failed, Other };
+
 struct ProtocolEntry {
   const char* name;      // a choice of run.protocol
   const char* summary;   // what a run of it does, for the parameter's documentation
@@ -94,13 +101,20 @@ struct ProtocolEntry {
   bool takes_a_schedule;
   // Its own parameter rows, or null (the common rows of [run] serve it).
   void (*parameters)(std::vector<ParamSpec>&) = nullptr;
+  // Its role in the analysis, and which of its statuses say the bed came to rest, stayed mobile
+  // or failed (null: none of its statuses does).
+  StudyRole role = StudyRole::None;
+  const char* rest = nullptr;
+  const char* mobile = nullptr;
+  const char* failed = nullptr;
 };
 
 inline constexpr std::array protocol_registry{
     ProtocolEntry{"fixed", "constant Θ for t_max", "completed", false, true},
-    ProtocolEntry{"A", "mobile to rest", "stopped, mobile", false, false},
+    ProtocolEntry{"A", "mobile to rest", "stopped, mobile", false, false, nullptr,
+                  StudyRole::Cessation, "stopped", "mobile"},
     ProtocolEntry{"B", "ramp Θ until failure", "failed, theta_max, t_max", true, false,
-                  protocol_rows::ramp_rows},
+                  protocol_rows::ramp_rows, StudyRole::Onset, nullptr, nullptr, "failed"},
     ProtocolEntry{"schedule", "Θ(t) from run.theta_schedule for t_max", "completed", false, true,
                   protocol_rows::schedule_rows},
 };
@@ -110,6 +124,22 @@ inline const ProtocolEntry* find_protocol(const std::string& name) {
   for (const auto& e : protocol_registry)
     if (name == e.name) return &e;
   return nullptr;
+}
+
+// The role of the protocol named `name` (None for an unknown name).
+inline StudyRole role_of(const std::string& name) {
+  const ProtocolEntry* e = find_protocol(name);
+  return e ? e->role : StudyRole::None;
+}
+
+// What `status` of a run of protocol `name` means.
+inline RunOutcome outcome_of(const std::string& name, const std::string& status) {
+  const ProtocolEntry* e = find_protocol(name);
+  if (!e) return RunOutcome::Other;
+  if (e->rest && status == e->rest) return RunOutcome::Rest;
+  if (e->mobile && status == e->mobile) return RunOutcome::Mobile;
+  if (e->failed && status == e->failed) return RunOutcome::Failed;
+  return RunOutcome::Other;
 }
 
 // The names, in registry order.

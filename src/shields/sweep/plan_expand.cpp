@@ -9,6 +9,7 @@
 #include <fmt/ranges.h>
 
 #include "shields/model/error.hpp"
+#include "shields/model/protocol_table.hpp"
 #include "shields/sweep/hash.hpp"
 #include "shields/sweep/plan.hpp"
 
@@ -27,10 +28,10 @@ std::vector<std::string> horizon_notes(const std::vector<PlannedRun>& runs) {
   std::set<double> a_horizons, b_horizons;
   std::size_t early = 0;
   for (const auto& run : runs) {
-    const std::string& protocol = run.config.string("run.protocol");
-    if (protocol == "A" && run.config.real("model.theta") > 0)
+    const StudyRole role = role_of(run.config.string("run.protocol"));
+    if (role == StudyRole::Cessation && run.config.real("model.theta") > 0)
       a_horizons.insert(run.config.real("run.t_max"));
-    if (protocol == "B") {
+    if (role == StudyRole::Onset) {
       b_horizons.insert(run.config.real("run.t_max"));
       if (run.config.real("run.t_hold_max") > 0) ++early;
     }
