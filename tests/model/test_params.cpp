@@ -15,6 +15,7 @@
 #include "shields/model/error.hpp"
 #include "shields/model/params.hpp"
 #include "shields/model/protocol_table.hpp"
+#include "shields/model/result_schema.hpp"
 #include "shields/model/spelling.hpp"
 
 using namespace shields;
@@ -149,6 +150,26 @@ TEST(ProtocolTable, TheAnalysisReadsRolesAndOutcomesFromTheRows) {
   EXPECT_EQ(onset, 1);
   EXPECT_EQ(role_of("no such protocol"), StudyRole::None);
   EXPECT_EQ(outcome_of("no such protocol", "stopped"), RunOutcome::Other);
+}
+
+TEST(ProtocolTable, AProtocolsOwnResultsAreInTheSchemaMarkedWithIt) {
+  // B's Θ_f and the events, A's t_stop: declared in the protocols' rows, listed by the schema of
+  // summary.json (and so the catalog's columns and docs/formats.md) under that protocol.
+  int own = 0;
+  for (const auto& e : protocol_registry) {
+    if (!e.results) continue;
+    std::vector<ResultField> fields;
+    e.results(fields);
+    for (const auto& f : fields) {
+      const ResultField* in_schema = result_field(f.path);
+      ASSERT_NE(in_schema, nullptr) << f.path;
+      EXPECT_EQ(in_schema->protocols, e.name) << f.path;
+      ++own;
+    }
+  }
+  EXPECT_GE(own, 6);
+  ASSERT_NE(result_field("results.theta_failure"), nullptr);
+  EXPECT_EQ(result_field("results.theta_failure")->protocols, "B");
 }
 
 TEST(ParamTable, AFreshSetHoldsEveryDefaultAndNothingExplicit) {

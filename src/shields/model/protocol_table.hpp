@@ -1,7 +1,9 @@
 #pragma once
 // The protocols, one row each: the name run.protocol takes, what the protocol does, how its runs
-// end (summary.json "status"), whether it continues a bed or takes a Θ schedule, and its own
-// parameter rows (the table's [run] section lists them after the common rows, in this order). The model layer holds the table
+// end (summary.json "status"), whether it continues a bed or takes a Θ schedule, its own
+// parameter rows (the table's [run] section lists them after the common rows, in this order), its
+// own results in summary.json, and what the analysis reads of it (its role, and which statuses
+// mean rest, mobile and failure). The model layer holds the table
 // (what each protocol is); the protocols layer holds their classes and factories
 // (protocols/registry.hpp pairs one factory with each row, checked at compile time).
 //
@@ -18,6 +20,7 @@
 #include <vector>
 
 #include "shields/model/param_builders.hpp"
+#include "shields/model/result_field.hpp"
 
 namespace shields {
 
@@ -80,6 +83,26 @@ inline void schedule_rows(std::vector<ParamSpec>& t) {
                         "docs/protocols.md"));
 }
 
+// Their own fields of summary.json (ProtocolEntry::results; model/result_schema.hpp lists them
+// after the common fields, each marked with its protocol).
+inline void rest_results(std::vector<ResultField>& f) {
+  f.push_back({"results.t_stop", "REAL", "tau_s", "", "t_stop",
+               "first time the bed is at rest (null: mobile at t_max)"});
+}
+inline void ramp_results(std::vector<ResultField>& f) {
+  f.push_back({"results.theta_failure", "REAL", "1", "", "theta_failure", "Θ of the permanent event"});
+  f.push_back({"results.failure_depth", "REAL", "D_s", "", "failure_depth",
+               "failure depth of the permanent event"});
+  f.push_back({"results.mobilization_time", "REAL", "tau_s", "", "mobilization_time",
+               "time from the permanent event's start to 90 % of its late-time v̄_g"});
+  f.push_back({"results.early_verdict", "REAL", "tau_s", "", "",
+               "run.t_hold_max where the early verdict was on (biased, docs/protocols.md, "
+               "Permanence); null: permanence at the horizon run.t_max from each hold's start"});
+  f.push_back({"results.events", "JSON", "-", "", "",
+               "every event of the ramp: theta, start, end, kind, first_mobile, failure_depth "
+               "(as events.csv)"});
+}
+
 }  // namespace protocol_rows
 
 // What a protocol measures for the study's analysis (docs/analysis.md): cessation (a mobile bed
@@ -101,6 +124,8 @@ struct ProtocolEntry {
   bool takes_a_schedule;
   // Its own parameter rows, or null (the common rows of [run] serve it).
   void (*parameters)(std::vector<ParamSpec>&) = nullptr;
+  // Its own results in summary.json, or null (the common fields serve it).
+  void (*results)(std::vector<ResultField>&) = nullptr;
   // Its role in the analysis, and which of its statuses say the bed came to rest, stayed mobile
   // or failed (null: none of its statuses does).
   StudyRole role = StudyRole::None;
@@ -112,9 +137,10 @@ struct ProtocolEntry {
 inline constexpr std::array protocol_registry{
     ProtocolEntry{"fixed", "constant Θ for t_max", "completed", false, true},
     ProtocolEntry{"A", "mobile to rest", "stopped, mobile", false, false, nullptr,
-                  StudyRole::Cessation, "stopped", "mobile"},
+                  protocol_rows::rest_results, StudyRole::Cessation, "stopped", "mobile"},
     ProtocolEntry{"B", "ramp Θ until failure", "failed, theta_max, t_max", true, false,
-                  protocol_rows::ramp_rows, StudyRole::Onset, nullptr, nullptr, "failed"},
+                  protocol_rows::ramp_rows, protocol_rows::ramp_results, StudyRole::Onset, nullptr,
+                  nullptr, "failed"},
     ProtocolEntry{"schedule", "Θ(t) from run.theta_schedule for t_max", "completed", false, true,
                   protocol_rows::schedule_rows},
 };

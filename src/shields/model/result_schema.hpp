@@ -9,18 +9,9 @@
 
 #include "shields/model/observables.hpp"
 #include "shields/model/protocol_table.hpp"
+#include "shields/model/result_field.hpp"
 
 namespace shields {
-
-struct ResultField {
-  std::string path;       // in summary.json, '.'-separated: "results.t_stop"
-  std::string type;       // TEXT, INTEGER, REAL, or JSON (an array or object)
-  std::string unit;       // "tau_s", "D_s", "1", "-" (none), ...
-  std::string protocols;  // which protocols fill it: "all", "A", "B", "A, B"
-  std::string column;     // its column in the catalog's `runs` table ("": none)
-  std::string meaning;
-  bool deterministic = true;  // the same run gives the same value (false: timings)
-};
 
 // "fixed completed; A stopped, mobile; ...", from the protocol registry.
 inline std::string protocol_statuses() {
@@ -57,19 +48,14 @@ inline const std::vector<ResultField>& result_schema() {
       {"reynolds", "REAL", "1", "all", "reynolds", "particle Reynolds number Re_p = rep_factor Θ / Γ²"},
       {"lens", "TEXT", "-", "all", "",
        "lens areas of φ: table (the fast tables) or exact (the closed form, SHIELDS_LENS=exact)"},
-      {"results.t_stop", "REAL", "tau_s", "A", "t_stop",
-       "first time the bed is at rest (null: mobile at t_max)"},
-      {"results.theta_failure", "REAL", "1", "B", "theta_failure", "Θ of the permanent event"},
-      {"results.failure_depth", "REAL", "D_s", "B", "failure_depth",
-       "failure depth of the permanent event"},
-      {"results.mobilization_time", "REAL", "tau_s", "B", "mobilization_time",
-       "time from the permanent event's start to 90 % of its late-time v̄_g"},
-      {"results.early_verdict", "REAL", "tau_s", "B", "",
-       "run.t_hold_max where the early verdict was on (biased, docs/protocols.md, Permanence); null: "
-       "permanence at the horizon run.t_max from each hold's start"},
-      {"results.events", "JSON", "-", "B", "",
-       "every event of the ramp: theta, start, end, kind, first_mobile, failure_depth (as events.csv)"},
     };
+    // Each protocol's own results, from its row (model/protocol_table.hpp), in the table's order.
+    for (const auto& e : protocol_registry)
+      if (e.results) {
+        const std::size_t first = f.size();
+        e.results(f);
+        for (std::size_t k = first; k < f.size(); ++k) f[k].protocols = e.name;
+      }
     for (ResultField& r : final_observable_fields()) f.push_back(std::move(r));
     const std::vector<ResultField> rest = {
       {"results.final.surface_height", "REAL", "D_s", "all", "final_surface_height",
