@@ -124,7 +124,7 @@ if(SHIELDS_OPENMP)
   set(core_defs SHIELDS_HAVE_OPENMP=1)
 endif()
 # The layers under the run (scripts/check_layers.py holds the includes each may make; docs/model.md,
-# "Layers"): kernels, model, engine, io, protocols (the run around the protocols), each linking
+# "Layers"): kernels, model, engine, io, run (the protocols and the run around them), each linking
 # only the layers below it; shields_core is all of them.
 shields_module(shields_kernels DIRS kernels DEPS fmt::fmt)
 shields_module(shields_model DIRS model DEPS shields_kernels shields_trajectory PkgConfig::TOMLPP
@@ -132,7 +132,7 @@ shields_module(shields_model DIRS model DEPS shields_kernels shields_trajectory 
 shields_module(shields_engine DIRS engine DEPS shields_model shields_kernels ${core_deps}
                DEFS ${core_defs})
 shields_module(shields_io DIRS io DEPS shields_engine shields_model shields_trajectory)
-shields_module(shields_run DIRS protocols DEPS shields_io shields_engine shields_model)
+shields_module(shields_run DIRS run DEPS shields_io shields_engine shields_model)
 add_library(shields_core INTERFACE)
 target_link_libraries(shields_core INTERFACE shields_run shields_io shields_engine shields_model
                       shields_kernels)

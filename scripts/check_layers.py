@@ -17,10 +17,10 @@ LAYERS = {
     "model": ["kernels", "trajectory"],                # parameters, the model, the protocol table
     "engine": ["model", "kernels"],                    # the simulation
     "io": ["engine", "model", "kernels", "trajectory"],  # checkpoints, state files
-    "protocols": ["io", "engine", "model", "kernels", "trajectory"],  # the run around a protocol
+    "run": ["io", "engine", "model", "kernels", "trajectory"],  # the protocols and the run around them
     "analysis": ["model", "sqlite"],                   # tables from catalogs
-    "sweep": ["protocols", "io", "engine", "model", "kernels", "trajectory", "sqlite"],
-    "cli": ["sweep", "analysis", "protocols", "io", "engine", "model", "kernels", "trajectory",
+    "sweep": ["run", "io", "engine", "model", "kernels", "trajectory", "sqlite"],
+    "cli": ["sweep", "analysis", "run", "io", "engine", "model", "kernels", "trajectory",
             "sqlite"],
 }
 ANYWHERE = {"shields/model/error.hpp", "shields/version.hpp"}

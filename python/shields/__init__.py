@@ -33,7 +33,7 @@ Error = _core.Error
 NumericalError = _core.NumericalError
 """A numerical blow-up (the CLI's exit status 4). A subclass of Error."""
 
-# Exit statuses of `shields run` (protocols/run.hpp) and `shields sweep` (sweep/sweep.hpp).
+# Exit statuses of `shields run` (run/run.hpp) and `shields sweep` (sweep/sweep.hpp).
 _RUN_OK, _RUN_STOPPED, _RUN_NUMERICAL, _RUN_SIGINT, _RUN_SIGTERM = 0, 3, 4, 130, 143
 _SWEEP_COMPLETE, _SWEEP_INTERRUPTED, _SWEEP_SOME_FAILED = 0, 3, 4
 

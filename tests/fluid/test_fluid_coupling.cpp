@@ -11,8 +11,8 @@
 #include "shields/engine/simulation.hpp"
 #include "shields/kernels/drag_dallavalle.hpp"
 #include "shields/model/error.hpp"
-#include "shields/protocols/observers.hpp"
-#include "shields/protocols/run_checkpoint.hpp"
+#include "shields/run/observers.hpp"
+#include "shields/run/run_checkpoint.hpp"
 
 namespace fs = std::filesystem;
 using namespace shields;

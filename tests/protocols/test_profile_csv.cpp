@@ -1,4 +1,4 @@
-// profiles.csv rows (protocols/observers.cpp, docs/formats.md): an empty layer has no mean over
+// profiles.csv rows (run/observers.cpp, docs/formats.md): an empty layer has no mean over
 // its grains, so those fields are empty; its stresses are zero, and the coupled fluid's column
 // fields are written as at any height.
 #include <gtest/gtest.h>
@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "shields/protocols/observers.hpp"
+#include "shields/run/observers.hpp"
 
 using shields::Profile;
 

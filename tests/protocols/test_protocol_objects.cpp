@@ -1,4 +1,4 @@
-// The protocols as objects (protocols/protocol.hpp) on scripted beds: no engine, every observable
+// The protocols as objects (run/protocol.hpp) on scripted beds: no engine, every observable
 // set by the test step by step. Mostly protocol B's state machine (docs/protocols.md §7).
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 
 #include "../support/support.hpp"
 #include "shields/model/model.hpp"
-#include "shields/protocols/observers.hpp"
-#include "shields/protocols/protocol_b.hpp"
+#include "shields/run/observers.hpp"
+#include "shields/run/protocol_b.hpp"
 
 using shields::Bed;
 using shields::OnsetEvent;

@@ -20,16 +20,16 @@ def test_the_library_follows_its_layers():
 
 def test_an_include_up_the_layers_is_named(tmp_path):
     (tmp_path / "shields" / "model").mkdir(parents=True)
-    (tmp_path / "shields" / "protocols").mkdir()
+    (tmp_path / "shields" / "run").mkdir()
     (tmp_path / "shields" / "model" / "params.cpp").write_text(
         '#include "shields/model/error.hpp"\n#include "shields/kernels/fluid.hpp"\n'
-        '#include "shields/protocols/registry.hpp"\n')
-    (tmp_path / "shields" / "protocols" / "run.cpp").write_text('#include "shields/model/model.hpp"\n')
+        '#include "shields/run/registry.hpp"\n')
+    (tmp_path / "shields" / "run" / "run.cpp").write_text('#include "shields/model/model.hpp"\n')
     p = run(tmp_path)
     assert p.returncode == 1
     lines = p.stdout.strip().splitlines()
     assert len(lines) == 1, lines
-    assert "params.cpp:3: layer model includes shields/protocols/registry.hpp" in lines[0]
+    assert "params.cpp:3: layer model includes shields/run/registry.hpp" in lines[0]
 
 
 def test_an_unknown_directory_is_refused(tmp_path):

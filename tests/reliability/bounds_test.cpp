@@ -1,7 +1,7 @@
 // Bounds on what input can make the program do (README "Failure behaviour"): TOML nesting
 // (model/params.cpp), --jobs (model/options.cpp, sweep/sweep.cpp), output intervals in steps
-// (protocols/run_outputs.cpp), steps a run may take and the fluid speed a step resolves
-// (model/model.cpp), grains running away within a step (protocols/run_setup.cpp).
+// (run/run_outputs.cpp), steps a run may take and the fluid speed a step resolves
+// (model/model.cpp), grains running away within a step (run/run_setup.cpp).
 #include <gtest/gtest.h>
 
 #include "reliability.hpp"
@@ -9,7 +9,7 @@
 #include "shields/model/model.hpp"
 #include "shields/model/options.hpp"
 #include "shields/model/params.hpp"
-#include "shields/protocols/run_setup.hpp"
+#include "shields/run/run_setup.hpp"
 
 namespace fs = std::filesystem;
 using namespace shields;

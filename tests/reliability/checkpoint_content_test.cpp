@@ -1,4 +1,4 @@
-// protocols/run_checkpoint.cpp and protocols/run_outputs.cpp: a checkpoint whose checksum is valid
+// run/run_checkpoint.cpp and run/run_outputs.cpp: a checkpoint whose checksum is valid
 // but whose content is not a bed of its configuration is refused before anything is written.
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include "reliability.hpp"
 #include "shields/engine/contact_history.hpp"
 #include "shields/io/checkpoint.hpp"
-#include "shields/protocols/run_checkpoint.hpp"
+#include "shields/run/run_checkpoint.hpp"
 
 namespace fs = std::filesystem;
 using namespace shields;

@@ -1,4 +1,4 @@
-// trajectory/durable_file.cpp and protocols/run_loop.cpp: a full disk at any moment of a run (a
+// trajectory/durable_file.cpp and run/run_loop.cpp: a full disk at any moment of a run (a
 // 2 MB tmpfs filled to a few kB), device nodes, fifos and directories in place of files.
 #include <fcntl.h>
 #include <sys/mount.h>

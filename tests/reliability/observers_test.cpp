@@ -1,10 +1,10 @@
-// protocols/observers.cpp: a profile row with NaN or inf is never written.
+// run/observers.cpp: a profile row with NaN or inf is never written.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "reliability.hpp"
-#include "shields/protocols/observers.hpp"
+#include "shields/run/observers.hpp"
 
 using namespace shields;
 using shields::test::contains;

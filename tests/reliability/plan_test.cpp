@@ -7,7 +7,7 @@
 #include "reliability.hpp"
 #include "shields/model/model.hpp"
 #include "shields/model/params.hpp"
-#include "shields/protocols/registry.hpp"
+#include "shields/run/registry.hpp"
 #include "shields/sweep/plan.hpp"
 
 using namespace shields;

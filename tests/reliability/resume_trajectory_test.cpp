@@ -1,4 +1,4 @@
-// protocols/run_outputs.cpp, io/trajectory_output.cpp: a resume checks every trajectory format
+// run/run_outputs.cpp, io/trajectory_output.cpp: a resume checks every trajectory format
 // against the checkpoint's frame count before anything is cut, as it checks the CSV files.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// protocols/run*.cpp: what --force removes, the run-directory lock, what resume checks, SIGHUP,
+// run/run*.cpp: what --force removes, the run-directory lock, what resume checks, SIGHUP,
 // --stop-at-step / --max-wall / --resume --out, neighbour-list builds over sessions.
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "reliability.hpp"
-#include "shields/protocols/run_lock.hpp"
+#include "shields/run/run_lock.hpp"
 
 namespace fs = std::filesystem;
 using namespace shields;

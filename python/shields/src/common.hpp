@@ -16,7 +16,7 @@
 
 #include "shields/model/options.hpp"
 #include "shields/model/params.hpp"
-#include "shields/protocols/run.hpp"
+#include "shields/run/run.hpp"
 
 namespace shields::python {
 

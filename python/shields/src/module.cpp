@@ -13,9 +13,9 @@
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/model.hpp"
-#include "shields/protocols/run.hpp"
-#include "shields/protocols/run_setup.hpp"
-#include "shields/protocols/signals.hpp"
+#include "shields/run/run.hpp"
+#include "shields/run/run_setup.hpp"
+#include "shields/run/signals.hpp"
 #include "shields/sweep/catalog.hpp"
 #include "shields/sweep/sweep.hpp"
 #include "shields/trajectory/run_frames.hpp"
@@ -103,7 +103,7 @@ RunOptions run_options(const std::string& out, bool force, bool quiet, const py:
 
 namespace {
 
-// The bed as an operation sees it during a run (RunOperation, protocols/run.hpp): valid during
+// The bed as an operation sees it during a run (RunOperation, run/run.hpp): valid during
 // the call only, since the run goes on after it.
 class RunState {
  public:

@@ -1,5 +1,5 @@
 // shields._core.Simulation: one bed and its engine (engine/simulation.hpp), set up from a
-// configuration by protocols/run_setup.hpp as `shields run` sets up its runs. Arrays cross into
+// configuration by run/run_setup.hpp as `shields run` sets up its runs. Arrays cross into
 // Python as copies in grain-id order (the engine's internal order changes when its neighbour list
 // re-sorts the grains).
 #include <algorithm>
@@ -16,11 +16,11 @@
 #include "shields/engine/state_check.hpp"
 #include "shields/io/checkpoint.hpp"
 #include "shields/io/state_file.hpp"
-#include "shields/protocols/observers.hpp"
-#include "shields/protocols/registry.hpp"
-#include "shields/protocols/run.hpp"
-#include "shields/protocols/run_checkpoint.hpp"
-#include "shields/protocols/run_setup.hpp"
+#include "shields/run/observers.hpp"
+#include "shields/run/registry.hpp"
+#include "shields/run/run.hpp"
+#include "shields/run/run_checkpoint.hpp"
+#include "shields/run/run_setup.hpp"
 
 namespace shields::python {
 

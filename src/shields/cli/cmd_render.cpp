@@ -20,7 +20,7 @@
 #include "shields/io/trajectory_output.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/options.hpp"
-#include "shields/protocols/run_lock.hpp"
+#include "shields/run/run_lock.hpp"
 #include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/frame_csv.hpp"
 #include "shields/trajectory/run_frames.hpp"

@@ -7,9 +7,9 @@
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/options.hpp"
-#include "shields/protocols/registry.hpp"
-#include "shields/protocols/run.hpp"
-#include "shields/protocols/signals.hpp"
+#include "shields/run/registry.hpp"
+#include "shields/run/run.hpp"
+#include "shields/run/signals.hpp"
 
 namespace shields::cli {
 

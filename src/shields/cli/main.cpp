@@ -6,7 +6,7 @@
 
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
-#include "shields/protocols/run.hpp"
+#include "shields/run/run.hpp"
 #include "shields/version.hpp"
 
 int main(int argc, char** argv) {

@@ -7,10 +7,10 @@
 // change:
 //   "run"         the resolved configuration, step, dt, Θ and the wall time so far (this file)
 //   "state"       the grains in internal order and the neighbour list's reference positions (this file)
-//   "outputs"     sizes of the append-only output files (protocols/run_outputs.cpp)
-//   "protocol.X"  the state of protocol X (protocols/protocol_*.cpp)
+//   "outputs"     sizes of the append-only output files (run/run_outputs.cpp)
+//   "protocol.X"  the state of protocol X (run/protocol_*.cpp)
 //   "contacts"    the tangential springs of a frictional run (below)
-//   "fluid"       the fluid column of a coupled-fluid run (protocols/run_checkpoint.cpp)
+//   "fluid"       the fluid column of a coupled-fluid run (run/run_checkpoint.cpp)
 // A value is stored with its element size, so reading it as another type fails with the section and
 // key named. Version-1 checkpoints (one fixed record, before sections) are refused with a message
 // saying so.

@@ -1,8 +1,8 @@
 #pragma once
 // The step observables, declared once: what the engine measures after every step
 // (StepObservables, filled by engine/simulation.cpp) and one row per observable, which the time
-// series (the columns of timeseries.csv, protocols/run_outputs.cpp), summary.json's
-// results.final.* (model/result_schema.hpp, protocols/run_summary.cpp, the catalog columns),
+// series (the columns of timeseries.csv, run/run_outputs.cpp), summary.json's
+// results.final.* (model/result_schema.hpp, run/run_summary.cpp, the catalog columns),
 // the Python module's Simulation.observables and docs/formats.md read.
 #include <array>
 #include <cstdint>

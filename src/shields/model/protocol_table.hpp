@@ -5,13 +5,13 @@
 // own results in summary.json, and what the analysis reads of it (its role, and which statuses
 // mean rest, mobile and failure). The model layer holds the table
 // (what each protocol is); the protocols layer holds their classes and factories
-// (protocols/registry.hpp pairs one factory with each row, checked at compile time).
+// (run/registry.hpp pairs one factory with each row, checked at compile time).
 //
 // Everything that lists the protocols or their statuses reads this table: the choices and the
 // documentation of run.protocol (model/param_rows.cpp, so `shields params`, docs/parameters.md and the
 // refusal of an unknown name), the meaning of summary.json's "protocol" and "status"
 // (model/result_schema.hpp, so `shields schema`, docs/formats.md), the statuses a sweep chain's
-// `when` may name (sweep/plan.cpp), `shields run --help`, make_protocol (protocols/protocol.hpp),
+// `when` may name (sweep/plan.cpp), `shields run --help`, make_protocol (run/protocol.hpp),
 // and Protocol::end, which refuses a status its row does not list.
 #include <algorithm>
 #include <array>
@@ -117,7 +117,7 @@ struct ProtocolEntry {
   const char* summary;   // what a run of it does, for the parameter's documentation
   const char* statuses;  // how its runs end, ", "-separated: the values of summary.json "status"
   // Whether it continues a bed: it needs run.start_from and starts at run.theta_start, or (0) at
-  // the Θ the start state was made at (protocols/run_setup.cpp).
+  // the Θ the start state was made at (run/run_setup.cpp).
   bool continues_a_bed;
   // Whether a Θ schedule function (RunOptions::theta_schedule, the Python `schedule`) may drive
   // it: false for the protocols that set or hold Θ themselves (A holds it, B ramps it).

@@ -1,6 +1,6 @@
 #pragma once
 // The result schema: every field of summary.json, declared once. It generates the keys of
-// summary.json (protocols/run_summary.cpp: a field set that is not declared is an error, a
+// summary.json (run/run_summary.cpp: a field set that is not declared is an error, a
 // declared one that is not set is null), the result columns of the sweep catalog
 // (sweep/catalog_columns.cpp), the names the analysis reads them by (analysis/sweep_io.cpp), and
 // the tables of docs/formats.md and docs/sweep.md (`shields schema --markdown`).

@@ -17,7 +17,7 @@
 #include "shields/model/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/model/spelling.hpp"
-#include "shields/protocols/registry.hpp"
+#include "shields/run/registry.hpp"
 #include "shields/trajectory/durable_file.hpp"
 #include "shields/sweep/hash.hpp"
 
@@ -331,7 +331,7 @@ ChainStep parse_step(const toml::table& t, const std::string& file, const ParamS
     for (const auto& el : *arr) {
       auto s = el.value<std::string>();
       if (!s) throw Error(fmt::format("{}: [[chain]] when must be an array of strings", at(file, *n)));
-      const std::vector<std::string> statuses = run_statuses();  // protocols/registry.hpp
+      const std::vector<std::string> statuses = run_statuses();  // run/registry.hpp
       if (std::find(statuses.begin(), statuses.end(), *s) == statuses.end())
         throw Error(fmt::format("{}: [[chain]] when: '{}' is not a run status (one of: {})",
                                 at(file, *n), *s, fmt::join(statuses, ", ")));

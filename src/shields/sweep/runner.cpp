@@ -19,7 +19,7 @@
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
-#include "shields/protocols/run.hpp"
+#include "shields/run/run.hpp"
 #include "shields/trajectory/durable_file.hpp"
 
 extern char** environ;

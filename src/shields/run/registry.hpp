@@ -43,7 +43,7 @@ constexpr bool factories_match_table() {
   return true;
 }
 static_assert(factories_match_table(),
-              "protocols/registry.hpp: one factory per row of model/protocol_table.hpp, in order");
+              "run/registry.hpp: one factory per row of model/protocol_table.hpp, in order");
 
 // The factory of the protocol named `name`, or nullptr.
 inline ProtocolFactory find_factory(const std::string& name) {

@@ -1,4 +1,4 @@
-#include "shields/protocols/observers.hpp"
+#include "shields/run/observers.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "shields/protocols/run_loop.hpp"
+#include "shields/run/run_loop.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -9,11 +9,11 @@
 
 #include "shields/model/error.hpp"
 #include "shields/model/options.hpp"
-#include "shields/protocols/observers.hpp"
-#include "shields/protocols/run_checkpoint.hpp"
-#include "shields/protocols/run_setup.hpp"
-#include "shields/protocols/run_summary.hpp"
-#include "shields/protocols/signals.hpp"
+#include "shields/run/observers.hpp"
+#include "shields/run/run_checkpoint.hpp"
+#include "shields/run/run_setup.hpp"
+#include "shields/run/run_summary.hpp"
+#include "shields/run/signals.hpp"
 
 namespace shields {
 

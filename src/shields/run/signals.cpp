@@ -1,4 +1,4 @@
-#include "shields/protocols/signals.hpp"
+#include "shields/run/signals.hpp"
 
 #include <atomic>
 #include <csignal>

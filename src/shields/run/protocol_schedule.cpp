@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
-#include "shields/protocols/protocol.hpp"
+#include "shields/run/protocol.hpp"
 
 namespace shields {
 

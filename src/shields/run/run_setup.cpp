@@ -1,4 +1,4 @@
-#include "shields/protocols/run_setup.hpp"
+#include "shields/run/run_setup.hpp"
 
 #include <cmath>
 
@@ -6,9 +6,9 @@
 
 #include "shields/engine/placement.hpp"
 #include "shields/io/state_file.hpp"
-#include "shields/protocols/protocol.hpp"
-#include "shields/protocols/registry.hpp"
-#include "shields/protocols/run_outputs.hpp"
+#include "shields/run/protocol.hpp"
+#include "shields/run/registry.hpp"
+#include "shields/run/run_outputs.hpp"
 
 namespace shields {
 

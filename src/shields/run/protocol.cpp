@@ -1,4 +1,4 @@
-#include "shields/protocols/protocol.hpp"
+#include "shields/run/protocol.hpp"
 
 #include <algorithm>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include "shields/protocols/progress.hpp"
+#include "shields/run/progress.hpp"
 
 #include <unistd.h>
 

@@ -1,4 +1,4 @@
-#include "shields/protocols/run_checkpoint.hpp"
+#include "shields/run/run_checkpoint.hpp"
 
 #include <cmath>
 

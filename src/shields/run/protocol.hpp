@@ -19,7 +19,7 @@
 #include "shields/io/checkpoint.hpp"
 #include "shields/model/model.hpp"
 #include "shields/model/params.hpp"
-#include "shields/protocols/registry.hpp"
+#include "shields/run/registry.hpp"
 
 namespace shields {
 

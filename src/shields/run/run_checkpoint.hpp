@@ -7,8 +7,8 @@
 #include "shields/engine/simulation.hpp"
 #include "shields/io/checkpoint.hpp"
 #include "shields/model/params.hpp"
-#include "shields/protocols/protocol.hpp"
-#include "shields/protocols/run_outputs.hpp"
+#include "shields/run/protocol.hpp"
+#include "shields/run/run_outputs.hpp"
 
 namespace shields {
 

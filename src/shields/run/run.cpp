@@ -1,4 +1,4 @@
-#include "shields/protocols/run.hpp"
+#include "shields/run/run.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,12 +11,12 @@
 
 #include "shields/model/error.hpp"
 #include "shields/model/options.hpp"
-#include "shields/protocols/run_checkpoint.hpp"
-#include "shields/protocols/run_lock.hpp"
-#include "shields/protocols/run_loop.hpp"
-#include "shields/protocols/run_outputs.hpp"
-#include "shields/protocols/run_setup.hpp"
-#include "shields/protocols/signals.hpp"
+#include "shields/run/run_checkpoint.hpp"
+#include "shields/run/run_lock.hpp"
+#include "shields/run/run_loop.hpp"
+#include "shields/run/run_outputs.hpp"
+#include "shields/run/run_setup.hpp"
+#include "shields/run/signals.hpp"
 
 namespace shields {
 

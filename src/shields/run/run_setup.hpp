@@ -1,8 +1,8 @@
 #pragma once
 // The simulation a run starts with, built from its configuration: the one place that resolves
-// run.start_from and the start Θ of protocol B. `shields run` (protocols/run.cpp) and the Python
+// run.start_from and the start Θ of protocol B. `shields run` (run/run.cpp) and the Python
 // module (python/shields) both start their simulations here (and resume them with
-// read_run_checkpoint, protocols/run_checkpoint.hpp).
+// read_run_checkpoint, run/run_checkpoint.hpp).
 #include "shields/engine/simulation.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/params.hpp"

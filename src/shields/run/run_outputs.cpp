@@ -1,4 +1,4 @@
-#include "shields/protocols/run_outputs.hpp"
+#include "shields/run/run_outputs.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -12,7 +12,7 @@
 #include "shields/io/binary.hpp"
 #include "shields/io/state_file.hpp"
 #include "shields/model/error.hpp"
-#include "shields/protocols/observers.hpp"
+#include "shields/run/observers.hpp"
 
 namespace shields {
 

@@ -2,7 +2,7 @@
 // result t_stop) or t_max passes ("mobile").
 #include <cmath>
 
-#include "shields/protocols/protocol.hpp"
+#include "shields/run/protocol.hpp"
 
 namespace shields {
 

@@ -1,10 +1,10 @@
-#include "shields/protocols/run_summary.hpp"
+#include "shields/run/run_summary.hpp"
 
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
 #include "shields/model/result_schema.hpp"
-#include "shields/protocols/observers.hpp"
+#include "shields/run/observers.hpp"
 #include "shields/version.hpp"
 
 namespace shields {

@@ -1,4 +1,4 @@
-#include "shields/protocols/run_lock.hpp"
+#include "shields/run/run_lock.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>

@@ -7,7 +7,7 @@
 
 #include "shields/engine/simulation.hpp"
 #include "shields/model/params.hpp"
-#include "shields/protocols/protocol.hpp"
+#include "shields/run/protocol.hpp"
 
 namespace shields {
 

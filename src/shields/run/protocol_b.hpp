@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "shields/protocols/protocol.hpp"
+#include "shields/run/protocol.hpp"
 
 namespace shields {
 

@@ -1,5 +1,5 @@
 // Fixed Θ (run.protocol = "fixed"): the bed at a constant Shields number until t_max.
-#include "shields/protocols/protocol.hpp"
+#include "shields/run/protocol.hpp"
 
 namespace shields {
 

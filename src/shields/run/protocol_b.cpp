@@ -1,4 +1,4 @@
-#include "shields/protocols/protocol_b.hpp"
+#include "shields/run/protocol_b.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
-#include "shields/protocols/run_outputs.hpp"
+#include "shields/run/run_outputs.hpp"
 
 namespace shields {
 
