@@ -175,9 +175,7 @@ void pair_motion(Simulation& sim, long steps) {
                 static_cast<double>(misses_fixed[w]) / static_cast<double>(evaluations));
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   Options o;
   for (int k = 1; k < argc; ++k) {
     auto next = [&]() -> const char* {
@@ -248,4 +246,15 @@ int main(int argc, char** argv) {
   std::sort(rates.begin(), rates.end());
   std::printf("best %.4e  median %.4e particle-steps/s\n", rates.back(), rates[rates.size() / 2]);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {  // a bad --set, an unreadable --start
+    std::fprintf(stderr, "bench_step: %s\n", e.what());
+    return 2;
+  }
 }

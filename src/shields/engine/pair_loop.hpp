@@ -7,7 +7,7 @@
 // calls pass.pair(geometry); pass.begin_row(i, s_i) and pass.end_row(i) bracket each row. Row i
 // is the last row that touches grain i (later rows only reach j > their own index), so end_row
 // can finalise grain i. Every pass of the engine runs on it: forces and φ (ForcePass, serial and
-// threaded), the potential energy, the grain force moments and φ on demand (simulation.cpp).
+// threaded), the potential energy, the grain force moments and φ on demand (below).
 //
 // Execution policies. Serial: one call over [0, n) with a DirectSink; every row is final at its
 // end_row. Threaded (deterministic OpenMP): the rows are cut into contiguous blocks; each block
@@ -176,7 +176,8 @@ struct EnergyPass {
   double u[sizeof...(Laws)] = {};
 
   void begin_row(std::size_t, int) {}
-  void pair(const kernels::PairGeometry& g) { each([&](const auto& law, double& acc) {
+  void pair(const kernels::PairGeometry& g) {
+    each([&](const auto& law, double& acc) {
       using L = std::decay_t<decltype(law)>;
       if constexpr ((L::provides & kernels::kEnergy) != 0) {
         kernels::PairTerms t;
