@@ -39,7 +39,7 @@ int Simulation::effective_threads(int requested) const {
 #ifndef _OPENMP
   eff = 1;
 #endif
-  const std::size_t n = state_.size();
+  const std::size_t n = bed_.state.size();
   if (n < parallel_min_n || ff_.lazy_phi) return 1;  // φ only where it changes: serial
   // At least ~1000 grains a block: below that the spill and the fork cost more than they save.
   const std::size_t cap = std::min<std::size_t>(max_threads, std::max<std::size_t>(1, n / 1000));
@@ -66,8 +66,8 @@ void Simulation::set_threads(int t) {
 void SerialBackend::forces(Simulation& sim) { sim.serial_forces_dispatch(); }
 
 bool SerialBackend::first_half(Simulation& sim, double dt) {
-  const bool have_ref = sim.list_.x_ref().size() == sim.state_.size();
-  const double d2max = (sim.*sim.first_half_)(0, sim.state_.size(), dt, have_ref);
+  const bool have_ref = sim.list_.x_ref().size() == sim.bed_.state.size();
+  const double d2max = (sim.*sim.first_half_)(0, sim.bed_.state.size(), dt, have_ref);
   return !have_ref || sim.list_outdated(d2max);
 }
 
@@ -75,13 +75,13 @@ void SerialBackend::forces_and_second_half(Simulation& sim, double dt) {
   sim.compute_forces();
   if (sim.ff_.lazy_phi) sim.advance_phi(dt);
   BlockSums p;
-  (sim.*sim.second_half_)(0, sim.state_.size(), dt, p);
+  (sim.*sim.second_half_)(0, sim.bed_.state.size(), dt, p);
   sim.combine_observables(&p, 1);
 }
 
 void SerialBackend::measure(Simulation& sim) {
   BlockSums p;
-  (sim.*sim.measure_rows_)(0, sim.state_.size(), p);
+  (sim.*sim.measure_rows_)(0, sim.bed_.state.size(), p);
   sim.combine_observables(&p, 1);
 }
 

@@ -20,7 +20,7 @@ void ThreadedBackend::update_partition(const Simulation& sim) {
   const NeighborList& list = sim.list_;
   if (partition_builds_ == list.builds() && block_.size() == static_cast<std::size_t>(T) + 1)
     return;
-  const std::size_t n = sim.state_.size();
+  const std::size_t n = sim.bed_.state.size();
   const std::uint32_t* st = list.start().data();
   const std::uint32_t* nb = list.neighbors().data();
   // Blocks of equal work rather than equal grain counts: the bed is sorted bottom to top, and the
@@ -78,10 +78,10 @@ std::int64_t ThreadedBackend::finalize_rows(Simulation& sim, std::size_t i0, std
       if constexpr (Config::with_phi) sphi += spill_phi_[k];
       if constexpr (Config::friction) stq += spill_tq_[k];
     }
-    sim.fx_[i] += sx;
-    sim.fy_[i] += sy;
-    if constexpr (Config::friction) sim.torque_[i] += stq;
-    if constexpr (Config::with_phi) sim.phi_[i] += sphi;
+    sim.bed_.fx[i] += sx;
+    sim.bed_.fy[i] += sy;
+    if constexpr (Config::friction) sim.bed_.torque[i] += stq;
+    if constexpr (Config::with_phi) sim.bed_.phi[i] += sphi;
     contacts += finish(i);
   }
   return contacts;
@@ -95,10 +95,10 @@ void ThreadedBackend::threaded_forces(Simulation& sim, bool then_second_half, do
   update_partition(sim);
   const int T = threads_;
   const PairSource src = sim.pair_source();
-  std::vector<double>& fx = sim.fx_;
-  std::vector<double>& fy = sim.fy_;
-  std::vector<double>& phi = sim.phi_;
-  std::vector<double>& torque = sim.torque_;
+  std::vector<double>& fx = sim.bed_.fx;
+  std::vector<double>& fy = sim.bed_.fy;
+  std::vector<double>& phi = sim.bed_.phi;
+  std::vector<double>& torque = sim.bed_.torque;
 #pragma omp parallel num_threads(T)
   {
     const int rank = team_rank(), size = team_size();
@@ -159,7 +159,7 @@ void ThreadedBackend::forces_and_second_half(Simulation& sim, double dt) {
 bool ThreadedBackend::first_half(Simulation& sim, double dt) {
   update_partition(sim);
   const int T = threads_;
-  const bool have_ref = sim.list_.x_ref().size() == sim.state_.size();
+  const bool have_ref = sim.list_.x_ref().size() == sim.bed_.state.size();
   double d2[Simulation::max_threads];
 #pragma omp parallel num_threads(T)
   {

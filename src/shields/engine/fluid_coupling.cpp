@@ -19,17 +19,17 @@ void Simulation::setup_fluid() {
   p.phi_max = f.phi_max;
   p.mixing = f.van_driest ? MixingLength::VanDriest : MixingLength::Plain;
   p.van_driest_a = f.van_driest_a;
-  p.width = state_.width;
+  p.width = bed_.state.width;
   column_ = FluidColumn(p);
 }
 
 void Simulation::update_fluid_column() {
   const auto start = std::chrono::steady_clock::now();
-  const std::size_t n = state_.size();
-  const double* y = state_.y.data();
-  const double* vx = state_.vx.data();
-  const double* vy = state_.vy.data();
-  const std::uint8_t* sp = state_.species.data();
+  const std::size_t n = bed_.state.size();
+  const double* y = bed_.state.y.data();
+  const double* vx = bed_.state.vx.data();
+  const double* vy = bed_.state.vy.data();
+  const std::uint8_t* sp = bed_.state.species.data();
   column_.begin_grains();
   for (std::size_t i = 0; i < n; ++i) column_.add_solid(y[i], 0.5 * ff_.diameter[sp[i]]);
   column_.finish_solid();
@@ -51,20 +51,20 @@ void Simulation::update_fluid_column() {
 }
 
 void Simulation::fluid_velocity_from_column() {
-  const std::size_t n = state_.size();
-  const double* y = state_.y.data();
-  for (std::size_t i = 0; i < n; ++i) fluid_u_[i] = column_.velocity(y[i]);
+  const std::size_t n = bed_.state.size();
+  const double* y = bed_.state.y.data();
+  for (std::size_t i = 0; i < n; ++i) bed_.fluid_u[i] = column_.velocity(y[i]);
   if (!ff_.hindered) return;
   std::visit(
       [&](const auto& drag) {
         for (std::size_t i = 0; i < n; ++i)
-          hindrance_[i] = drag.hindrance(column_.solid_fraction(y[i]));
+          bed_.hindrance[i] = drag.hindrance(column_.solid_fraction(y[i]));
       },
       model_.drag_law);
 }
 
 void Simulation::fluid_update_after_step() {
-  if (step_ % model_.fluid.update_interval != 0) return;
+  if (bed_.step % model_.fluid.update_interval != 0) return;
   update_fluid_column();
   fluid_velocity_from_column();
   measure();

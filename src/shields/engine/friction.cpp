@@ -10,19 +10,19 @@ namespace shields {
 
 // The bed's side of friction (the laws are the force field's, engine/force_field.cpp).
 void Simulation::setup_friction() {
-  const std::size_t n = state_.size();
+  const std::size_t n = bed_.state.size();
   // The frictionless model has no rotation: a state from a frictional run loses its spins.
-  if (state_.omega.size() != n || !ff_.frictional) state_.omega.assign(n, 0.0);
-  torque_.assign(ff_.frictional ? n : 0, 0.0);
+  if (bed_.state.omega.size() != n || !ff_.frictional) bed_.state.omega.assign(n, 0.0);
+  bed_.torque.assign(ff_.frictional ? n : 0, 0.0);
 }
 
 kernels::TangentialContact Simulation::tangential_contact() const {
   kernels::TangentialContact t;
-  t.vx = state_.vx.data();
-  t.vy = state_.vy.data();
-  t.omega = state_.omega.data();
+  t.vx = bed_.state.vx.data();
+  t.vy = bed_.state.vy.data();
+  t.omega = bed_.state.omega.data();
   // Written only by the force pass (kAdvance), which runs in the non-const step.
-  t.history = const_cast<kernels::TangentialHistory*>(history_.pairs());
+  t.history = const_cast<kernels::TangentialHistory*>(bed_.history.pairs());
   t.dt = history_dt_;
   t.K = ff_.contact.K;
   for (int p = 0; p < 4; ++p) {
@@ -36,7 +36,7 @@ kernels::TangentialContact Simulation::tangential_contact() const {
 
 std::vector<KeyedContact> Simulation::keyed_history() const {
   if (!ff_.frictional) return {};
-  return history_.to_keyed(list_, state_.id);
+  return bed_.history.to_keyed(list_, bed_.state.id);
 }
 
 // The tangential law's share of potential_energy(): its springs and the Coulomb wall's.
@@ -44,7 +44,7 @@ double Simulation::tangential_energy() const {
   if (!ff_.frictional) return 0.0;
   const GrainTerms<true> terms{*this};
   EnergyPass pass{terms, std::tuple{tangential_contact()}};
-  for_each_row(pair_source(), 0, state_.size(), pass);
+  for_each_row(pair_source(), 0, bed_.state.size(), pass);
   return pass.total();
 }
 

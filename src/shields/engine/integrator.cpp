@@ -51,21 +51,21 @@ inline void Simulation::relax(const Drag& drag, int s, double u, double hind, bo
 template <class Drag, bool Spin>
 double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref) {
   const Drag& drag = std::get<Drag>(model_.drag_law);
-  double* x = state_.x.data();
-  double* y = state_.y.data();
-  double* vx = state_.vx.data();
-  double* vy = state_.vy.data();
-  const std::uint8_t* sp = state_.species.data();
-  const double* fx = fx_.data();
-  const double* fy = fy_.data();
-  const double* fu = fluid_u_.data();
-  const double* hind = hindrance_.data();
-  const double W = state_.width, inv_w = 1.0 / W, h = 0.5 * dt;
+  double* x = bed_.state.x.data();
+  double* y = bed_.state.y.data();
+  double* vx = bed_.state.vx.data();
+  double* vy = bed_.state.vy.data();
+  const std::uint8_t* sp = bed_.state.species.data();
+  const double* fx = bed_.fx.data();
+  const double* fy = bed_.fy.data();
+  const double* fu = bed_.fluid_u.data();
+  const double* hind = bed_.hindrance.data();
+  const double W = bed_.state.width, inv_w = 1.0 / W, h = 0.5 * dt;
   const double* xr = list_.x_ref().data();
   const double* yr = list_.y_ref().data();
   double d2max = 0;
-  [[maybe_unused]] double* w = state_.omega.data();
-  [[maybe_unused]] const double* tq = torque_.data();
+  [[maybe_unused]] double* w = bed_.state.omega.data();
+  [[maybe_unused]] const double* tq = bed_.torque.data();
   for (std::size_t i = i0; i < i1; ++i) {
     const int s = sp[i];
     bool wall = kernels::touches_wall(ff_.diameter[s], y[i]);
@@ -153,22 +153,22 @@ template <class Fluid, class Drag, bool Spin>
 void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& part) {
   const Fluid& fluid = std::get<Fluid>(model_.fluid_profile);
   const Drag& drag = std::get<Drag>(model_.drag_law);
-  double* vx = state_.vx.data();
-  double* vy = state_.vy.data();
-  const double* y = state_.y.data();
-  const std::uint8_t* sp = state_.species.data();
-  const double* fx = fx_.data();
-  const double* fy = fy_.data();
-  [[maybe_unused]] const double* phi = phi_.data();
-  double* fu = fluid_u_.data();
-  double* hind = hindrance_.data();
-  double* acc2 = accel2_.data();
+  double* vx = bed_.state.vx.data();
+  double* vy = bed_.state.vy.data();
+  const double* y = bed_.state.y.data();
+  const std::uint8_t* sp = bed_.state.species.data();
+  const double* fx = bed_.fx.data();
+  const double* fy = bed_.fy.data();
+  [[maybe_unused]] const double* phi = bed_.phi.data();
+  double* fu = bed_.fluid_u.data();
+  double* hind = bed_.hindrance.data();
+  double* acc2 = bed_.accel2.data();
   [[maybe_unused]] const double h = 0.5 * dt, v0 = drive_.v0;
   // Only a law that depends on φ changes u_i from step to step (update_fluid_velocity).
   const bool phi_law = ff_.phi_in_pass();
   ObservableSums sums;
-  [[maybe_unused]] double* w = state_.omega.data();
-  [[maybe_unused]] const double* tq = torque_.data();
+  [[maybe_unused]] double* w = bed_.state.omega.data();
+  [[maybe_unused]] const double* tq = bed_.torque.data();
   for (std::size_t i = i0; i < i1; ++i) {
     const int s = sp[i];
     bool wall = kernels::touches_wall(ff_.diameter[s], y[i]);
@@ -211,23 +211,23 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
 template <class Drag, bool Spin>
 void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
   const Drag& drag = std::get<Drag>(model_.drag_law);
-  const double* vx = state_.vx.data();
-  const double* vy = state_.vy.data();
-  const double* y = state_.y.data();
-  const std::uint8_t* sp = state_.species.data();
-  const double* fx = fx_.data();
-  const double* fy = fy_.data();
-  double* acc2 = accel2_.data();
+  const double* vx = bed_.state.vx.data();
+  const double* vy = bed_.state.vy.data();
+  const double* y = bed_.state.y.data();
+  const std::uint8_t* sp = bed_.state.species.data();
+  const double* fx = bed_.fx.data();
+  const double* fy = bed_.fy.data();
+  double* acc2 = bed_.accel2.data();
   ObservableSums sums;
   for (std::size_t i = i0; i < i1; ++i) {
     const int s = sp[i];
     bool wall = kernels::touches_wall(ff_.diameter[s], y[i]);
     if constexpr (Spin) {
       wall = wall && ff_.wall_pins;
-      sums.rke += 0.5 * ff_.inertia[s] * state_.omega[i] * state_.omega[i];
+      sums.rke += 0.5 * ff_.inertia[s] * bed_.state.omega[i] * bed_.state.omega[i];
     }
     double dax, day;
-    drag_acceleration(drag, s, fluid_u_[i], hindrance_[i], vx[i], vy[i], dax, day);
+    drag_acceleration(drag, s, bed_.fluid_u[i], bed_.hindrance[i], vx[i], vy[i], dax, day);
     sums.add(fx[i] * ff_.inv_mass[s] + dax, fy[i] * ff_.inv_mass[s] - day, wall, vx[i], vy[i],
              ff_.mass[s], acc2[i]);
   }
@@ -235,7 +235,7 @@ void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
 }
 
 void Simulation::combine_observables(const Partial* parts, int count) {
-  const std::size_t n = state_.size();
+  const std::size_t n = bed_.state.size();
   double a2max = 0, v2max = 0, sum_vx = 0, ke = 0, rke = 0;
   for (int b = 0; b < count; ++b) {
     a2max = std::max(a2max, parts[b].a2max);

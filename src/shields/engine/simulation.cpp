@@ -38,13 +38,13 @@ void permute(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::ve
 }  // namespace
 
 Simulation::Simulation(const Model& model, State initial)
-    : model_(model), ff_(model_), drive_(model.drive()), state_(std::move(initial)) {
+    : model_(model), ff_(model_), drive_(model.drive()), bed_{std::move(initial)} {
   setup_bed();
   choose_backend(effective_threads(requested_threads_));
   rebuild_list(true);
-  if (ff_.frictional) history_.clear(list_, state_.size());
+  if (ff_.frictional) bed_.history.clear(list_, bed_.state.size());
   compute_forces();
-  if (ff_.lazy_phi) lazy_.evaluate_all(state_, phi_.data(), ff_.lazy_geometry());
+  if (ff_.lazy_phi) lazy_.evaluate_all(bed_.state, bed_.phi.data(), ff_.lazy_geometry());
   if (ff_.coupled) update_fluid_column();
   update_fluid_velocity();
   measure();
@@ -53,16 +53,15 @@ Simulation::Simulation(const Model& model, State initial)
 Simulation::Simulation(const Model& model, State internal_state, std::vector<double> list_x,
                        std::vector<double> list_y, std::int64_t step,
                        const std::vector<KeyedContact>& history)
-    : model_(model), ff_(model_), drive_(model.drive()), state_(std::move(internal_state)),
-      step_(step) {
+    : model_(model), ff_(model_), drive_(model.drive()), bed_{std::move(internal_state), step} {
   setup_bed();
   // The list is rebuilt from the positions it was built at, in the same order: the same list, so
   // the same summation order and the same bits as the uninterrupted run.
   choose_backend(effective_threads(requested_threads_));
   build_lists(list_x, list_y);
-  if (ff_.frictional) history_.from_keyed(history, list_, state_.id);
+  if (ff_.frictional) bed_.history.from_keyed(history, list_, bed_.state.id);
   compute_forces();
-  if (ff_.lazy_phi) lazy_.evaluate_all(state_, phi_.data(), ff_.lazy_geometry());
+  if (ff_.lazy_phi) lazy_.evaluate_all(bed_.state, bed_.phi.data(), ff_.lazy_geometry());
   update_fluid_velocity();
   measure();
 }
@@ -74,13 +73,13 @@ void Simulation::setup_bed() {
   setup_friction();
   setup_fluid();
   select_laws();
-  const std::size_t n = state_.size();
-  fx_.assign(n, 0.0);
-  fy_.assign(n, 0.0);
-  phi_.assign(n, 0.0);
-  fluid_u_.assign(n, 0.0);
-  hindrance_.assign(n, 1.0);
-  accel2_.assign(n, 0.0);
+  const std::size_t n = bed_.state.size();
+  bed_.fx.assign(n, 0.0);
+  bed_.fy.assign(n, 0.0);
+  bed_.phi.assign(n, 0.0);
+  bed_.fluid_u.assign(n, 0.0);
+  bed_.hindrance.assign(n, 1.0);
+  bed_.accel2.assign(n, 0.0);
 }
 
 void Simulation::set_gravity(double g) {
@@ -99,40 +98,40 @@ void Simulation::set_theta(double theta) {
 void Simulation::rebuild_list(bool sort) {
   // The springs go through their keyed form: the list and the grains' order change.
   std::vector<KeyedContact> keyed;
-  if (ff_.frictional) keyed = history_.to_keyed(list_, state_.id);
+  if (ff_.frictional) keyed = bed_.history.to_keyed(list_, bed_.state.id);
   if (sort) {
-    NeighborList::cell_order(state_.x, state_.y, state_.width, ff_.range.cell_size, order_, keys_);
-    permute(state_.x, order_, scratch_d_, threads());
-    permute(state_.y, order_, scratch_d_, threads());
-    permute(state_.vx, order_, scratch_d_, threads());
-    permute(state_.vy, order_, scratch_d_, threads());
-    permute(state_.species, order_, scratch_u8_, threads());
-    permute(state_.id, order_, scratch_i64_, threads());
-    if (ff_.frictional) permute(state_.omega, order_, scratch_d_, threads());
+    NeighborList::cell_order(bed_.state.x, bed_.state.y, bed_.state.width, ff_.range.cell_size, order_, keys_);
+    permute(bed_.state.x, order_, scratch_d_, threads());
+    permute(bed_.state.y, order_, scratch_d_, threads());
+    permute(bed_.state.vx, order_, scratch_d_, threads());
+    permute(bed_.state.vy, order_, scratch_d_, threads());
+    permute(bed_.state.species, order_, scratch_u8_, threads());
+    permute(bed_.state.id, order_, scratch_i64_, threads());
+    if (ff_.frictional) permute(bed_.state.omega, order_, scratch_d_, threads());
     if (ff_.lazy_phi) {  // the cache follows its grains
-      permute(phi_, order_, scratch_d_, threads());
-      permute(fluid_u_, order_, scratch_d_, threads());
+      permute(bed_.phi, order_, scratch_d_, threads());
+      permute(bed_.fluid_u, order_, scratch_d_, threads());
       lazy_.permute(order_);
     }
   }
-  build_lists(state_.x, state_.y);
-  if (ff_.frictional) history_.from_keyed(keyed, list_, state_.id);
+  build_lists(bed_.state.x, bed_.state.y);
+  if (ff_.frictional) bed_.history.from_keyed(keyed, list_, bed_.state.id);
 }
 
 void Simulation::build_lists(const std::vector<double>& x, const std::vector<double>& y) {
   if (!ff_.lazy_phi) {
-    list_.build(x, y, state_.species, state_.width, ff_.range, threads());
+    list_.build(x, y, bed_.state.species, bed_.state.width, ff_.range, threads());
     return;
   }
-  phi_list_.build(x, y, state_.species, state_.width, ff_.phi_range, threads());
-  list_.build_subset(phi_list_, x, y, state_.species, state_.width, ff_.range);
-  lazy_.set_rows(phi_list_, state_.size());
+  phi_list_.build(x, y, bed_.state.species, bed_.state.width, ff_.phi_range, threads());
+  list_.build_subset(phi_list_, x, y, bed_.state.species, bed_.state.width, ff_.range);
+  lazy_.set_rows(phi_list_, bed_.state.size());
 }
 
 // The bounds after this step's drift, φ_i and u_i = v0 f(φ_i) of the grains whose bound passed the
 // tolerance (engine/lazy_phi.hpp).
 void Simulation::advance_phi(double dt) {
-  lazy_.advance(state_, dt, phi_.data(), ff_.lazy_geometry(), pair_source(phi_list_));
+  lazy_.advance(bed_.state, dt, bed_.phi.data(), ff_.lazy_geometry(), pair_source(phi_list_));
   if (lazy_.all_updated()) {
     update_fluid_velocity();
     return;
@@ -141,7 +140,7 @@ void Simulation::advance_phi(double dt) {
   std::visit(
       [&](const auto& f) {
         if constexpr (!kernels::is_coupled_fluid<std::decay_t<decltype(f)>>)
-          for (const std::uint32_t i : lazy_.updated()) fluid_u_[i] = v0 * f(phi_[i]);
+          for (const std::uint32_t i : lazy_.updated()) bed_.fluid_u[i] = v0 * f(bed_.phi[i]);
       },
       model_.fluid_profile);
 }
@@ -149,7 +148,7 @@ void Simulation::advance_phi(double dt) {
 void Simulation::restore_phi_cache(std::vector<double> phi, std::vector<double> bounds,
                                    std::int64_t full_steps_left, std::int64_t backoff) {
   if (!ff_.lazy_phi) return;
-  phi_ = std::move(phi);
+  bed_.phi = std::move(phi);
   lazy_.set_bounds(std::move(bounds));
   lazy_.set_mode(full_steps_left, backoff);
   update_fluid_velocity();
@@ -157,23 +156,23 @@ void Simulation::restore_phi_cache(std::vector<double> phi, std::vector<double> 
 }
 
 PairSource Simulation::pair_source(const NeighborList& list) const {
-  return PairSource{state_.x.data(),       state_.y.data(),
-                    state_.species.data(), list.start().data(),
-                    list.neighbors().data(), state_.width,
-                    1.0 / state_.width,     images_of(list)};
+  return PairSource{bed_.state.x.data(),       bed_.state.y.data(),
+                    bed_.state.species.data(), list.start().data(),
+                    list.neighbors().data(), bed_.state.width,
+                    1.0 / bed_.state.width,     images_of(list)};
 }
 
 template <class Config>
 void Simulation::serial_forces() {
-  std::fill(fx_.begin(), fx_.end(), 0.0);
-  std::fill(fy_.begin(), fy_.end(), 0.0);
-  if constexpr (Config::with_phi) std::fill(phi_.begin(), phi_.end(), 0.0);
-  if constexpr (Config::friction) std::fill(torque_.begin(), torque_.end(), 0.0);
+  std::fill(bed_.fx.begin(), bed_.fx.end(), 0.0);
+  std::fill(bed_.fy.begin(), bed_.fy.end(), 0.0);
+  if constexpr (Config::with_phi) std::fill(bed_.phi.begin(), bed_.phi.end(), 0.0);
+  if constexpr (Config::friction) std::fill(bed_.torque.begin(), bed_.torque.end(), 0.0);
   const PairSource src = pair_source();
-  double* tq = Config::friction ? torque_.data() : nullptr;
-  with_force_pass<Config>(DirectSink{{fx_.data(), fy_.data(), phi_.data(), tq}}, 0,
+  double* tq = Config::friction ? bed_.torque.data() : nullptr;
+  with_force_pass<Config>(DirectSink{{bed_.fx.data(), bed_.fy.data(), bed_.phi.data(), tq}}, 0,
                           [&](auto& pass) {
-                            for_each_row(src, 0, state_.size(), pass);
+                            for_each_row(src, 0, bed_.state.size(), pass);
                             obs_.contacts = pass.contacts;
                           });
   if constexpr (Config::with_phi) phi_current_ = true;
@@ -226,33 +225,33 @@ void Simulation::compute_phi_on_demand() {
   // Grains must be in cell order for the list; work on sorted copies, then scatter back.
   std::vector<std::uint32_t> order;
   std::vector<std::int64_t> keys;
-  NeighborList::cell_order(state_.x, state_.y, state_.width, r.cell_size, order, keys);
-  const std::size_t n = state_.size();
+  NeighborList::cell_order(bed_.state.x, bed_.state.y, bed_.state.width, r.cell_size, order, keys);
+  const std::size_t n = bed_.state.size();
   std::vector<double> xs(n), ys(n);
   std::vector<std::uint8_t> ss(n);
   for (std::size_t k = 0; k < n; ++k) {
-    xs[k] = state_.x[order[k]];
-    ys[k] = state_.y[order[k]];
-    ss[k] = state_.species[order[k]];
+    xs[k] = bed_.state.x[order[k]];
+    ys[k] = bed_.state.y[order[k]];
+    ss[k] = bed_.state.species[order[k]];
   }
   NeighborList phi_list;
-  phi_list.build(xs, ys, ss, state_.width, r);
+  phi_list.build(xs, ys, ss, bed_.state.width, r);
   std::vector<double> acc(n, 0.0);
   const PairSource src{xs.data(), ys.data(), ss.data(), phi_list.start().data(),
-                       phi_list.neighbors().data(), state_.width, 1.0 / state_.width,
+                       phi_list.neighbors().data(), bed_.state.width, 1.0 / bed_.state.width,
                        images_of(phi_list)};
   PhiPass<kernels::LensPhi<Table>> pass{{ff_.lens_phi<Table>()}, acc.data()};
   for_each_row(src, 0, n, pass);
   for (std::size_t k = 0; k < n; ++k)
-    phi_[order[k]] = ff_.normalised_phi(model_.phi_wall, acc[k], ss[k], ys[k]);
+    bed_.phi[order[k]] = ff_.normalised_phi(model_.phi_wall, acc[k], ss[k], ys[k]);
   phi_current_ = true;
 }
 
 const std::vector<double>& Simulation::phi() {
   if (ff_.lazy_phi) {
     if (!phi_current_) {
-      phi_exact_.resize(state_.size());
-      lazy_.exact(state_, phi_exact_.data(), ff_.lazy_geometry());
+      phi_exact_.resize(bed_.state.size());
+      lazy_.exact(bed_.state, phi_exact_.data(), ff_.lazy_geometry());
       phi_current_ = true;
     }
     return phi_exact_;
@@ -261,10 +260,10 @@ const std::vector<double>& Simulation::phi() {
     if (ff_.use_lens_table) compute_phi_on_demand<true>();
     else compute_phi_on_demand<false>();
   }
-  return phi_;
+  return bed_.phi;
 }
 
-const std::vector<double>& Simulation::fluid_velocity() { return fluid_u_; }
+const std::vector<double>& Simulation::fluid_velocity() { return bed_.fluid_u; }
 
 void Simulation::update_fluid_velocity() {
   const double v0 = drive_.v0;
@@ -275,20 +274,20 @@ void Simulation::update_fluid_velocity() {
           return;
         } else if (!ff_.phi_every_step) {
           // The law does not depend on φ here (e.g. b = 0): f is the same for every grain.
-          std::fill(fluid_u_.begin(), fluid_u_.end(), v0 * f(0.5));
+          std::fill(bed_.fluid_u.begin(), bed_.fluid_u.end(), v0 * f(0.5));
           return;
         }
-        else for (std::size_t i = 0; i < state_.size(); ++i) fluid_u_[i] = v0 * f(phi_[i]);
+        else for (std::size_t i = 0; i < bed_.state.size(); ++i) bed_.fluid_u[i] = v0 * f(bed_.phi[i]);
       },
       model_.fluid_profile);
 }
 
 double Simulation::drag_force_x(std::size_t i) const {
-  const int s = state_.species[i];
-  const double wx = fluid_u_[i] - state_.vx[i], wy = -state_.vy[i];
+  const int s = bed_.state.species[i];
+  const double wx = bed_.fluid_u[i] - bed_.state.vx[i], wy = -bed_.state.vy[i];
   return std::visit(
       [&](const auto& drag) {
-        return ff_.drag[s] * drag.factor(s, wx * wx + wy * wy) * hindrance_[i] * wx;
+        return ff_.drag[s] * drag.factor(s, wx * wx + wy * wy) * bed_.hindrance[i] * wx;
       },
       model_.drag_law);
 }
@@ -307,7 +306,7 @@ void Simulation::step() {
   history_dt_ = dt;
   on_backend([&](auto& backend) { backend.forces_and_second_half(*this, dt); });
   history_dt_ = 0;
-  ++step_;
+  ++bed_.step;
   if (ff_.coupled) fluid_update_after_step();
 }
 
@@ -319,7 +318,7 @@ double Simulation::potential_energy() const {
         using C = decltype(config);
         const GrainTerms<C::friction> terms{*this};
         EnergyPass pass{terms, laws_of(typename C::laws{})};
-        for_each_row(pair_source(), 0, state_.size(), pass);
+        for_each_row(pair_source(), 0, bed_.state.size(), pass);
         u = pass.total();
       },
       false);
@@ -327,13 +326,13 @@ double Simulation::potential_energy() const {
 }
 
 std::vector<GrainMoment> Simulation::grain_moments() const {
-  std::vector<GrainMoment> m(state_.size(), GrainMoment{0, 0, 0, 0});
+  std::vector<GrainMoment> m(bed_.state.size(), GrainMoment{0, 0, 0, 0});
   with_pair_config(
       [&](auto config) {
         using C = decltype(config);
         const GrainTerms<C::friction> terms{*this};
         MomentPass pass{terms, laws_of(typename C::laws{}), ff_.diameter, m.data()};
-        for_each_row(pair_source(), 0, state_.size(), pass);
+        for_each_row(pair_source(), 0, bed_.state.size(), pass);
       },
       false);
   return m;

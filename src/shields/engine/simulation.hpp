@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "shields/engine/backend.hpp"
+#include "shields/engine/bed_state.hpp"
 #include "shields/engine/contact_history.hpp"
 #include "shields/engine/fluid_column.hpp"
 #include "shields/engine/force_field.hpp"
@@ -72,9 +73,9 @@ class Simulation {
   // What drives the bed now: Θ, v0 and the coupled fluid's τ (set_theta changes it).
   const Drive& drive() const { return drive_; }
   double theta() const { return drive_.theta; }
-  const State& state() const { return state_; }  // internal order
-  double time() const { return static_cast<double>(step_) * model_.dt; }
-  std::int64_t step_count() const { return step_; }
+  const State& state() const { return bed_.state; }  // internal order
+  double time() const { return static_cast<double>(bed_.step) * model_.dt; }
+  std::int64_t step_count() const { return bed_.step; }
   const StepObservables& observables() const { return obs_; }
   bool at_rest() const {
     return obs_.a_max < model_.a_thresh && obs_.max_speed < model_.v_thresh;
@@ -92,15 +93,15 @@ class Simulation {
   // φ only where it changes (model.phi_tolerance > 0, engine/lazy_phi.hpp): the φ_i the drag
   // uses, within the tolerance of phi(); null cache and phi() itself otherwise.
   const LazyPhi* phi_cache() const { return ff_.lazy_phi ? &lazy_ : nullptr; }
-  const std::vector<double>& drag_phi() { return ff_.lazy_phi ? phi_ : phi(); }
-  const std::vector<double>& cached_phi() const { return phi_; }  // with phi_cache() only
+  const std::vector<double>& drag_phi() { return ff_.lazy_phi ? bed_.phi : phi(); }
+  const std::vector<double>& cached_phi() const { return bed_.phi; }  // with phi_cache() only
   // Restores the φ_i, bounds and mode of a checkpoint (internal order) and the u_i from them.
   void restore_phi_cache(std::vector<double> phi, std::vector<double> bounds,
                          std::int64_t full_steps_left, std::int64_t backoff);
-  const std::vector<double>& accel2() const { return accel2_; }
-  const std::vector<double>& force_x() const { return fx_; }  // contact + wall + gravity
-  const std::vector<double>& force_y() const { return fy_; }
-  const std::vector<double>& torque() const { return torque_; }  // empty without friction
+  const std::vector<double>& accel2() const { return bed_.accel2; }
+  const std::vector<double>& force_x() const { return bed_.fx; }  // contact + wall + gravity
+  const std::vector<double>& force_y() const { return bed_.fy; }
+  const std::vector<double>& torque() const { return bed_.torque; }  // empty without friction
   // Tangential springs of the touching contacts, keyed by grain ids (checkpoints).
   std::vector<KeyedContact> keyed_history() const;
   // Σ ½ k_t ξ² over the contacts (part of potential_energy()).
@@ -270,10 +271,7 @@ class Simulation {
   Model model_;     // as configured, never changed (the run's Θ is drive_)
   ForceField ff_;   // made from model_, never changed (engine/force_field.hpp)
   Drive drive_;
-  // The bed state: positions, velocities, spins (state_), the step, the contact springs.
-  State state_;
-  std::int64_t step_ = 0;
-  ContactHistory history_;
+  BedState bed_;    // the grains, the step, the springs, the per-grain fields (engine/bed_state.hpp)
   double gravity_ = 1.0;
   bool phi_current_ = false;
   NeighborList list_;
@@ -282,16 +280,12 @@ class Simulation {
   LazyPhi lazy_;
   std::vector<double> phi_exact_;
 
-  // Per grain: the forces, φ and fluid velocity at the current positions, |a|².
-  std::vector<double> fx_, fy_, phi_, fluid_u_, accel2_;
-  // Coupled fluid: the column, the drag hindrance of each grain (1 unless hindered).
+  // Coupled fluid: the column.
   FluidColumn column_;
-  std::vector<double> hindrance_;
   double fluid_seconds_ = 0;
   std::int64_t fluid_updates_ = 0;
-  // Friction: the torques, and the step the springs advance by in the next force pass.
+  // Friction: the step the springs advance by in the next force pass.
   double history_dt_ = 0;
-  std::vector<double> torque_;
   StepObservables obs_;
 
   int requested_threads_ = 0;  // 0: default_threads()

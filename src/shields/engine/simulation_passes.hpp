@@ -110,8 +110,8 @@ struct Simulation::GrainFinish {
           h = {};
         } else {
           const double f = kernels::wall_tangential(
-              sim.ff_.wall_law[s], sim.ff_.contact.K, d, yi, sim.state_.vx[i], sim.state_.vy[i],
-              sim.state_.omega[i], h, sim.history_dt_);
+              sim.ff_.wall_law[s], sim.ff_.contact.K, d, yi, sim.bed_.state.vx[i], sim.bed_.state.vy[i],
+              sim.bed_.state.omega[i], h, sim.history_dt_);
           fx[i] -= f;
           tq[i] -= yi * f;
         }
@@ -130,31 +130,31 @@ struct Simulation::GrainTerms {
   const Simulation& sim;
   template <class L>
   void add_energy(std::size_t i, double& u) const {
-    const int s = sim.state_.species[i];
-    const double y = sim.state_.y[i];
+    const int s = sim.bed_.state.species[i];
+    const double y = sim.bed_.state.y[i];
     if constexpr (std::is_same_v<L, kernels::HarmonicContact>) {
       u += kernels::wall_energy(sim.ff_.contact.K, sim.ff_.diameter[s], y);
       u += sim.ff_.mass[s] * sim.gravity_ * y;
     } else if constexpr (std::is_same_v<L, kernels::TangentialContact>) {
-      u += kernels::tangential_energy(sim.ff_.wall_law[s], sim.history_.walls()[i].spring);
+      u += kernels::tangential_energy(sim.ff_.wall_law[s], sim.bed_.history.walls()[i].spring);
     }
   }
   // The wall: the contact point is y = 0 (midway to the mirror image), straight below the centre;
   // the Coulomb wall's tangential force (-F_t, 0) acts there too.
   void add_moment(std::size_t i, GrainMoment& m) const {
-    const double d = sim.ff_.diameter[sim.state_.species[i]], y = sim.state_.y[i];
+    const double d = sim.ff_.diameter[sim.bed_.state.species[i]], y = sim.bed_.state.y[i];
     const double fw = kernels::wall_force(sim.ff_.contact.K, d, y);
     if (fw > 0) m[3] += (2.0 / d) * fw * (-y);
     if constexpr (Friction)
-      if (sim.ff_.wall_coulomb && fw > 0) m[1] += (2.0 / d) * sim.history_.walls()[i].force * y;
+      if (sim.ff_.wall_coulomb && fw > 0) m[1] += (2.0 / d) * sim.bed_.history.walls()[i].force * y;
   }
 };
 
 template <class Config>
 Simulation::GrainFinish<Config::with_phi, Config::wall, Config::friction> Simulation::grain_finish() {
   return GrainFinish<Config::with_phi, Config::wall, Config::friction>{
-      *this,      state_.y.data(), state_.species.data(), fy_.data(), phi_.data(), fx_.data(),
-      torque_.data(), history_.walls()};
+      *this,      bed_.state.y.data(), bed_.state.species.data(), bed_.fy.data(), bed_.phi.data(), bed_.fx.data(),
+      bed_.torque.data(), bed_.history.walls()};
 }
 
 // The laws of a configuration, made for this pass (their views point into *this, which may move).
