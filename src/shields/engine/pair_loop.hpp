@@ -244,6 +244,8 @@ struct MomentPass {
   static void add(const L& law, const kernels::PairGeometry& g, double& fx, double& fy,
                   double& arm, bool& acts) {
     if constexpr ((L::provides & kernels::kForce) != 0) {
+      static_assert((L::provides & kernels::kBranch) != 0,
+                    "a pair law with a force says where it acts (kernels/pair.hpp, kBranch)");
       kernels::PairTerms t;
       if (!law.template evaluate<kernels::kForce | kernels::kBranch>(g, t)) return;
       fx += t.fx;

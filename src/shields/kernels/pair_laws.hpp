@@ -15,9 +15,7 @@
 // every pass (forces, energy, force moments), serial and threaded, with no other change to the
 // engine. Its parameters are rows of the table (model/param_rows.cpp).
 #include <optional>
-#include <string>
 #include <tuple>
-#include <vector>
 
 #include "shields/kernels/cohesion.hpp"
 
@@ -30,7 +28,6 @@ template <class... Laws>
 struct PairLawList {
   using Set = std::tuple<std::optional<Laws>...>;
 
-  static std::vector<std::string> names() { return {std::string(Laws::name)...}; }
   template <class P>
   static Set make(const P& params, const double diameter[2]) {
     Set set;
