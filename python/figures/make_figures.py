@@ -204,7 +204,7 @@ def fig_phase(t, out):
         # mobilising Θ of any run, drawn apart so that a bound is not read as an estimate.
         estimated = {r["system"] for r in bounds if r["quantity"] == "theta_0" and finite(r["value"])}
         for q, c, lab in (("theta_c", "tab:blue", r"$\Theta_c$ (protocol A)"),
-                          ("theta_0", "tab:green", r"$\Theta_0$ (protocol B)"),
+                          ("theta_0", "tab:green", r"$\Theta_0$ of the bed (lower quartile)"),
                           ("theta_0_min", "tab:olive", r"$\Theta_0$ bound: lowest mobilising Θ")):
             # the largest system of each Γ
             best = {}
@@ -222,6 +222,16 @@ def fig_phase(t, out):
                 hi = [max(r["ci_hi"] - r["value"], 0) if finite(r["ci_hi"]) else 0 for r in pts]
                 ax.errorbar([r["re_p"] for r in pts], [r["value"] for r in pts], yerr=[lo, hi],
                             color=c, lw=2, capsize=3, marker="D", ms=5, label=lab)
+        # The family's large-system Θ_0 (docs/analysis.md §1c) where it is resolved.
+        fam = sorted((r for r in bounds if r["b"] == b and r["quantity"] == "theta_0_family"
+                      and finite(r["value"], r["re_p"], r["ci_lo"], r["ci_hi"])),
+                     key=lambda r: r["re_p"])
+        if fam:
+            ax.errorbar([r["re_p"] for r in fam], [r["value"] for r in fam],
+                        yerr=[[max(r["value"] - r["ci_lo"], 0) for r in fam],
+                              [max(r["ci_hi"] - r["value"], 0) for r in fam]],
+                        color="tab:purple", lw=0, elinewidth=2, capsize=4, marker="*", ms=10,
+                        label=r"$\Theta_0$, large-system value of the family")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(r"$\mathrm{Re}_p$ = rep_factor $\Theta/\Gamma^2$")

@@ -47,9 +47,18 @@ def g(s, digits=3):
 
 
 def interval(value, lo, hi, digits=3):
-    if math.isnan(num(value)):
+    """A value with its interval; an interval open on a side gives the bound it is, never a
+    value (docs/analysis.md: a fit whose interval is open gives a bound)."""
+    v, l, h = num(value), num(lo), num(hi)
+    if math.isinf(l) and math.isinf(h):
+        return "unresolved (interval open on both sides)"
+    if math.isinf(l):
+        return f"≤ {g(hi, digits)} (open below)"
+    if math.isinf(h):
+        return "—" if math.isnan(l) else f"≥ {g(lo, digits)} (open above)"
+    if math.isnan(v):
         return "—"
-    if math.isnan(num(lo)) and math.isnan(num(hi)):
+    if math.isnan(l) and math.isnan(h):
         return g(value, digits)
     return f"{g(value, digits)} [{g(lo, digits)}, {g(hi, digits)}]"
 
@@ -83,12 +92,15 @@ def boundaries(tables):
         mean_text = "—" if mean is None else f"{g(mean['value'])} ± {g(mean['std_error'], 2)}"
         n_a = q["theta_c"]["n_runs"] if "theta_c" in q else "—"
         if "theta_0_family" in q:
-            rows.append([system, "—", "—", "—", cell("theta_0_family", True), "—", "—"])
+            regime = q.get("regime", {}).get("method", "")
+            text = cell("theta_0_family", True) + (f"; regime {regime}" if regime else "")
+            rows.append([system, "—", "—", "—", text, "—", "—"])
             continue
         rows.append([system, cell("theta_c", True), n_a, cell("theta_c_power_law"),
                      cell("theta_0"), cell("theta_0_min"), mean_text])
     return table(["system", "Θ_c (A) [95 %], method", "A runs", "Θ_c from the t_s fit [95 %]",
-                  "Θ_0 (B) [95 %]", "lowest mobilising Θ (a bound)",
+                  "Θ_0 (B) [95 %]: a bed's lower quartile, a family's large-system value",
+                  "lowest mobilising Θ (a bound)",
                   "mean first-mobilising Θ ± se"], rows)
 
 

@@ -4,6 +4,9 @@
 #include <gsl/gsl_rng.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -44,5 +47,34 @@ class TestRng {
  private:
   gsl_rng* r_;
 };
+
+// The rows of a CSV table written by `shields analyze`, keyed by its header (quoted fields kept
+// whole).
+inline std::vector<std::map<std::string, std::string>> read_rows(const std::filesystem::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  auto split = [](const std::string& s) {
+    std::vector<std::string> f;
+    std::string cur;
+    bool q = false;
+    for (char c : s) {
+      if (c == '"') q = !q;
+      else if (c == ',' && !q) f.push_back(cur), cur.clear();
+      else cur += c;
+    }
+    f.push_back(cur);
+    return f;
+  };
+  auto head = split(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    auto f = split(line);
+    std::map<std::string, std::string> r;
+    for (std::size_t i = 0; i < head.size() && i < f.size(); ++i) r[head[i]] = f[i];
+    rows.push_back(r);
+  }
+  return rows;
+}
 
 }  // namespace shields::analysis::testing

@@ -18,7 +18,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "test_helpers.hpp"
+
 namespace fs = std::filesystem;
+using shields::analysis::testing::read_rows;
 
 namespace {
 
@@ -94,8 +97,8 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
                         "finite_size_zeta.csv"})
     EXPECT_TRUE(fs::exists(out / "tables" / t)) << t;
 
-  // Real runs went into the tables: protocol A and B runs, and a located Θ_c and Θ_0's bound
-  // (the smoke scale has too few runs per system for Θ_0's estimate, which says so).
+  // Real runs went into the tables: protocol A and B runs, a located Θ_c, Θ_0's bound and the
+  // family's Θ_0 row (a value or the reason there is none).
   auto rec = nlohmann::json::parse(slurp(out / "reproduce.json"));
   EXPECT_GT(rec["analysis"]["done_runs"].get<int>(), 20);
   const std::string bounds = slurp(out / "tables" / "boundaries.csv");
@@ -114,7 +117,32 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
                            "**ξ as the study (C from the largest width)**", "**Failure depths**"})
     EXPECT_NE(text.find(part), std::string::npos) << part;
   EXPECT_TRUE(std::regex_search(text, std::regex(R"(\| 0\.\d+ \[0\.\d+, 0\.\d+\] \|)")))
-      << "no number with its interval (Θ_0):\n" << text;
+      << "no number with its interval:\n" << text;
+  // Nothing unresolved reaches a table or results.md as a number (docs/analysis.md §1c): no
+  // negative Θ_0, no value with an open interval, no fit at an unresolved Θ_0.
+  auto open = [](const std::string& v) { return v == "inf" || v == "-inf"; };
+  std::map<std::string, bool> family_theta_0;  // family -> its Θ_0 is resolved
+  for (auto& r : read_rows(out / "tables" / "boundaries.csv")) {
+    SCOPED_TRACE(r["system"] + " " + r["quantity"]);
+    if (r["value"].empty()) continue;
+    if (r["quantity"].rfind("theta_0", 0) == 0) EXPECT_GE(std::stod(r["value"]), 0.0);
+    EXPECT_FALSE(open(r["ci_lo"]) || open(r["ci_hi"])) << r["note"];
+  }
+  for (auto& r : read_rows(out / "tables" / "boundaries.csv"))
+    if (r["quantity"] == "theta_0_family") family_theta_0[r["system"]] = !r["value"].empty();
+  for (auto& r : read_rows(out / "tables" / "weibull_family.csv")) {
+    SCOPED_TRACE(r["system"] + " " + r["sample"] + " " + r["location_kind"]);
+    if (r["alpha"].empty()) continue;
+    EXPECT_FALSE(open(r["alpha_lo"]) || open(r["alpha_hi"]) || open(r["location_lo"]));
+    if (r["location_kind"] == "theta_0") EXPECT_TRUE(family_theta_0[r["system"]]);
+  }
+  for (auto& r : read_rows(out / "tables" / "power_law_means.csv"))
+    if (r["critical_kind"] == "theta_0" && !r["exponent"].empty())
+      EXPECT_TRUE(family_theta_0[r["system"]]) << r["system"];
+  for (auto& r : read_rows(out / "tables" / "finite_size_study.csv"))
+    if (!r["xi"].empty()) EXPECT_EQ(r["xi_resolved"], "1") << r["gamma"];
+  for (const char* bad : {"[−∞", "[-inf", ", ∞]", ", inf]", "nan, nan"})
+    EXPECT_EQ(text.find(bad), std::string::npos) << bad << " in results.md:\n" << text;
   fs::remove_all(out);
   fs::remove(log);
 }

@@ -25,8 +25,10 @@
 #include "shields/model/model.hpp"
 #include "shields/model/result_schema.hpp"
 #include "shields/sweep/catalog.hpp"
+#include "test_helpers.hpp"
 
 namespace fs = std::filesystem;
+using shields::analysis::testing::read_rows;
 
 namespace {
 
@@ -46,32 +48,6 @@ void exec(sqlite3* db, const std::string& sql) {
 
 std::string sql_num(double v) { return std::isnan(v) ? "NULL" : fmt::format("{:.17g}", v); }
 
-std::vector<std::map<std::string, std::string>> read_rows(const fs::path& csv) {
-  std::ifstream in(csv);
-  std::string line;
-  std::getline(in, line);
-  auto split = [](const std::string& s) {
-    std::vector<std::string> f;
-    std::string cur;
-    bool q = false;
-    for (char c : s) {
-      if (c == '"') q = !q;
-      else if (c == ',' && !q) f.push_back(cur), cur.clear();
-      else cur += c;
-    }
-    f.push_back(cur);
-    return f;
-  };
-  auto head = split(line);
-  std::vector<std::map<std::string, std::string>> rows;
-  while (std::getline(in, line)) {
-    auto f = split(line);
-    std::map<std::string, std::string> r;
-    for (std::size_t i = 0; i < head.size() && i < f.size(); ++i) r[head[i]] = f[i];
-    rows.push_back(r);
-  }
-  return rows;
-}
 
 class SweepAnalysis : public ::testing::Test {
  protected:
@@ -179,14 +155,20 @@ TEST_F(SweepAnalysis, RecoversKnownBoundariesFitsAndProfiles) {
   EXPECT_DOUBLE_EQ(std::stod(b["theta_c"]["std_error"]), 0.05);
   EXPECT_EQ(b["theta_c"]["method"], "gap_midpoint");
   EXPECT_NEAR(std::stod(b["theta_c_power_law"]["value"]), 0.6, 1e-6);
-  // Θ_0's bound is the lowest mobilising Θ with one ramp step below it; its estimate, the
-  // location of a Weibull law of the 200 runs' lowest mobilising Θ, lies below every one.
+  // Θ_0's bound is the lowest mobilising Θ with one ramp step below it; the bed's Θ_0 is the
+  // lower quartile of the 200 runs' lowest mobilising Θ (uniform on 0.311 … 0.36: 0.3225 at the
+  // steps' upper ends), inside its distribution-free interval.
   EXPECT_DOUBLE_EQ(std::stod(b["theta_0_min"]["value"]), 0.31);
   EXPECT_NEAR(std::stod(b["theta_0_min"]["ci_lo"]), 0.31 / 1.02, 1e-12);
-  EXPECT_EQ(b["theta_0"]["method"], "weibull_location");
-  EXPECT_LT(std::stod(b["theta_0"]["value"]), 0.31);
-  EXPECT_LE(std::stod(b["theta_0"]["ci_hi"]), 0.31);
-  EXPECT_EQ(b["theta_0_family"]["method"], "weibull_collapse_location");
+  EXPECT_EQ(b["theta_0"]["method"], "quantile_0.25");
+  const double q = std::stod(b["theta_0"]["value"]);
+  EXPECT_NEAR(q, 0.3225 * (1 + 1 / 1.02) / 2, 0.002);
+  EXPECT_LT(std::stod(b["theta_0"]["ci_lo"]), q);
+  EXPECT_GT(std::stod(b["theta_0"]["ci_hi"]), q);
+  EXPECT_GE(std::stod(b["theta_0"]["ci_lo"]), 0.31 / 1.02);
+  // One size tells nothing of how the runs move with the size: the family's Θ_0 is undecided.
+  EXPECT_EQ(b["theta_0_family"]["method"], "undecided");
+  EXPECT_EQ(b["theta_0_family"]["value"], "");
 
   bool saw_fitted_ts = false, saw_tm = false;
   for (auto& r : read_rows(dir_ / "analysis" / "power_laws.csv")) {

@@ -102,10 +102,14 @@ TEST(SweepSteps, ThetaZeroBoundIsTheLowestMobilisingThetaWithOneRampStepBelow) {
   const RunGroups g = group_runs(runs);
   Report rep({}, runs.size(), 0.95);
   const auto theta_0 = theta_0_step(g, 0.95, rep);
-  // Two runs are too few for Θ_0's estimate (a Weibull location needs ten): no value, and why.
+  // Two runs are too few for either end of the lower quartile's interval: no value, and why;
+  // the lowest mobilising Θ stays as the bound.
   const BoundaryRow& b = theta_0.at(key_of(runs[0]));
   EXPECT_TRUE(std::isnan(b.value));
-  EXPECT_NE(b.note.find("2 mobilised runs, fewer than the 10"), std::string::npos) << b.note;
+  EXPECT_TRUE(std::isnan(b.determined()));
+  EXPECT_EQ(b.method, "quantile_0.25");
+  EXPECT_TRUE(std::isinf(b.hi));
+  EXPECT_NE(b.note.find("unresolved: 2 runs, too few"), std::string::npos) << b.note;
   EXPECT_EQ(cell(rep.boundaries, 0, "quantity"), "theta_0");
   EXPECT_EQ(cell(rep.boundaries, 1, "quantity"), "theta_0_min");
   EXPECT_EQ(cell(rep.boundaries, 1, "value"), num(0.25));
@@ -199,16 +203,20 @@ TEST(SweepSteps, FamilyCollapseRecoversTheShapeAndLocatesThetaZero) {
   Report rep({}, runs.size(), 0.95);
   const auto fam = family_weibull_step(sizes, g, {}, 0.95, rep);
   const FamilyWeibull& f = fam.at({1.0, 4.0});
-  EXPECT_EQ(f.theta_0.method, "weibull_collapse_location");
+  // The first mobilisations pass the weakest-link diagnostic: Θ_0 is their collapse's location.
+  EXPECT_EQ(f.theta_0.method, "weakest_link_location") << f.theta_0.note;
   EXPECT_NEAR(f.theta_0.value, 0.25, 0.01);
   EXPECT_LT(f.theta_0.lo, f.theta_0.value);
   EXPECT_GT(f.theta_0.hi, f.theta_0.value);
   EXPECT_NEAR(f.alpha.at("fitted"), 3.0, 0.6);
   EXPECT_TRUE(std::isnan(f.alpha.at("theta_c")));  // no protocol-A system
-  // first_mobile fitted, then Θ_f at theta_c (not fitted), theta_0 and fitted.
+  EXPECT_EQ(f.regime, "undecided");                // and so no Θ_c to tell the regime
+  // first_mobile fitted, then Θ_f at theta_c (not fitted), fitted and theta_0.
   ASSERT_EQ(rep.weibull_family.rows.size(), 4u);
-  EXPECT_EQ(cell(rep.weibull_family, 3, "location_kind"), "fitted");
-  EXPECT_EQ(cell(rep.weibull_family, 3, "lr_dof"), "2");
-  EXPECT_EQ(cell(rep.weibull_family, 3, "n_samples"), "300");
+  EXPECT_EQ(cell(rep.weibull_family, 2, "location_kind"), "fitted");
+  EXPECT_EQ(cell(rep.weibull_family, 2, "lr_dof"), "2");
+  EXPECT_EQ(cell(rep.weibull_family, 2, "n_samples"), "300");
+  EXPECT_EQ(cell(rep.weibull_family, 3, "location_kind"), "theta_0");
   EXPECT_EQ(cell(rep.boundaries, 0, "quantity"), "theta_0_family");
+  EXPECT_EQ(cell(rep.boundaries, 1, "quantity"), "regime");
 }

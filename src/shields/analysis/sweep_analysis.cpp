@@ -496,8 +496,11 @@ void boundary_lines(const std::map<steps::Key, steps::BoundaryRow>& theta_c,
                         : fmt::format("{}: Θ_c not located: {}", k.label(), b.note));
   for (const auto& [k, b] : theta_0)
     lines.push_back(std::isfinite(b.value)
-                        ? fmt::format("{}: Θ_0 = {:.4g} [{:.4g}, {:.4g}] ({} runs mobilised)",
-                                      k.label(), b.value, b.lo, b.hi, b.n)
+                        ? fmt::format("{}: Θ_0 = {:.4g} [{:.4g}, {:.4g}] ({}, {} runs mobilised)",
+                                      k.label(), b.value, b.lo, b.hi, b.method, b.n)
+                    : std::isfinite(b.hi)
+                        ? fmt::format("{}: Θ_0 <= {:.4g}, a bound ({} runs mobilised)", k.label(),
+                                      b.hi, b.n)
                         : fmt::format("{}: Θ_0 not located: {}", k.label(), b.note));
 }
 
@@ -552,9 +555,26 @@ SweepAnalysisResult analyze_sweeps(const std::vector<fs::path>& sweep_dirs, cons
   write(fst.joint_fit, "finite_size_fit.csv");
   write(fst.study_fit, "finite_size_study.csv");
   write(fst.zeta, "finite_size_zeta.csv");
-  write(re_p_crossing_step(runs, theta_c, theta_0, rep), "re_p_crossing.csv");
+  // Θ_0 = Θ_c with each family's large-system Θ_0 where it is resolved, else its largest bed's.
+  auto theta_0_cross = theta_0;
+  for (auto& [k, b] : theta_0_cross)
+    if (auto it = families.find({k.gamma, k.b});
+        it != families.end() && std::isfinite(it->second.theta_0.determined()))
+      b = it->second.theta_0;
+  write(re_p_crossing_step(runs, theta_c, theta_0_cross, rep), "re_p_crossing.csv");
   write(flow_curves_step(groups, options.flow_times), "flow_curves.csv");
   boundary_lines(theta_c, theta_0, result.lines);
+  for (const auto& [f, fw] : families) {
+    const BoundaryRow& b = fw.theta_0;
+    result.lines.push_back(
+        std::isfinite(b.value)
+            ? fmt::format("{}: Θ_0 = {:.4g} [{:.4g}, {:.4g}] ({}; {})", family_label(f), b.value,
+                          b.lo, b.hi, b.method, fw.regime)
+        : std::isfinite(b.hi)
+            ? fmt::format("{}: Θ_0 <= {:.4g}, a bound ({}; {})", family_label(f), b.hi, b.method,
+                          fw.regime)
+            : fmt::format("{}: Θ_0 not located ({})", family_label(f), fw.regime));
+  }
   std::ofstream js(out / "analysis.json");
   js << rep.summary.dump(2) << '\n';
   if (!js) throw std::runtime_error("analyze_sweeps: cannot write analysis.json");

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "shields/analysis/onset.hpp"
 #include "shields/analysis/replica_power_law.hpp"
 #include "shields/analysis/stats.hpp"
 #include "shields/analysis/sweep_steps.hpp"
@@ -44,11 +45,41 @@ std::vector<double> first_mobile_of(const std::vector<const RunRecord*>& rs, con
   return v;
 }
 
-// One collapse fit and its rows. `samples` per system with its size; returns the fit if made.
+std::vector<FirstMobile> first_mobilisations(const std::vector<const RunRecord*>& rs,
+                                             const RunGroups& g) {
+  std::vector<FirstMobile> v;
+  for (const RunRecord* r : rs)
+    if (const double f = g.events.at(r).first_mobile_theta; std::isfinite(f) && f > 0)
+      v.push_back({f, r->ramp_fraction});
+  return v;
+}
+
+// Why a collapse fit cannot give numbers to a table or to a later fit, or "" when it can: a
+// weakest-link scaling its likelihood-ratio test rejects, a fitted location whose interval is open
+// below, an α whose interval is open.
+std::string unresolved(const WeibullCollapseFit& fit, double conf) {
+  if (fit.n_groups > 1 && fit.lr_p_value < 1 - conf)
+    return fmt::format("rejected: the likelihood-ratio test of the weakest-link scaling gives "
+                       "p = {:.2g} < {:g}",
+                       fit.lr_p_value, 1 - conf);
+  if (fit.location_fitted && fit.location_open_below)
+    return fmt::format("unresolved: Θ_loc's interval is open below (Θ_loc <= {:.4g}), so is α's",
+                       fit.location_ci.hi);
+  if (!std::isfinite(fit.alpha_ci.hi) || !(fit.alpha_ci.lo > 0))
+    return fmt::format("unresolved: α's interval [{:.3g}, {:.3g}] is open", fit.alpha_ci.lo,
+                       fit.alpha_ci.hi);
+  return "";
+}
+
+// One collapse fit and its rows. `samples` per system with its size. A location given with an
+// interval (`location_ci`, e.g. Θ_c's) is propagated: α's interval is the union of those at the
+// location's ends. Returns the fit only when it is resolved (unresolved() is ""); otherwise the
+// row says why and carries no α or Θ_loc.
 std::optional<WeibullCollapseFit> collapse_rows(
     const FamilyKey& f, const std::vector<std::tuple<Key, std::vector<double>, double>>& systems,
     const std::string& sample, const std::string& kind, double location,
-    const std::string& size_measure, double conf, Report& rep) {
+    const std::string& size_measure, double conf, Report& rep,
+    Interval location_ci = {kNaN, kNaN}) {
   std::vector<WeibullGroup> groups;
   std::string note;
   for (const auto& [k, smp, m] : systems)
@@ -56,18 +87,49 @@ std::optional<WeibullCollapseFit> collapse_rows(
   std::optional<WeibullCollapseFit> fit;
   std::size_t n = 0;
   for (const auto& gr : groups) n += gr.samples.size();
+  auto fit_at = [&](double loc) {
+    return fit_weibull_collapse(groups, kind == "fitted" ? std::nullopt : std::optional<double>(loc),
+                                conf);
+  };
   if (kind != "fitted" && !std::isfinite(location)) {
-    note = "not fitted: no location of this kind (or one whose interval is open below)";
+    note = "not fitted: no location of this kind (or one that is unresolved)";
   } else if (sample == "first_mobile" && n < kMinOnsetRuns) {
     note = fmt::format("not fitted: {} mobilised runs, fewer than the {} a Weibull location needs",
                        n, kMinOnsetRuns);
   } else {
     try {
-      fit = fit_weibull_collapse(groups, kind == "fitted" ? std::nullopt
-                                                          : std::optional<double>(location),
-                                 conf);
+      fit = fit_at(location);
     } catch (const std::exception& ex) {
       note = "not fitted: " + what(ex);
+    }
+  }
+  if (fit && std::isfinite(location_ci.lo) && std::isfinite(location_ci.hi)) {
+    // The location's uncertainty: α at each end of its interval that lies below every sample.
+    for (double end : {location_ci.lo, location_ci.hi}) {
+      try {
+        const WeibullCollapseFit e = fit_at(end);
+        fit->alpha_ci.lo = std::min(fit->alpha_ci.lo, e.alpha_ci.lo);
+        fit->alpha_ci.hi = std::max(fit->alpha_ci.hi, e.alpha_ci.hi);
+      } catch (const std::exception&) {
+        note = fmt::format("the location's interval end {:.4g} is not below every sample: α's "
+                           "interval propagates the rest of it",
+                           end);
+      }
+    }
+    fit->location_ci = location_ci;
+    if (note.empty())
+      note = fmt::format("α's interval propagates the location's [{:.4g}, {:.4g}]", location_ci.lo,
+                         location_ci.hi);
+  }
+  if (fit) {
+    if (const std::string why = unresolved(*fit, conf); !why.empty()) {
+      rep.weibull_family.rows.push_back(family_row(
+          f, {sample, kind, size_measure, "", "", "", "", "", num(fit->location_ci.hi), "",
+              num(fit->n_groups), num(fit->n_samples), num(fit->log_likelihood),
+              num(fit->free_log_likelihood), num(fit->lr_statistic), num(fit->lr_dof),
+              num(fit->lr_p_value), why}));
+      rep.summary["families"][family_label(f)][sample][kind] = json{{"resolved", false}, {"why", why}};
+      return std::nullopt;
     }
   }
   if (!fit) {
@@ -76,7 +138,6 @@ std::optional<WeibullCollapseFit> collapse_rows(
             num(n), "", "", "", "", "", note}));
     return fit;
   }
-  if (fit->location_fitted && fit->location_open_below) note = "Θ_loc's interval is open below";
   rep.weibull_family.rows.push_back(family_row(
       f, {sample, kind, size_measure, num(fit->alpha), num(fit->alpha_ci.lo), num(fit->alpha_ci.hi),
           num(fit->location), num(fit->location_ci.lo), num(fit->location_ci.hi),
@@ -110,6 +171,40 @@ std::map<FamilyKey, std::vector<const SizeData*>> families_of(const std::vector<
 
 }  // namespace
 
+namespace {
+
+// The regime of a family (docs/analysis.md §1c): high Re_p when the fitted location of the Θ_f
+// collapse lies above Θ_c with both intervals (beds fail at their first mobilisation, above the
+// cessation threshold), low Re_p when the two are consistent; `why` says what decided.
+std::string regime_of(const std::optional<WeibullCollapseFit>& fitted,
+                      const std::optional<std::pair<Key, BoundaryRow>>& tc, std::string& why) {
+  if (!fitted) {
+    why = "no resolved fitted location of the Θ_f collapse";
+    return "undecided";
+  }
+  if (!tc || !std::isfinite(tc->second.lo) || !std::isfinite(tc->second.hi)) {
+    why = "no Θ_c with an interval for this Γ and b";
+    return "undecided";
+  }
+  const Interval l = fitted->location_ci;
+  const BoundaryRow& c = tc->second;
+  const std::string both = fmt::format("the Θ_f collapse's location {:.4g} [{:.4g}, {:.4g}] against "
+                                       "Θ_c {:.4g} [{:.4g}, {:.4g}]",
+                                       fitted->location, l.lo, l.hi, c.value, c.lo, c.hi);
+  if (l.lo > c.hi) {
+    why = both + ": above it, beds fail where they first move";
+    return "high_re_p";
+  }
+  if (l.hi < c.lo) {
+    why = both + ": below it, which neither regime predicts";
+    return "undecided";
+  }
+  why = both + ": consistent, beds fail at the cessation threshold";
+  return "low_re_p";
+}
+
+}  // namespace
+
 std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeData>& sizes,
                                                        const RunGroups& g,
                                                        const std::map<Key, BoundaryRow>& theta_c,
@@ -118,36 +213,67 @@ std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeDat
   for (const auto& [f, members] : families_of(sizes)) {
     FamilyWeibull& fw = out[f];
     std::vector<std::tuple<Key, std::vector<double>, double>> firsts, fails;
+    std::vector<OnsetGroup> onset;
     for (const SizeData* s : members) {
       if (!(s->h_eff > 0)) continue;  // M = W H_eff needs the bed's H_eff
       firsts.emplace_back(s->k, first_mobile_of(g.b.at(s->k), g), s->k.width * s->h_eff);
       fails.emplace_back(s->k, failures_of(g.b.at(s->k)), s->k.width * s->h_eff);
+      onset.push_back({first_mobilisations(g.b.at(s->k), g), s->k.width, s->k.width * s->h_eff});
     }
-    // Θ_0: the collapse of the lowest mobilising Θ over the sizes, location fitted.
-    const auto t0 = collapse_rows(f, firsts, "first_mobile", "fitted", kNaN, "W H_eff", conf, rep);
+    const double rf = g.b.at(members.front()->k).front()->rep_factor;
+    // The collapse of the lowest mobilising Θ, shown with its test, and the diagnostic that says
+    // which model of it the runs support.
+    collapse_rows(f, firsts, "first_mobile", "fitted", kNaN, "W H_eff", conf, rep);
+    const OnsetDiagnosis dg = diagnose_onset(onset, conf);
+    // Θ_f at Θ_c (its interval propagated) and at a fitted location; the regime from the two.
+    const auto tc = theta_c_for(theta_c, members.front()->k);
+    const BoundaryRow* c = tc ? &tc->second : nullptr;
+    const auto at_c = collapse_rows(f, fails, "theta_f", "theta_c", c ? c->determined() : kNaN,
+                                    "W H_eff", conf, rep,
+                                    c ? Interval{c->lo, c->hi} : Interval{kNaN, kNaN});
+    const auto fitted = collapse_rows(f, fails, "theta_f", "fitted", kNaN, "W H_eff", conf, rep);
+    std::string regime_why;
+    fw.regime = regime_of(fitted, tc, regime_why);
+    // Θ_0 as the study means it: at high Re_p the location of the Θ_f collapse, else the model the
+    // first mobilisations support.
     BoundaryRow& b0 = fw.theta_0;
-    b0.method = "weibull_collapse_location";
     for (const auto& t : firsts) b0.n += std::get<1>(t).size();
-    if (t0) {
-      b0.value = t0->location, b0.lo = t0->location_ci.lo, b0.hi = t0->location_ci.hi;
-      b0.se = std::isfinite(b0.lo) ? 0.5 * (b0.hi - b0.lo) : kNaN;
-      b0.note = "location of the Weibull collapse of every size's lowest mobilising Θ "
-                "(weakest-link scaling, sizes W H_eff)";
+    if (fw.regime == "high_re_p") {
+      b0.method = "theta_f_collapse_location";
+      b0.value = fitted->location;
+      b0.lo = std::max(0.0, fitted->location_ci.lo), b0.hi = fitted->location_ci.hi;
+      b0.se = 0.5 * (b0.hi - b0.lo);
+      b0.note = "high Re_p: " + regime_why;
     } else {
-      b0.note = "no collapse fit of the lowest mobilising Θ";
+      b0.method = dg.method.empty() ? onset_model_name(dg.model) : dg.method;
+      b0.value = dg.theta_0.value, b0.se = dg.theta_0.std_error;
+      b0.lo = dg.theta_0.ci.lo, b0.hi = dg.theta_0.ci.hi;
+      b0.note = dg.reason;
+      if (dg.limit && dg.model == OnsetModel::self_averaging)
+        b0.note += fmt::format("; m(W) = Θ_∞ + {:.3g} W^−{:.3g}, χ² {:.3g} ({} dof)",
+                               dg.limit->amplitude, dg.limit->exponent, dg.limit->chi2,
+                               dg.limit->dof);
     }
+    if (!std::isfinite(b0.value) && std::isfinite(b0.hi))
+      b0.note = fmt::format("a bound only, Θ_0 <= {:.4g}: ", b0.hi) + b0.note;
     rep.boundaries.rows.push_back(family_row(
         f, {"theta_0_family", num(b0.value), num(b0.se), num(b0.lo), num(b0.hi), b0.method,
-            num(b0.n), num(re_p(g.b.at(members.front()->k).front()->rep_factor, b0.value, f.first)),
-            b0.note}));
-    const auto tc = theta_c_for(theta_c, members.front()->k);
-    const std::vector<std::pair<std::string, double>> locs = {
-        {"theta_c", tc ? tc->second.value : kNaN}, {"theta_0", b0.determined()},
-        {"fitted", kNaN}};
-    for (const auto& [kind, loc] : locs) {
-      const auto fit = collapse_rows(f, fails, "theta_f", kind, loc, "W H_eff", conf, rep);
-      fw.alpha[kind] = fit ? fit->alpha : kNaN;
-      fw.location[kind] = fit ? fit->location : kNaN;
+            num(b0.n), num(re_p(rf, b0.value, f.first)), b0.note}));
+    rep.boundaries.rows.push_back(family_row(
+        f, {"regime", "", "", "", "", fw.regime, num(b0.n), "", regime_why}));
+    rep.summary["families"][family_label(f)]["regime"] = json{{"regime", fw.regime}, {"why", regime_why}};
+    rep.summary["families"][family_label(f)]["theta_0"] =
+        json{{"value", jnum(b0.value)}, {"ci", {jnum(b0.lo), jnum(b0.hi)}}, {"method", b0.method},
+             {"first_mobile_model", onset_model_name(dg.model)}, {"why", b0.note}};
+    // Θ_f at the family's Θ_0 where it is resolved (at high Re_p this is the fitted collapse).
+    const auto at_0 = fw.regime == "high_re_p"
+                          ? fitted
+                          : collapse_rows(f, fails, "theta_f", "theta_0", b0.determined(), "W H_eff",
+                                          conf, rep, Interval{b0.lo, b0.hi});
+    for (const auto& [kind, fit] : {std::pair{"theta_c", &at_c}, std::pair{"theta_0", &at_0},
+                                    std::pair{"fitted", &fitted}}) {
+      fw.alpha[kind] = *fit ? (*fit)->alpha : kNaN;
+      fw.location[kind] = *fit ? (*fit)->location : kNaN;
     }
   }
   return out;
@@ -167,46 +293,43 @@ std::map<Key, BoundaryRow> theta_0_step(const RunGroups& g, double conf, Report&
   const double zq = normal_quantile(conf);
   for (const auto& [k, rs] : g.b) {
     BoundaryRow b, bmin, bm;
-    std::vector<double> firsts;
-    double ramp = kNaN;
-    for (const RunRecord* r : rs) {
-      const double f = g.events.at(r).first_mobile_theta;
-      if (std::isfinite(f)) {
-        firsts.push_back(f);
-        if (!(f >= bmin.value)) bmin.value = f, ramp = r->ramp_fraction;
-      }
-    }
+    const std::vector<FirstMobile> firsts = first_mobilisations(rs, g);
     b.n = bmin.n = bm.n = firsts.size();
-    b.method = "weibull_location";
+    b.method = fmt::format("quantile_{:g}", kOnsetQuantile);
     bmin.method = "min_over_runs";
     if (firsts.empty()) {
       b.note = bmin.note = "no run was ever mobilised";
     } else {
-      // Θ_0: the location of a Weibull law of the runs' lowest mobilising Θ (weibull_collapse.hpp,
-      // one size), with its profile-likelihood interval; the minimum is a bound only.
-      try {
-        if (firsts.size() < kMinOnsetRuns)
-          throw std::invalid_argument(fmt::format(
-              "{} mobilised runs, fewer than the {} a Weibull location needs", firsts.size(),
-              kMinOnsetRuns));
-        const OnsetThreshold t = estimate_onset_threshold({{firsts, 1.0}}, conf);
-        b.value = t.theta_0.value, b.se = t.theta_0.std_error;
-        b.lo = t.theta_0.ci.lo, b.hi = t.theta_0.ci.hi;
-        b.note = "location of a Weibull law of the runs' lowest mobilising Θ (profile-likelihood "
-                 "interval" + std::string(t.fit.location_open_below ? ", open below)" : ")");
-      } catch (const std::exception& ex) {
-        b.note = "not estimated: " + what(ex);
-      }
-      bmin.hi = bmin.value;
-      bmin.lo = bmin.value / (1 + ramp);
+      // Θ_0 of this bed: a low quantile of the runs' lowest mobilising Θ with its
+      // distribution-free interval (onset.hpp); the minimum is a bound only.
+      const OnsetQuantile q = onset_quantile(firsts, kOnsetQuantile, conf);
+      b.value = q.value, b.lo = q.ci.lo, b.hi = q.ci.hi;
+      b.se = std::isfinite(q.value) ? 0.5 * (b.hi - b.lo) : kNaN;
+      b.note = fmt::format(
+          "the {:g}-quantile of the runs' lowest mobilising Θ (middle of the ramp step), "
+          "distribution-free interval [X_({}), X_({})]",
+          kOnsetQuantile, q.lower_rank, q.upper_rank);
+      if (q.open_below)
+        b.note = fmt::format("{}: {} runs, too few for a lower end of the {:g}-quantile's "
+                             "interval (it needs (1 − {:g})^n <= {:g}); the lowest mobilising Θ "
+                             "is a bound",
+                             q.open_above ? std::string("unresolved")
+                                          : fmt::format("a bound only, Θ_0 <= {:.4g}", b.hi),
+                             firsts.size(), kOnsetQuantile, kOnsetQuantile, 0.5 * (1 - conf));
+      const FirstMobile& lowest = *std::min_element(
+          firsts.begin(), firsts.end(), [](const auto& x, const auto& y) { return x.theta < y.theta; });
+      bmin.value = bmin.hi = lowest.theta;
+      bmin.lo = lowest.lower();
       bmin.se = 0.5 * (bmin.hi - bmin.lo);
       bmin.note = "a bound, not an estimate: the lowest Θ of a temporary or permanent event (the "
                   "ramp step below it did not mobilise: ci = one ramp step); it can only fall as "
                   "runs are added";
       bm.method = "mean_over_runs";
-      bm.value = mean(firsts);
-      if (firsts.size() >= 2) {
-        bm.se = standard_error(firsts);
+      std::vector<double> values;
+      for (const FirstMobile& f : firsts) values.push_back(f.theta);
+      bm.value = mean(values);
+      if (values.size() >= 2) {
+        bm.se = standard_error(values);
         bm.lo = bm.value - zq * bm.se;
         bm.hi = bm.value + zq * bm.se;
       }

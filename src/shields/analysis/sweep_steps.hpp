@@ -31,9 +31,12 @@ inline std::string num(double v) { return detail::format_number(v); }
 inline std::string num(std::size_t v) { return std::to_string(v); }
 inline json jnum(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-// Θ_0's estimate (a Weibull location, docs/analysis.md §1b) is made from this many runs' lowest
-// mobilising Θ or more; below, only its bound theta_0_min is given.
+// A collapse of the runs' lowest mobilising Θ (docs/analysis.md §1b) is fitted from this many runs
+// or more.
 inline constexpr std::size_t kMinOnsetRuns = 10;
+// Θ_0 of one bed (docs/analysis.md §1c): this quantile of its runs' lowest mobilising Θ, the lower
+// quartile, whose distribution-free 95 % interval closes from 13 runs on.
+inline constexpr double kOnsetQuantile = 0.25;
 
 // Re_p at Θ of a system with drag rate Γ (Model::particle_reynolds).
 double re_p(double rep_factor, double theta, double gamma);
@@ -81,8 +84,9 @@ struct BoundaryRow {
   std::string method, note;
   std::size_t n = 0;
   // The value where it can serve as a location or critical point of another fit: NaN when its
-  // interval is open below (a Weibull location the data leave undetermined, lo = −inf).
-  double determined() const { return std::isinf(lo) ? kNaN : value; }
+  // interval is open (a Weibull location the data leave undetermined, lo = −inf) or the value is
+  // negative (a Shields number is not).
+  double determined() const { return std::isinf(lo) || std::isinf(hi) || !(value >= 0) ? kNaN : value; }
 };
 
 // What a protocol-B system contributes to the effective-size fit.
@@ -121,7 +125,8 @@ std::vector<std::string> family_row(const FamilyKey& f, std::vector<std::string>
 
 // What a family's Weibull collapse (family_weibull_step) gives the later steps.
 struct FamilyWeibull {
-  BoundaryRow theta_0;                 // the location of the lowest mobilising Θ's collapse
+  BoundaryRow theta_0;  // Θ_0 as the study means it (docs/analysis.md §1c), method says which
+  std::string regime;   // high_re_p, low_re_p or undecided
   std::map<std::string, double> alpha;  // α of the Θ_f collapse, per location kind
   std::map<std::string, double> location;
 };

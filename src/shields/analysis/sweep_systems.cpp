@@ -211,7 +211,7 @@ void mobilization_power_laws(const Key& k, const SystemSamples& s, const Boundar
       note = "not fitted: " + what(ex);
     }
   } else {
-    note = std::isfinite(b0.value) ? "not fitted: Θ_0 undetermined (its interval is open below)"
+    note = std::isfinite(b0.value) ? "not fitted: this bed's Θ_0 is a bound only (its interval is open)"
                                    : "not fitted: no Θ_0";
   }
   rep.add_power_law(k, "mobilization_time", "theta_0", g, note);
@@ -219,26 +219,16 @@ void mobilization_power_laws(const Key& k, const SystemSamples& s, const Boundar
 
 // The Weibull locations: Θ_c (of the matching A system), Θ_0, and a fitted one.
 std::vector<std::tuple<std::string, double, std::string>> weibull_locations(
-    const Key& k, const std::vector<double>& samples, const std::map<Key, BoundaryRow>& theta_c,
-    const BoundaryRow& b0) {
+    const Key& k, const std::map<Key, BoundaryRow>& theta_c) {
   std::vector<std::tuple<std::string, double, std::string>> locs;
   auto tc = theta_c_for(theta_c, k);
   locs.emplace_back("theta_c", tc ? tc->second.value : kNaN,
                     tc ? "Θ_c of " + tc->first.label() : "no Θ_c for this Γ and b");
-  // Θ_0 is the Θ of some run's first mobilisation, so it can equal that run's Θ_f (a first
-  // mobilisation that was permanent); the location must lie below every sample, so then the
-  // lower end of Θ_0's interval (the ramp step below, which did not mobilise) is used.
-  double l0 = b0.determined();
-  std::string why0 = std::isfinite(l0) ? ""
-                     : std::isfinite(b0.value) ? "Θ_0 undetermined (its interval is open below)"
-                                               : "no Θ_0";
-  if (std::isfinite(l0) && !samples.empty() &&
-      *std::min_element(samples.begin(), samples.end()) <= l0) {
-    l0 = b0.lo;
-    why0 = "Θ_0 equals the smallest Θ_f: location at the lower end of its interval (the ramp "
-           "step below)";
-  }
-  locs.emplace_back("theta_0", l0, why0);
+  // Θ_0 of one bed is a quantile of its first mobilisations (docs/analysis.md §1c), not a
+  // location below its Θ_f: the location Θ_0 is the family's, in its collapse.
+  locs.emplace_back("theta_0", kNaN,
+                    "a bed's own Θ_0 is a quantile of its first mobilisations, not a location "
+                    "below its Θ_f: Θ_0 as a location is the family's (weibull_family.csv)");
   locs.emplace_back("fitted", kNaN, "");
   return locs;
 }
@@ -276,14 +266,14 @@ std::optional<WeibullFit> weibull_fit(const std::vector<double>& samples, const 
 
 // Weibull fits of Θ_f at each location: weibull.csv, weibull_collapse.csv.
 void weibull_fits(const Key& k, const std::vector<double>& samples, const SizeData& sd,
-                  const std::map<Key, BoundaryRow>& theta_c, const BoundaryRow& b0,
-                  const SweepAnalysisOptions& options, Report& rep) {
+                  const std::map<Key, BoundaryRow>& theta_c, const SweepAnalysisOptions& options,
+                  Report& rep) {
   BootstrapOptions bo;
   bo.n_boot = options.n_boot;
   bo.seed = options.seed;
   bo.confidence = options.confidence;
   auto ecdf = samples.size() ? empirical_cdf(samples) : EmpiricalCdf{};
-  for (const auto& [kind, loc, why] : weibull_locations(k, samples, theta_c, b0)) {
+  for (const auto& [kind, loc, why] : weibull_locations(k, theta_c)) {
     std::string note;
     const std::optional<WeibullFit> f = weibull_fit(samples, kind, loc, why, bo, note);
     if (!f) {
@@ -367,7 +357,7 @@ std::vector<SizeData> systems_b_step(const RunGroups& g, const std::map<Key, Bou
     sd.n_f = s.theta_f.size();
     if (s.theta_f.size() >= 1) sd.mean_f = mean(s.theta_f);
     if (s.theta_f.size() >= 2) sd.se_f = standard_error(s.theta_f);
-    weibull_fits(k, s.theta_f, sd, theta_c, b0, options, rep);
+    weibull_fits(k, s.theta_f, sd, theta_c, options, rep);
     failure_depth_histogram(k, s.depths, options.depth_bin, rep);
     if (!s.heffs.empty()) {
       sd.h_eff = mean(s.heffs);
@@ -383,8 +373,9 @@ std::vector<SizeData> systems_b_step(const RunGroups& g, const std::map<Key, Bou
 
 namespace {
 
-// The common Weibull location of a (Γ, b) family: Θ_c if below every Θ_f of the family, else the
-// family's Θ_0 (the location of its collapse of the lowest mobilising Θ). `kind` names it.
+// The common Weibull location of a (Γ, b) family, as its regime calls for (docs/analysis.md §1c):
+// the family's Θ_0 at high Re_p, Θ_c otherwise, where it lies below every Θ_f of the family.
+// `kind` names it.
 double family_location(const std::vector<const SizeData*>& members, const RunGroups& g,
                        const std::map<Key, BoundaryRow>& theta_c, const FamilyWeibull& fw,
                        std::string& kind) {
@@ -393,13 +384,15 @@ double family_location(const std::vector<const SizeData*>& members, const RunGro
   for (const SizeData* s : members)
     for (const RunRecord* r : g.b.at(s->k))
       if (r->outcome() == RunOutcome::Failed && !(r->theta_failure >= min_f)) min_f = r->theta_failure;
-  if (tc.has_value() && min_f > tc->second.value) {
+  if (fw.regime == "high_re_p") {
+    if (const double t0 = fw.theta_0.determined(); std::isfinite(t0) && min_f > t0) {
+      kind = "theta_0";
+      return t0;
+    }
+  } else if (tc.has_value() && std::isfinite(tc->second.determined()) &&
+             min_f > tc->second.value) {
     kind = "theta_c";
     return tc->second.value;
-  }
-  if (const double t0 = fw.theta_0.determined(); std::isfinite(t0) && min_f > t0) {
-    kind = "theta_0";
-    return t0;
   }
   return kNaN;
 }
@@ -429,17 +422,19 @@ std::optional<FixedPrefactorXiFit> study_xi(const FamilyKey& gb,
     }
   }
   const bool ok = fit.has_value();
+  // An unresolved ξ has bounds, not a value (docs/analysis.md §4).
+  const double xi_value = ok && fit->xi_resolved ? fit->xi.value : kNaN;
   t.study_fit.rows.push_back(
       {num(gb.first), num(gb.second), kind, num(loc), num(alpha), num(pts.size()),
        num(ok ? fit->prefactor.value : kNaN), num(ok ? fit->prefactor.ci.lo : kNaN),
        num(ok ? fit->prefactor.ci.hi : kNaN), num(ok ? fit->prefactor_width : kNaN),
-       num(ok ? fit->n_prefactor : 0), num(ok ? fit->xi.value : kNaN),
+       num(ok ? fit->n_prefactor : 0), num(xi_value),
        num(ok ? fit->xi.ci.lo : kNaN), num(ok ? fit->xi.ci.hi : kNaN),
        ok ? (fit->xi_resolved ? "1" : "0") : "", num(ok ? fit->chi2 : kNaN),
        num(ok ? fit->dof : 0), num(ok ? fit->error_scale : kNaN), note});
   rep.summary["finite_size_study"].push_back(
       json{{"gamma", gb.first}, {"b", gb.second}, {"location_kind", kind},
-           {"xi", jnum(ok ? fit->xi.value : kNaN)},
+           {"xi", jnum(xi_value)},
            {"xi_ci", {jnum(ok ? fit->xi.ci.lo : kNaN), jnum(ok ? fit->xi.ci.hi : kNaN)}},
            {"prefactor", jnum(ok ? fit->prefactor.value : kNaN)}, {"note", note}});
   if (!ok) {
@@ -447,14 +442,21 @@ std::optional<FixedPrefactorXiFit> study_xi(const FamilyKey& gb,
                                 gb.first, gb.second, note));
     return fit;
   }
-  lines.push_back(fmt::format("Γ={} b={}: ξ (C from W = {}) = {:.4g} [{:.4g}, {:.4g}]{}", gb.first,
-                              gb.second, fit->prefactor_width, fit->xi.value, fit->xi.ci.lo,
-                              fit->xi.ci.hi, fit->xi_resolved ? "" : " (" + note + ")"));
+  lines.push_back(fit->xi_resolved
+                      ? fmt::format("Γ={} b={}: ξ (C from W = {}) = {:.4g} [{:.4g}, {:.4g}]",
+                                    gb.first, gb.second, fit->prefactor_width, fit->xi.value,
+                                    fit->xi.ci.lo, fit->xi.ci.hi)
+                      : fmt::format("Γ={} b={}: ξ (C from W = {}) unresolved, within [{:.4g}, "
+                                    "{:.4g}] ({})",
+                                    gb.first, gb.second, fit->prefactor_width, fit->xi.ci.lo,
+                                    fit->xi.ci.hi, note));
   for (std::size_t i = 0, j = 0; i < members.size(); ++i) {
     const SizeData* s = members[i];
     if (j >= pts.size() || pts[j].width != s->k.width || pts[j].effective_height != s->h_eff)
       continue;
-    const double model = fit->xi.value > 0 ? -std::expm1(-s->k.width / fit->xi.value) : kNaN;
+    const double model = std::isfinite(xi_value) && xi_value > 0
+                             ? -std::expm1(-s->k.width / xi_value)
+                             : kNaN;
     t.zeta.rows.push_back(row(s->k, {num(s->h_eff), num(s->mean_f), num(s->se_f),
                                      num(fit->zeta[j]), num(fit->zeta_se[j]), num(model),
                                      std::isnan(fit->zeta[j]) ? "1" : "0"}));
