@@ -154,11 +154,12 @@ TEST(SweepSteps, StoppingTimeMeansLeaveOutCensoredThetasAndFitTheExponent) {
     runs.push_back(run(fmt_id(seed, 0.5), "A", "mobile", 0.5));
     runs.back().seed = seed;
   }
+  for (RunRecord& r : runs) r.t_max = 100;  // a mobile run's horizon
   const RunGroups g = group_runs(runs);
   Report rep({}, runs.size(), 0.95);
   const auto theta_c = theta_c_step(g, 0.95, rep);  // the gap [0.35, 0.5]
   stopping_means_step(g, theta_c, 0.95, rep);
-  ASSERT_EQ(rep.power_law_means.rows.size(), 2u);
+  ASSERT_EQ(rep.power_law_means.rows.size(), 4u);
   EXPECT_EQ(cell(rep.power_law_means, 0, "critical_kind"), "fitted");
   EXPECT_EQ(cell(rep.power_law_means, 0, "n_points"), "5");
   EXPECT_EQ(cell(rep.power_law_means, 0, "n_excluded_points"), "2");  // Θ = 0.35 and 0.5
@@ -173,6 +174,18 @@ TEST(SweepSteps, StoppingTimeMeansLeaveOutCensoredThetasAndFitTheExponent) {
             std::string::npos)
       << cell(rep.power_law_means, 1, "note");
   EXPECT_EQ(rep.power_law_mean_points.rows.size(), 7u);
+  // The censored likelihood keeps Θ = 0.35 (its mobile replica enters at its horizon) and leaves
+  // out Θ = 0.5, where no replica stopped.
+  EXPECT_EQ(cell(rep.power_law_means, 2, "critical_kind"), "fitted_censored");
+  EXPECT_EQ(cell(rep.power_law_means, 2, "n_points"), "6");
+  EXPECT_EQ(cell(rep.power_law_means, 2, "n_censored_runs"), "1");
+  EXPECT_NEAR(std::stod(cell(rep.power_law_means, 2, "exponent")), 1.5, 0.05)
+      << cell(rep.power_law_means, 2, "note");
+  EXPECT_NEAR(std::stod(cell(rep.power_law_means, 2, "critical")), 0.4, 0.01);
+  EXPECT_EQ(cell(rep.power_law_means, 3, "critical_kind"), "theta_c_censored");
+  EXPECT_EQ(cell(rep.power_law_means, 3, "exponent"), "");
+  EXPECT_NE(cell(rep.power_law_means, 3, "note").find("needs >= 3 values of x"), std::string::npos)
+      << cell(rep.power_law_means, 3, "note");
 }
 
 // A family of three sizes whose Θ_f follow the weakest-link law: the collapse recovers α, and the

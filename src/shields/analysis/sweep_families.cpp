@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "shields/analysis/censored_power_law.hpp"
 #include "shields/analysis/onset.hpp"
 #include "shields/analysis/replica_power_law.hpp"
 #include "shields/analysis/stats.hpp"
@@ -396,6 +397,79 @@ std::vector<ReplicaPoint> stopping_replicas(const Key& k, const std::vector<cons
   return out;
 }
 
+// The replicas of t_s − t_s0 of one bed at each Θ for the censored likelihood: the stopped runs'
+// values, and for each run still mobile at t_max its horizon t_max − t_s0.
+std::vector<CensoredReplicas> stopping_censored(const Key& k, const std::vector<const RunRecord*>& rs,
+                                                const RunGroups& g) {
+  std::map<double, CensoredReplicas> at;
+  for (const RunRecord* r : rs) {
+    auto it = g.ts0.find({k, r->seed});
+    if (it == g.ts0.end()) continue;
+    CensoredReplicas& p = at.try_emplace(r->theta, CensoredReplicas{r->theta, {}, {}}).first->second;
+    if (r->outcome() == RunOutcome::Mobile && r->t_max > it->second)
+      p.horizons.push_back(r->t_max - it->second);
+    else if (r->outcome() == RunOutcome::Rest && r->t_stop > it->second)
+      p.y.push_back(r->t_stop - it->second);
+  }
+  std::vector<CensoredReplicas> out;
+  for (auto& [th, p] : at) out.push_back(p);
+  return out;
+}
+
+// The censored-likelihood rows of power_law_means.csv: x_c fitted, and x_c = Θ_c propagated.
+void censored_stopping_fits(Report& rep, const std::vector<std::string>& key_cells,
+                            const std::string& scope, const std::vector<CensoredReplicas>& pts,
+                            const BoundaryRow* tc, double conf) {
+  auto put = [&](const std::string& kind, const std::optional<CensoredPowerLawFit>& f,
+                 const std::string& note) {
+    std::vector<std::string> c = key_cells;
+    std::vector<std::string> extra;
+    if (!f) {
+      extra = {scope, "t_stop_excess", kind};
+      extra.resize(24, "");
+      extra.push_back(note);
+    } else {
+      extra = {scope, "t_stop_excess", kind, num(f->exponent.value), num(f->exponent.ci.lo),
+               num(f->exponent.ci.hi), num(f->amplitude.value), "", "", num(f->critical.value),
+               num(f->critical.ci.lo), num(f->critical.ci.hi), "", "", "", num(f->n_x), "0",
+               num(f->n_censored), "", "", "", "1", "", "",
+               fmt::format("censored likelihood on {} replicas ({} never stopped, entered at "
+                           "their horizon), scatter σ of ln t = {:.3g}{}",
+                           f->n_ended + f->n_censored, f->n_censored, f->scatter.value,
+                           note.empty() ? "" : "; " + note)};
+    }
+    c.insert(c.end(), extra.begin(), extra.end());
+    rep.power_law_means.rows.push_back(c);
+  };
+  std::optional<CensoredPowerLawFit> fit;
+  std::string note;
+  try {
+    fit = fit_censored_power_law(pts, PowerLawSide::below, std::nullopt, conf);
+    if (fit->critical_open) {
+      note = "unresolved: x_c's interval is open above, so is the exponent's";
+      fit.reset();
+    }
+  } catch (const std::exception& ex) {
+    note = "not fitted: " + what(ex);
+  }
+  put("fitted_censored", fit, note);
+  fit.reset();
+  note.clear();
+  if (!tc || !std::isfinite(tc->determined()) || !std::isfinite(tc->lo) || !std::isfinite(tc->hi)) {
+    note = "not fitted: no Θ_c with an interval";
+  } else {
+    try {
+      fit = fit_censored_power_law(pts, PowerLawSide::below,
+                                   Estimate{tc->value, tc->se, {tc->lo, tc->hi}}, conf);
+      note = fmt::format("x_c = Θ_c = {:.4g}, its interval [{:.4g}, {:.4g}] propagated", tc->value,
+                         tc->lo, tc->hi);
+    } catch (const std::exception& ex) {
+      note = "not fitted: " + what(ex);
+    }
+  }
+  put("theta_c_censored", fit, note);
+}
+
 // Fitted x_c, and x_c = Θ_c with Θ_c's interval propagated.
 void stopping_fits(Report& rep, const std::vector<std::string>& key_cells, const std::string& scope,
                    const std::vector<ReplicaPoint>& pts, const BoundaryRow* tc, double conf,
@@ -437,6 +511,8 @@ void stopping_means_step(const RunGroups& g, const std::map<Key, BoundaryRow>& t
     families[{k.gamma, k.b}].push_back(k);
     const auto pts = stopping_replicas(k, rs, g, 0);
     stopping_fits(rep, row(k, {}), "system", pts, &theta_c.at(k), conf, {k});
+    censored_stopping_fits(rep, row(k, {}), "system", stopping_censored(k, rs, g), &theta_c.at(k),
+                           conf);
   }
   // Several beds of one fluid: fitted together, with the test that their curves are the same;
   // x_c from the Θ_c of the largest bed.
