@@ -351,27 +351,27 @@ namespace {
 void add_means_fit(Report& rep, const std::vector<std::string>& key_cells,
                    const std::string& scope, const std::string& quantity, const std::string& kind,
                    const std::optional<ReplicaPowerLawFit>& f, const std::string& note,
-                   const std::vector<Key>& beds) {
+                   const std::vector<Key>& beds, bool resolved = true) {
   auto with_key = [&](std::vector<std::string> extra) {
     std::vector<std::string> c = key_cells;
     c.insert(c.end(), extra.begin(), extra.end());
     return c;
   };
-  if (!f) {
+  if (!f || !resolved) {  // no numbers: the note says why (the means are still written below)
     std::vector<std::string> c = {scope, quantity, kind};
     c.resize(24, "");
     c.push_back(note);
     rep.power_law_means.rows.push_back(with_key(c));
-    return;
-  }
-  rep.power_law_means.rows.push_back(with_key(
+  } else {
+    rep.power_law_means.rows.push_back(with_key(
       {scope, quantity, kind, num(f->exponent.value), num(f->exponent.ci.lo),
        num(f->exponent.ci.hi), num(f->amplitude.value), num(f->amplitude.ci.lo),
        num(f->amplitude.ci.hi), num(f->critical.value), num(f->critical.ci.lo),
        num(f->critical.ci.hi), "", "", "", num(f->n_points), num(f->n_excluded_points),
        num(f->n_censored_runs), num(f->dof), num(f->chi2), num(f->error_scale), num(f->n_groups),
        num(f->same_f), num(f->same_p), note}));
-  if (kind != "fitted") return;  // the points once per scope
+  }
+  if (!f || kind != "fitted") return;  // the points once per scope
   for (const ReplicaMean& m : f->means)
     rep.power_law_mean_points.rows.push_back(with_key(
         {scope, quantity, beds.at(m.group).label(), num(m.x), num(m.mean), num(m.sd), num(m.n),
@@ -446,7 +446,9 @@ void censored_stopping_fits(Report& rep, const std::vector<std::string>& key_cel
   try {
     fit = fit_censored_power_law(pts, PowerLawSide::below, std::nullopt, conf);
     if (fit->critical_open) {
-      note = "unresolved: x_c's interval is open above, so is the exponent's";
+      note = fmt::format("unresolved: x_c's interval is open above (x_c >= {:.4g}), so is the "
+                         "exponent's",
+                         fit->critical.ci.lo);
       fit.reset();
     }
   } catch (const std::exception& ex) {
@@ -478,11 +480,15 @@ void stopping_fits(Report& rep, const std::vector<std::string>& key_cells, const
   std::string note;
   try {
     fit = fit_replica_power_law(pts, PowerLawSide::below, std::nullopt, conf);
-    if (fit->critical_open) note = "x_c's interval is open above";
+    if (fit->critical_open)  // a bound on x_c, and no exponent to report
+      note = fmt::format("unresolved: x_c's interval is open above (x_c >= {:.4g}), so is the "
+                         "exponent's",
+                         fit->critical.ci.lo);
   } catch (const std::exception& ex) {
     note = "not fitted: " + what(ex);
   }
-  add_means_fit(rep, key_cells, scope, "t_stop_excess", "fitted", fit, note, beds);
+  add_means_fit(rep, key_cells, scope, "t_stop_excess", "fitted", fit, note, beds,
+                fit && !fit->critical_open);
   fit.reset();
   note.clear();
   if (!tc || !std::isfinite(tc->value) || !std::isfinite(tc->lo) || !std::isfinite(tc->hi)) {
