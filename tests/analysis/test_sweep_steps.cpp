@@ -224,12 +224,62 @@ TEST(SweepSteps, FamilyCollapseRecoversTheShapeAndLocatesThetaZero) {
   EXPECT_NEAR(f.alpha.at("fitted"), 3.0, 0.6);
   EXPECT_TRUE(std::isnan(f.alpha.at("theta_c")));  // no protocol-A system
   EXPECT_EQ(f.regime, "undecided");                // and so no Θ_c to tell the regime
-  // first_mobile fitted, then Θ_f at theta_c (not fitted), fitted and theta_0.
-  ASSERT_EQ(rep.weibull_family.rows.size(), 4u);
+  // first_mobile fitted, then Θ_f at theta_c (not fitted), fitted and theta_0, and the readings
+  // at the regime's location (none here: no Θ_c).
+  ASSERT_EQ(rep.weibull_family.rows.size(), 6u);
+  EXPECT_EQ(cell(rep.weibull_family, 4, "size_measure"), "pooled_rescaled");
+  EXPECT_EQ(cell(rep.weibull_family, 5, "size_measure"), "mean_scaling");
+  EXPECT_EQ(cell(rep.weibull_family, 5, "alpha"), "");
   EXPECT_EQ(cell(rep.weibull_family, 2, "location_kind"), "fitted");
   EXPECT_EQ(cell(rep.weibull_family, 2, "lr_dof"), "2");
   EXPECT_EQ(cell(rep.weibull_family, 2, "n_samples"), "300");
   EXPECT_EQ(cell(rep.weibull_family, 3, "location_kind"), "theta_0");
   EXPECT_EQ(cell(rep.boundaries, 0, "quantity"), "theta_0_family");
   EXPECT_EQ(cell(rep.boundaries, 1, "quantity"), "regime");
+}
+
+// The same family beside a protocol-A Θ_c: below the Θ_f collapse's location (high Re_p, Θ_0 is
+// that location) or consistent with it (low Re_p, the readings at Θ_c).
+TEST(SweepSteps, TheRegimeIsDecidedFromTheThetaFLocationAgainstThetaC) {
+  const std::vector<double> widths{10.0, 20.0, 40.0};
+  std::vector<RunRecord> runs;
+  std::vector<SizeData> sizes;
+  for (std::size_t s = 0; s < widths.size(); ++s) {
+    const double m = widths[s] * 2.0;
+    for (double v : sample_weibull({3.0, 0.2 * std::pow(m, -1 / 3.0), 0.3}, 100, 7 + s)) {
+      runs.push_back(run("b" + std::to_string(runs.size()), "B", "failed", 0.0));
+      runs.back().width = widths[s];
+      runs.back().theta_failure = v;
+    }
+    SizeData sd;
+    sd.k = key_of(runs.back());
+    sd.h_eff = 2.0;
+    sizes.push_back(sd);
+  }
+  RunGroups g = group_runs(runs);
+  for (std::size_t i = 0; i < runs.size(); ++i) g.events[&runs[i]].first_mobile_theta = runs[i].theta_failure;
+  Key ka = sizes.front().k;  // a protocol-A bed of the same fluid
+  ka.width = 25;
+  for (const auto& [tc, regime] : {std::pair{0.2, "high_re_p"}, std::pair{0.3, "low_re_p"}}) {
+    SCOPED_TRACE(regime);
+    std::map<Key, BoundaryRow> theta_c;
+    theta_c[ka] = BoundaryRow{tc, 0.005, tc - 0.01, tc + 0.001, "gap_midpoint", "", 20};
+    Report rep({}, runs.size(), 0.95);
+    const FamilyWeibull f = family_weibull_step(sizes, g, theta_c, 0.95, rep).at({1.0, 4.0});
+    EXPECT_EQ(f.regime, regime);
+    bool pooled = false;
+    for (std::size_t r = 0; r < rep.weibull_family.rows.size(); ++r)
+      if (cell(rep.weibull_family, r, "size_measure") == "pooled_rescaled") {
+        pooled = true;
+        EXPECT_EQ(cell(rep.weibull_family, r, "location_kind"),
+                  std::string(regime) == "high_re_p" ? "theta_0" : "theta_c");
+        EXPECT_NEAR(std::stod(cell(rep.weibull_family, r, "alpha")), 3.0, 0.6);
+      }
+    EXPECT_TRUE(pooled);
+    if (std::string(regime) == "high_re_p") {
+      EXPECT_EQ(f.theta_0.method, "theta_f_collapse_location");
+      EXPECT_NEAR(f.theta_0.value, 0.3, 0.01);
+      EXPECT_GT(f.theta_0.lo, tc);
+    }
+  }
 }

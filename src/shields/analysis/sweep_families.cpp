@@ -12,6 +12,7 @@
 #include "shields/analysis/censored_power_law.hpp"
 #include "shields/analysis/onset.hpp"
 #include "shields/analysis/replica_power_law.hpp"
+#include "shields/analysis/rescaled_shape.hpp"
 #include "shields/analysis/stats.hpp"
 #include "shields/analysis/sweep_steps.hpp"
 #include "shields/analysis/weibull.hpp"
@@ -204,6 +205,61 @@ std::string regime_of(const std::optional<WeibullCollapseFit>& fitted,
   return "low_re_p";
 }
 
+// Rows of weibull_family.csv at a family's regime location (docs/analysis.md §1d): α as the
+// shape of the pooled rescaled Θ_f (size_measure pooled_rescaled) and from the across-size
+// scaling of the means (mean_scaling), with whether the two agree; and the joint collapse
+// without the widths W <= 12.5 (size_measure "W H_eff, W > 12.5").
+void regime_location_readings(
+    const FamilyKey& f, const std::vector<std::tuple<Key, std::vector<double>, double>>& fails,
+    const std::string& kind, double loc, double conf, Report& rep) {
+  std::vector<WeibullGroup> groups;
+  std::vector<std::tuple<Key, std::vector<double>, double>> wide;
+  for (const auto& [k, smp, m] : fails) {
+    if (smp.size() >= 3) groups.push_back({smp, m});
+    if (k.width > 12.5) wide.emplace_back(k, smp, m);
+  }
+  auto blank = [&](const std::string& measure, const std::string& note) {
+    rep.weibull_family.rows.push_back(family_row(
+        f, {"theta_f", kind, measure, "", "", "", num(loc), "", "", "", num(groups.size()), "",
+            "", "", "", "", "", note}));
+  };
+  if (!std::isfinite(loc)) {
+    for (const char* m : {"pooled_rescaled", "mean_scaling"})
+      blank(m, "not fitted: the regime's location is unresolved");
+  } else {
+    try {
+      const RescaledShapeFit r = fit_rescaled_shape(groups, loc, conf);
+      const std::string agree =
+          r.agree ? "the pooled shape and the across-size scaling agree"
+                  : fmt::format("the pooled shape {:.3g} [{:.3g}, {:.3g}] and the across-size "
+                                "scaling disagree: the sizes' scales do not shrink as M^(−1/α)",
+                                r.alpha_pooled.value, r.alpha_pooled.ci.lo, r.alpha_pooled.ci.hi);
+      rep.weibull_family.rows.push_back(family_row(
+          f, {"theta_f", kind, "pooled_rescaled", num(r.alpha_pooled.value),
+              num(r.alpha_pooled.ci.lo), num(r.alpha_pooled.ci.hi), num(loc), "", "", "",
+              num(r.n_sizes), num(r.n_samples), "", "", "", "", "",
+              "shape of the pooled (Θ_f − Θ_loc)/(Θ̄_f − Θ_loc), basic bootstrap interval; " +
+                  agree}));
+      if (r.scaling_open)
+        blank("mean_scaling",
+              fmt::format("unresolved: the slope of ln(Θ̄_f − Θ_loc) on ln M, {:.3g} [{:.3g}, "
+                          "{:.3g}], reaches 0: α >= {:.3g} only",
+                          r.slope, r.slope_ci.lo, r.slope_ci.hi, r.alpha_scaling.ci.lo));
+      else
+        rep.weibull_family.rows.push_back(family_row(
+            f, {"theta_f", kind, "mean_scaling", num(r.alpha_scaling.value),
+                num(r.alpha_scaling.ci.lo), num(r.alpha_scaling.ci.hi), num(loc), "", "", "",
+                num(r.n_sizes), num(r.n_samples), "", "", "", "", "",
+                fmt::format("−1/slope of ln(Θ̄_f − Θ_loc) on ln M_s, slope {:.3g} [{:.3g}, {:.3g}]; {}",
+                            r.slope, r.slope_ci.lo, r.slope_ci.hi, agree)}));
+    } catch (const std::exception& ex) {
+      for (const char* m : {"pooled_rescaled", "mean_scaling"}) blank(m, "not fitted: " + what(ex));
+    }
+  }
+  if (std::isfinite(loc) && wide.size() >= 2 && wide.size() < fails.size())
+    collapse_rows(f, wide, "theta_f", kind, loc, "W H_eff, W > 12.5", conf, rep);
+}
+
 }  // namespace
 
 std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeData>& sizes,
@@ -271,6 +327,11 @@ std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeDat
                           ? fitted
                           : collapse_rows(f, fails, "theta_f", "theta_0", b0.determined(), "W H_eff",
                                           conf, rep, Interval{b0.lo, b0.hi});
+    // At the regime's location: the literature's reading of α beside the joint collapse, and
+    // the collapse without the narrowest widths.
+    const bool high = fw.regime == "high_re_p";
+    const double loc = high ? b0.determined() : (c ? c->determined() : kNaN);
+    regime_location_readings(f, fails, high ? "theta_0" : "theta_c", loc, conf, rep);
     for (const auto& [kind, fit] : {std::pair{"theta_c", &at_c}, std::pair{"theta_0", &at_0},
                                     std::pair{"fitted", &fitted}}) {
       fw.alpha[kind] = *fit ? (*fit)->alpha : kNaN;
