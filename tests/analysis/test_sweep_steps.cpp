@@ -188,16 +188,14 @@ TEST(SweepSteps, StoppingTimeMeansLeaveOutCensoredThetasAndFitTheExponent) {
       << cell(rep.power_law_means, 3, "note");
 }
 
-// A family of three sizes whose Θ_f follow the weakest-link law: the collapse recovers α, and the
-// lowest mobilising Θ gives the family's Θ_0 below every sample.
-TEST(SweepSteps, FamilyCollapseRecoversTheShapeAndLocatesThetaZero) {
-  const std::vector<double> widths{10.0, 20.0, 40.0};  // H_eff = 2: M = 20, 40, 80
-  std::vector<RunRecord> runs;
-  std::vector<SizeData> sizes;
+// 100 protocol-B runs per width whose Θ_f follow the weakest-link law α = 3, Θ_loc = 0.3,
+// β = 0.2 M^(−1/3) with M = 2 W (H_eff = 2), and each width's SizeData.
+void weakest_link_family(const std::vector<double>& widths, std::vector<RunRecord>& runs,
+                         std::vector<SizeData>& sizes) {
+  runs.reserve(100 * widths.size());  // g.events keys the runs by address
   for (std::size_t s = 0; s < widths.size(); ++s) {
     const double m = widths[s] * 2.0;
-    const auto tf = sample_weibull({3.0, 0.2 * std::pow(m, -1 / 3.0), 0.3}, 100, 7 + s);
-    for (double v : tf) {
+    for (double v : sample_weibull({3.0, 0.2 * std::pow(m, -1 / 3.0), 0.3}, 100, 7 + s)) {
       runs.push_back(run("b" + std::to_string(runs.size()), "B", "failed", 0.0));
       runs.back().width = widths[s];
       runs.back().theta_failure = v;
@@ -207,6 +205,15 @@ TEST(SweepSteps, FamilyCollapseRecoversTheShapeAndLocatesThetaZero) {
     sd.h_eff = 2.0;
     sizes.push_back(sd);
   }
+}
+
+// A family of three sizes whose Θ_f follow the weakest-link law: the collapse recovers α, and the
+// lowest mobilising Θ gives the family's Θ_0 below every sample.
+TEST(SweepSteps, FamilyCollapseRecoversTheShapeAndLocatesThetaZero) {
+  const std::vector<double> widths{10.0, 20.0, 40.0};  // H_eff = 2: M = 20, 40, 80
+  std::vector<RunRecord> runs;
+  std::vector<SizeData> sizes;
+  weakest_link_family(widths, runs, sizes);
   RunGroups g = group_runs(runs);
   for (std::size_t s = 0; s < widths.size(); ++s) {  // the lowest mobilising Θ: Θ_0 = 0.25
     const auto t1 = sample_weibull({3.0, 0.15 * std::pow(widths[s] * 2.0, -1 / 3.0), 0.25}, 100,
@@ -241,21 +248,9 @@ TEST(SweepSteps, FamilyCollapseRecoversTheShapeAndLocatesThetaZero) {
 // The same family beside a protocol-A Θ_c: below the Θ_f collapse's location (high Re_p, Θ_0 is
 // that location) or consistent with it (low Re_p, the readings at Θ_c).
 TEST(SweepSteps, TheRegimeIsDecidedFromTheThetaFLocationAgainstThetaC) {
-  const std::vector<double> widths{10.0, 20.0, 40.0};
   std::vector<RunRecord> runs;
   std::vector<SizeData> sizes;
-  for (std::size_t s = 0; s < widths.size(); ++s) {
-    const double m = widths[s] * 2.0;
-    for (double v : sample_weibull({3.0, 0.2 * std::pow(m, -1 / 3.0), 0.3}, 100, 7 + s)) {
-      runs.push_back(run("b" + std::to_string(runs.size()), "B", "failed", 0.0));
-      runs.back().width = widths[s];
-      runs.back().theta_failure = v;
-    }
-    SizeData sd;
-    sd.k = key_of(runs.back());
-    sd.h_eff = 2.0;
-    sizes.push_back(sd);
-  }
+  weakest_link_family({10.0, 20.0, 40.0}, runs, sizes);
   RunGroups g = group_runs(runs);
   for (std::size_t i = 0; i < runs.size(); ++i) g.events[&runs[i]].first_mobile_theta = runs[i].theta_failure;
   Key ka = sizes.front().k;  // a protocol-A bed of the same fluid
