@@ -57,6 +57,20 @@ def finite(*v):
     return all(isinstance(x, float) and math.isfinite(x) for x in v)
 
 
+def with_interval(value, lo, hi, digits=2):
+    """'v [lo, hi]' with its interval; '(no interval)' where none was computed, and the bound
+    alone where the interval is open (a bound, not a value)."""
+    if not finite(value):
+        return "—"
+    if math.isinf(lo) and lo < 0:
+        return f"≤ {hi:.{digits}f} (open below)"
+    if math.isinf(hi):
+        return f"≥ {lo:.{digits}f} (open above)" if finite(lo) else "(open)"
+    if not finite(lo, hi):
+        return f"{value:.{digits}f} (no interval)"
+    return f"{value:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
 def by(rows, *keys):
     g = defaultdict(list)
     for r in rows:
@@ -421,10 +435,11 @@ def draw_family_collapse(ax, t, colour_of):
     ax.legend(fontsize=6, loc="upper left")
     ax.set_xlabel(r"$M\,((\Theta_f - \Theta_{loc})/\beta_1)^\alpha$, $M$ = " + fit["size_measure"])
     ax.set_ylabel(r"$-\ln(1 - C)$")
-    ax.set_title(rf"family collapse Γ={fit['gamma']:g}: $\alpha$={fit['alpha']:.2f} "
-                 rf"[{fit['alpha_lo']:.2f}, {fit['alpha_hi']:.2f}], "
-                 rf"$\Theta_{{loc}}$={fit['location']:.3g} ({fit['location_kind']}), "
-                 rf"LR p={fit['lr_p_value']:.2g}", fontsize=8)
+    lr = f"LR p={fit['lr_p_value']:.2g}" if finite(fit["lr_p_value"]) else "LR: 1 size"
+    ax.set_title(rf"family collapse Γ={fit['gamma']:g}: $\alpha$="
+                 + with_interval(fit["alpha"], fit["alpha_lo"], fit["alpha_hi"])
+                 + rf", $\Theta_{{loc}}$={fit['location']:.3g} ({fit['location_kind']}), {lr}",
+                 fontsize=8)
 
 
 def fig_weibull(t, out):
@@ -452,7 +467,7 @@ def fig_weibull(t, out):
         a1.plot(grid, [1 - math.exp(-(((x - w["location"]) / w["beta"]) ** w["alpha"])) for x in grid],
                 "-", marker="o", ms=4, markevery=[], color=p[0].get_color(),
                 label=rf"{system_label(rs[0])}: $\Theta_{{loc}}$={w['location']:.3g} ({kind}), "
-                      rf"$\alpha$={w['alpha']:.2f} [{w['alpha_lo']:.2f}, {w['alpha_hi']:.2f}]")
+                      + r"$\alpha$=" + with_interval(w["alpha"], w["alpha_lo"], w["alpha_hi"]))
     a1.set_xlabel(r"failure Shields number $\Theta_f$")
     a1.set_ylabel(r"$C(\Theta_f)$ (median ranks)")
     a1.set_title("Θ_f: data (points), Weibull ML fits (lines)")
@@ -493,8 +508,8 @@ def fig_weibull(t, out):
                 grid = [xs[0] * (xs[-1] / xs[0]) ** (k / 50) for k in range(51)]
                 a4.plot(grid, [f["amplitude"] * x ** (-f["exponent"]) for x in grid], "-",
                         color=p[0].get_color())
-                label = (f"{system_label(rs[0])}: exponent {f['exponent']:.2f} "
-                         f"[{f['exponent_lo']:.2f}, {f['exponent_hi']:.2f}]")
+                label = (f"{system_label(rs[0])}: exponent "
+                         + with_interval(f["exponent"], f["exponent_lo"], f["exponent_hi"]))
         # one entry per system: its points (marker) and fit (line)
         a4.plot([], [], "-o", ms=4, color=p[0].get_color(), label=label)
     if tm:
