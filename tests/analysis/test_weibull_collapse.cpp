@@ -11,6 +11,7 @@
 #include "shields/analysis/weibull.hpp"
 #include "shields/analysis/weibull_collapse.hpp"
 #include "test_helpers.hpp"
+#include <gsl/gsl_rng.h>
 
 namespace sa = shields::analysis;
 
@@ -157,3 +158,43 @@ TEST(WeibullCollapse, BadInputThrowsInvalidArgument) {
   EXPECT_INVALID_ARGUMENT(sa::fit_weibull_collapse({{{0.5, 0.6, 0.7, 0.8}, 1.0}}, std::nullopt),
                           "need at least 5 samples");
 }
+
+namespace shields::analysis {
+namespace {
+
+// ξ profiled jointly with the collapse: draws of the weakest-link law with M_s = W_eff H, W_eff =
+// W (1 − e^(−W/ξ)), ξ = 5, over the study's widths.
+TEST(WeibullCollapseXi, ProfilesXiJointlyAndCoversIt) {
+  const std::vector<double> widths = {3.125, 6.25, 12.5, 25, 50, 100};
+  gsl_rng* r = gsl_rng_alloc(gsl_rng_mt19937);
+  gsl_rng_set(r, 77);
+  const int sets = 30;
+  int covered = 0, resolved = 0;
+  for (int s = 0; s < sets; ++s) {
+    std::vector<WeibullGroup> g;
+    for (double w : widths) {
+      const double m = -std::expm1(-w / 5.0) * w * 4.0;
+      WeibullGroup gr{{}, 4.0};
+      for (int i = 0; i < 40; ++i)
+        gr.samples.push_back(0.38 + std::pow(-std::log(1 - gsl_rng_uniform(r)) / m, 1 / 2.6));
+      g.push_back(gr);
+    }
+    const XiCollapseFit f = fit_weibull_collapse_xi(g, widths, 0.38);
+    covered += f.xi_ci.contains(5.0);
+    resolved += f.xi_resolved;
+    if (!f.xi_resolved) EXPECT_TRUE(std::isnan(f.xi));
+    EXPECT_NEAR(f.fit.alpha, 2.6, 0.8);
+  }
+  gsl_rng_free(r);
+  EXPECT_GE(covered, 0.85 * sets);
+  EXPECT_GE(resolved, sets / 2);
+}
+
+TEST(WeibullCollapseXi, RefusesOneWidth) {
+  std::vector<WeibullGroup> g = {{{0.5, 0.6, 0.7}, 1.0}, {{0.5, 0.6, 0.8}, 1.0}};
+  EXPECT_THROW(fit_weibull_collapse_xi(g, {10.0, 10.0}, 0.3), std::invalid_argument);
+  EXPECT_THROW(fit_weibull_collapse_xi(g, {10.0}, 0.3), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace shields::analysis

@@ -28,6 +28,23 @@ std::vector<std::string> family_row(const FamilyKey& f, std::vector<std::string>
   return c;
 }
 
+// Why a collapse fit cannot give numbers to a table or to a later fit, or "" when it can: a
+// weakest-link scaling its likelihood-ratio test rejects, a fitted location whose interval is open
+// below, an α whose interval is open.
+std::string collapse_unresolved(const WeibullCollapseFit& fit, double conf) {
+  if (fit.n_groups > 1 && fit.lr_p_value < 1 - conf)
+    return fmt::format("rejected: the likelihood-ratio test of the weakest-link scaling gives "
+                       "p = {:.2g} < {:g}",
+                       fit.lr_p_value, 1 - conf);
+  if (fit.location_fitted && fit.location_open_below)
+    return fmt::format("unresolved: Θ_loc's interval is open below (Θ_loc <= {:.4g}), so is α's",
+                       fit.location_ci.hi);
+  if (!std::isfinite(fit.alpha_ci.hi) || !(fit.alpha_ci.lo > 0))
+    return fmt::format("unresolved: α's interval [{:.3g}, {:.3g}] is open", fit.alpha_ci.lo,
+                       fit.alpha_ci.hi);
+  return "";
+}
+
 namespace {
 
 std::string what(const std::exception& ex) { return ex.what(); }
@@ -54,23 +71,6 @@ std::vector<FirstMobile> first_mobilisations(const std::vector<const RunRecord*>
     if (const double f = g.events.at(r).first_mobile_theta; std::isfinite(f) && f > 0)
       v.push_back({f, r->ramp_fraction});
   return v;
-}
-
-// Why a collapse fit cannot give numbers to a table or to a later fit, or "" when it can: a
-// weakest-link scaling its likelihood-ratio test rejects, a fitted location whose interval is open
-// below, an α whose interval is open.
-std::string unresolved(const WeibullCollapseFit& fit, double conf) {
-  if (fit.n_groups > 1 && fit.lr_p_value < 1 - conf)
-    return fmt::format("rejected: the likelihood-ratio test of the weakest-link scaling gives "
-                       "p = {:.2g} < {:g}",
-                       fit.lr_p_value, 1 - conf);
-  if (fit.location_fitted && fit.location_open_below)
-    return fmt::format("unresolved: Θ_loc's interval is open below (Θ_loc <= {:.4g}), so is α's",
-                       fit.location_ci.hi);
-  if (!std::isfinite(fit.alpha_ci.hi) || !(fit.alpha_ci.lo > 0))
-    return fmt::format("unresolved: α's interval [{:.3g}, {:.3g}] is open", fit.alpha_ci.lo,
-                       fit.alpha_ci.hi);
-  return "";
 }
 
 // One collapse fit and its rows. `samples` per system with its size. A location given with an
@@ -124,7 +124,7 @@ std::optional<WeibullCollapseFit> collapse_rows(
                          location_ci.hi);
   }
   if (fit) {
-    if (const std::string why = unresolved(*fit, conf); !why.empty()) {
+    if (const std::string why = collapse_unresolved(*fit, conf); !why.empty()) {
       rep.weibull_family.rows.push_back(family_row(
           f, {sample, kind, size_measure, "", "", "", "", "", num(fit->location_ci.hi), "",
               num(fit->n_groups), num(fit->n_samples), num(fit->log_likelihood),

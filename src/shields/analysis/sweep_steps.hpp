@@ -20,6 +20,7 @@
 #include "shields/analysis/power_law.hpp"
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/analysis/sweep_io.hpp"
+#include "shields/analysis/weibull_collapse.hpp"
 
 namespace shields::analysis::steps {
 
@@ -122,6 +123,10 @@ std::vector<std::string> row(const Key& k, std::vector<std::string> extra);
 using FamilyKey = std::pair<double, double>;  // (Γ, b)
 std::string family_label(const FamilyKey& f);
 std::vector<std::string> family_row(const FamilyKey& f, std::vector<std::string> extra);
+
+// Why a collapse fit cannot give numbers to a table or to a later fit (docs/analysis.md §1c), or
+// "" when it can.
+std::string collapse_unresolved(const WeibullCollapseFit& fit, double conf);
 
 // What a family's Weibull collapse (family_weibull_step) gives the later steps.
 struct FamilyWeibull {

@@ -11,6 +11,7 @@
 #include "shields/analysis/stats.hpp"
 #include "shields/analysis/sweep_steps.hpp"
 #include "shields/analysis/weibull.hpp"
+#include "shields/analysis/weibull_collapse.hpp"
 
 namespace shields::analysis::steps {
 
@@ -465,6 +466,67 @@ std::optional<FixedPrefactorXiFit> study_xi(const FamilyKey& gb,
   return fit;
 }
 
+// The Θ_f collapse with ξ profiled jointly (fit_weibull_collapse_xi) at the family's location: a
+// weibull_family.csv row with size measure "W_eff(ξ profiled) H_eff" and ξ (or its bound) in the
+// note and the summary.
+void joint_xi_collapse(const FamilyKey& gb, const std::vector<const SizeData*>& members,
+                       const RunGroups& g, const std::string& kind, double loc, double conf,
+                       Report& rep, std::vector<std::string>& lines) {
+  std::vector<WeibullGroup> groups;
+  std::vector<double> widths;
+  for (const SizeData* s : members) {
+    WeibullGroup gr{{}, s->h_eff};
+    for (const RunRecord* r : g.b.at(s->k))
+      if (r->outcome() == RunOutcome::Failed && std::isfinite(r->theta_failure))
+        gr.samples.push_back(r->theta_failure);
+    if (gr.samples.size() >= 2 && s->h_eff > 0) groups.push_back(gr), widths.push_back(s->k.width);
+  }
+  const std::string measure = "W_eff(ξ profiled) H_eff";
+  std::string note;
+  std::optional<XiCollapseFit> x;
+  if (!std::isfinite(loc)) {
+    note = "not fitted: no resolved location for this family";
+  } else {
+    try {
+      x = fit_weibull_collapse_xi(groups, widths, loc, conf);
+    } catch (const std::exception& ex) {
+      note = "not fitted: " + std::string(ex.what());
+    }
+  }
+  if (!x) {
+    rep.weibull_family.rows.push_back(family_row(
+        gb, {"theta_f", kind, measure, "", "", "", num(loc), "", "", "", num(groups.size()), "", "",
+             "", "", "", "", note}));
+    lines.push_back(fmt::format("Γ={} b={}: collapse with ξ profiled {}", gb.first, gb.second, note));
+    return;
+  }
+  const WeibullCollapseFit& c = x->fit;
+  if (const std::string why = collapse_unresolved(c, conf); !why.empty()) {
+    rep.weibull_family.rows.push_back(family_row(
+        gb, {"theta_f", kind, measure, "", "", "", num(loc), "", "", "", num(c.n_groups),
+             num(c.n_samples), num(c.log_likelihood), num(c.free_log_likelihood),
+             num(c.lr_statistic), num(c.lr_dof), num(c.lr_p_value), why}));
+    lines.push_back(fmt::format("Γ={} b={}: collapse with ξ profiled {}", gb.first, gb.second, why));
+    return;
+  }
+  note = x->xi_resolved
+             ? fmt::format("ξ = {:.4g} [{:.4g}, {:.4g}] D profiled with α", x->xi, x->xi_ci.lo,
+                           x->xi_ci.hi)
+             : fmt::format("ξ unresolved, within [{:.4g}, {:.4g}] D: α at the limit the profile "
+                           "prefers",
+                           x->xi_ci.lo, x->xi_ci.hi);
+  rep.weibull_family.rows.push_back(family_row(
+      gb, {"theta_f", kind, measure, num(c.alpha), num(c.alpha_ci.lo), num(c.alpha_ci.hi),
+           num(c.location), num(c.location_ci.lo), num(c.location_ci.hi), num(c.beta_unit),
+           num(c.n_groups), num(c.n_samples), num(c.log_likelihood), num(c.free_log_likelihood),
+           num(c.lr_statistic), num(c.lr_dof), num(c.lr_p_value), note}));
+  rep.summary["families"][family_label(gb)]["xi_profiled"] =
+      json{{"xi", jnum(x->xi)}, {"xi_ci", {jnum(x->xi_ci.lo), jnum(x->xi_ci.hi)}},
+           {"alpha", c.alpha}, {"alpha_ci", {jnum(c.alpha_ci.lo), jnum(c.alpha_ci.hi)}}};
+  lines.push_back(fmt::format("Γ={} b={}: collapse with ξ profiled: α = {:.3g} [{:.3g}, {:.3g}], {}",
+                              gb.first, gb.second, c.alpha, c.alpha_ci.lo, c.alpha_ci.hi, note));
+}
+
 }  // namespace
 
 // Per (Γ, b) family of protocol-B systems: Θ_loc (family_location), α of the family's collapse
@@ -562,6 +624,7 @@ FiniteSizeTables finite_size_step(const std::vector<SizeData>& sizes, const RunG
       lines.push_back(fmt::format("Γ={} b={}: ξ not fitted ({})", gb.first, gb.second, note));
     }
     const auto sf = study_xi(gb, used, pts, kind, loc, alpha, conf, t, rep, lines);
+    joint_xi_collapse(gb, members, g, kind, loc_ok ? loc : kNaN, conf, rep, lines);
     // With the study's ξ resolved, the collapse again with M_eff = W_eff H_eff.
     if (sf && sf->xi_resolved) {
       std::vector<std::pair<Key, double>> m;

@@ -275,6 +275,55 @@ WeibullCollapseFit fit_weibull_collapse(const std::vector<WeibullGroup>& groups,
   return f;
 }
 
+XiCollapseFit fit_weibull_collapse_xi(const std::vector<WeibullGroup>& groups,
+                                      const std::vector<double>& widths,
+                                      std::optional<double> location, double confidence) {
+  constexpr std::string_view where = "fit_weibull_collapse_xi";
+  require_groups(where, groups, location, confidence);
+  if (widths.size() != groups.size()) detail::fail(where, "one width per group");
+  for (double w : widths)
+    if (!(w > 0 && std::isfinite(w))) detail::fail(where, fmt::format("a width {} is not positive", w));
+  const auto [wmin, wmax] = std::minmax_element(widths.begin(), widths.end());
+  if (!(*wmax > *wmin)) detail::fail(where, "every width is the same: ξ is undetermined");
+  const double fixed = location ? *location : kNaN;
+  auto sized = [&](double xi) {
+    std::vector<WeibullGroup> g = groups;
+    for (std::size_t s = 0; s < g.size(); ++s)
+      g[s].size = -std::expm1(-widths[s] / xi) * widths[s] * groups[s].size;
+    return g;
+  };
+  auto prof = [&](double u) {
+    const std::vector<WeibullGroup> g = sized(std::exp(u));
+    for (const auto& gr : g)
+      if (!(gr.size > 0)) return -kInf;
+    return maximise(pool(g, true), fixed).ll;
+  };
+  const double u0 = std::log(0.01 * *wmin), u1 = std::log(100 * *wmax);
+  constexpr int n = 48;
+  auto u_of = [&](int i) { return u0 + (u1 - u0) * i / (n - 1); };
+  int best = 0;
+  std::vector<double> v(n);
+  for (int i = 0; i < n; ++i) {
+    v[i] = prof(u_of(i));
+    if (v[i] > v[best]) best = i;
+  }
+  if (!std::isfinite(v[best]))
+    throw std::runtime_error(fmt::format("{}: the collapse has no maximum at any ξ", where));
+  double u_best = u_of(best);
+  if (best > 0 && best + 1 < n) u_best = detail::golden_maximum(prof, u_of(best - 1), u_of(best + 1), 1e-9);
+  const double level = prof(u_best) - 0.5 * gsl_cdf_chisq_Qinv(1.0 - confidence, 1.0);
+  bool open_lo = false, open_hi = false;
+  const double step = (u1 - u0) / (n - 1);
+  const double lo = detail::profile_bound(prof, u_best, level, -step, u0, open_lo);
+  const double hi = detail::profile_bound(prof, u_best, level, step, u1, open_hi);
+  XiCollapseFit f{};
+  f.xi_ci = {open_lo ? 0.0 : std::exp(lo), open_hi ? kInf : std::exp(hi)};
+  f.xi_resolved = !open_lo && !open_hi;
+  f.xi = f.xi_resolved ? std::exp(u_best) : kNaN;
+  f.fit = fit_weibull_collapse(sized(std::exp(u_best)), location, confidence);
+  return f;
+}
+
 OnsetThreshold estimate_onset_threshold(const std::vector<WeibullGroup>& groups,
                                         double confidence) {
   OnsetThreshold t{};

@@ -48,6 +48,22 @@ WeibullCollapseFit fit_weibull_collapse(const std::vector<WeibullGroup>& groups,
                                         std::optional<double> location,
                                         double confidence = 0.95);
 
+// The collapse with the effective sizes M_s(ξ) = W_s (1 − e^(−W_s/ξ)) H_s (docs/analysis.md §4)
+// and ξ profiled jointly with α (and Θ_loc when fitted): ℓ_p(ξ) = the collapse's maximum at those
+// sizes, on a grid of ln ξ from 0.01 W_min to 100 W_max, refined. ξ's interval is the profile
+// likelihood one; a side where ℓ_p stays within χ²_1(c)/2 of the maximum to the grid's end is
+// open (0 or inf, xi_resolved false: ξ is then a bound, and the collapse is at the better limit).
+// `groups[s].size` is H_s; widths W_s > 0, at least two distinct.
+struct XiCollapseFit {
+  double xi;  // NaN unless resolved
+  Interval xi_ci;
+  bool xi_resolved;
+  WeibullCollapseFit fit;  // at ξ̂, or at the grid end that the profile prefers
+};
+XiCollapseFit fit_weibull_collapse_xi(const std::vector<WeibullGroup>& groups,
+                                      const std::vector<double>& widths,
+                                      std::optional<double> location, double confidence = 0.95);
+
 // Θ_0 from the lowest mobilising Θ of every run of a family (groups = sizes): the fitted location
 // of their Weibull collapse, with its profile interval; consistent as runs are added, unlike the
 // minimum, which is kept as `sample_minimum` (a bound: it can only fall with more runs).
