@@ -236,6 +236,15 @@ def fig_phase(t, out):
                 hi = [max(r["ci_hi"] - r["value"], 0) if finite(r["ci_hi"]) else 0 for r in pts]
                 ax.errorbar([r["re_p"] for r in pts], [r["value"] for r in pts], yerr=[lo, hi],
                             color=c, lw=2, capsize=3, marker="D", ms=5, label=lab)
+        # Each Γ is a diagonal Θ ∝ Re_p (Re_p = rep_factor Θ/Γ²): name it at its lowest mark.
+        low = {}
+        for r in marks:
+            if r["b"] == b and finite(r["re_p"], r["theta"], r["gamma"]) and r["theta"] > 0 \
+                    and r["re_p"] > 0 and (r["gamma"] not in low or r["theta"] < low[r["gamma"]]["theta"]):
+                low[r["gamma"]] = r
+        for gam, r in sorted(low.items()):
+            ax.annotate(f"Γ = {gam:g}", (r["re_p"], r["theta"]), textcoords="offset points",
+                        xytext=(5, -3), fontsize=7, color="0.3", ha="left", va="top")
         # The family's large-system Θ_0 (docs/analysis.md §1c) where it is resolved.
         fam = sorted((r for r in bounds if r["b"] == b and r["quantity"] == "theta_0_family"
                       and finite(r["value"], r["re_p"], r["ci_lo"], r["ci_hi"])),
@@ -248,17 +257,80 @@ def fig_phase(t, out):
                         label=r"$\Theta_0$, large-system value of the family")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel(r"$\mathrm{Re}_p$ = rep_factor $\Theta/\Gamma^2$")
+        ax.set_xlabel(r"particle Reynolds number $\mathrm{Re}_p \propto \Theta/\Gamma^2$ "
+                      "(docs/model.md)")
         ax.set_ylabel(r"Shields number $\Theta$")
         ax.set_title(f"b = {b:g}")
         legend_beside(ax)
     save(fig, out, "phase")
 
 
+def stopping_fit(means, sysname):
+    """The replica-mean fit of t_s − t_s0 of one bed (power_law_means.csv): x_c = Θ_c, else fitted;
+    None where neither has an exponent."""
+    for kind in ("theta_c", "fitted"):
+        for f in means:
+            if (f["system"] == sysname and f["scope"] == "system" and f["quantity"] == "t_stop_excess"
+                    and f["critical_kind"] == kind and finite(f["exponent"], f["critical"], f["amplitude"])):
+                return f
+    return None
+
+
+def draw_stopping_times(ax, t, runs):
+    """t_s − t_s0 against Θ_c − Θ on log–log, as the literature plots it: each run (small), the
+    replica means with their standard deviations, and the power law on the means (x_c = Θ_c, else
+    fitted; docs/analysis.md §2b)."""
+    means = read(t, "power_law_means.csv")
+    mpts = read(t, "power_law_mean_points.csv")
+    bounds = read(t, "boundaries.csv")
+    theta_c = {r["system"]: r["value"] for r in bounds if r["quantity"] == "theta_c" and finite(r["value"])}
+    ex = [dict(r, system=f"G{r['gamma']:g}_b{r['b']:g}_n{r['n']:g}_W{r['width']:g}") for r in runs
+          if r["protocol"] == "A" and finite(r["t_stop_excess"], r["theta"]) and r["theta"] > 0
+          and r["t_stop_excess"] > 0]  # system: the label of shields analyze's Key
+    drawn, why = 0, set()
+    for (sysname,), rs in limit(by(ex, "system"), ax):
+        fit = stopping_fit(means, sysname)
+        xc = fit["critical"] if fit else theta_c.get(sysname, math.nan)
+        if not finite(xc):
+            why.add(f"{sysname}: no Θ_c")
+            continue
+        below = [r for r in rs if r["theta"] < xc]
+        if not below:
+            why.add(f"{sysname}: no stopped run below Θ_c")
+            continue
+        drawn += 1
+        p = ax.plot([xc - r["theta"] for r in below], [r["t_stop_excess"] for r in below], ".",
+                    ms=3, alpha=0.4)
+        colour = p[0].get_color()
+        m = [r for r in mpts if r["system"] == sysname and r["quantity"] == "t_stop_excess"
+             and r["scope"] == "system" and finite(r["mean"], r["x"]) and r["x"] < xc and r["mean"] > 0]
+        if m:
+            ax.errorbar([xc - r["x"] for r in m], [r["mean"] for r in m],
+                        yerr=[r["sd"] if finite(r["sd"]) else 0 for r in m], fmt="o", ms=5,
+                        capsize=3, color=colour, mfc="none")
+        label = rs[0]["system"] + (f": x_c = Θ_c = {xc:.3g}, no power-law fit" if not fit else "")
+        if fit:
+            d = sorted(xc - r["theta"] for r in below)
+            grid = [d[0] * (d[-1] / d[0]) ** (k / 50) for k in range(51)] if d[0] > 0 else []
+            ax.plot(grid, [fit["amplitude"] * x ** (-fit["exponent"]) for x in grid], "-",
+                    color=colour)
+            label = (f"{rs[0]['system']}: x_c = {xc:.3g} ({fit['critical_kind']}), exponent "
+                     + with_interval(fit["exponent"], fit["exponent_lo"], fit["exponent_hi"]))
+        ax.plot([], [], "-o", ms=4, mfc="none", color=colour, label=label)
+    if not drawn:
+        no_data(ax, "; ".join(sorted(why)) or "no stopped runs with a Θ = 0 reference")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\Theta_c - \Theta$")
+    ax.set_ylabel(r"$t_s - t_{s0}$ / $\tau_s$ (runs; replica means ± sd)")
+    ax.set_title("stopping times (protocol A)")
+    if drawn:
+        legend_beside(ax)
+
+
 def fig_flow(t, out):
     flow = read(t, "flow_curves.csv")
     runs = read(t, "runs.csv")
-    pls = read(t, "power_laws.csv")
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 4.3))
     if not flow:
         no_data(a1, "no protocol-A runs at Θ > 0")
@@ -292,37 +364,7 @@ def fig_flow(t, out):
                                                    label=f"t = {tt:g} τ_s") for tt in all_times],
                   fontsize=6, loc="lower left", bbox_to_anchor=(1.02, 0.0), borderaxespad=0.0,
                   title="time of the flux", title_fontsize=6)
-    ex = [r for r in runs if r["protocol"] == "A" and finite(r["t_stop_excess"], r["theta"])
-          and r["theta"] > 0]
-    if not ex:
-        no_data(a2, "no stopped runs with a Θ = 0 reference")
-    for (g, b, n, w), rs in limit(by(ex, "gamma", "b", "n", "width"), a2):
-        lab = f"Γ={g:g}, b={b:g}, N={n:g}, W={w:g}"
-        pos = [r for r in rs if r["t_stop_excess"] > 0]
-        neg = [r for r in rs if r["t_stop_excess"] <= 0]
-        pts = a2.plot([r["theta"] for r in pos], [r["t_stop_excess"] for r in pos], "o", label=lab)
-        if neg:
-            a2.plot([r["theta"] for r in neg], [abs(r["t_stop_excess"]) or 1e-3 for r in neg], "v",
-                    mfc="none", color=pts[0].get_color(), label=lab + r": $t_s \leq t_{s0}$ (|value|)")
-        for f in pls:
-            if (f["quantity"] == "t_stop_excess" and f["critical_kind"] == "fitted"
-                    and f["gamma"] == g and f["b"] == b and f["n"] == n and f["width"] == w
-                    and finite(f["exponent"], f["critical"], f["amplitude"])):
-                xs = sorted(r["theta"] for r in pos)
-                grid = [xs[0] + (f["critical"] - xs[0]) * k / 200 for k in range(200)]
-                ymax = 10 * max(r["t_stop_excess"] for r in pos)  # the curve up to 10x the data
-                curve = [(x, f["amplitude"] * (f["critical"] - x) ** (-f["exponent"])) for x in grid]
-                curve = [(x, y) for x, y in curve if y <= ymax]
-                a2.plot([c[0] for c in curve], [c[1] for c in curve],
-                        "-", color=pts[0].get_color(),
-                        label=rf"fit: $\Theta_c$={f['critical']:.3g}, x={f['exponent']:.2f} "
-                              rf"[{f['exponent_lo']:.2f}, {f['exponent_hi']:.2f}]")
-    a2.set_yscale("log")
-    a2.set_xlabel(r"Shields number $\Theta$")
-    a2.set_ylabel(r"$t_s - t_{s0}$ / $\tau_s$")
-    a2.set_title("stopping times (protocol A)")
-    if ex:
-        legend_beside(a2)
+    draw_stopping_times(a2, t, runs)
     save(fig, out, "flow")
 
 
@@ -527,6 +569,9 @@ def draw_zeta(ax, t):
     1 − exp(−W/(ξD)) (finite_size_study.csv, finite_size_zeta.csv)."""
     zs = [r for r in read(t, "finite_size_zeta.csv") if finite(r["zeta"])]
     fits = read(t, "finite_size_study.csv")
+    ax.set_xlabel(r"$W/D$")
+    ax.set_ylabel(r"$\zeta = C^\alpha (\bar\Theta_f - \Theta_{loc})^{-\alpha} D^2/(H_{eff} W)$")
+    ax.set_title("ξ as the study: C fixed, ζ(W) = 1 − exp(−W/ξD)")
     if not zs:
         notes = [f"Γ={f['gamma']:g}: {f['note']}" for f in fits if isinstance(f["note"], str)]
         no_data(ax, "; ".join(notes) or "no study ξ fit")
@@ -539,14 +584,13 @@ def draw_zeta(ax, t):
                         label=rf"Γ={g:g}, b={b:g}: C from W={f['prefactor_width']:g}")
         if finite(f["xi"]) and f["xi"] > 0:
             w = [rs[0]["width"] * (f["prefactor_width"] / rs[0]["width"]) ** (k / 50) for k in range(51)]
-            bound = "" if f["xi_resolved"] == 1 else " (not resolved)"
             ax.plot(w, [1 - math.exp(-x / f["xi"]) for x in w], "-", color=p[0].get_color(),
-                    label=rf"$\xi$={f['xi']:.3g} [{f['xi_lo']:.3g}, {f['xi_hi']:.3g}]{bound}")
+                    label=r"$\xi$=" + with_interval(f["xi"], f["xi_lo"], f["xi_hi"], 3))
+        elif finite(f["xi_lo"], f["xi_hi"]):
+            ax.plot([], [], "-", color=p[0].get_color(),
+                    label=rf"$\xi$ unresolved, in [{f['xi_lo']:.3g}, {f['xi_hi']:.3g}]")
     ax.axhline(1, color="0.6", lw=0.8, ls=":")
     ax.set_xscale("log")
-    ax.set_xlabel(r"$W/D$")
-    ax.set_ylabel(r"$\zeta = C^\alpha (\bar\Theta_f - \Theta_{loc})^{-\alpha} D^2/(H_{eff} W)$")
-    ax.set_title("ξ as the study: C fixed, ζ(W) = 1 − exp(−W/ξD)")
     ax.legend(fontsize=6)
 
 
