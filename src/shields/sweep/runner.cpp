@@ -214,7 +214,8 @@ SpawnResult spawn_and_wait(const std::vector<std::string>& args, const RunnerOpt
   {
     std::lock_guard lock(children.spawn_mutex());
     if (!children.interrupted()) {
-      rc = posix_spawn(&pid, options.executable.c_str(), &fa, &attr, argv.data(), envp.data());
+      const char* image = options.executable_is_self ? "/proc/self/exe" : options.executable.c_str();
+      rc = posix_spawn(&pid, image, &fa, &attr, argv.data(), envp.data());
       if (rc == 0) children.add(pid);
     }
   }

@@ -23,6 +23,9 @@ inline constexpr const char* kCheckpointFile = "checkpoint.bin";
 struct RunnerOptions {
   std::filesystem::path executable;  // the shields binary
   int threads_per_run = 1;           // OMP_NUM_THREADS of each run
+  // The executable is this process's own: the runs start /proc/self/exe, the image this sweep
+  // runs, so that a binary rebuilt (replaced) during a long sweep changes none of its runs.
+  bool executable_is_self = false;
 };
 
 // The children in flight of one process, so that an interruption reaches them all.

@@ -117,6 +117,7 @@ class DirLock {
 RunnerOptions runner_options(const SweepOptions& opt) {
   RunnerOptions ro;
   ro.executable = opt.executable.empty() ? self_executable() : fs::absolute(opt.executable);
+  ro.executable_is_self = opt.executable.empty();
   ro.threads_per_run = opt.threads_per_run;
   return ro;
 }
