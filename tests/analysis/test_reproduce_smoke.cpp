@@ -101,6 +101,16 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
   // family's Θ_0 row (a value or the reason there is none).
   auto rec = nlohmann::json::parse(slurp(out / "reproduce.json"));
   EXPECT_GT(rec["analysis"]["done_runs"].get<int>(), 20);
+  // Each sweep's cost: --dry-run's estimate beside the CPU its catalog spent.
+  for (const auto& [plan, sw] : rec["sweeps"].items()) {
+    SCOPED_TRACE(plan);
+    ASSERT_TRUE(sw.contains("estimate_core_hours")) << sw.dump();
+    EXPECT_GT(sw["estimate_core_hours"].get<double>(), 0.0);
+    EXPECT_GT(sw["actual_core_hours"].get<double>(), 0.0);
+    EXPECT_NEAR(sw["actual_over_estimate"].get<double>(),
+                sw["actual_core_hours"].get<double>() / sw["estimate_core_hours"].get<double>(),
+                1e-9);
+  }
   const std::string bounds = slurp(out / "tables" / "boundaries.csv");
   EXPECT_NE(bounds.find(",theta_0_min,0."), std::string::npos) << bounds;
   EXPECT_NE(bounds.find(",theta_0_family,"), std::string::npos) << bounds;

@@ -26,6 +26,8 @@
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/params_toml.hpp"
+#include "shields/sweep/catalog.hpp"
+#include "shields/sweep/cost.hpp"
 #include "shields/sweep/mpi.hpp"
 #include "shields/sweep/plan.hpp"
 #include "shields/sweep/sweep.hpp"
@@ -219,6 +221,27 @@ std::vector<std::string> plans_of(const std::vector<const FigureSpec*>& chosen,
       cmds, a.figure, a.scale, a.out));
 }
 
+// The plan's cost as --dry-run estimates it (at the rates of --rates / --rates-from, or the
+// recorded ones) against the CPU its catalog has spent, SUM(cpu_seconds) over every start and
+// resume: estimate_core_hours, actual_core_hours and their ratio in the record.
+void record_cost(const ReproduceArgs& a, const std::string& name, const sweep::SweepOptions& opt,
+                 nlohmann::ordered_json& entry) {
+  try {
+    const sweep::PlanCost est = sweep::estimate_plan(
+        name, sweep::expand_plan(sweep::load_plan(opt.plan)), cost_throughput(a.cost));
+    const double actual = sweep::catalog_cpu_seconds(opt.out) / 3600.0;
+    const double estimate = est.core_seconds / 3600.0;
+    entry["estimate_core_hours"] = estimate;
+    entry["actual_core_hours"] = actual;
+    entry["actual_over_estimate"] = estimate > 0 ? actual / estimate : 0.0;
+    if (!a.quiet)
+      std::fprintf(stderr, "reproduce: %s: %.3g core-hours spent against %.3g estimated (%.2f)\n",
+                   name.c_str(), actual, estimate, estimate > 0 ? actual / estimate : 0.0);
+  } catch (const std::exception& ex) {
+    entry["cost_note"] = std::string("no cost comparison: ") + ex.what();
+  }
+}
+
 // Runs (or resumes) each plan's sweep into OUT/sweeps/<plan>; returns their directories and sets
 // `worst` to the worst exit status of a sweep that ended. An interrupted sweep ends the command.
 std::vector<fs::path> run_sweeps(const ReproduceArgs& a, const fs::path& dir,
@@ -241,6 +264,7 @@ std::vector<fs::path> run_sweeps(const ReproduceArgs& a, const fs::path& dir,
     const int rc = sweep::run_sweep(opt);
     record["sweeps"][p] = {{"plan", opt.plan.string()}, {"exit", rc},
                            {"wall_seconds", seconds_since(t0)}};
+    record_cost(a, p, opt, record["sweeps"][p]);
     if (rc == sweep::kSweepInterrupted) {
       std::fprintf(stderr, "reproduce: interrupted; run the same command again to resume\n");
       throw Exit{rc};

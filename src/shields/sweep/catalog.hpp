@@ -103,6 +103,9 @@ void export_csv(const std::filesystem::path& out_dir, std::ostream& os, bool wit
 // `shields catalog DIR`: counts by state and status, and the failed runs with their errors.
 std::string catalog_summary(const std::filesystem::path& out_dir);
 
+// SUM(cpu_seconds) over every run of the catalog: the CPU a sweep has spent, resumes included.
+double catalog_cpu_seconds(const std::filesystem::path& out_dir);
+
 // Refuses (shields::Error) a catalog file that is not a regular file holding an SQLite database
 // (its 16-byte header), before anything else is opened or made.
 void check_catalog_file(const std::filesystem::path& file);

@@ -109,4 +109,10 @@ std::string catalog_summary(const std::filesystem::path& out_dir) {
   return out;
 }
 
+double catalog_cpu_seconds(const std::filesystem::path& out_dir) {
+  auto cat = Catalog::open(catalog_path(out_dir), false, true);
+  Stmt s(cat->handle(), "SELECT COALESCE(SUM(cpu_seconds), 0) FROM runs");
+  return s.step() ? sqlite3_column_double(s.get(), 0) : 0.0;
+}
+
 }  // namespace shields::sweep
