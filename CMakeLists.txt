@@ -168,8 +168,8 @@ install(TARGETS shields RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # render`, the figure scripts and the plans for `shields reproduce`. No source path is compiled
 # in: a build tree's binary finds them in the source tree above it (build/bin/../..).
 install(FILES python/render.py DESTINATION ${CMAKE_INSTALL_DATADIR}/shields/python)
-install(FILES python/figures/make_figures.py python/figures/results_tables.py
-        DESTINATION ${CMAKE_INSTALL_DATADIR}/shields/python/figures)
+install(DIRECTORY python/figures/ DESTINATION ${CMAKE_INSTALL_DATADIR}/shields/python/figures
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 install(DIRECTORY examples/reproduce DESTINATION ${CMAKE_INSTALL_DATADIR}/shields/examples
         FILES_MATCHING PATTERN "*.toml")
 if(SHIELDS_PYTHON)

@@ -44,6 +44,7 @@ def test_the_installed_binary_renders_and_finds_its_plans_without_the_source_tre
                     str(prefix)], check=True, capture_output=True)
     share = prefix / "share" / "shields"
     for f in ("python/render.py", "python/figures/make_figures.py",
+              "python/figures/figures_common.py", "python/figures/fig_weibull.py",
               "python/figures/results_tables.py", "examples/reproduce/figures.toml",
               "examples/reproduce/smoke/onset.toml"):
         assert (share / f).is_file(), f

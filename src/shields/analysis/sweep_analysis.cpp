@@ -30,6 +30,15 @@ double re_p(double rep_factor, double theta, double gamma) {
   return Model::particle_reynolds(rep_factor, theta, gamma);
 }
 
+const char* role_name(StudyRole role) {
+  switch (role) {
+    case StudyRole::Cessation: return "cessation";
+    case StudyRole::Onset: return "onset";
+    case StudyRole::None: break;
+  }
+  return "";
+}
+
 std::string Key::label() const {
   if (coupled()) return fmt::format("s{}_Ga{}_n{}_W{}", density_ratio, galileo, n, width);
   return fmt::format("G{}_b{}_n{}_W{}", gamma, b, n, width);
@@ -108,7 +117,7 @@ Report::Report(const std::vector<fs::path>& sweeps, std::size_t done_runs, doubl
                              "scaled_pow_alpha", "minus_log_survival", "model_cdf"}),
                        {}},
       failure_depth{cols({"bin_lo", "bin_hi", "count", "density", "n_inside", "n_outside"}), {}},
-      profiles{cols({"state", "protocol", "run", "t", "theta", "y", "depth", "count", "phi",
+      profiles{cols({"state", "protocol", "role", "run", "t", "theta", "y", "depth", "count", "phi",
                      "fluid_velocity", "grain_velocity", "fluid_force", "fluid_force_norm",
                      "pressure"}),
                {}},
@@ -225,7 +234,7 @@ RunGroups group_runs(const std::vector<RunRecord>& runs) {
 }
 
 std::pair<Table, Table> run_tables(const std::vector<RunRecord>& runs, const RunGroups& g) {
-  Table runs_t{{"sweep", "id", "step", "protocol", "status", "gamma", "b", "n", "width", "seed",
+  Table runs_t{{"sweep", "id", "step", "protocol", "role", "status", "gamma", "b", "n", "width", "seed",
                 "replica", "theta", "re_p", "t_stop", "t_s0", "t_stop_excess", "theta_failure",
                 "theta_first_mobile", "first_mobile_kind", "failure_depth", "mobilization_time",
                 "simulated_time", "wall_seconds"},
@@ -241,7 +250,8 @@ std::pair<Table, Table> run_tables(const std::vector<RunRecord>& runs, const Run
     const double excess = (r.outcome() == RunOutcome::Rest && r.theta > 0) ? r.t_stop - s0 : kNaN;
     const BEvents* ev = r.role() == StudyRole::Onset ? &g.events.at(&r) : nullptr;
     const double theta_row = r.role() == StudyRole::Onset ? r.theta_failure : r.theta;
-    runs_t.rows.push_back({r.sweep, r.id, r.step, r.protocol, r.status, num(r.gamma), num(r.b),
+    runs_t.rows.push_back({r.sweep, r.id, r.step, r.protocol, role_name(r.role()), r.status,
+                           num(r.gamma), num(r.b),
                            std::to_string(r.n), num(r.width), std::to_string(r.seed),
                            std::to_string(r.replica), num(theta_row),
                            num(re_p(r.rep_factor, theta_row, k.gamma)), num(r.t_stop), num(s0),

@@ -39,6 +39,10 @@ inline constexpr std::size_t kMinOnsetRuns = 10;
 // quartile, whose distribution-free 95 % interval closes from 13 runs on.
 inline constexpr double kOnsetQuantile = 0.25;
 
+// What a run measures for the study (its protocol row's role): "cessation", "onset" or "" (the
+// role column of runs.csv and profiles.csv, which the figures dispatch on).
+const char* role_name(StudyRole role);
+
 // Re_p at Θ of a system with drag rate Γ (Model::particle_reynolds).
 double re_p(double rep_factor, double theta, double gamma);
 

@@ -83,7 +83,7 @@ void add_profile(Report& rep, const Key& k, const std::string& state, const RunR
   }
   for (std::size_t i = 0; i < s.y.size(); ++i)
     rep.profiles.rows.push_back(row(
-        k, {state, r.protocol, r.id, num(s.t), num(s.theta), num(s.y[i]), num(s.depth[i]),
+        k, {state, r.protocol, role_name(r.role()), r.id, num(s.t), num(s.theta), num(s.y[i]), num(s.depth[i]),
             num(s.count[i]), num(s.phi[i]), num(s.fluid_velocity[i]), num(s.grain_velocity[i]),
             num(s.fluid_force[i]), num(f0 > 0 ? s.fluid_force[i] / f0 : kNaN),
             num(s.pressure[i])}));
