@@ -199,37 +199,13 @@ const char* onset_model_name(OnsetModel m) {
   return "undecided";
 }
 
-OnsetDiagnosis diagnose_onset(const std::vector<OnsetGroup>& groups, double confidence,
-                              double p_trend, std::size_t n_boot, std::uint64_t seed) {
-  constexpr std::string_view where = "diagnose_onset";
-  detail::require_confidence(where, confidence);
-  OnsetDiagnosis dg;
-  dg.theta_0 = {kNaN, kNaN, {kNaN, kNaN}};
-  std::vector<const OnsetGroup*> used;  // sizes with two runs or more
-  for (const OnsetGroup& g : groups)
-    if (g.runs.size() >= 2) used.push_back(&g);
-  if (used.size() < 3) {
-    dg.reason = fmt::format("{} sizes with two mobilised runs or more: fewer than the 3 that "
-                            "tell how the distribution moves with the size",
-                            used.size());
-    return dg;
-  }
-  // One-sided: each model predicts the direction of its trend.
-  const double z = gsl_cdf_ugaussian_Pinv(confidence);
-  // The weakest-link collapse of the middles of the ramp steps (the upper ends would place the
-  // location half a step high), location fitted.
-  std::vector<WeibullGroup> wg;
-  for (const OnsetGroup* g : used) wg.push_back({middles(g->runs), g->size});
-  try {
-    dg.collapse = fit_weibull_collapse(wg, std::nullopt, confidence);
-  } catch (const std::exception& ex) {
-    dg.collapse_note = ex.what();
-  }
-  // The trend of the lower quantile with ln W, and its bootstrap standard error.
-  std::vector<double> lw;
-  std::vector<std::vector<double>> mid;
-  for (const OnsetGroup* g : used) lw.push_back(std::log(g->width)), mid.push_back(middles(g->runs));
-  // Per-size statistics of a sample set: the lower quantile and ln sd.
+namespace {
+
+// The weighted slopes in ln W of each size's lower quantile (p_trend) and ln sd, weights the
+// inverse bootstrap variances of each size's statistic, with their bootstrap standard errors at
+// those weights (runs resampled within each size).
+void trend_slopes(const std::vector<double>& lw, const std::vector<std::vector<double>>& mid,
+                  double p_trend, std::size_t n_boot, std::uint64_t seed, OnsetDiagnosis& dg) {
   auto stats_of = [&](const std::vector<std::vector<double>>& s, std::vector<double>& q,
                       std::vector<double>& l) {
     q.clear(), l.clear();
@@ -238,7 +214,6 @@ OnsetDiagnosis diagnose_onset(const std::vector<OnsetGroup>& groups, double conf
   };
   std::vector<double> q0, l0;
   stats_of(mid, q0, l0);
-  // Bootstrap replicates of the per-size statistics (runs resampled within each size).
   std::vector<std::vector<double>> qb, lb;
   {
     detail::Rng rng(seed);
@@ -251,8 +226,6 @@ OnsetDiagnosis diagnose_onset(const std::vector<OnsetGroup>& groups, double conf
       qb.push_back(q), lb.push_back(l);
     }
   }
-  // Weighted slopes in ln W, weights the inverse bootstrap variances of each size's statistic,
-  // and their bootstrap standard errors at those weights.
   auto slope_and_se = [&](const std::vector<double>& y0,
                           const std::vector<std::vector<double>>& yb, double& slope, double& se) {
     std::vector<double> w(y0.size(), 1.0);
@@ -273,18 +246,12 @@ OnsetDiagnosis diagnose_onset(const std::vector<OnsetGroup>& groups, double conf
   };
   slope_and_se(q0, qb, dg.trend_slope, dg.trend_se);
   slope_and_se(l0, lb, dg.spread_slope, dg.spread_se);
-  // The size limit of the means.
-  std::vector<SizeLimitPoint> pts;
-  for (std::size_t i = 0; i < used.size(); ++i) {
-    const double se = standard_error(mid[i]);
-    if (se > 0) pts.push_back({used[i]->width, mean(mid[i]), se});
-  }
-  try {
-    dg.limit = fit_size_limit(pts, confidence);
-  } catch (const std::exception& ex) {
-    dg.limit_note = ex.what();
-  }
-  // The decision.
+}
+
+// The decision between the models from the test and the slopes (one-sided: each model predicts
+// the direction of its trend), with its reason.
+void choose_model(double confidence, double p_trend, OnsetDiagnosis& dg) {
+  const double z = gsl_cdf_ugaussian_Pinv(confidence);
   const bool falls = dg.trend_slope < -z * dg.trend_se;
   const bool narrows = dg.spread_slope < -z * dg.spread_se;
   const bool rejected = !dg.collapse || dg.collapse->lr_p_value < 1 - confidence;
@@ -308,7 +275,10 @@ OnsetDiagnosis diagnose_onset(const std::vector<OnsetGroup>& groups, double conf
   } else {
     dg.reason += ": neither model is supported";
   }
-  // Θ_0 from the chosen model: a value only with a closed interval at Θ_0 >= 0.
+}
+
+// Θ_0 from the chosen model: a value only with a closed interval at Θ_0 >= 0.
+void theta_0_of(OnsetDiagnosis& dg) {
   if (dg.model == OnsetModel::self_averaging) {
     dg.method = "size_limit_of_means";
     if (!dg.limit) {
@@ -333,6 +303,51 @@ OnsetDiagnosis diagnose_onset(const std::vector<OnsetGroup>& groups, double conf
   if (dg.model != OnsetModel::undecided && !dg.resolved)
     dg.reason += "; its Θ_0 is unresolved (an interval open below, or an estimate below 0): a "
                  "bound only";
+}
+
+}  // namespace
+
+OnsetDiagnosis diagnose_onset(const std::vector<OnsetGroup>& groups, double confidence,
+                              double p_trend, std::size_t n_boot, std::uint64_t seed) {
+  constexpr std::string_view where = "diagnose_onset";
+  detail::require_confidence(where, confidence);
+  OnsetDiagnosis dg;
+  dg.theta_0 = {kNaN, kNaN, {kNaN, kNaN}};
+  std::vector<const OnsetGroup*> used;  // sizes with two runs or more
+  for (const OnsetGroup& g : groups)
+    if (g.runs.size() >= 2) used.push_back(&g);
+  if (used.size() < 3) {
+    dg.reason = fmt::format("{} sizes with two mobilised runs or more: fewer than the 3 that "
+                            "tell how the distribution moves with the size",
+                            used.size());
+    return dg;
+  }
+  // The weakest-link collapse of the middles of the ramp steps (the upper ends would place the
+  // location half a step high), location fitted.
+  std::vector<WeibullGroup> wg;
+  for (const OnsetGroup* g : used) wg.push_back({middles(g->runs), g->size});
+  try {
+    dg.collapse = fit_weibull_collapse(wg, std::nullopt, confidence);
+  } catch (const std::exception& ex) {
+    dg.collapse_note = ex.what();
+  }
+  std::vector<double> lw;
+  std::vector<std::vector<double>> mid;
+  for (const OnsetGroup* g : used) lw.push_back(std::log(g->width)), mid.push_back(middles(g->runs));
+  trend_slopes(lw, mid, p_trend, n_boot, seed, dg);
+  // The size limit of the means.
+  std::vector<SizeLimitPoint> pts;
+  for (std::size_t i = 0; i < used.size(); ++i) {
+    const double se = standard_error(mid[i]);
+    if (se > 0) pts.push_back({used[i]->width, mean(mid[i]), se});
+  }
+  try {
+    dg.limit = fit_size_limit(pts, confidence);
+  } catch (const std::exception& ex) {
+    dg.limit_note = ex.what();
+  }
+  choose_model(confidence, p_trend, dg);
+  theta_0_of(dg);
   return dg;
 }
 
