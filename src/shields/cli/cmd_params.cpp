@@ -47,8 +47,10 @@ std::string plain_table() {
       section = p.section;
       out += fmt::format("\n[{}]\n", section);
     }
-    out += fmt::format("  {:<22} = {:<14} {:<8} {:<26} {}\n", p.key, format_value(p.default_value),
-                       p.unit, p.range_text(), p.doc);
+    // A cell wider than its column starts the next one after a space, not glued to it.
+    out += fmt::format("  {:<22} = {:<14} {:<8} {:<26} {}\n", p.key + " ",
+                       format_value(p.default_value) + " ", p.unit + " ", p.range_text() + " ",
+                       p.doc);
   }
   return out;
 }

@@ -145,7 +145,12 @@ std::string ParamSpec::range_text() const {
     return s;
   }
   if (kind == ParamKind::Bool) return "true or false";
-  auto num = [](double v) { return format_value(ParamValue{v}); };
+  // An integer parameter's bounds as integers (9223372036854775807, not 9.2e+18).
+  auto num = [this](double v) {
+    if (kind == ParamKind::Int && std::isfinite(v) && std::abs(v) < 9.3e18)
+      return fmt::format("{}", static_cast<long long>(v));
+    return format_value(ParamValue{v});
+  };
   std::string lo = min_exclusive ? "(" : "[";
   std::string hi = (max_exclusive || (std::isinf(max) && !allows_inf)) ? ")" : "]";
   std::string text = lo + num(min) + ", " + num(max) + hi;
