@@ -58,3 +58,22 @@ def test_no_cell_shows_a_matplotlib_object():
         last = cell.rstrip().splitlines()[-1]
         if last.split(".")[0] in ("ax", "a", "b", "fig", "plt") and "(" in last:
             assert last.endswith(";"), last
+
+
+def test_a_copy_elsewhere_finds_the_module_its_documented_way_or_says_how(tmp_path):
+    # Outside the repository there is no build tree above: the first cell names the variable to
+    # set, and with SHIELDS_BUILD_DIR set it imports the build tree's module.
+    first = tmp_path / "first_cell.py"
+    first.write_text(code_cells(NOTEBOOK)[0] + "\n")
+    env = dict(os.environ, MPLBACKEND="Agg", TMPDIR=str(tmp_path))
+    for k in ("PYTHONPATH", "SHIELDS_BUILD_DIR", "SHIELDS_NOTEBOOK_DIR"):
+        env.pop(k, None)
+    p = subprocess.run([sys.executable, str(first)], cwd=tmp_path, env=env, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode != 0
+    assert "SHIELDS_BUILD_DIR=" in p.stderr, p.stderr[-2000:]
+    env["SHIELDS_BUILD_DIR"] = os.path.abspath(BUILD)
+    p = subprocess.run([sys.executable, str(first)], cwd=tmp_path, env=env, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert p.stdout.startswith("shields "), p.stdout
