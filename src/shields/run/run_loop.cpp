@@ -9,6 +9,7 @@
 
 #include "shields/model/error.hpp"
 #include "shields/model/options.hpp"
+#include "shields/model/protocol_table.hpp"
 #include "shields/run/observers.hpp"
 #include "shields/run/run_checkpoint.hpp"
 #include "shields/run/run_setup.hpp"
@@ -173,9 +174,28 @@ void RunLoop::finish(std::int64_t steps_this_session, double session_wall) {
   checkpoint_step_ = -1;
   sync_directory(opt_.out);
   if (!opt_.quiet)
-    std::fprintf(stderr, "shields: %s at t = %.6g after %lld steps; results in %s\n",
+    std::fprintf(stderr, "shields: %s at t = %.6g after %lld steps%s; results in %s\n",
                  protocol_->status().c_str(), sim_.time(),
-                 static_cast<long long>(sim_.step_count()), opt_.out.c_str());
+                 static_cast<long long>(sim_.step_count()), main_results().c_str(),
+                 opt_.out.c_str());
+}
+
+// The protocol's own numeric results (its row's result fields: A's t_stop, B's Θ_f, failure
+// depth and t_m) for the closing line, ": theta_failure = 0.512, ..." or "".
+std::string RunLoop::main_results() const {
+  const ProtocolEntry* row = find_protocol(protocol_->name());
+  if (!row || !row->results) return "";
+  std::vector<ResultField> fields;
+  row->results(fields);
+  nlohmann::json r;
+  protocol_->results(r);
+  std::string out;
+  for (const ResultField& f : fields) {
+    const std::string key = f.path.substr(f.path.rfind('.') + 1);
+    if (f.type != "REAL" || !r.contains(key) || !r[key].is_number()) continue;
+    out += fmt::format("{}{} = {:.6g}", out.empty() ? ": " : ", ", key, r[key].get<double>());
+  }
+  return out;
 }
 
 }  // namespace shields

@@ -53,6 +53,7 @@ class RunLoop {
   void apply_schedule();
   void write_checkpoint(double wall_seconds);
   void finish(std::int64_t steps_this_session, double session_wall);
+  std::string main_results() const;
 
   RunLoop(ParamSet params, const RunOptions& options, std::unique_ptr<Simulation> own,
           Simulation* borrowed);
