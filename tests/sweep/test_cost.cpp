@@ -145,6 +145,16 @@ TEST(SweepCost, RatesAreParsedOrRefused) {
                                        {"name": "full_static", "particle_steps_per_cpu_second": 3e6},
                                        {"name": "full_mobile", "particle_steps_per_cpu_second": 2e6}]})");
   EXPECT_DOUBLE_EQ(throughput_from_bench_json((dir / "developed.json").string()).mobile_rate, 1.5e6);
+  // The tolerance's factors from the *_phi_tol cases' speedup_vs_exact, where the run has them.
+  sweep_test::write_file(dir / "tolerant.json",
+                         R"({"cases": [{"name": "full_static", "particle_steps_per_cpu_second": 3e6},
+                                       {"name": "full_mobile", "particle_steps_per_cpu_second": 2e6},
+                                       {"name": "ramp_static_phi_tol", "particle_steps_per_cpu_second": 6e6, "speedup_vs_exact": 1.9},
+                                       {"name": "mobile_developed_phi_tol", "particle_steps_per_cpu_second": 2e6, "speedup_vs_exact": 1.1}]})");
+  const Throughput tol = throughput_from_bench_json((dir / "tolerant.json").string());
+  EXPECT_DOUBLE_EQ(tol.tolerant_static_factor, 1.9);
+  EXPECT_DOUBLE_EQ(tol.tolerant_mobile_factor, 1.1);
+  EXPECT_DOUBLE_EQ(b.tolerant_static_factor, Throughput{}.tolerant_static_factor);  // recorded
   sweep_test::write_file(dir / "partial.json", R"({"cases": [{"name": "full_static", "particle_steps_per_cpu_second": 3e6}]})");
   EXPECT_THROW(throughput_from_bench_json((dir / "partial.json").string()), Error);
   EXPECT_THROW(throughput_from_bench_json((dir / "missing.json").string()), Error);

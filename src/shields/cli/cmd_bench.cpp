@@ -1,4 +1,4 @@
-// `shields bench [--json] [--quick] [--case NAME]`: particle-steps per second of
+// `shields bench [--json] [--quick] [--case NAME[,NAME...]]`: particle-steps per second of
 // Simulation::step() on the reference cases (docs/performance.md).
 //
 // Every case starts from a settled bed: random placement, then a fixed number of steps at the
@@ -20,9 +20,11 @@
 // ramp_static is the bed protocol B holds for most of its steps: the 800-grain bed released at
 // Θ = 0.35 (below its failure) that has come to rest under the flow, as protocol A stops it (a_max
 // and max |v| below the thresholds; at most 800 tau_s, 20 with --quick; cached like the developed
-// bed), and driven on at that Θ. --phi-tolerance E
-// runs every case with model.phi_tolerance = E (docs/model.md §4; the start states are the exact
-// model's).
+// bed), and driven on at that Θ. The *_phi_tol cases are full_static, mobile_developed,
+// mobile_developed_12800 and ramp_static with model.phi_tolerance = 1e-3 (docs/model.md §4) from
+// the same start states, with speedup_vs_exact their CPU rate over the exact case's of the same
+// invocation. --phi-tolerance E runs every case with model.phi_tolerance = E (the start states
+// are the exact model's).
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -76,6 +78,7 @@ struct BenchResult {
   std::int64_t list_builds = 0;  // neighbour-list builds during the measured block
   double fluid_fraction = 0;  // fluid_* cases: share of the wall time in the column updates
   double speedup = 0;  // threads_* cases: wall rate over the 1-thread rate of the same case
+  double speedup_vs_exact = 0;  // *_phi_tol cases: CPU rate over the exact case's (same run)
   int rounds = 1;      // measurements the figures are the best of
   // Steps per neighbour-list build over the measured block (0: none built).
   double steps_per_list_build() const {
@@ -84,6 +87,16 @@ struct BenchResult {
 };
 
 constexpr std::int64_t base_n = 800;
+constexpr double kBenchTolerance = 1e-3;  // the *_phi_tol cases
+constexpr const char* kTolSuffix = "_phi_tol";
+
+// The exact case a *_phi_tol case is measured against ("" for the others).
+std::string exact_of(const std::string& name) {
+  const std::string suffix = kTolSuffix;
+  if (name.size() <= suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return "";
+  return name.substr(0, name.size() - suffix.size());
+}
 constexpr double base_width = 50.0;
 
 std::vector<BenchCase> reference_cases() {
@@ -103,6 +116,16 @@ std::vector<BenchCase> reference_cases() {
       {"mobile_developed_12800", 16 * base_n, 16 * base_width, 4.0, 0.5, 0.25, 0, 0, false, true},
       // Protocol B's hold: a bed come to rest under the flow, driven on below its failure.
       {"ramp_static", base_n, base_width, 4.0, 0.35, 0.25, 0, 0, false, false, true},
+      // The same beds with model.phi_tolerance = 1e-3 (docs/model.md §4): speedup_vs_exact is the
+      // rate over the exact case's of the same run.
+      {"full_static_phi_tol", base_n, base_width, 4.0, 0.3, 0.25, 0, 0, false, false, false,
+       kBenchTolerance},
+      {"mobile_developed_phi_tol", base_n, base_width, 4.0, 0.5, 0.25, 0, 0, false, true, false,
+       kBenchTolerance},
+      {"mobile_developed_12800_phi_tol", 16 * base_n, 16 * base_width, 4.0, 0.5, 0.25, 0, 0,
+       false, true, false, kBenchTolerance},
+      {"ramp_static_phi_tol", base_n, base_width, 4.0, 0.35, 0.25, 0, 0, false, false, true,
+       kBenchTolerance},
   };
   for (std::int64_t n : {800, 3200, 12800, 51200})
     cases.push_back({"scaling_N", n, static_cast<double>(n) / 16.0, 4.0, 0.3, 0.25});
@@ -325,14 +348,23 @@ class StartStates {
 
 std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool progress,
                                    int threads, int repeat, double phi_tolerance) {
+  // --case A,B,...: those cases, in the reference order.
+  std::vector<std::string> names;
+  for (std::size_t p = 0; !only.empty() && p <= only.size();) {
+    const std::size_t comma = std::min(only.find(',', p), only.size());
+    names.push_back(only.substr(p, comma - p));
+    p = comma + 1;
+  }
+  const std::vector<BenchCase> all = reference_cases();
   std::vector<BenchCase> cases;
-  for (auto c : reference_cases())
-    if (only.empty() || c.name == only) {
-      c.phi_tolerance = phi_tolerance;
+  for (const auto& name : names)
+    if (std::none_of(all.begin(), all.end(), [&](const BenchCase& c) { return c.name == name; }))
+      throw Error(fmt::format("bench: no case '{}' (cases: {})", name, case_names()));
+  for (auto c : all)
+    if (names.empty() || std::find(names.begin(), names.end(), c.name) != names.end()) {
+      if (phi_tolerance > 0) c.phi_tolerance = phi_tolerance;
       cases.push_back(c);
     }
-  if (cases.empty())
-    throw Error(fmt::format("bench: no case '{}' (cases: {})", only, case_names()));
   StartStates start_states(quick, progress, threads);
   std::vector<State> starts;
   for (const auto& c : cases) starts.push_back(start_states.for_case(c));
@@ -355,6 +387,10 @@ std::vector<BenchResult> run_cases(const std::string& only, bool quick, bool pro
     if (r.c.name.rfind("threads_", 0) == 0 && r.c.threads != 1)
       for (const auto& q : results)
         if (q.c.name == r.c.name && q.c.threads == 1 && q.rate > 0) r.speedup = r.rate / q.rate;
+  for (auto& r : results)
+    if (const std::string exact = exact_of(r.c.name); !exact.empty())
+      for (const auto& q : results)
+        if (q.c.name == exact && q.cpu_rate > 0) r.speedup_vs_exact = r.cpu_rate / q.cpu_rate;
   return results;
 }
 
@@ -373,7 +409,8 @@ void add_bench_command(CLI::App& app) {
       "bench", "measure particle-steps per second of the engine on the reference cases");
   cmd->add_flag("--json", args->json, "print the results as JSON");
   cmd->add_flag("--quick", args->quick, "short settling and 0.3 s measurements (a smoke test)");
-  cmd->add_option("--case", args->only, "run one case: " + case_names());
+  cmd->add_option("--case", args->only,
+                  "run these cases (NAME or NAME,NAME,...): " + case_names());
   cmd->add_option("--threads", args->threads,
                   "threads per run (0: SHIELDS_THREADS or OMP_NUM_THREADS; runs below 4000 grains "
                   "use one; the threads_* cases set their own)");
@@ -412,21 +449,26 @@ void add_bench_command(CLI::App& app) {
                          {"measured_process_cpu_seconds", r.process_cpu_seconds},
                          {"particle_steps_per_process_cpu_second", r.process_cpu_rate},
                          {"speedup_vs_1_thread", r.speedup},
+                         {"speedup_vs_exact", r.speedup_vs_exact},
                          {"fluid_update_fraction", r.fluid_fraction},
                          {"best_of", r.rounds}});
       nlohmann::json out = {{"cases", cases}};
       std::puts(out.dump(2).c_str());
     } else {
       std::string text = fmt::format(
-          "{:<22} {:>6} {:>7} {:>4} {:>6} {:>6} {:>7} {:>7} {:>8} {:>13} {:>14} {:>14}\n", "case",
+          "{:<30} {:>6} {:>7} {:>4} {:>6} {:>6} {:>7} {:>7} {:>8} {:>13} {:>14} {:>14}\n", "case",
           "n", "width", "b", "theta", "gamma", "threads", "steps", "seconds", "steps/rebuild",
           "p-steps/s", "p-steps/cpu-s");
       for (const auto& r : results)
         text += fmt::format(
-            "{:<22} {:>6} {:>7g} {:>4g} {:>6g} {:>6g} {:>7} {:>7} {:>8.3f} {:>13.1f} {:>14.4e} "
+            "{:<30} {:>6} {:>7g} {:>4g} {:>6g} {:>6g} {:>7} {:>7} {:>8.3f} {:>13.1f} {:>14.4e} "
             "{:>14.4e}\n",
             r.c.name, r.c.n, r.c.width, r.c.b, r.c.theta, r.c.gamma, r.threads, r.steps, r.seconds,
             r.steps_per_list_build(), r.rate, r.cpu_rate);
+      for (const auto& r : results)
+        if (r.speedup_vs_exact > 0)
+          text += fmt::format("{}: {:.2f}x the exact {} (CPU rates)\n", r.c.name,
+                              r.speedup_vs_exact, exact_of(r.c.name));
       for (const auto& r : results)
         if (r.c.fluid)
           text += fmt::format("{}: the fluid column updates took {:.2f} % of the wall time\n",

@@ -139,6 +139,15 @@ Throughput throughput_from_bench_json(const std::string& path) {
       if (c["name"] == "full_static") t.static_rate = rate.get<double>();
       if (c["name"] == "full_mobile") t.mobile_rate = rate.get<double>();
       if (c["name"] == "mobile_developed") developed = rate.get<double>();
+      // The tolerance's measured factors (docs/model.md §4): the bed at rest of protocol B's
+      // ramps and holds, and the developed mobile bed, against the exact cases of the same run.
+      const auto factor = [&](const char* name, double& f) {
+        if (c["name"] == name && c.contains("speedup_vs_exact") &&
+            c["speedup_vs_exact"].is_number() && c["speedup_vs_exact"].get<double>() > 0)
+          f = c["speedup_vs_exact"].get<double>();
+      };
+      factor("ramp_static_phi_tol", t.tolerant_static_factor);
+      factor("mobile_developed_phi_tol", t.tolerant_mobile_factor);
     }
   if (developed > 0) t.mobile_rate = developed;
   if (!(t.static_rate > 0) || !(t.mobile_rate > 0))
