@@ -16,6 +16,7 @@ import io as _io
 import json as _json
 import os as _os
 import signal as _signal
+import stat as _stat
 import sys as _sys
 import warnings as _warnings
 
@@ -47,6 +48,33 @@ def _pandas():
 def _read_csv(source, **kw):
     # The files hold doubles in round-trip precision: read them back to the same bits.
     return _pandas().read_csv(source, float_precision="round_trip", **kw)
+
+
+def _open_input(path, mode="r"):
+    """`path` opened for reading as the library opens every input (trajectory/durable_file.hpp,
+    InputFile): regular files only, opened with O_NONBLOCK so that a fifo cannot block the open,
+    checked with fstat on the descriptor, then blocking again. Raises Error naming the file."""
+    try:
+        fd = _os.open(path, _os.O_RDONLY | _os.O_NONBLOCK | getattr(_os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise
+    except OSError as e:
+        raise Error(f"cannot read '{path}': {e.strerror}") from None
+    try:
+        mode_bits = _os.fstat(fd).st_mode
+        if not _stat.S_ISREG(mode_bits):
+            kind = ("a directory" if _stat.S_ISDIR(mode_bits) else
+                    "a fifo" if _stat.S_ISFIFO(mode_bits) else
+                    "a character device" if _stat.S_ISCHR(mode_bits) else
+                    "a block device" if _stat.S_ISBLK(mode_bits) else
+                    "a socket" if _stat.S_ISSOCK(mode_bits) else "not a regular file")
+            raise Error(f"cannot read '{path}': it is {kind}, not a regular file")
+        _os.set_blocking(fd, True)
+        f = open(fd, mode)
+    except BaseException:
+        _os.close(fd)
+        raise
+    return f
 
 
 def _path(p):
@@ -103,7 +131,7 @@ class Run:
         if not self.completed:
             return None
         try:
-            with open(self._file("summary.json")) as f:
+            with _open_input(self._file("summary.json")) as f:
                 return _json.load(f)
         except (UnicodeDecodeError, ValueError) as e:  # JSONDecodeError is a ValueError
             raise Error(f"{self._file('summary.json')}: not a summary shields wrote "
@@ -111,15 +139,16 @@ class Run:
 
     @property
     def config(self):
-        with open(self._file("config.toml")) as f:
+        with _open_input(self._file("config.toml")) as f:
             return f.read()
 
     def _csv(self, name, **kw):
         p = self._file(name)
-        if not _os.path.exists(p):
+        if not _os.path.lexists(p):
             return None
         try:
-            return _read_csv(p, **kw)
+            with _open_input(p) as f:
+                return _read_csv(f, **kw)
         except (UnicodeDecodeError, ValueError) as e:  # pandas' ParserError is a ValueError
             raise Error(f"{p}: not a CSV file shields wrote ({type(e).__name__}: {e})") from None
 

@@ -142,3 +142,47 @@ def test_h5md_species_element(runs, tmp_path):
     frame = shields.read_trajectory(old)[-1]
     assert "species" not in frame
     np.testing.assert_array_equal(frame["x"], traj[-1]["x"])
+
+
+# Issue 37, group 5: the H5MD reader checks what the writer guarantees, as the other readers do
+# (trajectory/frame.cpp, check_read_frame): NaN positions, a box edge of -8, species 7 and a
+# position/step shorter than the data (5 of 22 frames returned, silently) are refused naming the
+# file, the frame and the field.
+@pytest.mark.parametrize("change, message", [
+    ("nan", r"trajectory\.h5: frame at step 0: grain 3 \(id 3\): x = nan is not finite"),
+    ("edge", r"trajectory\.h5: frame width -8 is not a positive number"),
+    ("species", r"trajectory\.h5: frame at step 0: grain 2 \(id 2\): species 7 is not 0"),
+    ("step", r"trajectory\.h5: /particles/all/position/step holds 2 entries for the \d+ frames"),
+])
+def test_h5md_values_the_writer_never_writes_are_refused(runs, tmp_path, change, message):
+    import h5py
+    d = copy_run(runs["h5md"], tmp_path / change)
+    with h5py.File(os.path.join(d, "trajectory.h5"), "a") as f:
+        if change == "nan":
+            f["particles/all/position/value"][0, 3, 0] = np.nan
+        elif change == "edge":
+            f["particles/all/box/edges"][0] = -8.0
+        elif change == "species":
+            f["particles/all/species"][2] = 7
+        else:
+            f["particles/all/position/step"].resize((2,))
+    with pytest.raises(shields.Error, match=message):
+        t = shields.read_trajectory(d)
+        t[0]
+
+
+# Issue 37, group 2: Run's files and read_trajectory on a fifo come back at once with an error
+# (Run(d).final_state blocked in open(); a fifo dump hung for more than 100 s).
+def test_fifos_in_a_run_directory_are_refused_at_once(runs, tmp_path):
+    import time
+    d = copy_run(runs["lammps"], tmp_path / "fifo")
+    for name in ("final_state.csv", "summary.json", "config.toml", "trajectory.dump"):
+        os.remove(os.path.join(d, name))
+        os.mkfifo(os.path.join(d, name))
+    r = shields.Run(d)
+    t0 = time.monotonic()
+    for read in (lambda: r.final_state, lambda: r.summary, lambda: r.config,
+                 lambda: shields.read_trajectory(d)):
+        with pytest.raises(shields.Error, match="it is a fifo, not a regular file"):
+            read()
+    assert time.monotonic() - t0 < 5

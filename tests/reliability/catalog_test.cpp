@@ -97,3 +97,23 @@ TEST(ReliabilityCatalog, TheSummaryCountsDoneRunsWhoseFilesAreGoneApart) {
   EXPECT_TRUE(contains(shields::test::read_text(out.string() + ".txt"),
                        "of the done runs, 1 have no summary.json"));
 }
+
+// Issue 37, group 8: analyze accepted schema_version 2, which catalog and sweep refuse; and after a
+// full disk while a sweep created its catalog (no meta table), catalog and analyze said "no such
+// table: meta". analyze opens each catalog as `shields catalog` does first.
+TEST(ReliabilityCatalog, AnalyzeRefusesWhatCatalogRefuses) {
+  const auto [out, sweep, runs] = finished_sweep("schema2", "");
+  catalog_sql(out, "UPDATE meta SET value='2' WHERE key='schema_version'");
+  std::string err;
+  for (const std::string& cmd : {"catalog " + out.string(), "analyze " + out.string()}) {
+    EXPECT_EQ(shields::test::shields_cli(cmd, &err), shields::exit_bad_input) << cmd;
+    EXPECT_TRUE(contains(err, "has schema version 2")) << cmd << ": " << err;
+  }
+  EXPECT_FALSE(fs::exists(out / "analysis"));
+  catalog_sql(out, "DROP TABLE meta");
+  for (const std::string& cmd : {"catalog " + out.string(), "analyze " + out.string()}) {
+    EXPECT_EQ(shields::test::shields_cli(cmd, &err), shields::exit_bad_input) << cmd;
+    EXPECT_TRUE(contains(err, "is incomplete: it has no meta table")) << cmd << ": " << err;
+    EXPECT_FALSE(contains(err, "no such table")) << err;
+  }
+}

@@ -232,6 +232,11 @@ TEST(ReliabilityDurable, ReadersOfACatalogWorkOnReadOnlyMediaAndASweepThereIsAnI
             0)
       << err;
   EXPECT_TRUE(fs::exists(tables / "runs.csv"));
+  // Issue 37, group 8: without --out its tables would go to the read-only medium: an I/O failure
+  // (status 5) naming the directory, not a raw "filesystem error" with status 2.
+  EXPECT_EQ(shields_cli("analyze " + out.string(), &err), exit_io_failure) << err;
+  EXPECT_TRUE(contains(err, "cannot write the analysis tables")) << err;
+  EXPECT_TRUE(contains(err, "Read-only file system")) << err;
   EXPECT_EQ(shields_cli("sweep " + plan.string() + " --out " + out.string() + " --no-mpi", &err),
             exit_io_failure);
   EXPECT_TRUE(contains(err, "I/O failure")) << err;

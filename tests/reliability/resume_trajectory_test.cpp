@@ -2,6 +2,10 @@
 // against the checkpoint's frame count before anything is cut, as it checks the CSV files.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <functional>
+#include <vector>
+
 #include "reliability.hpp"
 
 namespace fs = std::filesystem;
@@ -64,4 +68,68 @@ TEST(ReliabilityResumeTrajectory, CsvFramesAfterTheCheckpointAreRemovedAndMissin
   std::string err;
   EXPECT_EQ(shields_cli("run --resume " + out.string() + " -q", &err), exit_bad_input);
   EXPECT_TRUE(contains(err, "the checkpoint recorded")) << err;
+}
+
+// Issue 37, group 4: the trajectory up to the checkpoint is checked by size and content, not only
+// by its frame count: a dump cut by 10 bytes (its last number), a .vtp truncated to 500 bytes or
+// edited, a CSV frame truncated to 100 bytes are refused, before anything is cut; an intact one
+// resumes to the same files as an uninterrupted run.
+TEST(ReliabilityResumeTrajectory, TrajectoryFilesAreCheckedBySizeAndContent) {
+  struct Case {
+    std::string format, name;
+    std::function<fs::path(const fs::path&)> damage;  // returns the damaged file
+  };
+  auto first_file = [](const fs::path& dir, const std::string& ext) {
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().extension() == ext) files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    return files.at(1);
+  };
+  const std::vector<Case> cases = {
+      {"lammps", "dump_cut_10",
+       [](const fs::path& out) {
+         fs::resize_file(out / "trajectory.dump", fs::file_size(out / "trajectory.dump") - 10);
+         return out / "trajectory.dump";
+       }},
+      {"vtk", "vtp_500",
+       [&](const fs::path& out) {
+         const fs::path f = first_file(out / "trajectory", ".vtp");
+         fs::resize_file(f, 500);
+         return f;
+       }},
+      {"vtk", "vtp_edited",
+       [&](const fs::path& out) {
+         const fs::path f = first_file(out / "trajectory", ".vtp");
+         std::string text = test::read_text(f);
+         text[text.size() / 2] = text[text.size() / 2] == '1' ? '2' : '1';
+         test::write_text(f, text);
+         return f;
+       }},
+      {"csv", "csv_100",
+       [&](const fs::path& out) {
+         const fs::path f = first_file(out / "frames", ".csv");
+         fs::resize_file(f, 100);
+         return f;
+       }},
+  };
+  for (const auto& c : cases) {
+    const fs::path out = stopped_run(c.format);
+    const fs::path file = c.damage(out);
+    const auto size = fs::file_size(file);
+    const std::string ts = test::read_text(out / "timeseries.csv");
+    std::string err;
+    EXPECT_EQ(shields_cli("run --resume " + out.string() + " -q", &err), exit_bad_input)
+        << c.name << ": " << err;
+    EXPECT_TRUE(contains(err, file.filename().string())) << c.name << ": " << err;
+    EXPECT_TRUE(contains(err, "cannot resume")) << c.name << ": " << err;
+    EXPECT_EQ(fs::file_size(file), size) << c.name;
+    EXPECT_EQ(test::read_text(out / "timeseries.csv"), ts) << c.name;
+  }
+  // Intact: resumes.
+  for (const std::string format : {"lammps", "vtk", "csv"}) {
+    const fs::path out = stopped_run(format);
+    std::string err;
+    EXPECT_EQ(shields_cli("run --resume " + out.string() + " -q", &err), exit_ok) << format << err;
+  }
 }

@@ -12,6 +12,7 @@
 #include "shields/cli/commands.hpp"
 #include "shields/model/error.hpp"
 #include "shields/model/options.hpp"
+#include "shields/sweep/catalog.hpp"
 
 namespace shields::cli {
 
@@ -61,6 +62,9 @@ void add_analyze_command(CLI::App& app) {
       throw Error(fmt::format("--out '{}' exists and is not an empty directory: refusing to write "
                               "into it (--force replaces the tables there)",
                               out.string()));
+    // Each catalog opened as `shields catalog` opens it, before the analysis reads it: a regular
+    // file (a fifo would block), an SQLite database of this schema version, complete.
+    for (const auto& dir : dirs) sweep::Catalog::open(sweep::catalog_path(dir), false, true);
     analysis::SweepAnalysisOptions opt;
     opt.n_boot = args->n_boot;
     opt.seed = args->seed;
@@ -70,6 +74,13 @@ void add_analyze_command(CLI::App& app) {
     analysis::SweepAnalysisResult res;
     try {
       res = analysis::analyze_sweeps(dirs, out, opt);
+    } catch (const Error&) {
+      throw;
+    } catch (const std::filesystem::filesystem_error& e) {
+      // The tables could not be written (a read-only medium, a full disk): an I/O failure.
+      throw IoError(fmt::format("'{}': cannot write the analysis tables: {}",
+                                e.path1().empty() ? out.string() : e.path1().string(),
+                                e.code().message()));
     } catch (const std::runtime_error& e) {
       throw Error(e.what());
     }

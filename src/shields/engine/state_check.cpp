@@ -21,6 +21,13 @@ double diameter_of(const State& s, double size_ratio, std::size_t i) {
 
 // Each grain alone: finite values, a species, above the wall, inside the period.
 void check_grains(const State& s, double size_ratio, OverlapLimits limits, const GrainName& name) {
+  const std::size_t n = s.size();
+  if (s.y.size() != n || s.vx.size() != n || s.vy.size() != n || s.omega.size() != n ||
+      s.species.size() != n || s.id.size() != n)
+    throw Error(fmt::format("the grains' arrays hold different numbers of values (x {}, y {}, vx "
+                            "{}, vy {}, omega {}, species {}, id {})",
+                            n, s.y.size(), s.vx.size(), s.vy.size(), s.omega.size(),
+                            s.species.size(), s.id.size()));
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i]) || !std::isfinite(s.vx[i]) ||
         !std::isfinite(s.vy[i]) || !std::isfinite(s.omega[i]))

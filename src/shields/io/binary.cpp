@@ -1,5 +1,8 @@
 #include "shields/io/binary.hpp"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -21,6 +24,48 @@ std::uint64_t fnv1a64(const void* data, std::size_t size, std::uint64_t h) {
   return h;
 }
 
+std::optional<std::uint64_t> fnv1a64_file(const std::filesystem::path& path, std::uint64_t from,
+                                          std::uint64_t to, std::uint64_t h) {
+  try {
+    InputFile file(path, "file");
+    if (file.size() < to) return std::nullopt;
+    std::vector<char> buf(1 << 16);
+    std::uint64_t at = from;
+    while (at < to) {
+      const auto want = static_cast<std::size_t>(std::min<std::uint64_t>(to - at, buf.size()));
+      const ssize_t n = ::pread(file.fd(), buf.data(), want, static_cast<off_t>(at));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) return std::nullopt;
+      h = fnv1a64(buf.data(), static_cast<std::size_t>(n), h);
+      at += static_cast<std::uint64_t>(n);
+    }
+    return h;
+  } catch (const Error&) {
+    return std::nullopt;
+  }
+}
+
+// Refuses to resume onto an appended file that is not what the run wrote up to the checkpoint:
+// shorter, missing, or with other bytes in its checkpointed prefix (another writer, an edit).
+void check_file_prefix(const std::filesystem::path& p, std::uint64_t bytes, std::uint64_t checksum) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(p, ec);
+  if (ec)
+    throw Error(fmt::format("cannot resume: '{}' is missing or unreadable, but the checkpoint "
+                            "recorded {} bytes of it",
+                            p.string(), bytes));
+  if (size < bytes)
+    throw Error(fmt::format("cannot resume: '{}' holds {} bytes, fewer than the {} the checkpoint "
+                            "recorded (truncated after the checkpoint?)",
+                            p.string(), size, bytes));
+  check_input_file(p, "file");  // regular files only, opened without blocking
+  const std::optional<std::uint64_t> h = io::fnv1a64_file(p, 0, bytes);
+  if (!h || *h != checksum)
+    throw Error(fmt::format("cannot resume: the first {} bytes of '{}' are not what the run wrote "
+                            "before its checkpoint (checksum differs): the file was changed",
+                            bytes, p.string()));
+}
+
 void BinaryWriter::write_file(const std::filesystem::path& path, const char magic[8],
                               std::uint32_t version) const {
   const std::uint64_t size = buf_.size(), sum = fnv1a64(buf_.data(), buf_.size());
@@ -34,10 +79,7 @@ void BinaryWriter::write_file(const std::filesystem::path& path, const char magi
 BinaryReader::BinaryReader(const std::filesystem::path& path, const char magic[8],
                            std::uint32_t version)
     : path_(path) {
-  check_input_file(path, "checkpoint");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("cannot read '{}'", path.string()));
-  std::vector<char> all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string all = read_input_file(path, "checkpoint");
   const std::size_t header = 8 + sizeof(std::uint32_t) + sizeof(std::uint64_t);
   if (all.size() < header + sizeof(std::uint64_t) || std::memcmp(all.data(), magic, 8) != 0)
     fail("not a shields file of this kind (bad magic or too short)");

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -14,6 +15,16 @@ namespace shields::io {
 inline constexpr std::uint64_t fnv1a64_basis = 0xcbf29ce484222325ull;
 // FNV-1a of `size` bytes, continuing from `h` (the hash of what came before; the basis for none).
 std::uint64_t fnv1a64(const void* data, std::size_t size, std::uint64_t h = fnv1a64_basis);
+// FNV-1a of the bytes [from, to) of a file, continuing from `h`; nullopt when the file cannot be
+// read or holds fewer than `to` bytes. Opened as every reader opens (durable_file.hpp: InputFile).
+std::optional<std::uint64_t> fnv1a64_file(const std::filesystem::path& path, std::uint64_t from,
+                                          std::uint64_t to, std::uint64_t h = fnv1a64_basis);
+
+// A resume's check of a file the run wrote before its checkpoint (README "Failure behaviour"):
+// throws shields::Error naming it unless it exists, holds at least `bytes` bytes and those have
+// the checkpointed checksum (not shorter, not missing, not changed).
+void check_file_prefix(const std::filesystem::path& path, std::uint64_t bytes,
+                       std::uint64_t checksum);
 
 class BinaryWriter {
  public:

@@ -6,6 +6,7 @@
 
 #include "shields/io/binary.hpp"
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 
 namespace shields::io {
 
@@ -15,6 +16,7 @@ constexpr char magic[8] = {'S', 'H', 'L', 'D', 'C', 'K', 'P', 'T'};
 // The format version in a file's header, or 0 if it is too short or not a checkpoint (the reader
 // then says why).
 std::uint32_t header_version(const std::filesystem::path& path) {
+  check_input_file(path, "checkpoint");  // a fifo would block the open below
   std::ifstream in(path, std::ios::binary);
   char head[12] = {};
   if (!in.read(head, sizeof head) || std::memcmp(head, magic, 8) != 0) return 0;
@@ -155,14 +157,26 @@ StateRecord get_state(const Checkpoint& c) {
   r.state.vy = s.get_vector<double>("vy");
   r.state.species = s.get_vector<std::uint8_t>("species");
   r.state.id = s.get_vector<std::int64_t>("id");
-  if (s.has("omega")) r.state.omega = s.get_vector<double>("omega");
   r.list_x = s.get_vector<double>("list_x");
   r.list_y = s.get_vector<double>("list_y");
   const std::size_t n = r.state.x.size();
+  // Without an "omega" value the grains do not spin (ω = 0); one that is present holds a value per
+  // grain, as every other array (an empty one for a bed of grains is refused, not read past).
+  if (s.has("omega")) r.state.omega = s.get_vector<double>("omega");
+  else r.state.omega.assign(n, 0.0);
+  auto sizes = [&] {
+    return fmt::format("x {}, y {}, vx {}, vy {}, omega {}, species {}, id {}, list_x {}, "
+                       "list_y {}",
+                       n, r.state.y.size(), r.state.vx.size(), r.state.vy.size(),
+                       r.state.omega.size(), r.state.species.size(), r.state.id.size(),
+                       r.list_x.size(), r.list_y.size());
+  };
   if (r.state.y.size() != n || r.state.vx.size() != n || r.state.vy.size() != n ||
       r.state.species.size() != n || r.state.id.size() != n || r.list_x.size() != n ||
-      r.list_y.size() != n || (!r.state.omega.empty() && r.state.omega.size() != n))
-    throw Error(fmt::format("checkpoint '{}' is inconsistent (array sizes differ)", c.source));
+      r.list_y.size() != n || r.state.omega.size() != n)
+    throw Error(fmt::format("checkpoint '{}', section 'state' is inconsistent: its arrays hold "
+                            "different numbers of values ({})",
+                            c.source, sizes()));
   return r;
 }
 

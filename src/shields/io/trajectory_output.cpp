@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "shields/io/binary.hpp"
 #include "shields/model/error.hpp"
 #include "shields/trajectory/frame_csv.hpp"
 #include "shields/trajectory/h5md.hpp"
@@ -89,6 +90,16 @@ struct TrajectoryOutput::Impl {
   trajectory::H5mdWriter h5md;
   trajectory::VtkSeriesWriter vtk;
   trajectory::LammpsDumpWriter dump;
+  // What the checkpoints record (TrajectoryOutput::save): the dump's bytes hashed so far and their
+  // checksum; the frame files' steps, sizes and checksums, and the steps written since the last save.
+  std::uint64_t dump_bytes = 0, dump_checksum = fnv1a64_basis;
+  std::vector<std::int64_t> file_steps, pending_steps;
+  std::vector<std::uint64_t> file_bytes, file_checksums;
+
+  fs::path frame_file(std::int64_t step) const {
+    if (format == "vtk") return dir / "trajectory" / fmt::format("frame_{:09d}.vtp", step);
+    return dir / "frames" / fmt::format("frame_{:012d}.csv", step);
+  }
 };
 
 TrajectoryOutput::TrajectoryOutput() : impl_(std::make_unique<Impl>()) {}
@@ -155,8 +166,81 @@ void TrajectoryOutput::append(Simulation& sim) {
     else if (impl_->format == "vtk") impl_->vtk.append(f);
     else if (impl_->format == "lammps") impl_->dump.append(f);
     else
-      trajectory::write_frame_csv(impl_->dir / "frames" / fmt::format("frame_{:012d}.csv", f.step), f);
+      trajectory::write_frame_csv(impl_->frame_file(f.step), f);
   });
+  if (impl_->format == "vtk" || impl_->format == "csv") impl_->pending_steps.push_back(f.step);
+}
+
+void TrajectoryOutput::save(io::CheckpointSection& s) {
+  Impl& t = *impl_;
+  auto unreadable = [](const fs::path& p) {
+    throw IoError(fmt::format("'{}': cannot read back the trajectory to record its checksum",
+                              p.string()));
+  };
+  if (t.format == "lammps") {
+    const fs::path p = t.dir / "trajectory.dump";
+    std::error_code ec;
+    const std::uint64_t size = fs::file_size(p, ec);
+    if (ec) unreadable(p);
+    if (size > t.dump_bytes) {
+      const auto h = fnv1a64_file(p, t.dump_bytes, size, t.dump_checksum);
+      if (!h) unreadable(p);
+      t.dump_bytes = size;
+      t.dump_checksum = *h;
+    }
+    s.put("trajectory_bytes", t.dump_bytes);
+    s.put("trajectory_checksum", t.dump_checksum);
+  } else if (t.format == "vtk" || t.format == "csv") {
+    for (const std::int64_t step : t.pending_steps) {
+      const fs::path p = t.frame_file(step);
+      std::error_code ec;
+      const std::uint64_t size = fs::file_size(p, ec);
+      const auto h = ec ? std::nullopt : fnv1a64_file(p, 0, size);
+      if (!h) unreadable(p);
+      t.file_steps.push_back(step);
+      t.file_bytes.push_back(size);
+      t.file_checksums.push_back(*h);
+    }
+    t.pending_steps.clear();
+    s.put_vector("trajectory_file_steps", t.file_steps);
+    s.put_vector("trajectory_file_bytes", t.file_bytes);
+    s.put_vector("trajectory_file_checksums", t.file_checksums);
+  }
+}
+
+void TrajectoryOutput::check_recorded(const fs::path& dir, const std::string& format,
+                                      const io::CheckpointSection& s) {
+  Impl& t = *impl_;
+  t.format = format;
+  t.dir = dir;
+  if (format == "lammps" && s.has("trajectory_bytes")) {
+    t.dump_bytes = s.get<std::uint64_t>("trajectory_bytes");
+    t.dump_checksum = s.get<std::uint64_t>("trajectory_checksum");
+    check_file_prefix(dir / "trajectory.dump", t.dump_bytes, t.dump_checksum);
+  } else if ((format == "vtk" || format == "csv") && s.has("trajectory_file_steps")) {
+    t.file_steps = s.get_vector<std::int64_t>("trajectory_file_steps");
+    t.file_bytes = s.get_vector<std::uint64_t>("trajectory_file_bytes");
+    t.file_checksums = s.get_vector<std::uint64_t>("trajectory_file_checksums");
+    if (t.file_bytes.size() != t.file_steps.size() || t.file_checksums.size() != t.file_steps.size())
+      throw Error("the checkpoint's record of the trajectory frames is inconsistent (its steps, "
+                  "sizes and checksums differ in number)");
+    for (std::size_t k = 0; k < t.file_steps.size(); ++k) {
+      const fs::path p = t.frame_file(t.file_steps[k]);
+      std::error_code ec;
+      const std::uint64_t size = fs::file_size(p, ec);
+      if (ec)
+        throw Error(fmt::format("cannot resume: the trajectory frame '{}' is missing or "
+                                "unreadable, but the checkpoint recorded {} bytes of it",
+                                p.string(), t.file_bytes[k]));
+      const auto h = size == t.file_bytes[k] ? fnv1a64_file(p, 0, size) : std::nullopt;
+      if (!h || *h != t.file_checksums[k])
+        throw Error(fmt::format("cannot resume: the trajectory frame '{}' is not what the run "
+                                "wrote before its checkpoint ({} bytes, the checkpoint recorded {}{}): "
+                                "the file was changed",
+                                p.string(), size, t.file_bytes[k],
+                                size == t.file_bytes[k] ? " with another checksum" : ""));
+    }
+  }
 }
 
 }  // namespace shields::io

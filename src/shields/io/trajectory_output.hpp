@@ -7,6 +7,7 @@
 #include <string>
 
 #include "shields/engine/simulation.hpp"
+#include "shields/io/checkpoint.hpp"
 #include "shields/trajectory/frame.hpp"
 
 namespace shields::io {
@@ -30,6 +31,19 @@ class TrajectoryOutput {
                           std::int64_t after_step, bool with_forces,
                           std::optional<std::size_t> expected = std::nullopt);
   void append(Simulation& sim);
+
+  // What a checkpoint records of the trajectory so far, in `s` (the "outputs" section), so that a
+  // resume can check it by size and content: a LAMMPS dump's size and FNV-1a checksum
+  // (trajectory_bytes, trajectory_checksum; the bytes written since the last save are read back),
+  // VTK and CSV frames' steps, sizes and checksums (trajectory_file_steps, _bytes, _checksums;
+  // each frame file read back once). H5MD records nothing: its frames are counted.
+  void save(io::CheckpointSection& s);
+  // A resume's check, before open_append cuts or removes anything: every file `s` recorded is
+  // there with its recorded bytes (the dump's first trajectory_bytes bytes; each frame file whole),
+  // else shields::Error naming the file. A checkpoint without these keys (written before they
+  // were recorded) is checked by its frame count only.
+  void check_recorded(const std::filesystem::path& dir, const std::string& format,
+                      const io::CheckpointSection& s);
 
  private:
   void open_new(const std::filesystem::path& dir, const std::string& format, std::size_t n,

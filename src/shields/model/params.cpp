@@ -283,13 +283,7 @@ void ParamSet::set_from_assignment(std::string_view assignment) {
 }
 
 ParamSet ParamSet::from_toml_file(const std::filesystem::path& path) {
-  check_input_file(path, "configuration");
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw Error(fmt::format("cannot read configuration '{}': not readable", path.string()));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return from_toml_string(text.str(), path.string());
+  return from_toml_string(read_input_file(path, "configuration"), path.string());
 }
 
 void check_toml_bounds(std::string_view text, const std::string& source_name) {

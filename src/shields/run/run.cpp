@@ -11,6 +11,8 @@
 
 #include "shields/model/error.hpp"
 #include "shields/model/options.hpp"
+#include "shields/model/params.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/run/run_checkpoint.hpp"
 #include "shields/run/run_lock.hpp"
 #include "shields/run/run_loop.hpp"
@@ -94,6 +96,40 @@ std::unique_ptr<RunDirLock> prepare_directory(const fs::path& out, const RunOpti
     remove_run_files(out, opt.quiet);
   }
   return lock;
+}
+
+// A resume continues the checkpoint's configuration (its "run" section holds the resolved
+// configuration the run started with, which the run wrote as config.toml). config.toml must say
+// the same: one that differs (an edit: Θ 0.3 -> 0.9) would otherwise be silently ignored and left
+// beside results that disagree with it, so it is refused, naming the first parameter that
+// differs; the edit is kept, nothing is written. One that is missing is restored from the
+// checkpoint (returns true: written once every other check has passed). docs/formats.md.
+bool check_resumed_config(const fs::path& out, const CheckpointedRun& c) {
+  const fs::path file = out / "config.toml";
+  std::error_code ec;
+  if (fs::symlink_status(file, ec).type() == fs::file_type::not_found) return true;
+  const std::string recorded = io::get_run(c.checkpoint).config_toml;
+  const std::string text = read_input_file(file, "configuration");
+  if (text == recorded) return false;
+  std::string differs;
+  try {
+    const ParamSet now = ParamSet::from_toml_string(text, file.string());
+    for (const auto& p : parameter_table())
+      if (now.value(p.name()) != c.params.value(p.name())) {
+        differs = fmt::format(": {} is {} there, {} in the checkpoint", p.name(),
+                              format_value(now.value(p.name())),
+                              format_value(c.params.value(p.name())));
+        break;
+      }
+  } catch (const Error& e) {
+    differs = fmt::format(": it is not a configuration ({})", e.what());
+  }
+  throw Error(fmt::format("cannot resume '{}': its config.toml is not the configuration the run "
+                          "was started with (its checkpoint holds that one){}. A resumed run "
+                          "continues the checkpoint's configuration: restore config.toml (or "
+                          "delete it, and the resume writes it back), or start a new run with "
+                          "the new configuration",
+                          out.string(), differs.empty() ? " (it differs in its text)" : differs));
 }
 
 }  // namespace
@@ -182,8 +218,11 @@ int resume_run(const RunOptions& options) {
     throw OptionError(fmt::format("{} = {}: the checkpoint is at step {} already; give a later step",
                                   opt_stop_at_step.text(), *options.stop_at_step,
                                   c.sim.step_count()));
+  const bool restore_config = check_resumed_config(options.out, c);
+  const std::string config_text = io::get_run(c.checkpoint).config_toml;
   RunLoop run(std::move(c.params), options, std::move(c.sim));
   run.restore(c.checkpoint, c.wall_seconds, c.neighbor_list_builds);
+  if (restore_config) write_file_durably(options.out / "config.toml", config_text);
   return run.execute();
 }
 

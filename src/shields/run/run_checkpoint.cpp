@@ -94,6 +94,20 @@ void check_checkpoint_content(const io::Checkpoint& c, const io::RunInfo& run,
   check_state(s.state, model.size_ratio, start_state_limits, [&](std::size_t i) {
     return fmt::format("checkpoint '{}': grain id {}", c.source, s.state.id[i]);
   });
+  // A run stops as a numerical blow-up when a grain moves more than Model::max_grain_step D_s in
+  // a step (run/run_setup.cpp, check_numerics); a grain's surface spinning as fast is as far out
+  // of what the step resolves. So a checkpoint of a run holds neither.
+  for (std::size_t i = 0; i < n; ++i) {
+    const double speed = std::hypot(s.state.vx[i], s.state.vy[i]);
+    const double radius = 0.5 * model.species[s.state.species[i]].diameter;
+    if (!(speed * model.dt <= Model::max_grain_step) ||
+        !(std::abs(s.state.omega[i]) * radius * model.dt <= Model::max_grain_step))
+      refuse(fmt::format("grain id {} has speed {:.6g} and spin {:.6g}: it would move {:.3g} D_s "
+                         "and its surface {:.3g} D_s in one step, more than the {} a run "
+                         "resolves",
+                         s.state.id[i], speed, s.state.omega[i], speed * model.dt,
+                         std::abs(s.state.omega[i]) * radius * model.dt, Model::max_grain_step));
+  }
   // The Coulomb limit keeps a tangential spring far below a grain diameter (docs/model.md
   // "Friction"); ten large diameters is beyond any bed.
   const double max_spring = 10.0 * model.size_ratio;
@@ -184,6 +198,11 @@ CheckpointedRun read_run_checkpoint(const std::filesystem::path& path) {
   const std::int64_t builds = run_section.has("neighbor_list_builds")
                                   ? run_section.get<std::int64_t>("neighbor_list_builds")
                                   : sim.neighbor_list().builds();
+  // At most one build a step, and the first: a count outside that no run wrote.
+  if (builds < 0 || builds > run.step + 1)
+    throw Error(fmt::format("checkpoint '{}' is unusable: its neighbour-list build count {} is "
+                            "not 0 to {} (a run at step {} cannot have made it)",
+                            c.source, builds, run.step + 1, run.step));
   return CheckpointedRun{std::move(c), std::move(params), std::move(sim), run.wall_seconds, builds};
 }
 

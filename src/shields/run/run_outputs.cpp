@@ -65,34 +65,6 @@ void truncate_or_create(const fs::path& p, std::uint64_t bytes) {
                             ec.message()));
 }
 
-// Refuses to resume onto an appended file that is not what the run wrote up to the checkpoint:
-// shorter, missing, or with other bytes in its checkpointed prefix (another writer, an edit).
-void check_prefix(const fs::path& p, std::uint64_t bytes, std::uint64_t checksum) {
-  std::error_code ec;
-  const auto size = fs::file_size(p, ec);
-  if (ec)
-    throw Error(fmt::format("cannot resume: '{}' is missing or unreadable, but the checkpoint "
-                            "recorded {} bytes of it",
-                            p.string(), bytes));
-  if (size < bytes)
-    throw Error(fmt::format("cannot resume: '{}' holds {} bytes, fewer than the {} the checkpoint "
-                            "recorded (truncated after the checkpoint?)",
-                            p.string(), size, bytes));
-  std::ifstream in(p, std::ios::binary);
-  std::vector<char> buf(1 << 16);
-  std::uint64_t h = io::fnv1a64_basis, left = bytes;
-  while (left > 0 && in) {
-    const auto n = static_cast<std::streamsize>(std::min<std::uint64_t>(left, buf.size()));
-    in.read(buf.data(), n);
-    h = io::fnv1a64(buf.data(), static_cast<std::size_t>(in.gcount()), h);
-    left -= static_cast<std::uint64_t>(in.gcount());
-  }
-  if (left > 0 || h != checksum)
-    throw Error(fmt::format("cannot resume: the first {} bytes of '{}' are not what the run wrote "
-                            "before its checkpoint (checksum differs): the file was changed",
-                            bytes, p.string()));
-}
-
 // The checkpointed rows of timeseries.csv end at or before the checkpoint's time: a checkpoint
 // whose step was changed would otherwise make the time column run backwards.
 void check_last_row_time(const fs::path& p, std::uint64_t bytes, double time) {
@@ -167,18 +139,37 @@ void RunOutputs::restore(const io::Checkpoint& c, std::int64_t step, double time
     std::uint64_t bytes, checksum;
   };
   Appended files[] = {{ts_, "timeseries", 0, 0}, {profiles_, "profiles", 0, 0}};
+  // The counters within what a run up to `step` can have written (at most a snapshot and a frame
+  // per step, and the initial ones).
+  const auto snapshots = s.get<std::int64_t>("profile_snapshots");
+  const auto next_time = s.get<std::uint64_t>("next_profile_time");
+  const auto frames = s.has("trajectory_frames") ? s.get<std::int64_t>("trajectory_frames") : 0;
+  auto refuse = [&](const std::string& what, auto value, const std::string& range) {
+    throw Error(fmt::format("checkpoint '{}' is unusable: its {} = {} is not {} (a run at step "
+                            "{} cannot have written it)",
+                            c.source, what, value, range, step));
+  };
+  if (snapshots < 0 || snapshots > step + 1)
+    refuse("profile snapshot count", snapshots, fmt::format("0 to {}", step + 1));
+  if (next_time > profile_times_.size())
+    refuse("next output.profile_times index", next_time,
+           fmt::format("0 to {} (the configuration's number of profile times)",
+                       profile_times_.size()));
+  if (frames < 0 || frames > step + 1)
+    refuse("trajectory frame count", frames, fmt::format("0 to {}", step + 1));
   // Every file is checked before any is cut back.
   for (auto& f : files) {
     f.bytes = s.get<std::uint64_t>(std::string(f.name) + "_bytes");
     f.checksum = s.get<std::uint64_t>(std::string(f.name) + "_checksum");
-    check_prefix(dir_ / (std::string(f.name) + ".csv"), f.bytes, f.checksum);
+    io::check_file_prefix(dir_ / (std::string(f.name) + ".csv"), f.bytes, f.checksum);
   }
   check_last_row_time(dir_ / "timeseries.csv", files[0].bytes, time);
-  // The trajectory checks its frames against the checkpoint's count before it cuts anything.
+  // The trajectory checks its files' recorded sizes and checksums, then its frames against the
+  // checkpoint's count, before it cuts anything.
   if (trajectory_every_) {
+    trajectory_.check_recorded(dir_, trajectory_format_, s);
     std::optional<std::size_t> expected;
-    if (s.has("trajectory_frames"))
-      expected = static_cast<std::size_t>(s.get<std::int64_t>("trajectory_frames"));
+    if (s.has("trajectory_frames")) expected = static_cast<std::size_t>(frames);
     trajectory_frames_ = static_cast<std::int64_t>(
         trajectory_.open_append(dir_, trajectory_format_, step, trajectory_forces_, expected));
   }
@@ -187,8 +178,8 @@ void RunOutputs::restore(const io::Checkpoint& c, std::int64_t step, double time
     truncate_or_create(p, f.bytes);
     f.file.open_at(p, f.checksum);
   }
-  profile_snapshots_ = s.get<std::int64_t>("profile_snapshots");
-  next_profile_time_ = s.get<std::uint64_t>("next_profile_time");
+  profile_snapshots_ = snapshots;
+  next_profile_time_ = next_time;
 }
 
 void RunOutputs::save(io::Checkpoint& c) {
@@ -200,6 +191,7 @@ void RunOutputs::save(io::Checkpoint& c) {
   s.put("profile_snapshots", profile_snapshots_);
   s.put<std::uint64_t>("next_profile_time", next_profile_time_);
   s.put("trajectory_frames", trajectory_frames_);
+  if (trajectory_every_) trajectory_.save(s);
 }
 
 void RunOutputs::after_step(Simulation& sim, bool ended) {

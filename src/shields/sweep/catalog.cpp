@@ -119,6 +119,15 @@ std::unique_ptr<Catalog> Catalog::open(const std::filesystem::path& file, bool c
     }
     std::unique_ptr<Catalog> cat(new Catalog(opened.db));
     if (opened.rc != SQLITE_OK) catalog_failure(opened.db, opened.rc, fmt::format(" ('{}')", file.string()));
+    {
+      // A catalog whose creation was cut short (a full disk while a sweep made it) has no meta
+      // table: say so, not SQLite's "no such table".
+      Stmt meta(opened.db, "SELECT 1 FROM sqlite_master WHERE type='table' AND name='meta'");
+      if (!meta.step())
+        throw Error(fmt::format("catalog '{}' is incomplete: it has no meta table (its sweep "
+                                "stopped while creating it?); run the sweep again to complete it",
+                                file.string()));
+    }
     cat->check_schema_version(file);
     return cat;
   }

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/model/model.hpp"
 
 namespace shields::sweep {
@@ -120,6 +121,7 @@ Throughput parse_throughput(const std::string& text) {
 }
 
 Throughput throughput_from_bench_json(const std::string& path) {
+  check_input_file(path, "--rates-from file");  // regular files only, opened without blocking
   std::ifstream in(path);
   if (!in) throw Error(fmt::format("--rates-from '{}': cannot read the file", path));
   nlohmann::json j;

@@ -344,12 +344,7 @@ ChainStep parse_step(const toml::table& t, const std::string& file, const ParamS
 }
 
 std::string read_file(const std::filesystem::path& path, const std::string& what) {
-  check_input_file(path, what);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("cannot read {} '{}': not readable", what, path.string()));
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return read_input_file(path, what);
 }
 
 }  // namespace

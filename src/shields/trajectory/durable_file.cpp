@@ -39,18 +39,89 @@ void check_output_path(const fs::path& path) {
                           path.string(), kind));
 }
 
-void check_input_file(const fs::path& path, std::string_view what) {
+namespace {
+
+// The descriptor of `path` opened as InputFile opens it, or -1 with `why` said.
+int open_regular(const fs::path& path, std::uint64_t max_bytes, std::string_view what,
+                 std::uint64_t& size, std::string& why) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) {
+    why = std::strerror(errno);
+    return -1;
+  }
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0)
-    throw Error(fmt::format("cannot read {} '{}': {}", what, path.string(), std::strerror(errno)));
-  if (S_ISREG(st.st_mode)) return;
-  const char* kind = S_ISDIR(st.st_mode)    ? "a directory"
-                     : S_ISFIFO(st.st_mode) ? "a fifo"
-                     : S_ISCHR(st.st_mode)  ? "a character device"
-                     : S_ISBLK(st.st_mode)  ? "a block device"
-                                            : "not a regular file";
-  throw Error(fmt::format("cannot read {} '{}': it is {}, not a regular file", what, path.string(),
-                          kind));
+  if (::fstat(fd, &st) != 0) {
+    why = std::strerror(errno);
+    ::close(fd);
+    return -1;
+  }
+  if (!S_ISREG(st.st_mode)) {
+    const char* kind = S_ISDIR(st.st_mode)    ? "a directory"
+                       : S_ISFIFO(st.st_mode) ? "a fifo"
+                       : S_ISCHR(st.st_mode)  ? "a character device"
+                       : S_ISBLK(st.st_mode)  ? "a block device"
+                       : S_ISSOCK(st.st_mode) ? "a socket"
+                                              : "not a regular file";
+    why = fmt::format("it is {}, not a regular file", kind);
+    ::close(fd);
+    return -1;
+  }
+  size = static_cast<std::uint64_t>(st.st_size);
+  if (size > max_bytes) {
+    why = fmt::format("it holds {} bytes, more than the {} a {} may hold", size, max_bytes, what);
+    ::close(fd);
+    return -1;
+  }
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+  return fd;
+}
+
+}  // namespace
+
+InputFile::InputFile(const fs::path& path, std::string_view what, std::uint64_t max_bytes)
+    : path_(path), what_(what) {
+  std::string why;
+  fd_ = open_regular(path, max_bytes, what, size_, why);
+  if (fd_ < 0) throw Error(fmt::format("cannot read {} '{}': {}", what_, path_.string(), why));
+}
+
+std::string input_file_refusal(const fs::path& path) {
+  std::uint64_t size = 0;
+  std::string why;
+  const int fd = open_regular(path, unbounded_input, "file", size, why);
+  if (fd >= 0) ::close(fd);
+  return why;
+}
+
+InputFile::~InputFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::string InputFile::read_all() {
+  std::string out;
+  out.reserve(static_cast<std::size_t>(size_));
+  char buf[1 << 16];
+  while (true) {
+    const ssize_t n = ::read(fd_, buf, sizeof buf);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw Error(fmt::format("cannot read {} '{}': {}", what_, path_.string(),
+                              std::strerror(errno)));
+    }
+    if (n == 0) break;
+    out.append(buf, static_cast<std::size_t>(n));
+  }
+  return out;
+}
+
+void check_input_file(const fs::path& path, std::string_view what, std::uint64_t max_bytes) {
+  InputFile file(path, what, max_bytes);
+}
+
+std::string read_input_file(const fs::path& path, std::string_view what, std::uint64_t max_bytes) {
+  InputFile file(path, what, max_bytes);
+  return file.read_all();
 }
 
 void sync_directory(const fs::path& dir) {

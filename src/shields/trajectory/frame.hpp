@@ -4,6 +4,7 @@
 // which are either empty (no forces recorded) or full.
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace shields::trajectory {
@@ -37,6 +38,14 @@ inline bool has_spin(const Frame& frame) {
 // Throws shields::Error (a std::runtime_error) when the arrays disagree in length, fx/fy are
 // neither empty nor full, or the width is not positive. `context` prefixes the message.
 void check_frame(const Frame& frame, const char* context);
+
+// What every reader checks of a frame it read (H5MD, VTK .vtp, LAMMPS dump, CSV frames): what the
+// writers guarantee, the same rules for every format. check_frame, and: finite positions,
+// velocities, φ, forces and spins; finite positive diameters; species 0 or 1 where present; ids
+// from 0 to max_frame_id, each once. Throws shields::Error "CONTEXT: frame at step S: grain K
+// (id I): FIELD ...".
+inline constexpr std::int64_t max_frame_id = std::int64_t{1} << 53;
+void check_read_frame(const Frame& frame, const std::string& context);
 
 // A frame of n grains with every array sized (zero-filled), ids 0..n-1, no forces.
 Frame make_frame(std::size_t n, double width);

@@ -177,6 +177,7 @@ Frame read_frame_csv(const std::filesystem::path& path, std::optional<double> wi
   }
   check_width(path, frame, has_width);
   for (auto& x : frame.x) x = detail::wrap_periodic(x, frame.width);
+  check_read_frame(frame, path.string());
   return frame;
 }
 

@@ -1,6 +1,7 @@
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/h5md.hpp"
 #include "shields/trajectory/h5md_layout.hpp"
 #include "shields/trajectory/isolated_read.hpp"
@@ -12,7 +13,7 @@ using namespace detail;
 namespace {
 
 H5Handle open_for_reading(const std::filesystem::path& path) {
-  if (!std::filesystem::exists(path)) throw Error(path.string() + ": no such H5MD file");
+  check_input_file(path, "H5MD file");  // regular files only, opened without blocking
   if (H5Fis_hdf5(path.c_str()) <= 0) throw Error(path.string() + ": not an HDF5 file");
   H5Handle file = check_id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
                            "cannot open " + path.string());
@@ -22,10 +23,24 @@ H5Handle open_for_reading(const std::filesystem::path& path) {
   return file;
 }
 
+// The frames of position/value, which its step and time arrays must number as many of (the
+// writer extends the three together).
 std::size_t frame_count_unisolated(const std::filesystem::path& path) {
   H5Handle file = open_for_reading(path);
-  H5Handle step = open_dataset(file.get(), std::string(kPositionPath) + "/step");
-  return dataset_dims(step.get())[0];
+  H5Handle value = open_dataset(file.get(), std::string(kPositionPath) + "/value");
+  const auto dims = dataset_dims(value.get());
+  if (dims.size() != 3 || dims[2] != 2)
+    throw Error(fmt::format("{}: {}/value is not a [frames][grains][2] array", path.string(),
+                            kPositionPath));
+  for (const char* name : {"step", "time"}) {
+    H5Handle a = open_dataset(file.get(), std::string(kPositionPath) + "/" + name);
+    const auto n = dataset_dims(a.get());
+    if (n.size() != 1 || n[0] != dims[0])
+      throw Error(fmt::format("{}: {}/{} holds {} entries for the {} frames of {}/value",
+                              path.string(), kPositionPath, name, n.empty() ? 0 : n[0], dims[0],
+                              kPositionPath));
+  }
+  return dims[0];
 }
 
 Frame read_frame_unisolated(const std::filesystem::path& path, std::size_t index) {
@@ -71,6 +86,7 @@ Frame read_frame_unisolated(const std::filesystem::path& path, std::size_t index
   }
   H5Handle edges = open_dataset(file.get(), std::string(kParticles) + "/box/edges");
   frame.width = read_all_doubles(edges.get()).at(0);
+  check_read_frame(frame, path.string());
   return frame;
 }
 

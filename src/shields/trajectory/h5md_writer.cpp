@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/h5md.hpp"
 #include "shields/trajectory/h5md_layout.hpp"
 #include "shields/trajectory/isolated_read.hpp"
@@ -166,8 +167,7 @@ std::unique_ptr<H5mdWriter::State> H5mdWriter::open_existing(const std::filesyst
 std::size_t H5mdWriter::open_append(const std::filesystem::path& path, std::int64_t after_step,
                                     std::optional<std::size_t> expected) {
   close();
-  if (!std::filesystem::exists(path))
-    throw Error(path.string() + ": no such H5MD file to append to");
+  check_input_file(path, "H5MD file to append to");  // regular files only, without blocking
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (H5Fis_hdf5(path.c_str()) <= 0) throw Error(path.string() + ": not an HDF5 file");
   isolated_read(path, [&] { open_existing(path, after_step, H5F_ACC_RDONLY); });

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/trajectory/lammps_data.hpp"
 #include "shields/trajectory/text_io.hpp"
 
@@ -52,7 +53,9 @@ std::string frame_rows(const Frame& frame) {
 class DumpScanner {
  public:
   explicit DumpScanner(const std::filesystem::path& path)
-      : path_(path), in_(path, std::ios::binary) {
+      : path_(path) {
+    size_ = InputFile(path, "LAMMPS dump").size();  // regular files only, without blocking
+    in_.open(path, std::ios::binary);
     if (!in_) detail::fail_file(path, "cannot open for reading");
   }
   bool next(std::string& line) {
@@ -62,6 +65,15 @@ class DumpScanner {
     return true;
   }
   std::uintmax_t offset() const { return offset_; }
+  const std::filesystem::path& path() const { return path_; }
+  // A NUMBER OF ATOMS the file cannot hold (an atom row is at least 20 bytes: ten fields) is
+  // refused before anything is read or allocated for it.
+  void check_atoms(std::int64_t atoms) const {
+    if (static_cast<double>(atoms) * 20.0 > static_cast<double>(size_))
+      fail(fmt::format("NUMBER OF ATOMS {} is more than the file's {} bytes can hold (an atom row "
+                       "is at least 20 bytes)",
+                       atoms, size_));
+  }
   [[noreturn]] void fail(const std::string& message) const {
     detail::fail_file(path_, fmt::format("line {}: {}", line_number_, message));
   }
@@ -69,6 +81,7 @@ class DumpScanner {
  private:
   std::filesystem::path path_;
   std::ifstream in_;
+  std::uint64_t size_ = 0;
   std::uintmax_t offset_ = 0;
   int line_number_ = 0;
 };
@@ -86,6 +99,7 @@ bool skip_frame(DumpScanner& scanner, std::int64_t& step) {
       if (!scanner.next(line)) return false;
       atoms = detail::parse_int(detail::trim(line));
       if (!atoms || *atoms < 0) scanner.fail("NUMBER OF ATOMS is not a count");
+      scanner.check_atoms(*atoms);
     } else if (line.rfind("ITEM: ATOMS", 0) == 0) {
       if (!atoms) scanner.fail("ITEM: ATOMS before ITEM: NUMBER OF ATOMS");
       for (std::int64_t row = 0; row < *atoms; ++row) {
@@ -150,6 +164,7 @@ Frame parse_frame(DumpScanner& scanner) {
   expect_item(scanner, "ITEM: NUMBER OF ATOMS");
   const auto atoms = detail::parse_int(detail::trim(expect_line(scanner, "NUMBER OF ATOMS")));
   if (!atoms || *atoms <= 0) scanner.fail("NUMBER OF ATOMS is not a count of grains");
+  scanner.check_atoms(*atoms);
   expect_item(scanner, "ITEM: BOX BOUNDS pp ff pp");
   const auto x_bounds = numbers(scanner, expect_line(scanner, "the x bounds"), 2, "x bounds");
   if (x_bounds[0] != 0 || !(x_bounds[1] > 0)) scanner.fail("x bounds: expected 0 W with W > 0");
@@ -167,13 +182,15 @@ Frame parse_frame(DumpScanner& scanner) {
   if (spin) f.omega.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const auto v = numbers(scanner, expect_line(scanner, "every grain's row"), spin ? 13 : 10, "atom row");
-    if (v[0] < 1 || v[0] != std::floor(v[0])) scanner.fail("atom row: id is not an integer >= 1");
+    if (v[0] < 1 || v[0] != std::floor(v[0]) || v[0] > static_cast<double>(max_frame_id) + 1)
+      scanner.fail("atom row: id is not an integer from 1 to 2^53 + 1");
     f.id[i] = static_cast<std::int64_t>(v[0]) - 1;
     f.x[i] = v[2], f.y[i] = v[3], f.vx[i] = v[5], f.vy[i] = v[6];
     f.diameter[i] = 2 * v[8];  // frame_rows writes 0.5 D_i: exact both ways
     f.phi[i] = v[9];
     if (spin) f.omega[i] = v[12];
   }
+  check_read_frame(f, scanner.path().string());
   return f;
 }
 
@@ -186,7 +203,12 @@ std::size_t lammps_dump_frame_count(const std::filesystem::path& path) {
   while (scanner.next(line)) {
     if (line != "ITEM: TIMESTEP") scanner.fail("expected 'ITEM: TIMESTEP' at the start of a frame");
     std::int64_t step = 0;
-    if (!skip_frame(scanner, step)) break;  // a half-written last frame is not counted
+    if (!skip_frame(scanner, step)) {
+      // A half-written last frame is not counted; a file without one complete frame says so.
+      if (frames == 0)
+        scanner.fail("the file ends inside its first frame: it holds no complete frame");
+      break;
+    }
     ++frames;
   }
   return frames;

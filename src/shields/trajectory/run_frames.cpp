@@ -44,12 +44,18 @@ auto read_h5md(const fs::path& dir, Read read) {
 // Where a run keeps its frames (output.trajectory_format; docs/formats.md).
 enum class Source { h5md, csv, vtk, dump, none };
 
-Source source_of(const fs::path& dir) {
+// A path that is there in any form: a file, a dangling link, a symlink loop, one that cannot be
+// looked at (the reader then says what is wrong with it, rather than "no trajectory").
+bool present(const fs::path& p) {
   std::error_code ec;
-  if (fs::exists(dir / "trajectory.h5", ec)) return Source::h5md;
+  return fs::symlink_status(p, ec).type() != fs::file_type::not_found;
+}
+
+Source source_of(const fs::path& dir) {
+  if (present(dir / "trajectory.h5")) return Source::h5md;
   if (!csv_frames(dir).empty()) return Source::csv;
-  if (fs::exists(dir / "trajectory" / "frame.pvd", ec)) return Source::vtk;
-  if (fs::exists(dir / "trajectory.dump", ec)) return Source::dump;
+  if (present(dir / "trajectory" / "frame.pvd")) return Source::vtk;
+  if (present(dir / "trajectory.dump")) return Source::dump;
   return Source::none;
 }
 

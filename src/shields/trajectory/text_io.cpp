@@ -7,10 +7,15 @@
 #include <system_error>
 
 #include "shields/model/error.hpp"
+#include "shields/trajectory/durable_file.hpp"
 
 namespace shields::trajectory::detail {
 
-LineReader::LineReader(const std::filesystem::path& path) : path_(path), in_(path) {
+LineReader::LineReader(const std::filesystem::path& path) : path_(path) {
+  // Regular files only, opened without blocking (durable_file.hpp, InputFile).
+  if (const std::string why = input_file_refusal(path); !why.empty())
+    fail_file(path, "cannot open for reading: " + why);
+  in_.open(path);
   if (!in_) fail_file(path, "cannot open for reading");
 }
 

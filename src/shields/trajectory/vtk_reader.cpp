@@ -135,7 +135,7 @@ Frame read_vtp(const fs::path& path) {
     if (!id) detail::fail_file(path, fmt::format("line {}: id '{}' is not an integer", ids.line, ids.values[i]));
     f.id[i] = *id;
   }
-  check_frame(f, path.string().c_str());
+  check_read_frame(f, path.string());
   return f;
 }
 
