@@ -143,3 +143,52 @@ except KeyboardInterrupt as e:
     config.write_text(cli("plan", plan, "--config", run_id).stdout)
     cli("run", config, "--out", tmp_path / "direct", "-q")
     assert_same_run(out / "runs" / run_id, tmp_path / "direct")
+
+
+# Issue 37, group 6: _thread.interrupt_main() (an IDE's Ctrl-C) sets Python's own pending
+# interrupt without a signal; the run loop's and the sweep's polls see it within a second.
+def test_interrupt_main_stops_run_within_a_second(tmp_path, small_config):
+    out = tmp_path / "im"
+    child = run_python(f"""
+import _thread, threading, time, shields
+t0, started = [None], [False]
+def interrupt():
+    t0[0] = time.monotonic()
+    _thread.interrupt_main()
+def start(state):
+    if not started[0] and state.step >= 2000:
+        started[0] = True
+        threading.Timer(0.3, interrupt).start()
+try:
+    shields.run({small_config!r}, out={str(out)!r}, set={{"run.t_max": 1e5}}, quiet=True,
+                operations=[(1000, start)])
+    print("finished")
+except KeyboardInterrupt as e:
+    print("KeyboardInterrupt after", time.monotonic() - t0[0])
+""")
+    stdout, stderr = child.communicate(timeout=120)
+    assert "KeyboardInterrupt after" in stdout, (stdout, stderr)
+    assert float(stdout.split("after")[1]) < 1.0, stdout
+    assert (out / "checkpoint.bin").exists() and not (out / "summary.json").exists()
+
+
+def test_interrupt_main_stops_sweep(tmp_path):
+    plan = tmp_path / "plan.toml"
+    plan.write_text(SWEEP_PLAN.replace("t_max = 120.0", "t_max = 1e5"))
+    out = tmp_path / "sw"
+    child = run_python(f"""
+import _thread, threading, time, shields
+t0 = [None]
+def interrupt():
+    t0[0] = time.monotonic()
+    _thread.interrupt_main()
+threading.Timer(1.0, interrupt).start()
+try:
+    shields.sweep({str(plan)!r}, out={str(out)!r}, jobs=2, quiet=True)
+    print("finished")
+except KeyboardInterrupt as e:
+    print("KeyboardInterrupt after", time.monotonic() - t0[0], e)
+""")
+    stdout, stderr = child.communicate(timeout=120)
+    assert "KeyboardInterrupt after" in stdout and "sweep stopped" in stdout, (stdout, stderr)
+    assert float(stdout.split("after")[1].split()[0]) < 30.0, stdout  # the runs checkpoint first

@@ -4,6 +4,8 @@
 
 #include <unistd.h>
 
+#include <chrono>
+
 #include <nlohmann/json.hpp>
 
 #include "reliability.hpp"
@@ -206,4 +208,25 @@ TEST(ReliabilityRun, ASignalDuringTheSetupIsHonoured) {
   if (fs::exists(out / "config.toml")) {
     EXPECT_TRUE(fs::exists(out / "checkpoint.bin"));
   }
+}
+
+// Issue 37, group 6: signals were looked at every 128 steps only, so a SIGTERM in a run shorter
+// than that (a large bed: 127 steps of 150000 grains) or in its last stretch was dropped (exit 0).
+// The flag is looked at after every step now: the run stops with its checkpoint, 143.
+TEST(ReliabilityRun, ASignalInTheLastStretchOfARunIsHonoured) {
+  const fs::path out = test::fresh_dir("late_term");
+  const auto cfg = test::write_config(
+      "late_term",
+      "[system]\nn = 150000\nwidth = 300.0\n[model]\ntheta = 0.3\n[run]\nt_max = 0.1\n");
+  const std::string script =
+      std::string(SHIELDS_BINARY) + " run " + cfg.string() + " --quiet --out " + out.string() +
+      " & pid=$!; while [ ! -s " + (out / "checkpoint.bin").string() +
+      " ]; do sleep 0.02; done; sleep 0.3; kill -TERM $pid; wait $pid; exit $?";
+  const auto t0 = std::chrono::steady_clock::now();
+  const int rc = std::system(("sh -c '" + script + "'").c_str());
+  ASSERT_TRUE(WIFEXITED(rc)) << "killed by the signal instead of stopping";
+  EXPECT_EQ(WEXITSTATUS(rc), exit_signalled(SIGTERM));
+  EXPECT_TRUE(fs::exists(out / "checkpoint.bin"));
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 60.0);
 }

@@ -61,6 +61,13 @@ class SignalDispositions {
   struct sigaction old_int_ {}, old_term_ {}, old_hup_ {};
 };
 
+// Python's own pending interrupts, for RunOptions::poll_interrupt and SweepOptions::poll_interrupt:
+// PyErr_CheckSignals with the GIL (it runs the handlers on the main thread only), so that
+// _thread.interrupt_main() (an IDE's Ctrl-C) or a signal Python's handler caught stops a run or a
+// sweep as SIGINT does. Returns SIGINT when a handler raised (the exception is dropped: the call
+// raises KeyboardInterrupt once the run has checkpointed), else 0.
+int poll_python_interrupt();
+
 void bind_simulation(py::module_& m);
 
 // The bed's arrays as numpy arrays (copies), rows in grain-id order (simulation.cpp).

@@ -238,6 +238,13 @@ ParamSet make_params(const std::optional<std::string>& config, const py::object&
   return params;
 }
 
+int poll_python_interrupt() {
+  py::gil_scoped_acquire gil;
+  if (PyErr_CheckSignals() == 0) return 0;
+  PyErr_Clear();
+  return SIGINT;
+}
+
 SignalDispositions::SignalDispositions() {
   sigaction(SIGINT, nullptr, &old_int_);
   sigaction(SIGTERM, nullptr, &old_term_);
@@ -268,6 +275,7 @@ int run_with_callbacks(RunOptions opt, const py::object& operations, const py::o
   auto error = std::make_shared<std::exception_ptr>();
   opt.operations = run_operations(operations, error);
   set_schedule(opt, schedule, error);
+  opt.poll_interrupt = poll_python_interrupt;
   int code = 0;
   {
     py::gil_scoped_release release;
@@ -340,6 +348,7 @@ PYBIND11_MODULE(_core, m) {
       opt.progress_interval = real_arg(options["progress_interval"], opt_progress_interval);
     opt.mpi = sweep::MpiMode::Off;
     opt.command_line = command_line;
+    opt.poll_interrupt = poll_python_interrupt;
     py::gil_scoped_release release;
     SignalDispositions keep;
     return sweep::run_sweep(opt);

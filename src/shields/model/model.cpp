@@ -139,6 +139,17 @@ Model Model::from_params(const ParamSet& p) {
     sp.phi_area = std::numbers::pi * sp.phi_radius * sp.phi_radius;
   }
   m.pair_laws = kernels::OptionalPairLaws::make(p, diameters);
+  // A cohesive pair at rest overlaps F_c/K of its contact distance (F_c = Bo m_s g', m_s g' = 1),
+  // and a grain pulled by its neighbours in a bed several times that: beyond a few percent the
+  // bed is no longer a packing of grains (docs/model.md "Cohesion").
+  if (const double bond = p.real("model.cohesion"); bond / m.stiffness > max_cohesion_overlap)
+    throw Error(fmt::format(
+        "model.cohesion = {}: a cohesive pair at rest overlaps F_c/K = {:.3g} of its contact "
+        "distance with model.stiffness = {} (at most {} allowed: a bed's grains, pulled by "
+        "several neighbours, would overlap several times that); lower model.cohesion to at most "
+        "{:.4g} or raise model.stiffness",
+        bond, bond / m.stiffness, m.stiffness, max_cohesion_overlap,
+        max_cohesion_overlap * m.stiffness));
   if (m.coupled_fluid()) set_coupled_fluid(m, p);
   m.phi_tolerance = p.real("model.phi_tolerance");
   if (m.phi_tolerance > 0 && m.phi_wall != PhiWall::Empty)
@@ -204,6 +215,22 @@ void Model::check_time_step(const Model& m, double t_max) {
         "time step dt = {:.4g} tau_s (run.dt_fraction x t_c) is longer than run.t_max = {}: the "
         "run would be a single step; lower run.dt_fraction or raise run.t_max",
         m.dt, t_max));
+}
+
+void Model::check_theta(double new_theta, std::string_view what) const {
+  if (!std::isfinite(new_theta) || new_theta < 0)
+    throw Error(fmt::format("{}: Θ = {} is not a finite number >= 0", what, new_theta));
+  if (gamma == 0 && new_theta != 0)
+    throw Error(fmt::format("{}: Θ = {} with model.gamma = 0 (no fluid): the Shields number is "
+                            "B v0 / (m g') and there is no drag B",
+                            what, new_theta));
+  const double speed = drive_at(new_theta).v0;
+  if (speed * dt > max_fluid_step)
+    throw Error(fmt::format(
+        "{}: Θ = {}: the fluid velocity scale v0 = Θ m/B = {:.4g} V_s carries a grain {:.3g} D_s "
+        "in one time step dt = {:.4g} tau_s (at most {} D_s, the bound of model.theta): the step "
+        "cannot resolve the drag toward the fluid",
+        what, new_theta, speed, speed * dt, dt, max_fluid_step));
 }
 
 Drive Model::drive_at(double new_theta) const {

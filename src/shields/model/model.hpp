@@ -2,6 +2,7 @@
 // Model: the validated parameters of one simulation and the quantities derived from them
 // (docs/model.md §2). Units: lengths D_s, masses m_s, accelerations g'; time tau_s = sqrt(D_s/g').
 #include <array>
+#include <string_view>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -109,6 +110,14 @@ struct Model {
   // gravitational time, a fluid velocity scale carrying a grain more than max_fluid_step per step,
   // dt > t_max, or more than max_run_steps steps to t_max (shields::Error saying which).
   static void check_time_step(const Model& m, double t_max);
+  // A Θ a run is driven at after its start (a run.theta_schedule entry, a schedule function's
+  // value): the bounds model.theta has, a finite number >= 0, none without fluid (Γ = 0), and a
+  // fluid velocity scale v0 = Θ m/B that carries a grain at most max_fluid_step per step.
+  // Throws shields::Error "WHAT: Θ = ...: why".
+  void check_theta(double new_theta, std::string_view what) const;
+  // The rest overlap F_c/K (a fraction of the contact distance) that model.cohesion may give at
+  // most (docs/model.md "Cohesion").
+  static constexpr double max_cohesion_overlap = 0.02;
 
   // Sets the configured Θ, and the fluid velocity scale v0 (the coupled fluid's stress τ) with it:
   // a model at another Θ, made before a run. During a run Θ changes in the Simulation's Drive.

@@ -164,7 +164,10 @@ void model_rows(std::vector<ParamSpec>& t) {
   // [model] short-range cohesion (off by default; docs/model.md, "Cohesion")
   t.push_back(measured(real("model", "cohesion", 0.0, "m_s g'", 0, 1e4, false,
                    "cohesion: pull F_c of the linear attraction between grains, as the Bond number "
-                   "F_c / (m_s g') (0: no cohesion)",
+                   "F_c / (m_s g') (0: no cohesion); at most 0.02 model.stiffness (100 at the "
+                   "default K): a pair at rest overlaps F_c/K of its contact distance and a "
+                   "grain pulled by its neighbours in a bed several times that, so F_c/K <= 0.02 "
+                   "keeps the overlaps well below the contact distance",
                    "docs/model.md#cohesion"), "all"));
   t.push_back(measured(real("model", "cohesion_range", 0.05, "D_ij", 0, 1, true,
                    "cohesion: range ℓ_ij / D_ij beyond contact over which the pull falls linearly "

@@ -16,7 +16,7 @@ namespace {
 
 class ScheduleProtocol final : public Protocol {
  public:
-  explicit ScheduleProtocol(const ParamSet& params) : t_max_(params.real("run.t_max")) {
+  ScheduleProtocol(const ParamSet& params, const Model& model) : t_max_(params.real("run.t_max")) {
     const auto& pairs = params.real_list("run.theta_schedule");
     if (pairs.size() % 2 != 0)
       throw Error(fmt::format("run.theta_schedule: give pairs t, theta (an even count of numbers), "
@@ -26,6 +26,8 @@ class ScheduleProtocol final : public Protocol {
       if (k > 0 && !(pairs[k] > pairs[k - 2]))
         throw Error(fmt::format("run.theta_schedule: the times must increase: t = {} after t = {}",
                                 pairs[k], pairs[k - 2]));
+      // Each Θ under the bounds of model.theta, up front (model/model.hpp, check_theta).
+      model.check_theta(pairs[k + 1], fmt::format("run.theta_schedule (t = {})", pairs[k]));
       times_.push_back(pairs[k]);
       thetas_.push_back(pairs[k + 1]);
     }
@@ -60,8 +62,8 @@ class ScheduleProtocol final : public Protocol {
 
 }  // namespace
 
-std::unique_ptr<Protocol> make_schedule_protocol(const ParamSet& params, const Model&) {
-  return std::make_unique<ScheduleProtocol>(params);
+std::unique_ptr<Protocol> make_schedule_protocol(const ParamSet& params, const Model& model) {
+  return std::make_unique<ScheduleProtocol>(params, model);
 }
 
 }  // namespace shields

@@ -41,6 +41,11 @@ struct RunOptions {
   // in checkpoints: a resumed run needs it again.
   std::function<std::optional<double>(Simulation&)> theta_schedule;
   std::int64_t schedule_every = 1;
+  // Called from the run loop's poll, at most every 0.1 and at least about every wall second: a
+  // signal number stops the run as that signal would (a checkpoint, exit 128 + N), 0 goes on.
+  // The Python module's: Python's own pending interrupts (PyErr_CheckSignals, with the GIL), so
+  // that _thread.interrupt_main() (an IDE's Ctrl-C) stops the run.
+  std::function<int()> poll_interrupt;
 };
 
 // Exit statuses of `shields run`: exit_ok, exit_bad_input, ... in model/error.hpp.

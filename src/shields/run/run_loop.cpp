@@ -19,6 +19,10 @@ namespace shields {
 
 namespace fs = std::filesystem;
 
+namespace {
+constexpr std::int64_t max_poll_steps = 128;
+}  // namespace
+
 double SimulationBed::failure_depth(double a_thresh) {
   return shields::failure_depth(sim_, a_thresh);
 }
@@ -54,6 +58,11 @@ void RunLoop::apply_schedule() {
   const std::optional<double> theta = opt_.theta_schedule(sim_);
   if (!theta) return;
   check_non_negative(*theta, opt_schedule);
+  try {
+    sim_.model().check_theta(*theta, opt_schedule.text());  // the bounds of model.theta
+  } catch (const Error& e) {
+    throw OptionError(e.what());
+  }
   sim_.set_theta(*theta);
 }
 
@@ -97,7 +106,13 @@ int RunLoop::loop() {
   install_stop_signals();  // installed by start_run and resume_run already; a signal is kept
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
-  auto last_checkpoint = t0, last_progress = t0;
+  auto last_checkpoint = t0, last_progress = t0, last_poll = t0, last_interrupt_poll = t0;
+  // The poll below (the clock, --max-wall, checkpoints, progress, the caller's interrupt poll)
+  // comes every `poll_every` steps, an interval that adapts to the step rate: doubled (to at most
+  // max_poll_steps) while polls come less than 0.05 s apart, halved while they come more than
+  // 0.25 s apart, so that it comes at least once per wall second whatever the bed's size. The
+  // signal flag (an atomic load) is looked at after every step.
+  std::int64_t poll_every = 1, since_poll = 0;
   const double ckpt_interval = params_.real("output.checkpoint_interval");
   const double t_max = protocol_->bounded_by_t_max() ? params_.real("run.t_max") : 0.0;
   const std::int64_t start_step = sim_.step_count();
@@ -116,13 +131,24 @@ int RunLoop::loop() {
     if (opt_.theta_schedule && sim_.step_count() % opt_.schedule_every == 0) apply_schedule();
     outputs_.after_step(sim_, protocol_->ended());
     const bool operation_stop = !opt_.operations.empty() && !run_operations();
-    // Stop requests are looked at every 128 steps, and --stop-at-step at its own step.
-    if ((sim_.step_count() & 127) != 0 && !protocol_->ended() && !operation_stop &&
-        sim_.step_count() != opt_.stop_at_step.value_or(-1))
+    // Stop requests: a signal after every step, --stop-at-step at its own step, the rest at the
+    // adaptive poll.
+    if (++since_poll < poll_every && stop_signal() == 0 && !protocol_->ended() &&
+        !operation_stop && sim_.step_count() != opt_.stop_at_step.value_or(-1))
       continue;
+    since_poll = 0;
     const auto now = clock::now();
+    const double since_poll_s = std::chrono::duration<double>(now - last_poll).count();
+    last_poll = now;
+    if (since_poll_s < 0.05 && poll_every < max_poll_steps) poll_every *= 2;
+    else if (since_poll_s > 0.25 && poll_every > 1) poll_every /= 2;
     const double since_start = std::chrono::duration<double>(now - t0).count();
-    const int sig = stop_signal();
+    int sig = stop_signal();
+    if (sig == 0 && opt_.poll_interrupt &&
+        std::chrono::duration<double>(now - last_interrupt_poll).count() >= 0.1) {
+      last_interrupt_poll = now;
+      sig = opt_.poll_interrupt();
+    }
     const bool stop_requested =
         sig != 0 || operation_stop || (opt_.stop_at_step && sim_.step_count() >= *opt_.stop_at_step) ||
         (opt_.max_wall_seconds && since_start >= *opt_.max_wall_seconds);

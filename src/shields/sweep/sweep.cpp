@@ -292,6 +292,13 @@ class Coordinator {
 
   // One round: signals, dispatch, stop idle ranks, messages, local reports. False when done.
   bool step() {
+    if (!SignalGuard::caught() && !interrupted_ && opt_.poll_interrupt) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last_interrupt_poll_ >= std::chrono::milliseconds(100)) {
+        last_interrupt_poll_ = now;
+        if (const int sig = opt_.poll_interrupt()) g_signal = sig;
+      }
+    }
     if (SignalGuard::caught() && !interrupted_)
       interrupt(0, fmt::format("stopping on signal {}: waiting for {} run(s) to checkpoint",
                                static_cast<int>(SignalGuard::caught()), in_flight_.size()));
@@ -443,6 +450,7 @@ class Coordinator {
   SweepProgress progress_;
   std::string local_name_;
   std::unique_ptr<SignalGuard> signals_;
+  std::chrono::steady_clock::time_point last_interrupt_poll_{};
   ChildRegistry children_;
   std::unique_ptr<LocalPool> pool_;
   std::map<std::size_t, int> in_flight_;  // run index -> rank

@@ -4,6 +4,7 @@
 // schedules dynamically and alone writes DIR/catalog.sqlite. See docs/sweep.md.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -30,6 +31,10 @@ struct SweepOptions {
   std::filesystem::path executable;  // the shields binary to run; empty: this executable
   MpiMode mpi = MpiMode::Auto;
   std::string command_line;  // recorded in the sessions table
+  // Called by the coordinator at most every 0.1 s: a signal number stops the sweep as that signal
+  // would (its runs checkpoint), 0 goes on. The Python module's: Python's pending interrupts
+  // (_thread.interrupt_main()), run/run.hpp RunOptions::poll_interrupt.
+  std::function<int()> poll_interrupt;
 };
 
 // Refuses options out of range (OptionError, model/options.hpp); run_sweep calls it.
