@@ -112,6 +112,9 @@ def test_a_schedule_function_runs_on_a_simulation(small_config, tmp_path):
     ({"operations": [(10, 5)]}, r"\(every, callable\) pairs"),
     ({"protocol": "A", "schedule": (1, lambda s: None)}, "sets Θ itself"),
     ({"stop_at_step": 0}, "stop_at_step"),
+    # Issue 37, group 7: a stop or an end before the bed's own step and time.
+    ({"stop_at_step": 3}, "the bed is at step 5 already"),
+    ({"set": {"run.t_max": 0.002}}, r"run\.t_max = 0\.002 is not after the bed.s time"),
 ])
 def test_bad_protocols_and_options_are_refused_before_anything_runs(small_config, tmp_path,
                                                                    kwargs, message):
@@ -146,3 +149,18 @@ def test_the_simulation_is_busy_during_its_run(small_config):
 
     sim.run(operations=[(5, step_inside)])
     assert errors and "busy" in errors[0] and sim.step_count == 5
+    # Issue 37, group 7: it says that it is the run's own operation, not another thread.
+    assert "busy in its own run()" in errors[0] and "another thread" not in errors[0], errors
+
+
+# Issue 37, group 3: a schedule function's Θ = 1e6 passed the drag bound that refuses
+# model.theta = 1e6, blew up (rc 4) and left sim.theta at 1e6; each value is checked before it
+# is applied.
+def test_a_schedule_functions_theta_is_under_model_thetas_bound(small_config, tmp_path):
+    sim = shields.Simulation(small_config)
+    theta = sim.theta
+    with pytest.raises(shields.Error, match=r"schedule.*Θ = 1000000.*carries a grain"):
+        sim.run(out=tmp_path / "s", schedule=(10, lambda s: 1e6 if s.step >= 100 else None))
+    assert sim.theta == theta
+    with pytest.raises(shields.Error, match=r"Θ = 1000000.*carries a grain"):
+        shields.run(small_config, out=tmp_path / "r", quiet=True, schedule=(10, lambda s: 1e6))

@@ -1,6 +1,8 @@
 // sweep/plan.cpp and sweep/plan_expand.cpp: bounded expansion, `when` statuses, axis counts.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -81,7 +83,41 @@ TEST(ReliabilityPlan, WhenWithAnUnknownStatusIsRefused) {
   EXPECT_TRUE(contains(err, "'Stopped' is not a run status")) << err;
   EXPECT_TRUE(contains(err, "stopped")) << err;
   EXPECT_TRUE(contains(err, "plan.toml:")) << err;
-  for (const std::string& s : run_statuses()) EXPECT_EQ(plan_error(with(s)), "") << s;
+  // Issue 37, group 9: a status that A never ends with (completed, failed) skipped every B run;
+  // only A's own statuses are accepted after an A step.
+  const std::vector<std::string> of_a = statuses_of(*find_protocol("A"));
+  for (const std::string& s : run_statuses()) {
+    const std::string e = plan_error(with(s));
+    if (std::find(of_a.begin(), of_a.end(), s) != of_a.end()) {
+      EXPECT_EQ(e, "") << s;
+    } else {
+      EXPECT_TRUE(contains(e, "[[chain]] 'B': when: '" + s + "' is not a status of protocol A, "
+                              "which step 'A' runs (it ends as one of: stopped, mobile)"))
+          << s << ": " << e;
+    }
+  }
+}
+
+// Issue 37, group 9: `shields run --force` into a sweep's run directory replaced its results while
+// the catalog still listed the old point as done; refused, the run left as it was.
+TEST(ReliabilityPlan, RunForceIntoASweepsRunDirectoryIsRefused) {
+  const auto dir = test::fresh_dir("sweep_force");
+  const auto plan = dir.string() + ".toml";
+  test::write_text(plan, "[sweep]\nname = \"f\"\n[system]\nn = 40\nwidth = 10.0\n[run]\n"
+                         "protocol = \"fixed\"\nt_max = 0.5\n");
+  ASSERT_EQ(test::shields_cli("sweep " + plan + " --out " + dir.string() + " --quiet"), 0);
+  std::filesystem::path run;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "runs")) run = e.path();
+  const std::string summary = test::read_text(run / "summary.json");
+  const auto cfg = test::write_config("sweep_force", test::small_config);
+  std::string err;
+  EXPECT_EQ(test::shields_cli("run " + cfg.string() + " --quiet --force --out " + run.string(),
+                              &err),
+            2);
+  EXPECT_TRUE(contains(err, "is a run of the sweep in")) << err;
+  EXPECT_EQ(test::read_text(run / "summary.json"), summary);
+  // The sweep's own runs still write there (a second pass finds them done; --retry-failed none).
+  EXPECT_EQ(test::shields_cli("sweep " + plan + " --out " + dir.string() + " --quiet"), 0);
 }
 
 TEST(ReliabilityPlan, MessagesSayWhatTheyMean) {

@@ -4,6 +4,7 @@
 // re-sorts the grains).
 #include <algorithm>
 #include <atomic>
+#include <thread>
 #include <chrono>
 #include <memory>
 #include <cmath>
@@ -266,10 +267,22 @@ class PySimulation {
   // One call at a time: another Python thread may not read or change the bed while it steps.
   struct Busy {
     explicit Busy(PySimulation& s) : s_(s) {
-      if (s_.busy_.exchange(true))
+      if (s_.busy_.exchange(true)) {
+        // The same thread: a call from inside the Simulation's own run (an operation or a
+        // schedule function), which sees the bed but may not step or change it.
+        if (s_.busy_thread_.load() == std::this_thread::get_id())
+          throw std::runtime_error(
+              "this Simulation is busy in its own run() (this call came from one of the run's "
+              "operations or its schedule, on the same thread): an operation may read the bed "
+              "but not step or change it; return False to stop the run, then step");
         throw std::runtime_error("this Simulation is busy in another thread");
+      }
+      s_.busy_thread_ = std::this_thread::get_id();
     }
-    ~Busy() { s_.busy_ = false; }
+    ~Busy() {
+      s_.busy_thread_ = std::thread::id{};
+      s_.busy_ = false;
+    }
     PySimulation& s_;
   };
   static std::string fmt_shape(const char* what, const Array& a) {
@@ -294,6 +307,7 @@ class PySimulation {
 
   RunSetup setup_;
   std::atomic<bool> busy_{false};
+  std::atomic<std::thread::id> busy_thread_{};
   std::int64_t restarts_ = 0;
   std::shared_ptr<ViewAnchor> anchor_ = std::make_shared<ViewAnchor>();
 };

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string_view>
 #include <vector>
@@ -76,6 +77,28 @@ void remove_run_files(const fs::path& out, bool quiet) {
                  foreign.size(), out.c_str(), foreign.front().c_str());
 }
 
+// A run directory of a sweep (SWEEP/runs/ID, its run in SWEEP/catalog.sqlite) belongs to the sweep:
+// the catalog records its outcome, which `shields run --force` would replace behind it (the
+// catalog then lists the old point as done beside another run's results). Only the sweep's own
+// runs (SHIELDS_SWEEP_RUN in their environment, sweep/runner.cpp) write there with --force.
+void check_not_a_sweeps_run(const fs::path& out, const RunOptions& opt) {
+  if (!opt.force) return;
+  const char* marker = std::getenv("SHIELDS_SWEEP_RUN");
+  if (marker && std::string_view(marker) == "1") return;
+  std::error_code ec;
+  const fs::path dir = fs::absolute(out, ec).lexically_normal();
+  const fs::path runs = (dir.has_filename() ? dir : dir.parent_path()).parent_path();
+  if (runs.filename() != "runs" || !fs::exists(runs.parent_path() / "catalog.sqlite", ec) ||
+      !fs::exists(dir / "sweep-config.toml", ec))
+    return;
+  throw Error(fmt::format("--force: '{}' is a run of the sweep in '{}' (its catalog records this "
+                          "run): replacing its results would leave the catalog describing "
+                          "another run. Run it again through the sweep (shields sweep PLAN --out "
+                          "{} --retry-failed for a failed run), or give another --out",
+                          out.string(), runs.parent_path().string(),
+                          runs.parent_path().string()));
+}
+
 // Creates `out` or checks that it may be written (empty but for the lock file, or --force), and
 // locks it: the lock is taken before anything in it is removed.
 std::unique_ptr<RunDirLock> prepare_directory(const fs::path& out, const RunOptions& opt) {
@@ -89,6 +112,7 @@ std::unique_ptr<RunDirLock> prepare_directory(const fs::path& out, const RunOpti
   for (const auto& e : fs::directory_iterator(out, ec))
     if (e.path().filename() != run_lock_file) empty = false;
   if (!empty) {
+    check_not_a_sweeps_run(out, opt);
     if (!opt.force)
       throw Error(fmt::format("output directory '{}' is not empty: refusing to overwrite (use "
                               "--force to replace its results, or --resume to continue)",
@@ -192,7 +216,16 @@ int run_simulation(ParamSet params, const RunOptions& options, Simulation& sim) 
   check_run_options(options);
   // What setup_run checks of a configuration, before the directory is touched.
   check_output_intervals(params, sim.model().dt);
-  make_protocol(params, sim.model());
+  const auto protocol = make_protocol(params, sim.model());
+  // The bed is at its own step and time already: a stop or an end before them is no run.
+  if (options.stop_at_step && *options.stop_at_step <= sim.step_count())
+    throw OptionError(fmt::format("{} = {}: the bed is at step {} already; give a later step",
+                                  opt_stop_at_step.text(), *options.stop_at_step,
+                                  sim.step_count()));
+  if (protocol->bounded_by_t_max() && !(params.real("run.t_max") > sim.time()))
+    throw Error(fmt::format("run.t_max = {} is not after the bed's time t = {:.6g} (step {}): the "
+                            "run would end after one step; give a later run.t_max",
+                            params.real("run.t_max"), sim.time(), sim.step_count()));
   return run_fresh(params, options, [&] {
     return RunLoop(std::move(params), options, sim, RunLoop::Borrowed{});
   });

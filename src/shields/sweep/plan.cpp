@@ -476,6 +476,32 @@ void parse_axes(const toml::table& doc, const std::string& file, Plan& plan) {
   }
 }
 
+// A step's `when` names statuses its `from` step's protocol can end with (model/protocol_table.hpp,
+// each row's statuses): `when = ["completed"]` after a protocol A step would skip every run of
+// the step, since A never ends that way. Not checked where run.protocol is an axis.
+void check_when_statuses(const Plan& plan, const ChainStep& step) {
+  if (step.when.empty()) return;
+  for (const auto& axis : plan.axes)
+    for (const auto& axis_param : axis.params())
+      if (axis_param == "run.protocol") return;
+  const auto from = std::find_if(plan.chain.begin(), plan.chain.end(),
+                                 [&](const ChainStep& c) { return c.name == step.from; });
+  if (from == plan.chain.end()) return;
+  std::string protocol = plan.base.string("run.protocol");
+  for (const auto& [name, value] : from->settings)
+    if (name == "run.protocol") protocol = std::get<std::string>(value);
+  const ProtocolEntry* entry = find_protocol(protocol);
+  if (!entry) return;
+  const std::vector<std::string> statuses = statuses_of(*entry);
+  for (const auto& w : step.when)
+    if (std::find(statuses.begin(), statuses.end(), w) == statuses.end())
+      throw Error(fmt::format("{}: [[chain]] '{}': when: '{}' is not a status of protocol {}, "
+                              "which step '{}' runs (it ends as one of: {}); no run of '{}' "
+                              "would start",
+                              step.where, step.name, w, protocol, step.from,
+                              fmt::join(statuses, ", "), step.name));
+}
+
 // [[chain]] steps (one step of the base protocol without any): unique names, `from` an earlier
 // step, no step setting an axis' parameter or the seed.
 void parse_chain(const toml::table& doc, const std::string& file, Plan& plan) {
@@ -512,6 +538,7 @@ void parse_chain(const toml::table& doc, const std::string& file, Plan& plan) {
         throw Error(fmt::format("{}: [[chain]] '{}' sets system.seed: seeds come from [sweep]",
                                 step.where, step.name));
     }
+    check_when_statuses(plan, step);
     if (!step.from.empty())
       for (const auto& axis : plan.axes)
         for (const auto& axis_param : axis.params())

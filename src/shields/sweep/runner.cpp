@@ -160,11 +160,14 @@ std::vector<std::string> child_environment(int threads) {
     std::string_view v(*e);
     // MPI launcher variables would make a child believe it is an MPI rank.
     if (v.rfind("OMPI_", 0) == 0 || v.rfind("PMIX_", 0) == 0 || v.rfind("PMI_", 0) == 0 ||
-        v.rfind("OMP_NUM_THREADS=", 0) == 0 || v.rfind("SHIELDS_SWEEP_TEST_DRIVER=", 0) == 0)
+        v.rfind("OMP_NUM_THREADS=", 0) == 0 || v.rfind("SHIELDS_SWEEP_TEST_DRIVER=", 0) == 0 ||
+        v.rfind("SHIELDS_SWEEP_RUN=", 0) == 0)
       continue;
     env.emplace_back(v);
   }
   env.push_back("OMP_NUM_THREADS=" + std::to_string(threads > 0 ? threads : 1));
+  // The sweep's own `shields run --force` into its run directory (run/run.cpp refuses others).
+  env.push_back("SHIELDS_SWEEP_RUN=1");
   return env;
 }
 
