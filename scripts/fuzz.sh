@@ -12,7 +12,8 @@ BUILD=${FUZZ_BUILD:-build-fuzz}
 SECONDS_EACH=${FUZZ_SECONDS:-60}
 TIMEOUT=${FUZZ_TIMEOUT:-60}
 JOBS=${JOBS:-$(nproc)}
-ALL="fuzz_config fuzz_plan fuzz_checkpoint fuzz_state_csv fuzz_lammps_data fuzz_frame_csv fuzz_h5md"
+ALL="fuzz_config fuzz_plan fuzz_checkpoint fuzz_state_csv fuzz_lammps_data fuzz_frame_csv fuzz_h5md
+fuzz_vtk fuzz_pvd fuzz_lammps_dump"
 TARGETS=${FUZZ_TARGETS:-$ALL}
 SRC=$(cd "$(dirname "$0")/.." && pwd)
 

@@ -78,7 +78,9 @@ endif()
 # input a fuzzer found): label `fuzz`. Fuzzing itself is `make fuzz` (SHIELDS_FUZZ=ON, clang).
 foreach(spec "fuzz_config:shields_core" "fuzz_plan:shields_sweep" "fuzz_checkpoint:shields_core"
              "fuzz_state_csv:shields_core" "fuzz_lammps_data:shields_core"
-             "fuzz_frame_csv:shields_trajectory" "fuzz_h5md:shields_trajectory")
+             "fuzz_frame_csv:shields_trajectory" "fuzz_h5md:shields_trajectory"
+             "fuzz_vtk:shields_trajectory" "fuzz_pvd:shields_trajectory"
+             "fuzz_lammps_dump:shields_trajectory")
   string(REPLACE ":" ";" parts "${spec}")
   list(GET parts 0 target)
   list(GET parts 1 lib)
