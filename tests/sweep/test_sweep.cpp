@@ -264,10 +264,12 @@ TEST(SweepRun, UnfinishedRunResumesFromItsCheckpointWithTheSameNumbers) {
   const std::string ingested_id = std::next(before.begin())->first;
   const fs::path run_dir = out / "runs" / resumed_id;
 
-  // Put resumed_id back in the middle of its run: a checkpoint at step 3000, no summary.
+  // Put resumed_id back in the middle of its run: a checkpoint at step 3000, no summary. The run
+  // is started as the sweep starts its runs (SHIELDS_SWEEP_RUN: run --force into a sweep's run
+  // directory is refused otherwise).
   ASSERT_EQ(run_command({shields_binary().string(), "run", (run_dir / "sweep-config.toml").string(),
                          "--out", run_dir.string(), "--quiet", "--force", "--stop-at-step", "3000"},
-                        {}, dir / "stop.log"),
+                        {"SHIELDS_SWEEP_RUN=1"}, dir / "stop.log"),
             3)
       << read_file(dir / "stop.log");
   ASSERT_TRUE(fs::exists(run_dir / "checkpoint.bin"));
