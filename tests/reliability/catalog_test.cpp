@@ -117,3 +117,16 @@ TEST(ReliabilityCatalog, AnalyzeRefusesWhatCatalogRefuses) {
     EXPECT_FALSE(contains(err, "no such table")) << err;
   }
 }
+
+// Issue 37, group 8: a Θ stored as the text 'nan' was read by analyze as 0, silently; it is
+// refused naming the run and the column, before anything is written.
+TEST(ReliabilityCatalog, AnalyzeRefusesTextInANumericColumn) {
+  const auto [out, sweep, runs] = finished_sweep("nan_text", "[0.1, 0.2]");
+  catalog_sql(out, "UPDATE runs SET theta = 'nan' WHERE rowid = 1");
+  std::string err;
+  EXPECT_EQ(shields::test::shields_cli("analyze " + out.string(), &err), shields::exit_bad_input);
+  EXPECT_TRUE(contains(err, "column theta holds the text 'nan', not a number")) << err;
+  EXPECT_FALSE(fs::exists(out / "analysis"));
+  catalog_sql(out, "UPDATE runs SET theta = 0.1 WHERE rowid = 1");
+  EXPECT_EQ(shields::test::shields_cli("analyze " + out.string() + " -q", &err), 0) << err;
+}

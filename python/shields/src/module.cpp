@@ -376,6 +376,7 @@ PYBIND11_MODULE(_core, m) {
                       const py::dict& options) {
     std::vector<std::filesystem::path> paths(dirs.begin(), dirs.end());
     check_distinct_directories(paths);  // model/options.hpp, as `shields analyze` checks them
+    for (const auto& dir : paths) sweep::check_catalog_for_reading(dir);  // as `shields analyze`
     analysis::SweepAnalysisOptions opt;
     if (options.contains("n_boot")) opt.n_boot = options["n_boot"].cast<std::size_t>();
     if (options.contains("seed")) opt.seed = options["seed"].cast<std::uint64_t>();

@@ -62,9 +62,10 @@ void add_analyze_command(CLI::App& app) {
       throw Error(fmt::format("--out '{}' exists and is not an empty directory: refusing to write "
                               "into it (--force replaces the tables there)",
                               out.string()));
-    // Each catalog opened as `shields catalog` opens it, before the analysis reads it: a regular
-    // file (a fifo would block), an SQLite database of this schema version, complete.
-    for (const auto& dir : dirs) sweep::Catalog::open(sweep::catalog_path(dir), false, true);
+    // Each catalog opened as `shields catalog` opens it before the analysis reads it: a regular
+    // file (a fifo would block), an SQLite database of this schema version, complete, numbers in
+    // its numeric columns (the analysis would read the text 'nan' as 0).
+    for (const auto& dir : dirs) sweep::check_catalog_for_reading(dir);
     analysis::SweepAnalysisOptions opt;
     opt.n_boot = args->n_boot;
     opt.seed = args->seed;

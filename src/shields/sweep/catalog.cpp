@@ -98,6 +98,42 @@ void check_catalog_file(const std::filesystem::path& file) {
                             file.string()));
 }
 
+void check_numeric_columns(const Catalog& catalog, const std::filesystem::path& file) {
+  std::set<std::string> present;
+  {
+    Stmt s(catalog.handle(), "PRAGMA table_info(runs)");
+    while (s.step()) present.insert(s.text(1));
+  }
+  std::vector<std::string> numeric;
+  for (const auto& c : column_table())
+    if ((c.type == "REAL" || c.type == "INTEGER") && present.count(c.name)) numeric.push_back(c.name);
+  if (numeric.empty()) return;
+  auto not_a_number = [](const std::string& col) {
+    return fmt::format("typeof(\"{}\") NOT IN ('real', 'integer', 'null')", col);
+  };
+  std::string where;
+  for (const auto& col : numeric) where += (where.empty() ? "" : " OR ") + not_a_number(col);
+  Stmt s(catalog.handle(), "SELECT id FROM runs WHERE " + where + " LIMIT 1");
+  if (!s.step()) return;
+  const std::string id = s.text(0);
+  for (const auto& col : numeric) {
+    Stmt v(catalog.handle(), fmt::format("SELECT typeof(\"{0}\"), CAST(\"{0}\" AS TEXT) FROM runs "
+                                         "WHERE id = ? AND {1}",
+                                         col, not_a_number(col)));
+    v.bind(1, id);
+    if (v.step())
+      throw Error(fmt::format("catalog '{}': run {}: column {} holds the {} '{}', not a number "
+                              "(a catalog shields wrote holds a number or NULL there)",
+                              file.string(), id, col, v.text(0), v.text(1)));
+  }
+}
+
+void check_catalog_for_reading(const std::filesystem::path& out_dir) {
+  const auto file = catalog_path(out_dir);
+  const auto catalog = Catalog::open(file, false, true);
+  check_numeric_columns(*catalog, file);
+}
+
 std::filesystem::path catalog_path(const std::filesystem::path& out_dir) {
   return out_dir / "catalog.sqlite";
 }

@@ -107,6 +107,16 @@ std::string catalog_summary(const std::filesystem::path& out_dir);
 // (its 16-byte header), before anything else is opened or made.
 void check_catalog_file(const std::filesystem::path& file);
 
+// Refuses (shields::Error) a catalog whose runs table holds, in a column of type REAL or INTEGER,
+// a value that is not a number or NULL (the text 'nan' a hand edit or another tool put there,
+// which a reader would take for 0), naming the run and the column. One scan of the table.
+void check_numeric_columns(const Catalog& catalog, const std::filesystem::path& file);
+
+// What `shields analyze` and Python's shields.analyze check of each sweep directory before the
+// analysis reads it: its catalog opens as `shields catalog` opens it (a regular SQLite file of
+// this schema version, complete) and its numeric columns hold numbers.
+void check_catalog_for_reading(const std::filesystem::path& out_dir);
+
 // Path of the catalog in a sweep directory.
 std::filesystem::path catalog_path(const std::filesystem::path& out_dir);
 
