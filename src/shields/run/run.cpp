@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string_view>
 #include <vector>
@@ -11,6 +12,8 @@
 
 #include "shields/model/error.hpp"
 #include "shields/model/options.hpp"
+#include "shields/model/params.hpp"
+#include "shields/trajectory/durable_file.hpp"
 #include "shields/run/run_checkpoint.hpp"
 #include "shields/run/run_lock.hpp"
 #include "shields/run/run_loop.hpp"
@@ -74,6 +77,28 @@ void remove_run_files(const fs::path& out, bool quiet) {
                  foreign.size(), out.c_str(), foreign.front().c_str());
 }
 
+// A run directory of a sweep (SWEEP/runs/ID, its run in SWEEP/catalog.sqlite) belongs to the sweep:
+// the catalog records its outcome, which `shields run --force` would replace behind it (the
+// catalog then lists the old point as done beside another run's results). Only the sweep's own
+// runs (SHIELDS_SWEEP_RUN in their environment, sweep/runner.cpp) write there with --force.
+void check_not_a_sweeps_run(const fs::path& out, const RunOptions& opt) {
+  if (!opt.force) return;
+  const char* marker = std::getenv("SHIELDS_SWEEP_RUN");
+  if (marker && std::string_view(marker) == "1") return;
+  std::error_code ec;
+  const fs::path dir = fs::absolute(out, ec).lexically_normal();
+  const fs::path runs = (dir.has_filename() ? dir : dir.parent_path()).parent_path();
+  if (runs.filename() != "runs" || !fs::exists(runs.parent_path() / "catalog.sqlite", ec) ||
+      !fs::exists(dir / "sweep-config.toml", ec))
+    return;
+  throw Error(fmt::format("--force: '{}' is a run of the sweep in '{}' (its catalog records this "
+                          "run): replacing its results would leave the catalog describing "
+                          "another run. Run it again through the sweep (shields sweep PLAN --out "
+                          "{} --retry-failed for a failed run), or give another --out",
+                          out.string(), runs.parent_path().string(),
+                          runs.parent_path().string()));
+}
+
 // Creates `out` or checks that it may be written (empty but for the lock file, or --force), and
 // locks it: the lock is taken before anything in it is removed.
 std::unique_ptr<RunDirLock> prepare_directory(const fs::path& out, const RunOptions& opt) {
@@ -87,6 +112,7 @@ std::unique_ptr<RunDirLock> prepare_directory(const fs::path& out, const RunOpti
   for (const auto& e : fs::directory_iterator(out, ec))
     if (e.path().filename() != run_lock_file) empty = false;
   if (!empty) {
+    check_not_a_sweeps_run(out, opt);
     if (!opt.force)
       throw Error(fmt::format("output directory '{}' is not empty: refusing to overwrite (use "
                               "--force to replace its results, or --resume to continue)",
@@ -94,6 +120,40 @@ std::unique_ptr<RunDirLock> prepare_directory(const fs::path& out, const RunOpti
     remove_run_files(out, opt.quiet);
   }
   return lock;
+}
+
+// A resume continues the checkpoint's configuration (its "run" section holds the resolved
+// configuration the run started with, which the run wrote as config.toml). config.toml must say
+// the same: one that differs (an edit: Θ 0.3 -> 0.9) would otherwise be silently ignored and left
+// beside results that disagree with it, so it is refused, naming the first parameter that
+// differs; the edit is kept, nothing is written. One that is missing is restored from the
+// checkpoint (returns true: written once every other check has passed). docs/formats.md.
+bool check_resumed_config(const fs::path& out, const CheckpointedRun& c) {
+  const fs::path file = out / "config.toml";
+  std::error_code ec;
+  if (fs::symlink_status(file, ec).type() == fs::file_type::not_found) return true;
+  const std::string recorded = io::get_run(c.checkpoint).config_toml;
+  const std::string text = read_input_file(file, "configuration");
+  if (text == recorded) return false;
+  std::string differs;
+  try {
+    const ParamSet now = ParamSet::from_toml_string(text, file.string());
+    for (const auto& p : parameter_table())
+      if (now.value(p.name()) != c.params.value(p.name())) {
+        differs = fmt::format(": {} is {} there, {} in the checkpoint", p.name(),
+                              format_value(now.value(p.name())),
+                              format_value(c.params.value(p.name())));
+        break;
+      }
+  } catch (const Error& e) {
+    differs = fmt::format(": it is not a configuration ({})", e.what());
+  }
+  throw Error(fmt::format("cannot resume '{}': its config.toml is not the configuration the run "
+                          "was started with (its checkpoint holds that one){}. A resumed run "
+                          "continues the checkpoint's configuration: restore config.toml (or "
+                          "delete it, and the resume writes it back), or start a new run with "
+                          "the new configuration",
+                          out.string(), differs.empty() ? " (it differs in its text)" : differs));
 }
 
 }  // namespace
@@ -156,7 +216,16 @@ int run_simulation(ParamSet params, const RunOptions& options, Simulation& sim) 
   check_run_options(options);
   // What setup_run checks of a configuration, before the directory is touched.
   check_output_intervals(params, sim.model().dt);
-  make_protocol(params, sim.model());
+  const auto protocol = make_protocol(params, sim.model());
+  // The bed is at its own step and time already: a stop or an end before them is no run.
+  if (options.stop_at_step && *options.stop_at_step <= sim.step_count())
+    throw OptionError(fmt::format("{} = {}: the bed is at step {} already; give a later step",
+                                  opt_stop_at_step.text(), *options.stop_at_step,
+                                  sim.step_count()));
+  if (protocol->bounded_by_t_max() && !(params.real("run.t_max") > sim.time()))
+    throw Error(fmt::format("run.t_max = {} is not after the bed's time t = {:.6g} (step {}): the "
+                            "run would end after one step; give a later run.t_max",
+                            params.real("run.t_max"), sim.time(), sim.step_count()));
   return run_fresh(params, options, [&] {
     return RunLoop(std::move(params), options, sim, RunLoop::Borrowed{});
   });
@@ -182,8 +251,11 @@ int resume_run(const RunOptions& options) {
     throw OptionError(fmt::format("{} = {}: the checkpoint is at step {} already; give a later step",
                                   opt_stop_at_step.text(), *options.stop_at_step,
                                   c.sim.step_count()));
+  const bool restore_config = check_resumed_config(options.out, c);
+  const std::string config_text = io::get_run(c.checkpoint).config_toml;
   RunLoop run(std::move(c.params), options, std::move(c.sim));
   run.restore(c.checkpoint, c.wall_seconds, c.neighbor_list_builds);
+  if (restore_config) write_file_durably(options.out / "config.toml", config_text);
   return run.execute();
 }
 
