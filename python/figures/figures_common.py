@@ -23,12 +23,21 @@ class InputError(Exception):
     pass
 
 
+# Columns the figures read that older `shields analyze` builds did not write.
+REQUIRED = {"runs.csv": ("role",), "profiles.csv": ("role",)}
+
+
 def read(tables, name):
     path = os.path.join(tables, name)
     if not os.path.exists(path):
         raise InputError(f"missing table {path} (run `shields analyze` first)")
     with open(path, newline="") as handle:
-        rows = list(csv.DictReader(handle))
+        reader = csv.DictReader(handle)
+        rows = list(reader)
+        missing = [c for c in REQUIRED.get(name, ()) if c not in (reader.fieldnames or [])]
+    if missing:
+        raise InputError(f"table {path} has no column {', '.join(missing)}: it was written by an "
+                         "older `shields analyze`; run it again on the sweeps")
     out = []
     for r in rows:
         d = {}
