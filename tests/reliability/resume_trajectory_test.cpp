@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <functional>
 #include <vector>
 
@@ -112,6 +113,16 @@ TEST(ReliabilityResumeTrajectory, TrajectoryFilesAreCheckedBySizeAndContent) {
          fs::resize_file(f, 100);
          return f;
        }},
+      {"h5md", "h5md_edited",  // one position of the first frame, in place (the same size)
+       [&](const fs::path& out) {
+         const fs::path f = out / "trajectory.h5";
+         const std::string cmd = std::string(SHIELDS_PYTHON) +
+                                 " -c \"import h5py; f = h5py.File('" + f.string() +
+                                 "', 'r+'); d = f['particles/all/position/value']; "
+                                 "d[0, 0, 0] = d[0, 0, 0] + 1e-9; f.close()\"";
+         EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+         return f;
+       }},
   };
   for (const auto& c : cases) {
     const fs::path out = stopped_run(c.format);
@@ -127,7 +138,7 @@ TEST(ReliabilityResumeTrajectory, TrajectoryFilesAreCheckedBySizeAndContent) {
     EXPECT_EQ(test::read_text(out / "timeseries.csv"), ts) << c.name;
   }
   // Intact: resumes.
-  for (const std::string format : {"lammps", "vtk", "csv"}) {
+  for (const std::string format : {"lammps", "vtk", "csv", "h5md"}) {
     const fs::path out = stopped_run(format);
     std::string err;
     EXPECT_EQ(shields_cli("run --resume " + out.string() + " -q", &err), exit_ok) << format << err;

@@ -83,6 +83,20 @@ fs::path trajectory_file(const fs::path& dir, const std::string& format) {
 
 }  // namespace
 
+namespace {
+
+// The checksum of what an H5MD frame holds that a resume keeps: its step, time, positions and
+// velocities, bit for bit, continuing `h`.
+std::uint64_t frame_digest(const trajectory::Frame& f, std::uint64_t h) {
+  h = fnv1a64(&f.step, sizeof f.step, h);
+  h = fnv1a64(&f.time, sizeof f.time, h);
+  for (const std::vector<double>* v : {&f.x, &f.y, &f.vx, &f.vy})
+    h = fnv1a64(v->data(), v->size() * sizeof(double), h);
+  return h;
+}
+
+}  // namespace
+
 struct TrajectoryOutput::Impl {
   std::string format;
   fs::path dir;
@@ -93,6 +107,9 @@ struct TrajectoryOutput::Impl {
   // What the checkpoints record (TrajectoryOutput::save): the dump's bytes hashed so far and their
   // checksum; the frame files' steps, sizes and checksums, and the steps written since the last save.
   std::uint64_t dump_bytes = 0, dump_checksum = fnv1a64_basis;
+  // H5MD: the frames appended so far and the checksum of their values (frame_digest), read back
+  // from the file on resume (an HDF5 file's bytes change as it grows, its values do not).
+  std::uint64_t h5md_frames = 0, h5md_checksum = fnv1a64_basis;
   std::vector<std::int64_t> file_steps, pending_steps;
   std::vector<std::uint64_t> file_bytes, file_checksums;
 
@@ -162,7 +179,11 @@ std::size_t TrajectoryOutput::open_append(const fs::path& dir, const std::string
 void TrajectoryOutput::append(Simulation& sim) {
   const trajectory::Frame f = make_frame(sim, impl_->forces);
   as_io_failure(trajectory_file(impl_->dir, impl_->format), [&] {
-    if (impl_->format == "h5md") impl_->h5md.append(f);
+    if (impl_->format == "h5md") {
+      impl_->h5md.append(f);
+      impl_->h5md_checksum = frame_digest(f, impl_->h5md_checksum);
+      ++impl_->h5md_frames;
+    }
     else if (impl_->format == "vtk") impl_->vtk.append(f);
     else if (impl_->format == "lammps") impl_->dump.append(f);
     else
@@ -177,7 +198,10 @@ void TrajectoryOutput::save(io::CheckpointSection& s) {
     throw IoError(fmt::format("'{}': cannot read back the trajectory to record its checksum",
                               p.string()));
   };
-  if (t.format == "lammps") {
+  if (t.format == "h5md") {
+    s.put("trajectory_h5md_frames", t.h5md_frames);
+    s.put("trajectory_h5md_checksum", t.h5md_checksum);
+  } else if (t.format == "lammps") {
     const fs::path p = t.dir / "trajectory.dump";
     std::error_code ec;
     const std::uint64_t size = fs::file_size(p, ec);
@@ -213,7 +237,30 @@ void TrajectoryOutput::check_recorded(const fs::path& dir, const std::string& fo
   Impl& t = *impl_;
   t.format = format;
   t.dir = dir;
-  if (format == "lammps" && s.has("trajectory_bytes")) {
+  if (format == "h5md" && s.has("trajectory_h5md_checksum")) {
+    // Every frame the checkpoint counted, read back and hashed as it was written.
+    t.h5md_frames = s.get<std::uint64_t>("trajectory_h5md_frames");
+    t.h5md_checksum = s.get<std::uint64_t>("trajectory_h5md_checksum");
+    const fs::path p = dir / "trajectory.h5";
+    std::uint64_t h = fnv1a64_basis;
+    std::size_t k = 0;
+    try {
+      const std::size_t have = trajectory::h5md_frame_count(p);
+      if (have < t.h5md_frames)
+        throw Error(fmt::format("it holds {} frames, the checkpoint recorded {}", have,
+                                t.h5md_frames));
+      for (; k < t.h5md_frames; ++k) h = frame_digest(trajectory::read_h5md_frame(p, k), h);
+    } catch (const std::exception& e) {
+      throw Error(fmt::format("cannot resume: the trajectory '{}' does not hold the {} frames the "
+                              "run wrote before its checkpoint (at frame {}: {})",
+                              p.string(), t.h5md_frames, k, e.what()));
+    }
+    if (h != t.h5md_checksum)
+      throw Error(fmt::format("cannot resume: the trajectory '{}' is not what the run wrote before "
+                              "its checkpoint (the values of its first {} frames differ): the file "
+                              "was changed",
+                              p.string(), t.h5md_frames));
+  } else if (format == "lammps" && s.has("trajectory_bytes")) {
     t.dump_bytes = s.get<std::uint64_t>("trajectory_bytes");
     t.dump_checksum = s.get<std::uint64_t>("trajectory_checksum");
     check_file_prefix(dir / "trajectory.dump", t.dump_bytes, t.dump_checksum);
