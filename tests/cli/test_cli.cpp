@@ -143,6 +143,31 @@ TEST(Cli, RenderWritesAnImageOfTheExpectedSizeAndAMovie) {
   }
 }
 
+// render reads every trajectory format a run writes (a LAMMPS dump's frames take their time from
+// the run's dt), and says when a run without one is drawn from its final state.
+TEST(Cli, RenderDrawsEveryTrajectoryFormatAndSaysWhenItDrawsTheFinalState) {
+  for (const std::string format : {"lammps", "vtk", "h5md"}) {
+    SCOPED_TRACE(format);
+    const auto cfg = config_file("render_" + format,
+                                 std::string(small) + "[output]\ntrajectory_interval = 0.5\n"
+                                                      "trajectory_format = \"" + format + "\"\n");
+    const fs::path run = fresh_dir("render_" + format);
+    ASSERT_EQ(shields_cli("run " + cfg.string() + " --quiet --out " + run.string()), 0);
+    std::string err;
+    EXPECT_EQ(shields_cli("render " + run.string() + " --frame 2 --out " + (run / "f2.png").string(),
+                          &err),
+              0)
+        << err;
+    EXPECT_GT(fs::file_size(run / "f2.png"), 1000u);
+  }
+  const auto cfg = config_file("render_none", std::string(small));
+  const fs::path run = fresh_dir("render_none");
+  ASSERT_EQ(shields_cli("run " + cfg.string() + " --quiet --out " + run.string()), 0);
+  std::string err;
+  EXPECT_EQ(shields_cli("render " + run.string() + " --out " + (run / "bed.png").string(), &err), 0);
+  EXPECT_NE(err.find("drawing its final state (final_state.csv)"), std::string::npos) << err;
+}
+
 // `shields bench`: the JSON of the issue (cases with name, n, width, b, theta, gamma, threads and
 // particle_steps_per_second), measured `--repeat` times; bad values refused.
 TEST(Cli, BenchPrintsTheJsonOfEveryCaseAndRefusesBadOptions) {

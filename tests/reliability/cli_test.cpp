@@ -82,13 +82,21 @@ TEST(ReliabilityCli, RenderRefusesDirectoryOutputNegativeFramesAndHugeSizes) {
   EXPECT_FALSE(contains(err, "Traceback")) << err;
 }
 
-TEST(ReliabilityCli, RenderNamesVtkAndLammpsTrajectories) {
-  std::string err;
-  EXPECT_EQ(shields_cli("render " + finished_run("vtk").string() + " --frame 0 --out x.png", &err),
-            2);
-  EXPECT_TRUE(contains(err, "VTK")) << err;
-  EXPECT_EQ(shields_cli("render " + finished_run("lammps").string() + " --movie x.mp4", &err), 2);
-  EXPECT_TRUE(contains(err, "LAMMPS dump")) << err;
+// render reads VTK and LAMMPS-dump trajectories as the Python readers do (it refused them), and
+// names the frames a run holds when --frame is past them.
+TEST(ReliabilityCli, RenderReadsVtkAndLammpsTrajectories) {
+  for (const std::string format : {"vtk", "lammps"}) {
+    const fs::path run = finished_run(format);
+    const fs::path png = test::fresh_dir("render_out_" + format) / "x.png";
+    fs::create_directories(png.parent_path());
+    std::string err;
+    EXPECT_EQ(shields_cli("render " + run.string() + " --frame 0 --out " + png.string(), &err), 0)
+        << format << ": " << err;
+    EXPECT_TRUE(fs::exists(png)) << format;
+    EXPECT_EQ(shields_cli("render " + run.string() + " --frame 100000 --out " + png.string(), &err),
+              2);
+    EXPECT_TRUE(contains(err, "trajectory frames (0 to")) << format << ": " << err;
+  }
 }
 
 TEST(ReliabilityCli, AnalyzeRefusesANonEmptyOut) {

@@ -43,7 +43,7 @@ std::size_t parse_frame_index(const std::string& text, const fs::path& dir) {
   if (!digits)
     throw Error(fmt::format("--frame '{}': give a frame index (0, 1, ...) or 'last'", text));
   const std::size_t index = std::stoull(text);
-  const std::size_t n = trajectory::run_frame_count(dir);
+  const std::size_t n = trajectory::any_frame_count(dir);
   if (n == 0) throw Error(fmt::format("--frame {}: '{}' has no frames: {}", index, dir.string(),
                                       trajectory::no_frames_reason(dir)));
   if (index >= n)
@@ -89,8 +89,14 @@ trajectory::Frame renderable(trajectory::Frame f, const fs::path& dir) {
   return f;
 }
 
+// Frame `index` of the run's trajectory in any format it writes (H5MD, CSV, VTK, LAMMPS dump); a
+// dump has no time: the step times the run's dt (its config.toml), as Python's reader does.
 trajectory::Frame trajectory_frame(const fs::path& dir, std::size_t index) {
-  return renderable(trajectory::read_run_frame(dir, index), dir);
+  trajectory::Frame f = trajectory::read_any_frame(dir, index);
+  if (std::isnan(f.time) && fs::exists(dir / "config.toml"))
+    f.time = static_cast<double>(f.step) *
+             Model::from_params(ParamSet::from_toml_file(dir / "config.toml")).dt;
+  return renderable(std::move(f), dir);
 }
 
 // The final state with φ computed by the engine from the run's own configuration.
@@ -247,7 +253,7 @@ void add_render_command(CLI::App& app) {
     const std::string size = a->size.empty() ? "" : " --size=" + checked_size(a->size);
     int rc = 0;
     if (!a->movie.empty()) {
-      const std::size_t n = trajectory::run_frame_count(dir);
+      const std::size_t n = trajectory::any_frame_count(dir);
       if (n == 0)
         throw Error(fmt::format("--movie: '{}' has no frames render can read: {}", a->dir,
                                 trajectory::no_frames_reason(dir)));
@@ -271,7 +277,11 @@ void add_render_command(CLI::App& app) {
     if (!a->out.empty()) {
       trajectory::Frame f;
       if (a->frame == "last") {
-        const std::size_t n = trajectory::run_frame_count(dir);
+        const std::size_t n = trajectory::any_frame_count(dir);
+        if (n == 0)
+          std::fprintf(stderr, "shields render: '%s' has no trajectory frames (%s): drawing its "
+                               "final state (final_state.csv)\n",
+                       a->dir.c_str(), trajectory::no_frames_reason(dir).c_str());
         f = n ? trajectory_frame(dir, n - 1) : renderable(final_frame(dir), dir);
       } else {
         f = trajectory_frame(dir, parse_frame_index(a->frame, dir));

@@ -92,27 +92,8 @@ Frame read_any_frame(const fs::path& dir, std::size_t index) {
   return read_any_frame(dir, index, source_of(dir));
 }
 
-std::size_t run_frame_count(const fs::path& dir) {
-  const Source source = source_of(dir);
-  return source == Source::h5md || source == Source::csv ? any_frame_count(dir) : 0;
-}
-
-Frame read_run_frame(const fs::path& dir, std::size_t index) {
-  // H5MD, else CSV frames (none: the error of an index past the end).
-  const Source source = source_of(dir);
-  return read_any_frame(dir, index, source == Source::h5md ? Source::h5md : Source::csv);
-}
-
 std::string no_frames_reason(const fs::path& dir) {
-  std::error_code ec;
-  if (fs::exists(dir / "trajectory.pvd", ec) || fs::is_directory(dir / "trajectory", ec))
-    return "its trajectory is VTK (trajectory.pvd), which shields does not read back; use "
-           "output.trajectory_format = \"h5md\" or \"csv\"";
-  if (fs::exists(dir / "trajectory.dump", ec))
-    return "its trajectory is a LAMMPS dump (trajectory.dump), which shields does not read back; "
-           "use output.trajectory_format = \"h5md\" or \"csv\"";
-  return "it has no trajectory: run it with output.trajectory_interval > 0 and "
-         "trajectory_format h5md or csv";
+  return "it has no trajectory: run it with output.trajectory_interval > 0";
 }
 
 }  // namespace shields::trajectory
