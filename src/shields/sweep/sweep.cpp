@@ -421,7 +421,8 @@ class Coordinator {
     } else if (failed > 0) {
       code = kSweepSomeFailed;
       outcome = "some failed";
-      progress_.note(fmt::format("finished; {} run(s) failed, {} skipped (see `shields catalog {}`)",
+      progress_.note(fmt::format("finished; {} run(s) errored (did not finish), {} skipped (see "
+                                 "`shields catalog {}`)",
                                  failed, skipped, s_.out.string()));
     } else {
       progress_.note(skipped ? fmt::format("finished: every run is done or skipped by its `when` "

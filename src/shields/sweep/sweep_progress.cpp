@@ -41,7 +41,9 @@ void SweepProgress::print(const RunGraph& g, std::size_t running, bool force) {
     eta = clock_text(elapsed / static_cast<double>(finished_this_session_) *
                      static_cast<double>(left));
   std::fprintf(stderr,
-               "sweep: %zu/%zu done, %zu failed, %zu skipped, %zu running, %zu to go; "
+               // "errored": a run that did not finish (catalog state failed), not a bed that
+               // failed (protocol B's status).
+               "sweep: %zu/%zu done, %zu errored, %zu skipped, %zu running, %zu to go; "
                "elapsed %s, left ~%s\n",
                done, g.size(), failed, skipped, running, left - std::min(left, running),
                clock_text(elapsed).c_str(), eta.c_str());
