@@ -95,6 +95,9 @@ class Simulation:
 
     def __init__(self, config=None, set=None, start_from=None, threads=None,
                  interrupt_checkpoint=None, _core_sim=None):
+        # A bed placed at random by the configuration (not a start state or a checkpoint): a
+        # protocol that continues a bed at rest (B) is refused on it while it is at step 0.
+        self._random_placement = start_from is None and _core_sim is None
         if _core_sim is None:
             _core_sim = _core.Simulation(None if config is None else os.fspath(config), set,
                                          None if start_from is None else os.fspath(start_from),
@@ -143,6 +146,7 @@ class Simulation:
             return None if a is None else np.ascontiguousarray(a, dtype=np.float64)
 
         self._core.set_state(arr(positions), arr(velocities), float(max_overlap))
+        self._random_placement = False
 
     def run(self, protocol=None, out=None, set=None, operations=None, schedule=None,
             force=False, quiet=True, stop_at_step=None, max_wall=None):
@@ -160,12 +164,37 @@ class Simulation:
         status and results are summary.json's (A: t_stop; B: theta_failure, ...), None when
         the run was stopped before its end (exit_code 3: an operation returned False,
         stop_at_step, max_wall)."""
+        if isinstance(protocol, (int, float)) and not isinstance(protocol, bool):
+            raise TypeError(f"Simulation.run({protocol!r}): run takes a protocol name (fixed, A, B, "
+                            f"schedule), not a number of steps; sim.step({protocol!r}) advances the "
+                            "bed by that many steps (HOOMD's run(N))")
+        if protocol is not None and not isinstance(protocol, str):
+            raise TypeError(f"Simulation.run: protocol must be a name (fixed, A, B, schedule), got "
+                            f"{type(protocol).__name__}")
+        chosen = protocol if protocol is not None else self._configured("protocol")
+        if (chosen == "B" and self._random_placement and self.step_count == 0
+                and not self._configured("start_from")):
+            raise _core.Error("Simulation.run(protocol=\"B\"): protocol B continues a bed at rest, and "
+                        "this one is the configuration's random placement at step 0 (the CLI "
+                        "refuses it without run.start_from): give start_from, settle it first with "
+                        "sim.run(protocol=\"A\"), or step it")
         if out is None:
             with tempfile.TemporaryDirectory(prefix="shields-simulation-run-") as d:
                 return self._run(protocol, d, set, operations, schedule, False, quiet,
                                  stop_at_step, max_wall, keep=False)
         return self._run(protocol, os.fspath(out), set, operations, schedule, force, quiet,
                          stop_at_step, max_wall, keep=True)
+
+    def _configured(self, key):
+        """The value of [run] `key` in the resolved configuration, as text (None: absent)."""
+        section = None
+        for line in self.config.splitlines():
+            line = line.strip()
+            if line.startswith("["):
+                section = line.strip("[]")
+            elif section == "run" and line.split("=", 1)[0].strip() == key:
+                return line.split("=", 1)[1].strip().strip("'\"")
+        return None
 
     def _run(self, protocol, out, set, operations, schedule, force, quiet, stop_at_step,
              max_wall, keep):

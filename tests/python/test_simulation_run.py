@@ -129,6 +129,7 @@ def test_bad_protocols_and_options_are_refused_before_anything_runs(small_config
 
 def test_protocol_b_needs_a_bed_at_theta_above_zero(tmp_path):
     sim = shields.Simulation(None, set={"system.n": 60, "system.width": 8.0, "model.theta": 0.0})
+    sim.step(1)  # no longer the bare random placement (refused apart, below)
     with pytest.raises(shields.Error, match="Θ = 0; set sim.theta > 0"):
         sim.run(protocol="B", out=tmp_path / "b")
     assert not (tmp_path / "b").exists()
@@ -164,3 +165,21 @@ def test_a_schedule_functions_theta_is_under_model_thetas_bound(small_config, tm
     assert sim.theta == theta
     with pytest.raises(shields.Error, match=r"Θ = 1000000.*carries a grain"):
         shields.run(small_config, out=tmp_path / "r", quiet=True, schedule=(10, lambda s: 1e6))
+
+
+def test_run_with_a_number_says_it_is_step(small_config):
+    # HOOMD's sim.run(1000) habit: a clear TypeError naming sim.step, not pybind11's arg0 ... arg8.
+    sim = shields.Simulation(small_config)
+    with pytest.raises(TypeError, match=r"sim\.step\(1000\) advances the bed"):
+        sim.run(1000)
+    with pytest.raises(TypeError, match="protocol must be a name"):
+        sim.run(["A"])
+    assert sim.step_count == 0
+
+
+def test_protocol_b_on_the_bare_random_placement_is_refused_as_the_cli_refuses_it(tmp_path):
+    sim = shields.Simulation(None, set={"system.n": 60, "system.width": 8.0, "model.theta": 0.3})
+    with pytest.raises(shields.Error, match="random placement at step 0"):
+        sim.run(protocol="B", out=tmp_path / "b")
+    assert not (tmp_path / "b").exists()
+    assert sim.step_count == 0
