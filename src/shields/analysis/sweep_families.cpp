@@ -56,14 +56,6 @@ std::vector<double> failures_of(const std::vector<const RunRecord*>& rs) {
   return v;
 }
 
-std::vector<double> first_mobile_of(const std::vector<const RunRecord*>& rs, const RunGroups& g) {
-  std::vector<double> v;
-  for (const RunRecord* r : rs)
-    if (std::isfinite(g.events.at(r).first_mobile_theta))
-      v.push_back(g.events.at(r).first_mobile_theta);
-  return v;
-}
-
 std::vector<FirstMobile> first_mobilisations(const std::vector<const RunRecord*>& rs,
                                              const RunGroups& g) {
   std::vector<FirstMobile> v;
@@ -273,9 +265,11 @@ std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeDat
     std::vector<OnsetGroup> onset;
     for (const SizeData* s : members) {
       if (!(s->h_eff > 0)) continue;  // M = W H_eff needs the bed's H_eff
-      firsts.emplace_back(s->k, first_mobile_of(g.b.at(s->k), g), s->k.width * s->h_eff);
-      fails.emplace_back(s->k, failures_of(g.b.at(s->k)), s->k.width * s->h_eff);
       onset.push_back({first_mobilisations(g.b.at(s->k), g), s->k.width, s->k.width * s->h_eff});
+      std::vector<double> upper;  // the collapse row of the table: the steps' upper ends
+      for (const FirstMobile& r : onset.back().runs) upper.push_back(r.theta);
+      firsts.emplace_back(s->k, upper, s->k.width * s->h_eff);
+      fails.emplace_back(s->k, failures_of(g.b.at(s->k)), s->k.width * s->h_eff);
     }
     const double rf = g.b.at(members.front()->k).front()->rep_factor;
     // The collapse of the lowest mobilising Θ, shown with its test, and the diagnostic that says

@@ -93,9 +93,14 @@ trajectory::Frame renderable(trajectory::Frame f, const fs::path& dir) {
 // dump has no time: the step times the run's dt (its config.toml), as Python's reader does.
 trajectory::Frame trajectory_frame(const fs::path& dir, std::size_t index) {
   trajectory::Frame f = trajectory::read_any_frame(dir, index);
-  if (std::isnan(f.time) && fs::exists(dir / "config.toml"))
-    f.time = static_cast<double>(f.step) *
-             Model::from_params(ParamSet::from_toml_file(dir / "config.toml")).dt;
+  if (std::isnan(f.time) && fs::exists(dir / "config.toml")) {
+    // The run's dt, read once per run directory (a movie reads every frame).
+    static fs::path dt_dir;
+    static double dt = 0;
+    if (dt_dir != dir)
+      dt = Model::from_params(ParamSet::from_toml_file(dir / "config.toml")).dt, dt_dir = dir;
+    f.time = static_cast<double>(f.step) * dt;
+  }
   return renderable(std::move(f), dir);
 }
 
