@@ -270,6 +270,13 @@ class Simulation:
         return _readonly(self._core.fluid_velocity)
 
     @property
+    def fluctuation(self):
+        """(n, 2) turbulent velocity fluctuation u'_i = σ_i ξ_i each grain's drag sees now, added
+        to (u_i, 0) (docs/model.md "Turbulent fluctuations"); zeros when
+        turbulence.fluctuations is off."""
+        return _readonly(self._core.fluctuation)
+
+    @property
     def theta(self):
         """The Shields number Θ; setting it between steps changes v0 (as protocol B does)."""
         return self._core.theta

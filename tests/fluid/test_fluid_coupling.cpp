@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "../support/resume.hpp"
 #include "../support/support.hpp"
 #include "shields/engine/placement.hpp"
 #include "shields/engine/simulation.hpp"
@@ -172,17 +173,8 @@ TEST(FluidCoupling, InterruptedRunResumesBitForBit) {
                                "drag_hindrance = 2.0\n[fluid]\nheight = 40.0\n"
                                "update_interval = 13\n[run]\nt_max = 10.0\n"
                                "[output]\nprofile_interval = 2.0\n");
-  const fs::path whole = fresh_dir("fl_whole"), parts = fresh_dir("fl_parts");
-  ASSERT_EQ(shields_cli("run " + cfg.string() + " --quiet --out " + whole.string()), 0);
-  ASSERT_EQ(
-      shields_cli("run " + cfg.string() + " --quiet --stop-at-step 4321 --out " + parts.string()),
-      3);
   // The checkpoint of a coupled run holds its column.
-  EXPECT_TRUE(io::read_checkpoint(parts / "checkpoint.bin").has_section("fluid"));
-  ASSERT_EQ(shields_cli("run --quiet --resume " + parts.string() + " --stop-at-step 6500"), 3);
-  ASSERT_EQ(shields_cli("run --quiet --resume " + parts.string()), 0);
-  for (const char* f : {"timeseries.csv", "profiles.csv", "final_state.csv"})
-    EXPECT_EQ(read_text(whole / f), read_text(parts / f)) << f;
+  test::expect_resumes_bit_for_bit(cfg, "fl", "fluid");
 }
 
 TEST(FluidCoupling, ThreadedCoupledRunIsReproducibleAndMatchesOneThread) {

@@ -187,6 +187,15 @@ class PySimulation {
     const std::vector<double>& u = setup_.sim.fluid_velocity();
     return column_of<double>(setup_.sim, [&](std::size_t i) { return u[i]; });
   }
+  // u'_i of the turbulent fluctuations, (n, 2); zeros when they are off.
+  Array fluctuation() const {
+    const Simulation& sim = setup_.sim;
+    if (!sim.eddies()) {
+      const std::vector<double> zero(sim.state().size(), 0.0);
+      return pairs_of(sim, zero, zero);
+    }
+    return pairs_of(sim, sim.fluctuation_x(), sim.fluctuation_y());
+  }
 
   // New positions and/or velocities, rows in grain-id order (as the getters give them). Checked
   // (engine/state_check.hpp), then the engine restarts from them at the same step and Θ.
@@ -292,11 +301,25 @@ class PySimulation {
   }
   void restart(State s) {
     const Simulation& old = setup_.sim;
-    std::vector<double> lx = s.x, ly = s.y;  // the list is built at the new positions
     Model model = old.model();  // the bed restarts at the Θ it is driven at now
     model.set_theta(old.theta());
-    Simulation fresh(model, std::move(s), std::move(lx), std::move(ly), old.step_count());
+    // Sorted and listed afresh at the new positions (the grains' old order is the cell order of
+    // the positions of the last list build, which the list build needs).
+    Simulation fresh(model, std::move(s), old.step_count());
     fresh.set_threads(old.requested_threads());
+    if (const Eddies* e = old.eddies()) {  // the grains keep their eddies, by id
+      const std::size_t n = old.state().size();
+      std::vector<std::size_t> at(n);
+      for (std::size_t i = 0; i < n; ++i) at[static_cast<std::size_t>(old.state().id[i])] = i;
+      std::vector<std::int64_t> index(n);
+      std::vector<double> end(n);
+      for (std::size_t k = 0; k < n; ++k) {
+        const std::size_t j = at[static_cast<std::size_t>(fresh.state().id[k])];
+        index[k] = e->index()[j];
+        end[k] = e->end()[j];
+      }
+      fresh.restore_eddies(std::move(index), std::move(end));
+    }
     if (anchor_.use_count() > 1) {  // views of the old engine exist: their memory stays
       anchor_->retired = std::make_unique<Simulation>(std::move(setup_.sim));
       anchor_ = std::make_shared<ViewAnchor>();
@@ -400,6 +423,7 @@ void bind_simulation(py::module_& m) {
       .def_property_readonly("diameters", &PySimulation::diameters)
       .def_property_readonly("phi", &PySimulation::phi)
       .def_property_readonly("fluid_velocity", &PySimulation::fluid_velocity)
+      .def_property_readonly("fluctuation", &PySimulation::fluctuation)
       .def_property("theta", &PySimulation::theta, &PySimulation::set_theta)
       .def_property_readonly("time", [](const PySimulation& s) { return s.sim().time(); })
       .def_property_readonly("step_count", [](const PySimulation& s) { return s.sim().step_count(); })

@@ -20,6 +20,8 @@ struct BedState {
   // Contact + wall + gravity force, torque (empty without friction), φ_i, u_i, the coupled
   // fluid's hindrance of the drag (1 unless hindered), |a_i|².
   std::vector<double> fx, fy, torque, phi, fluid_u, hindrance, accel2;
+  // The turbulent fluctuation u'_i the drag sees (empty unless turbulence.fluctuations is on).
+  std::vector<double> fluct_x, fluct_y;
 };
 
 }  // namespace shields

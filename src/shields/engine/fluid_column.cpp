@@ -245,6 +245,21 @@ double FluidColumn::velocity(double y) const {
                                            mixing_antiderivative(2.0 * l_top_ * rs / nu));
 }
 
+void FluidColumn::shear_at(double y, double& shear, double& mixing) const {
+  shear = mixing = 0.0;
+  if (!(y > 0)) return;
+  const double h = p_.spacing, s = y / h;
+  if (s < static_cast<double>(p_.cells)) {
+    const std::size_t j = static_cast<std::size_t>(s);
+    shear = std::abs(u_[j + 1] - u_[j]) / h;
+    mixing = l_[j];
+    return;
+  }
+  const double S = tau_ / p_.density, nu = p_.viscosity;
+  mixing = l_top_ + p_.kappa * (y - height());
+  if (S > 0) shear = 2.0 * S / (nu + std::sqrt(nu * nu + 4.0 * mixing * mixing * S));
+}
+
 double FluidColumn::solid_fraction(double y) const {
   if (!(y >= 0) || y >= height()) return 0.0;
   return phi_[std::min(p_.cells - 1, static_cast<std::size_t>(y / p_.spacing))];

@@ -72,6 +72,11 @@ class FluidColumn {
 
   // Fluid velocity at height y (0 below the wall; the closed-form extension above the top).
   double velocity(double y) const;
+  // The shear rate |du/dy| and the mixing length ℓ at height y, for the turbulent fluctuations
+  // (docs/model.md "Turbulent fluctuations"): of the cell holding y (ℓ at its centre,
+  // du/dy = (u_j+1 − u_j)/h); above the column, of the closed form at stress τ with
+  // ℓ = ℓ(H) + κ (y − H); 0 at and below the wall.
+  void shear_at(double y, double& shear, double& mixing) const;
   // Solid fraction of the cell holding y (0 outside the column).
   double solid_fraction(double y) const;
 

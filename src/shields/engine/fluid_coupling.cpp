@@ -38,10 +38,16 @@ void Simulation::update_fluid_column() {
       [&](const auto& drag) {
         for (std::size_t i = 0; i < n; ++i) {
           const int s = sp[i];
-          const double wx = column_.velocity(y[i]) - vx[i], wy = -vy[i];
+          double wx = column_.velocity(y[i]) - vx[i], wy = -vy[i], v = vx[i];
+          if (model_.turbulence.on) {
+            // The drag toward u + u'_x: the column takes −b (u + u'_x − v_x).
+            wx = column_.velocity(y[i]) + bed_.fluct_x[i] - vx[i];
+            wy = bed_.fluct_y[i] - vy[i];
+            v = vx[i] - bed_.fluct_x[i];
+          }
           const double b = ff_.drag[s] * drag.factor(s, wx * wx + wy * wy) *
                            drag.hindrance(column_.solid_fraction(y[i]));
-          column_.add_drag(y[i], b, vx[i]);
+          column_.add_drag(y[i], b, v);
         }
       },
       model_.drag_law);
@@ -67,6 +73,7 @@ void Simulation::fluid_update_after_step() {
   if (bed_.step % model_.fluid.update_interval != 0) return;
   update_fluid_column();
   fluid_velocity_from_column();
+  if (model_.turbulence.on) refresh_fluctuations();  // σ_i of the new column
   measure();
 }
 
@@ -74,6 +81,7 @@ void Simulation::restore_fluid(std::vector<double> u, std::vector<double> phi,
                                std::vector<double> drag, double tau) {
   column_.restore(std::move(u), std::move(phi), std::move(drag), tau);
   fluid_velocity_from_column();
+  if (model_.turbulence.on) refresh_fluctuations();
   measure();
 }
 

@@ -17,38 +17,48 @@ void Simulation::select_laws() {
       [this](const auto& fluid, const auto& drag) {
         using F = std::decay_t<decltype(fluid)>;
         using D = std::decay_t<decltype(drag)>;
+        const bool turb = model_.turbulence.on;
         if (ff_.spin) {
-          first_half_ = &Simulation::first_half_rows<D, true>;
-          second_half_ = &Simulation::second_half_rows<F, D, true>;
-          measure_rows_ = &Simulation::measure_rows<D, true>;
+          if (turb) select_passes<F, D, true, true>();
+          else select_passes<F, D, true, false>();
         } else {
-          first_half_ = &Simulation::first_half_rows<D, false>;
-          second_half_ = &Simulation::second_half_rows<F, D, false>;
-          measure_rows_ = &Simulation::measure_rows<D, false>;
+          if (turb) select_passes<F, D, false, true>();
+          else select_passes<F, D, false, false>();
         }
       },
       model_.fluid_profile, model_.drag_law);
 }
 
-// O(h) for one grain: relaxation of (vx, vy) toward (u, 0) under the drag law (header).
-template <class Drag>
+template <class Fluid, class Drag, bool Spin, bool Turb>
+void Simulation::select_passes() {
+  first_half_ = &Simulation::first_half_rows<Drag, Spin, Turb>;
+  second_half_ = &Simulation::second_half_rows<Fluid, Drag, Spin, Turb>;
+  measure_rows_ = &Simulation::measure_rows<Drag, Spin, Turb>;
+}
+
+// O(h) for one grain: relaxation of (vx, vy) toward (u, 0) under the drag law (header), or with
+// the turbulent fluctuations toward (u, uy), u then the mean flow plus the fluctuation's x part.
+template <class Drag, bool Turb>
 inline void Simulation::relax(const Drag& drag, int s, double u, double hind, bool wall, double h,
-                              double& vx, double& vy) const {
+                              double& vx, double& vy, double uy) const {
   if constexpr (Drag::linear) {
     const double e = ff_.relax[s];  // e^{-(B_i/m_i) dt/2}
     (void)drag, (void)h, (void)hind;
     vx = wall ? 0.0 : u + (vx - u) * e;
-    vy *= e;
+    if constexpr (Turb) vy = uy + (vy - uy) * e;
+    else vy *= e, (void)uy;
   } else {
-    const double wx = vx - u, wy = vy, w2 = wx * wx + wy * wy, g = ff_.drag_rate[s] * h * hind;
+    const double wx = vx - u, wy = Turb ? vy - uy : vy, w2 = wx * wx + wy * wy,
+                 g = ff_.drag_rate[s] * h * hind;
     const double e_half = std::exp(-0.5 * g * drag.factor(s, w2));
     const double e = std::exp(-g * drag.factor(s, w2 * e_half * e_half));
     vx = wall ? 0.0 : u + wx * e;
-    vy = wy * e;
+    if constexpr (Turb) vy = uy + wy * e;
+    else vy = wy * e, (void)uy;
   }
 }
 
-template <class Drag, bool Spin>
+template <class Drag, bool Spin, bool Turb>
 double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref) {
   const Drag& drag = std::get<Drag>(model_.drag_law);
   double* x = bed_.state.x.data();
@@ -66,6 +76,8 @@ double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bo
   double d2max = 0;
   [[maybe_unused]] double* w = bed_.state.omega.data();
   [[maybe_unused]] const double* tq = bed_.torque.data();
+  [[maybe_unused]] const double* ex = bed_.fluct_x.data();
+  [[maybe_unused]] const double* ey = bed_.fluct_y.data();
   for (std::size_t i = i0; i < i1; ++i) {
     const int s = sp[i];
     bool wall = kernels::touches_wall(ff_.diameter[s], y[i]);
@@ -76,7 +88,8 @@ double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bo
     }
     // O(dt/2).
     double vxi = vx[i], vyi = vy[i];
-    relax(drag, s, fu[i], hind[i], wall, h, vxi, vyi);
+    if constexpr (Turb) relax<Drag, true>(drag, s, fu[i] + ex[i], hind[i], wall, h, vxi, vyi, ey[i]);
+    else relax(drag, s, fu[i], hind[i], wall, h, vxi, vyi);
     // B(dt/2).
     const double c = ff_.inv_mass[s] * h;
     vxi = wall ? 0.0 : vxi + fx[i] * c;
@@ -149,7 +162,7 @@ inline void Simulation::drag_acceleration(const Drag& drag, int s, double u, dou
   }
 }
 
-template <class Fluid, class Drag, bool Spin>
+template <class Fluid, class Drag, bool Spin, bool Turb>
 void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& part) {
   const Fluid& fluid = std::get<Fluid>(model_.fluid_profile);
   const Drag& drag = std::get<Drag>(model_.drag_law);
@@ -166,6 +179,10 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
   [[maybe_unused]] const double h = 0.5 * dt, v0 = drive_.v0;
   // Only a law that depends on φ changes u_i from step to step (update_fluid_velocity).
   const bool phi_law = ff_.phi_in_pass();
+  [[maybe_unused]] double* ex = bed_.fluct_x.data();
+  [[maybe_unused]] double* ey = bed_.fluct_y.data();
+  [[maybe_unused]] const double* xi_x = eddies_.xi_x();
+  [[maybe_unused]] const double* xi_y = eddies_.xi_y();
   ObservableSums sums;
   [[maybe_unused]] double* w = bed_.state.omega.data();
   [[maybe_unused]] const double* tq = bed_.torque.data();
@@ -197,18 +214,27 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
     const double c = ff_.inv_mass[s] * h;
     double vxi = wall ? 0.0 : vx[i] + fx[i] * c;
     double vyi = vy[i] + fy[i] * c;
-    relax(drag, s, u, hind[i], wall, h, vxi, vyi);
+    double dax, day;
+    if constexpr (Turb) {
+      // u'_i = σ_i ξ_i at the grain's new height and fluid velocity (engine/turbulence.cpp).
+      const double sigma = eddy_sigma(y[i], u);
+      ex[i] = sigma * xi_x[i];
+      ey[i] = sigma * xi_y[i];
+      relax<Drag, true>(drag, s, u + ex[i], hind[i], wall, h, vxi, vyi, ey[i]);
+      drag_acceleration(drag, s, u + ex[i], hind[i], vxi, vyi - ey[i], dax, day);
+    } else {
+      relax(drag, s, u, hind[i], wall, h, vxi, vyi);
+      drag_acceleration(drag, s, u, hind[i], vxi, vyi, dax, day);
+    }
     vx[i] = vxi;
     vy[i] = vyi;
-    double dax, day;
-    drag_acceleration(drag, s, u, hind[i], vxi, vyi, dax, day);
     sums.add(fx[i] * ff_.inv_mass[s] + dax, fy[i] * ff_.inv_mass[s] - day, wall, vxi, vyi, ff_.mass[s],
              acc2[i]);
   }
   sums.store(part);
 }
 
-template <class Drag, bool Spin>
+template <class Drag, bool Spin, bool Turb>
 void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
   const Drag& drag = std::get<Drag>(model_.drag_law);
   const double* vx = bed_.state.vx.data();
@@ -227,7 +253,11 @@ void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
       sums.rke += 0.5 * ff_.inertia[s] * bed_.state.omega[i] * bed_.state.omega[i];
     }
     double dax, day;
-    drag_acceleration(drag, s, bed_.fluid_u[i], bed_.hindrance[i], vx[i], vy[i], dax, day);
+    if constexpr (Turb)
+      drag_acceleration(drag, s, bed_.fluid_u[i] + bed_.fluct_x[i], bed_.hindrance[i], vx[i],
+                        vy[i] - bed_.fluct_y[i], dax, day);
+    else
+      drag_acceleration(drag, s, bed_.fluid_u[i], bed_.hindrance[i], vx[i], vy[i], dax, day);
     sums.add(fx[i] * ff_.inv_mass[s] + dax, fy[i] * ff_.inv_mass[s] - day, wall, vx[i], vy[i],
              ff_.mass[s], acc2[i]);
   }

@@ -37,8 +37,8 @@ void permute(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::ve
 
 }  // namespace
 
-Simulation::Simulation(const Model& model, State initial)
-    : model_(model), ff_(model_), drive_(model.drive()), bed_{std::move(initial)} {
+Simulation::Simulation(const Model& model, State initial, std::int64_t step)
+    : model_(model), ff_(model_), drive_(model.drive()), bed_{std::move(initial), step} {
   setup_bed();
   choose_backend(effective_threads(requested_threads_));
   rebuild_list(true);
@@ -46,6 +46,7 @@ Simulation::Simulation(const Model& model, State initial)
   compute_forces();
   if (ff_.lazy_phi) lazy_.evaluate_all(bed_.state, bed_.phi.data(), ff_.lazy_geometry());
   if (ff_.coupled) update_fluid_column();
+  start_eddies();
   update_fluid_velocity();
   measure();
 }
@@ -62,6 +63,7 @@ Simulation::Simulation(const Model& model, State internal_state, std::vector<dou
   if (ff_.frictional) bed_.history.from_keyed(history, list_, bed_.state.id);
   compute_forces();
   if (ff_.lazy_phi) lazy_.evaluate_all(bed_.state, bed_.phi.data(), ff_.lazy_geometry());
+  start_eddies();  // a checkpoint's eddies replace them (restore_eddies)
   update_fluid_velocity();
   measure();
 }
@@ -80,6 +82,10 @@ void Simulation::setup_bed() {
   bed_.fluid_u.assign(n, 0.0);
   bed_.hindrance.assign(n, 1.0);
   bed_.accel2.assign(n, 0.0);
+  if (model_.turbulence.on) {
+    bed_.fluct_x.assign(n, 0.0);
+    bed_.fluct_y.assign(n, 0.0);
+  }
 }
 
 void Simulation::set_gravity(double g) {
@@ -112,6 +118,11 @@ void Simulation::rebuild_list(bool sort) {
       permute(bed_.phi, order_, scratch_d_, threads());
       permute(bed_.fluid_u, order_, scratch_d_, threads());
       lazy_.permute(order_);
+    }
+    if (model_.turbulence.on) {  // the eddies follow their grains
+      eddies_.permute(order_);
+      permute(bed_.fluct_x, order_, scratch_d_, threads());
+      permute(bed_.fluct_y, order_, scratch_d_, threads());
     }
   }
   build_lists(bed_.state.x, bed_.state.y);
@@ -280,11 +291,16 @@ void Simulation::update_fluid_velocity() {
         else for (std::size_t i = 0; i < bed_.state.size(); ++i) bed_.fluid_u[i] = v0 * f(bed_.phi[i]);
       },
       model_.fluid_profile);
+  if (model_.turbulence.on) refresh_fluctuations();
 }
 
 double Simulation::drag_force_x(std::size_t i) const {
   const int s = bed_.state.species[i];
-  const double wx = bed_.fluid_u[i] - bed_.state.vx[i], wy = -bed_.state.vy[i];
+  double wx = bed_.fluid_u[i] - bed_.state.vx[i], wy = -bed_.state.vy[i];
+  if (model_.turbulence.on) {
+    wx = bed_.fluid_u[i] + bed_.fluct_x[i] - bed_.state.vx[i];
+    wy = bed_.fluct_y[i] - bed_.state.vy[i];
+  }
   return std::visit(
       [&](const auto& drag) {
         return ff_.drag[s] * drag.factor(s, wx * wx + wy * wy) * bed_.hindrance[i] * wx;
@@ -300,6 +316,7 @@ void Simulation::measure() {
 // One step (header): the back end runs the integrator's passes and the force pass over the bed.
 void Simulation::step() {
   const double dt = model_.dt;
+  if (model_.turbulence.on) renew_eddies();
   // The springs advance by dt in this step's force pass only (docs/model.md, "Friction").
   const bool rebuild = on_backend([&](auto& backend) { return backend.first_half(*this, dt); });
   if (rebuild) rebuild_list(true);

@@ -38,6 +38,7 @@
 #include "shields/engine/backend.hpp"
 #include "shields/engine/bed_state.hpp"
 #include "shields/engine/contact_history.hpp"
+#include "shields/engine/eddies.hpp"
 #include "shields/engine/fluid_column.hpp"
 #include "shields/engine/force_field.hpp"
 #include "shields/engine/lazy_phi.hpp"
@@ -60,7 +61,8 @@ using GrainMoment = std::array<double, 4>;
 
 class Simulation {
  public:
-  Simulation(const Model& model, State initial);
+  // A bed at step `step` (0: a new run), its grains sorted and the lists built afresh.
+  Simulation(const Model& model, State initial, std::int64_t step = 0);
   // Restores a checkpointed simulation bit for bit: state in internal order plus the positions at
   // which the neighbour list was last built.
   // With friction, `history` is the contact history of the checkpoint (keyed_history()).
@@ -117,6 +119,13 @@ class Simulation {
   // Restores the column of a checkpoint (FluidColumn::restore) and the grains' u_i from it.
   void restore_fluid(std::vector<double> u, std::vector<double> phi, std::vector<double> drag,
                      double tau);
+  // Turbulent velocity fluctuations (turbulence.fluctuations = "random_walk", engine/eddies.hpp):
+  // the eddies (null when off), the fluctuation u'_i = σ_i ξ_i each grain is dragged with now
+  // (internal order; empty when off), and the eddies of a checkpoint restored.
+  const Eddies* eddies() const { return model_.turbulence.on ? &eddies_ : nullptr; }
+  const std::vector<double>& fluctuation_x() const { return bed_.fluct_x; }
+  const std::vector<double>& fluctuation_y() const { return bed_.fluct_y; }
+  void restore_eddies(std::vector<std::int64_t> index, std::vector<double> end);
   // Wall seconds spent in column updates so far, and their number (bench).
   double fluid_seconds() const { return fluid_seconds_; }
   std::int64_t fluid_updates() const { return fluid_updates_; }
@@ -239,20 +248,31 @@ class Simulation {
   // profile and drag law: O(dt/2) B(dt/2) A(dt) plus the list displacement test (returns the
   // largest squared displacement), and u_i, B(dt/2), O(dt/2) plus the observables. The back end
   // runs them over its blocks of grains.
-  template <class Drag>
+  // relax: toward (u, 0), or with Turb toward (u, uy) (u then holds the fluctuation's x part).
+  template <class Drag, bool Turb = false>
   void relax(const Drag& drag, int s, double u, double hind, bool wall, double h, double& vx,
-             double& vy) const;
+             double& vy, double uy = 0.0) const;
   template <class Drag>
   void drag_acceleration(const Drag& drag, int s, double u, double hind, double vx, double vy,
                          double& dax, double& day) const;
-  // Spin: the frictional model (rotation, and the wall rule of model.wall_friction); false compiles
-  // to the frictionless passes.
-  template <class Drag, bool Spin>
+  template <class Fluid, class Drag, bool Spin, bool Turb>
+  void select_passes();
+  // Spin: the frictional model (rotation, and the wall rule of model.wall_friction); Turb: the
+  // turbulent fluctuations; false compiles to the passes without them.
+  template <class Drag, bool Spin, bool Turb>
   double first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref);
-  template <class Fluid, class Drag, bool Spin>
+  template <class Fluid, class Drag, bool Spin, bool Turb>
   void second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& p);
-  template <class Drag, bool Spin>
+  template <class Drag, bool Spin, bool Turb>
   void measure_rows(std::size_t i0, std::size_t i1, Partial& p);
+  // The turbulent fluctuations (engine/turbulence.cpp): σ_i of grain i at its height and fluid
+  // velocity u, the lifetime of an eddy it draws now, the first eddies, the renewal at the start
+  // of a step and u'_i = σ_i ξ_i of every grain.
+  double eddy_sigma(double y, double u) const;
+  double eddy_lifetime(std::size_t i) const;
+  void start_eddies();
+  void renew_eddies();
+  void refresh_fluctuations();
   using FirstHalf = double (Simulation::*)(std::size_t, std::size_t, double, bool);
   using SecondHalf = void (Simulation::*)(std::size_t, std::size_t, double, Partial&);
   using MeasureRows = void (Simulation::*)(std::size_t, std::size_t, Partial&);
@@ -284,6 +304,7 @@ class Simulation {
   FluidColumn column_;
   double fluid_seconds_ = 0;
   std::int64_t fluid_updates_ = 0;
+  Eddies eddies_;  // turbulent fluctuations (engine/eddies.hpp)
   // Friction: the step the springs advance by in the next force pass.
   double history_dt_ = 0;
   StepObservables obs_;

@@ -84,6 +84,24 @@ void set_coupled_fluid(Model& m, const ParamSet& p) {
   }
 }
 
+// turbulence.* (docs/model.md "Turbulent fluctuations"), after dt.
+void set_turbulence(Model& m, const ParamSet& p) {
+  Turbulence& t = m.turbulence;
+  t.on = p.string("turbulence.fluctuations") == "random_walk";
+  t.intensity = p.real("turbulence.intensity");
+  t.lifetime = p.real("turbulence.eddy_lifetime");
+  t.stress_factor = p.real("turbulence.stress_factor");
+  t.max_lifetime = p.real("turbulence.max_lifetime");
+  if (!t.on) return;
+  // An eddy is held for whole steps: one shorter than a step is not resolved.
+  const double shortest = m.coupled_fluid() ? t.max_lifetime : t.lifetime;
+  const char* key = m.coupled_fluid() ? "turbulence.max_lifetime" : "turbulence.eddy_lifetime";
+  if (!(shortest >= 10 * m.dt))
+    throw Error(fmt::format("{} = {} tau_s is shorter than ten time steps (dt = {:.4g}): an eddy "
+                            "is held for whole steps, so its lifetime must be resolved by them",
+                            key, shortest, m.dt));
+}
+
 }  // namespace
 
 Model Model::from_params(const ParamSet& p) {
@@ -151,6 +169,7 @@ Model Model::from_params(const ParamSet& p) {
         bond, bond / m.stiffness, m.stiffness, max_cohesion_overlap,
         max_cohesion_overlap * m.stiffness));
   if (m.coupled_fluid()) set_coupled_fluid(m, p);
+  set_turbulence(m, p);
   m.phi_tolerance = p.real("model.phi_tolerance");
   if (m.phi_tolerance > 0 && m.phi_wall != PhiWall::Empty)
     throw Error(fmt::format("model.phi_tolerance = {} needs model.phi_wall = 'empty' (its bound "

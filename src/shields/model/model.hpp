@@ -48,6 +48,19 @@ struct CoupledFluid {
   double van_driest_a = 26;
 };
 
+// Turbulent velocity fluctuations (turbulence.fluctuations = "random_walk", docs/model.md
+// "Turbulent fluctuations"): grain i is dragged toward u_i x̂ + σ_i ξ_i, ξ_i a pair of standard
+// normal numbers renewed after each eddy lifetime (engine/eddies.hpp). Prescribed fluid
+// profiles: σ_i = I u_i and the lifetime τ_e; the coupled fluid: σ_i = c ℓ_m |du/dy| at the grain
+// and the lifetime ℓ_m/σ_i = 1/(c |du/dy|), at most max_lifetime.
+struct Turbulence {
+  bool on = false;
+  double intensity = 0;      // I
+  double lifetime = 0;       // τ_e, tau_s
+  double stress_factor = 1;  // c
+  double max_lifetime = 0;   // tau_s
+};
+
 // What a run drives the bed with (docs/model.md §2): the Shields number Θ, the fluid velocity
 // scale v0 = Θ m g' / B and the coupled fluid's stress τ = Θ ρ_g g' D. Protocols change it during
 // a run (Simulation::set_theta, Simulation::drive()); the Model stays as configured.
@@ -88,6 +101,7 @@ struct Model {
   // The optional pair laws the parameters switch on (registry kernels/pair_laws.hpp: cohesion).
   kernels::PairLawSet pair_laws;
   CoupledFluid fluid;  // used when fluid_profile is mixing_length
+  Turbulence turbulence;
   double surface_bin = 1;  // layer height of the surface search y_surf (model.surface_bin), D_s
   // derived
   double d_ref = 1;           // reference diameter D

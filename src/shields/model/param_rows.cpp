@@ -180,6 +180,32 @@ void model_rows(std::vector<ParamSpec>& t) {
 }
 
 
+// [turbulence] velocity fluctuations of the fluid (off by default; docs/model.md,
+// "Turbulent fluctuations").
+void add_turbulence_rows(std::vector<ParamSpec>& t) {
+  const std::string ref = "docs/model.md#turbulent-fluctuations";
+  t.push_back(measured(choice("turbulence", "fluctuations", "off", {"off", "random_walk"},
+                     "off: the grains are dragged toward the mean flow u_i (docs/model.md §3); "
+                     "random_walk: toward u_i + u'_i, u'_i = σ_i (ξx, ξy) with ξ standard normal, "
+                     "drawn per grain and renewed after each eddy lifetime",
+                     ref), "all"));
+  t.push_back(measured(real("turbulence", "intensity", 0.1, "1", 0, 10, false,
+                   "prescribed fluid profiles: turbulence intensity I, σ_i = I u_i (0.1: the "
+                   "near-bed streamwise intensity of open-channel flows)",
+                   ref), "all"));
+  t.push_back(measured(real("turbulence", "eddy_lifetime", 1.0, "tau_s", 0, 1e6, true,
+                   "prescribed fluid profiles: lifetime τ_e of an eddy (at least ten steps)",
+                   ref), "all"));
+  t.push_back(measured(real("turbulence", "stress_factor", 1.0, "1", 0, 100, false,
+                   "coupled fluid: c in σ_i = c ℓ_m |du/dy| at the grain (σ² = c² times the "
+                   "Reynolds shear stress over ρ_f); the lifetime is ℓ_m/σ_i = 1/(c |du/dy|)",
+                   ref), "coupled"));
+  t.push_back(measured(real("turbulence", "max_lifetime", 10.0, "tau_s", 0, 1e6, true,
+                   "coupled fluid: the longest eddy lifetime, where the shear |du/dy| vanishes "
+                   "(at least ten steps)",
+                   ref), "coupled"));
+}
+
 void run_rows(std::vector<ParamSpec>& t) {
   // [run] docs/model.md §5-§7
   t.push_back(choice("run", "protocol", "fixed", protocol_names(), protocol_doc(),
@@ -237,6 +263,7 @@ std::vector<ParamSpec> build_parameter_table() {
   system_rows(t);
   model_rows(t);
   add_fluid_rows(t);
+  add_turbulence_rows(t);
   run_rows(t);
   output_rows(t);
   return t;

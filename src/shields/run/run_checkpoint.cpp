@@ -37,6 +37,11 @@ io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& s
     s.put_vector("drag", f->face_drag());
     s.put("tau", f->applied_stress());
   }
+  if (const Eddies* e = sim.eddies()) {  // turbulent fluctuations (engine/eddies.hpp)
+    io::CheckpointSection& s = c.section("eddies");
+    s.put_vector("index", e->index());
+    s.put_vector("end", e->end());
+  }
   return c;
 }
 
@@ -126,6 +131,29 @@ void check_checkpoint_content(const io::Checkpoint& c, const io::RunInfo& run,
   }
 }
 
+// The eddies of a run with turbulent fluctuations: an index and an end time per grain (the
+// normals are drawn again from them, engine/eddies.hpp).
+void restore_eddies(const io::Checkpoint& c, Simulation& sim) {
+  if (!c.has_section("eddies"))
+    throw Error(fmt::format("checkpoint '{}' of a run with turbulence.fluctuations = "
+                            "'random_walk' has no eddies (section 'eddies')",
+                            c.source));
+  const io::CheckpointSection& e = c.section("eddies");
+  std::vector<std::int64_t> index = e.get_vector<std::int64_t>("index");
+  std::vector<double> end = e.get_vector<double>("end");
+  const std::size_t n = sim.state().size();
+  if (index.size() != n || end.size() != n)
+    throw Error(fmt::format("checkpoint '{}' is unusable: its eddies hold {} indices and {} end "
+                            "times for {} grains",
+                            c.source, index.size(), end.size(), n));
+  for (std::size_t i = 0; i < n; ++i)
+    if (index[i] < 0 || !std::isfinite(end[i]))
+      throw Error(fmt::format("checkpoint '{}' is unusable: grain {} has eddy index {} and end "
+                              "time {} (an index >= 0 and a finite time needed)",
+                              c.source, sim.state().id[i], index[i], end[i]));
+  sim.restore_eddies(std::move(index), std::move(end));
+}
+
 Simulation restored_simulation(const io::Checkpoint& c, const io::RunInfo& run,
                                const ParamSet& params) {
   Model model = Model::from_params(params);
@@ -184,6 +212,7 @@ Simulation restored_simulation(const io::Checkpoint& c, const io::RunInfo& run,
     sim.restore_fluid(f.get_vector<double>("u"), f.get_vector<double>("phi"),
                       f.get_vector<double>("drag"), f.get<double>("tau"));
   }
+  if (model.turbulence.on) restore_eddies(c, sim);
   return sim;
 }
 

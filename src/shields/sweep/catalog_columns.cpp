@@ -12,7 +12,7 @@ namespace shields::sweep {
 namespace {
 
 bool is_param_section(const std::string& s) {
-  return s == "system" || s == "model" || s == "fluid" || s == "run";
+  return s == "system" || s == "model" || s == "fluid" || s == "turbulence" || s == "run";
 }
 
 // The catalog column of a result field (result_schema.hpp).

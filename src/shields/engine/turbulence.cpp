@@ -1,0 +1,57 @@
+// The turbulent velocity fluctuations of the Simulation (docs/model.md "Turbulent fluctuations";
+// the eddies: engine/eddies.hpp). Grain i is dragged toward u_i x̂ + u'_i, u'_i = σ_i ξ_i, in both
+// O(dt/2) steps of the splitting (engine/integrator.cpp), with ξ_i held for an eddy's lifetime.
+#include "shields/engine/simulation.hpp"
+
+namespace shields {
+
+// σ_i: I u_i for the prescribed profiles; c ℓ_m |du/dy| of the coupled column at the grain.
+double Simulation::eddy_sigma(double y, double u) const {
+  const Turbulence& t = model_.turbulence;
+  if (!ff_.coupled) return t.intensity * u;
+  double shear, mixing;
+  column_.shear_at(y, shear, mixing);
+  return t.stress_factor * mixing * shear;
+}
+
+// τ_e for the prescribed profiles; ℓ_m/σ_i = 1/(c |du/dy|) for the coupled fluid, at most
+// turbulence.max_lifetime (where the shear vanishes).
+double Simulation::eddy_lifetime(std::size_t i) const {
+  const Turbulence& t = model_.turbulence;
+  if (!ff_.coupled) return t.lifetime;
+  double shear, mixing;
+  column_.shear_at(bed_.state.y[i], shear, mixing);
+  const double rate = t.stress_factor * shear;
+  return rate * t.max_lifetime > 1.0 ? 1.0 / rate : t.max_lifetime;
+}
+
+void Simulation::start_eddies() {
+  if (!model_.turbulence.on) return;
+  eddies_ = Eddies(model_.seed);
+  eddies_.start(bed_.state.id, time(), [this](std::size_t i) { return eddy_lifetime(i); });
+}
+
+void Simulation::renew_eddies() {
+  if (eddies_.renew(bed_.state.id, time(), [this](std::size_t i) { return eddy_lifetime(i); }))
+    refresh_fluctuations();
+}
+
+void Simulation::refresh_fluctuations() {
+  const std::size_t n = bed_.state.size();
+  if (eddies_.index().size() != n) return;  // the constructor starts them after its first sort
+  const double* xi_x = eddies_.xi_x();
+  const double* xi_y = eddies_.xi_y();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double sigma = eddy_sigma(bed_.state.y[i], bed_.fluid_u[i]);
+    bed_.fluct_x[i] = sigma * xi_x[i];
+    bed_.fluct_y[i] = sigma * xi_y[i];
+  }
+}
+
+void Simulation::restore_eddies(std::vector<std::int64_t> index, std::vector<double> end) {
+  eddies_.restore(bed_.state.id, std::move(index), std::move(end));
+  refresh_fluctuations();
+  measure();
+}
+
+}  // namespace shields
