@@ -47,6 +47,23 @@ std::string fmt_id(int seed, double theta) {
 
 }  // namespace
 
+// The factor study's arms (docs/factors.md): friction and turbulent fluctuations make systems of
+// their own, labelled after the size; the study's model keeps its label.
+TEST(SweepSteps, FrictionAndFluctuationsMakeSystemsOfTheirOwn) {
+  std::vector<RunRecord> runs = {run("m", "A", "stopped", 0.3), run("f", "A", "stopped", 0.3),
+                                 run("t", "A", "stopped", 0.3), run("ft", "A", "stopped", 0.3)};
+  const std::pair<const char*, const char*> arms[] = {
+      {"0.0", "off"}, {"0.5", "off"}, {"0.0", "random_walk"}, {"0.5", "random_walk"}};
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    runs[i].settings = {{"friction", arms[i].first}, {"fluctuations", arms[i].second}};
+  EXPECT_EQ(key_of(runs[0]).label(), "G1_b4_n100_W10");
+  EXPECT_EQ(key_of(runs[1]).label(), "G1_b4_n100_W10_mu0.5");
+  EXPECT_EQ(key_of(runs[2]).label(), "G1_b4_n100_W10_turb");
+  EXPECT_EQ(key_of(runs[3]).label(), "G1_b4_n100_W10_mu0.5_turb");
+  EXPECT_FALSE(key_of(runs[0]).same_fluid(key_of(runs[1])));
+  EXPECT_EQ(group_runs(runs).a.size(), 4u);
+}
+
 TEST(SweepSteps, GroupRunsPairsEachARunWithItsSettlingReference) {
   std::vector<RunRecord> runs = {run("a0", "A", "stopped", 0.0), run("a1", "A", "stopped", 0.1),
                                  run("b1", "B", "failed", 0.2), run("a2", "A", "mobile", 0.3, 2.0)};

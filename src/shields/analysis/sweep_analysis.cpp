@@ -40,11 +40,19 @@ const char* role_name(StudyRole role) {
 }
 
 std::string Key::label() const {
-  if (coupled()) return fmt::format("s{}_Ga{}_n{}_W{}", density_ratio, galileo, n, width);
-  return fmt::format("G{}_b{}_n{}_W{}", gamma, b, n, width);
+  if (coupled()) return fmt::format("s{}_Ga{}_n{}_W{}{}", density_ratio, galileo, n, width, variant);
+  return fmt::format("G{}_b{}_n{}_W{}{}", gamma, b, n, width, variant);
 }
 Key key_of(const RunRecord& r) {
-  return {r.gamma, r.b, r.n, r.width, r.density_ratio, r.galileo};
+  Key k{r.gamma, r.b, r.n, r.width, r.density_ratio, r.galileo};
+  // Friction and turbulent fluctuations make other systems, not other samples of one (catalogs
+  // written before a column existed have none).
+  for (const auto& [name, value] : r.settings) {
+    if (name == "friction" && !value.empty() && std::stod(value) > 0)
+      k.variant += fmt::format("_mu{}", std::stod(value));
+    if (name == "fluctuations" && value == "random_walk") k.variant += "_turb";
+  }
+  return k;
 }
 
 namespace {

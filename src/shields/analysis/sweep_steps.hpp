@@ -53,14 +53,17 @@ struct Key {
   std::int64_t n;
   double width;
   double density_ratio = 0, galileo = 0;
+  // The physics beyond the study's model (docs/factors.md): "" for it, else "_mu<μ>" with
+  // friction and "_turb" with turbulent fluctuations, in the label after the size.
+  std::string variant = {};
   bool operator<(const Key& o) const {
-    return std::tie(gamma, b, density_ratio, galileo, n, width) <
-           std::tie(o.gamma, o.b, o.density_ratio, o.galileo, o.n, o.width);
+    return std::tie(gamma, b, density_ratio, galileo, variant, n, width) <
+           std::tie(o.gamma, o.b, o.density_ratio, o.galileo, o.variant, o.n, o.width);
   }
-  // Same fluid and grains, any size.
+  // Same fluid, grains and physics, any size.
   bool same_fluid(const Key& o) const {
     return gamma == o.gamma && b == o.b && density_ratio == o.density_ratio &&
-           galileo == o.galileo;
+           galileo == o.galileo && variant == o.variant;
   }
   bool coupled() const { return density_ratio > 0; }
   std::string label() const;
