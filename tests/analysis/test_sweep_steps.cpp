@@ -62,6 +62,10 @@ TEST(SweepSteps, FrictionAndFluctuationsMakeSystemsOfTheirOwn) {
   EXPECT_EQ(key_of(runs[3]).label(), "G1_b4_n100_W10_mu0.5_turb");
   EXPECT_FALSE(key_of(runs[0]).same_fluid(key_of(runs[1])));
   EXPECT_EQ(group_runs(runs).a.size(), 4u);
+  // Families too: the sizes of one arm are collapsed together, never with another arm's.
+  EXPECT_EQ(family_label(family_of(key_of(runs[0]))), "G1_b4");
+  EXPECT_EQ(family_label(family_of(key_of(runs[3]))), "G1_b4_mu0.5_turb");
+  EXPECT_FALSE(family_of(key_of(runs[2])) == family_of(key_of(runs[0])));
 }
 
 TEST(SweepSteps, GroupRunsPairsEachARunWithItsSettlingReference) {

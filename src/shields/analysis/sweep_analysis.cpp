@@ -245,7 +245,7 @@ std::pair<Table, Table> run_tables(const std::vector<RunRecord>& runs, const Run
   Table runs_t{{"sweep", "id", "step", "protocol", "role", "status", "gamma", "b", "n", "width", "seed",
                 "replica", "theta", "re_p", "t_stop", "t_s0", "t_stop_excess", "theta_failure",
                 "theta_first_mobile", "first_mobile_kind", "failure_depth", "mobilization_time",
-                "simulated_time", "wall_seconds"},
+                "simulated_time", "wall_seconds", "system"},
                {}};
   Table marks_t{cols({"protocol", "theta", "re_p", "kind", "run"}), {}};
   for (const auto& r : runs) {
@@ -266,7 +266,8 @@ std::pair<Table, Table> run_tables(const std::vector<RunRecord>& runs, const Run
                            num(excess), num(r.theta_failure),
                            num(ev ? ev->first_mobile_theta : kNaN),
                            ev ? ev->first_mobile_kind : "", num(r.failure_depth),
-                           num(r.mobilization_time), num(r.simulated_time), num(r.wall_seconds)});
+                           num(r.mobilization_time), num(r.simulated_time), num(r.wall_seconds),
+                           k.label()});
     if (r.role() == StudyRole::Cessation && r.theta > 0)
       marks_t.rows.push_back(row(k, {r.protocol, num(r.theta),
                                      num(re_p(r.rep_factor, r.theta, k.gamma)), r.status, r.id}));
@@ -576,7 +577,7 @@ SweepAnalysisResult analyze_sweeps(const std::vector<fs::path>& sweep_dirs, cons
   // Θ_0 = Θ_c with each family's large-system Θ_0 where it is resolved, else its largest bed's.
   auto theta_0_cross = theta_0;
   for (auto& [k, b] : theta_0_cross)
-    if (auto it = families.find({k.gamma, k.b});
+    if (auto it = families.find(family_of(k));
         it != families.end() && std::isfinite(it->second.theta_0.determined()))
       b = it->second.theta_0;
   write(re_p_crossing_step(runs, theta_c, theta_0_cross, rep), "re_p_crossing.csv");

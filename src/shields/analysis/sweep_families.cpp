@@ -20,7 +20,9 @@
 
 namespace shields::analysis::steps {
 
-std::string family_label(const FamilyKey& f) { return fmt::format("G{}_b{}", f.first, f.second); }
+std::string family_label(const FamilyKey& f) {
+  return fmt::format("G{}_b{}{}", f.first, f.second, f.variant);
+}
 
 std::vector<std::string> family_row(const FamilyKey& f, std::vector<std::string> extra) {
   std::vector<std::string> c = {family_label(f), num(f.first), num(f.second), "", "", "", ""};
@@ -159,7 +161,7 @@ std::optional<WeibullCollapseFit> collapse_rows(
 
 std::map<FamilyKey, std::vector<const SizeData*>> families_of(const std::vector<SizeData>& sizes) {
   std::map<FamilyKey, std::vector<const SizeData*>> fam;
-  for (const auto& s : sizes) fam[{s.k.gamma, s.k.b}].push_back(&s);
+  for (const auto& s : sizes) fam[family_of(s.k)].push_back(&s);
   return fam;
 }
 
@@ -569,7 +571,7 @@ void stopping_means_step(const RunGroups& g, const std::map<Key, BoundaryRow>& t
   std::map<FamilyKey, std::vector<Key>> families;
   for (const auto& [k, rs] : g.a) {
     if (k.coupled()) continue;
-    families[{k.gamma, k.b}].push_back(k);
+    families[family_of(k)].push_back(k);
     const auto pts = stopping_replicas(k, rs, g, 0);
     stopping_fits(rep, row(k, {}), "system", pts, &theta_c.at(k), conf, {k});
     censored_stopping_fits(rep, row(k, {}), "system", stopping_censored(k, rs, g), &theta_c.at(k),

@@ -127,7 +127,17 @@ std::vector<std::string> row(const Key& k, std::vector<std::string> extra);
 
 // A family: one fluid (Γ, b), every size. Its rows start with the same key columns, `system`
 // holding the family's label (G<Γ>_b<b>) and n, width empty.
-using FamilyKey = std::pair<double, double>;  // (Γ, b)
+// A family: the systems of one fluid, grains and physics, every size: (Γ, b) and the Key's
+// variant (the factor study's arms, docs/factors.md).
+struct FamilyKey {
+  double first = 0, second = 0;  // Γ, b
+  std::string variant = {};
+  bool operator<(const FamilyKey& o) const {
+    return std::tie(first, second, variant) < std::tie(o.first, o.second, o.variant);
+  }
+  bool operator==(const FamilyKey& o) const = default;
+};
+inline FamilyKey family_of(const Key& k) { return {k.gamma, k.b, k.variant}; }
 std::string family_label(const FamilyKey& f);
 std::vector<std::string> family_row(const FamilyKey& f, std::vector<std::string> extra);
 

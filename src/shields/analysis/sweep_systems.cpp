@@ -551,7 +551,7 @@ FiniteSizeTables finite_size_step(const std::vector<SizeData>& sizes, const RunG
   rep.summary["finite_size"] = json::array();
   rep.summary["finite_size_study"] = json::array();
   std::map<FamilyKey, std::vector<const SizeData*>> fams;
-  for (const auto& s : sizes) fams[{s.k.gamma, s.k.b}].push_back(&s);
+  for (const auto& s : sizes) fams[family_of(s.k)].push_back(&s);
   for (const auto& [gb, members] : fams) {
     std::string kind;
     const FamilyWeibull& fw = families.at(gb);
