@@ -248,7 +248,8 @@ def _finish_run(out, code):
 
 
 def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=None,
-        max_wall=None, operations=None, schedule=None):
+        max_wall=None, operations=None, schedule=None, updaters=None, custom_force=None,
+        log=None):
     """`shields run CONFIG --out OUT --set k=v ...`: runs to the end and returns a Run.
 
     config: a TOML file (None: every parameter at its default). set: {"section.key": value} (or
@@ -267,21 +268,37 @@ def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=
 
     schedule: (every, callable), a Θ(t) schedule for run.protocol "fixed" or "schedule": the
     callable gets a RunState after every `every`-th step and returns None (Θ unchanged) or the Θ
-    of the following steps. It is not kept in checkpoints: give it to resume again."""
+    of the following steps. It is not kept in checkpoints: give it to resume again.
+
+    updaters: (every, callable) pairs, HOOMD's updaters: as operations (not after the last step),
+    with a RunState that may change the bed: state.positions = p, state.velocities = v,
+    state.omega = w, state.theta = t or state.set(positions=..., velocities=..., omega=...,
+    theta=...) (checked: finite, grains inside the box, one row per grain in id order; Θ only for
+    run.protocol "fixed" or "schedule"). custom_force: an (n, 2) array (fx, fy per grain, id order,
+    m_s g'), or (every, callable) returning one before the first step and after every every-th
+    step, added to the force of every step. log: {name: callable}, quantities of one's own: each
+    callable gets a RunState at every row of timeseries.csv, its number a column there (after the
+    configured ones), its last value in summary.json's "logged" and on the batch log line. A run
+    with updaters or a custom force records them in config.toml and summary.json ("operations");
+    a run with any of the three resumes only with the same given again (docs/python.md,
+    "Operations that act")."""
     if out is None:
         raise Error("run: give out=DIR")
     out = _os.fspath(out)
     # stop_at_step and max_wall are converted and checked by the library, as the CLI's are.
     code = _core.run(_path(config), set, out, force, quiet, stop_at_step, max_wall, operations,
-                     schedule)
+                     schedule, updaters, custom_force, log)
     return _finish_run(out, code)
 
 
-def resume(out, quiet=False, stop_at_step=None, max_wall=None, schedule=None):
+def resume(out, quiet=False, stop_at_step=None, max_wall=None, schedule=None, operations=None,
+           updaters=None, custom_force=None, log=None):
     """`shields run --resume OUT`: continues an interrupted run from OUT/checkpoint.bin (with the
-    run's Θ schedule function, if it had one: see run)."""
+    run's Θ schedule function, operations, updaters, custom force and logged quantities, if it
+    had them: see run; the last three must be those the run started with)."""
     out = _os.fspath(out)
-    code = _core.resume(out, quiet, stop_at_step, max_wall, schedule)
+    code = _core.resume(out, quiet, stop_at_step, max_wall, schedule, operations, updaters,
+                        custom_force, log)
     return _finish_run(out, code)
 
 

@@ -131,9 +131,11 @@ class Simulation:
         """Writes the bed and engine to `path` (the checkpoint format of docs/formats.md)."""
         self._core.checkpoint(os.fspath(path))
 
-    def write_state(self, path):
-        """Writes the grains as a state CSV (the final_state.csv format), usable as start_from."""
-        self._core.write_state(os.fspath(path))
+    def write_state(self, path, grain_stress=False):
+        """Writes the grains as a state CSV (the final_state.csv format), usable as start_from;
+        grain_stress=True adds the columns of output.grain_stress (moment_xx, moment_xy,
+        moment_yx, moment_yy, pressure: docs/formats.md)."""
+        self._core.write_state(os.fspath(path), bool(grain_stress))
 
     def set_state(self, positions=None, velocities=None, max_overlap=0.1):
         """Replaces positions and/or velocities ((n, 2) arrays, rows in grain-id order).
@@ -199,7 +201,7 @@ class Simulation:
     def _run(self, protocol, out, set, operations, schedule, force, quiet, stop_at_step,
              max_wall, keep):
         code = self._core.run(protocol, set, out, bool(force), bool(quiet), stop_at_step,
-                              max_wall, operations, schedule)
+                              max_wall, operations, schedule, not keep)
         summary_path = os.path.join(out, "summary.json")
         summary = None
         if os.path.exists(summary_path):
@@ -268,6 +270,18 @@ class Simulation:
     def fluid_velocity(self):
         """(n,) fluid velocity u_i = v0 f(φ_i) at each grain (V_s)."""
         return _readonly(self._core.fluid_velocity)
+
+    @property
+    def grain_moments(self):
+        """(n, 2, 2) each grain's force-moment tensor M^i = (1/r_i) Σ_j F^ij ⊗ r^ij (m_s g'),
+        M[k, a, b] with a, b in (x, y), id order (docs/model.md §5; the pressure profile is its
+        layer mean)."""
+        return _readonly(self._core.grain_moments)
+
+    @property
+    def grain_pressure(self):
+        """(n,) each grain's pressure p_i = -tr(M^i)/2 (m_s g'), compression positive, id order."""
+        return _readonly(self._core.grain_pressure)
 
     @property
     def theta(self):

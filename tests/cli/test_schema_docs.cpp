@@ -47,6 +47,9 @@ TEST(SchemaDocs, FormatsAndSweepDocsHoldTheGeneratedTables) {
   EXPECT_EQ(generated_block(shields::test::read_text(docs / "formats.md"), "summary"),
             shields::cli::schema_markdown("summary"))
       << "regenerate with: build/bin/shields schema --markdown summary";
+  EXPECT_EQ(generated_block(shields::test::read_text(docs / "formats.md"), "timeseries"),
+            shields::cli::schema_markdown("timeseries"))
+      << "regenerate with: build/bin/shields schema --markdown timeseries";
   EXPECT_EQ(generated_block(shields::test::read_text(docs / "sweep.md"), "catalog"),
             shields::cli::schema_markdown("catalog"))
       << "regenerate with: build/bin/shields schema --markdown catalog";
@@ -60,7 +63,8 @@ TEST(SchemaDocs, SummaryJsonHoldsExactlyTheSchemaFields) {
   const auto j = nlohmann::json::parse(shields::test::read_text(out / "summary.json"));
   std::set<std::string> got, declared;
   leaves(j, "", got);
-  for (const auto& f : shields::result_schema()) declared.insert(f.path);
+  for (const auto& f : shields::result_schema())
+    if (!f.optional) declared.insert(f.path);  // those of Python's log and updaters only
   EXPECT_EQ(got, declared);
   EXPECT_EQ(j["lens"], "table");
 }

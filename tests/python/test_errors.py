@@ -13,7 +13,11 @@ def test_misspelt_key_names_it_and_suggests(tmp_path, small_config):
         shields.run(small_config, out=tmp_path / "r", set={"model.thta": 0.5})
     msg = str(e.value)
     assert "'model.thta'" in msg and "did you mean 'model.theta'" in msg
-    assert msg == cli_error("run", small_config, "--set", "model.thta=0.5", "--out", tmp_path / "c")
+    # The CLI's message, naming the argument the Python user gave (set=), not --set.
+    assert msg.startswith("set: unknown parameter 'model.thta'")
+    assert "--set" not in msg
+    assert "--" + msg == cli_error("run", small_config, "--set", "model.thta=0.5", "--out",
+                                   tmp_path / "c")
     assert not os.path.exists(tmp_path / "r")
     with pytest.raises(shields.Error, match="did you mean 'system.n'"):
         shields.Simulation(small_config, set={"sytem.n": 10})
@@ -25,7 +29,8 @@ def test_value_out_of_range_names_the_range(tmp_path, small_config):
                        ({"model.reference_diameter": "large"}, "model.reference_diameter=large")]:
         with pytest.raises(shields.Error) as e:
             shields.run(small_config, out=tmp_path / "r", set=sets)
-        assert str(e.value) == cli_error("run", small_config, "--set", text, "--out", tmp_path / "c")
+        assert "--" + str(e.value) == cli_error("run", small_config, "--set", text, "--out",
+                                                tmp_path / "c")
     with pytest.raises(shields.Error, match=r"model.theta: value -1.0 is out of range \[0.0, inf\)"):
         shields.Simulation(set={"model.theta": -1})
     assert not os.path.exists(tmp_path / "r")
@@ -174,3 +179,35 @@ def test_a_full_disk_under_an_h5md_trajectory_is_an_error_and_the_interpreter_ex
         assert "refused:" in p.stdout and "disk full" in p.stdout, p.stdout
     finally:
         subprocess.run(["umount", "-l", str(disk)])
+
+
+def test_bound_functions_name_their_arguments():
+    """pybind11 lists unnamed arguments as arg0, arg1, ...: every function of shields._core and
+    every method of its classes names them."""
+    from shields import _core
+
+    unnamed = []
+    for name in dir(_core):
+        obj = getattr(_core, name)
+        members = [(name, obj)]
+        if isinstance(obj, type):
+            members += [(f"{name}.{m}", getattr(obj, m)) for m in vars(obj) if not m.startswith("__")]
+        for label, f in members:
+            if callable(f) and "arg0" in (getattr(f, "__doc__", None) or ""):
+                unnamed.append(label)
+    assert unnamed == []
+
+
+def test_the_error_classes_are_named_as_imported():
+    import traceback
+
+    assert shields.Error.__module__ == "shields" and shields.NumericalError.__module__ == "shields"
+    with pytest.raises(shields.Error) as e:
+        shields.Simulation(set={"model.theta": -1})
+    line = traceback.format_exception_only(e.type, e.value)[-1]
+    assert line.startswith("shields.Error: set: model.theta: value -1")
+
+
+def test_a_python_value_the_parameter_cannot_take_names_set():
+    with pytest.raises(shields.Error, match=r"^set: model.theta: cannot use a Python dict"):
+        shields.Simulation(set={"model.theta": {}})

@@ -2,6 +2,7 @@
 import json
 import os
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -142,3 +143,21 @@ def test_trajectory_frames_read_back_as_numpy(tmp_path):
     with pytest.raises(shields.Error, match="has no trajectory"):
         bare.trajectory
     # VTK and LAMMPS-dump trajectories: tests/python/test_trajectory_formats.py.
+
+
+def test_final_state_reads_back_exactly(tmp_path, small_config):
+    """final_state.csv's 17 digits read back to the engine's doubles with a correctly rounded
+    parser: Run.final_state (pandas with float_precision="round_trip") and Python's float()
+    (docs/formats.md, "Reading it exactly")."""
+    sim = shields.Simulation(small_config)
+    sim.step(3000)
+    sim.write_state(tmp_path / "bed.csv")
+    exact = pd.read_csv(tmp_path / "bed.csv", comment="#", float_precision="round_trip")
+    assert np.array_equal(exact[["x", "y"]].to_numpy(), sim.positions)
+    assert np.array_equal(exact[["vx", "vy"]].to_numpy(), sim.velocities)
+    rows = [l.split(",") for l in (tmp_path / "bed.csv").read_text().splitlines()[5:]]
+    assert np.array_equal(np.array([[float(r[3]), float(r[4])] for r in rows]), sim.positions)
+    r = shields.run(small_config, out=tmp_path / "r", quiet=True)
+    again = shields.Simulation(small_config)
+    again.step(r.summary["steps"])
+    assert np.array_equal(r.final_state.sort_values("id")[["x", "y"]].to_numpy(), again.positions)

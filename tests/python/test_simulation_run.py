@@ -183,3 +183,12 @@ def test_protocol_b_on_the_bare_random_placement_is_refused_as_the_cli_refuses_i
         sim.run(protocol="B", out=tmp_path / "b")
     assert not (tmp_path / "b").exists()
     assert sim.step_count == 0
+
+
+def test_a_stopped_run_without_out_does_not_offer_a_removed_directory(small_config, capfd):
+    sim = shields.Simulation(small_config)
+    r = sim.run(stop_at_step=200, quiet=False)
+    assert r["exit_code"] == 3 and r["dir"] is None and r["checkpoint"] is None
+    err = capfd.readouterr().err
+    assert "stopped at t =" in err and "temporary and not kept" in err
+    assert "--resume" not in err

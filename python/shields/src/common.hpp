@@ -44,8 +44,13 @@ RunOptions run_options(const std::string& out, bool force, bool quiet,
 // callable) pairs or None) and `schedule` ((every, callable) or None) added to `opt` as the run
 // loop's operations and Θ schedule (docs/python.md): shields.run, resume and Simulation.run. An
 // exception in a callable stops the run and is raised again once the run has returned.
+// `updaters` ((every, callable) pairs: a writable RunState), `force` (an (n, 2) array, or
+// (every, callable)) and `log` ({name: callable}) are the run's updaters, custom force and logged
+// quantities (docs/python.md, "Operations that act").
 int run_with_callbacks(RunOptions opt, const py::object& operations, const py::object& schedule,
-                       const std::function<int(const RunOptions&)>& run);
+                       const std::function<int(const RunOptions&)>& run,
+                       const py::object& updaters = py::none(),
+                       const py::object& force = py::none(), const py::object& log = py::none());
 
 // Saves the dispositions of SIGINT, SIGTERM and SIGHUP and restores them on destruction: the run code
 // installs its own handlers (a first signal checkpoints and stops), which must not outlive the
@@ -79,5 +84,11 @@ py::array_t<std::int64_t> ids_of(const Simulation& sim);
 Array diameters_of(const Simulation& sim);
 Array phi_of(Simulation& sim);
 py::dict observables_of(const Simulation& sim);
+// Each grain's force-moment tensor M^i as (n, 2, 2) (M[k, a, b]: a, b in x, y) and its pressure
+// -tr(M^i)/2 as (n,), rows in grain-id order (docs/model.md §5).
+Array moments_of(const Simulation& sim);
+Array grain_pressure_of(const Simulation& sim);
+// A per-grain array of the engine (internal order) in grain-id order.
+Array column_of_state(const Simulation& sim, const std::vector<double>& v);
 
 }  // namespace shields::python

@@ -76,6 +76,22 @@ Array phi_of(Simulation& sim) {
   const std::vector<double>& p = sim.phi();
   return column_of<double>(sim, [&](std::size_t i) { return p[i]; });
 }
+Array moments_of(const Simulation& sim) {
+  const auto o = id_order(sim);
+  const std::vector<GrainMoment> m = sim.grain_moments();
+  Array out({static_cast<py::ssize_t>(o.size()), py::ssize_t{2}, py::ssize_t{2}});
+  auto r = out.mutable_unchecked<3>();
+  for (std::size_t k = 0; k < o.size(); ++k)
+    for (py::ssize_t c = 0; c < 4; ++c) r(k, c / 2, c % 2) = m[o[k]][static_cast<std::size_t>(c)];
+  return out;
+}
+Array column_of_state(const Simulation& sim, const std::vector<double>& v) {
+  return column_of<double>(sim, [&](std::size_t i) { return v[i]; });
+}
+Array grain_pressure_of(const Simulation& sim) {
+  const std::vector<GrainMoment> m = sim.grain_moments();
+  return column_of<double>(sim, [&](std::size_t i) { return -0.5 * (m[i][0] + m[i][3]); });
+}
 py::dict observables_of(const Simulation& sim) {
   const auto& o = sim.observables();
   py::dict d;
@@ -168,9 +184,11 @@ class PySimulation {
   void write_checkpoint(const std::string& path) const {
     io::write_checkpoint(path, simulation_checkpoint(setup_.params, setup_.sim, 0.0));
   }
-  void write_state(const std::string& path) const {
+  void write_state(const std::string& path, bool grain_stress) const {
+    const std::vector<GrainMoment> m =
+        grain_stress ? setup_.sim.grain_moments() : std::vector<GrainMoment>{};
     io::write_state_csv(path, setup_.sim.state(), setup_.sim.model(), setup_.sim.time(),
-                        setup_.sim.theta());
+                        setup_.sim.theta(), grain_stress ? &m : nullptr);
   }
 
   std::vector<std::size_t> order() const { return id_order(setup_.sim); }
@@ -217,7 +235,8 @@ class PySimulation {
   // run.* and output.* settings `sets`, on this bed, by the run loop of `shields run`.
   int run(const std::optional<std::string>& protocol, const py::object& sets,
           const std::string& out, bool force, bool quiet, const py::object& stop_at_step,
-          const py::object& max_wall, const py::object& operations, const py::object& schedule) {
+          const py::object& max_wall, const py::object& operations, const py::object& schedule,
+          bool temporary_out) {
     Busy busy(*this);
     ParamSet params = setup_.params;
     if (protocol) params.set("run.protocol", *protocol, "protocol");
@@ -228,10 +247,11 @@ class PySimulation {
     if (find_protocol(name)->continues_a_bed && !(theta > 0))
       throw Error("Simulation.run: protocol " + name + " raises Θ from the bed's: this "
                   "Simulation is at Θ = 0; set sim.theta > 0 first");
-    return run_with_callbacks(run_options(out, force, quiet, stop_at_step, max_wall), operations,
-                              schedule, [&](const RunOptions& opt) {
-                                return run_simulation(std::move(params), opt, setup_.sim);
-                              });
+    RunOptions opt = run_options(out, force, quiet, stop_at_step, max_wall);
+    opt.temporary_out = temporary_out;  // removed afterwards: no "continue with" it
+    return run_with_callbacks(opt, operations, schedule, [&](const RunOptions& o) {
+      return run_simulation(std::move(params), o, setup_.sim);
+    });
   }
 
   // Views (docs/python.md): valid while view_key() is the one they were taken at; the steps of
@@ -381,13 +401,15 @@ void bind_simulation(py::module_& m) {
   py::class_<PySimulation>(m, "Simulation")
       .def(py::init(&PySimulation::create), py::arg("config"), py::arg("sets"),
            py::arg("start_from"), py::arg("threads"))
-      .def_static("from_checkpoint", &PySimulation::from_checkpoint)
-      .def("step", &PySimulation::step)
-      .def("checkpoint", &PySimulation::write_checkpoint)
-      .def("write_state", &PySimulation::write_state)
+      .def_static("from_checkpoint", &PySimulation::from_checkpoint, py::arg("path"))
+      .def("step", &PySimulation::step, py::arg("steps"))
+      .def("checkpoint", &PySimulation::write_checkpoint, py::arg("path"))
+      .def("write_state", &PySimulation::write_state, py::arg("path"), py::arg("grain_stress"))
       .def("set_state", &PySimulation::set_state, py::arg("positions"), py::arg("velocities"),
            py::arg("max_overlap"))
-      .def("run", &PySimulation::run)
+      .def("run", &PySimulation::run, py::arg("protocol"), py::arg("sets"), py::arg("out"),
+           py::arg("force"), py::arg("quiet"), py::arg("stop_at_step"), py::arg("max_wall"),
+           py::arg("operations"), py::arg("schedule"), py::arg("temporary_out") = false)
       .def("view", [](py::object self) {
         return EngineView(self, self.cast<const PySimulation&>());
       })
@@ -400,6 +422,10 @@ void bind_simulation(py::module_& m) {
       .def_property_readonly("diameters", &PySimulation::diameters)
       .def_property_readonly("phi", &PySimulation::phi)
       .def_property_readonly("fluid_velocity", &PySimulation::fluid_velocity)
+      .def_property_readonly("grain_moments",
+                             [](const PySimulation& s) { return moments_of(s.sim()); })
+      .def_property_readonly("grain_pressure",
+                             [](const PySimulation& s) { return grain_pressure_of(s.sim()); })
       .def_property("theta", &PySimulation::theta, &PySimulation::set_theta)
       .def_property_readonly("time", [](const PySimulation& s) { return s.sim().time(); })
       .def_property_readonly("step_count", [](const PySimulation& s) { return s.sim().step_count(); })
@@ -411,7 +437,7 @@ void bind_simulation(py::module_& m) {
                              [](const PySimulation& s) { return s.sim().neighbor_list().builds(); })
       .def_property_readonly("observables", &PySimulation::observables)
       .def_property_readonly("config", &PySimulation::config)
-      .def("profile_csv", &PySimulation::profile_csv)
+      .def("profile_csv", &PySimulation::profile_csv, py::arg("bin"))
       .def("surface_height", &PySimulation::surface);
 }
 

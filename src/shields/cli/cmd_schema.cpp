@@ -1,5 +1,7 @@
-// `shields schema [--markdown summary|catalog]`: the result schema (model/result_schema.hpp) and
-// the catalog's columns, as the tables of docs/formats.md (summary) and docs/sweep.md (catalog).
+// `shields schema [--markdown summary|catalog|timeseries]`: the result schema
+// (model/result_schema.hpp), the catalog's columns and the time series' columns
+// (model/observables.hpp), as the tables of docs/formats.md (summary, timeseries) and
+// docs/sweep.md (catalog).
 #include <cstdio>
 #include <memory>
 
@@ -27,6 +29,20 @@ std::string summary_markdown() {
     out += fmt::format("| `{}` | {} | {} | {} | {} | {}{} |\n", f.path, f.type, f.unit, f.protocols,
                        f.column.empty() ? "–" : "`" + f.column + "`", cell(f.meaning),
                        f.deterministic ? "" : " (timing: not deterministic)");
+  return out;
+}
+
+// The columns timeseries.csv can hold (model/observables.hpp), for docs/formats.md.
+std::string timeseries_markdown() {
+  std::string out = "| column | unit | written | meaning |\n|---|---|---|---|\n";
+  for (const SeriesColumn& c : series_columns()) {
+    const std::string when = c.name == "t"                ? "always, first"
+                             : c.when == "all"            ? "by default"
+                             : c.when == "frictional"     ? "by default in frictional runs (`model.friction` > 0)"
+                             : c.when == "coupled"        ? "by default in coupled-fluid runs (`model.fluid_profile = \"mixing_length\"`)"
+                                                          : "when named";
+    out += fmt::format("| `{}` | {} | {} | {} |\n", c.name, c.unit, when, cell(c.meaning));
+  }
   return out;
 }
 
@@ -58,6 +74,7 @@ std::string plain() {
 }  // namespace
 
 std::string schema_markdown(const std::string& which) {
+  if (which == "timeseries") return timeseries_markdown();
   return which == "summary" ? summary_markdown() : catalog_markdown();
 }
 
@@ -66,8 +83,9 @@ void add_schema_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "schema", "list the fields of summary.json (the result schema) and the catalog's columns");
   cmd->add_option("--markdown", *which,
-                  "print a table of the docs: summary (docs/formats.md) or catalog (docs/sweep.md)")
-      ->check(CLI::IsMember({"summary", "catalog"}));
+                  "print a table of the docs: summary or timeseries (docs/formats.md), or catalog "
+                  "(docs/sweep.md)")
+      ->check(CLI::IsMember({"summary", "catalog", "timeseries"}));
   cmd->callback([which] {
     const std::string text = which->empty() ? plain() : schema_markdown(*which);
     std::fputs(text.c_str(), stdout);

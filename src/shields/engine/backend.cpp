@@ -74,6 +74,7 @@ bool SerialBackend::first_half(Simulation& sim, double dt) {
 void SerialBackend::forces_and_second_half(Simulation& sim, double dt) {
   sim.phi_current_ = false;
   forces(sim);
+  if (sim.has_custom_force()) sim.add_custom_force(0, sim.bed_.state.size());
   if (sim.ff_.lazy_phi) sim.advance_phi(dt);
   BlockSums p;
   (sim.*sim.second_half_)(0, sim.bed_.state.size(), dt, p);

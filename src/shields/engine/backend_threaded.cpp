@@ -133,6 +133,7 @@ void ThreadedBackend::threaded_forces(Simulation& sim, bool then_second_half, do
 #pragma omp barrier
     for (int b = rank; b < T; b += size) {
       partial_[b].contacts += finalize_rows<Config>(sim, block_[b], defer_end_[b], b);
+      if (then_second_half && sim.has_custom_force()) sim.add_custom_force(block_[b], block_[b + 1]);
       if (then_second_half) (sim.*sim.second_half_)(block_[b], block_[b + 1], dt, partial_[b]);
     }
   }

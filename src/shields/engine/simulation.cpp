@@ -8,6 +8,7 @@
 #include <variant>
 
 #include "shields/kernels/tangential_contact.hpp"
+#include "shields/model/error.hpp"
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(SHIELDS_NO_CLONES)
 #define SHIELDS_CLONES_AVX2 __attribute__((target_clones("avx2", "default")))
@@ -108,6 +109,10 @@ void Simulation::rebuild_list(bool sort) {
     permute(bed_.state.species, order_, scratch_u8_, threads());
     permute(bed_.state.id, order_, scratch_i64_, threads());
     if (ff_.frictional) permute(bed_.state.omega, order_, scratch_d_, threads());
+    if (has_custom_force()) {  // the custom force follows its grains
+      permute(custom_fx_, order_, scratch_d_, threads());
+      permute(custom_fy_, order_, scratch_d_, threads());
+    }
     if (ff_.lazy_phi) {  // the cache follows its grains
       permute(bed_.phi, order_, scratch_d_, threads());
       permute(bed_.fluid_u, order_, scratch_d_, threads());
@@ -198,6 +203,35 @@ SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_contacts() 
 void Simulation::compute_forces() {
   phi_current_ = false;
   on_backend([this](auto& backend) { backend.forces(*this); });
+  if (has_custom_force()) add_custom_force(0, bed_.state.size());
+}
+
+// The force pass's force of rows [i0, i1) kept, the custom force added (docs/python.md).
+void Simulation::add_custom_force(std::size_t i0, std::size_t i1) {
+  for (std::size_t i = i0; i < i1; ++i) {
+    pass_fx_[i] = bed_.fx[i];
+    pass_fy_[i] = bed_.fy[i];
+    bed_.fx[i] = pass_fx_[i] + custom_fx_[i];
+    bed_.fy[i] = pass_fy_[i] + custom_fy_[i];
+  }
+}
+
+void Simulation::set_custom_force(std::vector<double> fx, std::vector<double> fy) {
+  const std::size_t n = bed_.state.size();
+  if (!fx.empty() && (fx.size() != n || fy.size() != n))
+    throw Error("set_custom_force: one force per grain");
+  if (!has_custom_force()) {  // the force now is the pass's own
+    pass_fx_ = bed_.fx;
+    pass_fy_ = bed_.fy;
+  }
+  custom_fx_ = std::move(fx);
+  custom_fy_ = std::move(fy);
+  for (std::size_t i = 0; i < n; ++i) {
+    bed_.fx[i] = has_custom_force() ? pass_fx_[i] + custom_fx_[i] : pass_fx_[i];
+    bed_.fy[i] = has_custom_force() ? pass_fy_[i] + custom_fy_[i] : pass_fy_[i];
+  }
+  if (!has_custom_force()) pass_fx_.clear(), pass_fy_.clear();
+  measure();
 }
 
 // The serial back end's force pass: the AVX2-cloned configurations, or the one of this model.

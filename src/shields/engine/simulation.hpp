@@ -129,6 +129,14 @@ class Simulation {
   // Whether φ uses the fast lens tables (false: the closed form; SHIELDS_LENS=exact).
   bool uses_lens_tables() const { return ff_.use_lens_table; }
 
+  // A custom force per grain (docs/python.md, "Custom forces"), internal order: added to the
+  // force pass's contact + wall + gravity force after every force pass until cleared (empty
+  // vectors), and at once to the force the next half kick uses; it follows its grains when the
+  // list re-sorts them. Without one, the force pass is as it was (one test of an empty vector).
+  void set_custom_force(std::vector<double> fx, std::vector<double> fy);
+  const std::vector<double>& custom_force_x() const { return custom_fx_; }
+  const std::vector<double>& custom_force_y() const { return custom_fy_; }
+
   // For tests: switch gravity off (its acceleration in units of g').
   void set_gravity(double g);
 
@@ -219,6 +227,9 @@ class Simulation {
   kernels::TangentialContact tangential_contact() const;
 
   void compute_forces();
+  // The custom force added to rows [i0, i1) of the force pass's result (set_custom_force).
+  bool has_custom_force() const { return !custom_fx_.empty(); }
+  void add_custom_force(std::size_t i0, std::size_t i1);
   void serial_forces_dispatch();     // the serial back end's force pass for this model
   void forces_full_tabulated();      // serial_forces<FullTabulated>, per ISA
   void forces_friction_tabulated();  // serial_forces<FrictionTabulated>, per ISA
@@ -287,6 +298,8 @@ class Simulation {
   // Friction: the step the springs advance by in the next force pass.
   double history_dt_ = 0;
   StepObservables obs_;
+  // The custom force (internal order) and the force pass's own force it is added to.
+  std::vector<double> custom_fx_, custom_fy_, pass_fx_, pass_fy_;
 
   int requested_threads_ = 0;  // 0: default_threads()
   std::variant<SerialBackend, ThreadedBackend> backend_;

@@ -1,5 +1,6 @@
 #include "shields/io/state_file.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -18,15 +19,24 @@
 namespace shields::io {
 
 void write_state_csv(const std::filesystem::path& path, const State& state, const Model& model,
-                     double time, double theta) {
+                     double time, double theta, const std::vector<GrainMoment>* moments) {
   const State s = state.sorted_by_id();
+  std::vector<std::size_t> row_of_id;  // moments are in the internal order of `state`
+  if (moments) {
+    std::vector<std::size_t> order(state.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return state.id[a] < state.id[b]; });
+    row_of_id = std::move(order);
+  }
   std::string out;
   out += "# shields state\n";
   out += fmt::format("# width = {:.17g}\n# theta = {:.17g}\n# time = {:.17g}\n", s.width,
                      theta, time);
   // Frictional runs add the angular velocity; frictionless ones have none (docs/formats.md).
   const bool spin = model.frictional();
-  out += spin ? "id,species,diameter,x,y,vx,vy,omega\n" : "id,species,diameter,x,y,vx,vy\n";
+  out += spin ? "id,species,diameter,x,y,vx,vy,omega" : "id,species,diameter,x,y,vx,vy";
+  out += moments ? ",moment_xx,moment_xy,moment_yx,moment_yy,pressure\n" : "\n";
   for (std::size_t i = 0; i < s.size(); ++i) {
     require_finite({s.x[i], s.y[i], s.vx[i], s.vy[i], s.omega[i]}, [&] {
       return fmt::format("{} (grain id {})", path.filename().string(), s.id[i]);
@@ -34,7 +44,13 @@ void write_state_csv(const std::filesystem::path& path, const State& state, cons
     out += fmt::format("{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}", s.id[i],
                        static_cast<int>(s.species[i]), model.species[s.species[i]].diameter,
                        s.x[i], s.y[i], s.vx[i], s.vy[i]);
-    out += spin ? fmt::format(",{:.17g}\n", s.omega[i]) : "\n";
+    if (spin) out += fmt::format(",{:.17g}", s.omega[i]);
+    if (moments) {
+      const GrainMoment& m = (*moments)[row_of_id[i]];
+      out += fmt::format(",{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}", m[0], m[1], m[2], m[3],
+                         -0.5 * (m[0] + m[3]));
+    }
+    out += "\n";
   }
   write_file_durably(path, out);
 }

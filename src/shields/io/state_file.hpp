@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "shields/engine/simulation.hpp"
 #include "shields/engine/state.hpp"
 #include "shields/model/model.hpp"
 
@@ -20,8 +21,11 @@ struct LoadedState {
 // Columns id,species (0 small, 1 large),diameter,x,y,vx,vy, and omega in a frictional run; grains in
 // id order; doubles in round-trip precision. The header's Θ is `theta`: a simulation's current Θ
 // (Simulation::theta()), or the model's configured one in the overload without it.
+// With `moments` (output.grain_stress: Simulation::grain_moments(), internal order like `state`),
+// the columns moment_xx, moment_xy, moment_yx, moment_yy (M^i) and pressure (-tr(M^i)/2) follow
+// (docs/formats.md); the reader ignores them.
 void write_state_csv(const std::filesystem::path& path, const State& state, const Model& model,
-                     double time, double theta);
+                     double time, double theta, const std::vector<GrainMoment>* moments = nullptr);
 inline void write_state_csv(const std::filesystem::path& path, const State& state,
                             const Model& model, double time) {
   write_state_csv(path, state, model, time, model.theta);

@@ -19,7 +19,7 @@ namespace shields::io {
 
 namespace fs = std::filesystem;
 
-trajectory::Frame make_frame(Simulation& sim, bool with_forces) {
+trajectory::Frame make_frame(Simulation& sim, bool with_forces, bool with_moment) {
   const auto& phi = sim.phi();
   const State& s = sim.state();
   const std::size_t n = s.size();
@@ -52,6 +52,12 @@ trajectory::Frame make_frame(Simulation& sim, bool with_forces) {
       f.fx[k] = sim.force_x()[i];
       f.fy[k] = sim.force_y()[i];
     }
+  }
+  if (with_moment) {
+    const std::vector<GrainMoment> m = sim.grain_moments();
+    f.moment.resize(4 * n);
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t c = 0; c < 4; ++c) f.moment[4 * k + c] = m[order[k]][c];
   }
   return f;
 }
@@ -101,6 +107,7 @@ struct TrajectoryOutput::Impl {
   std::string format;
   fs::path dir;
   bool forces = false;
+  bool moment = false;  // output.grain_stress, in the formats that have it (h5md, vtk)
   trajectory::H5mdWriter h5md;
   trajectory::VtkSeriesWriter vtk;
   trajectory::LammpsDumpWriter dump;
@@ -123,21 +130,24 @@ TrajectoryOutput::TrajectoryOutput() : impl_(std::make_unique<Impl>()) {}
 TrajectoryOutput::~TrajectoryOutput() = default;
 
 void TrajectoryOutput::open(const fs::path& dir, const std::string& format, std::size_t n,
-                            double width, bool with_forces, bool with_spin) {
+                            double width, bool with_forces, bool with_spin, bool with_moment) {
   impl_->format = format;
   impl_->dir = dir;
   impl_->forces = with_forces;
+  impl_->moment = with_moment && (format == "h5md" || format == "vtk");
   if (format != "h5md" && format != "vtk" && format != "lammps" && format != "csv")
     throw Error(fmt::format("output.trajectory_format: unknown format '{}'", format));
-  as_io_failure(trajectory_file(dir, format), [&] { open_new(dir, format, n, width, with_forces, with_spin); });
+  as_io_failure(trajectory_file(dir, format),
+                [&] { open_new(dir, format, n, width, with_forces, with_spin, impl_->moment); });
 }
 
 void TrajectoryOutput::open_new(const fs::path& dir, const std::string& format, std::size_t n,
-                                double width, bool with_forces, bool with_spin) {
+                                double width, bool with_forces, bool with_spin,
+                                bool with_moment) {
   if (format == "h5md") {
     trajectory::H5mdProvenance who;
     who.creator_version = version;
-    impl_->h5md.open(dir / "trajectory.h5", n, width, who, with_forces, with_spin);
+    impl_->h5md.open(dir / "trajectory.h5", n, width, who, with_forces, with_spin, with_moment);
   } else if (format == "vtk") {
     impl_->vtk.open(dir / "trajectory", "frame");
   } else if (format == "lammps") {
@@ -149,10 +159,12 @@ void TrajectoryOutput::open_new(const fs::path& dir, const std::string& format, 
 
 std::size_t TrajectoryOutput::open_append(const fs::path& dir, const std::string& format,
                                           std::int64_t after_step, bool with_forces,
-                                          std::optional<std::size_t> expected) {
+                                          std::optional<std::size_t> expected,
+                                          bool with_moment) {
   impl_->format = format;
   impl_->dir = dir;
   impl_->forces = with_forces;
+  impl_->moment = with_moment && (format == "h5md" || format == "vtk");
   if (format == "h5md") return impl_->h5md.open_append(dir / "trajectory.h5", after_step, expected);
   if (format == "vtk") return impl_->vtk.open_append(dir / "trajectory", "frame", after_step, expected);
   if (format == "lammps")
@@ -177,7 +189,7 @@ std::size_t TrajectoryOutput::open_append(const fs::path& dir, const std::string
 }
 
 void TrajectoryOutput::append(Simulation& sim) {
-  const trajectory::Frame f = make_frame(sim, impl_->forces);
+  const trajectory::Frame f = make_frame(sim, impl_->forces, impl_->moment);
   as_io_failure(trajectory_file(impl_->dir, impl_->format), [&] {
     if (impl_->format == "h5md") {
       impl_->h5md.append(f);

@@ -12,8 +12,9 @@
 
 namespace shields::io {
 
-// The current state as a trajectory frame, grains in id order.
-trajectory::Frame make_frame(Simulation& sim, bool with_forces);
+// The current state as a trajectory frame, grains in id order; `with_moment`: each grain's M^i
+// (output.grain_stress, docs/model.md §5).
+trajectory::Frame make_frame(Simulation& sim, bool with_forces, bool with_moment = false);
 
 class TrajectoryOutput {
  public:
@@ -21,15 +22,18 @@ class TrajectoryOutput {
   ~TrajectoryOutput();
   // format: h5md (trajectory.h5), vtk (trajectory/*.vtp + trajectory.pvd), lammps (trajectory.dump),
   // csv (frames/frame_<step>.csv).
-  // With `with_spin` (frictional runs) frames carry the grains' angular velocities.
+  // With `with_spin` (frictional runs) frames carry the grains' angular velocities; with
+  // `with_moment` (output.grain_stress) their moment tensors M^i, where the format has them
+  // (h5md, vtk: docs/trajectory-formats.md).
   void open(const std::filesystem::path& dir, const std::string& format, std::size_t n,
-            double width, bool with_forces, bool with_spin = false);
+            double width, bool with_forces, bool with_spin = false, bool with_moment = false);
   // Continues after a checkpoint: keeps the frames up to and including `after_step` (and removes
   // later ones) and returns how many. With `expected` (the checkpoint's count), a trajectory that
   // keeps another number is refused (shields::Error) before anything is cut or removed.
   std::size_t open_append(const std::filesystem::path& dir, const std::string& format,
                           std::int64_t after_step, bool with_forces,
-                          std::optional<std::size_t> expected = std::nullopt);
+                          std::optional<std::size_t> expected = std::nullopt,
+                          bool with_moment = false);
   void append(Simulation& sim);
 
   // What a checkpoint records of the trajectory so far, in `s` (the "outputs" section), so that a
@@ -47,7 +51,7 @@ class TrajectoryOutput {
 
  private:
   void open_new(const std::filesystem::path& dir, const std::string& format, std::size_t n,
-                double width, bool with_forces, bool with_spin);
+                double width, bool with_forces, bool with_spin, bool with_moment);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -212,6 +212,10 @@ void output_rows(std::vector<ParamSpec>& t) {
   // [output]
   t.push_back(real("output", "timeseries_interval", 1.0, "tau_s", 0, inf, true,
                    "interval between rows of timeseries.csv", "docs/formats.md"));
+  t.push_back(text("output", "timeseries_columns", "",
+                   "the columns of timeseries.csv after t, by name (comma- or space-separated; "
+                   "'default' stands for the default ones); empty: the default columns",
+                   "docs/formats.md"));
   t.push_back(real("output", "profile_interval", 0.0, "tau_s", 0, inf, false,
                    "interval between profile snapshots (0: none besides profile_times and the end)",
                    "docs/formats.md"));
@@ -228,6 +232,12 @@ void output_rows(std::vector<ParamSpec>& t) {
   t.push_back(ParamSpec{"output", "trajectory_forces", ParamKind::Bool, false, "-", 0, 0, false,
                         false, {}, "also write contact+wall forces in trajectory frames",
                         "docs/formats.md"});
+  t.push_back(ParamSpec{"output", "grain_stress", ParamKind::Bool, false, "-", 0, 0, false,
+                        false, {},
+                        "also write each grain's force-moment tensor M^i (moment_xx, moment_xy, "
+                        "moment_yx, moment_yy) and grain pressure -tr(M^i)/2 in final_state.csv "
+                        "and the h5md and vtk trajectory frames",
+                        "docs/model.md §5"});
 }
 
 }  // namespace

@@ -13,6 +13,9 @@ struct ResultField {
   std::string column;     // its column in the catalog's `runs` table ("": none)
   std::string meaning;
   bool deterministic = true;  // the same run gives the same value (false: timings)
+  // Only in the summaries of runs that set it (a run without it has no such key): what Python
+  // operations did to a run and logged with it (docs/python.md).
+  bool optional = false;
 };
 
 }  // namespace shields

@@ -66,6 +66,15 @@ inline const std::vector<ResultField>& result_schema() {
        "grains × steps per wall second of the last segment", false},
       {"performance.neighbor_list_builds", "INTEGER", "1", "all", "",
        "neighbour-list builds of the last segment", false},
+      {"logged", "JSON", "-", "all", "",
+       "the last values of the quantities of one's own logged with the run (the Python "
+       "module's `log`): {name: value}; only in runs that log them", true, true},
+      {"operations", "JSON", "-", "all", "",
+       "what changed the run beyond its configuration (the Python module's updaters and "
+       "custom force): updaters (their step intervals), state_changes (how many changes they "
+       "made), custom_force (array, or callable and its refresh interval); only in runs "
+       "changed so",
+       true, true},
     };
     f.insert(f.end(), rest.begin(), rest.end());
     return f;

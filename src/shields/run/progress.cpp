@@ -15,18 +15,24 @@ Progress::Progress(bool enabled, double log_interval) : log_interval_(log_interv
   else if (log_interval > 0) mode_ = Mode::log;
 }
 
-void Progress::show(const Simulation& sim, double elapsed, std::int64_t steps, double t_max) {
+void Progress::show(const Simulation& sim, double elapsed, std::int64_t steps, double t_max,
+                    const std::vector<std::pair<std::string, double>>& logged) {
   if (mode_ == Mode::off) return;
   const auto& o = sim.observables();
   if (mode_ == Mode::log) {
-    if (!header_written_)
-      std::fprintf(stderr, "# %12s %10s %12s %12s %12s %10s %14s\n", "t", "theta", "mean_vx",
-                   "a_max", "step", "wall_s", "particle_steps/s");
+    if (!header_written_) {
+      std::string names;
+      for (const auto& [name, value] : logged) names += fmt::format(" {:>14}", name);
+      std::fprintf(stderr, "# %12s %10s %12s %12s %12s %10s %14s%s\n", "t", "theta", "mean_vx",
+                   "a_max", "step", "wall_s", "particle_steps/s", names.c_str());
+    }
     header_written_ = true;
     const double rate = elapsed > 0 ? static_cast<double>(steps) * sim.model().n / elapsed : 0.0;
-    std::fprintf(stderr, "  %12.6g %10.6g %12.5g %12.5g %12lld %10.1f %14.4g\n", sim.time(),
+    std::string values;
+    for (const auto& [name, value] : logged) values += fmt::format(" {:>14.6g}", value);
+    std::fprintf(stderr, "  %12.6g %10.6g %12.5g %12.5g %12lld %10.1f %14.4g%s\n", sim.time(),
                  sim.theta(), o.mean_vx, o.a_max, static_cast<long long>(sim.step_count()),
-                 elapsed, rate);
+                 elapsed, rate, values.c_str());
     std::fflush(stderr);
     return;
   }

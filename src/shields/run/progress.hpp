@@ -3,6 +3,9 @@
 // terminal; elsewhere (a batch job's log) a log line every `log_interval` wall seconds, as
 // LAMMPS's thermo output, after a header naming the columns (README "Running one simulation").
 #include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "shields/engine/simulation.hpp"
 
@@ -15,7 +18,10 @@ class Progress {
   // Wall seconds between calls of show that the run loop should make.
   double interval() const { return mode_ == Mode::log ? log_interval_ : 0.5; }
   // `t_max` > 0: also the most time left if the run goes on to t_max at the rate so far.
-  void show(const Simulation& sim, double elapsed, std::int64_t steps, double t_max);
+  // `logged`: the quantities of the caller's own at the last time-series row (RunOptions::logged),
+  // columns at the end of the log line.
+  void show(const Simulation& sim, double elapsed, std::int64_t steps, double t_max,
+            const std::vector<std::pair<std::string, double>>& logged = {});
   void clear();
 
  private:

@@ -1,6 +1,7 @@
 #include "shields/run/run.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "shields/model/error.hpp"
+#include "shields/model/observables.hpp"
 #include "shields/model/options.hpp"
 #include "shields/model/params.hpp"
 #include "shields/trajectory/durable_file.hpp"
@@ -163,7 +165,30 @@ void check_run_options(const RunOptions& options) {
   if (options.max_wall_seconds) check_max_wall(*options.max_wall_seconds);
   check_non_negative(options.log_interval, opt_log_interval);
   for (const auto& op : options.operations) check_operation_interval(op.every);
+  for (const auto& u : options.updaters) check_operation_interval(u.every);
   if (options.theta_schedule) check_operation_interval(options.schedule_every);
+  if (options.custom_force && !options.custom_force->array)
+    check_operation_interval(options.custom_force->every, {"custom_force (every)", ""});
+  // A logged quantity is a column of timeseries.csv: a name of its own (model/observables.hpp).
+  for (std::size_t k = 0; k < options.logged.size(); ++k) {
+    const std::string& name = options.logged[k].name;
+    const bool word = !name.empty() && !std::isdigit(static_cast<unsigned char>(name[0])) &&
+                      std::all_of(name.begin(), name.end(), [](char c) {
+                        return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+                      });
+    if (!word)
+      throw OptionError(fmt::format("log: '{}' is not a column name (letters, digits and _, not "
+                                    "starting with a digit)",
+                                    name));
+    for (const SeriesColumn& c : series_columns())
+      if (c.name == name)
+        throw OptionError(fmt::format("log: '{}' is a column of timeseries.csv already (choose it "
+                                      "with output.timeseries_columns, or give another name)",
+                                      name));
+    for (std::size_t j = 0; j < k; ++j)
+      if (options.logged[j].name == name)
+        throw OptionError(fmt::format("log: '{}' is named twice", name));
+  }
   if (options.out.empty()) throw OptionError("out (--out): give the run's directory");
 }
 

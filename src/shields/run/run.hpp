@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "shields/model/error.hpp"
@@ -23,6 +25,55 @@ struct RunOperation {
   std::function<bool(Simulation&)> call;
 };
 
+// What an updater may change between steps (docs/python.md, "Operations that act"): arrays in
+// grain-id order, one value per grain (empty: unchanged).
+struct StateChange {
+  std::vector<double> x, y, vx, vy, omega;
+  std::optional<double> theta;
+};
+
+// A run as its updaters see it: the bed, and the change they may make to it.
+class RunContext {
+ public:
+  virtual ~RunContext() = default;
+  virtual Simulation& sim() = 0;
+  // Checked before anything changes (finite values, grains inside the box and not through the
+  // wall or into each other, one value per grain, spins only with friction, Θ only where the
+  // protocol takes a schedule): an OptionError naming the problem, and the bed as it was.
+  // Otherwise the bed continues from the changed state as a checkpoint of it would (its contact
+  // springs, fluid column and custom force kept).
+  virtual void change_state(const StateChange& change) = 0;
+};
+
+// An updater (HOOMD's): called as an operation is (after every `every`-th step and after the
+// last), it may change the bed through its RunContext. A run with updaters records them in
+// config.toml and summary.json (`operations`) and resumes only with updaters of the same
+// intervals given again.
+struct RunUpdater {
+  std::int64_t every = 1;
+  std::function<bool(RunContext&)> call;
+};
+
+// A custom force on every grain, added to the contact + wall + gravity force of every step
+// (docs/python.md, "Custom forces"). `refresh` gives (fx, fy), grain-id order, before the first
+// step and after every `every`-th step (0: once, a constant force, `array`). The force in effect
+// is kept in checkpoints; a resumed run needs a force of the same kind and interval again (an
+// array: the same values).
+struct CustomForce {
+  std::int64_t every = 0;
+  bool array = false;  // a constant array (else a callable)
+  std::function<std::pair<std::vector<double>, std::vector<double>>(Simulation&)> refresh;
+};
+
+// A quantity of the caller's own logged with the run (the Python module's `log`, docs/python.md):
+// evaluated at every row of timeseries.csv (a column after the configured ones, named `name`), its
+// last value in summary.json's `logged` and the batch log line. A resumed run needs the same
+// names again (its checkpoint records them).
+struct LoggedQuantity {
+  std::string name;
+  std::function<double(Simulation&)> value;
+};
+
 struct RunOptions {
   std::filesystem::path out;
   bool quiet = false;
@@ -34,7 +85,13 @@ struct RunOptions {
   // Checkpoint and stop after this much wall time: > 0, finite.
   std::optional<double> max_wall_seconds;
   bool throw_numerical = false;      // a blow-up throws NumericalError instead of returning 4
+  // `out` is a temporary directory its caller removes afterwards (the Python module's
+  // Simulation.run(out=None)): a stopped run says so instead of how to resume it.
+  bool temporary_out = false;
   std::vector<RunOperation> operations;
+  std::vector<LoggedQuantity> logged;
+  std::vector<RunUpdater> updaters;
+  std::optional<CustomForce> custom_force;
   // A Θ(t) schedule given as a function (the Python module's `schedule`): called after every
   // `schedule_every`-th step, before the outputs of that step; a value sets Θ from the next step.
   // Only with run.protocol = "fixed" or "schedule" (A's Θ is fixed, B ramps its own). Not kept

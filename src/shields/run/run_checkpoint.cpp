@@ -43,11 +43,13 @@ io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& s
 void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& params,
                           const Simulation& sim, double wall_seconds,
                           std::int64_t neighbor_list_builds, RunOutputs& outputs,
-                          const Protocol& protocol) {
+                          const Protocol& protocol,
+                          const std::function<void(io::Checkpoint&)>& extra) {
   io::Checkpoint c = simulation_checkpoint(params, sim, wall_seconds);
   c.section("run").put("neighbor_list_builds", neighbor_list_builds);
   outputs.save(c);
   protocol.save(c.section(protocol_section(protocol)));
+  if (extra) extra(c);
   io::write_checkpoint(path, c);
 }
 

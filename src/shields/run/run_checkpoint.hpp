@@ -2,6 +2,7 @@
 // checkpoint.bin of a run (io/checkpoint.hpp): the sections "run" and "state" (this unit),
 // "outputs" (RunOutputs) and "protocol.<name>" (the protocol).
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "shields/engine/simulation.hpp"
@@ -21,10 +22,12 @@ io::Checkpoint simulation_checkpoint(const ParamSet& params, const Simulation& s
                                      double wall_seconds);
 
 // `neighbor_list_builds`: over the whole run, every session (key of the "run" section).
+// `extra` (if given) adds its sections before the file is written (the run loop's "operations").
 void write_run_checkpoint(const std::filesystem::path& path, const ParamSet& params,
                           const Simulation& sim, double wall_seconds,
                           std::int64_t neighbor_list_builds, RunOutputs& outputs,
-                          const Protocol& protocol);
+                          const Protocol& protocol,
+                          const std::function<void(io::Checkpoint&)>& extra = {});
 
 // A checkpointed run, read back and checked against its own configuration.
 struct CheckpointedRun {

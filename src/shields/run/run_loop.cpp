@@ -43,7 +43,9 @@ RunLoop::RunLoop(ParamSet params, const RunOptions& options, std::unique_ptr<Sim
       bed_(sim_),
       protocol_(make_protocol(params_, sim_.model())),
       outputs_(params_, opt_.out, sim_.model()),
-      progress_(!opt_.quiet, opt_.log_interval) {}
+      progress_(!opt_.quiet, opt_.log_interval) {
+  if (!opt_.logged.empty()) outputs_.set_logged(&opt_.logged);
+}
 
 // The operations due after this step (docs/python.md, Operations); false when one asks to stop.
 bool RunLoop::run_operations() {
@@ -68,7 +70,8 @@ void RunLoop::apply_schedule() {
 }
 
 void RunLoop::start() {
-  write_file_durably(opt_.out / "config.toml", params_.to_toml());
+  write_file_durably(opt_.out / "config.toml", config_text());
+  if (opt_.custom_force) refresh_custom_force();  // the force of the first step
   outputs_.start(sim_);
   protocol_->start(bed_);
   write_checkpoint(0.0);
@@ -78,6 +81,7 @@ void RunLoop::restore(const io::Checkpoint& c, double wall_seconds,
                       std::int64_t neighbor_list_builds) {
   // The restored simulation rebuilt its list from the checkpointed one: not a build of the run.
   builds_before_ = neighbor_list_builds - sim_.neighbor_list().builds();
+  restore_operations(c);  // checked before any file is cut back
   outputs_.restore(c, sim_.step_count(), sim_.time());
   protocol_->load(c.section(protocol_section(*protocol_)));
   wall_before_ = wall_seconds;
@@ -130,8 +134,13 @@ int RunLoop::loop() {
     check_numerics(sim_);
     protocol_->update(bed_);
     if (opt_.theta_schedule && sim_.step_count() % opt_.schedule_every == 0) apply_schedule();
+    const bool updater_stop = !opt_.updaters.empty() && !run_updaters();
+    if (opt_.custom_force && opt_.custom_force->every > 0 &&
+        sim_.step_count() % opt_.custom_force->every == 0)
+      refresh_custom_force();
     outputs_.after_step(sim_, protocol_->ended());
-    const bool operation_stop = !opt_.operations.empty() && !run_operations();
+    const bool operation_stop =
+        (!opt_.operations.empty() && !run_operations()) || updater_stop;
     // Stop requests: a signal after every step, --stop-at-step at its own step, the rest at the
     // adaptive poll.
     if (++since_poll < poll_every && stop_signal() == 0 && !protocol_->ended() &&
@@ -156,10 +165,15 @@ int RunLoop::loop() {
     if (stop_requested && !protocol_->ended()) {
       write_checkpoint(wall_before_ + since_start);
       progress_.clear();
-      std::fprintf(stderr,
-                   "shields: stopped at t = %.6g (step %lld); checkpoint written. Continue with: "
-                   "shields run --resume %s\n",
-                   sim_.time(), static_cast<long long>(sim_.step_count()), opt_.out.c_str());
+      if (opt_.temporary_out)  // removed by its caller: nothing to continue from
+        std::fprintf(stderr, "shields: stopped at t = %.6g (step %lld); the run's directory is "
+                     "temporary and not kept (give out= to keep a resumable checkpoint)\n",
+                     sim_.time(), static_cast<long long>(sim_.step_count()));
+      else
+        std::fprintf(stderr,
+                     "shields: stopped at t = %.6g (step %lld); checkpoint written. Continue "
+                     "with: shields run --resume %s\n",
+                     sim_.time(), static_cast<long long>(sim_.step_count()), opt_.out.c_str());
       return sig != 0 ? exit_signalled(sig) : exit_interrupted;
     }
     if (ckpt_interval > 0 &&
@@ -168,7 +182,8 @@ int RunLoop::loop() {
       last_checkpoint = now;
     }
     if (std::chrono::duration<double>(now - last_progress).count() >= progress_.interval()) {
-      progress_.show(sim_, since_start, sim_.step_count() - start_step, t_max);
+      progress_.show(sim_, since_start, sim_.step_count() - start_step, t_max,
+                     outputs_.last_logged());
       last_progress = now;
     }
   }
@@ -183,7 +198,8 @@ std::int64_t RunLoop::neighbor_list_builds() const {
 
 void RunLoop::write_checkpoint(double wall_seconds) {
   write_run_checkpoint(opt_.out / "checkpoint.bin", params_, sim_, wall_seconds,
-                       neighbor_list_builds(), outputs_, *protocol_);
+                       neighbor_list_builds(), outputs_, *protocol_,
+                       [this](io::Checkpoint& c) { save_operations(c); });
   checkpoint_step_ = sim_.step_count();
 }
 
@@ -194,7 +210,8 @@ void RunLoop::finish(std::int64_t steps_this_session, double session_wall) {
                             neighbor_list_builds()};
   // summary.json last: its existence means every other result file is complete.
   write_file_durably(opt_.out / "summary.json",
-                     run_summary(params_, sim_, *protocol_, perf).dump(2) + "\n");
+                     run_summary(params_, sim_, *protocol_, perf, summary_operations()).dump(2) +
+                         "\n");
   std::error_code ec;
   fs::remove(opt_.out / "checkpoint.bin", ec);
   checkpoint_step_ = -1;

@@ -12,6 +12,7 @@
 #include "shields/run/protocol.hpp"
 #include "shields/run/run.hpp"
 #include "shields/run/run_outputs.hpp"
+#include "shields/run/run_summary.hpp"
 
 namespace shields {
 
@@ -32,7 +33,7 @@ class SimulationBed final : public Bed {
   Simulation& sim_;
 };
 
-class RunLoop {
+class RunLoop : private RunContext {
  public:
   RunLoop(ParamSet params, const RunOptions& options, Simulation sim);
   // A run of a bed that its caller owns and keeps (run_simulation, run.hpp): `sim` outlives the
@@ -50,6 +51,20 @@ class RunLoop {
  private:
   int loop();
   bool run_operations();
+  // Updaters, the custom force and the quantities of one's own (run/run_actions.cpp).
+  Simulation& sim() override { return sim_; }
+  void change_state(const StateChange& change) override;
+  bool run_updaters();
+  void refresh_custom_force();
+  bool acted_on() const { return !opt_.updaters.empty() || opt_.custom_force.has_value(); }
+  bool records_operations() const { return acted_on() || !opt_.logged.empty(); }
+  // config.toml: the configuration, and a note of what else changed or was logged with the run.
+  std::string config_text() const;
+  void save_operations(io::Checkpoint& c) const;
+  // A resume's check that the same updaters, custom force and logged names are given again, and
+  // the force of the checkpoint restored; an Error before anything is written.
+  void restore_operations(const io::Checkpoint& c);
+  nlohmann::json summary_operations() const;
   void apply_schedule();
   void write_checkpoint(double wall_seconds);
   void finish(std::int64_t steps_this_session, double session_wall);
@@ -69,6 +84,7 @@ class RunLoop {
   double wall_before_ = 0;
   std::int64_t checkpoint_step_ = -1;  // the step of checkpoint.bin on disk (-1: none)
   std::int64_t builds_before_ = 0;  // neighbour-list builds of earlier sessions
+  std::int64_t state_changes_ = 0;  // made by updaters, all sessions
   std::int64_t neighbor_list_builds() const;
 };
 

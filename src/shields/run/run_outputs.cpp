@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <fstream>
+#include <functional>
 
 #include <fmt/format.h>
 
@@ -97,10 +98,13 @@ void check_output_intervals(const ParamSet& params, double dt) {
                               "at most one row (frame) per step; give an interval >= dt",
                               name, interval, dt));
   }
+  resolve_series_columns(params.string("output.timeseries_columns"), false, false);
 }
 
 RunOutputs::RunOutputs(const ParamSet& params, fs::path dir, const Model& model)
-    : dir_(std::move(dir)) {
+    : dir_(std::move(dir)),
+      columns_(resolve_series_columns(params.string("output.timeseries_columns"),
+                                      model.frictional(), model.coupled_fluid())) {
   ts_every_ = steps_for(params.real("output.timeseries_interval"), model.dt);
   profile_every_ = steps_for(params.real("output.profile_interval"), model.dt);
   trajectory_every_ = steps_for(params.real("output.trajectory_interval"), model.dt);
@@ -109,25 +113,26 @@ RunOutputs::RunOutputs(const ParamSet& params, fs::path dir, const Model& model)
   bin_ = params.real("output.profile_bin");
   trajectory_format_ = params.string("output.trajectory_format");
   trajectory_forces_ = params.boolean("output.trajectory_forces");
+  grain_stress_ = params.boolean("output.grain_stress");
 }
 
 void RunOutputs::start(Simulation& sim) {
   for (const char* f : {"timeseries.csv", "profiles.csv"}) truncate_or_create(dir_ / f, 0);
   ts_.open(dir_ / "timeseries.csv");
   profiles_.open(dir_ / "profiles.csv");
-  // Frictional runs add the rotational kinetic energy (docs/formats.md).
-  // The coupled fluid adds the transport rate q and q* (docs/formats.md).
-  // The columns: t, Θ, the step observables (model/observables.hpp), y_surf, the frictional ones.
-  std::string header = "t,theta";
-  for (const Observable& o : step_observables)
-    if (!o.frictional_only) header += std::string(",") + o.name;
-  header += ",surface_height";
-  for (const Observable& o : step_observables)
-    if (o.frictional_only && sim.model().frictional()) header += std::string(",") + o.name;
-  ts_.write(header + (sim.model().coupled_fluid() ? ",q,q_star\n" : "\n"));
+  // The columns (model/observables.hpp, docs/formats.md): t, then the configured or default
+  // ones, then the caller's own.
+  std::string header;
+  for (const SeriesColumn* c : columns_) {
+    if (!header.empty()) header += ',';
+    header += c->name;
+  }
+  if (logged_)
+    for (const LoggedQuantity& q : *logged_) header += "," + q.name;
+  ts_.write(header + "\n");
   if (trajectory_every_)
     trajectory_.open(dir_, trajectory_format_, sim.state().size(), sim.state().width,
-                     trajectory_forces_, sim.model().frictional());
+                     trajectory_forces_, sim.model().frictional(), grain_stress_);
   after_step(sim, false);
 }
 
@@ -171,7 +176,8 @@ void RunOutputs::restore(const io::Checkpoint& c, std::int64_t step, double time
     std::optional<std::size_t> expected;
     if (s.has("trajectory_frames")) expected = static_cast<std::size_t>(frames);
     trajectory_frames_ = static_cast<std::int64_t>(
-        trajectory_.open_append(dir_, trajectory_format_, step, trajectory_forces_, expected));
+        trajectory_.open_append(dir_, trajectory_format_, step, trajectory_forces_, expected,
+                                grain_stress_));
   }
   for (auto& f : files) {
     const fs::path p = dir_ / (std::string(f.name) + ".csv");
@@ -211,35 +217,55 @@ void RunOutputs::after_step(Simulation& sim, bool ended) {
   }
 }
 
+namespace {
+
+// The value of a time-series column now, as its text in the row.
+std::string series_value(const SeriesColumn& c, Simulation& sim,
+                         const std::function<std::string()>& where) {
+  const auto real = [&](double v) {
+    require_finite({v}, where);
+    return fmt::format("{:.17g}", v);
+  };
+  switch (c.source) {
+    case SeriesSource::time: return real(sim.time());
+    case SeriesSource::theta: return real(sim.theta());
+    case SeriesSource::step: return fmt::format("{}", sim.step_count());
+    case SeriesSource::observable:
+      if (c.observable->count) return fmt::format("{}", c.observable->count(sim.observables()));
+      return real(c.observable->real(sim.observables()));
+    case SeriesSource::surface_height: return real(surface_height(sim));
+    case SeriesSource::transport_rate: return real(transport_rate(sim));
+    case SeriesSource::transport_rate_star:
+      return real(dimensionless_transport_rate(sim.model(), transport_rate(sim)));
+    case SeriesSource::potential_energy: return real(sim.potential_energy());
+    case SeriesSource::total_energy:
+      return real(sim.observables().kinetic_energy + sim.observables().rotational_energy +
+                  sim.potential_energy());
+  }
+  return "";
+}
+
+}  // namespace
+
 void RunOutputs::timeseries_row(Simulation& sim) {
   if (last_ts_step_ == sim.step_count()) return;
   last_ts_step_ = sim.step_count();
-  const auto& o = sim.observables();
-  const double ys = surface_height(sim);
-  const auto where = [&] {
+  const std::function<std::string()> where = [&] {
     return fmt::format("timeseries.csv (t = {}, step {})", sim.time(), sim.step_count());
   };
-  require_finite({sim.time(), sim.theta(), ys}, where);
-  std::string row = fmt::format("{:.17g},{:.17g}", sim.time(), sim.theta());
-  const auto add = [&](const Observable& ob) {
-    if (ob.count) {
-      row += fmt::format(",{}", ob.count(o));
-      return;
+  std::string row;
+  for (const SeriesColumn* c : columns_) {
+    if (!row.empty()) row += ',';
+    row += series_value(*c, sim, where);
+  }
+  if (logged_) {
+    last_logged_.clear();
+    for (const LoggedQuantity& q : *logged_) {
+      const double v = q.value(sim);
+      require_finite({v}, [&] { return fmt::format("{}: logged quantity '{}'", where(), q.name); });
+      row += fmt::format(",{:.17g}", v);
+      last_logged_.emplace_back(q.name, v);
     }
-    const double v = ob.real(o);
-    require_finite({v}, where);
-    row += fmt::format(",{:.17g}", v);
-  };
-  for (const Observable& ob : step_observables)
-    if (!ob.frictional_only) add(ob);
-  row += fmt::format(",{:.17g}", ys);
-  for (const Observable& ob : step_observables)
-    if (ob.frictional_only && sim.model().frictional()) add(ob);
-  if (sim.model().coupled_fluid()) {
-    const double q = transport_rate(sim);
-    const double q_star = dimensionless_transport_rate(sim.model(), q);
-    require_finite({q, q_star}, [&] { return fmt::format("timeseries.csv (t = {})", sim.time()); });
-    row += fmt::format(",{:.17g},{:.17g}", q, q_star);
   }
   row += "\n";
   ts_.write(row);
@@ -256,7 +282,10 @@ void RunOutputs::profile(Simulation& sim) {
 void RunOutputs::finish(Simulation& sim) {
   ts_.flush_and_size();
   profiles_.flush_and_size();
-  io::write_state_csv(dir_ / "final_state.csv", sim.state(), sim.model(), sim.time(), sim.theta());
+  const std::vector<GrainMoment> moments = grain_stress_ ? sim.grain_moments()
+                                                         : std::vector<GrainMoment>{};
+  io::write_state_csv(dir_ / "final_state.csv", sim.state(), sim.model(), sim.time(), sim.theta(),
+                      grain_stress_ ? &moments : nullptr);
 }
 
 }  // namespace shields

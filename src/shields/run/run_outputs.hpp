@@ -11,7 +11,9 @@
 #include "shields/engine/simulation.hpp"
 #include "shields/io/checkpoint.hpp"
 #include "shields/io/trajectory_output.hpp"
+#include "shields/model/observables.hpp"
 #include "shields/model/params.hpp"
+#include "shields/run/run.hpp"
 #include "shields/trajectory/durable_file.hpp"
 
 namespace shields {
@@ -42,7 +44,8 @@ class Appender {
 // Output intervals of at least this many steps are never due after step 0 (no run is that long:
 // Model::max_run_steps).
 inline constexpr double max_interval_steps = 1e15;
-// Refuses an output interval under half a step (more than one row per step); setup_run calls it.
+// Refuses an output interval under half a step (more than one row per step) and
+// output.timeseries_columns naming an unknown column; setup_run calls it.
 void check_output_intervals(const ParamSet& params, double dt);
 
 class RunOutputs {
@@ -58,17 +61,25 @@ class RunOutputs {
   void after_step(Simulation& sim, bool ended);
   // At the end: flushes the appended files and writes final_state.csv.
   void finish(Simulation& sim);
+  // Quantities of the caller's own (RunOptions::logged), columns after the configured ones;
+  // given before start() or restore(). Their values at the last row (name, value).
+  void set_logged(const std::vector<LoggedQuantity>* logged) { logged_ = logged; }
+  const std::vector<std::pair<std::string, double>>& last_logged() const { return last_logged_; }
 
  private:
   void timeseries_row(Simulation& sim);
   void profile(Simulation& sim);
 
   std::filesystem::path dir_;
+  std::vector<const SeriesColumn*> columns_;  // of timeseries.csv (output.timeseries_columns)
+  const std::vector<LoggedQuantity>* logged_ = nullptr;
+  std::vector<std::pair<std::string, double>> last_logged_;
   std::int64_t ts_every_ = 0, profile_every_ = 0, trajectory_every_ = 0;
   std::vector<double> profile_times_;
   double bin_ = 1;
   std::string trajectory_format_;
   bool trajectory_forces_ = false;
+  bool grain_stress_ = false;  // output.grain_stress: M^i per grain in final_state.csv and frames
   std::size_t next_profile_time_ = 0;
   std::int64_t profile_snapshots_ = 0, last_ts_step_ = -1, last_profile_step_ = -1,
                last_frame_step_ = -1, trajectory_frames_ = 0;

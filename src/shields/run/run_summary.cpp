@@ -29,6 +29,7 @@ class SummaryBuilder {
     nlohmann::json j = nlohmann::json::object();
     for (const auto& f : result_schema()) {
       const auto it = values_.find(f.path);
+      if (f.optional && it == values_.end()) continue;  // only in the runs that set it
       const nlohmann::json v = it != values_.end() ? it->second
                                : f.type == "JSON"   ? nlohmann::json::array()
                                                     : nlohmann::json(nullptr);
@@ -50,7 +51,7 @@ class SummaryBuilder {
 }  // namespace
 
 nlohmann::json run_summary(const ParamSet& params, Simulation& sim, const Protocol& protocol,
-                           const RunPerformance& perf) {
+                           const RunPerformance& perf, const nlohmann::json& optional) {
   const Model& m = sim.model();
   const auto& o = sim.observables();
   SummaryBuilder s(protocol.name());
@@ -83,6 +84,7 @@ nlohmann::json run_summary(const ParamSet& params, Simulation& sim, const Protoc
   s.set("performance.wall_seconds", perf.wall_seconds);
   s.set("performance.particle_steps_per_second", rate);
   s.set("performance.neighbor_list_builds", perf.neighbor_list_builds);
+  for (const auto& [key, value] : optional.items()) s.set(key, value);
   return s.to_json();
 }
 

@@ -18,7 +18,9 @@ struct RunPerformance {
   std::int64_t neighbor_list_builds = 0;  // whole run, all sessions
 };
 
+// `optional`: the optional fields of the schema this run sets ("logged", "operations").
 nlohmann::json run_summary(const ParamSet& params, Simulation& sim, const Protocol& protocol,
-                           const RunPerformance& perf);
+                           const RunPerformance& perf,
+                           const nlohmann::json& optional = nlohmann::json::object());
 
 }  // namespace shields

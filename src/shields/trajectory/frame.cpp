@@ -33,6 +33,7 @@ void check_frame(const Frame& frame, const char* context) {
     check_length(context, "fy", frame.fy.size(), n);
   }
   if (has_spin(frame)) check_length(context, "omega", frame.omega.size(), n);
+  if (has_moment(frame)) check_length(context, "moment (4 per grain)", frame.moment.size(), 4 * n);
   if (!frame.species.empty()) check_length(context, "species", frame.species.size(), n);
   if (!(frame.width > 0.0) || !std::isfinite(frame.width)) {
     throw Error(fmt::format("{}: frame width {} is not a positive number", context, frame.width));
@@ -58,6 +59,9 @@ void check_read_frame(const Frame& f, const std::string& context) {
     finite(i, f.fx, "fx");
     finite(i, f.fy, "fy");
     finite(i, f.omega, "omega");
+    for (std::size_t c = 0; c < 4 && has_moment(f); ++c)
+      if (!std::isfinite(f.moment[4 * i + c]))
+        fail(i, fmt::format("moment component {} = {} is not finite", c, f.moment[4 * i + c]));
     if (!(f.diameter[i] > 0) || !std::isfinite(f.diameter[i]))
       fail(i, fmt::format("diameter {} is not a finite positive number", f.diameter[i]));
     if (!f.species.empty() && f.species[i] != 0 && f.species[i] != 1)

@@ -18,6 +18,9 @@ struct Frame {
   std::vector<double> x, y, vx, vy, diameter, phi, fx, fy;  // fx, fy may be empty
   std::vector<double> omega;  // angular velocity; empty for frictionless runs (no rotation)
   std::vector<std::int64_t> species;  // 0 small, 1 large; empty where not known (a CSV frame)
+  // The force-moment tensor M^i of each grain (docs/model.md §5), four per grain in the order
+  // xx, xy, yx, yy; empty unless written (output.grain_stress: H5MD and VTK frames).
+  std::vector<double> moment;
 };
 
 // Number of grains (the length of x).
@@ -33,6 +36,16 @@ inline bool has_forces(const Frame& frame) {
 // True when the frame carries angular velocities (frictional runs).
 inline bool has_spin(const Frame& frame) {
   return !frame.omega.empty();
+}
+
+// True when the frame carries the grains' moment tensors M^i (4 values per grain).
+inline bool has_moment(const Frame& frame) {
+  return !frame.moment.empty();
+}
+
+// The grain pressure p_i = -tr(M^i)/2 of grain k of a frame with moments (docs/model.md §5).
+inline double grain_pressure(const Frame& frame, std::size_t k) {
+  return -0.5 * (frame.moment[4 * k] + frame.moment[4 * k + 3]);
 }
 
 // Throws shields::Error (a std::runtime_error) when the arrays disagree in length, fx/fy are

@@ -30,9 +30,11 @@ class H5mdWriter {
 
   // Creates (or truncates) `path` for n grains in a box of period `width`. With `with_forces`,
   // every appended frame must carry fx, fy and a /particles/all/force element is written; with
-  // `with_spin`, every frame carries omega, written to /particles/all/angular_velocity.
+  // `with_spin`, every frame carries omega, written to /particles/all/angular_velocity; with
+  // `with_moment`, every frame carries the grains' M^i (/particles/all/moment and pressure).
   void open(const std::filesystem::path& path, std::size_t n, double width,
-            const H5mdProvenance& provenance, bool with_forces = false, bool with_spin = false);
+            const H5mdProvenance& provenance, bool with_forces = false, bool with_spin = false,
+            bool with_moment = false);
 
   // Re-opens a file this class wrote, keeps the frames with step <= after_step (and, after a
   // crash, only frames complete in every element), discards the rest, and positions the writer

@@ -2,7 +2,8 @@
 
 namespace shields::trajectory::detail {
 
-std::vector<ElementSpec> element_specs(hsize_t n, bool with_forces, bool with_spin) {
+std::vector<ElementSpec> element_specs(hsize_t n, bool with_forces, bool with_spin,
+                                       bool with_moment) {
   std::vector<ElementSpec> specs = {
       {Quantity::kPosition, kPositionPath, {n, 2}, false, "D_s"},
       {Quantity::kVelocity, "/particles/all/velocity", {n, 2}, false, "V_s"},
@@ -12,6 +13,10 @@ std::vector<ElementSpec> element_specs(hsize_t n, bool with_forces, bool with_sp
   };
   if (with_forces) specs.push_back({Quantity::kForce, kForcePath, {n, 2}, false, "m_s g'"});
   if (with_spin) specs.push_back({Quantity::kAngularVelocity, kSpinPath, {n}, false, "rad/tau_s"});
+  if (with_moment) {
+    specs.push_back({Quantity::kMoment, kMomentPath, {n, 2, 2}, false, "m_s g'"});
+    specs.push_back({Quantity::kPressure, kPressurePath, {n}, false, "m_s g'"});
+  }
   specs.push_back({Quantity::kTheta, "/observables/theta", {}, false});
   return specs;
 }
@@ -62,6 +67,10 @@ void* FrameRows::data(Quantity quantity) {
       return force.data();
     case Quantity::kAngularVelocity:
       return angular_velocity.data();
+    case Quantity::kMoment:
+      return moment.data();
+    case Quantity::kPressure:
+      return pressure.data();
     case Quantity::kTheta:
       return &theta;
   }
@@ -77,16 +86,22 @@ FrameRows FrameRows::from_frame(const Frame& frame) {
   rows.diameter = frame.diameter;
   rows.phi = frame.phi;
   rows.angular_velocity = frame.omega;
+  rows.moment = frame.moment;
+  if (has_moment(frame)) {
+    rows.pressure.resize(grain_count(frame));
+    for (std::size_t k = 0; k < rows.pressure.size(); ++k) rows.pressure[k] = grain_pressure(frame, k);
+  }
   rows.theta = frame.theta;
   return rows;
 }
 
-FrameRows FrameRows::sized(std::size_t n, bool with_forces, bool with_spin) {
+FrameRows FrameRows::sized(std::size_t n, bool with_forces, bool with_spin, bool with_moment) {
   FrameRows rows;
   rows.position.resize(2 * n);
   rows.velocity.resize(2 * n);
   if (with_forces) rows.force.resize(2 * n);
   if (with_spin) rows.angular_velocity.resize(n);
+  if (with_moment) rows.moment.resize(4 * n), rows.pressure.resize(n);
   rows.id.resize(n);
   rows.diameter.resize(n);
   rows.phi.resize(n);
@@ -101,6 +116,7 @@ void FrameRows::to_frame(Frame& frame) const {
   frame.diameter = diameter;
   frame.phi = phi;
   frame.omega = angular_velocity;
+  frame.moment = moment;  // the pressure is -tr(M^i)/2 of it (grain_pressure)
   frame.theta = theta;
 }
 

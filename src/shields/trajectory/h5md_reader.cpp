@@ -65,13 +65,14 @@ Frame read_frame_unisolated(const std::filesystem::path& path, std::size_t index
                     path.string(), kPositionPath, dims[0], dims[1], stored));
   const bool with_forces = link_exists(file.get(), kForcePath);
   const bool with_spin = link_exists(file.get(), kSpinPath);
-  FrameRows rows = FrameRows::sized(dims[1], with_forces, with_spin);
+  const bool with_moment = link_exists(file.get(), kMomentPath);
+  FrameRows rows = FrameRows::sized(dims[1], with_forces, with_spin, with_moment);
   Frame frame;
   read_row(position.step.get(), H5T_NATIVE_INT64, index, &frame.step, {},
            std::string(kPositionPath) + "/step");
   read_row(position.time.get(), H5T_NATIVE_DOUBLE, index, &frame.time, {},
            std::string(kPositionPath) + "/time");
-  for (const auto& spec : element_specs(dims[1], with_forces, with_spin)) {
+  for (const auto& spec : element_specs(dims[1], with_forces, with_spin, with_moment)) {
     const Element element = open_element(file.get(), spec);
     read_row(element.value.get(), spec.is_integer ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE, index,
              rows.data(spec.quantity), spec.item_dims, spec.path + "/value");

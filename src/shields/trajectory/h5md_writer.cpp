@@ -23,6 +23,7 @@ struct H5mdWriter::State {
   double width = 0.0;
   bool with_forces = false;
   bool with_spin = false;
+  bool with_moment = false;
   hsize_t frames = 0;
 };
 
@@ -80,7 +81,7 @@ hsize_t frames_to_keep(const Element& element, std::int64_t after_step) {
 }
 
 void check_matches(const Frame& frame, std::size_t n, double width, bool with_forces,
-                   bool with_spin, const std::filesystem::path& path) {
+                   bool with_spin, bool with_moment, const std::filesystem::path& path) {
   check_frame(frame, path.string().c_str());
   if (grain_count(frame) != n) {
     throw Error(fmt::format("{}: frame has {} grains, file was opened for {}", path.string(),
@@ -99,6 +100,11 @@ void check_matches(const Frame& frame, std::size_t n, double width, bool with_fo
                             path.string(), has_spin(frame) ? "has" : "lacks",
                             with_spin ? "with" : "without"));
   }
+  if (has_moment(frame) != with_moment) {
+    throw Error(fmt::format("{}: frame {} grain moments but the file was opened {} them",
+                            path.string(), has_moment(frame) ? "has" : "lacks",
+                            with_moment ? "with" : "without"));
+  }
 }
 
 }  // namespace
@@ -109,7 +115,8 @@ H5mdWriter::H5mdWriter(H5mdWriter&&) noexcept = default;
 H5mdWriter& H5mdWriter::operator=(H5mdWriter&&) noexcept = default;
 
 void H5mdWriter::open(const std::filesystem::path& path, std::size_t n, double width,
-                      const H5mdProvenance& provenance, bool with_forces, bool with_spin) {
+                      const H5mdProvenance& provenance, bool with_forces, bool with_spin,
+                      bool with_moment) {
   close();
   if (n == 0) throw Error(path.string() + ": H5MD file needs at least one grain");
   if (!(width > 0.0) || !std::isfinite(width)) {
@@ -123,13 +130,14 @@ void H5mdWriter::open(const std::filesystem::path& path, std::size_t n, double w
                          H5Fclose, "cannot create " + path.string());
   write_provenance(state->file.get(), provenance);
   write_box(state->file.get(), width);
-  for (const auto& spec : element_specs(n, with_forces, with_spin)) {
+  for (const auto& spec : element_specs(n, with_forces, with_spin, with_moment)) {
     state->elements.push_back(create_element(state->file.get(), spec));
   }
   state->n = n;
   state->width = width;
   state->with_forces = with_forces;
   state->with_spin = with_spin;
+  state->with_moment = with_moment;
   check_status(H5Fflush(state->file.get(), H5F_SCOPE_GLOBAL), "flush " + path.string());
   state_ = std::move(state);
 }
@@ -155,8 +163,10 @@ std::unique_ptr<H5mdWriter::State> H5mdWriter::open_existing(const std::filesyst
   state->width = read_all_doubles(edges.get()).at(0);
   state->with_forces = link_exists(file, kForcePath);
   state->with_spin = link_exists(file, kSpinPath);
+  state->with_moment = link_exists(file, kMomentPath);
   hsize_t kept = std::numeric_limits<hsize_t>::max();
-  for (const auto& spec : element_specs(state->n, state->with_forces, state->with_spin)) {
+  for (const auto& spec :
+       element_specs(state->n, state->with_forces, state->with_spin, state->with_moment)) {
     state->elements.push_back(open_element(file, spec));
     kept = std::min(kept, frames_to_keep(state->elements.back(), after_step));
   }
@@ -187,7 +197,7 @@ std::size_t H5mdWriter::open_append(const std::filesystem::path& path, std::int6
 void H5mdWriter::append(const Frame& frame) {
   if (!state_) throw Error("H5MD writer: append() before open()");
   State& s = *state_;
-  check_matches(frame, s.n, s.width, s.with_forces, s.with_spin, s.path);
+  check_matches(frame, s.n, s.width, s.with_forces, s.with_spin, s.with_moment, s.path);
   if (!frame.species.empty() && !link_exists(s.file.get(), kSpeciesPath))
     write_fixed_int64(s.file.get(), kSpeciesPath, frame.species);
   FrameRows rows = FrameRows::from_frame(frame);

@@ -128,6 +128,10 @@ Frame read_vtp(const fs::path& path) {
   column("force", 3, 0, f.fx, false);
   column("force", 3, 1, f.fy, false);
   column("angular_velocity", 1, 0, f.omega, false);
+  if (const DataArray* m = values("moment", 4, n, false)) {  // output.grain_stress
+    f.moment.resize(4 * n);
+    for (std::size_t k = 0; k < 4 * n; ++k) f.moment[k] = number(*m, k, "moment");
+  }
   const DataArray& ids = *values("id", 1, n, true);
   f.id.resize(n);
   for (std::size_t i = 0; i < n; ++i) {

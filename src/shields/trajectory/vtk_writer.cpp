@@ -65,6 +65,13 @@ std::string point_data(const Frame& frame) {
   if (has_spin(frame))
     out += data_array("Float64", "angular_velocity", 1, n,
                       [&](std::size_t i, int) { return format_double(frame.omega[i]); });
+  if (has_moment(frame)) {  // M^i (xx, xy, yx, yy) and p_i = -tr(M^i)/2, docs/model.md §5
+    out += data_array("Float64", "moment", 4, n, [&](std::size_t i, int c) {
+      return format_double(frame.moment[4 * i + static_cast<std::size_t>(c)]);
+    });
+    out += data_array("Float64", "pressure", 1, n,
+                      [&](std::size_t i, int) { return format_double(grain_pressure(frame, i)); });
+  }
   return out + "      </PointData>\n";
 }
 
