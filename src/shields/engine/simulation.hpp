@@ -61,8 +61,11 @@ using GrainMoment = std::array<double, 4>;
 
 class Simulation {
  public:
-  // A bed at step `step` (0: a new run), its grains sorted and the lists built afresh.
-  Simulation(const Model& model, State initial, std::int64_t step = 0);
+  // A bed at step `step` (0: a new run), its grains sorted and the lists built afresh; with
+  // friction, the springs of `history` (keyed by grain ids, keyed_history()) where those grains
+  // are still listed (a changed state: the run's updaters, Python's set_state).
+  Simulation(const Model& model, State initial, std::int64_t step = 0,
+             const std::vector<KeyedContact>& history = {});
   // Restores a checkpointed simulation bit for bit: state in internal order plus the positions at
   // which the neighbour list was last built.
   // With friction, `history` is the contact history of the checkpoint (keyed_history()).
@@ -126,6 +129,9 @@ class Simulation {
   const std::vector<double>& fluctuation_x() const { return bed_.fluct_x; }
   const std::vector<double>& fluctuation_y() const { return bed_.fluct_y; }
   void restore_eddies(std::vector<std::int64_t> index, std::vector<double> end);
+  // The eddies of the same grains in `other` (matched by id, any order): a changed state of the
+  // same run continues its fluctuations. No-op without them.
+  void take_eddies_of(const Simulation& other);
   // Wall seconds spent in column updates so far, and their number (bench).
   double fluid_seconds() const { return fluid_seconds_; }
   std::int64_t fluid_updates() const { return fluid_updates_; }
@@ -137,6 +143,14 @@ class Simulation {
   const NeighborList& neighbor_list() const { return list_; }
   // Whether φ uses the fast lens tables (false: the closed form; SHIELDS_LENS=exact).
   bool uses_lens_tables() const { return ff_.use_lens_table; }
+
+  // A custom force per grain (docs/python.md, "Custom forces"), internal order: added to the
+  // force pass's contact + wall + gravity force after every force pass until cleared (empty
+  // vectors), and at once to the force the next half kick uses; it follows its grains when the
+  // list re-sorts them. Without one, the force pass is as it was (one test of an empty vector).
+  void set_custom_force(std::vector<double> fx, std::vector<double> fy);
+  const std::vector<double>& custom_force_x() const { return custom_fx_; }
+  const std::vector<double>& custom_force_y() const { return custom_fy_; }
 
   // For tests: switch gravity off (its acceleration in units of g').
   void set_gravity(double g);
@@ -228,6 +242,9 @@ class Simulation {
   kernels::TangentialContact tangential_contact() const;
 
   void compute_forces();
+  // The custom force added to rows [i0, i1) of the force pass's result (set_custom_force).
+  bool has_custom_force() const { return !custom_fx_.empty(); }
+  void add_custom_force(std::size_t i0, std::size_t i1);
   void serial_forces_dispatch();     // the serial back end's force pass for this model
   void forces_full_tabulated();      // serial_forces<FullTabulated>, per ISA
   void forces_friction_tabulated();  // serial_forces<FrictionTabulated>, per ISA
@@ -308,6 +325,8 @@ class Simulation {
   // Friction: the step the springs advance by in the next force pass.
   double history_dt_ = 0;
   StepObservables obs_;
+  // The custom force (internal order) and the force pass's own force it is added to.
+  std::vector<double> custom_fx_, custom_fy_, pass_fx_, pass_fy_;
 
   int requested_threads_ = 0;  // 0: default_threads()
   std::variant<SerialBackend, ThreadedBackend> backend_;

@@ -54,4 +54,20 @@ void Simulation::restore_eddies(std::vector<std::int64_t> index, std::vector<dou
   measure();
 }
 
+void Simulation::take_eddies_of(const Simulation& other) {
+  const Eddies* e = other.eddies();
+  if (!model_.turbulence.on || !e) return;
+  const std::size_t n = bed_.state.size();
+  std::vector<std::size_t> at(n);
+  for (std::size_t i = 0; i < n; ++i) at[static_cast<std::size_t>(other.state().id[i])] = i;
+  std::vector<std::int64_t> index(n);
+  std::vector<double> end(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t j = at[static_cast<std::size_t>(bed_.state.id[k])];
+    index[k] = e->index()[j];
+    end[k] = e->end()[j];
+  }
+  restore_eddies(std::move(index), std::move(end));
+}
+
 }  // namespace shields
