@@ -1,0 +1,208 @@
+#!/usr/bin/python3
+"""The factor study's table and figure (docs/factors.md): from the tables `shields analyze` wrote
+for examples/factors/, per Γ and arm (the study's model, + friction, + fluctuations, + both) the
+boundaries Θ_c (bracket and t_s fit) and Θ_0, the t_s exponent and the mean Θ_f, each with its
+interval, and each arm minus the model: boundaries and exponent by interval arithmetic (no
+assumption on how the two intervals are distributed), the mean Θ_f paired by seed (the arms share
+their seeds). An interval that holds 0 reads "no effect resolved".
+
+    factors.py --tables DIR --out DIR     writes factors.csv, factors.md, factors.png and .pdf
+"""
+
+import argparse
+import math
+import os
+import re
+import sys
+from collections import defaultdict
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import figures_common as fc  # noqa: E402
+
+ARMS = ["model", "friction", "fluctuations", "both"]
+ARM_LABEL = {"model": "the study's model", "friction": "+ friction",
+             "fluctuations": "+ fluctuations", "both": "+ both"}
+LABEL = re.compile(r"^(?P<base>.*?)(?P<mu>_mu[0-9.eE+-]+)?(?P<turb>_turb)?$")
+# Two-sided 95 % quantiles of Student's t for 1 ... 30 degrees of freedom (normal beyond).
+T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+        2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
+QUANTITIES = [("theta_c", "Θ_c (bracket)"), ("theta_c_fit", "Θ_c (t_s fit)"),
+              ("theta_0", "Θ_0"), ("ts_exponent", "t_s exponent"), ("theta_f_mean", "mean Θ_f")]
+
+
+def num(v):
+    """A cell: 12 significant digits, empty for NaN."""
+    return "" if not fc.finite(v) else f"{v:.12g}"
+
+
+def split_label(label):
+    """(base system, arm) of a system label of `shields analyze`."""
+    m = LABEL.match(label)
+    arm = {(False, False): "model", (True, False): "friction", (False, True): "fluctuations",
+           (True, True): "both"}[(bool(m.group("mu")), bool(m.group("turb")))]
+    return m.group("base"), arm
+
+
+def mean_interval(values):
+    """Mean and its 95 % interval (Student's t); NaN interval below two values."""
+    n = len(values)
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    mean = sum(values) / n
+    if n < 2:
+        return mean, math.nan, math.nan
+    sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
+    half = (T975[n - 2] if n - 1 <= len(T975) else 1.96) * sd / math.sqrt(n)
+    return mean, mean - half, mean + half
+
+
+def estimates(tables):
+    """{(base, arm): {quantity: (value, lo, hi)}}, {(base, arm): gamma}, {(base, arm): {seed: Θ_f}}."""
+    est = defaultdict(dict)
+    gamma = {}
+    for r in fc.read(tables, "boundaries.csv"):
+        if not r["system"] or "_n" not in r["system"]:
+            continue  # family rows
+        key = split_label(r["system"])
+        gamma[key] = r["gamma"]
+        name = {"theta_c": "theta_c", "theta_c_power_law": "theta_c_fit",
+                "theta_0": "theta_0"}.get(r["quantity"])
+        if name:
+            est[key][name] = (r["value"], r["ci_lo"], r["ci_hi"])
+    for r in fc.read(tables, "power_laws.csv"):
+        if r["quantity"] == "t_stop_excess" and r["critical_kind"] == "fitted":
+            key = split_label(r["system"])
+            est[key]["ts_exponent"] = (r["exponent"], r["exponent_lo"], r["exponent_hi"])
+    failures = defaultdict(dict)
+    for r in fc.read(tables, "runs.csv"):
+        if r["role"] == "onset" and fc.finite(r["theta_failure"]):
+            key = split_label(r["system"])
+            gamma.setdefault(key, r["gamma"])
+            failures[key][r["seed"]] = r["theta_failure"]
+    for key, by_seed in failures.items():
+        est[key]["theta_f_mean"] = mean_interval(list(by_seed.values()))
+    return est, gamma, failures
+
+
+def difference(a, m):
+    """arm − model by interval arithmetic: (value, lo, hi); NaN where either is missing."""
+    va, la, ha = a
+    vm, lm, hm = m
+    return va - vm, la - hm, ha - lm
+
+
+def verdict(lo, hi):
+    if not (fc.finite(lo) and fc.finite(hi)):
+        return "no interval"
+    return "no effect resolved" if lo <= 0 <= hi else ("raises it" if lo > 0 else "lowers it")
+
+
+def rows(est, gamma, failures):
+    """One row per (base system, arm, quantity), with the difference from the model's."""
+    nan3 = (math.nan, math.nan, math.nan)
+    out = []
+    for base in sorted({b for b, _ in est}, key=lambda b: gamma.get((b, "model"), math.nan)):
+        model = est.get((base, "model"), {})
+        for arm in ARMS:
+            if (base, arm) not in est:
+                continue
+            for q, _ in QUANTITIES:
+                value = est[(base, arm)].get(q, nan3)
+                diff = nan3
+                if arm != "model":
+                    if q == "theta_f_mean":  # paired by seed
+                        a, m = failures.get((base, arm), {}), failures.get((base, "model"), {})
+                        diff = mean_interval([a[s] - m[s] for s in a if s in m])
+                    else:
+                        diff = difference(value, model.get(q, nan3))
+                out.append({"system": base, "gamma": gamma.get((base, arm), math.nan), "arm": arm,
+                            "quantity": q, "value": value[0], "lo": value[1], "hi": value[2],
+                            "diff": diff[0], "diff_lo": diff[1], "diff_hi": diff[2],
+                            "verdict": "" if arm == "model" else verdict(diff[1], diff[2])})
+    return out
+
+
+def write_csv(path, table):
+    cols = ["system", "gamma", "arm", "quantity", "value", "lo", "hi", "diff", "diff_lo",
+            "diff_hi", "verdict"]
+    with open(path, "w") as f:
+        f.write(",".join(cols) + "\n")
+        for r in table:
+            f.write(",".join(num(r[c]) if isinstance(r[c], float) else str(r[c])
+                             for c in cols) + "\n")
+
+
+def write_markdown(path, table):
+    with open(path, "w") as f:
+        f.write("| system | Γ | arm | quantity | value [95 %] | arm − model [95 %] | reading |\n")
+        f.write("|---|---|---|---|---|---|---|\n")
+        for r in table:
+            label = dict(QUANTITIES)[r["quantity"]]
+            d = "" if r["arm"] == "model" else fc.with_interval(r["diff"], r["diff_lo"], r["diff_hi"], 3)
+            f.write(f"| {r['system']} | {num(r['gamma'])} | {ARM_LABEL[r['arm']]} | {label} | "
+                    f"{fc.with_interval(r['value'], r['lo'], r['hi'], 3)} | {d} | {r['verdict']} |\n")
+
+
+def draw(path, table):
+    fig, (ax, dx) = fc.plt.subplots(1, 2, figsize=(12, 4.8))
+    colors = dict(zip(ARMS, ["k", "tab:red", "tab:blue", "tab:purple"]))
+    offsets = dict(zip(ARMS, [0.97, 0.99, 1.01, 1.03]))  # Γ side by side, readable
+    for q, marker in (("theta_c", "o"), ("theta_0", "s")):
+        for arm in ARMS:
+            pts = [r for r in table if r["arm"] == arm and r["quantity"] == q and fc.finite(r["value"])]
+            if not pts:
+                continue
+            g = [r["gamma"] * offsets[arm] for r in pts]
+            v = [r["value"] for r in pts]
+            err = [[max(0, r["value"] - r["lo"]) if fc.finite(r["lo"]) else 0 for r in pts],
+                   [max(0, r["hi"] - r["value"]) if fc.finite(r["hi"]) else 0 for r in pts]]
+            ax.errorbar(g, v, yerr=err, fmt=marker + "-", color=colors[arm], ms=4, capsize=2,
+                        label=f"{dict(QUANTITIES)[q]}, {ARM_LABEL[arm]}")
+            d = [r for r in pts if arm != "model" and fc.finite(r["diff"])]
+            if d:
+                dx.errorbar([r["gamma"] * offsets[arm] for r in d], [r["diff"] for r in d],
+                            yerr=[[max(0, r["diff"] - r["diff_lo"]) if fc.finite(r["diff_lo"]) else 0 for r in d],
+                                  [max(0, r["diff_hi"] - r["diff"]) if fc.finite(r["diff_hi"]) else 0 for r in d]],
+                            fmt=marker, color=colors[arm], ms=4, capsize=2,
+                            label=f"{dict(QUANTITIES)[q]}, {ARM_LABEL[arm]} − model")
+    for a in (ax, dx):
+        a.set_xscale("log")
+        a.set_xlabel("Γ (Re_p ∝ Θ/Γ² falls to the right)")
+    ax.set_ylabel("Θ")
+    ax.set_title("boundaries per arm (b = 4), 95 % intervals")
+    dx.axhline(0, color="0.5", lw=0.8)
+    dx.set_ylabel("arm − model")
+    dx.set_title("shifts; an interval across 0: no effect resolved")
+    for a in (ax, dx):
+        if a.lines or a.collections:
+            a.legend(fontsize=7)
+        else:
+            fc.no_data(a, "no boundary with a value in the tables")
+    fc.save(fig, os.path.dirname(path), os.path.basename(path))
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--tables", required=True, help="the tables of `shields analyze`")
+    p.add_argument("--out", required=True, help="where factors.csv, factors.md, factors.png go")
+    a = p.parse_args(argv)
+    try:
+        est, gamma, failures = estimates(a.tables)
+    except fc.InputError as e:
+        print(f"factors.py: {e}", file=sys.stderr)
+        return 2
+    table = rows(est, gamma, failures)
+    if not any(r["arm"] != "model" for r in table):
+        print(f"factors.py: the tables in {a.tables} hold no arm besides the study's model "
+              "(systems labelled _mu<μ> or _turb: docs/factors.md)", file=sys.stderr)
+        return 2
+    os.makedirs(a.out, exist_ok=True)
+    write_csv(os.path.join(a.out, "factors.csv"), table)
+    write_markdown(os.path.join(a.out, "factors.md"), table)
+    draw(os.path.join(a.out, "factors"), table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,103 @@
+"""python/figures/factors.py, the factor study's table and figure (docs/factors.md), on tables of
+known content: the arms found from the system labels, differences by interval arithmetic, the
+mean Θ_f paired by seed, the readings, and refusals."""
+import csv
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+SCRIPT = os.path.join(os.environ.get("SHIELDS_SOURCE_DIR", "."), "python", "figures", "factors.py")
+B_COLS = ["system", "gamma", "b", "n", "width", "density_ratio", "galileo", "quantity", "value",
+          "std_error", "ci_lo", "ci_hi", "method", "n_runs", "re_p", "note"]
+P_COLS = ["system", "quantity", "critical_kind", "exponent", "exponent_lo", "exponent_hi"]
+R_COLS = ["id", "role", "status", "gamma", "seed", "theta_failure", "system"]
+BASE = "G0.25_b4_n100_W12.5"
+
+
+def write(path, cols, rows):
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: r.get(c, "") for c in cols})
+
+
+def boundary(suffix, quantity, value, lo, hi):
+    return {"system": BASE + suffix, "gamma": 0.25, "b": 4, "n": 100, "width": 12.5,
+            "quantity": quantity, "value": value, "ci_lo": lo, "ci_hi": hi}
+
+
+def tables(tmp_path, arms=("", "_mu0.5", "_turb")):
+    t = tmp_path / "tables"
+    t.mkdir()
+    b = [boundary("", "theta_c", 0.40, 0.375, 0.425), boundary("", "theta_0", 0.30, 0.25, 0.35),
+         {"system": "G0.25_b4", "gamma": 0.25, "quantity": "regime", "method": "undecided"}]
+    if "_mu0.5" in arms:
+        b += [boundary("_mu0.5", "theta_c", 0.50, 0.475, 0.525),
+              boundary("_mu0.5", "theta_0", 0.31, 0.26, 0.36)]
+    if "_turb" in arms:
+        b += [boundary("_turb", "theta_c", 0.41, 0.385, 0.435)]
+    write(t / "boundaries.csv", B_COLS, b)
+    write(t / "power_laws.csv", P_COLS,
+          [{"system": BASE, "quantity": "t_stop_excess", "critical_kind": "fitted",
+            "exponent": 2.0, "exponent_lo": 1.5, "exponent_hi": 2.5}])
+    model = [0.50, 0.52, 0.48, 0.51, 0.49]
+    runs = []
+    for seed, th in enumerate(model):
+        runs.append({"id": f"m{seed}", "role": "onset", "status": "failed", "gamma": 0.25,
+                     "seed": seed, "theta_failure": th, "system": BASE})
+        if "_mu0.5" in arms:
+            runs.append({"id": f"f{seed}", "role": "onset", "status": "failed", "gamma": 0.25,
+                         "seed": seed, "theta_failure": th + 0.05 + 0.001 * (seed - 2),
+                         "system": BASE + "_mu0.5"})
+    write(t / "runs.csv", R_COLS, runs)
+    return t
+
+
+def run(*args):
+    return subprocess.run([sys.executable, SCRIPT, *map(str, args)], capture_output=True,
+                          text=True)
+
+
+def read_rows(path):
+    with open(path, newline="") as f:
+        return {(r["arm"], r["quantity"]): r for r in csv.DictReader(f)}
+
+
+def test_differences_intervals_and_readings(tmp_path):
+    r = run("--tables", tables(tmp_path), "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    rows = read_rows(tmp_path / "out" / "factors.csv")
+    f = rows[("friction", "theta_c")]
+    assert float(f["diff"]) == pytest.approx(0.10)
+    assert float(f["diff_lo"]) == pytest.approx(0.05) and float(f["diff_hi"]) == pytest.approx(0.15)
+    assert f["verdict"] == "raises it"
+    t = rows[("fluctuations", "theta_c")]
+    assert float(t["diff_lo"]) == pytest.approx(-0.04) and t["verdict"] == "no effect resolved"
+    assert rows[("friction", "theta_0")]["verdict"] == "no effect resolved"
+    assert rows[("fluctuations", "theta_0")]["verdict"] == "no interval"
+    # Paired by seed: the differences are 0.05 + 0.001 (seed - 2), mean 0.05, sd 0.00158.
+    d = rows[("friction", "theta_f_mean")]
+    half = 2.776 * math.sqrt(2.5e-6) / math.sqrt(5)
+    assert float(d["diff"]) == pytest.approx(0.05)
+    assert float(d["diff_hi"]) - float(d["diff"]) == pytest.approx(half, rel=1e-6)
+    assert d["verdict"] == "raises it"
+    m = rows[("model", "theta_f_mean")]
+    assert float(m["value"]) == pytest.approx(0.50) and m["verdict"] == ""
+    assert (tmp_path / "out" / "factors.png").stat().st_size > 0
+    md = (tmp_path / "out" / "factors.md").read_text()
+    assert "+ friction" in md and "no effect resolved" in md
+
+
+def test_tables_without_an_arm_are_refused(tmp_path):
+    r = run("--tables", tables(tmp_path, arms=("",)), "--out", tmp_path / "out")
+    assert r.returncode == 2 and "no arm besides the study's model" in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_missing_tables_are_refused(tmp_path):
+    r = run("--tables", tmp_path / "none", "--out", tmp_path / "out")
+    assert r.returncode == 2 and "missing table" in r.stderr
