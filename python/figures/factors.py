@@ -175,7 +175,7 @@ def draw(path, table):
     dx.set_ylabel("arm − model")
     dx.set_title("shifts; an interval across 0: no effect resolved")
     for a in (ax, dx):
-        if a.lines or a.collections:
+        if a.get_legend_handles_labels()[0]:
             a.legend(fontsize=7)
         else:
             fc.no_data(a, "no boundary with a value in the tables")
