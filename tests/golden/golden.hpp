@@ -245,103 +245,99 @@ inline Table with_exact_lens(const std::function<Table()>& f) {
   return t;
 }
 
+// What a case computes: forces, φ and moments of a fixed configuration (evaluate), or the final
+// state of a short run (run).
+enum class Kind { Forces, Run };
+
+// One golden case: its model's parameters (the registry coverage of test_golden_coverage.cpp reads
+// the laws and choices they select) and what it computes from that model and the stored bed.
 struct Case {
   std::string name;
-  std::function<Table(const State& bed)> make;
+  Kind kind;
+  ParamSet params;
+  std::function<Table(const Model& m, const State& bed)> make;
+  Table compute(const State& bed) const { return make(Model::from_params(params), bed); }
 };
 
 // Every golden case; `bed` is the stored dense input bed.
 inline std::vector<Case> cases() {
   const double ratio = bed_model().size_ratio;
   std::vector<Case> c;
-  auto forces = [](std::initializer_list<std::string> extra) {
-    const std::vector<std::string> e(extra);
-    return [e](const State& bed) {
-      ParamSet p = test::params_with({"system.n=400", "system.width=30"});
-      for (const auto& a : e) p.set_from_assignment(a);
-      return evaluate(Model::from_params(p), bed);
-    };
+  // The 400-grain bed's parameters with `extra`.
+  auto bed_params = [](std::vector<std::string> extra) {
+    ParamSet p = test::params_with({"system.n=400", "system.width=30"});
+    for (const auto& a : extra) p.set_from_assignment(a);
+    return p;
   };
-  c.push_back({"forces_bed", forces({})});
-  c.push_back({"forces_bed_exclude", forces({"model.phi_wall=exclude"})});
-  c.push_back({"forces_bed_contact_only", forces({"model.b=0"})});
-  c.push_back({"forces_bed_mean_reference", forces({"model.reference_diameter=mean"})});
-  c.push_back({"forces_bed_exact_lens", [](const State& bed) {
-                 return with_exact_lens([&] { return evaluate(bed_model(), bed); });
-               }});
-  c.push_back({"forces_bed_tiled_threads3", [](const State& bed) {
-                 const Model m = Model::from_params(
-                     test::params_with({"system.n=4000", "system.width=300"}));
-                 return evaluate(m, tile_side_by_side(bed, 10), 3);
-               }});
-  c.push_back({"forces_pairs", [ratio](const State&) {
-                 const State s = pair_sweep(ratio);
-                 return evaluate(bed_model({"system.n=1440", "system.width=7200"}), s);
-               }});
-  c.push_back({"forces_pairs_exact_lens", [ratio](const State&) {
-                 const State s = pair_sweep(ratio);
-                 return with_exact_lens(
-                     [&] { return evaluate(bed_model({"system.n=1440", "system.width=7200"}), s); });
-               }});
-  c.push_back({"forces_wall", [ratio](const State&) {
-                 return evaluate(bed_model({"system.n=70", "system.width=400"}), wall_grains(ratio));
-               }});
-  c.push_back({"forces_wall_exclude", [ratio](const State&) {
-                 return evaluate(bed_model({"system.n=70", "system.width=400", "model.phi_wall=exclude"}),
-                                 wall_grains(ratio));
-               }});
-  c.push_back({"run_wall_3steps", [ratio](const State&) {
-                 const Model m = bed_model({"system.n=70", "system.width=400", "model.theta=0.5"});
-                 return run(m, wall_grains(ratio), 3 * m.dt);
-               }});
-  c.push_back({"run_bed_theta0.6_2tau", [](const State& bed) {
-                 return run(bed_model({"model.theta=0.6"}), bed, 2.0);
-               }});
-  c.push_back({"run_bed_exclude_1tau", [](const State& bed) {
-                 return run(bed_model({"model.theta=0.6", "model.phi_wall=exclude"}), bed, 1.0);
-               }});
-  c.push_back({"run_bed_contact_only_1tau", [](const State& bed) {
-                 return run(bed_model({"model.theta=0.6", "model.b=0"}), bed, 1.0);
-               }});
-  c.push_back({"run_bed_mean_reference_1tau", [](const State& bed) {
-                 return run(bed_model({"model.theta=0.4", "model.gamma=0.5",
-                                       "model.reference_diameter=mean"}), bed, 1.0);
-               }});
-  c.push_back({"run_bed_exact_lens_1tau", [](const State& bed) {
-                 return with_exact_lens(
-                     [&] { return run(bed_model({"model.theta=0.6"}), bed, 1.0); });
-               }});
-  c.push_back({"run_fall_2tau", [](const State&) {
-                 const Model m = Model::from_params(test::params_with({"model.theta=0.3"}));
-                 return run(m, random_placement(m), 2.0);
-               }});
+  using Input = std::function<State(const Model& m, const State& bed)>;
+  const Input the_bed = [](const Model&, const State& bed) { return bed; };
+  const Input tiled_bed = [](const Model&, const State& bed) { return tile_side_by_side(bed, 10); };
+  const Input pairs = [ratio](const Model&, const State&) { return pair_sweep(ratio); };
+  const Input walls = [ratio](const Model&, const State&) { return wall_grains(ratio); };
+  auto forces = [&c](std::string name, ParamSet p, Input in, int threads = 1,
+                     bool exact_lens = false) {
+    c.push_back({std::move(name), Kind::Forces, std::move(p),
+                 [in, threads, exact_lens](const Model& m, const State& bed) {
+                   auto f = [&] { return evaluate(m, in(m, bed), threads); };
+                   return exact_lens ? with_exact_lens(f) : f();
+                 }});
+  };
+  // A run of `tau` τ_s (tau < 0: -tau steps).
+  auto run_for = [&c](std::string name, ParamSet p, Input in, double tau, int threads = 1,
+                      bool exact_lens = false) {
+    c.push_back({std::move(name), Kind::Run, std::move(p),
+                 [in, tau, threads, exact_lens](const Model& m, const State& bed) {
+                   const double t = tau < 0 ? -tau * m.dt : tau;
+                   auto f = [&] { return run(m, in(m, bed), t, threads); };
+                   return exact_lens ? with_exact_lens(f) : f();
+                 }});
+  };
+  forces("forces_bed", bed_params({}), the_bed);
+  forces("forces_bed_exclude", bed_params({"model.phi_wall=exclude"}), the_bed);
+  forces("forces_bed_contact_only", bed_params({"model.b=0"}), the_bed);
+  forces("forces_bed_mean_reference", bed_params({"model.reference_diameter=mean"}), the_bed);
+  forces("forces_bed_exact_lens", bed_params({}), the_bed, 1, true);
+  forces("forces_bed_tiled_threads3", test::params_with({"system.n=4000", "system.width=300"}),
+         tiled_bed, 3);
+  forces("forces_pairs", bed_params({"system.n=1440", "system.width=7200"}), pairs);
+  forces("forces_pairs_exact_lens", bed_params({"system.n=1440", "system.width=7200"}), pairs, 1,
+         true);
+  forces("forces_wall", bed_params({"system.n=70", "system.width=400"}), walls);
+  forces("forces_wall_exclude",
+         bed_params({"system.n=70", "system.width=400", "model.phi_wall=exclude"}), walls);
+  run_for("run_wall_3steps", bed_params({"system.n=70", "system.width=400", "model.theta=0.5"}),
+          walls, -3);
+  run_for("run_bed_theta0.6_2tau", bed_params({"model.theta=0.6"}), the_bed, 2.0);
+  run_for("run_bed_exclude_1tau", bed_params({"model.theta=0.6", "model.phi_wall=exclude"}),
+          the_bed, 1.0);
+  run_for("run_bed_contact_only_1tau", bed_params({"model.theta=0.6", "model.b=0"}), the_bed, 1.0);
+  run_for("run_bed_mean_reference_1tau",
+          bed_params({"model.theta=0.4", "model.gamma=0.5", "model.reference_diameter=mean"}),
+          the_bed, 1.0);
+  run_for("run_bed_exact_lens_1tau", bed_params({"model.theta=0.6"}), the_bed, 1.0, 1, true);
+  run_for("run_fall_2tau", test::params_with({"model.theta=0.3"}),
+          [](const Model& m, const State&) { return random_placement(m); }, 2.0);
   // Every registered law beyond the seed's model (friction with both wall rules, the smooth-step
-  // and coupled fluid profiles, the Dallavalle drag, the cohesion pair law): forces, energies and moments of the bed,
-  // and a short run, so that the laws stay bit for bit when the engine is restructured.
+  // and coupled fluid profiles, the coupled fluid's Van Driest damping, the Dallavalle drag, the
+  // cohesion pair law): forces, energies and moments of the bed, and a short run, so that the laws
+  // stay bit for bit when the engine is restructured. test_golden_coverage.cpp fails when a
+  // registered law or a choice of the physics sections lacks a forces case or a run case here.
   for (const auto& [name, extra] : std::vector<std::pair<std::string, std::vector<std::string>>>{
            {"friction", {"model.friction=0.5"}},
            {"friction_coulomb_wall", {"model.friction=0.5", "model.wall_friction=coulomb"}},
            {"smooth_step", {"model.fluid_profile=smooth_step"}},
            {"mixing_length", {"model.fluid_profile=mixing_length"}},
+           {"van_driest", {"model.fluid_profile=mixing_length", "fluid.mixing_length=van_driest"}},
            {"dallavalle", {"model.drag_law=dallavalle"}},
            {"cohesion", {"model.cohesion=0.5", "model.cohesion_range=0.2"}}}) {
-    c.push_back({"forces_bed_" + name, [extra](const State& bed) {
-                   ParamSet p = test::params_with({"system.n=400", "system.width=30"});
-                   for (const auto& a : extra) p.set_from_assignment(a);
-                   return evaluate(Model::from_params(p), bed);
-                 }});
-    c.push_back({"run_bed_" + name + "_1tau", [extra](const State& bed) {
-                   ParamSet p = test::params_with(
-                       {"system.n=400", "system.width=30", "model.theta=0.6"});
-                   for (const auto& a : extra) p.set_from_assignment(a);
-                   return run(Model::from_params(p), bed, 1.0);
-                 }});
+    forces("forces_bed_" + name, bed_params(extra), the_bed);
+    std::vector<std::string> running = extra;
+    running.insert(running.begin(), "model.theta=0.6");
+    run_for("run_bed_" + name + "_1tau", bed_params(running), the_bed, 1.0);
   }
-  c.push_back({"run_tiled_threads2_0.5tau", [](const State& bed) {
-                 const Model m = Model::from_params(
-                     test::params_with({"system.n=4000", "system.width=300", "model.theta=0.6"}));
-                 return run(m, tile_side_by_side(bed, 10), 0.5, 2);
-               }});
+  run_for("run_tiled_threads2_0.5tau",
+          test::params_with({"system.n=4000", "system.width=300", "model.theta=0.6"}), tiled_bed,
+          0.5, 2);
   return c;
 }
 

@@ -29,7 +29,7 @@ TEST_P(Golden, ReproducesStoredValues) {
   const golden::Case& c = GetParam();
   const State bed = golden::table_state(golden::read_table(data_dir / "dense_bed.txt"));
   const golden::Table want = golden::read_table(data_dir / (c.name + ".txt"));
-  const golden::Table got = c.make(bed);
+  const golden::Table got = c.compute(bed);
   ASSERT_EQ(want.size(), got.size());
   for (const auto& [name, w] : want) {
     const double tol = tolerance(name);

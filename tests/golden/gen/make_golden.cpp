@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   const State bed = golden::table_state(golden::read_table(bed_path));
   for (const auto& c : golden::cases()) {
     if (missing && std::filesystem::exists(dir / (c.name + ".txt"))) continue;
-    test::write_text(dir / (c.name + ".txt"), golden::format_table(c.make(bed)));
+    test::write_text(dir / (c.name + ".txt"), golden::format_table(c.compute(bed)));
     std::printf("%s\n", c.name.c_str());
   }
   return 0;
