@@ -86,35 +86,60 @@ endif()
 set(SRC ${PROJECT_SOURCE_DIR}/src)
 configure_file(${SRC}/shields/version.hpp.in ${PROJECT_BINARY_DIR}/generated/shields/version.hpp @ONLY)
 
-# One static library per layer, so that each layer builds and tests on its own.
-function(shields_module name)
-  cmake_parse_arguments(M "" "" "DIRS;DEPS;DEFS" ${ARGN})
-  set(files)
-  foreach(d ${M_DIRS})
-    file(GLOB_RECURSE f CONFIGURE_DEPENDS ${SRC}/shields/${d}/*.cpp)
-    list(APPEND files ${f})
+# One static library per layer (docs/model.md, "Layers"), so that each layer builds and tests on its
+# own and sees only the layers below it: shields_layer(LAYER LAYERS lower layers... LIBS external
+# libraries...) makes shields_LAYER of src/shields/LAYER/*.cpp, linked to shields_<each lower
+# layer>, and its include tree layers/LAYER/ in the build directory, where shields/ holds links to
+# src/shields/LAYER and to every layer below it (LAYERS, and what they see, transitively) and
+# nothing else: an include of a higher layer does not compile, a call into one does not link (each
+# layer's tests link that layer alone, tests/CMakeLists.txt). layers/layers.txt lists what each
+# layer sees; the test style.layers_agree checks it against scripts/check_layers.py.
+set(SHIELDS_LAYER_ROOT ${PROJECT_BINARY_DIR}/layers)
+file(WRITE ${SHIELDS_LAYER_ROOT}/layers.txt "")
+function(shields_layer layer)
+  cmake_parse_arguments(M "" "" "LAYERS;LIBS;DEFS" ${ARGN})
+  set(visible ${layer})
+  set(deps)
+  foreach(lower ${M_LAYERS})
+    get_property(below GLOBAL PROPERTY shields_layer_sees_${lower})
+    if(NOT below)
+      message(FATAL_ERROR "layer ${layer}: layer ${lower} is not declared before it")
+    endif()
+    list(APPEND visible ${below})
+    list(APPEND deps shields_${lower})
   endforeach()
+  list(REMOVE_DUPLICATES visible)
+  list(SORT visible)
+  set_property(GLOBAL PROPERTY shields_layer_sees_${layer} ${visible})
+  file(APPEND ${SHIELDS_LAYER_ROOT}/layers.txt "${layer}: ${visible}\n")
+  # The tree: a link per visible layer (links of layers no longer visible removed).
+  set(tree ${SHIELDS_LAYER_ROOT}/${layer}/shields)
+  file(MAKE_DIRECTORY ${tree})
+  file(GLOB present LIST_DIRECTORIES true RELATIVE ${tree} ${tree}/*)
+  foreach(entry ${present})
+    if(NOT entry IN_LIST visible AND NOT entry STREQUAL "version.hpp")
+      file(REMOVE ${tree}/${entry})
+    endif()
+  endforeach()
+  foreach(v ${visible})
+    file(CREATE_LINK ${SRC}/shields/${v} ${tree}/${v} SYMBOLIC)
+  endforeach()
+  file(CREATE_LINK ${PROJECT_BINARY_DIR}/generated/shields/version.hpp ${tree}/version.hpp SYMBOLIC)
+  file(GLOB_RECURSE files CONFIGURE_DEPENDS ${SRC}/shields/${layer}/*.cpp)
   list(FILTER files EXCLUDE REGEX ".*/cli/main\\.cpp$")
+  set(name shields_${layer})
   if(files)
     add_library(${name} STATIC ${files})
-    target_include_directories(${name} PUBLIC ${SRC} ${PROJECT_BINARY_DIR}/generated)
-    target_link_libraries(${name} PUBLIC ${M_DEPS})
-    target_compile_definitions(${name} PUBLIC ${M_DEFS})
-  else()  # a layer with no sources yet
+    set(scope PUBLIC)
+  else()  # a layer with no sources
     add_library(${name} INTERFACE)
-    target_include_directories(${name} INTERFACE ${SRC} ${PROJECT_BINARY_DIR}/generated)
-    target_link_libraries(${name} INTERFACE ${M_DEPS})
-    target_compile_definitions(${name} INTERFACE ${M_DEFS})
+    set(scope INTERFACE)
   endif()
+  target_include_directories(${name} ${scope} ${SHIELDS_LAYER_ROOT}/${layer})
+  target_link_libraries(${name} ${scope} ${deps} ${M_LIBS})
+  target_compile_definitions(${name} ${scope} ${M_DEFS})
 endfunction()
 
-shields_module(shields_sqlite DIRS sqlite DEPS SQLite::SQLite3 fmt::fmt)
-shields_module(shields_analysis DIRS analysis DEPS GSL::gsl fmt::fmt nlohmann_json::nlohmann_json shields_sqlite
-               shields_model)
-shields_module(shields_trajectory DIRS trajectory DEPS hdf5::hdf5 fmt::fmt)
-if(SHIELDS_FUZZ)  # libFuzzer's convention; lowers the isolated HDF5 reader's limits
-  target_compile_definitions(shields_trajectory PRIVATE FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
-endif()
 set(core_deps PkgConfig::TOMLPP fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
 if(SHIELDS_OPENMP)
   list(APPEND core_deps OpenMP::OpenMP_CXX)
@@ -123,41 +148,46 @@ set(core_defs)
 if(SHIELDS_OPENMP)
   set(core_defs SHIELDS_HAVE_OPENMP=1)
 endif()
-# The layers under the run (scripts/check_layers.py holds the includes each may make; docs/model.md,
-# "Layers"): kernels, model, engine, io, run (the protocols and the run around them), each linking
-# only the layers below it; shields_core is all of them.
-shields_module(shields_kernels DIRS kernels DEPS fmt::fmt)
-shields_module(shields_model DIRS model DEPS shields_kernels shields_trajectory PkgConfig::TOMLPP
-               fmt::fmt nlohmann_json::nlohmann_json)
-shields_module(shields_engine DIRS engine DEPS shields_model shields_kernels ${core_deps}
-               DEFS ${core_defs})
-shields_module(shields_io DIRS io DEPS shields_engine shields_model shields_trajectory)
-shields_module(shields_run DIRS run DEPS shields_io shields_engine shields_model)
+set(sweep_libs SQLite::SQLite3)
+set(sweep_defs)
+if(SHIELDS_MPI)
+  list(APPEND sweep_libs MPI::MPI_CXX)
+  set(sweep_defs SHIELDS_HAVE_MPI=1)
+endif()
+# Bottom to top; scripts/check_layers.py holds the same table.
+shields_layer(base LIBS fmt::fmt)  # error types, input files, durable writes
+shields_layer(kernels LIBS fmt::fmt)
+shields_layer(trajectory LAYERS base LIBS hdf5::hdf5 fmt::fmt)
+if(SHIELDS_FUZZ)  # libFuzzer's convention; lowers the isolated HDF5 reader's limits
+  target_compile_definitions(shields_trajectory PRIVATE FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
+endif()
+shields_layer(sqlite LAYERS base LIBS SQLite::SQLite3 fmt::fmt)
+shields_layer(model LAYERS kernels base
+              LIBS PkgConfig::TOMLPP fmt::fmt nlohmann_json::nlohmann_json)
+shields_layer(engine LAYERS model kernels LIBS ${core_deps} DEFS ${core_defs})
+shields_layer(io LAYERS engine model kernels trajectory)
+shields_layer(run LAYERS io engine model kernels trajectory)
+shields_layer(analysis LAYERS model sqlite
+              LIBS GSL::gsl fmt::fmt nlohmann_json::nlohmann_json)
+shields_layer(sweep LAYERS run io engine model kernels trajectory sqlite LIBS ${sweep_libs}
+              DEFS ${sweep_defs})
+shields_layer(cli LAYERS sweep analysis run io engine model kernels trajectory sqlite)
+# shields_core: every layer up to the run (the Python module, benchmarks and fuzz targets).
 add_library(shields_core INTERFACE)
-target_link_libraries(shields_core INTERFACE shields_run shields_io shields_engine shields_model
-                      shields_kernels)
-# The build fails on an include that runs up the layers.
+target_link_libraries(shields_core INTERFACE shields_run)
+# The build fails on an include that runs up the layers, with the file and line named (the
+# compiler would say only that the header is not found).
 find_program(SHIELDS_LAYER_PYTHON NAMES python3)
 if(SHIELDS_LAYER_PYTHON)
   add_custom_target(check_layers ALL
                     COMMAND ${SHIELDS_LAYER_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py
                             ${SRC}
                     COMMENT "Checking the layers' includes (scripts/check_layers.py)")
+  add_dependencies(shields_base check_layers)
   add_dependencies(shields_kernels check_layers)
 else()
   message(STATUS "python3 not found: the layers' includes are not checked at build time")
 endif()
-set(sweep_deps shields_core shields_sqlite)
-if(SHIELDS_MPI)
-  list(APPEND sweep_deps MPI::MPI_CXX)
-endif()
-set(sweep_defs)
-if(SHIELDS_MPI)
-  set(sweep_defs SHIELDS_HAVE_MPI=1)
-endif()
-shields_module(shields_sweep DIRS sweep DEPS ${sweep_deps} DEFS ${sweep_defs})
-shields_module(shields_cli DIRS cli DEPS shields_sweep shields_analysis shields_core)
-
 add_executable(shields ${SRC}/shields/cli/main.cpp)
 target_link_libraries(shields PRIVATE shields_cli)
 set_target_properties(shields PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

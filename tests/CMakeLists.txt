@@ -18,24 +18,26 @@ function(shields_tests layer lib)
                        TEST_PREFIX "${layer}.")
 endfunction()
 
-shields_tests(model shields_core)
-shields_tests(kernels shields_core)
-shields_tests(engine shields_core)
-shields_tests(golden shields_core)
-shields_tests(protocols shields_core)
-shields_tests(io shields_core)
+# Each layer's tests link that layer alone (and, through it, the layers below): an include or a
+# call of a higher layer fails their build (CMakeLists.txt, shields_layer; docs/model.md "Layers").
+shields_tests(kernels shields_kernels)
+shields_tests(model shields_model)
+shields_tests(engine shields_engine)
+shields_tests(golden shields_engine)
 shields_tests(trajectory shields_trajectory)
+shields_tests(io shields_io)
+shields_tests(friction shields_io)  # the spins in state files and trajectories
+shields_tests(fluid shields_run)  # the coupled fluid through a checkpoint
+shields_tests(protocols shields_run)
 shields_tests(analysis "shields_analysis;shields_sweep")  # sweep: the catalog schema
 shields_tests(sweep shields_sweep)
 shields_tests(cli shields_cli)
-shields_tests(friction shields_core)
-shields_tests(fluid shields_core)
 # Hostile input, locks, exit statuses (issue 13); files named after where each fix lives.
 shields_tests(reliability shields_cli)
 
 # make_golden: rewrites tests/golden/data on purpose (tests/golden/golden.hpp).
 add_executable(make_golden golden/gen/make_golden.cpp)
-target_link_libraries(make_golden PRIVATE shields_core)
+target_link_libraries(make_golden PRIVATE shields_engine)
 target_compile_definitions(make_golden PRIVATE SHIELDS_BINARY="$<TARGET_FILE:shields>")
 set_target_properties(make_golden PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
@@ -72,6 +74,12 @@ if(SHIELDS_PYTHON3)
            COMMAND ${SHIELDS_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py
                    ${PROJECT_SOURCE_DIR}/src)
   set_tests_properties(style.layers PROPERTIES LABELS style)
+  # The layers the build gives each library (CMakeLists.txt, shields_layer) are those
+  # scripts/check_layers.py allows.
+  add_test(NAME style.layers_agree
+           COMMAND ${SHIELDS_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py --cmake
+                   ${PROJECT_BINARY_DIR}/layers/layers.txt)
+  set_tests_properties(style.layers_agree PROPERTIES LABELS style)
 endif()
 
 # The libFuzzer harnesses of tests/fuzz, replayed over their committed corpora (seeds and every

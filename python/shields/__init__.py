@@ -51,7 +51,7 @@ def _read_csv(source, **kw):
 
 
 def _open_input(path, mode="r"):
-    """`path` opened for reading as the library opens every input (trajectory/durable_file.hpp,
+    """`path` opened for reading as the library opens every input (base/durable_file.hpp,
     InputFile): regular files only, opened with O_NONBLOCK so that a fifo cannot block the open,
     checked with fstat on the descriptor, then blocking again. Raises Error naming the file."""
     try:

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "../support/support.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 using namespace shields;
 using test::model_with;

@@ -8,7 +8,7 @@
 
 #include "../support/support.hpp"
 #include "shields/engine/placement.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/kernels/lens.hpp"
 
 using namespace shields;

@@ -10,7 +10,7 @@
 
 #include "../support/support.hpp"
 #include "shields/engine/state_check.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 using namespace shields;
 

@@ -10,7 +10,7 @@
 #include "shields/engine/placement.hpp"
 #include "shields/engine/simulation.hpp"
 #include "shields/kernels/drag_dallavalle.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/run/observers.hpp"
 #include "shields/run/run_checkpoint.hpp"
 

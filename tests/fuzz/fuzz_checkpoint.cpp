@@ -8,7 +8,7 @@
 #include "fuzz_support.hpp"
 #include "shields/io/binary.hpp"
 #include "shields/io/checkpoint.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/model.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

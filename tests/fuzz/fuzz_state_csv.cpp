@@ -3,7 +3,7 @@
 
 #include "fuzz_support.hpp"
 #include "shields/io/state_file.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/params.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -10,7 +10,7 @@
 #include "../support/support.hpp"
 #include "shields/io/binary.hpp"
 #include "shields/io/checkpoint.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 namespace fs = std::filesystem;
 using shields::Error;

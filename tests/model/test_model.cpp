@@ -5,8 +5,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "../support/support.hpp"
-#include "shields/model/error.hpp"
+#include "../kernels/lens_table_check.hpp"
+#include "../support/model_support.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/model.hpp"
 
 using namespace shields;
@@ -98,4 +99,10 @@ TEST(Model, NoFluidNeedsNoShieldsNumberAndNoGrainMayReachItsOwnImage) {
     EXPECT_NE(std::string(e.what()).find("system.width"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("own periodic image"), std::string::npos) << e.what();
   }
+}
+
+// The lens tables at the model's own size ratio (system.size_ratio's default; the spread of ratios:
+// tests/kernels/test_lens_table.cpp).
+TEST(LensTable, MatchesClosedFormAtTheModelsSizeRatio) {
+  shields::kernels::test::expect_tables_match_closed_form(shields::test::default_size_ratio());
 }

@@ -12,7 +12,7 @@
 
 #include "shields/kernels/drag.hpp"
 #include "shields/kernels/fluid.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/params.hpp"
 #include "shields/model/protocol_table.hpp"
 #include "shields/model/result_schema.hpp"

@@ -1,4 +1,4 @@
-// trajectory/durable_file.cpp and run/run_loop.cpp: a full disk at any moment of a run (a
+// base/durable_file.cpp and run/run_loop.cpp: a full disk at any moment of a run (a
 // 2 MB tmpfs filled to a few kB), device nodes, fifos and directories in place of files.
 #include <fcntl.h>
 #include <sys/mount.h>
@@ -14,7 +14,7 @@
 #include "reliability.hpp"
 #include "shields/io/checkpoint.hpp"
 #include "shields/model/params.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 
 namespace fs = std::filesystem;
 using namespace shields;

@@ -1,4 +1,4 @@
-// trajectory/durable_file.cpp (InputFile: regular files only, opened without blocking) and the
+// base/durable_file.cpp (InputFile: regular files only, opened without blocking) and the
 // readers that open through it (issue 37, group 2), and trajectory/frame.cpp (check_read_frame:
 // the same checks of what every trajectory reader returns, group 5).
 #include <sys/stat.h>
@@ -11,7 +11,7 @@
 #include "reliability.hpp"
 #include "shields/io/checkpoint.hpp"
 #include "shields/run/run_checkpoint.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/trajectory/frame_csv.hpp"
 #include "shields/trajectory/h5md.hpp"
 #include "shields/trajectory/run_frames.hpp"

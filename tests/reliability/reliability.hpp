@@ -4,7 +4,7 @@
 #include <string>
 
 #include "../support/support.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 namespace shields::test {
 

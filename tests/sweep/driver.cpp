@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/sweep/sweep.hpp"
 
 namespace {

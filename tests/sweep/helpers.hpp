@@ -22,7 +22,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/result_schema.hpp"
 #include "shields/sweep/mpi.hpp"
 #include "shields/sweep/plan.hpp"

@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "helpers.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/sweep/catalog.hpp"
 #include "shields/sweep/graph.hpp"
 #include "shields/sweep/plan.hpp"

@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "helpers.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/sweep/cost.hpp"
 #include "shields/sweep/plan.hpp"
 

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "helpers.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/sweep/hash.hpp"
 #include "shields/sweep/plan.hpp"
 

@@ -6,7 +6,7 @@
 
 #include "helpers.hpp"
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/sweep/hash.hpp"
 #include "shields/sweep/plan.hpp"
 

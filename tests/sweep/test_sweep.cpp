@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "helpers.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/sweep/sweep.hpp"
 
 using namespace shields;

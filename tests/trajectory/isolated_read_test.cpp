@@ -8,7 +8,7 @@
 #include <unistd.h>
 #include <vector>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 namespace shields::trajectory::detail {
 namespace {

@@ -11,7 +11,7 @@
 
 #include "common.hpp"
 #include "shields/analysis/sweep_analysis.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/model.hpp"
 #include "shields/run/run.hpp"
 #include "shields/run/run_setup.hpp"

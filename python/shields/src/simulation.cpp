@@ -127,7 +127,8 @@ class PySimulation {
   static std::unique_ptr<PySimulation> from_checkpoint(const std::string& path) {
     py::gil_scoped_release release;
     CheckpointedRun c = read_run_checkpoint(path);
-    return std::make_unique<PySimulation>(RunSetup{std::move(c.params), std::move(c.sim)});
+    return std::make_unique<PySimulation>(
+        RunSetup{std::move(c.params), std::move(c.sim), nullptr});
   }
 
   // Advances `steps` steps with the GIL released, looking for signals (Ctrl-C) every ~20 ms

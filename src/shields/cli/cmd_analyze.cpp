@@ -10,7 +10,7 @@
 
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/cli/commands.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/sweep/catalog.hpp"
 

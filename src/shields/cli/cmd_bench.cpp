@@ -42,7 +42,7 @@
 #include "shields/engine/placement.hpp"
 #include "shields/engine/simulation.hpp"
 #include "shields/io/state_file.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/model.hpp"
 #include "shields/model/params.hpp"
 

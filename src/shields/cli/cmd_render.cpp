@@ -18,10 +18,10 @@
 #include "shields/engine/simulation.hpp"
 #include "shields/io/state_file.hpp"
 #include "shields/io/trajectory_output.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/run/run_lock.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/trajectory/frame_csv.hpp"
 #include "shields/trajectory/run_frames.hpp"
 

@@ -24,14 +24,14 @@
 
 #include "shields/analysis/sweep_analysis.hpp"
 #include "shields/cli/commands.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/params_toml.hpp"
 #include "shields/sweep/catalog.hpp"
 #include "shields/sweep/cost.hpp"
 #include "shields/sweep/mpi.hpp"
 #include "shields/sweep/plan.hpp"
 #include "shields/sweep/sweep.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 
 namespace shields::cli {
 

@@ -5,7 +5,7 @@
 #include <fmt/format.h>
 
 #include "shields/cli/commands.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/run/registry.hpp"
 #include "shields/run/run.hpp"

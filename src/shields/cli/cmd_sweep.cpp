@@ -9,7 +9,7 @@
 #include <fmt/format.h>
 
 #include "shields/cli/commands.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/sweep/catalog.hpp"
 #include "shields/sweep/plan.hpp"

@@ -1,7 +1,7 @@
 #pragma once
 // Each subcommand lives in its own cli/cmd_<name>.cpp and registers itself on the top-level app.
 // A subcommand's callback returns through shields::cli::Exit (an exit code) so that main() decides
-// how the process ends; errors are reported as shields::Error (see model/error.hpp).
+// how the process ends; errors are reported as shields::Error (see base/error.hpp).
 #include <filesystem>
 #include <functional>
 #include <string>

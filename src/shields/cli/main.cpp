@@ -5,7 +5,7 @@
 #include <new>
 
 #include "shields/cli/commands.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/run/run.hpp"
 #include "shields/version.hpp"
 

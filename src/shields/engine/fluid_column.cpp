@@ -6,7 +6,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 namespace shields {
 

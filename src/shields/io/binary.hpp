@@ -42,7 +42,7 @@ class BinaryWriter {
     put<std::uint64_t>(s.size());
     append(s.data(), s.size());
   }
-  // Durable and atomic: trajectory/durable_file.hpp.
+  // Durable and atomic: base/durable_file.hpp.
   void write_file(const std::filesystem::path& path, const char magic[8],
                   std::uint32_t version) const;
 

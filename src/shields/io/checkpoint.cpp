@@ -5,8 +5,8 @@
 #include <fmt/format.h>
 
 #include "shields/io/binary.hpp"
-#include "shields/model/error.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/error.hpp"
+#include "shields/base/durable_file.hpp"
 
 namespace shields::io {
 

@@ -11,8 +11,8 @@
 
 #include "shields/engine/state_check.hpp"
 #include "shields/io/checkpoint.hpp"
-#include "shields/model/error.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/error.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/trajectory/lammps_data.hpp"
 
 namespace shields::io {

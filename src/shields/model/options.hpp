@@ -10,7 +10,7 @@
 #include <string>
 #include <string_view>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 namespace shields {
 

@@ -12,10 +12,10 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/model/spelling.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 
 namespace shields {
 

@@ -6,7 +6,7 @@
 
 #include <fmt/format.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 
 namespace shields {

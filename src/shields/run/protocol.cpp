@@ -5,7 +5,7 @@
 
 #include <fmt/format.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 namespace shields {
 

@@ -7,7 +7,7 @@
 
 #include <fmt/format.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/run/protocol.hpp"
 
 namespace shields {

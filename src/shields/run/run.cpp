@@ -10,10 +10,10 @@
 
 #include <fmt/format.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/model/params.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/run/run_checkpoint.hpp"
 #include "shields/run/run_lock.hpp"
 #include "shields/run/run_loop.hpp"
@@ -28,7 +28,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // Files a run writes in its directory, by name: --force removes these and nothing else.
-// (and their temporary files NAME.tmp: trajectory/durable_file.hpp).
+// (and their temporary files NAME.tmp: base/durable_file.hpp).
 const char* const owned_files[] = {"config.toml",    "timeseries.csv",  "profiles.csv",
                                    "events.csv",     "final_state.csv", "summary.json",
                                    "checkpoint.bin", "trajectory.h5",   "trajectory.dump"};
@@ -205,9 +205,10 @@ int start_run(ParamSet params, const RunOptions& options) {
   install_stop_signals();
   check_run_options(options);
   // Everything is validated and loaded before the directory is touched.
-  RunSetup setup = setup_run(std::move(params));
+  RunSetup setup = setup_run(params);
   return run_fresh(setup.params, options, [&] {
-    return RunLoop(std::move(setup.params), options, std::move(setup.sim));
+    return RunLoop(std::move(setup.params), options, std::move(setup.sim),
+                   std::move(setup.protocol));
   });
 }
 
@@ -216,7 +217,7 @@ int run_simulation(ParamSet params, const RunOptions& options, Simulation& sim) 
   check_run_options(options);
   // What setup_run checks of a configuration, before the directory is touched.
   check_output_intervals(params, sim.model().dt);
-  const auto protocol = make_protocol(params, sim.model());
+  auto protocol = make_protocol(params, sim.model());
   // The bed is at its own step and time already: a stop or an end before them is no run.
   if (options.stop_at_step && *options.stop_at_step <= sim.step_count())
     throw OptionError(fmt::format("{} = {}: the bed is at step {} already; give a later step",
@@ -227,7 +228,7 @@ int run_simulation(ParamSet params, const RunOptions& options, Simulation& sim) 
                             "run would end after one step; give a later run.t_max",
                             params.real("run.t_max"), sim.time(), sim.step_count()));
   return run_fresh(params, options, [&] {
-    return RunLoop(std::move(params), options, sim, RunLoop::Borrowed{});
+    return RunLoop(std::move(params), options, sim, RunLoop::Borrowed{}, std::move(protocol));
   });
 }
 

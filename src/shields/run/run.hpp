@@ -7,7 +7,7 @@
 #include <optional>
 #include <vector>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/params.hpp"
 
 namespace shields {
@@ -48,7 +48,7 @@ struct RunOptions {
   std::function<int()> poll_interrupt;
 };
 
-// Exit statuses of `shields run`: exit_ok, exit_bad_input, ... in model/error.hpp.
+// Exit statuses of `shields run`: exit_ok, exit_bad_input, ... in base/error.hpp.
 
 // Refuses options out of range (OptionError, model/options.hpp); start_run and resume_run call it.
 void check_run_options(const RunOptions& options);

@@ -5,7 +5,7 @@
 #include <fmt/format.h>
 
 #include "shields/engine/state_check.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 namespace shields {
 

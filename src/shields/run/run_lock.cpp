@@ -11,7 +11,7 @@
 
 #include <fmt/format.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 namespace shields {
 

@@ -7,7 +7,7 @@
 
 #include <fmt/format.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/model/protocol_table.hpp"
 #include "shields/run/observers.hpp"
@@ -28,20 +28,23 @@ double SimulationBed::failure_depth(double a_thresh) {
   return shields::failure_depth(sim_, a_thresh);
 }
 
-RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation sim)
-    : RunLoop(std::move(params), options, std::make_unique<Simulation>(std::move(sim)), nullptr) {}
+RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation sim,
+                 std::unique_ptr<Protocol> protocol)
+    : RunLoop(std::move(params), options, std::make_unique<Simulation>(std::move(sim)), nullptr,
+              std::move(protocol)) {}
 
-RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation& sim, Borrowed)
-    : RunLoop(std::move(params), options, nullptr, &sim) {}
+RunLoop::RunLoop(ParamSet params, const RunOptions& options, Simulation& sim, Borrowed,
+                 std::unique_ptr<Protocol> protocol)
+    : RunLoop(std::move(params), options, nullptr, &sim, std::move(protocol)) {}
 
 RunLoop::RunLoop(ParamSet params, const RunOptions& options, std::unique_ptr<Simulation> own,
-                 Simulation* borrowed)
+                 Simulation* borrowed, std::unique_ptr<Protocol> protocol)
     : params_(std::move(params)),
       opt_(options),
       own_(std::move(own)),
       sim_(borrowed ? *borrowed : *own_),
       bed_(sim_),
-      protocol_(make_protocol(params_, sim_.model())),
+      protocol_(protocol ? std::move(protocol) : make_protocol(params_, sim_.model())),
       outputs_(params_, opt_.out, sim_.model()),
       progress_(!opt_.quiet, opt_.log_interval) {}
 
@@ -92,7 +95,7 @@ int RunLoop::execute() {
     std::fprintf(stderr, "\nshields: error: %s\n", e.what());
     return exit_numerical;
   } catch (const IoError& e) {
-    // Every result file is durable (trajectory/durable_file.hpp) and summary.json is written
+    // Every result file is durable (base/durable_file.hpp) and summary.json is written
     // last: what the run wrote before the failure is complete, and the last checkpoint resumes.
     progress_.clear();
     std::error_code ec;

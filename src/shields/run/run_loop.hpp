@@ -34,11 +34,14 @@ class SimulationBed final : public Bed {
 
 class RunLoop {
  public:
-  RunLoop(ParamSet params, const RunOptions& options, Simulation sim);
+  // `protocol`: the run's protocol made from `params` (setup_run, run_simulation); null: made here.
+  RunLoop(ParamSet params, const RunOptions& options, Simulation sim,
+          std::unique_ptr<Protocol> protocol = nullptr);
   // A run of a bed that its caller owns and keeps (run_simulation, run.hpp): `sim` outlives the
   // loop, which leaves it at the step where the run ended or stopped.
   struct Borrowed {};
-  RunLoop(ParamSet params, const RunOptions& options, Simulation& sim, Borrowed);
+  RunLoop(ParamSet params, const RunOptions& options, Simulation& sim, Borrowed,
+          std::unique_ptr<Protocol> protocol = nullptr);
   // A fresh run: config.toml, empty output files, the protocol's start, and a first checkpoint
   // (so that a run stopped by a full disk at any moment can be resumed).
   void start();
@@ -56,7 +59,7 @@ class RunLoop {
   std::string main_results() const;
 
   RunLoop(ParamSet params, const RunOptions& options, std::unique_ptr<Simulation> own,
-          Simulation* borrowed);
+          Simulation* borrowed, std::unique_ptr<Protocol> protocol);
 
   ParamSet params_;
   RunOptions opt_;

@@ -11,7 +11,7 @@
 
 #include "shields/io/binary.hpp"
 #include "shields/io/state_file.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/run/observers.hpp"
 
 namespace shields {

@@ -12,7 +12,7 @@
 #include "shields/io/checkpoint.hpp"
 #include "shields/io/trajectory_output.hpp"
 #include "shields/model/params.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 
 namespace shields {
 

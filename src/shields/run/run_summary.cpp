@@ -2,7 +2,7 @@
 
 #include <fmt/format.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/result_schema.hpp"
 #include "shields/run/observers.hpp"
 #include "shields/version.hpp"

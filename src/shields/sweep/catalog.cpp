@@ -13,9 +13,9 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/result_schema.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/version.hpp"
 
 namespace shields::sweep {

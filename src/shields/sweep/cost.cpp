@@ -10,8 +10,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "shields/model/error.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/error.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/model/model.hpp"
 
 namespace shields::sweep {

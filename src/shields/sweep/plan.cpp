@@ -14,11 +14,11 @@
 
 #include "shields/model/params_toml.hpp"
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/model/spelling.hpp"
 #include "shields/run/registry.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/sweep/hash.hpp"
 
 namespace shields::sweep {

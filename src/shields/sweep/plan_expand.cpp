@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/protocol_table.hpp"
 #include "shields/sweep/hash.hpp"
 #include "shields/sweep/plan.hpp"

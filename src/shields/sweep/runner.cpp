@@ -18,9 +18,9 @@
 
 #include <fmt/format.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/run/run.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 
 extern char** environ;
 

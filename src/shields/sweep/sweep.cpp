@@ -19,7 +19,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/sweep/catalog.hpp"
 #include "shields/sweep/graph.hpp"
@@ -27,7 +27,7 @@
 #include "shields/sweep/plan.hpp"
 #include "shields/sweep/runner.hpp"
 #include "shields/sweep/sweep_progress.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 
 namespace shields::sweep {
 

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 namespace shields::trajectory {
 

@@ -5,8 +5,8 @@
 #include <array>
 #include <unordered_set>
 
-#include "shields/model/error.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/error.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/trajectory/text_io.hpp"
 
 namespace shields::trajectory {

@@ -1,7 +1,7 @@
 #include <fmt/format.h>
 
-#include "shields/model/error.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/error.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/trajectory/h5md.hpp"
 #include "shields/trajectory/h5md_layout.hpp"
 #include "shields/trajectory/isolated_read.hpp"

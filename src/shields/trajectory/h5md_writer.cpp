@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "shields/model/error.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/error.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/trajectory/h5md.hpp"
 #include "shields/trajectory/h5md_layout.hpp"
 #include "shields/trajectory/isolated_read.hpp"

@@ -24,7 +24,7 @@
 #include <sanitizer/common_interface_defs.h>
 #endif
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
 #define SHIELDS_SANITIZED 1

@@ -7,8 +7,8 @@
 #include <optional>
 #include <unordered_map>
 
-#include "shields/model/error.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/error.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/trajectory/text_io.hpp"
 
 namespace shields::trajectory {

@@ -8,8 +8,8 @@
 #include <optional>
 #include <string>
 
-#include "shields/model/error.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/error.hpp"
+#include "shields/base/durable_file.hpp"
 #include "shields/trajectory/lammps_data.hpp"
 #include "shields/trajectory/text_io.hpp"
 

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <system_error>
 
-#include "shields/model/error.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/error.hpp"
+#include "shields/base/durable_file.hpp"
 
 namespace shields::trajectory::detail {
 

@@ -1,4 +1,4 @@
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -9,7 +9,7 @@
 
 #include <fmt/format.h>
 
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 namespace shields {
 
