@@ -33,10 +33,11 @@ void leaves(const nlohmann::json& j, const std::string& prefix, std::set<std::st
   }
 }
 
-// A tiny run's configuration, written next to its output directory.
-fs::path tiny_config(const fs::path& out) {
+// A tiny run's configuration, written next to its output directory (`model`: its [model] lines).
+fs::path tiny_config(const fs::path& out, const std::string& model = "") {
   const fs::path cfg = out.string() + ".toml";
-  shields::test::write_text(cfg, "[system]\nn = 20\nwidth = 8.0\n[run]\nt_max = 0.5\n");
+  shields::test::write_text(cfg, "[system]\nn = 20\nwidth = 8.0\n[model]\n" + model +
+                                     "[run]\nt_max = 0.5\n");
   return cfg;
 }
 
@@ -67,10 +68,8 @@ TEST(SchemaDocs, SummaryJsonHoldsExactlyTheSchemaFields) {
 
 TEST(SchemaDocs, TheExactLensIsRecordedInTheSummary) {
   const fs::path out = shields::test::fresh_dir("schema_lens");
-  ::setenv("SHIELDS_LENS", "exact", 1);
-  const int rc = shields::test::shields_cli("run " + tiny_config(out).string() +
+  const int rc = shields::test::shields_cli("run " + tiny_config(out, "lens = \"exact\"\n").string() +
                                             " --quiet --out " + out.string());
-  ::unsetenv("SHIELDS_LENS");
   ASSERT_EQ(rc, 0);
   const auto j = nlohmann::json::parse(shields::test::read_text(out / "summary.json"));
   EXPECT_EQ(j["lens"], "exact");

@@ -237,14 +237,6 @@ inline Table run(const Model& m, const State& s, double tau, int threads = 1) {
   return t;
 }
 
-// Runs f with SHIELDS_LENS=exact in the environment (the closed-form lens instead of the tables).
-inline Table with_exact_lens(const std::function<Table()>& f) {
-  ::setenv("SHIELDS_LENS", "exact", 1);
-  Table t = f();
-  ::unsetenv("SHIELDS_LENS");
-  return t;
-}
-
 // What a case computes: forces, φ and moments of a fixed configuration (evaluate), or the final
 // state of a short run (run).
 enum class Kind { Forces, Run };
@@ -274,34 +266,29 @@ inline std::vector<Case> cases() {
   const Input tiled_bed = [](const Model&, const State& bed) { return tile_side_by_side(bed, 10); };
   const Input pairs = [ratio](const Model&, const State&) { return pair_sweep(ratio); };
   const Input walls = [ratio](const Model&, const State&) { return wall_grains(ratio); };
-  auto forces = [&c](std::string name, ParamSet p, Input in, int threads = 1,
-                     bool exact_lens = false) {
+  auto forces = [&c](std::string name, ParamSet p, Input in, int threads = 1) {
     c.push_back({std::move(name), Kind::Forces, std::move(p),
-                 [in, threads, exact_lens](const Model& m, const State& bed) {
-                   auto f = [&] { return evaluate(m, in(m, bed), threads); };
-                   return exact_lens ? with_exact_lens(f) : f();
+                 [in, threads](const Model& m, const State& bed) {
+                   return evaluate(m, in(m, bed), threads);
                  }});
   };
   // A run of `tau` τ_s (tau < 0: -tau steps).
-  auto run_for = [&c](std::string name, ParamSet p, Input in, double tau, int threads = 1,
-                      bool exact_lens = false) {
+  auto run_for = [&c](std::string name, ParamSet p, Input in, double tau, int threads = 1) {
     c.push_back({std::move(name), Kind::Run, std::move(p),
-                 [in, tau, threads, exact_lens](const Model& m, const State& bed) {
-                   const double t = tau < 0 ? -tau * m.dt : tau;
-                   auto f = [&] { return run(m, in(m, bed), t, threads); };
-                   return exact_lens ? with_exact_lens(f) : f();
+                 [in, tau, threads](const Model& m, const State& bed) {
+                   return run(m, in(m, bed), tau < 0 ? -tau * m.dt : tau, threads);
                  }});
   };
   forces("forces_bed", bed_params({}), the_bed);
   forces("forces_bed_exclude", bed_params({"model.phi_wall=exclude"}), the_bed);
   forces("forces_bed_contact_only", bed_params({"model.b=0"}), the_bed);
   forces("forces_bed_mean_reference", bed_params({"model.reference_diameter=mean"}), the_bed);
-  forces("forces_bed_exact_lens", bed_params({}), the_bed, 1, true);
+  forces("forces_bed_exact_lens", bed_params({"model.lens=exact"}), the_bed);
   forces("forces_bed_tiled_threads3", test::params_with({"system.n=4000", "system.width=300"}),
          tiled_bed, 3);
   forces("forces_pairs", bed_params({"system.n=1440", "system.width=7200"}), pairs);
-  forces("forces_pairs_exact_lens", bed_params({"system.n=1440", "system.width=7200"}), pairs, 1,
-         true);
+  forces("forces_pairs_exact_lens",
+         bed_params({"system.n=1440", "system.width=7200", "model.lens=exact"}), pairs);
   forces("forces_wall", bed_params({"system.n=70", "system.width=400"}), walls);
   forces("forces_wall_exclude",
          bed_params({"system.n=70", "system.width=400", "model.phi_wall=exclude"}), walls);
@@ -314,7 +301,8 @@ inline std::vector<Case> cases() {
   run_for("run_bed_mean_reference_1tau",
           bed_params({"model.theta=0.4", "model.gamma=0.5", "model.reference_diameter=mean"}),
           the_bed, 1.0);
-  run_for("run_bed_exact_lens_1tau", bed_params({"model.theta=0.6"}), the_bed, 1.0, 1, true);
+  run_for("run_bed_exact_lens_1tau", bed_params({"model.theta=0.6", "model.lens=exact"}), the_bed,
+          1.0);
   run_for("run_fall_2tau", test::params_with({"model.theta=0.3"}),
           [](const Model& m, const State&) { return random_placement(m); }, 2.0);
   // Every registered law beyond the seed's model (friction with both wall rules, the smooth-step

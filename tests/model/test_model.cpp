@@ -106,3 +106,35 @@ TEST(Model, NoFluidNeedsNoShieldsNumberAndNoGrainMayReachItsOwnImage) {
 TEST(LensTable, MatchesClosedFormAtTheModelsSizeRatio) {
   shields::kernels::test::expect_tables_match_closed_form(shields::test::default_size_ratio());
 }
+
+namespace {
+// Pair laws the registry does not hold (kernels/pair_laws.hpp): one that gives torques, one that
+// does not.
+struct TwistLaw {
+  static constexpr std::string_view name = "twist";
+  static constexpr unsigned provides =
+      shields::kernels::kForce | shields::kernels::kTorque | shields::kernels::kBranch;
+};
+struct PullLaw {
+  static constexpr std::string_view name = "pull";
+  static constexpr unsigned provides = shields::kernels::kForce | shields::kernels::kBranch;
+};
+}  // namespace
+
+// Torques exist only where the grains rotate (with friction): a law that gives them is refused
+// without, naming it; the registry's laws give none.
+TEST(Model, APairLawWithTorquesIsRefusedWithoutRotation) {
+  std::tuple<std::optional<TwistLaw>, std::optional<PullLaw>> laws;
+  EXPECT_NO_THROW(require_rotation_for_torques(laws, false));
+  std::get<1>(laws).emplace();
+  EXPECT_NO_THROW(require_rotation_for_torques(laws, false));
+  std::get<0>(laws).emplace();
+  try {
+    require_rotation_for_torques(laws, false);
+    ADD_FAILURE() << "a torque law without rotation was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'twist' gives torques"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(require_rotation_for_torques(laws, true));
+  EXPECT_NO_THROW(model_with({"model.cohesion=0.5", "model.cohesion_range=0.2"}));
+}

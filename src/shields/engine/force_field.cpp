@@ -3,8 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
-#include <cstring>
 #include <numbers>
 #include <tuple>
 #include <variant>
@@ -52,7 +50,7 @@ ForceField::ForceField(const Model& model) {
   // With the φ list beside the contact list both are built from one sort, by the larger cells.
   range.cell_size = lazy_phi ? largest_phi : largest;
   phi_range.cell_size = largest_phi;
-  setup_lens_tables();
+  setup_lens_tables(model.lens);
   setup_friction(model);
   coupled = model.coupled_fluid();
   std::visit(
@@ -63,12 +61,11 @@ ForceField::ForceField(const Model& model) {
       model.drag_law);
 }
 
-void ForceField::setup_lens_tables() {
+void ForceField::setup_lens_tables(Lens lens) {
 #ifdef SHIELDS_EXACT_LENS
   use_lens_table = false;
 #else
-  const char* lens_env = std::getenv("SHIELDS_LENS");
-  use_lens_table = !(lens_env && std::strcmp(lens_env, "exact") == 0);
+  use_lens_table = lens == Lens::Table;
 #endif
   if (!use_lens_table) return;
   for (int si = 0; si < 2; ++si)

@@ -38,8 +38,8 @@ struct ForceField {
   // The pair laws.
   kernels::HarmonicContact contact;
   // Fast lens areas (kernels/lens_table.hpp), table [s_i * 2 + s_j] for A(R_si, D_sj/2, d);
-  // unused when SHIELDS_LENS=exact is set in the environment (or SHIELDS_EXACT_LENS at build
-  // time), or when a table misses its accuracy target: then the closed form kernels::lens_area.
+  // unused with model.lens = "exact" (or SHIELDS_EXACT_LENS at build time), or when a table misses
+  // its accuracy target: then the closed form kernels::lens_area.
   std::array<kernels::LensTable, 4> lens_table;
   bool use_lens_table = true;
   // Friction (docs/model.md, "Friction"): off when the model is frictionless.
@@ -74,7 +74,7 @@ struct ForceField {
   }
 
  private:
-  void setup_lens_tables();
+  void setup_lens_tables(Lens lens);
   void setup_friction(const Model& model);
 };
 

@@ -21,8 +21,7 @@ kernels::TangentialContact Simulation::tangential_contact() const {
   t.vx = bed_.state.vx.data();
   t.vy = bed_.state.vy.data();
   t.omega = bed_.state.omega.data();
-  // Written only by the force pass (kAdvance), which runs in the non-const step.
-  t.history = const_cast<kernels::TangentialHistory*>(bed_.history.pairs());
+  t.history = bed_.history.pairs();  // read only: the force pass sets `advance` (with_force_pass)
   t.dt = history_dt_;
   t.K = ff_.contact.K;
   for (int p = 0; p < 4; ++p) {

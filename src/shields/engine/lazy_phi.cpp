@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "shields/engine/periodic.hpp"
 #include "shields/kernels/lens.hpp"
 
 namespace shields {
@@ -42,33 +41,56 @@ void LazyPhi::set_rows(const NeighborList& half, std::size_t n) {
   if (bound_.size() != n) bound_.assign(n, 0.0);
 }
 
+namespace {
+
+// φ_i of single grains over their full rows, through the one pair loop (engine/pair_loop.hpp): the
+// lenses grain i's circle sees (kOneSide), then the empty-wall rule's normalisation (docs/model.md
+// §4): (own disk + lenses) / π R_i².
 template <bool Table>
-double LazyPhi::lens_sum(const State& s, std::size_t i, const kernels::LensPhi<Table>& lens) const {
-  const double W = s.width, inv_w = 1.0 / W, xi = s.x[i], yi = s.y[i];
-  const int si = s.species[i];
+struct RowPhiPass {
+  const kernels::LensPhi<Table>& lens;
+  const LazyPhi::Geometry& g;
+  double* phi;
   double sum = 0;
-  for (std::uint32_t k = start_[i]; k < start_[i + 1]; ++k) {
-    const std::uint32_t j = nb_[k];
-    double dx = min_image(xi - s.x[j], W, inv_w);
-    if (!image_.empty() && image_[k]) dx = other_image(dx, W);
-    const double dy = yi - s.y[j];
-    const double r2 = dx * dx + dy * dy;
-    const int p = si * 2 + s.species[j];
-    if (!(r2 < lens.range2[p])) continue;
-    sum += lens.area_i(kernels::PairGeometry{i, j, k, si, s.species[j], p, dx, dy, r2});
+  int si = 0;
+  void begin_row(std::size_t, int s) {
+    sum = 0;
+    si = s;
   }
-  return sum;
+  void pair(const kernels::PairGeometry& p) {
+    kernels::PairTerms t;
+    if (lens.template evaluate<kernels::kPhi | kernels::kOneSide>(p, t)) sum += t.phi_i;
+  }
+  void end_row(std::size_t i) { phi[i] = (sum + g.own_area[si]) / g.phi_area[si]; }
+};
+
+}  // namespace
+
+PairSource LazyPhi::rows(const State& s) const {
+  return PairSource{s.x.data(),  s.y.data(),  s.species.data(), start_.data(),
+                    nb_.data(),  s.width,     1.0 / s.width,
+                    image_.empty() ? nullptr : image_.data()};
 }
 
-// φ_i of the empty-wall rule (docs/model.md §4): (own disk + lenses) / π R_i².
-double LazyPhi::phi_of(const State& s, std::size_t i, const Geometry& g) const {
-  const int si = s.species[i];
-  const double sum = g.use_tables ? lens_sum<true>(s, i, g.tables) : lens_sum<false>(s, i, g.exact);
-  return (sum + g.own_area[si]) / g.phi_area[si];
+template <bool Table>
+void LazyPhi::phi_of_rows(const State& s, const std::uint32_t* grains, std::size_t count,
+                          double* phi, const kernels::LensPhi<Table>& lens,
+                          const Geometry& g) const {
+  const PairSource src = rows(s);
+  RowPhiPass<Table> pass{lens, g, phi};
+  if (!grains) for_each_row(src, 0, count, pass);
+  else
+    for (std::size_t k = 0; k < count; ++k) for_each_row(src, grains[k], grains[k] + 1, pass);
+}
+
+void LazyPhi::phi_of(const State& s, const std::uint32_t* grains, std::size_t count, double* phi,
+                     const Geometry& g) const {
+  if (g.use_tables) phi_of_rows<true>(s, grains, count, phi, g.tables, g);
+  else phi_of_rows<false>(s, grains, count, phi, g.exact, g);
 }
 
 void LazyPhi::exact(const State& s, double* out, const Geometry& g) const {
-  for (std::size_t i = 0; i < s.size(); ++i) out[i] = phi_of(s, i, g);
+  phi_of(s, nullptr, s.size(), out, g);
 }
 
 void LazyPhi::evaluate_all(const State& s, double* phi, const Geometry& g) {
@@ -161,10 +183,8 @@ void LazyPhi::advance(const State& s, double dt, double* phi, const Geometry& g,
     return;
   }
   backoff_ = 1;
-  for (const std::uint32_t i : updated_) {
-    phi[i] = phi_of(s, i, g);
-    bound_[i] = 0.0;
-  }
+  phi_of(s, updated_.data(), updated_.size(), phi, g);
+  for (const std::uint32_t i : updated_) bound_[i] = 0.0;
   evaluations_ += static_cast<std::int64_t>(updated_.size());
 }
 

@@ -71,9 +71,14 @@ class LazyPhi {
   std::int64_t evaluations() const { return evaluations_; }
 
  private:
+  // The full rows as a source of the one pair loop (engine/pair_loop.hpp).
+  PairSource rows(const State& s) const;
+  // φ_i of grains[0 .. count) (null: grains 0 .. count) from their full rows into phi.
+  void phi_of(const State& s, const std::uint32_t* grains, std::size_t count, double* phi,
+              const Geometry& g) const;
   template <bool Table>
-  double lens_sum(const State& s, std::size_t i, const kernels::LensPhi<Table>& lens) const;
-  double phi_of(const State& s, std::size_t i, const Geometry& g) const;
+  void phi_of_rows(const State& s, const std::uint32_t* grains, std::size_t count, double* phi,
+                   const kernels::LensPhi<Table>& lens, const Geometry& g) const;
   void evaluate_half(const State& s, double* phi, const Geometry& g, const PairSource& half);
 
   double tolerance_ = 0;

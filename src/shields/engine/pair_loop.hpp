@@ -206,9 +206,11 @@ struct EnergyPass {
 };
 
 // Per-grain force-moment tensor M^i = (1/r_i) Σ_j F^ij ⊗ b^ij (r_i grain radius, b^ij the branch
-// vector from i's centre to the contact point), components xx, xy, yx, yy: every law's force on
-// the pair at the contact point the laws report, then the per-grain part (terms.add_moment: the
-// wall's contact below the grain).
+// vector from i's centre to the contact point), components xx, xy, yx, yy: each law's force on the
+// pair at the contact point that law reports, then the per-grain part (terms.add_moment: the
+// wall's contact below the grain). Laws in a row of the list that report the same contact point
+// (the contact, friction and cohesion all act where the centre line splits as D_i : D_j) have
+// their forces summed first and one moment added; a law acting elsewhere adds its own moment.
 template <class Terms, class... Laws>
 struct MomentPass {
   const Terms& terms;
@@ -218,11 +220,22 @@ struct MomentPass {
 
   void begin_row(std::size_t, int) {}
   void pair(const kernels::PairGeometry& g) {
+    Point at{};
+    std::apply([&](const auto&... law) { (add(law, g, at), ...); }, laws);
+    flush(g, at);
+  }
+  void end_row(std::size_t i) { terms.add_moment(i, m[i]); }
+
+ private:
+  // The summed force of the laws acting at one contact point (arm: kernels/pair.hpp).
+  struct Point {
     double fx = 0, fy = 0, arm = 0;
     bool acts = false;
-    std::apply([&](const auto&... law) { (add(law, g, fx, fy, arm, acts), ...); }, laws);
-    if (!acts) return;
-    const double wi = arm, wj = 1.0 - wi;
+  };
+  void flush(const kernels::PairGeometry& g, const Point& at) const {
+    if (!at.acts) return;
+    const double fx = at.fx, fy = at.fy;
+    const double wi = at.arm, wj = 1.0 - wi;
     const double bix = -wi * g.dx, biy = -wi * g.dy;  // branch vector of i
     const double bjx = wj * g.dx, bjy = wj * g.dy;    // branch vector of j (force on j is -F)
     const double inv_ri = 2.0 / diameter[g.si], inv_rj = 2.0 / diameter[g.sj];
@@ -237,21 +250,21 @@ struct MomentPass {
     mj[2] += inv_rj * (-fy) * bjx;
     mj[3] += inv_rj * (-fy) * bjy;
   }
-  void end_row(std::size_t i) { terms.add_moment(i, m[i]); }
-
- private:
   template <class L>
-  static void add(const L& law, const kernels::PairGeometry& g, double& fx, double& fy,
-                  double& arm, bool& acts) {
+  void add(const L& law, const kernels::PairGeometry& g, Point& at) const {
     if constexpr ((L::provides & kernels::kForce) != 0) {
       static_assert((L::provides & kernels::kBranch) != 0,
                     "a pair law with a force says where it acts (kernels/pair.hpp, kBranch)");
       kernels::PairTerms t;
       if (!law.template evaluate<kernels::kForce | kernels::kBranch>(g, t)) return;
-      fx += t.fx;
-      fy += t.fy;
-      arm = t.arm;
-      acts = true;
+      if (at.acts && t.arm != at.arm) {  // another contact point: the moment of the ones before
+        flush(g, at);
+        at = Point{};
+      }
+      at.fx += t.fx;
+      at.fy += t.fy;
+      at.arm = t.arm;
+      at.acts = true;
     }
   }
 };

@@ -126,7 +126,7 @@ class Simulation {
   std::vector<GrainMoment> grain_moments() const;
 
   const NeighborList& neighbor_list() const { return list_; }
-  // Whether φ uses the fast lens tables (false: the closed form; SHIELDS_LENS=exact).
+  // Whether φ uses the fast lens tables (false: the closed form; model.lens = "exact").
   bool uses_lens_tables() const { return ff_.use_lens_table; }
 
   // For tests: switch gravity off (its acceleration in units of g').

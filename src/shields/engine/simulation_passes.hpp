@@ -201,7 +201,11 @@ void Simulation::with_pair_config(Fn&& fn, bool with_phi) const {
 template <class Config, class Sink, class Fn>
 void Simulation::with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn) {
   const auto finish = grain_finish<Config>();
-  ForcePass pass(sink, finish, defer_end, laws_of(typename Config::laws{}));
+  auto laws = laws_of(typename Config::laws{});
+  // The force pass of a step advances the tangential springs (kAdvance): writable here alone.
+  if constexpr (Config::friction)
+    std::get<kernels::TangentialContact>(laws).advance = bed_.history.pairs();
+  ForcePass pass(sink, finish, defer_end, std::move(laws));
   fn(pass);
 }
 

@@ -31,7 +31,7 @@ struct LensPhi {
     }
   }
 
-  // The lens area grain i's φ circle sees (one side: φ of one grain over its full row).
+  // The lens area grain i's φ circle sees (kOneSide: φ of one grain over its full row).
   double area_i(const PairGeometry& g) const {
     if constexpr (Table) return table[g.p](g.r2);
     else return lens_area(radius[g.si], half_d[g.sj], std::sqrt(g.r2));
@@ -40,7 +40,8 @@ struct LensPhi {
   template <unsigned Need>
   bool evaluate(const PairGeometry& g, PairTerms& t) const {
     if (!(g.r2 < range2[g.p])) return false;
-    if constexpr ((Need & kPhi) != 0) areas(g, t.phi_i, t.phi_j);
+    if constexpr ((Need & kPhi) != 0 && (Need & kOneSide) != 0) t.phi_i = area_i(g);
+    else if constexpr ((Need & kPhi) != 0) areas(g, t.phi_i, t.phi_j);
     return true;
   }
 };

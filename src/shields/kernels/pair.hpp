@@ -37,6 +37,8 @@ enum PairPart : unsigned {
   kBranch = 16,  // the contact point (force moments)
   kContact = 32, // provides only: an acting pair counts as a contact
   kAdvance = 64, // need only: the force pass of the engine (a law with history updates it)
+  kOneSide = 128, // need only: a pass over full rows (each pair in both grains' rows) wants i's
+                  // part alone (phi_i, not phi_j)
 };
 
 // One law's contribution to a pair.

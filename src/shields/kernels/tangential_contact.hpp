@@ -15,7 +15,10 @@ struct TangentialContact {
   const double* vx = nullptr;  // half-step velocities and spins (the force pass of a step)
   const double* vy = nullptr;
   const double* omega = nullptr;
-  TangentialHistory* history = nullptr;  // one entry per list slot
+  const TangentialHistory* history = nullptr;  // one entry per list slot
+  // The same store, writable: set for the force pass of a step (kAdvance) alone, which advances
+  // the springs; null in the passes that only read them.
+  TangentialHistory* advance = nullptr;
   double dt = 0;  // step the springs advance by; 0: reuse each contact's stored force
   double K = 0;
   double d[4] = {}, d2[4] = {}, arm[4] = {};  // D_ij, D_ij², a_i / r = D_i / (D_i + D_j)
@@ -26,9 +29,13 @@ struct TangentialContact {
   // the engine) an open contact forgets its spring, and with dt > 0 the spring advances.
   template <unsigned Need>
   bool evaluate(const PairGeometry& g, PairTerms& t) const {
-    TangentialHistory& h = history[g.slot];
+    // The force pass reads the spring through the store it writes (one pointer, as the others read).
+    const TangentialHistory* store;
+    if constexpr ((Need & kAdvance) != 0) store = advance;
+    else store = history;
+    const TangentialHistory& h = store[g.slot];
     if (!(g.r2 < d2[g.p])) {
-      if constexpr ((Need & kAdvance) != 0) h = {};
+      if constexpr ((Need & kAdvance) != 0) advance[g.slot] = {};
       return false;
     }
     if constexpr ((Need & kEnergy) != 0) t.energy = tangential_energy(law[g.p], h.spring);
@@ -42,7 +49,7 @@ struct TangentialContact {
                                                 omega[g.i], ai, omega[g.j], aj);
           const TangentialResult res =
               tangential_step(law[g.p], contact_force(K, d[g.p], r), vt, h.spring, dt);
-          h = {res.spring, res.force};
+          advance[g.slot] = {res.spring, res.force};
           f = res.force;
         }
       }

@@ -105,6 +105,7 @@ Model Model::from_params(const ParamSet& p) {
                                            {"mean", ReferenceDiameter::Mean}});
   m.phi_wall = lookup<PhiWall>(p, "model.phi_wall",
                                {{"empty", PhiWall::Empty}, {"exclude", PhiWall::Exclude}});
+  m.lens = lookup<Lens>(p, "model.lens", {{"table", Lens::Table}, {"exact", Lens::Exact}});
   m.fluid_profile = make_law<kernels::FluidProfiles>(p, "model.fluid_profile");
   m.drag_law = make_law<kernels::DragLaws>(p, "model.drag_law");
   m.a_thresh = p.real("model.a_thresh");
@@ -139,6 +140,7 @@ Model Model::from_params(const ParamSet& p) {
     sp.phi_area = std::numbers::pi * sp.phi_radius * sp.phi_radius;
   }
   m.pair_laws = kernels::OptionalPairLaws::make(p, diameters);
+  require_rotation_for_torques(m.pair_laws, m.frictional());
   // A cohesive pair at rest overlaps F_c/K of its contact distance (F_c = Bo m_s g', m_s g' = 1),
   // and a grain pulled by its neighbours in a bed several times that: beyond a few percent the
   // bed is no longer a packing of grains (docs/model.md "Cohesion").

@@ -5,9 +5,13 @@
 #include <string_view>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <tuple>
+#include <type_traits>
 #include <variant>
 
+#include "shields/base/error.hpp"
 #include "shields/kernels/drag.hpp"
 #include "shields/kernels/fluid.hpp"
 #include "shields/kernels/pair_laws.hpp"
@@ -18,6 +22,7 @@ namespace shields {
 enum class ReferenceDiameter { Small, Mean };
 enum class PhiWall { Empty, Exclude };
 enum class WallFriction { Infinite, Coulomb };
+enum class Lens { Table, Exact };
 
 inline constexpr int small_species = 0;
 inline constexpr int large_species = 1;
@@ -75,6 +80,7 @@ struct Model {
   PhiWall phi_wall = PhiWall::Empty;
   // φ_i re-evaluated only when its bound passes this (0: every step; docs/model.md §4).
   double phi_tolerance = 0;
+  Lens lens = Lens::Table;  // the lens areas of φ: fitted tables or the closed form (model.lens)
   kernels::FluidProfile fluid_profile;  // registry kernels/fluid.hpp (model.fluid_profile)
   kernels::DragLaw drag_law;           // registry kernels/drag.hpp (model.drag_law)
   double a_thresh = 0;
@@ -165,5 +171,27 @@ struct Model {
         fluid_profile);
   }
 };
+
+// Refuses an optional pair law of the model that gives torques (provides kernels::kTorque) where
+// the grains do not rotate: the engine keeps torques and spins only with friction (model.friction
+// > 0, engine/friction.cpp), so such a law runs only beside it (docs/model.md, "The pair-law
+// contract"). Throws shields::Error naming the law.
+template <class... Laws>
+void require_rotation_for_torques(const std::tuple<std::optional<Laws>...>& laws, bool rotates) {
+  std::string refused;
+  std::apply(
+      [&](const auto&... law) {
+        auto check = [&](const auto& l) {
+          using L = std::decay_t<decltype(*l)>;
+          if constexpr ((L::provides & kernels::kTorque) != 0)
+            if (l && !rotates && refused.empty()) refused = L::name;
+        };
+        (check(law), ...);
+      },
+      laws);
+  if (!refused.empty())
+    throw Error("the pair law '" + refused + "' gives torques, but the grains rotate only with "
+                "friction: set model.friction > 0, or switch the law off");
+}
 
 }  // namespace shields

@@ -117,6 +117,11 @@ void model_rows(std::vector<ParamSpec>& t) {
                    "drag then sees u_i within a relative b·tolerance; needs phi_wall = empty and "
                    "an f(φ) fluid law",
                    "docs/model.md §4"), "all"));
+  t.push_back(choice("model", "lens", "table", {"table", "exact"},
+                     "lens areas of φ: table (fitted tables, within ~1e-13 of the closed form; "
+                     "the closed form where a table misses its target) or exact (the closed form "
+                     "everywhere; slower)",
+                     "docs/model.md §4"));
   t.push_back(measured(choice("model", "fluid_profile", "exponential", kernels::FluidProfiles::names(),
                      laws_doc<kernels::FluidProfiles>("fluid velocity profile"),
                      "docs/model.md"), "all"));

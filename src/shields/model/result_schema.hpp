@@ -47,7 +47,7 @@ inline const std::vector<ResultField>& result_schema() {
       {"b", "REAL", "1", "all", "", "fluid-profile steepness b"},
       {"reynolds", "REAL", "1", "all", "reynolds", "particle Reynolds number Re_p = rep_factor Θ / Γ²"},
       {"lens", "TEXT", "-", "all", "",
-       "lens areas of φ: table (the fast tables) or exact (the closed form, SHIELDS_LENS=exact)"},
+       "lens areas of φ: table (the fast tables) or exact (the closed form: model.lens = exact)"},
     };
     // Each protocol's own results, from its row (model/protocol_table.hpp), in the table's order.
     for (const auto& e : protocol_registry)
