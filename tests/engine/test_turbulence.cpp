@@ -12,7 +12,7 @@
 #include "shields/engine/eddies.hpp"
 #include "shields/engine/placement.hpp"
 #include "shields/engine/simulation.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 using namespace shields;
 

@@ -8,7 +8,7 @@
 #include <variant>
 
 #include "shields/kernels/tangential_contact.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(SHIELDS_NO_CLONES)
 #define SHIELDS_CLONES_AVX2 __attribute__((target_clones("avx2", "default")))

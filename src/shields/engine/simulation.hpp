@@ -141,7 +141,7 @@ class Simulation {
   std::vector<GrainMoment> grain_moments() const;
 
   const NeighborList& neighbor_list() const { return list_; }
-  // Whether φ uses the fast lens tables (false: the closed form; SHIELDS_LENS=exact).
+  // Whether φ uses the fast lens tables (false: the closed form; model.lens = "exact").
   bool uses_lens_tables() const { return ff_.use_lens_table; }
 
   // A custom force per grain (docs/python.md, "Custom forces"), internal order: added to the

@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 
 #include "shields/engine/state_check.hpp"
-#include "shields/model/error.hpp"
+#include "shields/base/error.hpp"
 #include "shields/model/options.hpp"
 #include "shields/model/protocol_table.hpp"
 #include "shields/run/run_loop.hpp"

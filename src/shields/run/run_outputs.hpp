@@ -14,7 +14,7 @@
 #include "shields/model/observables.hpp"
 #include "shields/model/params.hpp"
 #include "shields/run/run.hpp"
-#include "shields/trajectory/durable_file.hpp"
+#include "shields/base/durable_file.hpp"
 
 namespace shields {
 
