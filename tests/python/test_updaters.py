@@ -127,6 +127,8 @@ def test_a_custom_force_callable_resumes_bit_for_bit_and_only_with_itself(dilute
             shields.resume(tmp_path / "parts", quiet=True, **give)
     p = cli("run", "--resume", tmp_path / "parts", "-q", check=False)
     assert p.returncode == 2 and "resumes only with the same" in p.stderr
+    with pytest.raises(shields.Error, match="a run with a custom force.*shields.resume"):
+        shields.Simulation.from_checkpoint(tmp_path / "parts" / "checkpoint.bin")
     done = shields.resume(tmp_path / "parts", quiet=True, custom_force=(7, push),
                           log={"top": lambda s: s.positions[:, 1].max()})
     assert done.exit_code == 0

@@ -143,6 +143,13 @@ class PySimulation {
   static std::unique_ptr<PySimulation> from_checkpoint(const std::string& path) {
     py::gil_scoped_release release;
     CheckpointedRun c = read_run_checkpoint(path);
+    // A run driven by a custom force is that force's run: a Simulation, which has none, would
+    // continue another bed's motion (docs/python.md, "Custom forces").
+    if (c.checkpoint.has_section("operations") &&
+        c.checkpoint.section("operations").get<std::int64_t>("force_every") >= 0)
+      throw Error("Simulation.from_checkpoint: '" + path +
+                  "' is the checkpoint of a run with a custom force, which a Simulation does not "
+                  "apply; continue it with shields.resume(DIR, custom_force=...)");
     return std::make_unique<PySimulation>(
         RunSetup{std::move(c.params), std::move(c.sim), nullptr});
   }
