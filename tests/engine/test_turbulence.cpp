@@ -281,3 +281,17 @@ TEST(Turbulence, SteppedRunKeepsItsListsComplete) {
   for (std::size_t i = 0; i < pa.size(); ++i)
     EXPECT_NEAR(by_id[static_cast<std::size_t>(b.state().id[i])], pb[i], 1e-12) << i;
 }
+
+// A list built at positions its grains are not sorted for would lose pairs: refused. (The
+// restore constructor is for a checkpoint's list positions; a changed state is sorted afresh.)
+TEST(Turbulence, AListAtPositionsOutOfCellOrderIsRefused) {
+  const Model m = test::model_with({"system.n=120", "system.width=12", "system.seed=5",
+                                    "model.theta=0.5", "model.gamma=0.25",
+                                    "turbulence.fluctuations=random_walk",
+                                    "turbulence.intensity=0.25", "turbulence.eddy_lifetime=0.5"});
+  Simulation a(m, random_placement(m));
+  for (int k = 0; k < 500; ++k) a.step();
+  EXPECT_THROW(Simulation(m, a.state(), a.state().x, a.state().y, a.step_count()), Error);
+  EXPECT_NO_THROW(Simulation(m, a.state(), a.neighbor_list().x_ref(), a.neighbor_list().y_ref(),
+                             a.step_count()));
+}

@@ -1,5 +1,6 @@
 #include "shields/engine/neighbors.hpp"
 #include "shields/engine/periodic.hpp"
+#include "shields/base/error.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -80,6 +81,12 @@ void NeighborList::build(const std::vector<double>& x, const std::vector<double>
   const std::size_t n = x.size();
   keys_.resize(n);
   for (std::size_t i = 0; i < n; ++i) keys_[i] = grid.key(x[i], y[i]);
+  // The rows below find a cell's grains as one contiguous run: grains out of cell order at these
+  // positions would lose pairs without a sign (cell_order sorts them; a restored list is built at
+  // the positions its grains were sorted for).
+  if (!std::is_sorted(keys_.begin(), keys_.end()))
+    throw Error("neighbour list: the grains are not in the cell order of the positions it is "
+                "built at (sort them with NeighborList::cell_order first)");
 
   occupied_cells(keys_, cell_key_, cell_begin_);
 
