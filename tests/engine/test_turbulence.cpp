@@ -264,16 +264,29 @@ TEST(Turbulence, ParametersAreChecked) {
   EXPECT_THROW(test::model_with({"turbulence.intensity=-0.1"}), Error);
 }
 
+namespace {
+
+// A bed whose grains move fast relative to each other: 500 steps under strong fluctuations.
+Model fast_bed_model() {
+  return test::model_with({"system.n=120", "system.width=12", "system.seed=5", "model.theta=0.5",
+                           "model.gamma=0.25", "turbulence.fluctuations=random_walk",
+                           "turbulence.intensity=0.25", "turbulence.eddy_lifetime=0.5"});
+}
+Simulation fast_bed(const Model& m) {
+  Simulation a(m, random_placement(m));
+  for (int k = 0; k < 500; ++k) a.step();
+  return a;
+}
+
+}  // namespace
+
 // The lists stay complete under the fluctuations (grains that move fast relative to each other):
 // φ of a stepped run is φ of its positions in a simulation built afresh from them.
 TEST(Turbulence, SteppedRunKeepsItsListsComplete) {
-  const Model m = test::model_with({"system.n=120", "system.width=12", "system.seed=5",
-                                    "model.theta=0.5", "model.gamma=0.25",
-                                    "turbulence.fluctuations=random_walk",
-                                    "turbulence.intensity=0.25", "turbulence.eddy_lifetime=0.5"});
-  Simulation a(m, random_placement(m));
-  for (int k = 0; k < 500; ++k) a.step();
-  const std::vector<double> pa = a.phi();
+  const Model m = fast_bed_model();
+  const Simulation a = fast_bed(m);
+  Simulation stepped = a;
+  const std::vector<double> pa = stepped.phi();
   Simulation b(m, a.state());  // sorted afresh: rows by id
   const std::vector<double>& pb = b.phi();
   std::vector<double> by_id(pa.size());
@@ -285,12 +298,8 @@ TEST(Turbulence, SteppedRunKeepsItsListsComplete) {
 // A list built at positions its grains are not sorted for would lose pairs: refused. (The
 // restore constructor is for a checkpoint's list positions; a changed state is sorted afresh.)
 TEST(Turbulence, AListAtPositionsOutOfCellOrderIsRefused) {
-  const Model m = test::model_with({"system.n=120", "system.width=12", "system.seed=5",
-                                    "model.theta=0.5", "model.gamma=0.25",
-                                    "turbulence.fluctuations=random_walk",
-                                    "turbulence.intensity=0.25", "turbulence.eddy_lifetime=0.5"});
-  Simulation a(m, random_placement(m));
-  for (int k = 0; k < 500; ++k) a.step();
+  const Model m = fast_bed_model();
+  const Simulation a = fast_bed(m);
   EXPECT_THROW(Simulation(m, a.state(), a.state().x, a.state().y, a.step_count()), Error);
   EXPECT_NO_THROW(Simulation(m, a.state(), a.neighbor_list().x_ref(), a.neighbor_list().y_ref(),
                              a.step_count()));
