@@ -195,6 +195,22 @@ TEST(ParamParsing, TomlSetsValuesWithIntegersAcceptedForReals) {
   EXPECT_FALSE(set.explicitly_set("system.seed"));
 }
 
+// A TOML list of names where a parameter takes names (output.timeseries_columns) is read as the
+// space-separated string; a list of names where reals are expected, or a mixed list, is refused.
+TEST(ParamParsing, AListOfNamesIsTheStringOfTheNames) {
+  const ParamSet set = ParamSet::from_toml_string(
+      "[output]\ntimeseries_columns = [\"mean_vx\", \"kinetic_energy\"]\n", "t.toml");
+  EXPECT_EQ(set.string("output.timeseries_columns"), "mean_vx kinetic_energy");
+  const std::string reals = error_of([] {
+    ParamSet::from_toml_string("[output]\nprofile_times = [\"a\"]\n", "t.toml");
+  });
+  EXPECT_TRUE(contains(reals, "output.profile_times")) << reals;
+  const std::string mixed = error_of([] {
+    ParamSet::from_toml_string("[output]\ntimeseries_columns = [\"a\", 1]\n", "t.toml");
+  });
+  EXPECT_TRUE(contains(mixed, "a list of reals or a list of names")) << mixed;
+}
+
 TEST(ParamParsing, ErrorsNameTheFileLineAndParameter) {
   std::string e = error_of([] { ParamSet::from_toml_string("[system]\n\nwidht = 3\n", "c.toml"); });
   EXPECT_TRUE(contains(e, "c.toml:3")) << e;

@@ -244,8 +244,9 @@ void output_rows(std::vector<ParamSpec>& t) {
   t.push_back(real("output", "timeseries_interval", 1.0, "tau_s", 0, inf, true,
                    "interval between rows of timeseries.csv", "docs/formats.md"));
   t.push_back(text("output", "timeseries_columns", "",
-                   "the columns of timeseries.csv after t, by name (comma- or space-separated; "
-                   "'default' stands for the default ones); empty: the default columns",
+                   "the columns of timeseries.csv after t, by name (comma- or space-separated, "
+                   "or a TOML list of names; 'default' stands for the default ones); empty: the "
+                   "default columns",
                    "docs/formats.md"));
   t.push_back(real("output", "profile_interval", 0.0, "tau_s", 0, inf, false,
                    "interval between profile snapshots (0: none besides profile_times and the end)",

@@ -96,10 +96,19 @@ ParamValue param_value_from_toml(const toml::node& val, const std::string& name,
   if (auto d = val.value_exact<double>()) return *d;
   if (auto s = val.value_exact<std::string>()) return *s;
   if (auto arr = val.as_array()) {
+    // A list of names (output.timeseries_columns = ["t", "mean_vx"]) is the string of the names,
+    // space-separated: the form a string parameter that takes names reads.
+    if (!arr->empty() && arr->is_homogeneous(toml::node_type::string)) {
+      std::string names;
+      for (const auto& el : *arr) names += (names.empty() ? "" : " ") + *el.value<std::string>();
+      return names;
+    }
     std::vector<double> list;
     for (const auto& el : *arr) {
       auto x = el.value<double>();
-      if (!x) throw Error(fmt::format("{}: {}: expected a list of reals", where, name));
+      if (!x)
+        throw Error(fmt::format("{}: {}: expected a list of reals or a list of names", where,
+                                name));
       list.push_back(*x);
     }
     return list;
