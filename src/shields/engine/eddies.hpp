@@ -40,19 +40,22 @@ class Eddies {
     }
   }
   // The eddies that have ended by time t are renewed (a lifetime shorter than the step renews
-  // once a step). Returns whether any was.
-  template <class Lifetime>
-  bool renew(const std::vector<std::int64_t>& ids, double t, Lifetime&& lifetime) {
-    bool any = false;
+  // once a step), each then announced to renewed(i).
+  template <class Lifetime, class Renewed>
+  void renew(const std::vector<std::int64_t>& ids, double t, Lifetime&& lifetime,
+             Renewed&& renewed) {
     for (std::size_t i = 0; i < ids.size(); ++i) {
       if (end_[i] > t) continue;
       ++index_[i];
       draw(i, ids[i]);
-      const double next = end_[i] + lifetime(i);
-      end_[i] = next > t ? next : t + lifetime(i);
-      any = true;
+      const double life = lifetime(i), next = end_[i] + life;
+      end_[i] = next > t ? next : t + life;
+      renewed(i);
     }
-    return any;
+  }
+  template <class Lifetime>
+  void renew(const std::vector<std::int64_t>& ids, double t, Lifetime&& lifetime) {
+    renew(ids, t, lifetime, [](std::size_t) {});
   }
   // The grains were reordered: grain k now is grain order[k] before.
   void permute(const std::vector<std::uint32_t>& order);

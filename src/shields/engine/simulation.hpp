@@ -289,6 +289,7 @@ class Simulation {
   double eddy_lifetime(std::size_t i) const;
   void start_eddies();
   void renew_eddies();
+  void refresh_fluctuation(std::size_t i);
   void refresh_fluctuations();
   using FirstHalf = double (Simulation::*)(std::size_t, std::size_t, double, bool);
   using SecondHalf = void (Simulation::*)(std::size_t, std::size_t, double, Partial&);

@@ -26,4 +26,13 @@ struct State {
   State sorted_by_id() const;
 };
 
+// For each row k of `to`, the row of `from` that holds the same grain (ids 0 .. n-1 each once in
+// both, as the engine keeps them): per-grain values follow their grains across a re-sort.
+inline std::vector<std::size_t> rows_of_same_grains(const State& from, const State& to) {
+  std::vector<std::size_t> at(from.size()), rows(to.size());
+  for (std::size_t i = 0; i < from.size(); ++i) at[static_cast<std::size_t>(from.id[i])] = i;
+  for (std::size_t k = 0; k < to.size(); ++k) rows[k] = at[static_cast<std::size_t>(to.id[k])];
+  return rows;
+}
+
 }  // namespace shields

@@ -31,21 +31,23 @@ void Simulation::start_eddies() {
   eddies_.start(bed_.state.id, time(), [this](std::size_t i) { return eddy_lifetime(i); });
 }
 
+// The other grains' u'_i are those of the last second half (or refresh), at the same σ_i.
 void Simulation::renew_eddies() {
-  if (eddies_.renew(bed_.state.id, time(), [this](std::size_t i) { return eddy_lifetime(i); }))
-    refresh_fluctuations();
+  eddies_.renew(
+      bed_.state.id, time(), [this](std::size_t i) { return eddy_lifetime(i); },
+      [this](std::size_t i) { refresh_fluctuation(i); });
+}
+
+void Simulation::refresh_fluctuation(std::size_t i) {
+  const double sigma = eddy_sigma(bed_.state.y[i], bed_.fluid_u[i]);
+  bed_.fluct_x[i] = sigma * eddies_.xi_x()[i];
+  bed_.fluct_y[i] = sigma * eddies_.xi_y()[i];
 }
 
 void Simulation::refresh_fluctuations() {
   const std::size_t n = bed_.state.size();
   if (eddies_.index().size() != n) return;  // the constructor starts them after its first sort
-  const double* xi_x = eddies_.xi_x();
-  const double* xi_y = eddies_.xi_y();
-  for (std::size_t i = 0; i < n; ++i) {
-    const double sigma = eddy_sigma(bed_.state.y[i], bed_.fluid_u[i]);
-    bed_.fluct_x[i] = sigma * xi_x[i];
-    bed_.fluct_y[i] = sigma * xi_y[i];
-  }
+  for (std::size_t i = 0; i < n; ++i) refresh_fluctuation(i);
 }
 
 void Simulation::restore_eddies(std::vector<std::int64_t> index, std::vector<double> end) {
@@ -57,15 +59,12 @@ void Simulation::restore_eddies(std::vector<std::int64_t> index, std::vector<dou
 void Simulation::take_eddies_of(const Simulation& other) {
   const Eddies* e = other.eddies();
   if (!model_.turbulence.on || !e) return;
-  const std::size_t n = bed_.state.size();
-  std::vector<std::size_t> at(n);
-  for (std::size_t i = 0; i < n; ++i) at[static_cast<std::size_t>(other.state().id[i])] = i;
-  std::vector<std::int64_t> index(n);
-  std::vector<double> end(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t j = at[static_cast<std::size_t>(bed_.state.id[k])];
-    index[k] = e->index()[j];
-    end[k] = e->end()[j];
+  const auto rows = rows_of_same_grains(other.state(), bed_.state);
+  std::vector<std::int64_t> index(rows.size());
+  std::vector<double> end(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    index[k] = e->index()[rows[k]];
+    end[k] = e->end()[rows[k]];
   }
   restore_eddies(std::move(index), std::move(end));
 }

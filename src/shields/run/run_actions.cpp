@@ -115,14 +115,11 @@ void RunLoop::change_state(const StateChange& c) {
       fresh.restore_fluid(f->face_velocity(), f->cell_solid_fraction(), f->face_drag(),
                           f->applied_stress());
     if (!sim_.custom_force_x().empty()) {  // by grain id: a move re-sorts the grains
-      const std::size_t n = fresh.state().size();
-      std::vector<std::size_t> at(n);
-      for (std::size_t i = 0; i < n; ++i) at[static_cast<std::size_t>(sim_.state().id[i])] = i;
-      std::vector<double> fx(n), fy(n);
-      for (std::size_t k = 0; k < n; ++k) {
-        const std::size_t j = at[static_cast<std::size_t>(fresh.state().id[k])];
-        fx[k] = sim_.custom_force_x()[j];
-        fy[k] = sim_.custom_force_y()[j];
+      const auto rows = rows_of_same_grains(sim_.state(), fresh.state());
+      std::vector<double> fx(rows.size()), fy(rows.size());
+      for (std::size_t k = 0; k < rows.size(); ++k) {
+        fx[k] = sim_.custom_force_x()[rows[k]];
+        fy[k] = sim_.custom_force_y()[rows[k]];
       }
       fresh.set_custom_force(std::move(fx), std::move(fy));
     }
