@@ -201,3 +201,26 @@ TEST(FluidCoupling, ThreadedCoupledRunIsReproducibleAndMatchesOneThread) {
   for (std::size_t k = 0; k < u1.size(); ++k)
     ASSERT_NEAR(u1[k], u2[k], 1e-8 * (1 + std::abs(u1[k])));
 }
+
+// With turbulent fluctuations the column takes −b_i (u + u'_x − v_x) from each grain at the
+// update, from the u'_i of that moment; the grains then feel u'_i of the new column's shear, so
+// the exchange is exact up to that refresh: with the linear law the grain-borne stress the column
+// took and the drag the grains feel after the update agree to 0.2 % of τ (measured 0.02 %; a
+// column blind to u' would miss Σ B_i u'_x,i / W, 13 % of τ here), and the fluid's momentum
+// budget holds exactly (docs/model.md "Turbulent fluctuations").
+TEST(FluidCoupling, FluctuatingDragIsTheColumnsUpToTheRefreshOfSigma) {
+  const Model m = coupled({"fluid.update_interval=7", "turbulence.fluctuations=random_walk"});
+  Simulation sim(m, random_placement(m));
+  for (int k = 0; k < 7 * 40; ++k) sim.step();  // ends on an update
+  const FluidColumn* f = sim.fluid_column();
+  const State& s = sim.state();
+  double drag_sum = 0, fluct = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    drag_sum += sim.drag_force_x(i);
+    fluct += std::abs(sim.fluctuation_x()[i]);
+  }
+  ASSERT_GT(fluct, 0.0);
+  EXPECT_NEAR(f->grain_stress_above(0), drag_sum / s.width, 2e-3 * m.fluid.stress);
+  for (std::size_t c = 0; c < f->params().cells; ++c)
+    ASSERT_NEAR(f->fluid_stress(c) + f->grain_stress_above(c + 1), m.fluid.stress, 1e-10) << c;
+}
