@@ -41,6 +41,23 @@ TEST(SweepCost, ProtocolAIsNTimesTmaxOverDtAtTheMobileRate) {
   EXPECT_DOUBLE_EQ(c.static_time, 0.0);
 }
 
+TEST(SweepCost, ABedSettlingAtThetaZeroIsCostedToItsRecordedSettlingTimeNotToTmax) {
+  // max(60, 20 / Γ) τ_s (docs/sweep.md, Costs), never beyond t_max.
+  auto mobile_time = [](const char* gamma, const char* t_max) {
+    const auto runs = expand_plan(parse(std::string("[model]\ntheta = 0.0\ngamma = ") + gamma +
+                                        "\n[run]\nprotocol = \"A\"\nt_max = " + t_max + "\n"));
+    return estimate_run(runs[0].config, kRates).mobile_time;
+  };
+  EXPECT_DOUBLE_EQ(mobile_time("0.1", "1000.0"), 200.0);
+  EXPECT_DOUBLE_EQ(mobile_time("0.25", "1000.0"), 80.0);
+  EXPECT_DOUBLE_EQ(mobile_time("1.0", "1000.0"), 60.0);
+  EXPECT_DOUBLE_EQ(mobile_time("0.1", "150.0"), 150.0);
+  // Θ > 0 keeps the bound t_max: whether the bed stops is what the run finds out.
+  const auto runs = expand_plan(parse("[model]\ntheta = 0.3\ngamma = 0.1\n[run]\nprotocol = \"A\"\n"
+                                      "t_max = 1000.0\n"));
+  EXPECT_DOUBLE_EQ(estimate_run(runs[0].config, kRates).mobile_time, 1000.0);
+}
+
 TEST(SweepCost, ProtocolBRampsAtTheStaticRateAndRelaxesAndHoldsAtTheMobileRate) {
   const auto runs = expand_plan(parse(
       "[system]\nn = 40\nwidth = 10.0\n[run]\nprotocol = \"B\"\ntheta_start = 0.1\n"

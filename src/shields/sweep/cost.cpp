@@ -25,10 +25,22 @@ namespace {
 // check windows and final hold, median 76 (docs/sweep.md, Costs).
 constexpr double kRelaxationPerEfold = 75.0;  // τ_s
 
+// Settling at Θ = 0 (protocol A, the first step of the onset chains and the Θ = 0 runs of the
+// cessation plans): a bed comes to rest within max(kSettleMin, kSettleOverGamma / Γ) τ_s, not at
+// t_max. The medium and small reproduction runs (b = 4, N = 200) spent 200 τ_s on average at
+// Γ = 0.1, 90 at Γ = 0.24 and 0.25, 57–60 at Γ = 0.5 ... 2 (docs/sweep.md, Costs).
+constexpr double kSettleOverGamma = 20.0;  // τ_s · Γ
+constexpr double kSettleMin = 60.0;        // τ_s
+
 // Simulated time of one run at the static and at the mobile rate (see RunCost).
 std::pair<double, double> protocol_times(const ParamSet& config, const Model& model) {
   const std::string protocol = config.string("run.protocol");
   const double t_max = config.real("run.t_max");
+  if (protocol == "A" && config.real("model.theta") == 0.0) {
+    const double gamma = config.real("model.gamma");
+    const double settle = gamma > 0 ? std::max(kSettleMin, kSettleOverGamma / gamma) : t_max;
+    return {0.0, std::min(t_max, settle)};
+  }
   if (protocol != "B") return {0.0, t_max};
   double theta0 = config.real("run.theta_start");
   if (theta0 <= 0) theta0 = config.real("model.theta");
@@ -89,14 +101,16 @@ double wall_seconds_on(const PlanCost& cost, int cores) {
 }
 
 Throughput recorded_throughput() {
-  // Whole `shields run` processes (observers and outputs included), CPU time from /usr/bin/time,
-  // Release build, the 2-core development container shared with other builds; b = 4, Γ = 0.25,
-  // N = 400, W = 50: protocol A at Θ = 1 for 30 τ_s from a random placement (38198 steps in 1.34
-  // CPU s), and protocol B ramping a settled bed from Θ = 0.005 to 0.05 with 10 t_c windows
-  // (93135 steps in 2.95 CPU s). docs/sweep.md, Costs.
-  return {1.26e7, 1.14e7,
-          "recorded: whole shields run processes on the development container (docs/sweep.md, "
-          "Costs); --rates or --rates-from for another machine"};
+  // The medium and small reproduction sweeps' catalogs, SUM(n · steps) / SUM(cpu_seconds) per
+  // plan and protocol (whole `shields run` processes, observers and outputs included, CPU time of
+  // user and system, Release build, the 2-core development container with nice 19 beside builds
+  // and tests; b = 4, N = 200): 1.43e7 ... 1.82e7 particle-steps per core-second over ten groups
+  // (protocol A settling, A at Θ > 0, B), median 1.6e7; the runs do not separate the ramps at
+  // rest from the motion, and the bench beds run them at the same rate (docs/performance.md).
+  // docs/sweep.md, Costs.
+  return {1.6e7, 1.6e7,
+          "recorded: whole shields run processes of the reproduction sweeps on the development "
+          "container (docs/sweep.md, Costs); --rates or --rates-from for another machine"};
 }
 
 Throughput parse_throughput(const std::string& text) {
@@ -163,7 +177,8 @@ Throughput throughput_from_bench_json(const std::string& path) {
 std::string format_costs(const std::vector<PlanCost>& plans, const Throughput& rates,
                          const std::vector<int>& cores) {
   std::string out = fmt::format(
-      "# cost estimate: protocol A runs for t_max (an upper bound: beds that stop end earlier), "
+      "# cost estimate: protocol A runs for t_max (an upper bound: beds that stop end earlier; at "
+      "theta = 0 a bed settles within max(60, 20 / Gamma) tau_s), "
       "protocol B ramps from theta_start to theta_max with {:g} tau_s of rearranging per e-fold of "
       "theta (recorded runs: 25 ... 204) and holds once to the horizon t_max (or t_hold_max, the "
       "early verdict, where set)\n"
