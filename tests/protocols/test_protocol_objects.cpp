@@ -31,6 +31,7 @@ class ScriptedBed final : public Bed {
   }
   double a_max() const override { return a_max_; }
   double mean_vx() const override { return mean_vx_; }
+  double local_flux(double) const override { return local_flux_; }
   bool at_rest() const override { return at_rest_; }
   double failure_depth(double a_thresh) override {
     ++depth_calls;
@@ -55,6 +56,9 @@ class ScriptedBed final : public Bed {
  private:
   std::int64_t step_ = 0;
   double theta_ = 0.1, a_max_ = 0.01, mean_vx_ = 0;
+
+ public:
+  double local_flux_ = 0;  // what local_flux returns, whatever the window
   bool at_rest_ = true;
 };
 
@@ -544,6 +548,48 @@ TEST(ProtocolB, TheGrainFluxCriterionScalesTheMeanSpeedByTheGrainsPerWidth) {
   EXPECT_DOUBLE_EQ(first_mobile(16.0), 1.3);
   EXPECT_DOUBLE_EQ(first_mobile(20.0), 1.1);
   EXPECT_LT(first_mobile(1.0), 0);
+}
+
+// The width-local criterion: the largest window's grain flux against mobile_flux
+// (docs/protocols.md), so that one failing stretch of a wide bed counts.
+TEST(ProtocolB, TheLocalFluxIsTheLargestWindowsGrainFluxPerUnitWidth) {
+  // W = 50 in four windows of 12.5: two grains at speed 1 in the second window give 2 / 12.5;
+  // the bed's grain flux is 4 times smaller (one window: the same as grain_flux).
+  const double x[] = {13.0, 20.0, 30.0, 49.9, 0.0}, vx[] = {1.0, 1.0, 0.5, -0.2, 0.1};
+  EXPECT_DOUBLE_EQ(shields::local_flux(x, vx, 5, 50.0, 12.5), 2.0 / 12.5);
+  EXPECT_DOUBLE_EQ(shields::local_flux(x, vx, 5, 50.0, 30.0), (2.0 + 0.5 - 0.2 + 0.1) / 50.0);
+  // floor(50 / 20) = 2 windows of 25: [0, 25) holds 2.1, [25, 50) 0.3.
+  EXPECT_DOUBLE_EQ(shields::local_flux(x, vx, 5, 50.0, 20.0), 2.1 / 25.0);
+  // A grain at x = W (rounding) stays in the last window.
+  const double xe[] = {50.0}, ve[] = {1.0};
+  EXPECT_DOUBLE_EQ(shields::local_flux(xe, ve, 1, 50.0, 12.5), 1.0 / 12.5);
+}
+
+TEST(ProtocolB, TheLocalFluxCriterionDecidesWithTheLargestWindowAlone) {
+  shields::ParamSet params;
+  params.set("run.mobile_measure", std::string("local_flux"));
+  params.set("run.mobile_flux", 0.3);
+  params.set("run.mobile_window", 10.0);
+  const OnsetSettings from = OnsetSettings::from(params, shields::Model::from_params(params));
+  EXPECT_EQ(from.mobile_window, 10.0);
+  EXPECT_EQ(from.mobile_speed, 0.3);
+  EXPECT_EQ(from.mobile_scale, 1.0);
+  // v̄_g stays 0 (the mean-speed test would never pass); the largest window's flux 0.5 > 0.3
+  // makes the hold mobile.
+  OnsetSettings s = settings();
+  s.mobile_window = 10.0, s.mobile_speed = 0.3;
+  ScriptedBed bed;
+  ProtocolB p(s);
+  p.start(bed);
+  bed.move(2.0, 0.0);
+  bed.local_flux_ = 0.2;
+  bed.run(p, 12);
+  bed.local_flux_ = 0.5;
+  bed.run(p, 3);
+  bed.rest();
+  bed.run(p, 1);
+  ASSERT_EQ(p.events().size(), 1u);
+  EXPECT_DOUBLE_EQ(p.events()[0].first_mobile, 1.3);
 }
 
 TEST(ProtocolB, TheMobilisationTimeEndsAtTheMobilisationFraction) {

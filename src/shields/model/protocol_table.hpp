@@ -54,16 +54,24 @@ inline void ramp_rows(std::vector<ParamSpec>& t) {
                    "protocol B: a held bed is mobile when v̄_g exceeds this (and a_max / "
                    "a_thresh exceeds mobile_accel_ratio)",
                    "docs/protocols.md §7.3"), "B"));
-  t.push_back(measured(choice("run", "mobile_measure", "mean_speed", {"mean_speed", "grain_flux"},
+  t.push_back(measured(choice("run", "mobile_measure", "mean_speed",
+                     {"mean_speed", "grain_flux", "local_flux"},
                      "protocol B: what the mobile criterion measures: mean_speed, v̄_g over all N "
                      "grains against mobile_speed (one grain at speed v adds v/N: the threshold "
-                     "depends on N), or grain_flux, q = v̄_g N D_s / W per unit bed width against "
-                     "mobile_flux (one grain adds v D_s / W: independent of the bed's depth)",
+                     "depends on N), grain_flux, q = v̄_g N D_s / W per unit bed width against "
+                     "mobile_flux (one grain adds v D_s / W: independent of the bed's depth), or "
+                     "local_flux, the largest q over windows of width mobile_window against "
+                     "mobile_flux (a failure anywhere along a wide bed counts)",
                      "docs/protocols.md"), "B"));
   t.push_back(measured(real("run", "mobile_flux", 0.32, "V_s", 0, inf, true,
-                   "protocol B with mobile_measure = grain_flux: a held bed is mobile when "
-                   "q = v̄_g N D_s / W exceeds this (0.32 is mobile_speed's 0.04 at the fill "
+                   "protocol B with mobile_measure = grain_flux (or local_flux): a held bed is "
+                   "mobile when q = v̄_g N D_s / W (or the largest window's q) exceeds this (0.32 is mobile_speed's 0.04 at the fill "
                    "height N D_s / W = 8 of the plans)",
+                   "docs/protocols.md"), "B"));
+  t.push_back(measured(real("run", "mobile_window", 12.5, "D_s", 0, inf, true,
+                   "protocol B with mobile_measure = local_flux: the bed's width is cut into "
+                   "floor(W / mobile_window) equal windows (one where W < 2 mobile_window), and "
+                   "the measure is the largest window's grain flux per unit width",
                    "docs/protocols.md"), "B"));
   t.push_back(measured(real("run", "hold_sample_interval", 0.01, "tau_s", 0, inf, true,
                    "protocol B: interval between the samples of v̄_g during a hold (the "

@@ -33,6 +33,10 @@ class Bed {
   virtual void set_theta(double theta) = 0;
   virtual double a_max() const = 0;    // max_i |a_i|, g'
   virtual double mean_vx() const = 0;  // v̄_g, V_s
+  // The largest grain flux per unit width over floor(W / window) equal windows of the bed's
+  // width (one window where W < 2 window): max_k Σ_{x_i in window k} v_x,i D_s / w_k, V_s
+  // (run.mobile_measure = local_flux, docs/protocols.md).
+  virtual double local_flux(double window) const = 0;
   virtual bool at_rest() const = 0;    // a_max < a_thresh and every speed < v_thresh (docs/protocols.md §6.3)
   // Mean depth y_surf - y_i of the grains with |a_i| > a_thresh now; NaN when there are none.
   virtual double failure_depth(double a_thresh) = 0;

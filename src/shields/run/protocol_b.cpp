@@ -23,12 +23,26 @@ OnsetSettings OnsetSettings::from(const ParamSet& params, const Model& model) {
   s.theta_max = params.real("run.theta_max");
   s.mobile_accel_ratio = params.real("run.mobile_accel_ratio");
   s.mobile_speed = params.real("run.mobile_speed");
-  if (params.string("run.mobile_measure") == "grain_flux") {
+  const std::string measure = params.string("run.mobile_measure");
+  if (measure == "grain_flux") {
     s.mobile_speed = params.real("run.mobile_flux");
     s.mobile_scale = static_cast<double>(model.n) / model.width;  // lengths in D_s
+  } else if (measure == "local_flux") {
+    s.mobile_speed = params.real("run.mobile_flux");
+    s.mobile_window = params.real("run.mobile_window");
   }
   s.mobilization_fraction = params.real("run.mobilization_fraction");
   return s;
+}
+
+double local_flux(const double* x, const double* vx, std::size_t n, double width,
+                  double window) {
+  const auto count = static_cast<std::size_t>(std::max(1.0, std::floor(width / window)));
+  const double w = width / static_cast<double>(count);
+  std::vector<double> sum(count, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    sum[std::min(count - 1, static_cast<std::size_t>(std::max(0.0, x[i] / w)))] += vx[i];
+  return *std::max_element(sum.begin(), sum.end()) / w;
 }
 
 const char* event_kind_name(std::int32_t kind) {
@@ -90,9 +104,11 @@ void ProtocolB::sample(double t, double v) {
 // early verdict run.t_hold_max > 0, t_hold_max after it turned mobile.
 void ProtocolB::hold(Bed& bed) {
   const double t = bed.time();
-  if ((bed.step() % s_.sample_every) == 0) sample(t, bed.mean_vx());
+  // The measure: v̄_g, or with mobile_measure = local_flux the largest window's grain flux.
+  const double v = s_.mobile_window > 0 ? bed.local_flux(s_.mobile_window) : bed.mean_vx();
+  if ((bed.step() % s_.sample_every) == 0) sample(t, v);
   const bool mobile = bed.a_max() / s_.a_thresh > s_.mobile_accel_ratio &&
-                      s_.mobile_scale * bed.mean_vx() > s_.mobile_speed;
+                      s_.mobile_scale * v > s_.mobile_speed;
   if (mobile && event_.first_mobile < 0) event_.first_mobile = t;
   if (mobile && mobile_since_ < 0) mobile_since_ = t;
   if (bed.at_rest()) {

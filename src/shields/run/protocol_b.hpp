@@ -29,6 +29,9 @@ struct OnsetSettings {
   // run.mobile_measure = mean_speed, the defaults of docs/protocols.md §7.3; run.mobile_flux with
   // mobile_scale = N D_s / W for grain_flux, docs/protocols.md).
   double mobile_accel_ratio = 10.0, mobile_speed = 0.04, mobile_scale = 1.0;
+  // run.mobile_measure = local_flux: the measure is Bed::local_flux(mobile_window) against
+  // run.mobile_flux (mobile_scale = 1), in place of v̄_g; 0: v̄_g.
+  double mobile_window = 0;
   // t_m ends when v̄_g first reaches this fraction of its late-time mean (run.mobilization_fraction).
   double mobilization_fraction = 0.9;
 
@@ -41,6 +44,10 @@ struct OnsetEvent {
   std::int32_t kind = open;
 };
 const char* event_kind_name(std::int32_t kind);
+
+// Bed::local_flux of n grains at x (in [0, W)) moving at vx: the largest Σ v_x / w_k over
+// floor(W / window) windows of width w_k = W / count (at least one window).
+double local_flux(const double* x, const double* vx, std::size_t n, double width, double window);
 
 class ProtocolB final : public Protocol {
  public:

@@ -11,6 +11,7 @@
 #include "shields/model/options.hpp"
 #include "shields/model/protocol_table.hpp"
 #include "shields/run/observers.hpp"
+#include "shields/run/protocol_b.hpp"
 #include "shields/run/run_checkpoint.hpp"
 #include "shields/run/run_setup.hpp"
 #include "shields/run/run_summary.hpp"
@@ -23,6 +24,11 @@ namespace fs = std::filesystem;
 namespace {
 constexpr std::int64_t max_poll_steps = 128;
 }  // namespace
+
+double SimulationBed::local_flux(double window) const {
+  const State& s = sim_.state();
+  return shields::local_flux(s.x.data(), s.vx.data(), s.size(), s.width, window);
+}
 
 double SimulationBed::failure_depth(double a_thresh) {
   return shields::failure_depth(sim_, a_thresh);

@@ -26,6 +26,7 @@ class SimulationBed final : public Bed {
   void set_theta(double theta) override { sim_.set_theta(theta); }
   double a_max() const override { return sim_.observables().a_max; }
   double mean_vx() const override { return sim_.observables().mean_vx; }
+  double local_flux(double window) const override;
   bool at_rest() const override { return sim_.at_rest(); }
   double failure_depth(double a_thresh) override;
 
