@@ -155,3 +155,51 @@ TEST(Threads, NarrowBedTwoThreadsBitwiseReproducibleAndCloseToOneThread) {
   EXPECT_EQ(a.obs.contacts, one.obs.contacts);
   EXPECT_GT(a.obs.contacts, 4000);
 }
+
+// φ only where it changes (model.phi_tolerance, engine/lazy_phi.hpp) on the threaded back end:
+// the same guarantees, and at every step the φ the drag uses within its bound of the exact φ.
+TEST(Threads, TolerantRunTwoThreadsBitwiseReproducibleWithinItsBoundAndRestoredBitForBit) {
+  const std::string width = fmt::format("system.width={:.17g}", per_row * spacing);
+  const Model m = test::model_with({"system.n=" + std::to_string(per_row * rows), width,
+                                    "model.theta=0.5", "model.gamma=0.25", "model.b=4",
+                                    "model.phi_tolerance=0.001"});
+  const State start = lattice_bed();
+  int violations = 0;
+  auto run_checked = [&](int steps, bool check) -> Simulation {
+    Simulation sim(m, start);
+    sim.set_threads(2);
+    EXPECT_EQ(sim.threads(), 2);
+    for (int k = 0; k < steps; ++k) {
+      sim.step();
+      if (!check || k % 10 != 0) continue;
+      const std::vector<double> used = sim.drag_phi();
+      const std::vector<double>& exact = sim.phi();
+      const std::vector<double>& bound = sim.phi_cache()->bounds();
+      for (std::size_t i = 0; i < used.size(); ++i)
+        if (!(std::abs(used[i] - exact[i]) <= bound[i] + 1e-13 && bound[i] <= 0.001)) ++violations;
+    }
+    return sim;
+  };
+  Simulation a = run_checked(200, true);
+  const Simulation b = run_checked(200, false);
+  EXPECT_EQ(violations, 0);
+  EXPECT_EQ(a.state().x, b.state().x);
+  EXPECT_EQ(a.state().vy, b.state().vy);
+  EXPECT_EQ(a.cached_phi(), b.cached_phi());
+  EXPECT_EQ(a.observables().kinetic_energy, b.observables().kinetic_energy);
+  EXPECT_GT(a.phi_cache()->evaluations(), 0);
+  // A checkpoint's content: the state, the list's positions and the φ cache.
+  const LazyPhi& cache = *a.phi_cache();
+  Simulation resumed(m, a.state(), a.neighbor_list().x_ref(), a.neighbor_list().y_ref(),
+                     a.step_count());
+  resumed.set_threads(2);
+  resumed.restore_phi_cache(a.cached_phi(), cache.bounds(), cache.full_steps_left(),
+                            cache.backoff());
+  for (int k = 0; k < 100; ++k) {
+    a.step();
+    resumed.step();
+  }
+  EXPECT_EQ(resumed.state().x, a.state().x);
+  EXPECT_EQ(resumed.state().vy, a.state().vy);
+  EXPECT_EQ(resumed.cached_phi(), a.cached_phi());
+}

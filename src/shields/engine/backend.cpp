@@ -40,7 +40,7 @@ int Simulation::effective_threads(int requested) const {
   eff = 1;
 #endif
   const std::size_t n = bed_.state.size();
-  if (n < parallel_min_n || ff_.lazy_phi) return 1;  // φ only where it changes: serial
+  if (n < parallel_min_n) return 1;
   // At least ~1000 grains a block: below that the spill and the fork cost more than they save.
   const std::size_t cap = std::min<std::size_t>(max_threads, std::max<std::size_t>(1, n / 1000));
   return static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(std::max(eff, 1)), cap));
@@ -49,6 +49,7 @@ int Simulation::effective_threads(int requested) const {
 void Simulation::choose_backend(int threads) {
   if (threads > 1) backend_.emplace<ThreadedBackend>(threads);
   else backend_.emplace<SerialBackend>();
+  lazy_.set_threads(threads);
 }
 
 void Simulation::set_threads(int t) {

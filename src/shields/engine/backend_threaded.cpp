@@ -154,7 +154,28 @@ void ThreadedBackend::forces(Simulation& sim) { dispatch(sim, false, 0.0); }
 
 void ThreadedBackend::forces_and_second_half(Simulation& sim, double dt) {
   sim.phi_current_ = false;
-  dispatch(sim, true, dt);
+  if (!sim.ff_.lazy_phi) {
+    dispatch(sim, true, dt);
+    return;
+  }
+  // φ only where it changes (engine/lazy_phi.hpp): the contacts, then the φ_i due (u_i from them),
+  // then the second half of each block, in the serial back end's order.
+  dispatch(sim, false, dt);
+  const std::int64_t contacts = sim.obs_.contacts;
+  const int T = threads_;
+  if (sim.has_custom_force())
+    for (int b = 0; b < T; ++b) sim.add_custom_force(block_[b], block_[b + 1]);
+  sim.advance_phi(dt);
+#pragma omp parallel num_threads(T)
+  {
+    const int rank = team_rank(), size = team_size();
+    for (int b = rank; b < T; b += size) {
+      partial_[b] = BlockSums{};
+      (sim.*sim.second_half_)(block_[b], block_[b + 1], dt, partial_[b]);
+    }
+  }
+  sim.combine_observables(partial_.data(), T);
+  sim.obs_.contacts = contacts;
 }
 
 bool ThreadedBackend::first_half(Simulation& sim, double dt) {

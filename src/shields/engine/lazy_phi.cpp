@@ -77,10 +77,16 @@ void LazyPhi::phi_of_rows(const State& s, const std::uint32_t* grains, std::size
                           double* phi, const kernels::LensPhi<Table>& lens,
                           const Geometry& g) const {
   const PairSource src = rows(s);
-  RowPhiPass<Table> pass{lens, g, phi};
-  if (!grains) for_each_row(src, 0, count, pass);
-  else
-    for (std::size_t k = 0; k < count; ++k) for_each_row(src, grains[k], grains[k] + 1, pass);
+  const auto n = static_cast<std::ptrdiff_t>(count);
+#pragma omp parallel num_threads(threads_) if (threads_ > 1 && count > 256)
+  {
+    RowPhiPass<Table> pass{lens, g, phi};
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t k = 0; k < n; ++k) {
+      const std::size_t i = grains ? grains[k] : static_cast<std::size_t>(k);
+      for_each_row(src, i, i + 1, pass);
+    }
+  }
 }
 
 void LazyPhi::phi_of(const State& s, const std::uint32_t* grains, std::size_t count, double* phi,
@@ -148,6 +154,46 @@ void LazyPhi::evaluate_half(const State& s, double* phi, const Geometry& g,
   evaluations_ += static_cast<std::int64_t>(n);
 }
 
+// With T threads: the half list's rows in T contiguous blocks, each adding its pairs' lenses into
+// its own copy of the sums, the copies then added in block order (the bits depend on T only).
+void LazyPhi::evaluate_every(const State& s, double* phi, const Geometry& g,
+                             const PairSource& half) {
+  if (threads_ <= 1) {
+    evaluate_half(s, phi, g, half);
+    return;
+  }
+  const std::size_t n = s.size();
+  const int T = threads_;
+  block_sums_.assign(n * static_cast<std::size_t>(T), 0.0);
+  const auto count = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel num_threads(T)
+  {
+#pragma omp for schedule(static, 1)
+    for (int b = 0; b < T; ++b) {
+      const std::size_t lo = n * b / T, hi = n * (b + 1) / T;
+      double* acc = block_sums_.data() + n * static_cast<std::size_t>(b);
+      if (g.use_tables) {
+        PhiPass<kernels::LensPhi<true>> pass{{g.tables}, acc};
+        for_each_row(half, lo, hi, pass);
+      } else {
+        PhiPass<kernels::LensPhi<false>> pass{{g.exact}, acc};
+        for_each_row(half, lo, hi, pass);
+      }
+    }
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t k = 0; k < count; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      double sum = 0;
+      for (int b = 0; b < T; ++b) sum += block_sums_[n * static_cast<std::size_t>(b) + i];
+      const int si = s.species[i];
+      phi[i] = (sum + g.own_area[si]) / g.phi_area[si];
+    }
+  }
+  std::fill(bound_.begin(), bound_.end(), 0.0);
+  all_updated_ = true;
+  evaluations_ += static_cast<std::int64_t>(n);
+}
+
 void LazyPhi::advance(const State& s, double dt, double* phi, const Geometry& g,
                       const PairSource& half) {
   const std::size_t n = s.size();
@@ -155,7 +201,7 @@ void LazyPhi::advance(const State& s, double dt, double* phi, const Geometry& g,
   all_updated_ = false;
   if (full_left_ > 0) {  // the every-grain mode: φ exact, no bound needed
     --full_left_;
-    evaluate_half(s, phi, g, half);
+    evaluate_every(s, phi, g, half);
     return;
   }
   // The step's displacements: the drift moves r_i − r_j by (v_i − v_j) dt, so the pair distance
@@ -169,15 +215,21 @@ void LazyPhi::advance(const State& s, double dt, double* phi, const Geometry& g,
   const std::uint8_t* sp = s.species.data();
   const double* sx = step_x_.data();
   const double* sy = step_y_.data();
-  for (std::size_t i = 0; i < n; ++i) {
+  due_.resize(n);
+  const auto count = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for num_threads(threads_) schedule(static) if (threads_ > 1)
+  for (std::ptrdiff_t k = 0; k < count; ++k) {
+    const auto i = static_cast<std::size_t>(k);
     const double b = bound_[i] + row_increment(nb_.data(), start_[i], start_[i + 1], sp,
                                                chord_ + sp[i] * 2, sx, sy, sx[i], sy[i]);
     bound_[i] = b;
-    if (b > tolerance_) updated_.push_back(static_cast<std::uint32_t>(i));  // due
+    due_[i] = b > tolerance_;
   }
+  for (std::size_t i = 0; i < n; ++i)
+    if (due_[i]) updated_.push_back(static_cast<std::uint32_t>(i));
   if (3 * updated_.size() > n) {  // most of the bed is due: evaluate it all, and stay so a while
     updated_.clear();
-    evaluate_half(s, phi, g, half);
+    evaluate_every(s, phi, g, half);
     full_left_ = backoff_ - 1;
     backoff_ = std::min(2 * backoff_, max_backoff);
     return;

@@ -67,6 +67,13 @@ class LazyPhi {
   static constexpr std::int64_t max_backoff = 64;
   void permute(const std::vector<std::uint32_t>& order);
 
+  // Threads of the bound, the evaluations of the grains due and the every-grain mode (OpenMP).
+  // Each φ_i and β_i is one grain's own sum, so the bits do not depend on the count, except in
+  // the every-grain mode: one thread evaluates it from the half list (each pair once, the exact
+  // model's sum), several from the half list in one block per thread (the bits then depend on
+  // the count).
+  void set_threads(int threads) { threads_ = threads > 1 ? threads : 1; }
+
   // φ_i evaluations since construction (benchmarks: the fraction of grains re-evaluated).
   std::int64_t evaluations() const { return evaluations_; }
 
@@ -80,6 +87,8 @@ class LazyPhi {
   void phi_of_rows(const State& s, const std::uint32_t* grains, std::size_t count, double* phi,
                    const kernels::LensPhi<Table>& lens, const Geometry& g) const;
   void evaluate_half(const State& s, double* phi, const Geometry& g, const PairSource& half);
+  // Every φ_i from the half list: in one pass with one thread, in blocks with several.
+  void evaluate_every(const State& s, double* phi, const Geometry& g, const PairSource& half);
 
   double tolerance_ = 0;
   double chord_[4] = {};  // 2 min(R_si, r_sj) / a_si
@@ -87,6 +96,9 @@ class LazyPhi {
   std::vector<std::uint8_t> image_;  // empty when every entry is the minimum image
   std::vector<double> bound_, step_x_, step_y_, scratch_;
   std::vector<std::uint32_t> updated_;
+  std::vector<std::uint8_t> due_;
+  std::vector<double> block_sums_;  // evaluate_every with threads: one copy of the sums per block
+  int threads_ = 1;
   bool all_updated_ = false;
   std::int64_t full_left_ = 0, backoff_ = 1;
   std::int64_t evaluations_ = 0;
