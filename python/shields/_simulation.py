@@ -151,7 +151,8 @@ class Simulation:
         self._random_placement = False
 
     def run(self, protocol=None, out=None, set=None, operations=None, schedule=None,
-            force=False, quiet=True, stop_at_step=None, max_wall=None):
+            force=False, quiet=True, stop_at_step=None, max_wall=None, updaters=None,
+            custom_force=None, log=None):
         """Runs a registered protocol (fixed, A, B, schedule) on this bed with the run loop of
         `shields run`, and returns its result as a dict (docs/python.md, "Protocols on a
         Simulation").
@@ -159,8 +160,9 @@ class Simulation:
         protocol: run.protocol (None: the configuration's); set: run.* and output.* settings
         ({"run.t_max": 50}; a setting of the bed is refused). out: the directory of the run's
         files (config.toml, timeseries.csv, ..., summary.json; None: a temporary directory,
-        removed afterwards). operations, schedule, force, quiet, stop_at_step, max_wall: as in
-        shields.run. The bed is left where the run ended or stopped.
+        removed afterwards). operations, schedule, force, quiet, stop_at_step, max_wall,
+        updaters, custom_force, log: as in shields.run (the custom force acts during this run
+        only). The bed is left where the run ended or stopped.
 
         Returns {"status", "completed", "exit_code", "results", "summary", "dir", "checkpoint"}:
         status and results are summary.json's (A: t_stop; B: theta_failure, ...), None when
@@ -180,12 +182,14 @@ class Simulation:
                         "this one is the configuration's random placement at step 0 (the CLI "
                         "refuses it without run.start_from): give start_from, settle it first with "
                         "sim.run(protocol=\"A\"), or step it")
+        acts = dict(operations=operations, schedule=schedule, updaters=updaters,
+                    custom_force=custom_force, log=log)
         if out is None:
             with tempfile.TemporaryDirectory(prefix="shields-simulation-run-") as d:
-                return self._run(protocol, d, set, operations, schedule, False, quiet,
-                                 stop_at_step, max_wall, keep=False)
-        return self._run(protocol, os.fspath(out), set, operations, schedule, force, quiet,
-                         stop_at_step, max_wall, keep=True)
+                return self._run(protocol, d, set, False, quiet, stop_at_step, max_wall, acts,
+                                 keep=False)
+        return self._run(protocol, os.fspath(out), set, force, quiet, stop_at_step, max_wall,
+                         acts, keep=True)
 
     def _configured(self, key):
         """The value of [run] `key` in the resolved configuration, as text (None: absent)."""
@@ -198,10 +202,9 @@ class Simulation:
                 return line.split("=", 1)[1].strip().strip("'\"")
         return None
 
-    def _run(self, protocol, out, set, operations, schedule, force, quiet, stop_at_step,
-             max_wall, keep):
+    def _run(self, protocol, out, set, force, quiet, stop_at_step, max_wall, acts, keep):
         code = self._core.run(protocol, set, out, bool(force), bool(quiet), stop_at_step,
-                              max_wall, operations, schedule, not keep)
+                              max_wall, temporary_out=not keep, **acts)
         summary_path = os.path.join(out, "summary.json")
         summary = None
         if os.path.exists(summary_path):

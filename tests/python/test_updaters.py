@@ -222,3 +222,66 @@ def test_a_bad_column_name_is_refused_naming_it_and_the_choices(small_config, tm
         with pytest.raises(shields.Error, match=message):
             shields.run(small_config, out=tmp_path / "bad3", quiet=True, log=log)
         assert not (tmp_path / "bad3").exists()
+
+
+def test_simulation_run_takes_updaters_custom_forces_and_logs_as_shields_run(dilute, tmp_path):
+    def kick(state):
+        if state.step == 1000:
+            v = state.velocities
+            v[:, 0] = 1.0
+            state.velocities = v
+
+    force = np.zeros((12, 2))
+    force[:, 0] = 0.05
+    acts = dict(updaters=[(500, kick)], custom_force=force,
+                log={"top": lambda s: float(s.positions[:, 1].max())})
+    ref = shields.run(dilute, out=tmp_path / "ref", quiet=True, **acts)
+    sim = shields.Simulation(dilute)
+    r = sim.run(out=tmp_path / "sim", **acts)
+    assert r["exit_code"] == 0
+    # The same run through the same run loop: every file, the summary's record of what acted
+    # and what was logged, and the logged column in timeseries.csv.
+    assert_same_run(ref.dir, r["dir"])
+    assert r["summary"]["operations"] == {"updaters": [500], "state_changes": 1,
+                                          "custom_force": {"kind": "array"}}
+    ts = ref.timeseries
+    assert ts.columns[-1] == "top" and r["summary"]["logged"] == {"top": ts["top"].iloc[-1]}
+    np.testing.assert_array_equal(sim.velocities, final(tmp_path / "sim")[["vx", "vy"]])
+    # The custom force acted during that run only: afterwards the (contact-free) grains feel
+    # gravity alone, and the next run is the bed's own.
+    assert (sim.forces[:, 0] == 0).all() and (sim.forces[:, 1] < 0).all()
+    assert "operations" not in sim.run(set={"run.t_max": 5.0})["summary"]
+
+
+def test_simulation_run_stopped_with_updaters_resumes_with_them(dilute, tmp_path):
+    def cool(state):
+        state.velocities = 0.5 * state.velocities
+
+    whole = shields.run(dilute, out=tmp_path / "whole", quiet=True, updaters=[(400, cool)])
+    r = shields.Simulation(dilute).run(out=tmp_path / "parts", updaters=[(400, cool)],
+                                       stop_at_step=1000)
+    assert r["exit_code"] == 3 and r["checkpoint"]
+    shields.resume(tmp_path / "parts", quiet=True, updaters=[(400, cool)])
+    assert_same_run(whole.dir, tmp_path / "parts")
+
+
+def test_a_view_of_the_engine_an_updater_replaced_keeps_its_memory(dilute, tmp_path):
+    sim = shields.Simulation(dilute)
+    seen = {}
+
+    def move(state):
+        if not seen:
+            v = sim.view()
+            seen.update(view=v, x=v.x, y=v.y, x0=v.x.copy(), y0=v.y.copy())
+            p = state.positions
+            p[:, 1] += 0.5
+            state.positions = p  # the bed goes on in a new engine
+
+    sim.run(updaters=[(500, move)], set={"run.t_max": 2.0})
+    assert not seen["view"].valid
+    with pytest.raises(shields.Error, match="take a new view"):
+        seen["view"].x
+    # The arrays of the view show the replaced engine's buffers, kept while the view lives
+    # (freed, their first bytes would hold the allocator's own).
+    np.testing.assert_array_equal(seen["x"], seen["x0"])
+    np.testing.assert_array_equal(seen["y"], seen["y0"])

@@ -9,6 +9,7 @@
 #include <memory>
 #include <cmath>
 #include <numeric>
+#include <utility>
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
@@ -253,7 +254,8 @@ class PySimulation {
   int run(const std::optional<std::string>& protocol, const py::object& sets,
           const std::string& out, bool force, bool quiet, const py::object& stop_at_step,
           const py::object& max_wall, const py::object& operations, const py::object& schedule,
-          bool temporary_out) {
+          bool temporary_out, const py::object& updaters, const py::object& custom_force,
+          const py::object& log) {
     Busy busy(*this);
     ParamSet params = setup_.params;
     if (protocol) params.set("run.protocol", *protocol, "protocol");
@@ -266,9 +268,20 @@ class PySimulation {
                   "Simulation is at Θ = 0; set sim.theta > 0 first");
     RunOptions opt = run_options(out, force, quiet, stop_at_step, max_wall);
     opt.temporary_out = temporary_out;  // removed afterwards: no "continue with" it
+    opt.replaced = [this](Simulation&& old) {  // by an updater: kept while its views live
+      py::gil_scoped_acquire gil;
+      retire(std::move(old));
+    };
+    // The custom force acts during this run only: afterwards the bed's forces are its own.
+    struct DropForce {
+      Simulation& sim;
+      ~DropForce() {
+        if (!sim.custom_force_x().empty()) sim.set_custom_force({}, {});
+      }
+    } drop{setup_.sim};
     return run_with_callbacks(opt, operations, schedule, [&](const RunOptions& o) {
       return run_simulation(std::move(params), o, setup_.sim);
-    });
+    }, updaters, custom_force, log);
   }
 
   // Views (docs/python.md): valid while view_key() is the one they were taken at; the steps of
@@ -336,11 +349,16 @@ class PySimulation {
     Simulation fresh(model, std::move(s), old.step_count());
     fresh.set_threads(old.requested_threads());
     fresh.take_eddies_of(old);  // the grains keep their eddies
-    if (anchor_.use_count() > 1) {  // views of the old engine exist: their memory stays
-      anchor_->retired = std::make_unique<Simulation>(std::move(setup_.sim));
+    std::swap(setup_.sim, fresh);
+    retire(std::move(fresh));
+  }
+  // The engine the bed left (set_state, an updater of run()): views taken before are no longer
+  // valid, and while some live, its memory stays with them.
+  void retire(Simulation old) {
+    if (anchor_.use_count() > 1) {
+      anchor_->retired = std::make_unique<Simulation>(std::move(old));
       anchor_ = std::make_shared<ViewAnchor>();
     }
-    setup_.sim = std::move(fresh);
     ++restarts_;
   }
 
@@ -428,7 +446,9 @@ void bind_simulation(py::module_& m) {
            py::arg("max_overlap"))
       .def("run", &PySimulation::run, py::arg("protocol"), py::arg("sets"), py::arg("out"),
            py::arg("force"), py::arg("quiet"), py::arg("stop_at_step"), py::arg("max_wall"),
-           py::arg("operations"), py::arg("schedule"), py::arg("temporary_out") = false)
+           py::arg("operations"), py::arg("schedule"), py::arg("temporary_out") = false,
+           py::arg("updaters") = py::none(), py::arg("custom_force") = py::none(),
+           py::arg("log") = py::none())
       .def("view", [](py::object self) {
         return EngineView(self, self.cast<const PySimulation&>());
       })

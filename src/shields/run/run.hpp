@@ -103,6 +103,10 @@ struct RunOptions {
   // The Python module's: Python's own pending interrupts (PyErr_CheckSignals, with the GIL), so
   // that _thread.interrupt_main() (an IDE's Ctrl-C) stops the run.
   std::function<int()> poll_interrupt;
+  // Called with the engine an updater's change replaced (the bed goes on in a new one, as from a
+  // checkpoint of the changed state): a caller whose views show the old engine's memory keeps it
+  // there (the Python module's Simulation.run). Null: the old engine is freed.
+  std::function<void(Simulation&&)> replaced;
 };
 
 // Exit statuses of `shields run`: exit_ok, exit_bad_input, ... in base/error.hpp.

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -124,7 +125,8 @@ void RunLoop::change_state(const StateChange& c) {
       fresh.set_custom_force(std::move(fx), std::move(fy));
     }
     builds_before_ += sim_.neighbor_list().builds() - (moves ? 0 : fresh.neighbor_list().builds());
-    sim_ = std::move(fresh);
+    std::swap(sim_, fresh);
+    if (opt_.replaced) opt_.replaced(std::move(fresh));
   }
   if (c.theta) sim_.set_theta(*c.theta);
   ++state_changes_;
