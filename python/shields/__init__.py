@@ -249,12 +249,14 @@ def _finish_run(out, code):
 
 def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=None,
         max_wall=None, operations=None, schedule=None, updaters=None, custom_force=None,
-        log=None):
+        log=None, log_interval=None):
     """`shields run CONFIG --out OUT --set k=v ...`: runs to the end and returns a Run.
 
     config: a TOML file (None: every parameter at its default). set: {"section.key": value} (or
     (name, value) pairs), applied in order; a str value is parsed as the command line parses it.
-    force, quiet, stop_at_step, max_wall: the CLI's --force, --quiet, --stop-at-step, --max-wall.
+    force, quiet, stop_at_step, max_wall, log_interval: the CLI's --force, --quiet,
+    --stop-at-step, --max-wall, --log-interval (where stderr is not a terminal: a log line every
+    this many wall seconds, default 60).
     The GIL is released while it runs. Ctrl-C (SIGINT) writes OUT/checkpoint.bin, as the CLI does,
     and raises KeyboardInterrupt; resume(OUT) continues it bit for bit. Bad input raises Error
     (nothing written), a numerical blow-up NumericalError.
@@ -278,7 +280,8 @@ def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=
     m_s g'), or (every, callable) returning one before the first step and after every every-th
     step, added to the force of every step. log: {name: callable}, quantities of one's own: each
     callable gets a RunState at every row of timeseries.csv, its number a column there (after the
-    configured ones), its last value in summary.json's "logged" and on the batch log line. A run
+    configured ones), its last value in summary.json's "logged" and on the batch log line (as the
+    columns output.timeseries_columns names). A run
     with updaters or a custom force records them in config.toml and summary.json ("operations");
     a run with any of the three resumes only with the same given again (docs/python.md,
     "Operations that act")."""
@@ -287,18 +290,18 @@ def run(config=None, out=None, set=None, force=False, quiet=False, stop_at_step=
     out = _os.fspath(out)
     # stop_at_step and max_wall are converted and checked by the library, as the CLI's are.
     code = _core.run(_path(config), set, out, force, quiet, stop_at_step, max_wall, operations,
-                     schedule, updaters, custom_force, log)
+                     schedule, updaters, custom_force, log, log_interval)
     return _finish_run(out, code)
 
 
 def resume(out, quiet=False, stop_at_step=None, max_wall=None, schedule=None, operations=None,
-           updaters=None, custom_force=None, log=None):
+           updaters=None, custom_force=None, log=None, log_interval=None):
     """`shields run --resume OUT`: continues an interrupted run from OUT/checkpoint.bin (with the
     run's Θ schedule function, operations, updaters, custom force and logged quantities, if it
     had them: see run; the last three must be those the run started with)."""
     out = _os.fspath(out)
     code = _core.resume(out, quiet, stop_at_step, max_wall, schedule, operations, updaters,
-                        custom_force, log)
+                        custom_force, log, log_interval)
     return _finish_run(out, code)
 
 

@@ -152,7 +152,7 @@ class Simulation:
 
     def run(self, protocol=None, out=None, set=None, operations=None, schedule=None,
             force=False, quiet=True, stop_at_step=None, max_wall=None, updaters=None,
-            custom_force=None, log=None):
+            custom_force=None, log=None, log_interval=None):
         """Runs a registered protocol (fixed, A, B, schedule) on this bed with the run loop of
         `shields run`, and returns its result as a dict (docs/python.md, "Protocols on a
         Simulation").
@@ -161,8 +161,8 @@ class Simulation:
         ({"run.t_max": 50}; a setting of the bed is refused). out: the directory of the run's
         files (config.toml, timeseries.csv, ..., summary.json; None: a temporary directory,
         removed afterwards). operations, schedule, force, quiet, stop_at_step, max_wall,
-        updaters, custom_force, log: as in shields.run (the custom force acts during this run
-        only). The bed is left where the run ended or stopped.
+        updaters, custom_force, log, log_interval: as in shields.run (the custom force acts
+        during this run only). The bed is left where the run ended or stopped.
 
         Returns {"status", "completed", "exit_code", "results", "summary", "dir", "checkpoint"}:
         status and results are summary.json's (A: t_stop; B: theta_failure, ...), None when
@@ -182,14 +182,14 @@ class Simulation:
                         "this one is the configuration's random placement at step 0 (the CLI "
                         "refuses it without run.start_from): give start_from, settle it first with "
                         "sim.run(protocol=\"A\"), or step it")
-        acts = dict(operations=operations, schedule=schedule, updaters=updaters,
-                    custom_force=custom_force, log=log)
+        loop = dict(operations=operations, schedule=schedule, updaters=updaters,
+                    custom_force=custom_force, log=log, log_interval=log_interval)
         if out is None:
             with tempfile.TemporaryDirectory(prefix="shields-simulation-run-") as d:
-                return self._run(protocol, d, set, False, quiet, stop_at_step, max_wall, acts,
+                return self._run(protocol, d, set, False, quiet, stop_at_step, max_wall, loop,
                                  keep=False)
         return self._run(protocol, os.fspath(out), set, force, quiet, stop_at_step, max_wall,
-                         acts, keep=True)
+                         loop, keep=True)
 
     def _configured(self, key):
         """The value of [run] `key` in the resolved configuration, as text (None: absent)."""
@@ -202,9 +202,9 @@ class Simulation:
                 return line.split("=", 1)[1].strip().strip("'\"")
         return None
 
-    def _run(self, protocol, out, set, force, quiet, stop_at_step, max_wall, acts, keep):
+    def _run(self, protocol, out, set, force, quiet, stop_at_step, max_wall, loop, keep):
         code = self._core.run(protocol, set, out, bool(force), bool(quiet), stop_at_step,
-                              max_wall, temporary_out=not keep, **acts)
+                              max_wall, temporary_out=not keep, **loop)
         summary_path = os.path.join(out, "summary.json")
         summary = None
         if os.path.exists(summary_path):

@@ -199,7 +199,8 @@ def test_timeseries_columns_of_ones_own(small_config, tmp_path):
     np.testing.assert_array_equal(ts["step"], np.round(ts["t"] / own.summary["dt"]))
     assert (ts["potential_energy"] > 0).all()
     assert ts["top"].iloc[-1] == final(tmp_path / "own")["y"].max()
-    assert own.summary["logged"] == {"top": ts["top"].iloc[-1]}
+    assert own.summary["logged"] == {"potential_energy": ts["potential_energy"].iloc[-1],
+                                     "step": own.summary["steps"], "top": ts["top"].iloc[-1]}
     for f in ("profiles.csv", "final_state.csv"):
         assert read_bytes(tmp_path / "plain" / f) == read_bytes(tmp_path / "own" / f)
     few = shields.run(small_config, out=tmp_path / "few", quiet=True,
@@ -285,3 +286,35 @@ def test_a_view_of_the_engine_an_updater_replaced_keeps_its_memory(dilute, tmp_p
     # (freed, their first bytes would hold the allocator's own).
     np.testing.assert_array_equal(seen["x"], seen["x0"])
     np.testing.assert_array_equal(seen["y"], seen["y0"])
+
+
+def log_lines(err):
+    """The batch log's header names and its rows (lists of numbers) from a run's stderr."""
+    lines = err.splitlines()
+    header = next(line for line in lines if line.startswith("#"))
+    rows = [[float(x) for x in line.split()] for line in lines if line.startswith("  ")]
+    return header[1:].split(), rows
+
+
+def test_logged_and_chosen_columns_are_on_the_batch_log_line_and_in_the_summary(
+        small_config, tmp_path, capfd):
+    r = shields.run(small_config, out=tmp_path / "own", log_interval=0.001,
+                    set={"output.timeseries_columns": "default, potential_energy, step"},
+                    log={"top": lambda s: float(s.positions[:, 1].max())})
+    names, rows = log_lines(capfd.readouterr().err)
+    # The line's own columns, then those the run logs beyond its defaults (step once).
+    assert names == ["t", "theta", "mean_vx", "a_max", "step", "wall_s", "particle_steps/s",
+                     "potential_energy", "top"]
+    assert rows and all(len(row) == len(names) for row in rows)
+    ts = r.timeseries
+    for column in ("potential_energy", "top"):  # each the value at a row of timeseries.csv
+        shown = [row[names.index(column)] for row in rows]
+        assert all(np.isclose(ts[column], v, rtol=1e-5, atol=0).any() for v in shown), column
+    last = ts.iloc[-1]
+    assert r.summary["logged"] == {"potential_energy": last["potential_energy"],
+                                   "step": int(last["step"]), "top": last["top"]}
+    # The default run: the line and summary.json as they always were.
+    plain = shields.run(small_config, out=tmp_path / "plain", log_interval=0.001)
+    names, rows = log_lines(capfd.readouterr().err)
+    assert names == ["t", "theta", "mean_vx", "a_max", "step", "wall_s", "particle_steps/s"]
+    assert rows and "logged" not in plain.summary

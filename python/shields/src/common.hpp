@@ -37,9 +37,10 @@ void apply_sets(ParamSet& params, const py::object& sets,
                 const std::function<void(const std::string&)>& check);
 
 // The options of a run from Python (shields.run, Simulation.run): the CLI's, checked by the
-// library; a blow-up throws NumericalError.
+// library; a blow-up throws NumericalError. log_interval: None (the CLI's default) or a number.
 RunOptions run_options(const std::string& out, bool force, bool quiet,
-                       const py::object& stop_at_step, const py::object& max_wall);
+                       const py::object& stop_at_step, const py::object& max_wall,
+                       const py::object& log_interval);
 // run(opt) with the GIL released and Python's signal dispositions kept, `operations` ((every,
 // callable) pairs or None) and `schedule` ((every, callable) or None) added to `opt` as the run
 // loop's operations and Θ schedule (docs/python.md): shields.run, resume and Simulation.run. An

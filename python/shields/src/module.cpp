@@ -97,7 +97,7 @@ py::dict spec_dict(const ParamSpec& p) {
 }  // namespace
 
 RunOptions run_options(const std::string& out, bool force, bool quiet, const py::object& stop_at_step,
-                       const py::object& max_wall) {
+                       const py::object& max_wall, const py::object& log_interval) {
   RunOptions opt;
   opt.out = out;
   opt.force = force;
@@ -105,6 +105,7 @@ RunOptions run_options(const std::string& out, bool force, bool quiet, const py:
   // Checked by start_run and resume_run (model/options.hpp), as the CLI's options are.
   if (!stop_at_step.is_none()) opt.stop_at_step = integer_arg(stop_at_step, opt_stop_at_step);
   if (!max_wall.is_none()) opt.max_wall_seconds = real_arg(max_wall, opt_max_wall);
+  if (!log_interval.is_none()) opt.log_interval = real_arg(log_interval, opt_log_interval);
   opt.throw_numerical = true;  // NumericalError with its message, not status 4
   return opt;
 }
@@ -464,25 +465,27 @@ static void bind_runs(py::module_& m) {
   m.def("run", [](std::optional<std::string> config, py::object sets, const std::string& out,
                   bool force, bool quiet, py::object stop_at_step, py::object max_wall,
                   py::object operations, py::object schedule, py::object updaters,
-                  py::object custom_force, py::object log) {
+                  py::object custom_force, py::object log, py::object log_interval) {
     ParamSet params = make_params(config, sets);
     return run_with_callbacks(
-        run_options(out, force, quiet, stop_at_step, max_wall), operations, schedule,
+        run_options(out, force, quiet, stop_at_step, max_wall, log_interval), operations, schedule,
         [&](const RunOptions& opt) { return start_run(std::move(params), opt); }, updaters,
         custom_force, log);
   }, py::arg("config"), py::arg("sets"), py::arg("out"), py::arg("force"), py::arg("quiet"),
      py::arg("stop_at_step"), py::arg("max_wall"), py::arg("operations"), py::arg("schedule"),
      py::arg("updaters") = py::none(), py::arg("custom_force") = py::none(),
-     py::arg("log") = py::none());
+     py::arg("log") = py::none(), py::arg("log_interval") = py::none());
   m.def("resume", [](const std::string& out, bool quiet, py::object stop_at_step,
                      py::object max_wall, py::object schedule, py::object operations,
-                     py::object updaters, py::object custom_force, py::object log) {
+                     py::object updaters, py::object custom_force, py::object log,
+                     py::object log_interval) {
     return run_with_callbacks(
-        run_options(out, false, quiet, stop_at_step, max_wall), operations, schedule,
+        run_options(out, false, quiet, stop_at_step, max_wall, log_interval), operations, schedule,
         [](const RunOptions& opt) { return resume_run(opt); }, updaters, custom_force, log);
   }, py::arg("out"), py::arg("quiet"), py::arg("stop_at_step"), py::arg("max_wall"),
      py::arg("schedule"), py::arg("operations") = py::none(), py::arg("updaters") = py::none(),
-     py::arg("custom_force") = py::none(), py::arg("log") = py::none());
+     py::arg("custom_force") = py::none(), py::arg("log") = py::none(),
+     py::arg("log_interval") = py::none());
 }
 
 PYBIND11_MODULE(_core, m) {

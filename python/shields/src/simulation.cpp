@@ -255,7 +255,7 @@ class PySimulation {
           const std::string& out, bool force, bool quiet, const py::object& stop_at_step,
           const py::object& max_wall, const py::object& operations, const py::object& schedule,
           bool temporary_out, const py::object& updaters, const py::object& custom_force,
-          const py::object& log) {
+          const py::object& log, const py::object& log_interval) {
     Busy busy(*this);
     ParamSet params = setup_.params;
     if (protocol) params.set("run.protocol", *protocol, "protocol");
@@ -266,7 +266,7 @@ class PySimulation {
     if (find_protocol(name)->continues_a_bed && !(theta > 0))
       throw Error("Simulation.run: protocol " + name + " raises Θ from the bed's: this "
                   "Simulation is at Θ = 0; set sim.theta > 0 first");
-    RunOptions opt = run_options(out, force, quiet, stop_at_step, max_wall);
+    RunOptions opt = run_options(out, force, quiet, stop_at_step, max_wall, log_interval);
     opt.temporary_out = temporary_out;  // removed afterwards: no "continue with" it
     opt.replaced = [this](Simulation&& old) {  // by an updater: kept while its views live
       py::gil_scoped_acquire gil;
@@ -448,7 +448,7 @@ void bind_simulation(py::module_& m) {
            py::arg("force"), py::arg("quiet"), py::arg("stop_at_step"), py::arg("max_wall"),
            py::arg("operations"), py::arg("schedule"), py::arg("temporary_out") = false,
            py::arg("updaters") = py::none(), py::arg("custom_force") = py::none(),
-           py::arg("log") = py::none())
+           py::arg("log") = py::none(), py::arg("log_interval") = py::none())
       .def("view", [](py::object self) {
         return EngineView(self, self.cast<const PySimulation&>());
       })

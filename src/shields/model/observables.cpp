@@ -67,4 +67,13 @@ std::vector<const SeriesColumn*> resolve_series_columns(const std::string& spec,
   return out;
 }
 
+std::vector<const SeriesColumn*> named_series_columns(const std::string& spec) {
+  const auto& table = series_columns();
+  std::vector<const SeriesColumn*> out;
+  for (const std::string& name : split_names(spec))
+    for (const SeriesColumn& c : table)
+      if (c.name == name && &c != &table.front()) out.push_back(&c);
+  return out;
+}
+
 }  // namespace shields

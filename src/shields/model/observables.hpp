@@ -106,5 +106,9 @@ inline const std::vector<SeriesColumn>& series_columns() {
 // and the choices.
 std::vector<const SeriesColumn*> resolve_series_columns(const std::string& spec, bool frictional,
                                                         bool coupled);
+// The columns `spec` names itself (not through "default", and not t), in its order: the ones a
+// run logs beyond its defaults (summary.json's `logged`, the batch log line). `spec` is one
+// resolve_series_columns accepts.
+std::vector<const SeriesColumn*> named_series_columns(const std::string& spec);
 
 }  // namespace shields

@@ -67,8 +67,9 @@ inline const std::vector<ResultField>& result_schema() {
       {"performance.neighbor_list_builds", "INTEGER", "1", "all", "",
        "neighbour-list builds of the last segment", false},
       {"logged", "JSON", "-", "all", "",
-       "the last values of the quantities of one's own logged with the run (the Python "
-       "module's `log`): {name: value}; only in runs that log them", true, true},
+       "the last values of what the run logs beyond its default columns: the columns "
+       "output.timeseries_columns names itself and the quantities of one's own (the Python "
+       "module's `log`), {name: value}; only in runs that log them", true, true},
       {"operations", "JSON", "-", "all", "",
        "what changed the run beyond its configuration (the Python module's updaters and "
        "custom force): updaters (their step intervals), state_changes (how many changes they "

@@ -1,13 +1,14 @@
 #pragma once
 // The progress of `shields run` on stderr, off with --quiet: one line rewritten in place on a
 // terminal; elsewhere (a batch job's log) a log line every `log_interval` wall seconds, as
-// LAMMPS's thermo output, after a header naming the columns (README "Running one simulation").
+// LAMMPS's thermo output, after a header naming the columns (README "Using it").
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "shields/engine/simulation.hpp"
+#include "shields/run/run.hpp"
 
 namespace shields {
 
@@ -18,10 +19,10 @@ class Progress {
   // Wall seconds between calls of show that the run loop should make.
   double interval() const { return mode_ == Mode::log ? log_interval_ : 0.5; }
   // `t_max` > 0: also the most time left if the run goes on to t_max at the rate so far.
-  // `logged`: the quantities of the caller's own at the last time-series row (RunOptions::logged),
-  // columns at the end of the log line.
+  // `logged`: what the run logs beyond its default columns at the last time-series row
+  // (RunOutputs::logged_values), columns at the end of the log line (those it has already once).
   void show(const Simulation& sim, double elapsed, std::int64_t steps, double t_max,
-            const std::vector<std::pair<std::string, double>>& logged = {});
+            const std::vector<LoggedValue>& logged = {});
   void clear();
 
  private:

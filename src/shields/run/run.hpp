@@ -74,6 +74,14 @@ struct LoggedQuantity {
   std::function<double(Simulation&)> value;
 };
 
+// A logged value at a row of timeseries.csv (run/run_outputs.hpp, logged_values): `count` for
+// whole numbers (steps, contacts), written as integers.
+struct LoggedValue {
+  std::string name;
+  double value;
+  bool count = false;
+};
+
 struct RunOptions {
   std::filesystem::path out;
   bool quiet = false;

@@ -256,9 +256,12 @@ void RunLoop::restore_operations(const io::Checkpoint& c) {
 
 nlohmann::json RunLoop::summary_operations() const {
   nlohmann::json out = nlohmann::json::object();
-  if (!outputs_.last_logged().empty()) {
+  if (const auto values = outputs_.logged_values(); !values.empty()) {
     nlohmann::json logged = nlohmann::json::object();
-    for (const auto& [name, value] : outputs_.last_logged()) logged[name] = value;
+    for (const LoggedValue& q : values)
+      logged[q.name] = q.count && std::isfinite(q.value)
+                           ? nlohmann::json(static_cast<std::int64_t>(q.value))
+                           : nlohmann::json(q.value);
     out["logged"] = logged;
   }
   if (!acted_on()) return out;

@@ -186,7 +186,7 @@ int RunLoop::loop() {
     }
     if (std::chrono::duration<double>(now - last_progress).count() >= progress_.interval()) {
       progress_.show(sim_, since_start, sim_.step_count() - start_step, t_max,
-                     outputs_.last_logged());
+                     outputs_.logged_values());
       last_progress = now;
     }
   }

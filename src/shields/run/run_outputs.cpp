@@ -104,7 +104,9 @@ void check_output_intervals(const ParamSet& params, double dt) {
 RunOutputs::RunOutputs(const ParamSet& params, fs::path dir, const Model& model)
     : dir_(std::move(dir)),
       columns_(resolve_series_columns(params.string("output.timeseries_columns"),
-                                      model.frictional(), model.coupled_fluid())) {
+                                      model.frictional(), model.coupled_fluid())),
+      named_(named_series_columns(params.string("output.timeseries_columns"))),
+      last_named_(named_.size(), std::numeric_limits<double>::quiet_NaN()) {
   ts_every_ = steps_for(params.real("output.timeseries_interval"), model.dt);
   profile_every_ = steps_for(params.real("output.profile_interval"), model.dt);
   trajectory_every_ = steps_for(params.real("output.trajectory_interval"), model.dt);
@@ -219,30 +221,38 @@ void RunOutputs::after_step(Simulation& sim, bool ended) {
 
 namespace {
 
-// The value of a time-series column now, as its text in the row.
-std::string series_value(const SeriesColumn& c, Simulation& sim,
-                         const std::function<std::string()>& where) {
-  const auto real = [&](double v) {
-    require_finite({v}, where);
-    return fmt::format("{:.17g}", v);
-  };
+// The value of a time-series column now.
+double series_number(const SeriesColumn& c, Simulation& sim) {
   switch (c.source) {
-    case SeriesSource::time: return real(sim.time());
-    case SeriesSource::theta: return real(sim.theta());
-    case SeriesSource::step: return fmt::format("{}", sim.step_count());
+    case SeriesSource::time: return sim.time();
+    case SeriesSource::theta: return sim.theta();
+    case SeriesSource::step: return static_cast<double>(sim.step_count());
     case SeriesSource::observable:
-      if (c.observable->count) return fmt::format("{}", c.observable->count(sim.observables()));
-      return real(c.observable->real(sim.observables()));
-    case SeriesSource::surface_height: return real(surface_height(sim));
-    case SeriesSource::transport_rate: return real(transport_rate(sim));
+      if (c.observable->count) return static_cast<double>(c.observable->count(sim.observables()));
+      return c.observable->real(sim.observables());
+    case SeriesSource::surface_height: return surface_height(sim);
+    case SeriesSource::transport_rate: return transport_rate(sim);
     case SeriesSource::transport_rate_star:
-      return real(dimensionless_transport_rate(sim.model(), transport_rate(sim)));
-    case SeriesSource::potential_energy: return real(sim.potential_energy());
+      return dimensionless_transport_rate(sim.model(), transport_rate(sim));
+    case SeriesSource::potential_energy: return sim.potential_energy();
     case SeriesSource::total_energy:
-      return real(sim.observables().kinetic_energy + sim.observables().rotational_energy +
-                  sim.potential_energy());
+      return sim.observables().kinetic_energy + sim.observables().rotational_energy +
+             sim.potential_energy();
   }
-  return "";
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+// A column of whole numbers (steps, contacts), written as integers.
+bool counts(const SeriesColumn& c) {
+  return c.source == SeriesSource::step || (c.observable && c.observable->count);
+}
+
+// `v` of column `c` as its text in the row.
+std::string series_text(const SeriesColumn& c, double v,
+                        const std::function<std::string()>& where) {
+  if (counts(c)) return fmt::format("{}", static_cast<std::int64_t>(v));
+  require_finite({v}, where);
+  return fmt::format("{:.17g}", v);
 }
 
 }  // namespace
@@ -255,8 +265,11 @@ void RunOutputs::timeseries_row(Simulation& sim) {
   };
   std::string row;
   for (const SeriesColumn* c : columns_) {
+    const double v = series_number(*c, sim);
     if (!row.empty()) row += ',';
-    row += series_value(*c, sim, where);
+    row += series_text(*c, v, where);
+    const auto named = std::find(named_.begin(), named_.end(), c);
+    if (named != named_.end()) last_named_[named - named_.begin()] = v;
   }
   if (logged_) {
     last_logged_.clear();
@@ -264,11 +277,23 @@ void RunOutputs::timeseries_row(Simulation& sim) {
       const double v = q.value(sim);
       require_finite({v}, [&] { return fmt::format("{}: logged quantity '{}'", where(), q.name); });
       row += fmt::format(",{:.17g}", v);
-      last_logged_.emplace_back(q.name, v);
+      last_logged_.push_back(v);
     }
   }
   row += "\n";
   ts_.write(row);
+}
+
+std::vector<LoggedValue> RunOutputs::logged_values() const {
+  std::vector<LoggedValue> out;
+  for (std::size_t k = 0; k < named_.size(); ++k)
+    out.push_back({named_[k]->name, last_named_[k], counts(*named_[k])});
+  if (logged_)
+    for (std::size_t k = 0; k < logged_->size(); ++k)
+      out.push_back({(*logged_)[k].name, k < last_logged_.size()
+                                             ? last_logged_[k]
+                                             : std::numeric_limits<double>::quiet_NaN()});
+  return out;
 }
 
 void RunOutputs::profile(Simulation& sim) {

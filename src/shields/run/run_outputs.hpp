@@ -62,9 +62,12 @@ class RunOutputs {
   // At the end: flushes the appended files and writes final_state.csv.
   void finish(Simulation& sim);
   // Quantities of the caller's own (RunOptions::logged), columns after the configured ones;
-  // given before start() or restore(). Their values at the last row (name, value).
+  // given before start() or restore().
   void set_logged(const std::vector<LoggedQuantity>* logged) { logged_ = logged; }
-  const std::vector<std::pair<std::string, double>>& last_logged() const { return last_logged_; }
+  // What the run logs beyond its default columns, at the last row (NaN before a row of this
+  // session): the columns output.timeseries_columns names itself, then the caller's own
+  // quantities. summary.json's `logged` and the batch log line.
+  std::vector<LoggedValue> logged_values() const;
 
  private:
   void timeseries_row(Simulation& sim);
@@ -72,8 +75,9 @@ class RunOutputs {
 
   std::filesystem::path dir_;
   std::vector<const SeriesColumn*> columns_;  // of timeseries.csv (output.timeseries_columns)
+  std::vector<const SeriesColumn*> named_;    // those it names itself (named_series_columns)
   const std::vector<LoggedQuantity>* logged_ = nullptr;
-  std::vector<std::pair<std::string, double>> last_logged_;
+  std::vector<double> last_named_, last_logged_;  // at the last row (NaN: none yet)
   std::int64_t ts_every_ = 0, profile_every_ = 0, trajectory_every_ = 0;
   std::vector<double> profile_times_;
   double bin_ = 1;
