@@ -96,3 +96,28 @@ def test_analyze_returns_the_cli_tables(swept, tmp_path):
     assert tables.runs == 4
     with pytest.raises(shields.Error):
         shields.analyze([tmp_path / "nowhere"], out=tmp_path / "x")
+
+
+def test_analyze_reads_the_columns_it_needs_by_name_and_refuses_runs_without_them(swept,
+                                                                                  tmp_path):
+    _, full, _ = swept
+    # The columns chosen, in another order: the flow curves read mean_vx by name.
+    plan = tmp_path / "chosen.toml"
+    plan.write_text(PLAN.replace("timeseries_interval = 0.5",
+                                 'timeseries_interval = 0.5\ntimeseries_columns = '
+                                 '"potential_energy mean_vx"'))
+    shields.sweep(plan, out=tmp_path / "chosen", jobs=2, quiet=True)
+    cli("analyze", full, "--out", tmp_path / "full", "--n-boot", "0", "-q")
+    cli("analyze", tmp_path / "chosen", "--out", tmp_path / "T", "--n-boot", "0", "-q")
+    flow = (tmp_path / "T" / "flow_curves.csv").read_text()
+    assert flow == (tmp_path / "full" / "flow_curves.csv").read_text() and flow.count("\n") > 1
+    # Without mean_vx: refused, naming the column and the run, before any table is written.
+    plan.write_text(PLAN.replace("timeseries_interval = 0.5",
+                                 'timeseries_interval = 0.5\ntimeseries_columns = "theta a_max"'))
+    shields.sweep(plan, out=tmp_path / "few", jobs=2, quiet=True)
+    p = cli("analyze", tmp_path / "few", "--out", tmp_path / "T2", "--n-boot", "0", check=False)
+    assert p.returncode == 2, p.stderr
+    assert "has no column 'mean_vx'" in p.stderr and "-r0-A (" in p.stderr
+    assert "output.timeseries_columns" in p.stderr and not (tmp_path / "T2").exists()
+    with pytest.raises(shields.Error, match="has no column 'mean_vx'"):
+        shields.analyze([tmp_path / "few"], out=tmp_path / "T3", n_boot=0)

@@ -222,6 +222,37 @@ void check_one_measurement(const Key& k, const std::vector<const RunRecord*>& rs
   }
 }
 
+// The columns of timeseries.csv the flow curves read (flow_curves_step).
+constexpr const char* flow_columns[] = {"t", "mean_vx"};
+
+// A protocol-A run whose output.timeseries_columns leaves out a column the flow curves read is
+// refused by name (std::runtime_error), not left out of flow_curves.csv.
+void check_flow_columns(const RunRecord& r) {
+  const fs::path p = r.dir / "timeseries.csv";
+  std::error_code ec;
+  if (!fs::exists(p, ec)) return;
+  std::ifstream in(p);
+  std::string line;
+  while (std::getline(in, line) && (line.empty() || line[0] == '#')) {
+  }
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  std::vector<std::string> header;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = line.find(',', start);
+    header.push_back(line.substr(start, comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  for (const char* need : flow_columns)
+    if (std::find(header.begin(), header.end(), need) == header.end())
+      throw std::runtime_error(fmt::format(
+          "analyze_sweeps: run {} ({}) has no column '{}' in {}: its output.timeseries_columns "
+          "leaves it out, and the flow curves (flow_curves.csv) read it from every protocol-A "
+          "run; analyse runs that write it (the default columns, or output.timeseries_columns "
+          "naming {})",
+          r.id, r.sweep, need, p.string(), need));
+}
+
 }  // namespace
 
 RunGroups group_runs(const std::vector<RunRecord>& runs) {
@@ -230,7 +261,10 @@ RunGroups group_runs(const std::vector<RunRecord>& runs) {
     if (r.role() == StudyRole::Cessation && r.theta == 0 && r.outcome() == RunOutcome::Rest)
       g.ts0[{key_of(r), r.seed}] = r.t_stop;
   for (const auto& r : runs) {
-    if (r.role() == StudyRole::Cessation && r.theta > 0) g.a[key_of(r)].push_back(&r);
+    if (r.role() == StudyRole::Cessation && r.theta > 0) {
+      g.a[key_of(r)].push_back(&r);
+      check_flow_columns(r);
+    }
     if (r.role() == StudyRole::Onset) {
       g.b[key_of(r)].push_back(&r);
       g.events[&r] = read_events(r.dir);
@@ -479,7 +513,7 @@ Table flow_curves_step(const RunGroups& g, std::size_t flow_times) {
       std::error_code ec;
       if (!fs::exists(r->dir / "timeseries.csv", ec)) continue;
       CsvTable ts = detail::read_csv(r->dir / "timeseries.csv");
-      const auto t = ts.numbers("t"), v = ts.numbers("mean_vx");
+      const auto t = ts.numbers(flow_columns[0]), v = ts.numbers(flow_columns[1]);
       if (t.empty()) continue;
       for (std::size_t j = 1; j <= flow_times; ++j) {
         const double tt = r->t_max * static_cast<double>(j) / static_cast<double>(flow_times);
