@@ -74,6 +74,14 @@ struct LoggedQuantity {
   std::function<double(Simulation&)> value;
 };
 
+// A logged value at a row of timeseries.csv (run/run_outputs.hpp, logged_values): `count` for
+// whole numbers (steps, contacts), written as integers.
+struct LoggedValue {
+  std::string name;
+  double value;
+  bool count = false;
+};
+
 struct RunOptions {
   std::filesystem::path out;
   bool quiet = false;
@@ -103,6 +111,10 @@ struct RunOptions {
   // The Python module's: Python's own pending interrupts (PyErr_CheckSignals, with the GIL), so
   // that _thread.interrupt_main() (an IDE's Ctrl-C) stops the run.
   std::function<int()> poll_interrupt;
+  // Called with the engine an updater's change replaced (the bed goes on in a new one, as from a
+  // checkpoint of the changed state): a caller whose views show the old engine's memory keeps it
+  // there (the Python module's Simulation.run). Null: the old engine is freed.
+  std::function<void(Simulation&&)> replaced;
 };
 
 // Exit statuses of `shields run`: exit_ok, exit_bad_input, ... in base/error.hpp.

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -124,7 +125,8 @@ void RunLoop::change_state(const StateChange& c) {
       fresh.set_custom_force(std::move(fx), std::move(fy));
     }
     builds_before_ += sim_.neighbor_list().builds() - (moves ? 0 : fresh.neighbor_list().builds());
-    sim_ = std::move(fresh);
+    std::swap(sim_, fresh);
+    if (opt_.replaced) opt_.replaced(std::move(fresh));
   }
   if (c.theta) sim_.set_theta(*c.theta);
   ++state_changes_;
@@ -254,9 +256,12 @@ void RunLoop::restore_operations(const io::Checkpoint& c) {
 
 nlohmann::json RunLoop::summary_operations() const {
   nlohmann::json out = nlohmann::json::object();
-  if (!outputs_.last_logged().empty()) {
+  if (const auto values = outputs_.logged_values(); !values.empty()) {
     nlohmann::json logged = nlohmann::json::object();
-    for (const auto& [name, value] : outputs_.last_logged()) logged[name] = value;
+    for (const LoggedValue& q : values)
+      logged[q.name] = q.count && std::isfinite(q.value)
+                           ? nlohmann::json(static_cast<std::int64_t>(q.value))
+                           : nlohmann::json(q.value);
     out["logged"] = logged;
   }
   if (!acted_on()) return out;
