@@ -76,11 +76,11 @@ std::int64_t ThreadedBackend::finalize_rows(Simulation& sim, std::size_t i0, std
       sx += spill_fx_[k];
       sy += spill_fy_[k];
       if constexpr (Config::with_phi) sphi += spill_phi_[k];
-      if constexpr (Config::friction) stq += spill_tq_[k];
+      if constexpr (Config::rotation) stq += spill_tq_[k];
     }
     sim.bed_.fx[i] += sx;
     sim.bed_.fy[i] += sy;
-    if constexpr (Config::friction) sim.bed_.torque[i] += stq;
+    if constexpr (Config::rotation) sim.bed_.torque[i] += stq;
     if constexpr (Config::with_phi) sim.bed_.phi[i] += sphi;
     contacts += finish(i);
   }
@@ -114,7 +114,7 @@ void ThreadedBackend::threaded_forces(Simulation& sim, bool then_second_half, do
         std::fill(spill_phi_.begin() + so, spill_phi_.begin() + se, 0.0);
       double* tq = nullptr;
       double* spill_tq = nullptr;
-      if constexpr (Config::friction) {
+      if constexpr (Config::rotation) {
         std::fill(torque.begin() + lo, torque.begin() + hi, 0.0);
         std::fill(spill_tq_.begin() + so, spill_tq_.begin() + se, 0.0);
         tq = torque.data();
@@ -145,7 +145,7 @@ void ThreadedBackend::threaded_forces(Simulation& sim, bool then_second_half, do
 }
 
 void ThreadedBackend::dispatch(Simulation& sim, bool then_second_half, double dt) {
-  sim.with_pair_config([&](auto config) {
+  sim.with_law_config([&](auto config) {
     threaded_forces<decltype(config)>(sim, then_second_half, dt);
   });
 }

@@ -26,6 +26,8 @@ ForceField::ForceField(const Model& model) {
     own_area[s] = 0.25 * std::numbers::pi * sp.diameter * sp.diameter;
   }
   contact = kernels::HarmonicContact(model.stiffness, diameter);
+  wall.K = model.stiffness;
+  for (int s = 0; s < 2; ++s) wall.d[s] = diameter[s];
   double largest = 0, largest_phi = 0;
   for (int si = 0; si < 2; ++si)
     for (int sj = 0; sj < 2; ++sj) {

@@ -35,8 +35,10 @@ struct ForceField {
   // The pair loop sums φ: the fluid law needs it every step and no tolerance defers it.
   bool phi_in_pass() const { return phi_every_step && !lazy_phi; }
 
-  // The pair laws.
+  // The pair laws and the wall (a grain law, kernels/grain.hpp; gravity is the Simulation's, which
+  // tests may switch off).
   kernels::HarmonicContact contact;
+  kernels::WallContact wall;
   // Fast lens areas (kernels/lens_table.hpp), table [s_i * 2 + s_j] for A(R_si, D_sj/2, d);
   // unused with model.lens = "exact" (or SHIELDS_EXACT_LENS at build time), or when a table misses
   // its accuracy target: then the closed form kernels::lens_area.

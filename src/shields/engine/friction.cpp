@@ -21,7 +21,7 @@ kernels::TangentialContact Simulation::tangential_contact() const {
   t.vx = bed_.state.vx.data();
   t.vy = bed_.state.vy.data();
   t.omega = bed_.state.omega.data();
-  t.history = bed_.history.pairs();  // read only: the force pass sets `advance` (with_force_pass)
+  t.history = bed_.history.pairs();  // read only: the force pass sets `advance` (advancing)
   t.dt = history_dt_;
   t.K = ff_.contact.K;
   for (int p = 0; p < 4; ++p) {
@@ -33,6 +33,27 @@ kernels::TangentialContact Simulation::tangential_contact() const {
   return t;
 }
 
+kernels::CoulombWall Simulation::coulomb_wall() const {
+  kernels::CoulombWall w;
+  w.vx = bed_.state.vx.data();
+  w.vy = bed_.state.vy.data();
+  w.omega = bed_.state.omega.data();
+  w.history = bed_.history.walls();
+  w.dt = history_dt_;
+  w.K = ff_.contact.K;
+  for (int s = 0; s < 2; ++s) {
+    w.d[s] = ff_.diameter[s];
+    w.law[s] = ff_.wall_law[s];
+  }
+  return w;
+}
+
+// The force pass of a step writes the springs (kAdvance): the stores made writable here alone.
+void Simulation::make_advancing(kernels::TangentialContact& law) {
+  law.advance = bed_.history.pairs();
+}
+void Simulation::make_advancing(kernels::CoulombWall& law) { law.advance = bed_.history.walls(); }
+
 std::vector<KeyedContact> Simulation::keyed_history() const {
   if (!ff_.frictional) return {};
   return bed_.history.to_keyed(list_, bed_.state.id);
@@ -41,10 +62,14 @@ std::vector<KeyedContact> Simulation::keyed_history() const {
 // The tangential law's share of potential_energy(): its springs and the Coulomb wall's.
 double Simulation::tangential_energy() const {
   if (!ff_.frictional) return 0.0;
-  const GrainTerms<true> terms{*this};
-  EnergyPass pass{terms, std::tuple{tangential_contact()}};
-  for_each_row(pair_source(), 0, bed_.state.size(), pass);
-  return pass.total();
+  const auto sum = [&](auto pass) {
+    for_each_row(pair_source(), 0, bed_.state.size(), pass);
+    return pass.total();
+  };
+  const double* y = bed_.state.y.data();
+  const std::uint8_t* species = bed_.state.species.data();
+  if (ff_.wall_coulomb) return sum(EnergyPass{std::tuple{tangential_contact(), coulomb_wall()}, y, species});
+  return sum(EnergyPass{std::tuple{tangential_contact()}, y, species});
 }
 
 }  // namespace shields

@@ -21,9 +21,9 @@
 // i and j, energy, lens areas, contact point. The passes below consume it, each for what it needs:
 // ForcePass (forces, torques and φ of a step, through a sink), EnergyPass, MomentPass (force
 // moments) and PhiPass (φ on demand). A pass runs the laws of a type list in turn on each pair;
-// which laws a model runs is chosen in engine/simulation_passes.hpp. Each law may also have a part
-// on each grain alone (the wall, gravity), which the per-grain operators `finish` / `terms` of the
-// passes add at the end of a row.
+// which laws a model runs is chosen in engine/simulation_passes.hpp. The list holds the per-grain
+// laws too (kernels/grain.hpp: the wall, gravity, the Coulomb wall), which every pass runs on grain
+// i at the end of its row (GrainFinish in the force pass), after its pair sums.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -32,6 +32,7 @@
 #include <utility>
 
 #include "shields/engine/periodic.hpp"
+#include "shields/kernels/grain.hpp"
 #include "shields/kernels/pair.hpp"
 
 namespace shields {
@@ -119,12 +120,81 @@ struct SpillSink {
   }
 };
 
+// The laws of a list that act on pairs, and those that act on each grain alone (kernels/pair.hpp,
+// kernels/grain.hpp), in the list's order.
+template <bool Grain, class In, class Out = kernels::TypeList<>>
+struct LawsOfKind {
+  using type = Out;
+};
+template <bool Grain, class L, class... Rest, class... Out>
+struct LawsOfKind<Grain, kernels::TypeList<L, Rest...>, kernels::TypeList<Out...>>
+    : LawsOfKind<Grain, kernels::TypeList<Rest...>,
+                 std::conditional_t<kernels::GrainLaw<L> == Grain, kernels::TypeList<Out..., L>,
+                                    kernels::TypeList<Out...>>> {};
+template <class List>
+using PairLawsOf = typename LawsOfKind<false, List>::type;
+template <class List>
+using GrainLawsOf = typename LawsOfKind<true, List>::type;
+
+template <class L>
+inline constexpr bool provides_torque = (L::provides & kernels::kTorque) != 0;
+
+// The per-grain contributions of a grain law to a pass's arrays: the force components it has,
+// its torque (torques exist where a law provides them: the model refuses a torque without
+// rotation, model/model.hpp).
+template <class L>
+inline void add_grain_force(const kernels::GrainTerms& t, std::size_t i, const GrainArrays& a) {
+  if constexpr ((L::provides & kernels::kForceX) != 0) a.fx[i] += t.fx;
+  if constexpr ((L::provides & kernels::kForceY) != 0) a.fy[i] += t.fy;
+  if constexpr (provides_torque<L>) a.tq[i] += t.torque;
+}
+
+// φ_i as the pass's lens sum leaves it (no normalisation: the pass sums no φ).
+struct NoPhi {
+  static constexpr bool on = false;
+  double operator()(double sum, int, double) const { return sum; }
+};
+
+// The end of grain i's row in the force pass, once its pair sums are in (and, threaded, the spill
+// of earlier blocks): the grain laws in turn (their forces, torques and contacts added to i), then
+// φ_i from its lens sum (Phi: the normalisation, docs/model.md §4, or NoPhi). Returns the contacts
+// it counted.
+template <class Phi, class... Laws>
+struct GrainFinish {
+  static constexpr bool with_phi = Phi::on;
+  static constexpr unsigned need = kernels::kForce | kernels::kAdvance;
+  std::tuple<Laws...> laws;
+  Phi phi_of;
+  const double* y;
+  const std::uint8_t* species;
+  GrainArrays a;
+
+  int operator()(std::size_t i) const {
+    const kernels::GrainGeometry g{i, species[i], y[i]};
+    int contacts = 0;
+    std::apply([&](const auto&... law) { ((contacts += add(law, g)), ...); }, laws);
+    if constexpr (with_phi) a.phi[i] = phi_of(a.phi[i], g.s, g.y);
+    return contacts;
+  }
+
+ private:
+  template <class L>
+  int add(const L& law, const kernels::GrainGeometry& g) const {
+    static_assert(kernels::GrainLaw<L>, "the grain operator runs grain laws (kernels/grain.hpp)");
+    kernels::GrainTerms t;
+    if (!law.template evaluate<need>(g, t)) return 0;
+    add_grain_force<L>(t, g.i, a);
+    return (L::provides & kernels::kContact) != 0 ? 1 : 0;
+  }
+};
+
 // The force pass: the pair laws in turn on every pair, the row sums added to grain i at the end
-// of its row, then (unless i < defer_end, see SpillSink) the per-grain operators (`finish`: wall,
-// gravity, φ normalisation).
+// of its row, then (unless i < defer_end, see SpillSink) the grain operator (`finish`: the grain
+// laws, the φ normalisation).
 template <class Sink, class Finish, class... Laws>
 struct ForcePass {
   static constexpr bool with_phi = Finish::with_phi;
+  static constexpr bool torques = (provides_torque<Laws> || ...);
   static constexpr unsigned need = kernels::kForce | kernels::kPhi | kernels::kAdvance;
   Sink out;
   const Finish& finish;
@@ -141,6 +211,7 @@ struct ForcePass {
   }
   template <class L>
   void add(const L& law, const kernels::PairGeometry& g) {
+    static_assert(kernels::PairLaw<L>, "the pair loop runs pair laws (kernels/pair.hpp)");
     kernels::PairTerms t;
     if (!law.template evaluate<need>(g, t)) return;
     if constexpr ((L::provides & kernels::kForce) != 0) {
@@ -148,7 +219,7 @@ struct ForcePass {
       sum.fy += t.fy;
       out.add_force(g.j, -t.fx, -t.fy);
     }
-    if constexpr ((L::provides & kernels::kTorque) != 0) {
+    if constexpr (provides_torque<L>) {
       sum.torque += t.torque_i;
       out.add_torque(g.j, t.torque_j);
     }
@@ -161,33 +232,52 @@ struct ForcePass {
   void end_row(std::size_t i) {
     out.a.fx[i] += sum.fx;
     out.a.fy[i] += sum.fy;
-    if (out.a.tq) out.a.tq[i] += sum.torque;
+    if constexpr (torques) out.a.tq[i] += sum.torque;
     if constexpr (with_phi) out.a.phi[i] += sum.phi;
     if (i >= defer_end) contacts += finish(i);
   }
 };
 
-// The potential energy: each law's pair energies and its per-grain part (terms.energy<L>: the
-// wall, gravity) summed apart, law by law in the list's order, then added up in that order.
-template <class Terms, class... Laws>
+// Calls f(law, index) for each law of a tuple, in order.
+template <class Tuple, class F>
+inline void for_each_law(Tuple& laws, F&& f) {
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    (f(std::get<I>(laws), std::integral_constant<std::size_t, I>{}), ...);
+  }(std::make_index_sequence<std::tuple_size_v<Tuple>>{});
+}
+
+// The potential energy: the laws' energies, pair parts on every pair and grain parts at the end of
+// each row, in one sum per pair law, law by law in the list's order, then added up in that order.
+// A grain law's energy joins the sum of the pair law before it in the list (the wall's and
+// gravity's the contact's, the Coulomb wall's the tangential springs'): one sum per kind of
+// contact, whose order depends on the rows only.
+template <class... Laws>
 struct EnergyPass {
-  const Terms& terms;
+  static constexpr std::size_t count = sizeof...(Laws);
   std::tuple<Laws...> laws;
-  double u[sizeof...(Laws)] = {};
+  const double* y;
+  const std::uint8_t* species;
+  double u[count] = {};
 
   void begin_row(std::size_t, int) {}
   void pair(const kernels::PairGeometry& g) {
-    each([&](const auto& law, double& acc) {
+    for_each_law(laws, [&](const auto& law, auto k) {
       using L = std::decay_t<decltype(law)>;
-      if constexpr ((L::provides & kernels::kEnergy) != 0) {
+      if constexpr (kernels::PairLaw<L> && (L::provides & kernels::kEnergy) != 0) {
         kernels::PairTerms t;
-        if (law.template evaluate<kernels::kEnergy>(g, t)) acc += t.energy;
+        if (law.template evaluate<kernels::kEnergy>(g, t)) u[k] += t.energy;
       }
     });
   }
   void end_row(std::size_t i) {
-    each([&](const auto& law, double& acc) {
-      terms.template add_energy<std::decay_t<decltype(law)>>(i, acc);
+    const kernels::GrainGeometry g{i, species[i], y[i]};
+    for_each_law(laws, [&](const auto& law, auto k) {
+      using L = std::decay_t<decltype(law)>;
+      if constexpr (kernels::GrainLaw<L> && (L::provides & kernels::kEnergy) != 0) {
+        kernels::GrainTerms t;
+        constexpr std::size_t sum = sum_of(decltype(k)::value);
+        if (law.template evaluate<kernels::kEnergy>(g, t)) u[sum] += t.energy;
+      }
     });
   }
   double total() const {
@@ -197,26 +287,30 @@ struct EnergyPass {
   }
 
  private:
-  template <class F>
-  void each(F&& f) {
-    [&]<std::size_t... I>(std::index_sequence<I...>) {
-      (f(std::get<I>(laws), u[I]), ...);
-    }(std::index_sequence_for<Laws...>{});
+  // The sum law k's energy joins: its own for a pair law (or a grain law first in the list), else
+  // that of the nearest pair law before it.
+  static constexpr std::size_t sum_of(std::size_t k) {
+    constexpr bool pair[count] = {kernels::PairLaw<Laws>...};
+    std::size_t s = k;
+    while (s > 0 && !pair[s]) --s;
+    return pair[s] ? s : k;
   }
 };
 
 // Per-grain force-moment tensor M^i = (1/r_i) Σ_j F^ij ⊗ b^ij (r_i grain radius, b^ij the branch
-// vector from i's centre to the contact point), components xx, xy, yx, yy: each law's force on the
-// pair at the contact point that law reports, then the per-grain part (terms.add_moment: the
-// wall's contact below the grain). Laws in a row of the list that report the same contact point
-// (the contact, friction and cohesion all act where the centre line splits as D_i : D_j) have
-// their forces summed first and one moment added; a law acting elsewhere adds its own moment.
-template <class Terms, class... Laws>
+// vector from i's centre to the contact point), components xx, xy, yx, yy: each pair law's force
+// on the pair at the contact point that law reports, then each grain law's force at its own
+// contact point (the wall's, below the grain; a grain law without kBranch acts at the centre and
+// adds none). Pair laws in a row of the list that report the same contact point (the contact,
+// friction and cohesion all act where the centre line splits as D_i : D_j) have their forces
+// summed first and one moment added; a law acting elsewhere adds its own moment.
+template <class... Laws>
 struct MomentPass {
-  const Terms& terms;
   std::tuple<Laws...> laws;
   const double* diameter;
   std::array<double, 4>* m;
+  const double* y = nullptr;  // heights and species of the grains (the grain laws)
+  const std::uint8_t* species = nullptr;
 
   void begin_row(std::size_t, int) {}
   void pair(const kernels::PairGeometry& g) {
@@ -224,7 +318,12 @@ struct MomentPass {
     std::apply([&](const auto&... law) { (add(law, g, at), ...); }, laws);
     flush(g, at);
   }
-  void end_row(std::size_t i) { terms.add_moment(i, m[i]); }
+  void end_row(std::size_t i) {
+    if constexpr ((kernels::GrainLaw<Laws> || ...)) {
+      const kernels::GrainGeometry g{i, species[i], y[i]};
+      std::apply([&](const auto&... law) { (add_grain(law, g), ...); }, laws);
+    }
+  }
 
  private:
   // The summed force of the laws acting at one contact point (arm: kernels/pair.hpp).
@@ -252,7 +351,7 @@ struct MomentPass {
   }
   template <class L>
   void add(const L& law, const kernels::PairGeometry& g, Point& at) const {
-    if constexpr ((L::provides & kernels::kForce) != 0) {
+    if constexpr (kernels::PairLaw<L> && (L::provides & kernels::kForce) != 0) {
       static_assert((L::provides & kernels::kBranch) != 0,
                     "a pair law with a force says where it acts (kernels/pair.hpp, kBranch)");
       kernels::PairTerms t;
@@ -265,6 +364,24 @@ struct MomentPass {
       at.fy += t.fy;
       at.arm = t.arm;
       at.acts = true;
+    }
+  }
+  // A grain law's force at its contact point r_i + (bx, by): the components it has.
+  template <class L>
+  void add_grain(const L& law, const kernels::GrainGeometry& g) const {
+    if constexpr (kernels::GrainLaw<L> && (L::provides & kernels::kBranch) != 0) {
+      kernels::GrainTerms t;
+      if (!law.template evaluate<kernels::kForce | kernels::kBranch>(g, t)) return;
+      const double inv_r = 2.0 / diameter[g.s];
+      std::array<double, 4>& mi = m[g.i];
+      if constexpr ((L::provides & kernels::kForceX) != 0) {
+        mi[0] += inv_r * t.fx * t.bx;
+        mi[1] += inv_r * t.fx * t.by;
+      }
+      if constexpr ((L::provides & kernels::kForceY) != 0) {
+        mi[2] += inv_r * t.fy * t.bx;
+        mi[3] += inv_r * t.fy * t.by;
+      }
     }
   }
 };

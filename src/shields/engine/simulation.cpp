@@ -184,9 +184,9 @@ void Simulation::serial_forces() {
   std::fill(bed_.fx.begin(), bed_.fx.end(), 0.0);
   std::fill(bed_.fy.begin(), bed_.fy.end(), 0.0);
   if constexpr (Config::with_phi) std::fill(bed_.phi.begin(), bed_.phi.end(), 0.0);
-  if constexpr (Config::friction) std::fill(bed_.torque.begin(), bed_.torque.end(), 0.0);
+  if constexpr (Config::rotation) std::fill(bed_.torque.begin(), bed_.torque.end(), 0.0);
   const PairSource src = pair_source();
-  double* tq = Config::friction ? bed_.torque.data() : nullptr;
+  double* tq = Config::rotation ? bed_.torque.data() : nullptr;
   with_force_pass<Config>(DirectSink{{bed_.fx.data(), bed_.fy.data(), bed_.phi.data(), tq}}, 0,
                           [&](auto& pass) {
                             for_each_row(src, 0, bed_.state.size(), pass);
@@ -203,10 +203,13 @@ SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_full_tabula
   serial_forces<FullTabulated>();
 }
 
-// The frictional full model, and the contacts alone (no φ in the pass: b = 0, or φ only where it
-// changes), cloned the same way.
+// The frictional full model (with the Coulomb wall or the pinning one), and the contacts alone (no
+// φ in the pass: b = 0, or φ only where it changes), cloned the same way.
 SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_friction_tabulated() {
   serial_forces<FrictionTabulated>();
+}
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_coulomb_tabulated() {
+  serial_forces<CoulombTabulated>();
 }
 SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_contacts() {
   serial_forces<ContactsOnly>();
@@ -248,10 +251,11 @@ void Simulation::set_custom_force(std::vector<double> fx, std::vector<double> fy
 
 // The serial back end's force pass: the AVX2-cloned configurations, or the one of this model.
 void Simulation::serial_forces_dispatch() {
-  with_pair_config([this](auto config) {
+  with_law_config([this](auto config) {
     using C = decltype(config);
     if constexpr (std::is_same_v<C, FullTabulated>) forces_full_tabulated();
     else if constexpr (std::is_same_v<C, FrictionTabulated>) forces_friction_tabulated();
+    else if constexpr (std::is_same_v<C, CoulombTabulated>) forces_coulomb_tabulated();
     else if constexpr (std::is_same_v<C, ContactsOnly>) forces_contacts();
     else serial_forces<C>();
   });
@@ -362,14 +366,12 @@ void Simulation::step() {
   if (ff_.coupled) fluid_update_after_step();
 }
 
-// Every law's pair energies and per-grain parts (EnergyPass), added law by law.
+// Every law's pair energies and grain parts (EnergyPass), added law by law.
 double Simulation::potential_energy() const {
   double u = 0;
-  with_pair_config(
+  with_law_config(
       [&](auto config) {
-        using C = decltype(config);
-        const GrainTerms<C::friction> terms{*this};
-        EnergyPass pass{terms, laws_of(typename C::laws{})};
+        auto pass = energy_pass<decltype(config)>();
         for_each_row(pair_source(), 0, bed_.state.size(), pass);
         u = pass.total();
       },
@@ -379,11 +381,9 @@ double Simulation::potential_energy() const {
 
 std::vector<GrainMoment> Simulation::grain_moments() const {
   std::vector<GrainMoment> m(bed_.state.size(), GrainMoment{0, 0, 0, 0});
-  with_pair_config(
+  with_law_config(
       [&](auto config) {
-        using C = decltype(config);
-        const GrainTerms<C::friction> terms{*this};
-        MomentPass pass{terms, laws_of(typename C::laws{}), ff_.diameter, m.data()};
+        auto pass = moment_pass<decltype(config)>(m.data());
         for_each_row(pair_source(), 0, bed_.state.size(), pass);
       },
       false);

@@ -24,9 +24,10 @@
 // update, and their horizontal acceleration counts as zero (docs/model.md §1).
 //
 // Where the physics lives: pair laws (kernels/pair.hpp's contract: contact, lens areas of φ,
-// tangential spring, cohesion) and per-grain operators (wall, fluid profiles, drag laws) in
-// kernels/; the one neighbour loop and the passes that consume the laws' contributions in
-// engine/pair_loop.hpp; which laws run in engine/simulation_passes.hpp.
+// tangential spring, cohesion), grain laws (kernels/grain.hpp, the same contract on one grain:
+// the wall, gravity, the Coulomb wall) and the integrator's per-grain operators (fluid profiles,
+// drag laws) in kernels/; the one neighbour loop and the passes that consume the laws'
+// contributions in engine/pair_loop.hpp; which laws run in engine/simulation_passes.hpp.
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -46,6 +47,7 @@
 #include "shields/engine/pair_loop.hpp"
 #include "shields/engine/state.hpp"
 #include "shields/kernels/contact.hpp"
+#include "shields/kernels/gravity.hpp"
 #include "shields/kernels/lens_phi.hpp"
 #include "shields/kernels/lens_table.hpp"
 #include "shields/kernels/pair_laws.hpp"
@@ -179,31 +181,31 @@ class Simulation {
   friend class SerialBackend;
   friend class ThreadedBackend;
   using Partial = BlockSums;
-  // The per-grain operators that end a grain's row of the force pass: wall force, gravity and
-  // the φ normalisation (docs/model.md §3-§4).
-  template <bool WithPhi, PhiWall Wall, bool Friction>
-  struct GrainFinish;
-  // The per-grain parts of the laws in the energy and moment passes (wall, gravity).
-  template <bool Friction>
-  struct GrainTerms;
-  // The pair laws a pass runs (a type list, composed in with_pair_config) and the wall rule of φ's
-  // normalisation: with_phi when the lens areas are among them, friction with the tangential law
-  // (which brings the Coulomb wall to the grain operators and the torques).
+  // φ_i from its lens sum, the grain operator's last part where the force pass sums φ
+  // (simulation_passes.hpp).
+  template <PhiWall W>
+  struct PhiOf;
+  // The laws a pass runs (a type list of pair laws and grain laws, kernels/pair.hpp and
+  // kernels/grain.hpp, composed in with_law_config) and the wall rule of φ's normalisation:
+  // with_phi when a law provides the lens areas, rotation when one provides torques (the
+  // tangential law and the Coulomb wall, with friction: the torque arrays).
   template <PhiWall Wall, class... Laws>
-  struct PairConfig {
+  struct LawConfig {
     using laws = kernels::TypeList<Laws...>;
     static constexpr PhiWall wall = Wall;
-    static constexpr bool with_phi =
-        (std::is_same_v<Laws, kernels::LensPhi<true>> || ...) ||
-        (std::is_same_v<Laws, kernels::LensPhi<false>> || ...);
-    static constexpr bool table = (std::is_same_v<Laws, kernels::LensPhi<true>> || ...);
-    static constexpr bool friction = (std::is_same_v<Laws, kernels::TangentialContact> || ...);
+    static constexpr bool with_phi = (((Laws::provides & kernels::kPhi) != 0) || ...);
+    static constexpr bool rotation = (((Laws::provides & kernels::kTorque) != 0) || ...);
   };
-  // The configurations compiled for the AVX2 clones (forces_full_tabulated and its kin).
-  using FullTabulated = PairConfig<PhiWall::Empty, kernels::HarmonicContact, kernels::LensPhi<true>>;
-  using FrictionTabulated = PairConfig<PhiWall::Empty, kernels::HarmonicContact,
-                                       kernels::LensPhi<true>, kernels::TangentialContact>;
-  using ContactsOnly = PairConfig<PhiWall::Empty, kernels::HarmonicContact>;
+  // The configurations compiled for the AVX2 clones (forces_full_tabulated and its kin): the
+  // contact, the wall and gravity, with the tabulated lens areas and the tangential law.
+  template <class... More>
+  using Contacts = LawConfig<PhiWall::Empty, kernels::HarmonicContact, kernels::WallContact,
+                             kernels::Gravity, More...>;
+  using FullTabulated = Contacts<kernels::LensPhi<true>>;
+  using FrictionTabulated = Contacts<kernels::LensPhi<true>, kernels::TangentialContact>;
+  using CoulombTabulated =
+      Contacts<kernels::LensPhi<true>, kernels::TangentialContact, kernels::CoulombWall>;
+  using ContactsOnly = Contacts<>;
 
   // The bed's per-grain arrays and the parts that need it (the force field is made first).
   void setup_bed();
@@ -214,16 +216,34 @@ class Simulation {
   PairSource pair_source() const { return pair_source(list_); }
   PairSource pair_source(const NeighborList& list) const;  // the grains over `list`
   template <class Fn>
-  void with_pair_config(Fn&& fn, bool with_phi = true) const;
+  void with_law_config(Fn&& fn, bool with_phi = true) const;
   template <class Config, class Sink, class Fn>
   void with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn);
+  // The grain operator that ends a row of Config's force pass (engine/pair_loop.hpp GrainFinish).
   template <class Config>
-  GrainFinish<Config::with_phi, Config::wall, Config::friction> grain_finish();
-  // The law objects of a type list, made for one pass (simulation_passes.hpp).
+  auto grain_finish();
+  template <class Config>
+  auto energy_pass() const;
+  template <class Config>
+  auto moment_pass(GrainMoment* m) const;
+  // The law objects of a type list, made for one pass (simulation_passes.hpp); advancing: for the
+  // force pass of a step, the laws with history given their stores writable (make_advancing).
   template <class... L>
   std::tuple<L...> laws_of(kernels::TypeList<L...>) const;
+  template <class... L>
+  std::tuple<L...> advancing_laws_of(kernels::TypeList<L...>);
+  template <class L>
+  static void make_advancing(L&) {}  // a law without history
+  void make_advancing(kernels::TangentialContact& law);  // engine/friction.cpp
+  void make_advancing(kernels::CoulombWall& law);
   const kernels::HarmonicContact& law_of(std::type_identity<kernels::HarmonicContact>) const {
     return ff_.contact;
+  }
+  const kernels::WallContact& law_of(std::type_identity<kernels::WallContact>) const {
+    return ff_.wall;
+  }
+  kernels::Gravity law_of(std::type_identity<kernels::Gravity>) const {
+    return kernels::Gravity(ff_.mass, gravity_);
   }
   template <bool Table>
   kernels::LensPhi<Table> law_of(std::type_identity<kernels::LensPhi<Table>>) const {
@@ -232,14 +252,19 @@ class Simulation {
   kernels::TangentialContact law_of(std::type_identity<kernels::TangentialContact>) const {
     return tangential_contact();
   }
+  kernels::CoulombWall law_of(std::type_identity<kernels::CoulombWall>) const {
+    return coulomb_wall();
+  }
   template <class L>  // an optional law of the model (kernels/pair_laws.hpp)
   const L& law_of(std::type_identity<L>) const {
     return *std::get<std::optional<L>>(model_.pair_laws);
   }
   // Friction (engine/friction.cpp, docs/model.md "Friction"): the spins and torques of the bed.
   void setup_friction();
-  // The tangential law over this bed's springs (a pass without kAdvance only reads them).
+  // The tangential law over this bed's springs, and the Coulomb wall over its grains' (a pass
+  // without kAdvance only reads them).
   kernels::TangentialContact tangential_contact() const;
+  kernels::CoulombWall coulomb_wall() const;
 
   void compute_forces();
   // The custom force added to rows [i0, i1) of the force pass's result (set_custom_force).
@@ -248,6 +273,7 @@ class Simulation {
   void serial_forces_dispatch();     // the serial back end's force pass for this model
   void forces_full_tabulated();      // serial_forces<FullTabulated>, per ISA
   void forces_friction_tabulated();  // serial_forces<FrictionTabulated>, per ISA
+  void forces_coulomb_tabulated();   // serial_forces<CoulombTabulated>, per ISA
   void forces_contacts();            // serial_forces<ContactsOnly> (b = 0, φ tolerance)
   template <class Config>
   void serial_forces();

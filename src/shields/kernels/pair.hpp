@@ -11,7 +11,9 @@
 // provides; the others keep their zero. Need carries kAdvance only in the force pass of the
 // engine, where a law with history may change it (a spring advances, an open contact forgets its
 // spring); every other pass reads. The engine composes the model's laws as a type list
-// (engine/simulation_passes.hpp) and runs them in turn on each pair.
+// (engine/simulation_passes.hpp) and runs them in turn on each pair; a per-grain law (the wall,
+// gravity: kernels/grain.hpp) has the same contract over one grain and joins the same list.
+#include <concepts>
 #include <cstddef>
 #include <cstdint>
 
@@ -56,5 +58,16 @@ struct PairTerms {
 struct GrainSums {
   double fx = 0, fy = 0, torque = 0, phi = 0;
 };
+
+// A pair law: evaluate takes a pair (the passes call it on every pair of the loop).
+template <class L>
+concept PairLaw = requires(const L& law, const PairGeometry& g, PairTerms& t) {
+  { L::provides } -> std::convertible_to<unsigned>;
+  { law.template evaluate<kForce>(g, t) } -> std::same_as<bool>;
+};
+
+// A list of laws (pair laws and per-grain laws), the template parameters of a pass.
+template <class... Ts>
+struct TypeList {};
 
 }  // namespace shields::kernels

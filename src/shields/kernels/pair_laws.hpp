@@ -21,9 +21,6 @@
 
 namespace shields::kernels {
 
-template <class... Ts>
-struct TypeList {};
-
 template <class... Laws>
 struct PairLawList {
   using Set = std::tuple<std::optional<Laws>...>;

@@ -1,10 +1,12 @@
 #pragma once
 // The tangential contact as a pair law (kernels/pair.hpp): the Cundall–Strack law of
 // kernels/tangential.hpp on every touching pair, with the pair's spring in a history store indexed by its slot in the current list
-// (engine/contact_history.hpp), and the Coulomb wall as a per-grain operator.
+// (engine/contact_history.hpp), and the Coulomb wall as a grain law (kernels/grain.hpp),
+// CoulombWall, its spring per grain.
 #include <cmath>
 
 #include "shields/kernels/contact.hpp"
+#include "shields/kernels/grain.hpp"
 #include "shields/kernels/pair.hpp"
 #include "shields/kernels/tangential.hpp"
 
@@ -75,5 +77,46 @@ inline double wall_tangential(const TangentialLaw& law, double K, double d, doub
   }
   return h.force;
 }
+
+// The Coulomb wall (model.wall_friction = "coulomb") as a grain law: wall_tangential on every
+// grain touching the wall, with the grain's spring in a history store indexed by the grain. The
+// force (−F_t, 0) and the torque −y F_t act at the contact point y = 0 (branch (0, −y)); the
+// spring's energy ½ k_t ξ². As the pair law: the force pass of a step (kAdvance) writes the springs
+// through `advance` (a grain off the wall forgets its spring; with dt > 0 the spring advances),
+// every other pass reads `history`. Counts no contact (the wall's normal law does).
+struct CoulombWall {
+  static constexpr unsigned provides = kForceX | kTorque | kEnergy | kBranch;
+  const double* vx = nullptr;  // half-step velocities and spins (the force pass of a step)
+  const double* vy = nullptr;
+  const double* omega = nullptr;
+  const TangentialHistory* history = nullptr;  // one entry per grain
+  TangentialHistory* advance = nullptr;        // the same store, writable: the force pass alone
+  double dt = 0;  // step the springs advance by; 0: reuse each grain's stored force
+  double K = 0;
+  double d[2] = {};  // diameter per species
+  TangentialLaw law[2];
+
+  template <unsigned Need>
+  bool evaluate(const GrainGeometry& g, GrainTerms& t) const {
+    if (!touches_wall(d[g.s], g.y)) {
+      if constexpr ((Need & kAdvance) != 0) advance[g.i] = {};
+      return false;
+    }
+    const TangentialHistory* store;
+    if constexpr ((Need & kAdvance) != 0) store = advance;
+    else store = history;
+    if constexpr ((Need & kEnergy) != 0) t.energy = tangential_energy(law[g.s], store[g.i].spring);
+    if constexpr ((Need & (kForce | kBranch)) != 0) {
+      double f = store[g.i].force;
+      if constexpr ((Need & kAdvance) != 0)
+        f = wall_tangential(law[g.s], K, d[g.s], g.y, vx[g.i], vy[g.i], omega[g.i], advance[g.i],
+                            dt);
+      t.fx = -f;
+      t.torque = -(g.y * f);
+      t.by = -g.y;
+    }
+    return true;
+  }
+};
 
 }  // namespace shields::kernels
