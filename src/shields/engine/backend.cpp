@@ -63,15 +63,15 @@ void Simulation::set_threads(int t) {
   measure();
 }
 
-void SerialBackend::forces(Simulation& sim) { sim.serial_forces_dispatch(); }
+void SerialBackend::forces(StepData& sim) { sim.serial_forces_dispatch(); }
 
-bool SerialBackend::first_half(Simulation& sim, double dt) {
+bool SerialBackend::first_half(StepData& sim, double dt) {
   const bool have_ref = sim.list_.x_ref().size() == sim.bed_.state.size();
   const double d2max = (sim.*sim.first_half_)(0, sim.bed_.state.size(), dt, have_ref);
   return !have_ref || sim.list_outdated(d2max);
 }
 
-void SerialBackend::forces_and_second_half(Simulation& sim, double dt) {
+void SerialBackend::forces_and_second_half(StepData& sim, double dt) {
   sim.phi_current_ = false;
   forces(sim);
   if (sim.has_custom_force()) sim.add_custom_force(0, sim.bed_.state.size());
@@ -81,7 +81,7 @@ void SerialBackend::forces_and_second_half(Simulation& sim, double dt) {
   sim.combine_observables(&p, 1);
 }
 
-void SerialBackend::measure(Simulation& sim) {
+void SerialBackend::measure(StepData& sim) {
   BlockSums p;
   (sim.*sim.measure_rows_)(0, sim.bed_.state.size(), p);
   sim.combine_observables(&p, 1);

@@ -2,13 +2,15 @@
 // The back ends of a Simulation (docs/model.md, "Where a back end plugs in"): how a step's passes
 // are executed over the bed, apart from what they compute (the force field, the laws and the
 // integrator's per-grain passes, engine/force_field.hpp, engine/pair_loop.hpp,
-// engine/integrator.cpp). Every back end has the interface of the concept `Backend`:
-//   int threads() const;                              threads it runs on
-//   void forces(Simulation&);                         forces, torques, φ at the current positions
-//   bool first_half(Simulation&, double dt);          O(dt/2) B(dt/2) A(dt); true: rebuild the list
-//   void forces_and_second_half(Simulation&, double dt);  forces, then u_i, B(dt/2), O(dt/2) and
-//                                                     the observables
-//   void measure(Simulation&);                        the observables of the current state
+// engine/integrator.cpp). Every back end has the interface of the concept `Backend`, over the
+// step's data (StepData, engine/step_data.hpp: all a back end may touch; no back end is a friend
+// of the Simulation):
+//   int threads() const;                                threads it runs on
+//   void forces(StepData&);                             forces, torques, φ at the current positions
+//   bool first_half(StepData&, double dt);              O(dt/2) B(dt/2) A(dt); true: rebuild the list
+//   void forces_and_second_half(StepData&, double dt);  forces, then u_i, B(dt/2), O(dt/2) and
+//                                                       the observables
+//   void measure(StepData&);                            the observables of the current state
 // The Simulation holds one as a std::variant (a new back end is one class and one alternative
 // there) and chooses it by its thread count (Simulation::set_threads).
 #include <concepts>
@@ -18,7 +20,7 @@
 
 namespace shields {
 
-class Simulation;
+struct StepData;
 
 // The observables' partial sums over a block of grains.
 struct BlockSums {
@@ -28,7 +30,7 @@ struct BlockSums {
 };
 
 template <class B>
-concept Backend = requires(B b, const B& cb, Simulation& sim, double dt) {
+concept Backend = requires(B b, const B& cb, StepData& sim, double dt) {
   { cb.threads() } -> std::same_as<int>;
   b.forces(sim);
   { b.first_half(sim, dt) } -> std::same_as<bool>;
@@ -40,10 +42,10 @@ concept Backend = requires(B b, const B& cb, Simulation& sim, double dt) {
 class SerialBackend {
  public:
   int threads() const { return 1; }
-  void forces(Simulation& sim);
-  bool first_half(Simulation& sim, double dt);
-  void forces_and_second_half(Simulation& sim, double dt);
-  void measure(Simulation& sim);
+  void forces(StepData& sim);
+  bool first_half(StepData& sim, double dt);
+  void forces_and_second_half(StepData& sim, double dt);
+  void measure(StepData& sim);
 };
 
 // Deterministic OpenMP (engine/backend_threaded.cpp, docs/performance.md "OpenMP threads"): the
@@ -55,18 +57,18 @@ class ThreadedBackend {
  public:
   explicit ThreadedBackend(int threads) : threads_(threads) {}
   int threads() const { return threads_; }
-  void forces(Simulation& sim);
-  bool first_half(Simulation& sim, double dt);
-  void forces_and_second_half(Simulation& sim, double dt);
-  void measure(Simulation& sim);
+  void forces(StepData& sim);
+  bool first_half(StepData& sim, double dt);
+  void forces_and_second_half(StepData& sim, double dt);
+  void measure(StepData& sim);
 
  private:
-  void update_partition(const Simulation& sim);
+  void update_partition(const StepData& sim);
   template <class Config>
-  std::int64_t finalize_rows(Simulation& sim, std::size_t i0, std::size_t i1, std::size_t b);
+  std::int64_t finalize_rows(StepData& sim, std::size_t i0, std::size_t i1, std::size_t b);
   template <class Config>
-  void threaded_forces(Simulation& sim, bool then_second_half, double dt);
-  void dispatch(Simulation& sim, bool then_second_half, double dt);
+  void threaded_forces(StepData& sim, bool then_second_half, double dt);
+  void dispatch(StepData& sim, bool then_second_half, double dt);
 
   int threads_ = 2;
   std::vector<std::size_t> block_;      // threads_ + 1 block bounds

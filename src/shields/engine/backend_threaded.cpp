@@ -15,7 +15,7 @@ namespace shields {
 using engine_detail::team_rank;
 using engine_detail::team_size;
 
-void ThreadedBackend::update_partition(const Simulation& sim) {
+void ThreadedBackend::update_partition(const StepData& sim) {
   const int T = threads_;
   const NeighborList& list = sim.list_;
   if (partition_builds_ == list.builds() && block_.size() == static_cast<std::size_t>(T) + 1)
@@ -64,7 +64,7 @@ void ThreadedBackend::update_partition(const Simulation& sim) {
 
 // Rows [i0, i1) of block b that may have received spill: add it in block order, then finalise.
 template <class Config>
-std::int64_t ThreadedBackend::finalize_rows(Simulation& sim, std::size_t i0, std::size_t i1,
+std::int64_t ThreadedBackend::finalize_rows(StepData& sim, std::size_t i0, std::size_t i1,
                                             std::size_t b) {
   const auto finish = sim.grain_finish<Config>();
   std::int64_t contacts = 0;
@@ -91,7 +91,7 @@ std::int64_t ThreadedBackend::finalize_rows(Simulation& sim, std::size_t i0, std
 // observables of each block (its grains are final once its own deferred rows are done).
 // Blocks are dealt to the team round-robin, so a smaller team than asked for gives the same bits.
 template <class Config>
-void ThreadedBackend::threaded_forces(Simulation& sim, bool then_second_half, double dt) {
+void ThreadedBackend::threaded_forces(StepData& sim, bool then_second_half, double dt) {
   update_partition(sim);
   const int T = threads_;
   const PairSource src = sim.pair_source();
@@ -144,20 +144,20 @@ void ThreadedBackend::threaded_forces(Simulation& sim, bool then_second_half, do
   if constexpr (Config::with_phi) sim.phi_current_ = true;
 }
 
-void ThreadedBackend::dispatch(Simulation& sim, bool then_second_half, double dt) {
+void ThreadedBackend::dispatch(StepData& sim, bool then_second_half, double dt) {
   sim.with_law_config([&](auto config) {
     threaded_forces<decltype(config)>(sim, then_second_half, dt);
   });
 }
 
-void ThreadedBackend::forces(Simulation& sim) { dispatch(sim, false, 0.0); }
+void ThreadedBackend::forces(StepData& sim) { dispatch(sim, false, 0.0); }
 
-void ThreadedBackend::forces_and_second_half(Simulation& sim, double dt) {
+void ThreadedBackend::forces_and_second_half(StepData& sim, double dt) {
   sim.phi_current_ = false;
   dispatch(sim, true, dt);
 }
 
-bool ThreadedBackend::first_half(Simulation& sim, double dt) {
+bool ThreadedBackend::first_half(StepData& sim, double dt) {
   update_partition(sim);
   const int T = threads_;
   const bool have_ref = sim.list_.x_ref().size() == sim.bed_.state.size();
@@ -175,7 +175,7 @@ bool ThreadedBackend::first_half(Simulation& sim, double dt) {
 
 // The observables block by block, added in order as in a step, so that a restored run reports
 // the same bits.
-void ThreadedBackend::measure(Simulation& sim) {
+void ThreadedBackend::measure(StepData& sim) {
   update_partition(sim);
   const std::int64_t contacts = sim.obs_.contacts;
   for (int b = 0; b < threads_; ++b) {

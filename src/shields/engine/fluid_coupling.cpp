@@ -1,6 +1,6 @@
 // The two-way coupled fluid of the Simulation (docs/model.md, "Coupled fluid"): the column
 // (engine/fluid_column.hpp) takes the grains' solid fraction and drag, and the grains feel its
-// u(y) at their height in every step (Simulation::second_half_rows).
+// u(y) at their height in every step (StepData::second_half_rows).
 #include <chrono>
 
 #include "shields/engine/simulation.hpp"
@@ -56,7 +56,7 @@ void Simulation::update_fluid_column() {
   ++fluid_updates_;
 }
 
-void Simulation::fluid_velocity_from_column() {
+void StepData::fluid_velocity_from_column() {
   const std::size_t n = bed_.state.size();
   const double* y = bed_.state.y.data();
   for (std::size_t i = 0; i < n; ++i) bed_.fluid_u[i] = column_.velocity(y[i]);

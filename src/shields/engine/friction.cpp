@@ -16,7 +16,7 @@ void Simulation::setup_friction() {
   bed_.torque.assign(ff_.frictional ? n : 0, 0.0);
 }
 
-kernels::TangentialContact Simulation::tangential_contact() const {
+kernels::TangentialContact StepData::tangential_contact() const {
   kernels::TangentialContact t;
   t.vx = bed_.state.vx.data();
   t.vy = bed_.state.vy.data();
@@ -33,7 +33,7 @@ kernels::TangentialContact Simulation::tangential_contact() const {
   return t;
 }
 
-kernels::CoulombWall Simulation::coulomb_wall() const {
+kernels::CoulombWall StepData::coulomb_wall() const {
   kernels::CoulombWall w;
   w.vx = bed_.state.vx.data();
   w.vy = bed_.state.vy.data();
@@ -49,10 +49,10 @@ kernels::CoulombWall Simulation::coulomb_wall() const {
 }
 
 // The force pass of a step writes the springs (kAdvance): the stores made writable here alone.
-void Simulation::make_advancing(kernels::TangentialContact& law) {
+void StepData::make_advancing(kernels::TangentialContact& law) {
   law.advance = bed_.history.pairs();
 }
-void Simulation::make_advancing(kernels::CoulombWall& law) { law.advance = bed_.history.walls(); }
+void StepData::make_advancing(kernels::CoulombWall& law) { law.advance = bed_.history.walls(); }
 
 std::vector<KeyedContact> Simulation::keyed_history() const {
   if (!ff_.frictional) return {};

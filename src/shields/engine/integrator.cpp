@@ -31,15 +31,15 @@ void Simulation::select_laws() {
 
 template <class Fluid, class Drag, bool Spin, bool Turb>
 void Simulation::select_passes() {
-  first_half_ = &Simulation::first_half_rows<Drag, Spin, Turb>;
-  second_half_ = &Simulation::second_half_rows<Fluid, Drag, Spin, Turb>;
-  measure_rows_ = &Simulation::measure_rows<Drag, Spin, Turb>;
+  first_half_ = &StepData::first_half_rows<Drag, Spin, Turb>;
+  second_half_ = &StepData::second_half_rows<Fluid, Drag, Spin, Turb>;
+  measure_rows_ = &StepData::measure_rows<Drag, Spin, Turb>;
 }
 
 // O(h) for one grain: relaxation of (vx, vy) toward (u, 0) under the drag law (header), or with
 // the turbulent fluctuations toward (u, uy), u then the mean flow plus the fluctuation's x part.
 template <class Drag, bool Turb>
-inline void Simulation::relax(const Drag& drag, int s, double u, double hind, bool wall, double h,
+inline void StepData::relax(const Drag& drag, int s, double u, double hind, bool wall, double h,
                               double& vx, double& vy, double uy) const {
   if constexpr (Drag::linear) {
     const double e = ff_.relax[s];  // e^{-(B_i/m_i) dt/2}
@@ -59,7 +59,7 @@ inline void Simulation::relax(const Drag& drag, int s, double u, double hind, bo
 }
 
 template <class Drag, bool Spin, bool Turb>
-double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref) {
+double StepData::first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref) {
   const Drag& drag = std::get<Drag>(model_.drag_law);
   double* x = bed_.state.x.data();
   double* y = bed_.state.y.data();
@@ -113,7 +113,7 @@ double Simulation::first_half_rows(std::size_t i0, std::size_t i1, double dt, bo
   return d2max;
 }
 
-bool Simulation::list_outdated(double d2max) const {
+bool StepData::list_outdated(double d2max) const {
   return d2max > 0.25 * model_.skin * model_.skin;
 }
 
@@ -148,7 +148,7 @@ struct ObservableSums {
 // Drag acceleration of grain i, (B_i/m_i) c h (u - v_x, -v_y) with h the hindrance (1 but for a
 // hindered Dallavalle drag), returned as (dax, g c h v_y).
 template <class Drag>
-inline void Simulation::drag_acceleration(const Drag& drag, int s, double u, double hind,
+inline void StepData::drag_acceleration(const Drag& drag, int s, double u, double hind,
                                           double vx, double vy, double& dax, double& day) const {
   const double g = ff_.drag_rate[s];
   if constexpr (Drag::linear) {
@@ -163,7 +163,7 @@ inline void Simulation::drag_acceleration(const Drag& drag, int s, double u, dou
 }
 
 template <class Fluid, class Drag, bool Spin, bool Turb>
-void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& part) {
+void StepData::second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& part) {
   const Fluid& fluid = std::get<Fluid>(model_.fluid_profile);
   const Drag& drag = std::get<Drag>(model_.drag_law);
   double* vx = bed_.state.vx.data();
@@ -235,7 +235,7 @@ void Simulation::second_half_rows(std::size_t i0, std::size_t i1, double dt, Par
 }
 
 template <class Drag, bool Spin, bool Turb>
-void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
+void StepData::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
   const Drag& drag = std::get<Drag>(model_.drag_law);
   const double* vx = bed_.state.vx.data();
   const double* vy = bed_.state.vy.data();
@@ -264,7 +264,7 @@ void Simulation::measure_rows(std::size_t i0, std::size_t i1, Partial& part) {
   sums.store(part);
 }
 
-void Simulation::combine_observables(const Partial* parts, int count) {
+void StepData::combine_observables(const Partial* parts, int count) {
   const std::size_t n = bed_.state.size();
   double a2max = 0, v2max = 0, sum_vx = 0, ke = 0, rke = 0;
   for (int b = 0; b < count; ++b) {

@@ -40,7 +40,7 @@ void permute(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::ve
 
 Simulation::Simulation(const Model& model, State initial, std::int64_t step,
                        const std::vector<KeyedContact>& history)
-    : model_(model), ff_(model_), drive_(model.drive()), bed_{std::move(initial), step} {
+    : StepData(model, std::move(initial), step) {
   setup_bed();
   choose_backend(effective_threads(requested_threads_));
   rebuild_list(true);
@@ -56,7 +56,7 @@ Simulation::Simulation(const Model& model, State initial, std::int64_t step,
 Simulation::Simulation(const Model& model, State internal_state, std::vector<double> list_x,
                        std::vector<double> list_y, std::int64_t step,
                        const std::vector<KeyedContact>& history)
-    : model_(model), ff_(model_), drive_(model.drive()), bed_{std::move(internal_state), step} {
+    : StepData(model, std::move(internal_state), step) {
   setup_bed();
   // The list is rebuilt from the positions it was built at, in the same order: the same list, so
   // the same summation order and the same bits as the uninterrupted run.
@@ -147,7 +147,7 @@ void Simulation::build_lists(const std::vector<double>& x, const std::vector<dou
 
 // The bounds after this step's drift, φ_i and u_i = v0 f(φ_i) of the grains whose bound passed the
 // tolerance (engine/lazy_phi.hpp).
-void Simulation::advance_phi(double dt) {
+void StepData::advance_phi(double dt) {
   lazy_.advance(bed_.state, dt, bed_.phi.data(), ff_.lazy_geometry(), pair_source(phi_list_));
   if (lazy_.all_updated()) {
     update_fluid_velocity();
@@ -172,7 +172,7 @@ void Simulation::restore_phi_cache(std::vector<double> phi, std::vector<double> 
   measure();
 }
 
-PairSource Simulation::pair_source(const NeighborList& list) const {
+PairSource StepData::pair_source(const NeighborList& list) const {
   return PairSource{bed_.state.x.data(),       bed_.state.y.data(),
                     bed_.state.species.data(), list.start().data(),
                     list.neighbors().data(), bed_.state.width,
@@ -180,7 +180,7 @@ PairSource Simulation::pair_source(const NeighborList& list) const {
 }
 
 template <class Config>
-void Simulation::serial_forces() {
+void StepData::serial_forces() {
   std::fill(bed_.fx.begin(), bed_.fx.end(), 0.0);
   std::fill(bed_.fy.begin(), bed_.fy.end(), 0.0);
   if constexpr (Config::with_phi) std::fill(bed_.phi.begin(), bed_.phi.end(), 0.0);
@@ -199,19 +199,19 @@ void Simulation::serial_forces() {
 // baseline and, on x86-64 with GCC, for AVX2 as well, picked at load time by the CPU (flatten
 // inlines the whole pair loop into each version). Without FMA contraction (CMakeLists.txt:
 // -ffp-contract=off) both give the same bits.
-SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_full_tabulated() {
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void StepData::forces_full_tabulated() {
   serial_forces<FullTabulated>();
 }
 
 // The frictional full model (with the Coulomb wall or the pinning one), and the contacts alone (no
 // φ in the pass: b = 0, or φ only where it changes), cloned the same way.
-SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_friction_tabulated() {
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void StepData::forces_friction_tabulated() {
   serial_forces<FrictionTabulated>();
 }
-SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_coulomb_tabulated() {
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void StepData::forces_coulomb_tabulated() {
   serial_forces<CoulombTabulated>();
 }
-SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_contacts() {
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void StepData::forces_contacts() {
   serial_forces<ContactsOnly>();
 }
 
@@ -222,7 +222,7 @@ void Simulation::compute_forces() {
 }
 
 // The force pass's force of rows [i0, i1) kept, the custom force added (docs/python.md).
-void Simulation::add_custom_force(std::size_t i0, std::size_t i1) {
+void StepData::add_custom_force(std::size_t i0, std::size_t i1) {
   for (std::size_t i = i0; i < i1; ++i) {
     pass_fx_[i] = bed_.fx[i];
     pass_fy_[i] = bed_.fy[i];
@@ -250,7 +250,7 @@ void Simulation::set_custom_force(std::vector<double> fx, std::vector<double> fy
 }
 
 // The serial back end's force pass: the AVX2-cloned configurations, or the one of this model.
-void Simulation::serial_forces_dispatch() {
+void StepData::serial_forces_dispatch() {
   with_law_config([this](auto config) {
     using C = decltype(config);
     if constexpr (std::is_same_v<C, FullTabulated>) forces_full_tabulated();
@@ -315,7 +315,7 @@ const std::vector<double>& Simulation::phi() {
 
 const std::vector<double>& Simulation::fluid_velocity() { return bed_.fluid_u; }
 
-void Simulation::update_fluid_velocity() {
+void StepData::update_fluid_velocity() {
   const double v0 = drive_.v0;
   std::visit(
       [&](const auto& f) {

@@ -10,7 +10,7 @@
 #include <type_traits>
 #include <variant>
 
-#include "shields/engine/simulation.hpp"
+#include "shields/engine/step_data.hpp"
 #include "shields/kernels/gravity.hpp"
 #include "shields/kernels/pair_laws.hpp"
 #include "shields/kernels/tangential_contact.hpp"
@@ -52,7 +52,7 @@ struct LawSlot {
   static constexpr PhiWall wall = W;
 };
 
-// Calls fn(Simulation::LawConfig<W, Chosen..., one type per slot>{}) for the alternative each
+// Calls fn(StepData::LawConfig<W, Chosen..., one type per slot>{}) for the alternative each
 // slot (a std::variant of LawSlot) holds.
 template <template <PhiWall, class...> class Config, PhiWall W, class... Chosen, class Fn>
 void compose(kernels::TypeList<Chosen...>, Fn& fn) {
@@ -85,7 +85,7 @@ std::variant<LawSlot<void>, LawSlot<L>> optional_slot(const std::optional<L>& la
 
 // φ_i from grain i's lens sum in the force pass (ForceField::normalised_phi, wall rule W).
 template <PhiWall W>
-struct Simulation::PhiOf {
+struct StepData::PhiOf {
   static constexpr bool on = true;
   const ForceField* ff;
   double operator()(double lens_sum, int s, double y) const {
@@ -94,7 +94,7 @@ struct Simulation::PhiOf {
 };
 
 template <class Config>
-auto Simulation::grain_finish() {
+auto StepData::grain_finish() {
   using Phi = std::conditional_t<Config::with_phi, PhiOf<Config::wall>, NoPhi>;
   auto laws = advancing_laws_of(GrainLawsOf<typename Config::laws>{});
   Phi phi{};
@@ -112,11 +112,11 @@ auto Simulation::grain_finish() {
 // The laws of a configuration, made for this pass (their views point into *this, which may move);
 // for the force pass of a step, with the stores of the laws with history writable (advancing).
 template <class... L>
-std::tuple<L...> Simulation::laws_of(kernels::TypeList<L...>) const {
+std::tuple<L...> StepData::laws_of(kernels::TypeList<L...>) const {
   return {law_of(std::type_identity<L>{})...};
 }
 template <class... L>
-std::tuple<L...> Simulation::advancing_laws_of(kernels::TypeList<L...> list) {
+std::tuple<L...> StepData::advancing_laws_of(kernels::TypeList<L...> list) {
   std::tuple<L...> laws = laws_of(list);
   std::apply([this](auto&... law) { (make_advancing(law), ...); }, laws);
   return laws;
@@ -129,7 +129,7 @@ std::tuple<L...> Simulation::advancing_laws_of(kernels::TypeList<L...> list) {
 // (kernels/pair_laws.hpp). with_phi = false leaves the φ slot empty (the energy and moment passes,
 // which φ does not enter).
 template <class Fn>
-void Simulation::with_law_config(Fn&& fn, bool with_phi) const {
+void StepData::with_law_config(Fn&& fn, bool with_phi) const {
   using engine_detail::LawSlot;
   using kernels::LensPhi;
   std::variant<LawSlot<void>, LawSlot<LensPhi<true>, PhiWall::Empty>,
@@ -162,7 +162,7 @@ void Simulation::with_law_config(Fn&& fn, bool with_phi) const {
 // Calls fn(pass) with the force pass of Config: its pair laws and the grain operator. The force
 // pass of a step advances the springs (kAdvance): their stores are writable here alone.
 template <class Config, class Sink, class Fn>
-void Simulation::with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn) {
+void StepData::with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn) {
   const auto finish = grain_finish<Config>();
   ForcePass pass(sink, finish, defer_end, advancing_laws_of(PairLawsOf<typename Config::laws>{}));
   fn(pass);
@@ -170,12 +170,12 @@ void Simulation::with_force_pass(Sink sink, std::size_t defer_end, Fn&& fn) {
 
 // The energy and force-moment passes of Config over the bed.
 template <class Config>
-auto Simulation::energy_pass() const {
+auto StepData::energy_pass() const {
   return EnergyPass{laws_of(typename Config::laws{}), bed_.state.y.data(),
                     bed_.state.species.data()};
 }
 template <class Config>
-auto Simulation::moment_pass(GrainMoment* m) const {
+auto StepData::moment_pass(GrainMoment* m) const {
   return MomentPass{laws_of(typename Config::laws{}), ff_.diameter, m, bed_.state.y.data(),
                     bed_.state.species.data()};
 }

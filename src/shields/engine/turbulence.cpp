@@ -6,7 +6,7 @@
 namespace shields {
 
 // σ_i: I u_i for the prescribed profiles; c ℓ_m |du/dy| of the coupled column at the grain.
-double Simulation::eddy_sigma(double y, double u) const {
+double StepData::eddy_sigma(double y, double u) const {
   const Turbulence& t = model_.turbulence;
   if (!ff_.coupled) return t.intensity * u;
   double shear, mixing;
@@ -38,13 +38,13 @@ void Simulation::renew_eddies() {
       [this](std::size_t i) { refresh_fluctuation(i); });
 }
 
-void Simulation::refresh_fluctuation(std::size_t i) {
+void StepData::refresh_fluctuation(std::size_t i) {
   const double sigma = eddy_sigma(bed_.state.y[i], bed_.fluid_u[i]);
   bed_.fluct_x[i] = sigma * eddies_.xi_x()[i];
   bed_.fluct_y[i] = sigma * eddies_.xi_y()[i];
 }
 
-void Simulation::refresh_fluctuations() {
+void StepData::refresh_fluctuations() {
   const std::size_t n = bed_.state.size();
   if (eddies_.index().size() != n) return;  // the constructor starts them after its first sort
   for (std::size_t i = 0; i < n; ++i) refresh_fluctuation(i);
