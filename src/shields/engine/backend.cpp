@@ -67,8 +67,8 @@ void SerialBackend::forces(StepData& sim) { sim.serial_forces_dispatch(); }
 
 bool SerialBackend::first_half(StepData& sim, double dt) {
   const bool have_ref = sim.list_.x_ref().size() == sim.bed_.state.size();
-  const double d2max = (sim.*sim.first_half_)(0, sim.bed_.state.size(), dt, have_ref);
-  return !have_ref || sim.list_outdated(d2max);
+  const double d2max = sim.first_half_(sim, 0, sim.bed_.state.size(), dt, have_ref);
+  return !have_ref || list_outdated(sim, d2max);
 }
 
 void SerialBackend::forces_and_second_half(StepData& sim, double dt) {
@@ -77,14 +77,14 @@ void SerialBackend::forces_and_second_half(StepData& sim, double dt) {
   if (sim.has_custom_force()) sim.add_custom_force(0, sim.bed_.state.size());
   if (sim.ff_.lazy_phi) sim.advance_phi(dt);
   BlockSums p;
-  (sim.*sim.second_half_)(0, sim.bed_.state.size(), dt, p);
-  sim.combine_observables(&p, 1);
+  sim.second_half_(sim, 0, sim.bed_.state.size(), dt, p);
+  combine_observables(sim, &p, 1);
 }
 
 void SerialBackend::measure(StepData& sim) {
   BlockSums p;
-  (sim.*sim.measure_rows_)(0, sim.bed_.state.size(), p);
-  sim.combine_observables(&p, 1);
+  sim.measure_rows_(sim, 0, sim.bed_.state.size(), p);
+  combine_observables(sim, &p, 1);
 }
 
 }  // namespace shields

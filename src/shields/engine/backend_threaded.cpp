@@ -134,12 +134,12 @@ void ThreadedBackend::threaded_forces(StepData& sim, bool then_second_half, doub
     for (int b = rank; b < T; b += size) {
       partial_[b].contacts += finalize_rows<Config>(sim, block_[b], defer_end_[b], b);
       if (then_second_half && sim.has_custom_force()) sim.add_custom_force(block_[b], block_[b + 1]);
-      if (then_second_half) (sim.*sim.second_half_)(block_[b], block_[b + 1], dt, partial_[b]);
+      if (then_second_half) sim.second_half_(sim, block_[b], block_[b + 1], dt, partial_[b]);
     }
   }
   std::int64_t contacts = 0;
   for (int b = 0; b < T; ++b) contacts += partial_[b].contacts;
-  if (then_second_half) sim.combine_observables(partial_.data(), T);
+  if (then_second_half) combine_observables(sim, partial_.data(), T);
   sim.obs_.contacts = contacts;
   if constexpr (Config::with_phi) sim.phi_current_ = true;
 }
@@ -166,11 +166,11 @@ bool ThreadedBackend::first_half(StepData& sim, double dt) {
   {
     const int rank = team_rank(), size = team_size();
     for (int b = rank; b < T; b += size)
-      d2[b] = (sim.*sim.first_half_)(block_[b], block_[b + 1], dt, have_ref);
+      d2[b] = sim.first_half_(sim, block_[b], block_[b + 1], dt, have_ref);
   }
   double d2max = 0;
   for (int b = 0; b < T; ++b) d2max = std::max(d2max, d2[b]);
-  return !have_ref || sim.list_outdated(d2max);
+  return !have_ref || list_outdated(sim, d2max);
 }
 
 // The observables block by block, added in order as in a step, so that a restored run reports
@@ -180,9 +180,9 @@ void ThreadedBackend::measure(StepData& sim) {
   const std::int64_t contacts = sim.obs_.contacts;
   for (int b = 0; b < threads_; ++b) {
     partial_[b] = BlockSums{};
-    (sim.*sim.measure_rows_)(block_[b], block_[b + 1], partial_[b]);
+    sim.measure_rows_(sim, block_[b], block_[b + 1], partial_[b]);
   }
-  sim.combine_observables(partial_.data(), threads_);
+  combine_observables(sim, partial_.data(), threads_);
   sim.obs_.contacts = contacts;
 }
 

@@ -154,42 +154,29 @@ struct StepData {
   void serial_forces();
   void update_fluid_velocity();
   void fluid_velocity_from_column();     // u_i (and the hindrance) of every grain from the column
-  // The integrator's fused per-grain passes (engine/integrator.cpp), instantiated per fluid
-  // profile and drag law: O(dt/2) B(dt/2) A(dt) plus the list displacement test (returns the
-  // largest squared displacement), and u_i, B(dt/2), O(dt/2) plus the observables. The back end
-  // runs them over its blocks of grains.
-  // relax: toward (u, 0), or with Turb toward (u, uy) (u then holds the fluctuation's x part).
-  template <class Drag, bool Turb = false>
-  void relax(const Drag& drag, int s, double u, double hind, bool wall, double h, double& vx,
-             double& vy, double uy = 0.0) const;
-  template <class Drag>
-  void drag_acceleration(const Drag& drag, int s, double u, double hind, double vx, double vy,
-                         double& dax, double& day) const;
-  // Spin: the frictional model (rotation, and the wall rule of model.wall_friction); Turb: the
-  // turbulent fluctuations; false compiles to the passes without them.
-  template <class Drag, bool Spin, bool Turb>
-  double first_half_rows(std::size_t i0, std::size_t i1, double dt, bool have_ref);
-  template <class Fluid, class Drag, bool Spin, bool Turb>
-  void second_half_rows(std::size_t i0, std::size_t i1, double dt, Partial& p);
-  template <class Drag, bool Spin, bool Turb>
-  void measure_rows(std::size_t i0, std::size_t i1, Partial& p);
   // The turbulent fluctuations (engine/turbulence.cpp): σ_i of grain i at its height and fluid
   // velocity u, the lifetime of an eddy it draws now, the first eddies, the renewal at the start
   // of a step and u'_i = σ_i ξ_i of every grain.
   double eddy_sigma(double y, double u) const;
   void refresh_fluctuation(std::size_t i);
   void refresh_fluctuations();
-  using FirstHalf = double (StepData::*)(std::size_t, std::size_t, double, bool);
-  using SecondHalf = void (StepData::*)(std::size_t, std::size_t, double, Partial&);
-  using MeasureRows = void (StepData::*)(std::size_t, std::size_t, Partial&);
+  // The integrator's fused per-grain passes (free functions over the StepData,
+  // engine/integrator.cpp), instantiated per fluid profile and drag law and chosen by
+  // Simulation::select_laws: O(dt/2) B(dt/2) A(dt) plus the list displacement test (returns the
+  // largest squared displacement), u_i, B(dt/2), O(dt/2) plus the observables, and the
+  // observables alone. The back end runs them over its blocks of grains.
+  using FirstHalf = double (*)(StepData&, std::size_t, std::size_t, double, bool);
+  using SecondHalf = void (*)(StepData&, std::size_t, std::size_t, double, BlockSums&);
+  using MeasureRows = void (*)(StepData&, std::size_t, std::size_t, BlockSums&);
   FirstHalf first_half_ = nullptr;
   SecondHalf second_half_ = nullptr;
   MeasureRows measure_rows_ = nullptr;
-  // Whether a grain moved more than half the skin since the list was built (largest squared
-  // displacement d2max of the first half).
-  bool list_outdated(double d2max) const;
-  void combine_observables(const Partial* parts, int count);
-
 };
+
+// Whether a grain moved more than half the skin since the list was built (largest squared
+// displacement d2max of the first half; engine/integrator.cpp).
+bool list_outdated(const StepData& d, double d2max);
+// The observables from the blocks' partial sums, added in block order.
+void combine_observables(StepData& d, const BlockSums* parts, int count);
 
 }  // namespace shields
