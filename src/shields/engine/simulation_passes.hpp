@@ -1,6 +1,6 @@
 #pragma once
-// The engine's passes, shared by the serial step (simulation.cpp) and the threaded policy
-// (backend_threaded.cpp): which laws a model runs (with_law_config: a type list of pair and grain
+// The engine's passes (members of the step's data, StepData: engine/step_data.hpp), shared by
+// the serial step (simulation.cpp) and the threaded policy (backend_threaded.cpp): which laws a model runs (with_law_config: a type list of pair and grain
 // laws composed from the model, one slot per law), the law objects a pass runs (laws_of, and
 // advancing_laws_of for the force pass of a step), the force pass of a configuration
 // (with_force_pass, with the grain operator that ends a row, grain_finish) and its energy and
