@@ -15,7 +15,7 @@ namespace shields {
 using engine_detail::team_rank;
 using engine_detail::team_size;
 
-void ThreadedBackend::update_partition(const Simulation& sim) {
+void ThreadedBackend::update_partition(const StepData& sim) {
   const int T = threads_;
   const NeighborList& list = sim.list_;
   if (partition_builds_ == list.builds() && block_.size() == static_cast<std::size_t>(T) + 1)
@@ -64,7 +64,7 @@ void ThreadedBackend::update_partition(const Simulation& sim) {
 
 // Rows [i0, i1) of block b that may have received spill: add it in block order, then finalise.
 template <class Config>
-std::int64_t ThreadedBackend::finalize_rows(Simulation& sim, std::size_t i0, std::size_t i1,
+std::int64_t ThreadedBackend::finalize_rows(StepData& sim, std::size_t i0, std::size_t i1,
                                             std::size_t b) {
   const auto finish = sim.grain_finish<Config>();
   std::int64_t contacts = 0;
@@ -76,11 +76,11 @@ std::int64_t ThreadedBackend::finalize_rows(Simulation& sim, std::size_t i0, std
       sx += spill_fx_[k];
       sy += spill_fy_[k];
       if constexpr (Config::with_phi) sphi += spill_phi_[k];
-      if constexpr (Config::friction) stq += spill_tq_[k];
+      if constexpr (Config::rotation) stq += spill_tq_[k];
     }
     sim.bed_.fx[i] += sx;
     sim.bed_.fy[i] += sy;
-    if constexpr (Config::friction) sim.bed_.torque[i] += stq;
+    if constexpr (Config::rotation) sim.bed_.torque[i] += stq;
     if constexpr (Config::with_phi) sim.bed_.phi[i] += sphi;
     contacts += finish(i);
   }
@@ -91,7 +91,7 @@ std::int64_t ThreadedBackend::finalize_rows(Simulation& sim, std::size_t i0, std
 // observables of each block (its grains are final once its own deferred rows are done).
 // Blocks are dealt to the team round-robin, so a smaller team than asked for gives the same bits.
 template <class Config>
-void ThreadedBackend::threaded_forces(Simulation& sim, bool then_second_half, double dt) {
+void ThreadedBackend::threaded_forces(StepData& sim, bool then_second_half, double dt) {
   update_partition(sim);
   const int T = threads_;
   const PairSource src = sim.pair_source();
@@ -114,7 +114,7 @@ void ThreadedBackend::threaded_forces(Simulation& sim, bool then_second_half, do
         std::fill(spill_phi_.begin() + so, spill_phi_.begin() + se, 0.0);
       double* tq = nullptr;
       double* spill_tq = nullptr;
-      if constexpr (Config::friction) {
+      if constexpr (Config::rotation) {
         std::fill(torque.begin() + lo, torque.begin() + hi, 0.0);
         std::fill(spill_tq_.begin() + so, spill_tq_.begin() + se, 0.0);
         tq = torque.data();
@@ -134,25 +134,25 @@ void ThreadedBackend::threaded_forces(Simulation& sim, bool then_second_half, do
     for (int b = rank; b < T; b += size) {
       partial_[b].contacts += finalize_rows<Config>(sim, block_[b], defer_end_[b], b);
       if (then_second_half && sim.has_custom_force()) sim.add_custom_force(block_[b], block_[b + 1]);
-      if (then_second_half) (sim.*sim.second_half_)(block_[b], block_[b + 1], dt, partial_[b]);
+      if (then_second_half) sim.second_half_(sim, block_[b], block_[b + 1], dt, partial_[b]);
     }
   }
   std::int64_t contacts = 0;
   for (int b = 0; b < T; ++b) contacts += partial_[b].contacts;
-  if (then_second_half) sim.combine_observables(partial_.data(), T);
+  if (then_second_half) combine_observables(sim, partial_.data(), T);
   sim.obs_.contacts = contacts;
   if constexpr (Config::with_phi) sim.phi_current_ = true;
 }
 
-void ThreadedBackend::dispatch(Simulation& sim, bool then_second_half, double dt) {
-  sim.with_pair_config([&](auto config) {
+void ThreadedBackend::dispatch(StepData& sim, bool then_second_half, double dt) {
+  sim.with_law_config([&](auto config) {
     threaded_forces<decltype(config)>(sim, then_second_half, dt);
   });
 }
 
-void ThreadedBackend::forces(Simulation& sim) { dispatch(sim, false, 0.0); }
+void ThreadedBackend::forces(StepData& sim) { dispatch(sim, false, 0.0); }
 
-void ThreadedBackend::forces_and_second_half(Simulation& sim, double dt) {
+void ThreadedBackend::forces_and_second_half(StepData& sim, double dt) {
   sim.phi_current_ = false;
   if (!sim.ff_.lazy_phi) {
     dispatch(sim, true, dt);
@@ -178,7 +178,7 @@ void ThreadedBackend::forces_and_second_half(Simulation& sim, double dt) {
   sim.obs_.contacts = contacts;
 }
 
-bool ThreadedBackend::first_half(Simulation& sim, double dt) {
+bool ThreadedBackend::first_half(StepData& sim, double dt) {
   update_partition(sim);
   const int T = threads_;
   const bool have_ref = sim.list_.x_ref().size() == sim.bed_.state.size();
@@ -187,23 +187,23 @@ bool ThreadedBackend::first_half(Simulation& sim, double dt) {
   {
     const int rank = team_rank(), size = team_size();
     for (int b = rank; b < T; b += size)
-      d2[b] = (sim.*sim.first_half_)(block_[b], block_[b + 1], dt, have_ref);
+      d2[b] = sim.first_half_(sim, block_[b], block_[b + 1], dt, have_ref);
   }
   double d2max = 0;
   for (int b = 0; b < T; ++b) d2max = std::max(d2max, d2[b]);
-  return !have_ref || sim.list_outdated(d2max);
+  return !have_ref || list_outdated(sim, d2max);
 }
 
 // The observables block by block, added in order as in a step, so that a restored run reports
 // the same bits.
-void ThreadedBackend::measure(Simulation& sim) {
+void ThreadedBackend::measure(StepData& sim) {
   update_partition(sim);
   const std::int64_t contacts = sim.obs_.contacts;
   for (int b = 0; b < threads_; ++b) {
     partial_[b] = BlockSums{};
-    (sim.*sim.measure_rows_)(block_[b], block_[b + 1], partial_[b]);
+    sim.measure_rows_(sim, block_[b], block_[b + 1], partial_[b]);
   }
-  sim.combine_observables(partial_.data(), threads_);
+  combine_observables(sim, partial_.data(), threads_);
   sim.obs_.contacts = contacts;
 }
 

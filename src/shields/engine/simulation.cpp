@@ -40,7 +40,7 @@ void permute(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::ve
 
 Simulation::Simulation(const Model& model, State initial, std::int64_t step,
                        const std::vector<KeyedContact>& history)
-    : model_(model), ff_(model_), drive_(model.drive()), bed_{std::move(initial), step} {
+    : StepData(model, std::move(initial), step) {
   setup_bed();
   choose_backend(effective_threads(requested_threads_));
   rebuild_list(true);
@@ -56,7 +56,7 @@ Simulation::Simulation(const Model& model, State initial, std::int64_t step,
 Simulation::Simulation(const Model& model, State internal_state, std::vector<double> list_x,
                        std::vector<double> list_y, std::int64_t step,
                        const std::vector<KeyedContact>& history)
-    : model_(model), ff_(model_), drive_(model.drive()), bed_{std::move(internal_state), step} {
+    : StepData(model, std::move(internal_state), step) {
   setup_bed();
   // The list is rebuilt from the positions it was built at, in the same order: the same list, so
   // the same summation order and the same bits as the uninterrupted run.
@@ -147,7 +147,7 @@ void Simulation::build_lists(const std::vector<double>& x, const std::vector<dou
 
 // The bounds after this step's drift, φ_i and u_i = v0 f(φ_i) of the grains whose bound passed the
 // tolerance (engine/lazy_phi.hpp).
-void Simulation::advance_phi(double dt) {
+void StepData::advance_phi(double dt) {
   lazy_.advance(bed_.state, dt, bed_.phi.data(), ff_.lazy_geometry(), pair_source(phi_list_));
   if (lazy_.all_updated()) {
     update_fluid_velocity();
@@ -172,7 +172,7 @@ void Simulation::restore_phi_cache(std::vector<double> phi, std::vector<double> 
   measure();
 }
 
-PairSource Simulation::pair_source(const NeighborList& list) const {
+PairSource StepData::pair_source(const NeighborList& list) const {
   return PairSource{bed_.state.x.data(),       bed_.state.y.data(),
                     bed_.state.species.data(), list.start().data(),
                     list.neighbors().data(), bed_.state.width,
@@ -180,13 +180,13 @@ PairSource Simulation::pair_source(const NeighborList& list) const {
 }
 
 template <class Config>
-void Simulation::serial_forces() {
+void StepData::serial_forces() {
   std::fill(bed_.fx.begin(), bed_.fx.end(), 0.0);
   std::fill(bed_.fy.begin(), bed_.fy.end(), 0.0);
   if constexpr (Config::with_phi) std::fill(bed_.phi.begin(), bed_.phi.end(), 0.0);
-  if constexpr (Config::friction) std::fill(bed_.torque.begin(), bed_.torque.end(), 0.0);
+  if constexpr (Config::rotation) std::fill(bed_.torque.begin(), bed_.torque.end(), 0.0);
   const PairSource src = pair_source();
-  double* tq = Config::friction ? bed_.torque.data() : nullptr;
+  double* tq = Config::rotation ? bed_.torque.data() : nullptr;
   with_force_pass<Config>(DirectSink{{bed_.fx.data(), bed_.fy.data(), bed_.phi.data(), tq}}, 0,
                           [&](auto& pass) {
                             for_each_row(src, 0, bed_.state.size(), pass);
@@ -199,16 +199,19 @@ void Simulation::serial_forces() {
 // baseline and, on x86-64 with GCC, for AVX2 as well, picked at load time by the CPU (flatten
 // inlines the whole pair loop into each version). Without FMA contraction (CMakeLists.txt:
 // -ffp-contract=off) both give the same bits.
-SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_full_tabulated() {
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void StepData::forces_full_tabulated() {
   serial_forces<FullTabulated>();
 }
 
-// The frictional full model, and the contacts alone (no φ in the pass: b = 0, or φ only where it
-// changes), cloned the same way.
-SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_friction_tabulated() {
+// The frictional full model (with the Coulomb wall or the pinning one), and the contacts alone (no
+// φ in the pass: b = 0, or φ only where it changes), cloned the same way.
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void StepData::forces_friction_tabulated() {
   serial_forces<FrictionTabulated>();
 }
-SHIELDS_CLONES_AVX2 __attribute__((flatten)) void Simulation::forces_contacts() {
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void StepData::forces_coulomb_tabulated() {
+  serial_forces<CoulombTabulated>();
+}
+SHIELDS_CLONES_AVX2 __attribute__((flatten)) void StepData::forces_contacts() {
   serial_forces<ContactsOnly>();
 }
 
@@ -219,7 +222,7 @@ void Simulation::compute_forces() {
 }
 
 // The force pass's force of rows [i0, i1) kept, the custom force added (docs/python.md).
-void Simulation::add_custom_force(std::size_t i0, std::size_t i1) {
+void StepData::add_custom_force(std::size_t i0, std::size_t i1) {
   for (std::size_t i = i0; i < i1; ++i) {
     pass_fx_[i] = bed_.fx[i];
     pass_fy_[i] = bed_.fy[i];
@@ -247,11 +250,12 @@ void Simulation::set_custom_force(std::vector<double> fx, std::vector<double> fy
 }
 
 // The serial back end's force pass: the AVX2-cloned configurations, or the one of this model.
-void Simulation::serial_forces_dispatch() {
-  with_pair_config([this](auto config) {
+void StepData::serial_forces_dispatch() {
+  with_law_config([this](auto config) {
     using C = decltype(config);
     if constexpr (std::is_same_v<C, FullTabulated>) forces_full_tabulated();
     else if constexpr (std::is_same_v<C, FrictionTabulated>) forces_friction_tabulated();
+    else if constexpr (std::is_same_v<C, CoulombTabulated>) forces_coulomb_tabulated();
     else if constexpr (std::is_same_v<C, ContactsOnly>) forces_contacts();
     else serial_forces<C>();
   });
@@ -311,7 +315,7 @@ const std::vector<double>& Simulation::phi() {
 
 const std::vector<double>& Simulation::fluid_velocity() { return bed_.fluid_u; }
 
-void Simulation::update_fluid_velocity() {
+void StepData::update_fluid_velocity() {
   const double v0 = drive_.v0;
   std::visit(
       [&](const auto& f) {
@@ -362,14 +366,12 @@ void Simulation::step() {
   if (ff_.coupled) fluid_update_after_step();
 }
 
-// Every law's pair energies and per-grain parts (EnergyPass), added law by law.
+// Every law's pair energies and grain parts (EnergyPass), added law by law.
 double Simulation::potential_energy() const {
   double u = 0;
-  with_pair_config(
+  with_law_config(
       [&](auto config) {
-        using C = decltype(config);
-        const GrainTerms<C::friction> terms{*this};
-        EnergyPass pass{terms, laws_of(typename C::laws{})};
+        auto pass = energy_pass<decltype(config)>();
         for_each_row(pair_source(), 0, bed_.state.size(), pass);
         u = pass.total();
       },
@@ -379,11 +381,9 @@ double Simulation::potential_energy() const {
 
 std::vector<GrainMoment> Simulation::grain_moments() const {
   std::vector<GrainMoment> m(bed_.state.size(), GrainMoment{0, 0, 0, 0});
-  with_pair_config(
+  with_law_config(
       [&](auto config) {
-        using C = decltype(config);
-        const GrainTerms<C::friction> terms{*this};
-        MomentPass pass{terms, laws_of(typename C::laws{}), ff_.diameter, m.data()};
+        auto pass = moment_pass<decltype(config)>(m.data());
         for_each_row(pair_source(), 0, bed_.state.size(), pass);
       },
       false);
