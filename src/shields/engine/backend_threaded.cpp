@@ -171,10 +171,10 @@ void ThreadedBackend::forces_and_second_half(StepData& sim, double dt) {
     const int rank = team_rank(), size = team_size();
     for (int b = rank; b < T; b += size) {
       partial_[b] = BlockSums{};
-      (sim.*sim.second_half_)(block_[b], block_[b + 1], dt, partial_[b]);
+      sim.second_half_(sim, block_[b], block_[b + 1], dt, partial_[b]);
     }
   }
-  sim.combine_observables(partial_.data(), T);
+  combine_observables(sim, partial_.data(), T);
   sim.obs_.contacts = contacts;
 }
 
