@@ -4,6 +4,7 @@
 
 #include "shields/engine/backend.hpp"
 #include "shields/engine/simulation.hpp"
+#include "shields/base/error.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -47,7 +48,8 @@ int Simulation::effective_threads(int requested) const {
 }
 
 void Simulation::choose_backend(int threads) {
-  if (threads > 1) backend_.emplace<ThreadedBackend>(threads);
+  if (reference_) backend_.emplace<ReferenceBackend>();
+  else if (threads > 1) backend_.emplace<ThreadedBackend>(threads);
   else backend_.emplace<SerialBackend>();
   lazy_.set_threads(threads);
 }
@@ -64,6 +66,16 @@ void Simulation::set_threads(int t) {
   measure();
 }
 
+void Simulation::use_reference_backend() {
+  if (ff_.frictional || ff_.wall_coulomb)
+    throw Error("the reference back end keeps no contact springs: frictionless models only");
+  reference_ = true;
+  choose_backend(1);
+  compute_forces();
+  update_fluid_velocity();
+  measure();
+}
+
 void SerialBackend::forces(StepData& sim) { sim.serial_forces_dispatch(); }
 
 bool SerialBackend::first_half(StepData& sim, double dt) {
@@ -75,6 +87,10 @@ bool SerialBackend::first_half(StepData& sim, double dt) {
 void SerialBackend::forces_and_second_half(StepData& sim, double dt) {
   sim.phi_current_ = false;
   forces(sim);
+  serial_after_forces(sim, dt);
+}
+
+void serial_after_forces(StepData& sim, double dt) {
   if (sim.has_custom_force()) sim.add_custom_force(0, sim.bed_.state.size());
   if (sim.ff_.lazy_phi) sim.advance_phi(dt);
   BlockSums p;

@@ -38,6 +38,10 @@ concept Backend = requires(B b, const B& cb, StepData& sim, double dt) {
   b.measure(sim);
 };
 
+// One thread, after the force pass of a step: the custom force, the lazy φ, the second half over
+// [0, n) and the observables (the serial and the reference back ends).
+void serial_after_forces(StepData& sim, double dt);
+
 // One thread: every pass over [0, n) (engine/simulation.cpp).
 class SerialBackend {
  public:
@@ -80,6 +84,23 @@ class ThreadedBackend {
   std::int64_t partition_builds_ = -1;  // the list's builds() the partition was made for
 };
 
-static_assert(Backend<SerialBackend> && Backend<ThreadedBackend>);
+// The test oracle (engine/backend_reference.cpp): the serial back end with the neighbour list
+// replaced by every pair, each image in reach of a narrow bed, rebuilt at every force pass; the
+// laws decide which pairs interact. A listed pair's terms are added in the same order as the
+// list's rows hold them (ascending j, then the image), so its forces are the serial back end's
+// bit for bit when the list misses nothing. Without contact springs (model.friction = 0 and no
+// Coulomb wall): those are kept per entry of the neighbour list. The integrator's passes and the
+// observables are the serial back end's.
+class ReferenceBackend : public SerialBackend {
+ public:
+  void forces(StepData& sim);
+  void forces_and_second_half(StepData& sim, double dt);
+
+ private:
+  std::vector<std::uint32_t> start_, neighbors_;
+  std::vector<std::uint8_t> images_;
+};
+
+static_assert(Backend<SerialBackend> && Backend<ThreadedBackend> && Backend<ReferenceBackend>);
 
 }  // namespace shields

@@ -180,12 +180,11 @@ PairSource StepData::pair_source(const NeighborList& list) const {
 }
 
 template <class Config>
-void StepData::serial_forces() {
+void StepData::serial_forces(const PairSource& src) {
   std::fill(bed_.fx.begin(), bed_.fx.end(), 0.0);
   std::fill(bed_.fy.begin(), bed_.fy.end(), 0.0);
   if constexpr (Config::with_phi) std::fill(bed_.phi.begin(), bed_.phi.end(), 0.0);
   if constexpr (Config::rotation) std::fill(bed_.torque.begin(), bed_.torque.end(), 0.0);
-  const PairSource src = pair_source();
   double* tq = Config::rotation ? bed_.torque.data() : nullptr;
   with_force_pass<Config>(DirectSink{{bed_.fx.data(), bed_.fy.data(), bed_.phi.data(), tq}}, 0,
                           [&](auto& pass) {
@@ -250,6 +249,10 @@ void Simulation::set_custom_force(std::vector<double> fx, std::vector<double> fy
 }
 
 // The serial back end's force pass: the AVX2-cloned configurations, or the one of this model.
+void StepData::forces_over(const PairSource& src) {
+  with_law_config([&](auto config) { serial_forces<decltype(config)>(src); });
+}
+
 void StepData::serial_forces_dispatch() {
   with_law_config([this](auto config) {
     using C = decltype(config);

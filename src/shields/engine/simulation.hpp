@@ -173,6 +173,9 @@ class Simulation : private StepData {
     return std::visit([](const auto& b) { return b.threads(); }, backend_);
   }
   int requested_threads() const { return requested_threads_; }
+  // The reference back end (engine/backend.hpp), a test oracle: every pair instead of the
+  // neighbour list, one thread. Recomputes forces, φ and observables as set_threads does.
+  void use_reference_backend();
   static int default_threads();
   static constexpr std::size_t parallel_min_n = 4000;
   static constexpr int max_threads = 256;
@@ -208,7 +211,8 @@ class Simulation : private StepData {
   double fluid_seconds_ = 0;
   std::int64_t fluid_updates_ = 0;
   int requested_threads_ = 0;  // 0: default_threads()
-  std::variant<SerialBackend, ThreadedBackend> backend_;
+  std::variant<SerialBackend, ThreadedBackend, ReferenceBackend> backend_;
+  bool reference_ = false;
   template <class F>
   decltype(auto) on_backend(F&& f) {
     return std::visit([&](auto& b) -> decltype(auto) { return f(b); }, backend_);

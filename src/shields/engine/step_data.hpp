@@ -151,7 +151,12 @@ struct StepData {
   void forces_coulomb_tabulated();   // serial_forces<CoulombTabulated>, per ISA
   void forces_contacts();            // serial_forces<ContactsOnly> (b = 0, φ tolerance)
   template <class Config>
-  void serial_forces();
+  void serial_forces() { serial_forces<Config>(pair_source()); }
+  template <class Config>
+  void serial_forces(const PairSource& src);
+  // The force pass of this model's laws over the rows of `src` (the reference back end's
+  // all-pairs rows): the serial force pass, without the per-ISA clones.
+  void forces_over(const PairSource& src);
   void update_fluid_velocity();
   void fluid_velocity_from_column();     // u_i (and the hindrance) of every grain from the column
   // The turbulent fluctuations (engine/turbulence.cpp): σ_i of grain i at its height and fluid
