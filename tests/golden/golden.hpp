@@ -194,10 +194,22 @@ inline void add_law_fields(Table& t, const Model& m, const Simulation& sim) {
   }
 }
 
+// Whether evaluate and run use the reference back end (engine/backend.hpp): the golden cases
+// computed over every pair instead of the neighbour list (test_golden.cpp).
+inline bool& on_reference_backend() {
+  static bool on = false;
+  return on;
+}
+
+inline void choose_backend(Simulation& sim, int threads) {
+  if (on_reference_backend()) sim.use_reference_backend();
+  else if (threads > 1) sim.set_threads(threads);
+}
+
 // Forces, φ, u, |a|², energies, grain moments and contacts of `s` under `m` (threads T).
 inline Table evaluate(const Model& m, const State& s, int threads = 1) {
   Simulation sim(m, s);
-  if (threads > 1) sim.set_threads(threads);
+  choose_backend(sim, threads);
   Table t;
   put_by_id(t, "fx", sim, sim.force_x());
   put_by_id(t, "fy", sim, sim.force_y());
@@ -221,7 +233,7 @@ inline Table evaluate(const Model& m, const State& s, int threads = 1) {
 // Final state and observables after `tau` τ_s at fixed Θ from `s`.
 inline Table run(const Model& m, const State& s, double tau, int threads = 1) {
   Simulation sim(m, s);
-  if (threads > 1) sim.set_threads(threads);
+  choose_backend(sim, threads);
   const auto steps = std::llround(tau / m.dt);
   for (long k = 0; k < steps; ++k) sim.step();
   Table t = state_table(sim.state().sorted_by_id());

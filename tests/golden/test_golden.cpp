@@ -25,8 +25,7 @@ double tolerance(const std::string& field) {
 
 class Golden : public ::testing::TestWithParam<golden::Case> {};
 
-TEST_P(Golden, ReproducesStoredValues) {
-  const golden::Case& c = GetParam();
+void expect_stored_values(const golden::Case& c) {
   const State bed = golden::table_state(golden::read_table(data_dir / "dense_bed.txt"));
   const golden::Table want = golden::read_table(data_dir / (c.name + ".txt"));
   const golden::Table got = c.compute(bed);
@@ -54,6 +53,21 @@ TEST_P(Golden, ReproducesStoredValues) {
                        << (first < w.size() ? w[first] : 0.0) << ", now "
                        << (first < w.size() ? g[first] : 0.0);
   }
+}
+
+TEST_P(Golden, ReproducesStoredValues) { expect_stored_values(GetParam()); }
+
+// Every frictionless case over every pair (the reference back end, engine/backend.hpp): the same
+// stored values, bit for bit, so the neighbour list, its cells and images miss no pair there.
+TEST_P(Golden, ReproducesStoredValuesOnTheReferenceBackEnd) {
+  const golden::Case& c = GetParam();
+  if (Model::from_params(c.params).frictional())
+    GTEST_SKIP() << c.name << ": contact springs, which the reference back end does not keep";
+  if (c.name.find("threads") != std::string::npos)
+    GTEST_SKIP() << c.name << ": the threaded back end's sums, in another order than one thread's";
+  golden::on_reference_backend() = true;
+  expect_stored_values(c);
+  golden::on_reference_backend() = false;
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, Golden, ::testing::ValuesIn(golden::cases()),
