@@ -59,8 +59,12 @@ void Simulation::set_threads(int t) {
   const int eff = effective_threads(requested_threads_);
   if (eff == threads()) return;
   choose_backend(eff);
-  // Forces, φ and observables as a run with this count from the start would have them, so that a
-  // restored run that sets its count after construction continues bit for bit.
+  recompute_for_backend();
+}
+
+// Forces, φ and observables as a run on this back end from the start would have them, so that a
+// restored run that sets its count after construction continues bit for bit.
+void Simulation::recompute_for_backend() {
   compute_forces();
   update_fluid_velocity();
   measure();
@@ -71,9 +75,7 @@ void Simulation::use_reference_backend() {
     throw Error("the reference back end keeps no contact springs: frictionless models only");
   reference_ = true;
   choose_backend(1);
-  compute_forces();
-  update_fluid_velocity();
-  measure();
+  recompute_for_backend();
 }
 
 void SerialBackend::forces(StepData& sim) { sim.serial_forces_dispatch(); }

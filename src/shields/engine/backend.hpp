@@ -97,8 +97,9 @@ class ReferenceBackend : public SerialBackend {
   void forces_and_second_half(StepData& sim, double dt);
 
  private:
-  std::vector<std::uint32_t> start_, neighbors_;
-  std::vector<std::uint8_t> images_;
+  std::vector<std::uint32_t> start_, neighbors_;  // every pair j > i of each row
+  std::vector<std::uint8_t> images_;              // with both images: 0 the minimum, 1 the other
+  bool narrow_ = false;
 };
 
 static_assert(Backend<SerialBackend> && Backend<ThreadedBackend> && Backend<ReferenceBackend>);

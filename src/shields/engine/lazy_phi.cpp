@@ -133,58 +133,47 @@ void LazyPhi::set_mode(std::int64_t full_left, std::int64_t backoff) {
   backoff_ = backoff;
 }
 
-// Every φ_i from the half list, each pair once (the exact model's sum).
-void LazyPhi::evaluate_half(const State& s, double* phi, const Geometry& g,
-                            const PairSource& half) {
-  const std::size_t n = s.size();
-  std::fill(phi, phi + n, 0.0);
+namespace {
+
+// The lens sums of rows [lo, hi) of the half list into acc (each pair once, to both grains).
+void half_lens_sums(const PairSource& half, std::size_t lo, std::size_t hi, double* acc,
+                    const LazyPhi::Geometry& g) {
   if (g.use_tables) {
-    PhiPass<kernels::LensPhi<true>> pass{{g.tables}, phi};
-    for_each_row(half, 0, n, pass);
+    PhiPass<kernels::LensPhi<true>> pass{{g.tables}, acc};
+    for_each_row(half, lo, hi, pass);
   } else {
-    PhiPass<kernels::LensPhi<false>> pass{{g.exact}, phi};
-    for_each_row(half, 0, n, pass);
+    PhiPass<kernels::LensPhi<false>> pass{{g.exact}, acc};
+    for_each_row(half, lo, hi, pass);
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    const int si = s.species[i];
-    phi[i] = (phi[i] + g.own_area[si]) / g.phi_area[si];
-  }
-  std::fill(bound_.begin(), bound_.end(), 0.0);
-  all_updated_ = true;
-  evaluations_ += static_cast<std::int64_t>(n);
 }
 
-// With T threads: the half list's rows in T contiguous blocks, each adding its pairs' lenses into
-// its own copy of the sums, the copies then added in block order (the bits depend on T only).
+}  // namespace
+
+// Every φ_i from the half list. One thread: one pass, each pair once (the exact model's sum).
+// T threads: the rows in T contiguous blocks, each adding its pairs' lenses into its own copy of
+// the sums, the copies then added in block order (the bits depend on T only).
 void LazyPhi::evaluate_every(const State& s, double* phi, const Geometry& g,
                              const PairSource& half) {
-  if (threads_ <= 1) {
-    evaluate_half(s, phi, g, half);
-    return;
-  }
   const std::size_t n = s.size();
   const int T = threads_;
-  block_sums_.assign(n * static_cast<std::size_t>(T), 0.0);
+  const auto un = static_cast<std::size_t>(T);
+  if (T > 1) block_sums_.assign(n * un, 0.0);
+  else std::fill(phi, phi + n, 0.0);
   const auto count = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel num_threads(T)
+#pragma omp parallel num_threads(T) if (T > 1)
   {
 #pragma omp for schedule(static, 1)
-    for (int b = 0; b < T; ++b) {
-      const std::size_t lo = n * b / T, hi = n * (b + 1) / T;
-      double* acc = block_sums_.data() + n * static_cast<std::size_t>(b);
-      if (g.use_tables) {
-        PhiPass<kernels::LensPhi<true>> pass{{g.tables}, acc};
-        for_each_row(half, lo, hi, pass);
-      } else {
-        PhiPass<kernels::LensPhi<false>> pass{{g.exact}, acc};
-        for_each_row(half, lo, hi, pass);
-      }
-    }
+    for (int b = 0; b < T; ++b)
+      half_lens_sums(half, n * b / un, n * (b + 1) / un,
+                     T > 1 ? block_sums_.data() + n * static_cast<std::size_t>(b) : phi, g);
 #pragma omp for schedule(static)
     for (std::ptrdiff_t k = 0; k < count; ++k) {
       const auto i = static_cast<std::size_t>(k);
-      double sum = 0;
-      for (int b = 0; b < T; ++b) sum += block_sums_[n * static_cast<std::size_t>(b) + i];
+      double sum = phi[i];
+      if (T > 1) {
+        sum = 0;
+        for (std::size_t b = 0; b < un; ++b) sum += block_sums_[n * b + i];
+      }
       const int si = s.species[i];
       phi[i] = (sum + g.own_area[si]) / g.phi_area[si];
     }

@@ -86,7 +86,6 @@ class LazyPhi {
   template <bool Table>
   void phi_of_rows(const State& s, const std::uint32_t* grains, std::size_t count, double* phi,
                    const kernels::LensPhi<Table>& lens, const Geometry& g) const;
-  void evaluate_half(const State& s, double* phi, const Geometry& g, const PairSource& half);
   // Every φ_i from the half list: in one pass with one thread, in blocks with several.
   void evaluate_every(const State& s, double* phi, const Geometry& g, const PairSource& half);
 

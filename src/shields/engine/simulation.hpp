@@ -205,6 +205,7 @@ class Simulation : private StepData {
   // The back end (engine/backend.hpp): serial, or threaded from parallel_min_n grains.
   int effective_threads(int requested) const;
   void choose_backend(int threads);
+  void recompute_for_backend();  // forces, φ, u and observables after a change of back end
 
   std::vector<double> phi_exact_;
 

@@ -35,11 +35,11 @@ OnsetSettings OnsetSettings::from(const ParamSet& params, const Model& model) {
   return s;
 }
 
-double local_flux(const double* x, const double* vx, std::size_t n, double width,
-                  double window) {
+double local_flux(const double* x, const double* vx, std::size_t n, double width, double window,
+                  std::vector<double>& sum) {
   const auto count = static_cast<std::size_t>(std::max(1.0, std::floor(width / window)));
   const double w = width / static_cast<double>(count);
-  std::vector<double> sum(count, 0.0);
+  sum.assign(count, 0.0);
   for (std::size_t i = 0; i < n; ++i)
     sum[std::min(count - 1, static_cast<std::size_t>(std::max(0.0, x[i] / w)))] += vx[i];
   return *std::max_element(sum.begin(), sum.end()) / w;

@@ -46,8 +46,15 @@ struct OnsetEvent {
 const char* event_kind_name(std::int32_t kind);
 
 // Bed::local_flux of n grains at x (in [0, W)) moving at vx: the largest Σ v_x / w_k over
-// floor(W / window) windows of width w_k = W / count (at least one window).
-double local_flux(const double* x, const double* vx, std::size_t n, double width, double window);
+// floor(W / window) windows of width w_k = W / count (at least one window); `sums` is scratch
+// for the windows' sums, kept by the caller so that a hold's every step allocates nothing.
+double local_flux(const double* x, const double* vx, std::size_t n, double width, double window,
+                  std::vector<double>& sums);
+inline double local_flux(const double* x, const double* vx, std::size_t n, double width,
+                         double window) {
+  std::vector<double> sums;
+  return local_flux(x, vx, n, width, window, sums);
+}
 
 class ProtocolB final : public Protocol {
  public:

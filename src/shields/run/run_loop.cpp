@@ -27,7 +27,7 @@ constexpr std::int64_t max_poll_steps = 128;
 
 double SimulationBed::local_flux(double window) const {
   const State& s = sim_.state();
-  return shields::local_flux(s.x.data(), s.vx.data(), s.size(), s.width, window);
+  return shields::local_flux(s.x.data(), s.vx.data(), s.size(), s.width, window, flux_sums_);
 }
 
 double SimulationBed::failure_depth(double a_thresh) {

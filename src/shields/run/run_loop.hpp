@@ -4,6 +4,7 @@
 // interval), shows progress, and writes the results at the end.
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "shields/engine/simulation.hpp"
 #include "shields/io/checkpoint.hpp"
@@ -32,6 +33,7 @@ class SimulationBed final : public Bed {
 
  private:
   Simulation& sim_;
+  mutable std::vector<double> flux_sums_;  // local_flux's window sums
 };
 
 class RunLoop : private RunContext {
