@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
+#include <sstream>
 #include <tuple>
 
 #include <gtest/gtest.h>
@@ -129,4 +131,63 @@ TEST(ReproducePlans, MediumHoldsTheCasesAndFitsANightOnTwoCores) {
   // (docs/reproduction.md).
   EXPECT_LE(wall, 6.0 * 3600) << wall / 3600 << " h";
   EXPECT_GE(wall, 0.5 * 3600) << "medium should use its budget: " << wall / 3600 << " h";
+}
+
+namespace {
+
+std::string differing_lines(const std::string& a, const std::string& b) {
+  std::istringstream sa(a), sb(b);
+  std::string la, lb, out;
+  while (std::getline(sa, la) && std::getline(sb, lb))
+    if (la != lb) out += la + "  |  " + lb + "\n";
+  return out;
+}
+
+// Every run of `plan` has a run of `partner` with the same id and seed, whose configuration is
+// the same but for `differ` (the settings a paired comparison changes): the same beds,
+// identical until the changed setting acts.
+void expect_paired(const fs::path& plan, const fs::path& partner,
+                   const std::vector<std::string>& differ) {
+  const auto runs = expand_plan(load_plan(plan));
+  std::map<std::string, const PlannedRun*> by_id;
+  const auto others = expand_plan(load_plan(partner));
+  for (const auto& r : others) by_id[r.id] = &r;
+  ASSERT_FALSE(runs.empty());
+  for (const auto& r : runs) {
+    SCOPED_TRACE(plan.filename().string() + " " + r.id);
+    const auto it = by_id.find(r.id);
+    ASSERT_NE(it, by_id.end()) << "no run of that id in " << partner;
+    EXPECT_EQ(r.seed, it->second->seed);
+    ParamSet c = r.config;
+    for (const auto& name : differ) c.set(name, it->second->config.value(name));
+    // start_from names the upstream run's directory, the same id in either sweep
+    EXPECT_TRUE(c == it->second->config)
+        << "configurations differ beyond the compared settings:\n"
+        << differing_lines(c.to_toml(), it->second->config.to_toml());
+  }
+}
+
+}  // namespace
+
+// The early-verdict plans run the medium reproduction's beds (docs/protocols.md, Permanence), and
+// the mobile-criterion plans the size series' (docs/protocols.md, "What mobile measures"): pairs by
+// run id hold one bed each only if ids, seeds and every other setting agree.
+TEST(ReproducePlans, TheComparisonPlansRunTheBedsOfThePlansTheyArePairedWith) {
+  const fs::path ex = fs::path(SHIELDS_SOURCE_DIR) / "examples";
+  const fs::path medium = plans_dir() / "medium";
+  const std::vector<std::string> verdict = {"run.t_hold_max", "output.profile_times"};
+  expect_paired(ex / "protocol_b/early/w25_gamma0.1.toml", medium / "onset.toml", verdict);
+  expect_paired(ex / "protocol_b/early/w50.toml", medium / "size.toml", verdict);
+  expect_paired(ex / "protocol_b/early/deep_early.toml", ex / "protocol_b/early/deep_horizon.toml",
+                verdict);
+  const fs::path lf = ex / "mobility/local_flux.toml";
+  expect_paired(ex / "mobility/bed_wide_w25.toml", lf, {"run.mobile_measure", "run.mobile_window"});
+  // local_flux.toml's widths other than 25 are size.toml's points
+  const auto size = expand_plan(load_plan(medium / "size.toml"));
+  std::set<std::string> ids;
+  for (const auto& r : size) ids.insert(r.id);
+  for (const auto& r : expand_plan(load_plan(lf)))
+    if (r.config.real("system.width") != 25.0) {
+      EXPECT_TRUE(ids.count(r.id)) << r.id;
+    }
 }
