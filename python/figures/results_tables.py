@@ -3,7 +3,7 @@
 
     results_tables.py --tables DIR/tables [--out FILE]
 
-prints (or writes to FILE) the boundaries (Θ_c from protocol A and from the t_s fit, Θ_0, its
+prints (or writes to FILE) the study's numbers per family (results_headline.py), the boundaries (Θ_c from protocol A and from the t_s fit, Θ_0, its
 bound and the mean first-mobilising Θ of protocol B), the Weibull fits per system and the collapse
 of each family, the power-law fits (per run and on replica means), the finite-size fits (joint and
 as the study),
@@ -12,66 +12,12 @@ the effective heights, the failure depths and the velocity ratios, every number 
 it. Only the standard library is used. Exit status: 0; 2 when a table is missing or unreadable.
 """
 import argparse
-import csv
 import math
 import sys
 from pathlib import Path
 
-
-def fail(message):
-    print(f"results_tables.py: {message}", file=sys.stderr)
-    sys.exit(2)
-
-
-def read(tables, name):
-    path = tables / name
-    try:
-        with open(path, newline="", encoding="utf-8") as f:
-            return list(csv.DictReader(f))
-    except OSError as e:
-        fail(f"cannot read {path}: {e.strerror}")
-
-
-def num(s):
-    try:
-        return float(s)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def g(s, digits=3):
-    x = num(s)
-    if math.isinf(x):
-        return "∞" if x > 0 else "−∞"
-    return "—" if math.isnan(x) else f"{x:.{digits}g}"
-
-
-def interval(value, lo, hi, digits=3):
-    """A value with its interval; an interval open on a side gives the bound it is, never a
-    value (docs/analysis.md: a fit whose interval is open gives a bound)."""
-    v, l, h = num(value), num(lo), num(hi)
-    if math.isinf(l) and math.isinf(h):
-        return "unresolved (interval open on both sides)"
-    if math.isinf(l):
-        return f"≤ {g(hi, digits)} (open below)"
-    if math.isinf(h):
-        return "—" if math.isnan(l) else f"≥ {g(lo, digits)} (open above)"
-    if math.isnan(v):
-        return "—"
-    if math.isnan(l) and math.isnan(h):
-        return g(value, digits)
-    return f"{g(value, digits)} [{g(lo, digits)}, {g(hi, digits)}]"
-
-
-def table(header, rows):
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
-    return "\n".join(lines)
-
-
-def short(note, limit=90):
-    note = (note or "").replace("|", "/").replace("\n", " ")
-    return note if len(note) <= limit else note[: limit - 1] + "…"
+from results_format import fail, g, interval, num, read, short, table
+from results_headline import headline
 
 
 def boundaries(tables):
@@ -225,7 +171,7 @@ def main(argv):
     p.add_argument("--tables", required=True, type=Path)
     p.add_argument("--out", type=Path)
     a = p.parse_args(argv)
-    parts = [("Boundaries", boundaries), ("Weibull fits of Θ_f", weibull),
+    parts = [("The study's numbers per family", headline), ("Boundaries", boundaries), ("Weibull fits of Θ_f", weibull),
              ("Weibull collapse of each family", families),
              ("Power laws", power_laws), ("Power laws on replica means", means_power_laws),
              ("Finite-size fits (C and ξ together)", finite_size),

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 #include "shields/analysis/onset.hpp"
@@ -182,6 +184,40 @@ TEST(OnsetDiagnosis, TheCollapseLocationMissesSelfAveragingRuns) {
   EXPECT_LE(covered, sets / 4);
 }
 
+// Θ_0 >= 0 is physics, not data: a limit whose interval reaches below 0 is a bound (Θ_0 <= the
+// interval's upper end), never a value, whatever its point estimate.
+TEST(OnsetDiagnosis, AnIntervalReachingBelowZeroGivesABoundNotAValue) {
+  TestRng rng(17);
+  int reaching = 0, resolved = 0;
+  for (int s = 0; s < 60; ++s) {
+    std::vector<OnsetGroup> gs;  // narrowing runs near Θ = 0, few per size: wide limits
+    for (double w : kWidths) {
+      OnsetGroup g{{}, w, w * 10};
+      while (g.runs.size() < 6) {
+        const double t = 0.1 + 0.85 / w + 0.5 / std::sqrt(w) * rng.gaussian(1.0);
+        if (t > 0.01) g.runs.push_back(on_ramp(t));
+      }
+      gs.push_back(g);
+    }
+    const OnsetDiagnosis d = diagnose_onset(gs);
+    if (d.resolved) {
+      ++resolved;
+      EXPECT_GT(d.theta_0.ci.lo, 0.0) << d.reason;
+    }
+    if (d.model != OnsetModel::self_averaging || !d.limit || d.limit->limit.ci.lo > 0) continue;
+    ++reaching;
+    EXPECT_FALSE(d.resolved) << d.reason;
+    EXPECT_TRUE(std::isnan(d.theta_0.value)) << d.reason;
+    EXPECT_NE(d.reason.find("bound only"), std::string::npos) << d.reason;
+    if (!d.limit->open_above) {
+      EXPECT_DOUBLE_EQ(d.theta_0.ci.hi, d.limit->limit.ci.hi);
+    }
+  }
+  EXPECT_GE(reaching, 5);  // the case this test is about occurs
+  std::printf("%d of 60 sets self-averaging with a limit reaching below 0; %d resolved\n",
+              reaching, resolved);
+}
+
 TEST(OnsetDiagnosis, AnUnresolvedChoiceNeverGivesAValue) {
   // Three sizes of identical, flat samples: the test cannot reject, the limit needs 4 sizes.
   std::vector<OnsetGroup> gs;
@@ -192,7 +228,9 @@ TEST(OnsetDiagnosis, AnUnresolvedChoiceNeverGivesAValue) {
     gs.push_back(g);
   }
   const OnsetDiagnosis d = diagnose_onset(gs);
-  if (!d.resolved) EXPECT_TRUE(std::isnan(d.theta_0.value)) << d.reason;
+  if (!d.resolved) {
+    EXPECT_TRUE(std::isnan(d.theta_0.value)) << d.reason;
+  }
   EXPECT_FALSE(d.reason.empty());
   // Data of no model: every size the same distribution (no narrowing, no fall) is undecided.
   int undecided = 0;
@@ -205,7 +243,9 @@ TEST(OnsetDiagnosis, AnUnresolvedChoiceNeverGivesAValue) {
     }
     const OnsetDiagnosis f = diagnose_onset(flat);
     undecided += f.model == OnsetModel::undecided;
-    if (f.model == OnsetModel::undecided) EXPECT_TRUE(std::isnan(f.theta_0.value));
+    if (f.model == OnsetModel::undecided) {
+      EXPECT_TRUE(std::isnan(f.theta_0.value));
+    }
   }
   EXPECT_GE(undecided, 40);
   // Two sizes: no decision at all.

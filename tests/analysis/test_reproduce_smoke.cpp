@@ -121,7 +121,7 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
   ASSERT_TRUE(fs::exists(md)) << slurp(log);
   EXPECT_EQ(rec["results_md"]["exit"].get<int>(), 0);
   const std::string text = slurp(md);
-  for (const char* part : {"**Boundaries**", "**Weibull fits of Θ_f**", "**Power laws**",
+  for (const char* part : {"**The study's numbers per family**", "**Boundaries**", "**Weibull fits of Θ_f**", "**Power laws**",
                            "**Weibull collapse of each family**", "**Power laws on replica means**",
                            "**Finite-size fits (C and ξ together)**",
                            "**ξ as the study (C from the largest width)**", "**Failure depths**"})
@@ -135,7 +135,13 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
   for (auto& r : read_rows(out / "tables" / "boundaries.csv")) {
     SCOPED_TRACE(r["system"] + " " + r["quantity"]);
     if (r["value"].empty()) continue;
-    if (r["quantity"].rfind("theta_0", 0) == 0) EXPECT_GE(std::stod(r["value"]), 0.0);
+    // a Θ_0 whose interval reaches 0 is a bound (Θ_0 >= 0 holds by physics, not by the data)
+    if (r["quantity"] == "theta_0_family") {
+      EXPECT_GT(std::stod(r["ci_lo"]), 0.0) << r["note"];
+    }
+    if (r["quantity"].rfind("theta_0", 0) == 0) {
+      EXPECT_GE(std::stod(r["value"]), 0.0);
+    }
     EXPECT_FALSE(open(r["ci_lo"]) || open(r["ci_hi"])) << r["note"];
   }
   for (auto& r : read_rows(out / "tables" / "boundaries.csv"))
@@ -144,13 +150,20 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
     SCOPED_TRACE(r["system"] + " " + r["sample"] + " " + r["location_kind"]);
     if (r["alpha"].empty()) continue;
     EXPECT_FALSE(open(r["alpha_lo"]) || open(r["alpha_hi"]) || open(r["location_lo"]));
-    if (r["location_kind"] == "theta_0") EXPECT_TRUE(family_theta_0[r["system"]]);
+    if (r["location_kind"] == "theta_0") {
+      EXPECT_TRUE(family_theta_0[r["system"]]);
+    }
   }
-  for (auto& r : read_rows(out / "tables" / "power_law_means.csv"))
-    if (r["critical_kind"] == "theta_0" && !r["exponent"].empty())
+  for (auto& r : read_rows(out / "tables" / "power_law_means.csv")) {
+    if (r["critical_kind"] == "theta_0" && !r["exponent"].empty()) {
       EXPECT_TRUE(family_theta_0[r["system"]]) << r["system"];
-  for (auto& r : read_rows(out / "tables" / "finite_size_study.csv"))
-    if (!r["xi"].empty()) EXPECT_EQ(r["xi_resolved"], "1") << r["gamma"];
+    }
+  }
+  for (auto& r : read_rows(out / "tables" / "finite_size_study.csv")) {
+    if (!r["xi"].empty()) {
+      EXPECT_EQ(r["xi_resolved"], "1") << r["gamma"];
+    }
+  }
   for (const char* bad : {"[−∞", "[-inf", ", ∞]", ", inf]", "nan, nan"})
     EXPECT_EQ(text.find(bad), std::string::npos) << bad << " in results.md:\n" << text;
   fs::remove_all(out);

@@ -277,7 +277,8 @@ void choose_model(double confidence, double p_trend, OnsetDiagnosis& dg) {
   }
 }
 
-// Θ_0 from the chosen model: a value only with a closed interval at Θ_0 >= 0.
+// Θ_0 from the chosen model: a value only with a closed interval above 0. An interval that
+// reaches below 0 is bounded there by the physics (Θ_0 >= 0), not by the data: a bound only.
 void theta_0_of(OnsetDiagnosis& dg) {
   if (dg.model == OnsetModel::self_averaging) {
     dg.method = "size_limit_of_means";
@@ -286,7 +287,7 @@ void theta_0_of(OnsetDiagnosis& dg) {
     } else {
       const SizeLimitFit& l = *dg.limit;
       dg.theta_0.ci = {std::max(0.0, l.limit.ci.lo), l.limit.ci.hi};
-      dg.resolved = !l.open_below && !l.open_above && l.limit.value >= 0;
+      dg.resolved = !l.open_below && !l.open_above && l.limit.ci.lo > 0;
       if (dg.resolved) dg.theta_0.value = l.limit.value, dg.theta_0.std_error = l.limit.std_error;
       if (l.exponent_at_bound)
         dg.reason += fmt::format("; ν at an end of [{:g}, {:g}]", l.nu_min, l.nu_max);
@@ -295,13 +296,13 @@ void theta_0_of(OnsetDiagnosis& dg) {
     dg.method = "weakest_link_location";
     const WeibullCollapseFit& c = *dg.collapse;
     dg.theta_0.ci = {std::max(0.0, c.location_ci.lo), c.location_ci.hi};
-    dg.resolved = !c.location_open_below && c.location >= 0;
+    dg.resolved = !c.location_open_below && c.location_ci.lo > 0;
     if (dg.resolved)
       dg.theta_0.value = c.location,
       dg.theta_0.std_error = 0.5 * (dg.theta_0.ci.hi - dg.theta_0.ci.lo);
   }
   if (dg.model != OnsetModel::undecided && !dg.resolved)
-    dg.reason += "; its Θ_0 is unresolved (an interval open below, or an estimate below 0): a "
+    dg.reason += "; its Θ_0 is unresolved (an interval open below, or one reaching below 0): a "
                  "bound only";
 }
 
