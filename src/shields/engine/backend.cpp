@@ -1,4 +1,5 @@
-// Which back end a Simulation runs on (engine/backend.hpp), and the serial back end.
+// Which back end a Simulation runs on (engine/backend.hpp), what the host back ends share (the
+// whole step, and the host passes over the rows they run on) and the serial back end.
 #include <algorithm>
 #include <cstdlib>
 
@@ -48,7 +49,7 @@ int Simulation::effective_threads(int requested) const {
 }
 
 void Simulation::choose_backend(int threads) {
-  if (reference_) backend_.emplace<ReferenceBackend>();
+  if (reference_) backend_.emplace<ReferenceBackend>(static_cast<const StepData&>(*this));
   else if (threads > 1) backend_.emplace<ThreadedBackend>(threads);
   else backend_.emplace<SerialBackend>();
   lazy_.set_threads(threads);
@@ -78,32 +79,107 @@ void Simulation::use_reference_backend() {
   recompute_for_backend();
 }
 
-void SerialBackend::forces(StepData& sim) { sim.serial_forces_dispatch(); }
+// One whole step (engine/simulation.hpp's splitting) from the back end's passes: the eddies'
+// renewal, the first half, the list rebuilt where a grain moved too far, the force pass with the
+// springs advancing by dt (docs/model.md, "Friction") and the second half, then the coupled
+// fluid's column where its update is due.
+template <class Self>
+void HostBackend<Self>::step(StepData& sim, double dt) {
+  if (sim.model_.turbulence.on) sim.renew_eddies();
+  if (self().first_half(sim, dt)) self().rebuild_list(sim, true);
+  sim.history_dt_ = dt;
+  self().forces_and_second_half(sim, dt);
+  sim.history_dt_ = 0;
+  ++sim.bed_.step;
+  if (sim.ff_.coupled && sim.fluid_update_after_step()) self().measure(sim);
+}
 
-bool SerialBackend::first_half(StepData& sim, double dt) {
+// The springs go through their keyed form: the rows and the grains' order change.
+template <class Self>
+void HostBackend<Self>::rebuild_list(StepData& sim, bool sort) {
+  std::vector<KeyedContact> keyed;
+  if (sim.ff_.frictional) keyed = keyed_springs(sim);
+  if (sort) sort_by_cell(sim, self().threads());
+  build_lists(sim, sim.bed_.state.x, sim.bed_.state.y, self().threads());
+  if (sim.ff_.frictional) take_springs(sim, keyed);
+}
+
+template <class Self>
+void HostBackend<Self>::advance_phi(StepData& sim, double dt) {
+  advance_lazy_phi(sim, dt);
+}
+
+template <class Self>
+const std::vector<double>& HostBackend<Self>::phi(StepData& sim) {
+  return phi_on_demand(sim);
+}
+
+template <class Self>
+double HostBackend<Self>::potential_energy(const StepData& sim) const {
+  return energy_over(sim, self().pair_rows(sim));
+}
+
+template <class Self>
+double HostBackend<Self>::tangential_energy(const StepData& sim) const {
+  return tangential_energy_over(sim, self().pair_rows(sim));
+}
+
+template <class Self>
+std::vector<GrainMoment> HostBackend<Self>::grain_moments(const StepData& sim) const {
+  return moments_over(sim, self().pair_rows(sim));
+}
+
+template <class Self>
+std::vector<KeyedContact> HostBackend<Self>::keyed_springs(const StepData& sim) const {
+  return sim.bed_.history.to_keyed(self().spring_rows(sim), sim.bed_.state.id);
+}
+
+template <class Self>
+void HostBackend<Self>::take_springs(StepData& sim, const std::vector<KeyedContact>& keyed) {
+  sim.bed_.history.from_keyed(keyed, self().spring_rows(sim), sim.bed_.state.id);
+}
+
+template <class Self>
+PairSource HostBackend<Self>::pair_rows(const StepData& sim) const {
+  return sim.pair_source();
+}
+
+template <class Self>
+SlotRows HostBackend<Self>::spring_rows(const StepData& sim) const {
+  return sim.list_;
+}
+
+template <class Self>
+bool OneThread<Self>::first_half(StepData& sim, double dt) {
   const bool have_ref = sim.list_.x_ref().size() == sim.bed_.state.size();
   const double d2max = sim.first_half_(sim, 0, sim.bed_.state.size(), dt, have_ref);
   return !have_ref || list_outdated(sim, d2max);
 }
 
-void SerialBackend::forces_and_second_half(StepData& sim, double dt) {
+template <class Self>
+void OneThread<Self>::forces_and_second_half(StepData& sim, double dt) {
   sim.phi_current_ = false;
-  forces(sim);
-  serial_after_forces(sim, dt);
-}
-
-void serial_after_forces(StepData& sim, double dt) {
-  if (sim.has_custom_force()) sim.add_custom_force(0, sim.bed_.state.size());
-  if (sim.ff_.lazy_phi) sim.advance_phi(dt);
+  this->self().forces(sim);
+  if (sim.has_custom_force()) add_custom_force(sim, 0, sim.bed_.state.size());
+  if (sim.ff_.lazy_phi) this->self().advance_phi(sim, dt);
   BlockSums p;
   sim.second_half_(sim, 0, sim.bed_.state.size(), dt, p);
   combine_observables(sim, &p, 1);
 }
 
-void SerialBackend::measure(StepData& sim) {
+template <class Self>
+void OneThread<Self>::measure(StepData& sim) {
   BlockSums p;
   sim.measure_rows_(sim, 0, sim.bed_.state.size(), p);
   combine_observables(sim, &p, 1);
 }
+
+void SerialBackend::forces(StepData& sim) { serial_force_pass(sim); }
+
+template class HostBackend<SerialBackend>;
+template class HostBackend<ThreadedBackend>;
+template class HostBackend<ReferenceBackend>;
+template class OneThread<SerialBackend>;
+template class OneThread<ReferenceBackend>;
 
 }  // namespace shields

@@ -133,7 +133,7 @@ void ThreadedBackend::threaded_forces(StepData& sim, bool then_second_half, doub
 #pragma omp barrier
     for (int b = rank; b < T; b += size) {
       partial_[b].contacts += finalize_rows<Config>(sim, block_[b], defer_end_[b], b);
-      if (then_second_half && sim.has_custom_force()) sim.add_custom_force(block_[b], block_[b + 1]);
+      if (then_second_half && sim.has_custom_force()) add_custom_force(sim, block_[b], block_[b + 1]);
       if (then_second_half) sim.second_half_(sim, block_[b], block_[b + 1], dt, partial_[b]);
     }
   }
@@ -164,8 +164,8 @@ void ThreadedBackend::forces_and_second_half(StepData& sim, double dt) {
   const std::int64_t contacts = sim.obs_.contacts;
   const int T = threads_;
   if (sim.has_custom_force())
-    for (int b = 0; b < T; ++b) sim.add_custom_force(block_[b], block_[b + 1]);
-  sim.advance_phi(dt);
+    for (int b = 0; b < T; ++b) add_custom_force(sim, block_[b], block_[b + 1]);
+  advance_phi(sim, dt);
 #pragma omp parallel num_threads(T)
   {
     const int rank = team_rank(), size = team_size();

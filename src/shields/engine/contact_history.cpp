@@ -39,16 +39,16 @@ class IdIndex {
 
 }  // namespace
 
-void ContactHistory::clear(const NeighborList& list, std::size_t n) {
-  pair_.assign(list.neighbors().size(), kernels::TangentialHistory{});
+void ContactHistory::clear(const SlotRows& rows, std::size_t n) {
+  pair_.assign(rows.neighbors.size(), kernels::TangentialHistory{});
   wall_.assign(n, kernels::TangentialHistory{});
 }
 
-std::vector<KeyedContact> ContactHistory::to_keyed(const NeighborList& list,
+std::vector<KeyedContact> ContactHistory::to_keyed(const SlotRows& rows,
                                                    const std::vector<std::int64_t>& id) const {
   std::vector<KeyedContact> out;
-  const auto& start = list.start();
-  const auto& nb = list.neighbors();
+  const auto& start = rows.start;
+  const auto& nb = rows.neighbors;
   for (std::size_t i = 0; i + 1 < start.size() && i < wall_.size(); ++i) {
     for (std::uint32_t k = start[i]; k < start[i + 1] && k < pair_.size(); ++k) {
       if (!is_set(pair_[k])) continue;
@@ -70,12 +70,12 @@ std::vector<KeyedContact> ContactHistory::to_keyed(const NeighborList& list,
 }
 
 std::size_t ContactHistory::from_keyed(const std::vector<KeyedContact>& keyed,
-                                       const NeighborList& list,
+                                       const SlotRows& rows,
                                        const std::vector<std::int64_t>& id) {
-  clear(list, id.size());
+  clear(rows, id.size());
   const IdIndex index(id);
-  const auto& start = list.start();
-  const auto& nb = list.neighbors();
+  const auto& start = rows.start;
+  const auto& nb = rows.neighbors;
   std::size_t dropped = 0;
   for (const KeyedContact& c : keyed) {
     const std::int64_t a = index(c.first);

@@ -23,7 +23,7 @@ void Simulation::setup_fluid() {
   column_ = FluidColumn(p);
 }
 
-void Simulation::update_fluid_column() {
+void StepData::update_fluid_column() {
   const auto start = std::chrono::steady_clock::now();
   const std::size_t n = bed_.state.size();
   const double* y = bed_.state.y.data();
@@ -69,12 +69,12 @@ void StepData::fluid_velocity_from_column() {
       model_.drag_law);
 }
 
-void Simulation::fluid_update_after_step() {
-  if (bed_.step % model_.fluid.update_interval != 0) return;
+bool StepData::fluid_update_after_step() {
+  if (bed_.step % model_.fluid.update_interval != 0) return false;
   update_fluid_column();
   fluid_velocity_from_column();
   if (model_.turbulence.on) refresh_fluctuations();  // σ_i of the new column
-  measure();
+  return true;
 }
 
 void Simulation::restore_fluid(std::vector<double> u, std::vector<double> phi,

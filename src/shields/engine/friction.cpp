@@ -54,22 +54,31 @@ void StepData::make_advancing(kernels::TangentialContact& law) {
 }
 void StepData::make_advancing(kernels::CoulombWall& law) { law.advance = bed_.history.walls(); }
 
+// The springs as the back end keeps them (on the rows of its passes), by grain ids.
 std::vector<KeyedContact> Simulation::keyed_history() const {
   if (!ff_.frictional) return {};
-  return bed_.history.to_keyed(list_, bed_.state.id);
+  sync();
+  return on_backend([this](const auto& backend) { return backend.keyed_springs(*this); });
 }
 
-// The tangential law's share of potential_energy(): its springs and the Coulomb wall's.
 double Simulation::tangential_energy() const {
-  if (!ff_.frictional) return 0.0;
+  sync();
+  return on_backend([this](const auto& backend) { return backend.tangential_energy(*this); });
+}
+
+// The tangential law's share of the potential energy over the rows of `src`: its springs and the
+// Coulomb wall's.
+double tangential_energy_over(const StepData& d, const PairSource& src) {
+  if (!d.ff_.frictional) return 0.0;
   const auto sum = [&](auto pass) {
-    for_each_row(pair_source(), 0, bed_.state.size(), pass);
+    for_each_row(src, 0, d.bed_.state.size(), pass);
     return pass.total();
   };
-  const double* y = bed_.state.y.data();
-  const std::uint8_t* species = bed_.state.species.data();
-  if (ff_.wall_coulomb) return sum(EnergyPass{std::tuple{tangential_contact(), coulomb_wall()}, y, species});
-  return sum(EnergyPass{std::tuple{tangential_contact()}, y, species});
+  const double* y = d.bed_.state.y.data();
+  const std::uint8_t* species = d.bed_.state.species.data();
+  if (d.ff_.wall_coulomb)
+    return sum(EnergyPass{std::tuple{d.tangential_contact(), d.coulomb_wall()}, y, species});
+  return sum(EnergyPass{std::tuple{d.tangential_contact()}, y, species});
 }
 
 }  // namespace shields

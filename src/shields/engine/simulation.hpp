@@ -4,9 +4,10 @@
 // laws and tables, made from the const Model), the per-run drive (Θ, v0: model/model.hpp Drive,
 // changed by set_theta), the bed state (positions, velocities, spins, contact springs), the
 // integrator (the splitting below, engine/integrator.cpp; the fluid coupling,
-// engine/fluid_coupling.cpp) and the back end that executes the passes (engine/backend.hpp:
-// serial or threaded). What a back end may touch, and the passes it runs, are the private base
-// StepData (engine/step_data.hpp); the Simulation adds the run's interface on top.
+// engine/fluid_coupling.cpp) and the back end that executes whole steps and the passes
+// (engine/backend.hpp: serial, threaded or the reference). What a back end may touch, and the
+// passes it runs, are the private base StepData (engine/step_data.hpp); the Simulation adds the
+// run's interface on top, and syncs the back end before every host read of the bed.
 //
 // One step (Strang splitting, second order and time-reversible for the conservative part):
 //   O(dt/2)  drag relaxation of v toward the fluid velocity u (below)
@@ -80,8 +81,11 @@ class Simulation : private StepData {
   // What drives the bed now: Θ, v0 and the coupled fluid's τ (set_theta changes it).
   const Drive& drive() const { return drive_; }
   double theta() const { return drive_.theta; }
-  const State& state() const { return bed_.state; }  // internal order
-  double time() const { return static_cast<double>(bed_.step) * model_.dt; }
+  const State& state() const {  // internal order
+    sync();
+    return bed_.state;
+  }
+  using StepData::time;
   std::int64_t step_count() const { return bed_.step; }
   const StepObservables& observables() const { return obs_; }
   bool at_rest() const {
@@ -99,16 +103,22 @@ class Simulation : private StepData {
   const std::vector<double>& fluid_velocity();
   // φ only where it changes (model.phi_tolerance > 0, engine/lazy_phi.hpp): the φ_i the drag
   // uses, within the tolerance of phi(); null cache and phi() itself otherwise.
-  const LazyPhi* phi_cache() const { return ff_.lazy_phi ? &lazy_ : nullptr; }
-  const std::vector<double>& drag_phi() { return ff_.lazy_phi ? bed_.phi : phi(); }
-  const std::vector<double>& cached_phi() const { return bed_.phi; }  // with phi_cache() only
+  const LazyPhi* phi_cache() const {
+    sync();
+    return ff_.lazy_phi ? &lazy_ : nullptr;
+  }
+  const std::vector<double>& drag_phi() { return ff_.lazy_phi ? cached_phi() : phi(); }
+  const std::vector<double>& cached_phi() const {  // with phi_cache() only
+    sync();
+    return bed_.phi;
+  }
   // Restores the φ_i, bounds and mode of a checkpoint (internal order) and the u_i from them.
   void restore_phi_cache(std::vector<double> phi, std::vector<double> bounds,
                          std::int64_t full_steps_left, std::int64_t backoff);
-  const std::vector<double>& accel2() const { return bed_.accel2; }
-  const std::vector<double>& force_x() const { return bed_.fx; }  // contact + wall + gravity
-  const std::vector<double>& force_y() const { return bed_.fy; }
-  const std::vector<double>& torque() const { return bed_.torque; }  // empty without friction
+  const std::vector<double>& accel2() const { return synced(bed_.accel2); }
+  const std::vector<double>& force_x() const { return synced(bed_.fx); }  // contact + wall + gravity
+  const std::vector<double>& force_y() const { return synced(bed_.fy); }
+  const std::vector<double>& torque() const { return synced(bed_.torque); }  // empty without friction
   // Tangential springs of the touching contacts, keyed by grain ids (checkpoints).
   std::vector<KeyedContact> keyed_history() const;
   // Σ ½ k_t ξ² over the contacts (part of potential_energy()).
@@ -120,16 +130,22 @@ class Simulation : private StepData {
   // The coupled fluid (model.fluid_profile = "mixing_length"; engine/fluid_coupling.cpp): the
   // column, solved at construction, on every change of Θ and after every fluid.update_interval-th
   // step from the grains' solid fraction and drag; null for the other fluid laws.
-  const FluidColumn* fluid_column() const { return ff_.coupled ? &column_ : nullptr; }
+  const FluidColumn* fluid_column() const {
+    sync();
+    return ff_.coupled ? &column_ : nullptr;
+  }
   // Restores the column of a checkpoint (FluidColumn::restore) and the grains' u_i from it.
   void restore_fluid(std::vector<double> u, std::vector<double> phi, std::vector<double> drag,
                      double tau);
   // Turbulent velocity fluctuations (turbulence.fluctuations = "random_walk", engine/eddies.hpp):
   // the eddies (null when off), the fluctuation u'_i = σ_i ξ_i each grain is dragged with now
   // (internal order; empty when off), and the eddies of a checkpoint restored.
-  const Eddies* eddies() const { return model_.turbulence.on ? &eddies_ : nullptr; }
-  const std::vector<double>& fluctuation_x() const { return bed_.fluct_x; }
-  const std::vector<double>& fluctuation_y() const { return bed_.fluct_y; }
+  const Eddies* eddies() const {
+    sync();
+    return model_.turbulence.on ? &eddies_ : nullptr;
+  }
+  const std::vector<double>& fluctuation_x() const { return synced(bed_.fluct_x); }
+  const std::vector<double>& fluctuation_y() const { return synced(bed_.fluct_y); }
   void restore_eddies(std::vector<std::int64_t> index, std::vector<double> end);
   // The eddies of the same grains in `other` (matched by id, any order): a changed state of the
   // same run continues its fluctuations. No-op without them.
@@ -174,7 +190,8 @@ class Simulation : private StepData {
   }
   int requested_threads() const { return requested_threads_; }
   // The reference back end (engine/backend.hpp), a test oracle: every pair instead of the
-  // neighbour list, one thread. Recomputes forces, φ and observables as set_threads does.
+  // neighbour list, one thread; the springs go to its rows through their keyed form. Recomputes
+  // forces, φ and observables as set_threads does.
   void use_reference_backend();
   static int default_threads();
   static constexpr std::size_t parallel_min_n = 4000;
@@ -184,33 +201,21 @@ class Simulation : private StepData {
   // The bed's per-grain arrays and the parts that need it (the force field is made first).
   void setup_bed();
   void select_laws();
-  void rebuild_list(bool sort);
-  void build_lists(const std::vector<double>& x, const std::vector<double>& y);
   // Friction (engine/friction.cpp, docs/model.md "Friction"): the spins and torques of the bed.
   void setup_friction();
   void compute_forces();
-  template <bool Table>
-  void compute_phi_on_demand();
   void measure();
   // The coupled fluid (engine/fluid_coupling.cpp).
   void setup_fluid();
-  void update_fluid_column();            // φ and drag of the grains, then the column solve
-  void fluid_update_after_step();        // every fluid.update_interval steps: solve, u_i, observables
 
   template <class Fluid, class Drag, bool Spin, bool Turb>
   void select_passes();
-  double eddy_lifetime(std::size_t i) const;
   void start_eddies();
-  void renew_eddies();
   // The back end (engine/backend.hpp): serial, or threaded from parallel_min_n grains.
   int effective_threads(int requested) const;
   void choose_backend(int threads);
   void recompute_for_backend();  // forces, φ, u and observables after a change of back end
 
-  std::vector<double> phi_exact_;
-
-  double fluid_seconds_ = 0;
-  std::int64_t fluid_updates_ = 0;
   int requested_threads_ = 0;  // 0: default_threads()
   std::variant<SerialBackend, ThreadedBackend, ReferenceBackend> backend_;
   bool reference_ = false;
@@ -218,13 +223,23 @@ class Simulation : private StepData {
   decltype(auto) on_backend(F&& f) {
     return std::visit([&](auto& b) -> decltype(auto) { return f(b); }, backend_);
   }
-
-  // Scratch for the spatial sort.
-  std::vector<std::uint32_t> order_;
-  std::vector<std::int64_t> keys_;
-  std::vector<double> scratch_d_;
-  std::vector<std::uint8_t> scratch_u8_;
-  std::vector<std::int64_t> scratch_i64_;
+  template <class F>
+  decltype(auto) on_backend(F&& f) const {
+    return std::visit([&](const auto& b) -> decltype(auto) { return f(b); }, backend_);
+  }
+  // Before every host read of the bed (state, per-grain fields, φ, springs, energies, moments,
+  // checkpoints): the back end's sync, which makes the StepData's arrays current (a no-op on the
+  // host back ends, which work on them; a device back end's copy back). The arrays are then a
+  // cache of the back end's bed, and refreshing them does not change the Simulation's value,
+  // which is why a const read may.
+  void sync() const {
+    auto& d = const_cast<StepData&>(static_cast<const StepData&>(*this));
+    on_backend([&d](const auto& backend) { backend.sync(d); });
+  }
+  const std::vector<double>& synced(const std::vector<double>& field) const {
+    sync();
+    return field;
+  }
 };
 
 }  // namespace shields

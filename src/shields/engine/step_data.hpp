@@ -1,12 +1,14 @@
 #pragma once
 // StepData: everything a back end may touch (docs/model.md, "Where a back end plugs in"): the
 // model, the force field, the drive, the bed state, the neighbour lists, the lazy-φ cache, the
-// fluid column and the eddies, the observables, and the passes over them that a back end runs
-// (the force pass of a configuration, engine/simulation_passes.hpp; the integrator's fused
-// per-grain passes, engine/integrator.cpp; the lazy-φ advance, the custom force, the observables'
-// combination). The back ends (engine/backend.hpp) take a StepData&, never the Simulation, which
-// holds its StepData as a private base and adds the run's interface (construction, sorting and
-// list rebuilds, φ on demand, checkpoints, the back-end choice) on top.
+// fluid column and the eddies, the observables, and the passes over them that a back end runs:
+// the law composition and the force pass of a configuration (members,
+// engine/simulation_passes.hpp), and free functions over it (below): the integrator's fused
+// per-grain passes (engine/integrator.cpp), the serial force pass, the custom force, the lazy-φ
+// advance, the sort and the list builds, φ on demand, the energies and moments
+// (engine/host_passes.cpp), the observables' combination. The back ends (engine/backend.hpp)
+// take a StepData&, never the Simulation, which holds its StepData as a private base and adds
+// the run's interface (construction, checkpoints, the back-end choice) on top.
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -35,10 +37,6 @@
 #include "shields/model/observables.hpp"
 
 namespace shields {
-
-// Per-grain force-moment tensor M^i = (1/r_i) Σ_j F^ij ⊗ r^ij (r_i grain radius, r^ij branch
-// vector to the contact point), components xx, xy, yx, yy.
-using GrainMoment = std::array<double, 4>;
 
 struct StepData {
   StepData(const Model& model, State state, std::int64_t step)
@@ -89,8 +87,19 @@ struct StepData {
   StepObservables obs_;
   // The custom force (internal order) and the force pass's own force it is added to.
   std::vector<double> custom_fx_, custom_fy_, pass_fx_, pass_fy_;
+  // The exact φ on demand under a tolerance (phi_on_demand), and the sort's scratch.
+  std::vector<double> phi_exact_;
+  struct SortScratch {
+    std::vector<std::uint32_t> order;
+    std::vector<std::int64_t> keys, i64;
+    std::vector<double> d;
+    std::vector<std::uint8_t> u8;
+  } sort_;
+  // Wall seconds spent in column updates so far, and their number (bench).
+  double fluid_seconds_ = 0;
+  std::int64_t fluid_updates_ = 0;
 
-  void advance_phi(double dt);
+  double time() const { return static_cast<double>(bed_.step) * model_.dt; }
   PairSource pair_source() const { return pair_source(list_); }
   PairSource pair_source(const NeighborList& list) const;  // the grains over `list`
   template <class Fn>
@@ -142,27 +151,20 @@ struct StepData {
   kernels::TangentialContact tangential_contact() const;
   kernels::CoulombWall coulomb_wall() const;
 
-  // The custom force added to rows [i0, i1) of the force pass's result (set_custom_force).
   bool has_custom_force() const { return !custom_fx_.empty(); }
-  void add_custom_force(std::size_t i0, std::size_t i1);
-  void serial_forces_dispatch();     // the serial back end's force pass for this model
-  void forces_full_tabulated();      // serial_forces<FullTabulated>, per ISA
-  void forces_friction_tabulated();  // serial_forces<FrictionTabulated>, per ISA
-  void forces_coulomb_tabulated();   // serial_forces<CoulombTabulated>, per ISA
-  void forces_contacts();            // serial_forces<ContactsOnly> (b = 0, φ tolerance)
-  template <class Config>
-  void serial_forces() { serial_forces<Config>(pair_source()); }
-  template <class Config>
-  void serial_forces(const PairSource& src);
-  // The force pass of this model's laws over the rows of `src` (the reference back end's
-  // all-pairs rows): the serial force pass, without the per-ISA clones.
-  void forces_over(const PairSource& src);
   void update_fluid_velocity();
   void fluid_velocity_from_column();     // u_i (and the hindrance) of every grain from the column
+  // The coupled fluid (engine/fluid_coupling.cpp): φ and drag of the grains, then the column
+  // solve; after a step, every fluid.update_interval steps, the solve and the u_i (true: it ran,
+  // and the observables are due).
+  void update_fluid_column();
+  bool fluid_update_after_step();
   // The turbulent fluctuations (engine/turbulence.cpp): σ_i of grain i at its height and fluid
   // velocity u, the lifetime of an eddy it draws now, the first eddies, the renewal at the start
   // of a step and u'_i = σ_i ξ_i of every grain.
   double eddy_sigma(double y, double u) const;
+  double eddy_lifetime(std::size_t i) const;
+  void renew_eddies();
   void refresh_fluctuation(std::size_t i);
   void refresh_fluctuations();
   // The integrator's fused per-grain passes (free functions over the StepData,
@@ -177,6 +179,32 @@ struct StepData {
   SecondHalf second_half_ = nullptr;
   MeasureRows measure_rows_ = nullptr;
 };
+
+// The passes a back end runs on the host, free functions over the StepData
+// (engine/host_passes.cpp). The serial force pass of this model's laws over the neighbour list
+// (the configurations the model runs most, AVX2-cloned), and over the rows of `src` (the
+// reference back end's every pair) without the clones.
+void serial_force_pass(StepData& d);
+void force_pass_over(StepData& d, const PairSource& src);
+// The custom force added to rows [i0, i1) of the force pass's result (set_custom_force).
+void add_custom_force(StepData& d, std::size_t i0, std::size_t i1);
+// φ only where it changes (engine/lazy_phi.hpp), after this step's drift by dt: the bounds, then
+// φ_i and u_i = v0 f(φ_i) of the grains whose bound passed the tolerance.
+void advance_lazy_phi(StepData& d, double dt);
+// The grains re-sorted by cell, with everything per grain that follows them (the custom force,
+// the lazy φ's cache, the eddies); and the lists built at positions x, y (the contact list, and
+// under a tolerance the φ list and the lazy φ's rows).
+void sort_by_cell(StepData& d, int threads);
+void build_lists(StepData& d, const std::vector<double>& x, const std::vector<double>& y,
+                 int threads);
+// The exact φ_i at the current positions: bed_.phi, computed over a list of its own where the
+// force pass does not keep it; under a tolerance phi_exact_, the cache left as it is.
+const std::vector<double>& phi_on_demand(StepData& d);
+// Every law's energy (and the springs' alone, engine/friction.cpp) and the grain moments over
+// the rows of `src`.
+double energy_over(const StepData& d, const PairSource& src);
+double tangential_energy_over(const StepData& d, const PairSource& src);
+std::vector<GrainMoment> moments_over(const StepData& d, const PairSource& src);
 
 // Whether a grain moved more than half the skin since the list was built (largest squared
 // displacement d2max of the first half; engine/integrator.cpp).

@@ -16,7 +16,7 @@ double StepData::eddy_sigma(double y, double u) const {
 
 // τ_e for the prescribed profiles; ℓ_m/σ_i = 1/(c |du/dy|) for the coupled fluid, at most
 // turbulence.max_lifetime (where the shear vanishes).
-double Simulation::eddy_lifetime(std::size_t i) const {
+double StepData::eddy_lifetime(std::size_t i) const {
   const Turbulence& t = model_.turbulence;
   if (!ff_.coupled) return t.lifetime;
   double shear, mixing;
@@ -32,7 +32,7 @@ void Simulation::start_eddies() {
 }
 
 // The other grains' u'_i are those of the last second half (or refresh), at the same σ_i.
-void Simulation::renew_eddies() {
+void StepData::renew_eddies() {
   eddies_.renew(
       bed_.state.id, time(), [this](std::size_t i) { return eddy_lifetime(i); },
       [this](std::size_t i) { refresh_fluctuation(i); });
