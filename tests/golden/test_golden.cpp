@@ -57,12 +57,11 @@ void expect_stored_values(const golden::Case& c) {
 
 TEST_P(Golden, ReproducesStoredValues) { expect_stored_values(GetParam()); }
 
-// Every frictionless case over every pair (the reference back end, engine/backend.hpp): the same
-// stored values, bit for bit, so the neighbour list, its cells and images miss no pair there.
+// Every one-thread case over every pair (the reference back end, engine/backend.hpp; friction's
+// springs on its own rows): the same stored values, bit for bit, so the neighbour list, its cells
+// and images miss no pair there.
 TEST_P(Golden, ReproducesStoredValuesOnTheReferenceBackEnd) {
   const golden::Case& c = GetParam();
-  if (Model::from_params(c.params).frictional())
-    GTEST_SKIP() << c.name << ": contact springs, which the reference back end does not keep";
   if (c.name.find("threads") != std::string::npos)
     GTEST_SKIP() << c.name << ": the threaded back end's sums, in another order than one thread's";
   golden::on_reference_backend() = true;

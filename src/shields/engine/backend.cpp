@@ -5,7 +5,6 @@
 
 #include "shields/engine/backend.hpp"
 #include "shields/engine/simulation.hpp"
-#include "shields/base/error.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -72,10 +71,11 @@ void Simulation::recompute_for_backend() {
 }
 
 void Simulation::use_reference_backend() {
-  if (ff_.frictional || ff_.wall_coulomb)
-    throw Error("the reference back end keeps no contact springs: frictionless models only");
+  // The springs go to the reference's rows through their keyed form.
+  const std::vector<KeyedContact> keyed = keyed_history();
   reference_ = true;
   choose_backend(1);
+  if (ff_.frictional) on_backend([&](auto& backend) { backend.take_springs(*this, keyed); });
   recompute_for_backend();
 }
 

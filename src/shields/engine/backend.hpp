@@ -152,10 +152,10 @@ class ThreadedBackend : public HostBackend<ThreadedBackend> {
 // replaced by every pair, each image in reach of a narrow bed; the laws decide which pairs
 // interact. A listed pair's terms are added in the same order as the list's rows hold them
 // (ascending j, then the image), so its forces are the serial back end's bit for bit when the
-// list misses nothing. Its rows carry the energies and the moments too. Without contact springs
-// (model.friction = 0 and no Coulomb wall): use_reference_backend refuses them. The integrator's
-// passes, the observables, the sort and the lists (the displacement test) are the serial back
-// end's.
+// list misses nothing. Its rows carry the energies, the moments and the contact springs too (laid
+// out on them through their keyed form: on choosing it, and at every re-sort of the grains). The
+// integrator's passes, the observables, the sort and the lists (the displacement test) are the
+// serial back end's.
 class ReferenceBackend : public OneThread<ReferenceBackend> {
  public:
   explicit ReferenceBackend(const StepData& sim);  // the rows of this bed (n and width)
