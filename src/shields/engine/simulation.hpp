@@ -158,7 +158,10 @@ class Simulation : private StepData {
   double potential_energy() const;
   std::vector<GrainMoment> grain_moments() const;
 
-  const NeighborList& neighbor_list() const { return list_; }
+  const NeighborList& neighbor_list() const {  // its build positions go into checkpoints
+    sync();
+    return list_;
+  }
   // Whether φ uses the fast lens tables (false: the closed form; model.lens = "exact").
   bool uses_lens_tables() const { return ff_.use_lens_table; }
 

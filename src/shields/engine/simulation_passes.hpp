@@ -1,11 +1,12 @@
 #pragma once
 // The engine's passes (members of the step's data, StepData: engine/step_data.hpp), shared by
-// the serial step (simulation.cpp) and the threaded policy (backend_threaded.cpp): which laws a model runs (with_law_config: a type list of pair and grain
-// laws composed from the model, one slot per law), the law objects a pass runs (laws_of, and
-// advancing_laws_of for the force pass of a step), the force pass of a configuration
-// (with_force_pass, with the grain operator that ends a row, grain_finish) and its energy and
-// moment passes. Nothing here tests a law's type: the passes (engine/pair_loop.hpp) read what each
-// law provides. Internal to engine/.
+// the host passes (host_passes.cpp: the serial force pass, energies, moments) and the threaded
+// back end (backend_threaded.cpp): which laws a model runs (with_law_config: a type list of pair
+// and grain laws composed from the model, one slot per law), the law objects a pass runs
+// (laws_of, and advancing_laws_of for the force pass of a step), the force pass of a
+// configuration (with_force_pass, with the grain operator that ends a row, grain_finish) and its
+// energy and moment passes. Nothing here tests a law's type: the passes (engine/pair_loop.hpp)
+// read what each law provides. Internal to engine/.
 #include <cstdint>
 #include <type_traits>
 #include <variant>
