@@ -62,7 +62,9 @@ void expect_the_serial_run(const std::vector<std::string>& settings, int steps,
   }
   EXPECT_GT(serial.observables().contacts, 0);
   EXPECT_GT(serial.neighbor_list().builds(), 1);
-  if (m.frictional()) EXPECT_GT(serial.keyed_history().size(), serial.state().size() / 2);
+  if (m.frictional()) {
+    EXPECT_GT(serial.keyed_history().size(), serial.state().size() / 2);
+  }
   expect_same_run(reference, serial);
   EXPECT_EQ(reference.fluid_velocity(), serial.fluid_velocity());
 }

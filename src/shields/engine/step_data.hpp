@@ -40,7 +40,10 @@ namespace shields {
 
 struct StepData {
   StepData(const Model& model, State state, std::int64_t step)
-      : model_(model), ff_(model_), drive_(model.drive()), bed_{std::move(state), step} {}
+      : model_(model), ff_(model_), drive_(model.drive()) {
+    bed_.state = std::move(state);
+    bed_.step = step;
+  }
 
   using Partial = BlockSums;
   // φ_i from its lens sum, the grain operator's last part where the force pass sums φ
