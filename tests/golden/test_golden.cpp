@@ -25,21 +25,26 @@ double tolerance(const std::string& field) {
 
 class Golden : public ::testing::TestWithParam<golden::Case> {};
 
-void expect_stored_values(const golden::Case& c) {
+// `threaded_tol` > 0: a threaded case on one thread (the reference back end), every field within
+// that relative tolerance (of the field's largest magnitude; the observables, whose entries differ
+// in kind, each of its own), the thread count, the observables' last entry, left out.
+void expect_stored_values(const golden::Case& c, double threaded_tol = 0) {
   const State bed = golden::table_state(golden::read_table(data_dir / "dense_bed.txt"));
   const golden::Table want = golden::read_table(data_dir / (c.name + ".txt"));
   const golden::Table got = c.compute(bed);
   ASSERT_EQ(want.size(), got.size());
   for (const auto& [name, w] : want) {
-    const double tol = tolerance(name);
+    const double tol = threaded_tol > 0 ? std::max(threaded_tol, tolerance(name)) : tolerance(name);
     ASSERT_TRUE(got.count(name)) << name;
     const std::vector<double>& g = got.at(name);
     ASSERT_EQ(w.size(), g.size()) << name;
+    const bool each = threaded_tol > 0 && name == "observables";
     double scale = 0;
     for (double v : w) scale = std::max(scale, std::abs(v));
     std::size_t bad = 0, first = w.size();
     double worst = 0;
-    for (std::size_t k = 0; k < w.size(); ++k) {
+    for (std::size_t k = 0; k < w.size() - (each ? 1 : 0); ++k) {
+      if (each) scale = std::abs(w[k]);
       if (scale > 0) worst = std::max(worst, std::abs(w[k] - g[k]) / scale);
       const bool same = tol == 0 ? std::memcmp(&w[k], &g[k], sizeof(double)) == 0
                                  : std::abs(w[k] - g[k]) <= tol * scale;
@@ -59,13 +64,17 @@ TEST_P(Golden, ReproducesStoredValues) { expect_stored_values(GetParam()); }
 
 // Every one-thread case over every pair (the reference back end, engine/backend.hpp; friction's
 // springs on its own rows): the same stored values, bit for bit, so the neighbour list, its cells
-// and images miss no pair there.
+// and images miss no pair there. The threaded cases sum their forces in another order (blocks
+// and their spill, docs/performance.md "OpenMP threads"): on one thread over every pair they
+// agree within kThreadedTolerance of each field's largest magnitude (round-off of a reordered
+// sum, grown over the run case's steps).
+constexpr double kThreadedTolerance = 1e-10;
+
 TEST_P(Golden, ReproducesStoredValuesOnTheReferenceBackEnd) {
   const golden::Case& c = GetParam();
-  if (c.name.find("threads") != std::string::npos)
-    GTEST_SKIP() << c.name << ": the threaded back end's sums, in another order than one thread's";
+  const bool threaded = c.name.find("threads") != std::string::npos;
   golden::on_reference_backend() = true;
-  expect_stored_values(c);
+  expect_stored_values(c, threaded ? kThreadedTolerance : 0.0);
   golden::on_reference_backend() = false;
 }
 
