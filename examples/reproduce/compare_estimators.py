@@ -39,7 +39,7 @@ nb = {(r["system"], r["quantity"]): r for r in read(new, "boundaries.csv")}
 for (s, q), r in sorted(nb.items()):
     if q == "theta_0":
         rows.append([f"Θ_0, {s}", iv(ob.get((s, "theta_0")), "value", "ci_lo", "ci_hi") + " (minimum)",
-                     iv(r, "value", "ci_lo", "ci_hi") + " (Weibull location)", r["note"][:60] if math.isnan(f(r["value"])) else ""])
+                     iv(r, "value", "ci_lo", "ci_hi") + f" ({r['method']})", r["note"][:60] if math.isnan(f(r["value"])) else ""])
     if q == "theta_0_family":
         rows.append([f"Θ_0, family {s}", "— (none)", iv(r, "value", "ci_lo", "ci_hi"), r["note"][:60] if math.isnan(f(r["value"])) else ""])
 # α: per-system fits averaged (old finite-size α) against the collapse

@@ -158,6 +158,11 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
     if (r["critical_kind"] == "theta_0" && !r["exponent"].empty()) {
       EXPECT_TRUE(family_theta_0[r["system"]]) << r["system"];
     }
+    // t_m's exponent is a value only with a closed interval above 0 (open below: a bound)
+    if (r["quantity"] == "mobilization_time" && !r["exponent"].empty()) {
+      EXPECT_GT(std::stod(r["exponent_lo"]), 0.0) << r["system"];
+      EXPECT_FALSE(open(r["exponent_hi"])) << r["system"];
+    }
   }
   for (auto& r : read_rows(out / "tables" / "finite_size_study.csv")) {
     if (!r["xi"].empty()) {

@@ -612,19 +612,31 @@ void mobilization_means_step(const std::vector<SizeData>& sizes, const RunGroups
                  ? "not fitted: the family's Θ_0 is undetermined (its interval is open below)"
                  : "not fitted: no family Θ_0";
     } else {
+      std::optional<OffsetPowerLawFit> o;
       try {
-        const OffsetPowerLawFit o =
-            fit_offset_power_law(x, y, se, x0, PowerLawSide::above, conf);
-        rep.power_law_means.rows.push_back(family_row(
-            f, {"family", "mobilization_time", "theta_0", num(o.exponent.value),
-                num(o.exponent.ci.lo), num(o.exponent.ci.hi), num(o.amplitude.value),
-                num(o.amplitude.ci.lo), num(o.amplitude.ci.hi), num(x0), num(fw.theta_0.lo),
-                num(fw.theta_0.hi), num(o.offset.value), num(o.offset.ci.lo), num(o.offset.ci.hi),
-                num(o.n_points), "0", "0", num(o.dof), num(o.chi2), num(o.error_scale), "", "", "",
-                "t̄_m = t_m0 + A (Θ̄_f − Θ_0)^−k over the sizes' means, t_m0 fitted (offset)"}));
-        continue;
+        o = fit_offset_power_law(x, y, se, x0, PowerLawSide::above, conf);
       } catch (const std::exception& ex) {
         note = "not fitted: " + what(ex);
+      }
+      // An exponent whose interval is open (below: down to k -> 0, no divergence; or above) is a
+      // bound, not a value (docs/analysis.md §2b).
+      if (o && !(o->exponent.ci.lo > 0))
+        note = fmt::format("unresolved: the exponent's interval is open below (k <= {:.3g}): no "
+                           "divergence of t_m at Θ_0 is resolved",
+                           o->exponent.ci.hi);
+      else if (o && !std::isfinite(o->exponent.ci.hi))
+        note = fmt::format("unresolved: the exponent's interval is open above (k >= {:.3g})",
+                           o->exponent.ci.lo);
+      else if (o) {
+        rep.power_law_means.rows.push_back(family_row(
+            f, {"family", "mobilization_time", "theta_0", num(o->exponent.value),
+                num(o->exponent.ci.lo), num(o->exponent.ci.hi), num(o->amplitude.value),
+                num(o->amplitude.ci.lo), num(o->amplitude.ci.hi), num(x0), num(fw.theta_0.lo),
+                num(fw.theta_0.hi), num(o->offset.value), num(o->offset.ci.lo),
+                num(o->offset.ci.hi), num(o->n_points), "0", "0", num(o->dof), num(o->chi2),
+                num(o->error_scale), "", "", "",
+                "t̄_m = t_m0 + A (Θ̄_f − Θ_0)^−k over the sizes' means, t_m0 fitted (offset)"}));
+        continue;
       }
     }
     std::vector<std::string> c = {"family", "mobilization_time", "theta_0"};
