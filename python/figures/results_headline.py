@@ -83,9 +83,15 @@ def headline(tables):
             theta_0 += f" ({q['theta_0_family']['method']})"
         own = b.get("theta_0")
         own_text = "—" if own is None else f"{_value(own)} (W = {g(own['width'])})"
+        at = collapse.get((system, where))
+        if where == "theta_c" and (at is None or math.isnan(num(at["alpha"]))) and \
+                (system, "theta_c_profiled") in collapse:
+            # a Θ_f below Θ_c's value: Θ_loc profiled within Θ_c's interval (docs/analysis.md §1b)
+            at = collapse[(system, "theta_c_profiled")]
         rows.append([system, regime, _value(b.get("theta_c")), theta_0, own_text,
-                     _alpha(collapse.get((system, where))) if where else
-                     "no regime decided: no location to fit at",
+                     (_alpha(at) + (" (profiled within Θ_c's interval)"
+                                    if at and at["location_kind"] == "theta_c_profiled" else ""))
+                     if where else "no regime decided: no location to fit at",
                      _alpha(collapse.get((system, "fitted"))), _exponent(tm.get(system)),
                      _xi(xi.get(k))])
     return table(["family", "regime", "Θ_c (A) [95 %]", "Θ_0 of the family (estimator)",

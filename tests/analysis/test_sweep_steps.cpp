@@ -299,3 +299,41 @@ TEST(SweepSteps, TheRegimeIsDecidedFromTheThetaFLocationAgainstThetaC) {
     }
   }
 }
+
+// Low Re_p with a Θ_f below Θ_c's value (Θ_c = 0.315 [0.25, 0.35], truth Θ_loc = 0.3): the fixed
+// location cannot be used; the fitted one lies inside Θ_c's interval, so Θ_loc is profiled within
+// it (the fitted collapse, row theta_c_profiled) and α at Θ_c is that fit's, near the truth 3.
+// Θ_c = 0.35 [0.34, 0.365] does not hold the fitted location: no α at Θ_c at all.
+TEST(SweepSteps, AThetaFBelowThetaCProfilesTheLocationWithinThetaCsInterval) {
+  std::vector<RunRecord> runs;
+  std::vector<SizeData> sizes;
+  weakest_link_family({10.0, 20.0, 40.0}, runs, sizes);
+  RunGroups g = group_runs(runs);
+  for (std::size_t i = 0; i < runs.size(); ++i) g.events[&runs[i]].first_mobile_theta = runs[i].theta_failure;
+  double min_f = 1;
+  for (const auto& r : runs) min_f = std::min(min_f, r.theta_failure);
+  ASSERT_LT(min_f, 0.315);  // the case of this test: a failure below Θ_c's value
+  Key ka = sizes.front().k;
+  ka.width = 25;
+  for (const auto& [tc, lo, hi] : {std::tuple{0.315, 0.25, 0.35}, std::tuple{0.35, 0.34, 0.365}}) {
+    SCOPED_TRACE(tc);
+    std::map<Key, BoundaryRow> theta_c;
+    theta_c[ka] = BoundaryRow{tc, 0.02, lo, hi, "gap_midpoint", "", 20};
+    Report rep({}, runs.size(), 0.95);
+    const FamilyWeibull f = family_weibull_step(sizes, g, theta_c, 0.95, rep).at({1.0, 4.0});
+    int profiled = 0;
+    for (std::size_t r = 0; r < rep.weibull_family.rows.size(); ++r)
+      profiled += cell(rep.weibull_family, r, "location_kind") == "theta_c_profiled";
+    if (tc == 0.315) {
+      EXPECT_EQ(f.regime, "low_re_p");
+      EXPECT_GE(profiled, 1);
+      EXPECT_NEAR(f.alpha.at("theta_c"), 3.0, 0.6);
+      EXPECT_EQ(f.alpha.at("theta_c"), f.alpha.at("fitted"));
+      EXPECT_EQ(f.location.at("theta_c"), f.location.at("fitted"));
+      EXPECT_GE(f.location.at("theta_c"), lo);
+    } else {
+      EXPECT_EQ(profiled, 0);  // the fitted location lies below Θ_c's interval (or no regime)
+      EXPECT_TRUE(std::isnan(f.alpha.at("theta_c")));
+    }
+  }
+}

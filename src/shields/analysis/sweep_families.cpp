@@ -51,6 +51,14 @@ namespace {
 
 std::string what(const std::exception& ex) { return ex.what(); }
 
+// Sets the cell of column `name` in `row`, a row of `t`.
+void set_cell(const detail::Table& t, std::vector<std::string>& row, const std::string& name,
+              std::string value) {
+  const auto c = std::find(t.columns.begin(), t.columns.end(), name);
+  if (c == t.columns.end()) throw std::logic_error("set_cell: no column " + name);
+  row.at(static_cast<std::size_t>(c - t.columns.begin())) = std::move(value);
+}
+
 std::vector<double> failures_of(const std::vector<const RunRecord*>& rs) {
   std::vector<double> v;
   for (const RunRecord* r : rs)
@@ -284,9 +292,26 @@ std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeDat
     const auto at_c = collapse_rows(f, fails, "theta_f", "theta_c", c ? c->determined() : kNaN,
                                     "W H_eff", conf, rep,
                                     c ? Interval{c->lo, c->hi} : Interval{kNaN, kNaN});
+    const std::size_t fitted_row = rep.weibull_family.rows.size();
     const auto fitted = collapse_rows(f, fails, "theta_f", "fitted", kNaN, "W H_eff", conf, rep);
     std::string regime_why;
     fw.regime = regime_of(fitted, tc, regime_why);
+    // At low Re_p Θ_loc = Θ_c. Where a Θ_f lies below Θ_c's value, that value is no Weibull
+    // location of these runs (the fixed fit fails); with the fitted location inside Θ_c's
+    // interval, Θ_loc is profiled within the interval, which gives the fitted collapse
+    // (docs/analysis.md §1b): its row again, as theta_c_profiled.
+    const bool profiled = fw.regime == "low_re_p" && !at_c && fitted && c &&
+                          fitted->location >= c->lo && fitted->location <= c->hi;
+    const auto& regime_c = profiled ? fitted : at_c;
+    if (profiled) {
+      auto row = rep.weibull_family.rows.at(fitted_row);
+      set_cell(rep.weibull_family, row, "location_kind", "theta_c_profiled");
+      set_cell(rep.weibull_family, row, "note",
+               fmt::format("Θ_c = {:.4g} [{:.4g}, {:.4g}] lies above a Θ_f: Θ_loc profiled within "
+                           "Θ_c's interval (the fitted location)",
+                           c->value, c->lo, c->hi));
+      rep.weibull_family.rows.push_back(row);
+    }
     // Θ_0 as the study means it: at high Re_p the location of the Θ_f collapse, else the model the
     // first mobilisations support.
     BoundaryRow& b0 = fw.theta_0;
@@ -326,9 +351,11 @@ std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeDat
     // At the regime's location: the literature's reading of α beside the joint collapse, and
     // the collapse without the narrowest widths.
     const bool high = fw.regime == "high_re_p";
-    const double loc = high ? b0.determined() : (c ? c->determined() : kNaN);
-    regime_location_readings(f, fails, high ? "theta_0" : "theta_c", loc, conf, rep);
-    for (const auto& [kind, fit] : {std::pair{"theta_c", &at_c}, std::pair{"theta_0", &at_0},
+    const double loc =
+        high ? b0.determined() : (profiled ? fitted->location : (c ? c->determined() : kNaN));
+    regime_location_readings(f, fails, high ? "theta_0" : (profiled ? "theta_c_profiled" : "theta_c"),
+                             loc, conf, rep);
+    for (const auto& [kind, fit] : {std::pair{"theta_c", &regime_c}, std::pair{"theta_0", &at_0},
                                     std::pair{"fitted", &fitted}}) {
       fw.alpha[kind] = *fit ? (*fit)->alpha : kNaN;
       fw.location[kind] = *fit ? (*fit)->location : kNaN;

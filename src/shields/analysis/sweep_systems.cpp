@@ -390,10 +390,16 @@ double family_location(const std::vector<const SizeData*>& members, const RunGro
       kind = "theta_0";
       return t0;
     }
-  } else if (tc.has_value() && std::isfinite(tc->second.determined()) &&
-             min_f > tc->second.value) {
-    kind = "theta_c";
-    return tc->second.value;
+  } else if (tc.has_value() && std::isfinite(tc->second.determined())) {
+    // Θ_c, or the location profiled within its interval where a Θ_f lies below its value
+    // (family_weibull_step)
+    const auto l = fw.location.find("theta_c");
+    const double loc = l != fw.location.end() && std::isfinite(l->second) ? l->second
+                                                                             : tc->second.value;
+    if (min_f > loc) {
+      kind = "theta_c";
+      return loc;
+    }
   }
   return kNaN;
 }
