@@ -117,8 +117,15 @@ def power_laws(tables):
         if math.isnan(num(r["exponent"])):
             continue
         crit = f"{r['critical_kind']} = {g(r['critical'])}"
-        rows.append([r["system"], r["quantity"], crit,
-                     interval(r["exponent"], r["exponent_lo"], r["exponent_hi"]),
+        lo = num(r["exponent_lo"])
+        if r["critical_kind"] == "fitted" and num(r["critical"]) < 0:
+            fit = "no divergence resolved: x_c fitted below 0"
+        elif not lo > 0:  # the interval holds k = 0 (no divergence) or is open below
+            fit = (f"no divergence resolved: the exponent's interval [{g(r['exponent_lo'])}, "
+                   f"{g(r['exponent_hi'])}] holds 0")
+        else:
+            fit = interval(r["exponent"], r["exponent_lo"], r["exponent_hi"])
+        rows.append([r["system"], r["quantity"], crit, fit,
                      r.get("n_points", r.get("points", ""))])
     return table(["system", "quantity", "x_c", "exponent [95 %]", "points"], rows)
 

@@ -169,6 +169,10 @@ TEST(ReproduceSmoke, WritesEveryFigure) {
       EXPECT_EQ(r["xi_resolved"], "1") << r["gamma"];
     }
   }
+  // a per-run power law whose exponent's interval holds 0 is no divergence, not an exponent
+  EXPECT_FALSE(std::regex_search(
+      text, std::regex(R"(\| (fitted|theta_c|theta_0) = [^|]+ \| [-−]?[0-9.e+-]+ \[[-−])")))
+      << "an exponent whose interval holds 0 in results.md:\n" << text;
   for (const char* bad : {"[−∞", "[-inf", ", ∞]", ", inf]", "nan, nan"})
     EXPECT_EQ(text.find(bad), std::string::npos) << bad << " in results.md:\n" << text;
   fs::remove_all(out);
