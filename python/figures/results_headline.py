@@ -12,9 +12,8 @@ def _value(r, digits=3):
     """The row's value with its interval, or why there is none."""
     if r is None:
         return "—"
-    v = "value" if "value" in r else None
-    if v and not math.isnan(num(r[v])):
-        return interval(r[v], r["ci_lo"], r["ci_hi"], digits)
+    if not math.isnan(num(r.get("value"))):
+        return interval(r["value"], r["ci_lo"], r["ci_hi"], digits)
     return short(r.get("note", ""), 70) or "—"
 
 

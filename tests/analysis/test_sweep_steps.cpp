@@ -266,16 +266,29 @@ TEST(SweepSteps, FamilyCollapseRecoversTheShapeAndLocatesThetaZero) {
   EXPECT_EQ(cell(rep.boundaries, 1, "quantity"), "regime");
 }
 
+// The weakest-link family of three sizes, each run first mobilising where it fails, and a
+// protocol-A bed of the same fluid (W = 25) to give it a Θ_c. Not copied: the groups key the
+// runs by address.
+struct FamilyBesideA {
+  std::vector<RunRecord> runs;
+  std::vector<SizeData> sizes;
+  RunGroups g;
+  Key ka;
+  FamilyBesideA() {
+    weakest_link_family({10.0, 20.0, 40.0}, runs, sizes);
+    g = group_runs(runs);
+    for (auto& r : runs) g.events[&r].first_mobile_theta = r.theta_failure;
+    ka = sizes.front().k;
+    ka.width = 25;
+  }
+  FamilyBesideA(const FamilyBesideA&) = delete;
+};
+
 // The same family beside a protocol-A Θ_c: below the Θ_f collapse's location (high Re_p, Θ_0 is
 // that location) or consistent with it (low Re_p, the readings at Θ_c).
 TEST(SweepSteps, TheRegimeIsDecidedFromTheThetaFLocationAgainstThetaC) {
-  std::vector<RunRecord> runs;
-  std::vector<SizeData> sizes;
-  weakest_link_family({10.0, 20.0, 40.0}, runs, sizes);
-  RunGroups g = group_runs(runs);
-  for (std::size_t i = 0; i < runs.size(); ++i) g.events[&runs[i]].first_mobile_theta = runs[i].theta_failure;
-  Key ka = sizes.front().k;  // a protocol-A bed of the same fluid
-  ka.width = 25;
+  FamilyBesideA fx;
+  auto& [runs, sizes, g, ka] = fx;
   for (const auto& [tc, regime] : {std::pair{0.2, "high_re_p"}, std::pair{0.3, "low_re_p"}}) {
     SCOPED_TRACE(regime);
     std::map<Key, BoundaryRow> theta_c;
@@ -305,16 +318,11 @@ TEST(SweepSteps, TheRegimeIsDecidedFromTheThetaFLocationAgainstThetaC) {
 // it (the fitted collapse, row theta_c_profiled) and α at Θ_c is that fit's, near the truth 3.
 // Θ_c = 0.35 [0.34, 0.365] does not hold the fitted location: no α at Θ_c at all.
 TEST(SweepSteps, AThetaFBelowThetaCProfilesTheLocationWithinThetaCsInterval) {
-  std::vector<RunRecord> runs;
-  std::vector<SizeData> sizes;
-  weakest_link_family({10.0, 20.0, 40.0}, runs, sizes);
-  RunGroups g = group_runs(runs);
-  for (std::size_t i = 0; i < runs.size(); ++i) g.events[&runs[i]].first_mobile_theta = runs[i].theta_failure;
+  FamilyBesideA fx;
+  auto& [runs, sizes, g, ka] = fx;
   double min_f = 1;
   for (const auto& r : runs) min_f = std::min(min_f, r.theta_failure);
   ASSERT_LT(min_f, 0.315);  // the case of this test: a failure below Θ_c's value
-  Key ka = sizes.front().k;
-  ka.width = 25;
   for (const auto& [tc, lo, hi] : {std::tuple{0.315, 0.25, 0.35}, std::tuple{0.35, 0.34, 0.365}}) {
     SCOPED_TRACE(tc);
     std::map<Key, BoundaryRow> theta_c;

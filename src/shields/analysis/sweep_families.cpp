@@ -300,7 +300,10 @@ std::map<FamilyKey, FamilyWeibull> family_weibull_step(const std::vector<SizeDat
     // location of these runs (the fixed fit fails); with the fitted location inside Θ_c's
     // interval, Θ_loc is profiled within the interval, which gives the fitted collapse
     // (docs/analysis.md §1b): its row again, as theta_c_profiled.
-    const bool profiled = fw.regime == "low_re_p" && !at_c && fitted && c &&
+    double min_f = std::numeric_limits<double>::infinity();  // the family's lowest Θ_f
+    for (const auto& t : fails)
+      for (const double v : std::get<1>(t)) min_f = std::min(min_f, v);
+    const bool profiled = fw.regime == "low_re_p" && !at_c && fitted && c && min_f <= c->value &&
                           fitted->location >= c->lo && fitted->location <= c->hi;
     const auto& regime_c = profiled ? fitted : at_c;
     if (profiled) {
