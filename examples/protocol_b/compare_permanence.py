@@ -38,6 +38,15 @@ def t975(dof):
     return T975[keys[-1]] if keys else math.inf
 
 
+def paired_delta(d):
+    """The mean of paired differences with its 95 % Student t interval, "—" below two pairs."""
+    if len(d) < 2:
+        return "—"
+    m = statistics.mean(d)
+    half = t975(len(d) - 1) * statistics.stdev(d) / math.sqrt(len(d))
+    return f"{m:+.4f} [{m - half:+.4f}, {m + half:+.4f}]"
+
+
 def main(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("early")
@@ -61,12 +70,7 @@ def main(argv):
         fh = [num(h["theta_failure"]) for _, h in pairs]
         both = [(x, y) for x, y in zip(fe, fh) if math.isfinite(x) and math.isfinite(y)]
         back = sum(1 for x, y in both if y > x)
-        d = [y - x for x, y in both]
-        if len(d) > 1:
-            half = t975(len(d) - 1) * statistics.stdev(d) / math.sqrt(len(d))
-            delta = f"{statistics.mean(d):+.4f} [{statistics.mean(d) - half:+.4f}, {statistics.mean(d) + half:+.4f}]"
-        else:
-            delta = "—"
+        delta = paired_delta([y - x for x, y in both])
         below = "—"
         if a.theta_c is not None:
             below = (f"{sum(1 for x in fe if x < a.theta_c)} / "
