@@ -16,27 +16,13 @@ paired mean difference local − bed-wide with its 95 % t interval, the beds who
 each side's family Θ_0 (value or bound, and the method). Only the standard library is used.
 Exit status 0; 2 when a table is missing or a paired run has another seed."""
 import argparse
-import csv
 import math
 import statistics
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "protocol_b"))
-from compare_permanence import num, paired_delta  # noqa: E402
-
-
-class InputError(Exception):
-    pass
-
-
-def read_csv(folder, name):
-    path = Path(folder) / name
-    try:
-        with open(path, newline="", encoding="utf-8") as f:
-            return list(csv.DictReader(f))
-    except OSError as e:
-        raise InputError(f"cannot read {path}: {e.strerror}")
+from compare_permanence import InputError, num, paired_delta, read_csv  # noqa: E402
 
 
 def read_side(folder):

@@ -15,6 +15,21 @@ import csv
 import math
 import statistics
 import sys
+from pathlib import Path
+
+
+class InputError(Exception):
+    """Bad input of the comparison scripts beside this one (a table that cannot be read)."""
+
+
+def read_csv(folder, name):
+    """The rows of FOLDER/NAME as dicts; InputError naming the file when it cannot be read."""
+    path = Path(folder) / name
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            return list(csv.DictReader(f))
+    except OSError as e:
+        raise InputError(f"cannot read {path}: {e.strerror}")
 
 
 def read(path):

@@ -32,6 +32,16 @@ def cli_error(*args):
     return line[len("shields: error: "):]
 
 
+def write_csv(path, columns, rows):
+    """A CSV table with a header; keys of a row outside columns are left out."""
+    import csv
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+
+
 def read_bytes(path):
     with open(path, "rb") as f:
         return f.read()

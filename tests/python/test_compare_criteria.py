@@ -4,19 +4,13 @@ import os
 import subprocess
 import sys
 
+from conftest import write_csv
+
 SOURCE = os.environ.get("SHIELDS_SOURCE_DIR",
                         os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 SCRIPT = os.path.join(SOURCE, "examples", "mobility", "compare_criteria.py")
 RUNS = ["id", "protocol", "system", "gamma", "width", "n", "seed", "theta_first_mobile"]
 BOUNDS = ["system", "width", "quantity", "value", "ci_lo", "ci_hi", "method"]
-
-
-def write(path, columns, rows):
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow(r)
 
 
 def side(folder, firsts_w12, firsts_w50, theta_0_w50, family):
@@ -29,8 +23,8 @@ def side(folder, firsts_w12, firsts_w50, theta_0_w50, family):
                  for k, t in enumerate(firsts)]
     runs.append({"id": "settle", "protocol": "A", "system": "G0.25_b4_n100_W12.5",
                  "gamma": "0.25", "width": 12.5, "n": 100, "seed": "1"})
-    write(folder / "runs.csv", RUNS, runs)
-    write(folder / "boundaries.csv", BOUNDS, [
+    write_csv(folder / "runs.csv", RUNS, runs)
+    write_csv(folder / "boundaries.csv", BOUNDS, [
         {"system": "G0.25_b4_n400_W50", "width": 50, "quantity": "theta_0",
          "value": theta_0_w50[0], "ci_lo": theta_0_w50[1], "ci_hi": theta_0_w50[2],
          "method": "quantile_0.25"},
@@ -70,7 +64,7 @@ def test_a_paired_run_with_another_seed_is_exit_2(tmp_path):
     side(tmp_path / "loc", ["0.3"], ["0.4"], ("0.4", "0.3", "0.5"), {"value": "", "method": "x"})
     rows = list(csv.DictReader(open(tmp_path / "loc" / "runs.csv")))
     rows[0]["seed"] = "999"
-    write(tmp_path / "loc" / "runs.csv", RUNS, rows)
+    write_csv(tmp_path / "loc" / "runs.csv", RUNS, rows)
     p = subprocess.run([sys.executable, SCRIPT, str(tmp_path / "bed"), str(tmp_path / "loc")],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "has seed 100 bed-wide and 999 local" in p.stderr
