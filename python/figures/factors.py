@@ -4,7 +4,9 @@ for examples/factors/, per Γ and arm (the study's model, + friction, + fluctuat
 boundaries Θ_c (bracket and t_s fit) and Θ_0, the t_s exponent and the mean Θ_f, each with its
 interval, and each arm minus the model: boundaries and exponent by interval arithmetic (no
 assumption on how the two intervals are distributed), the mean Θ_f paired by seed (the arms share
-their seeds). An interval that holds 0 reads "no effect resolved".
+their seeds). An interval that holds 0 reads "no effect resolved"; a bound (Θ_0's interval
+reaching 0, Θ_c outside the sampled Θ) is printed as a bound, never as a value. The figure: the
+phase diagram Θ against Re_p per arm, and the shifts against Γ.
 
     factors.py --tables DIR --out DIR     writes factors.csv, factors.md, factors.png and .pdf
 """
@@ -70,6 +72,8 @@ def estimates(tables):
                 "theta_0": "theta_0"}.get(r["quantity"])
         if name:
             est[key][name] = (r["value"], r["ci_lo"], r["ci_hi"])
+            if fc.finite(r["re_p"], r["value"], r["gamma"]) and r["value"] > 0:
+                est[key]["rep_factor"] = r["re_p"] * r["gamma"] ** 2 / r["value"]
     for r in fc.read(tables, "power_laws.csv"):
         if r["quantity"] == "t_stop_excess" and r["critical_kind"] == "fitted":
             key = split_label(r["system"])
@@ -93,14 +97,19 @@ def difference(a, m):
 
 
 def verdict(lo, hi):
-    if not (fc.finite(lo) and fc.finite(hi)):
+    """The reading of a difference's interval; an end not known is open (±∞)."""
+    if not (fc.finite(lo) or fc.finite(hi)):
         return "no interval"
+    lo = lo if fc.finite(lo) else -math.inf
+    hi = hi if fc.finite(hi) else math.inf
     return "no effect resolved" if lo <= 0 <= hi else ("raises it" if lo > 0 else "lowers it")
 
 
 def rows(est, gamma, failures):
     """One row per (base system, arm, quantity), with the difference from the model's."""
     nan3 = (math.nan, math.nan, math.nan)
+    factors = [e["rep_factor"] for e in est.values() if "rep_factor" in e]
+    rep_factor = sorted(factors)[len(factors) // 2] if factors else math.nan
     out = []
     for base in sorted({b for b, _ in est}, key=lambda b: gamma.get((b, "model"), math.nan)):
         model = est.get((base, "model"), {})
@@ -116,7 +125,11 @@ def rows(est, gamma, failures):
                         diff = mean_interval([a[s] - m[s] for s in a if s in m])
                     else:
                         diff = difference(value, model.get(q, nan3))
-                out.append({"system": base, "gamma": gamma.get((base, arm), math.nan), "arm": arm,
+                g = gamma.get((base, arm), math.nan)
+                theta = next((v for v in (value[0], value[2], value[1]) if fc.finite(v)),
+                             math.nan)  # a bound: at its end
+                out.append({"system": base, "gamma": g, "arm": arm,
+                            "re_p": rep_factor * theta / g ** 2 if fc.finite(theta, g) else math.nan,
                             "quantity": q, "value": value[0], "lo": value[1], "hi": value[2],
                             "diff": diff[0], "diff_lo": diff[1], "diff_hi": diff[2],
                             "verdict": "" if arm == "model" else verdict(diff[1], diff[2])})
@@ -124,7 +137,7 @@ def rows(est, gamma, failures):
 
 
 def write_csv(path, table):
-    cols = ["system", "gamma", "arm", "quantity", "value", "lo", "hi", "diff", "diff_lo",
+    cols = ["system", "gamma", "re_p", "arm", "quantity", "value", "lo", "hi", "diff", "diff_lo",
             "diff_hi", "verdict"]
     with open(path, "w") as f:
         f.write(",".join(cols) + "\n")
@@ -133,15 +146,36 @@ def write_csv(path, table):
                              for c in cols) + "\n")
 
 
+def upper_bound(value, lo, hi):
+    return not fc.finite(value) and fc.finite(hi) and (not fc.finite(lo) or lo == 0)
+
+
+def lower_bound(value, lo, hi):
+    return not fc.finite(value) and fc.finite(lo) and not fc.finite(hi)
+
+
+def cell(value, lo, hi):
+    """A value with its interval; where only the interval or one end is known (a bound: Θ_0's
+    interval reaching 0, Θ_c outside the sampled Θ, a difference involving one) that alone,
+    marked as no value."""
+    if fc.finite(value) or not (fc.finite(lo) or fc.finite(hi)):
+        return fc.with_interval(value, lo, hi, 3)
+    if upper_bound(value, lo, hi):
+        return f"≤ {hi:.3f}, a bound"
+    if lower_bound(value, lo, hi):
+        return f"≥ {lo:.3f}, a bound"
+    return f"[{lo:+.3f}, {hi:+.3f}], no value"
+
+
 def write_markdown(path, table):
     with open(path, "w") as f:
         f.write("| system | Γ | arm | quantity | value [95 %] | arm − model [95 %] | reading |\n")
         f.write("|---|---|---|---|---|---|---|\n")
         for r in table:
             label = dict(QUANTITIES)[r["quantity"]]
-            d = "" if r["arm"] == "model" else fc.with_interval(r["diff"], r["diff_lo"], r["diff_hi"], 3)
+            d = "" if r["arm"] == "model" else cell(r["diff"], r["diff_lo"], r["diff_hi"])
             f.write(f"| {r['system']} | {num(r['gamma'])} | {ARM_LABEL[r['arm']]} | {label} | "
-                    f"{fc.with_interval(r['value'], r['lo'], r['hi'], 3)} | {d} | {r['verdict']} |\n")
+                    f"{cell(r['value'], r['lo'], r['hi'])} | {d} | {r['verdict']} |\n")
 
 
 def draw(path, table):
@@ -150,10 +184,19 @@ def draw(path, table):
     offsets = dict(zip(ARMS, [0.97, 0.99, 1.01, 1.03]))  # Γ side by side, readable
     for q, marker in (("theta_c", "o"), ("theta_0", "s")):
         for arm in ARMS:
-            pts = [r for r in table if r["arm"] == arm and r["quantity"] == q and fc.finite(r["value"])]
+            mine = [r for r in table if r["arm"] == arm and r["quantity"] == q]
+            for test, end, mark, word in ((upper_bound, "hi", "v", "upper"),
+                                          (lower_bound, "lo", "^", "lower")):
+                bounds = [r for r in mine if test(r["value"], r["lo"], r["hi"])]
+                if bounds:  # a bound only: an open marker at it
+                    ax.plot([r["re_p"] for r in bounds], [r[end] for r in bounds], mark,
+                            mfc="none", color=colors[arm], ms=6,
+                            label=f"{dict(QUANTITIES)[q]}, {ARM_LABEL[arm]}: {word} bound")
+            pts = [r for r in mine if fc.finite(r["value"])]
             if not pts:
                 continue
-            g = [r["gamma"] * offsets[arm] for r in pts]
+            pts.sort(key=lambda r: r["re_p"])
+            g = [r["re_p"] for r in pts]
             v = [r["value"] for r in pts]
             err = [[max(0, r["value"] - r["lo"]) if fc.finite(r["lo"]) else 0 for r in pts],
                    [max(0, r["hi"] - r["value"]) if fc.finite(r["hi"]) else 0 for r in pts]]
@@ -168,9 +211,10 @@ def draw(path, table):
                             label=f"{dict(QUANTITIES)[q]}, {ARM_LABEL[arm]} − model")
     for a in (ax, dx):
         a.set_xscale("log")
-        a.set_xlabel("Γ (Re_p ∝ Θ/Γ² falls to the right)")
+    ax.set_xlabel("Re_p = rep_factor Θ / Γ² at the boundary")
+    dx.set_xlabel("Γ (Re_p ∝ Θ/Γ² falls to the right)")
     ax.set_ylabel("Θ")
-    ax.set_title("boundaries per arm (b = 4), 95 % intervals")
+    ax.set_title("phase diagram per arm (b = 4), 95 % intervals")
     dx.axhline(0, color="0.5", lw=0.8)
     dx.set_ylabel("arm − model")
     dx.set_title("shifts; an interval across 0: no effect resolved")

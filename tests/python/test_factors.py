@@ -92,6 +92,26 @@ def test_differences_intervals_and_readings(tmp_path):
     assert "+ friction" in md and "no effect resolved" in md
 
 
+def test_a_bound_is_printed_as_a_bound_and_its_difference_as_an_interval_only(tmp_path):
+    t = tables(tmp_path)
+    with open(t / "boundaries.csv", "a", newline="") as f:  # Θ_0 of + fluctuations: ≤ 0.2
+        csv.DictWriter(f, fieldnames=B_COLS).writerow(
+            {c: v for c, v in boundary("_turb", "theta_0", "", 0, 0.2).items()})
+    r = run("--tables", t, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    row = rows_of(tmp_path / "out" / "factors.md", "+ fluctuations", "Θ_0")
+    # [0 − 0.35, 0.2 − 0.25]: lower than the model's whatever its value, but no value of its own
+    assert row[4:] == ["≤ 0.200, a bound", "[-0.350, -0.050], no value", "lowers it"]
+
+
+def rows_of(md, arm, quantity):
+    for line in md.read_text().splitlines():
+        cells = [c.strip() for c in line.split("|")[1:-1]]
+        if len(cells) > 3 and cells[2] == arm and cells[3] == quantity:
+            return cells
+    raise AssertionError(f"no row {arm} {quantity} in {md}")
+
+
 def test_tables_without_an_arm_are_refused(tmp_path):
     r = run("--tables", tables(tmp_path, arms=("",)), "--out", tmp_path / "out")
     assert r.returncode == 2 and "no arm besides the study's model" in r.stderr
@@ -101,3 +121,18 @@ def test_tables_without_an_arm_are_refused(tmp_path):
 def test_missing_tables_are_refused(tmp_path):
     r = run("--tables", tmp_path / "none", "--out", tmp_path / "out")
     assert r.returncode == 2 and "missing table" in r.stderr
+
+
+def test_one_sided_bounds_read_as_open_intervals():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("factors", SCRIPT)
+    factors = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(factors)
+    nan = math.nan
+    assert factors.cell(nan, nan, 0.3) == "≤ 0.300, a bound"      # Θ_c below every sampled Θ
+    assert factors.cell(nan, 0.2, nan) == "≥ 0.200, a bound"      # ... above every sampled Θ
+    assert factors.cell(nan, nan, nan) == "—"
+    assert factors.verdict(0.0, nan) == "no effect resolved"      # [0, ∞) holds 0
+    assert factors.verdict(0.01, nan) == "raises it"
+    assert factors.verdict(nan, -0.01) == "lowers it"
+    assert factors.verdict(nan, nan) == "no interval"
