@@ -15,7 +15,8 @@ axis over (model.friction, turbulence.fluctuations, model.gamma, model.theta) ho
 points; a system without a Θ_c value is named in a comment. Sweep PLAN into a directory of its
 own and analyse it together with the first stage's:
     shields analyze runs/factors/cessation runs/factors/refine runs/factors/onset -o ...
-Exit status 0; 2 when a table or BASE cannot be read, BASE has no [[axis]] or keys after its
+Where no interval holds an untried Θ, nothing is written and the exit status is 0 (the first
+stage resolves Θ_c to STEP already). Exit status 0; 2 when a table or BASE cannot be read, BASE has no [[axis]] or keys after its
 axes, a label has an unknown suffix, or PLAN exists (nothing is overwritten)."""
 import argparse
 import math
@@ -108,8 +109,9 @@ def main(argv):
             raise InputError(f"{a.out} exists; not overwritten")
         new, missing = points(a.tables, a.step)
         if not new:
-            raise InputError(f"no Θ to add: no Θ_c interval in {a.tables} holds an untried "
-                             f"multiple of {a.step:g}")
+            print(f"refine.py: no Θ to add (no Θ_c interval in {a.tables} holds an untried "
+                  f"multiple of {a.step:g}); no plan written", file=sys.stderr)
+            return 0
         text = plan_text(a.base, new, missing)
         with open(a.out, "x", encoding="utf-8") as f:
             f.write(text)
