@@ -8,7 +8,9 @@ their seeds). An interval that holds 0 reads "no effect resolved"; a bound (Θ_0
 reaching 0, Θ_c outside the sampled Θ) is printed as a bound, never as a value. The figure: the
 phase diagram Θ against Re_p per arm, and the shifts against Γ.
 
-    factors.py --tables DIR --out DIR     writes factors.csv, factors.md, factors.png and .pdf
+    factors.py --tables DIR --out DIR     writes factors.csv, factors.md, factors_summary.md (one
+                                          row per Γ and quantity: the model and each shift),
+                                          factors.png and .pdf
 """
 
 import argparse
@@ -178,6 +180,34 @@ def write_markdown(path, table):
                     f"{cell(r['value'], r['lo'], r['hi'])} | {d} | {r['verdict']} |\n")
 
 
+SHORT = {"raises it": "↑", "lowers it": "↓", "no effect resolved": "0", "no interval": "?"}
+
+
+def write_summary(path, table):
+    """One row per Γ: per quantity the model's value and each arm's shift with its reading
+    (↑ raises it, ↓ lowers it, 0 no effect resolved, ? no interval)."""
+    by = {(r["system"], r["arm"], r["quantity"]): r for r in table}
+    systems = sorted({r["system"] for r in table},
+                     key=lambda b: next(r["gamma"] for r in table if r["system"] == b))
+    arms = [a for a in ARMS[1:] if any(r["arm"] == a for r in table)]
+    with open(path, "w") as f:
+        for q in ("theta_c", "theta_0", "theta_f_mean"):
+            label = dict(QUANTITIES)[q]
+            f.write(f"| {label}: Γ | the study's model | "
+                    + " | ".join(f"{ARM_LABEL[a]} − model" for a in arms) + " |\n")
+            f.write("|---" * (2 + len(arms)) + "|\n")
+            for base in systems:
+                m = by.get((base, "model", q))
+                cells = [cell(m["value"], m["lo"], m["hi"]) if m else "—"]
+                for a in arms:
+                    r = by.get((base, a, q))
+                    d = "—" if r is None else cell(r["diff"], r["diff_lo"], r["diff_hi"])
+                    cells.append(d if d == "—" else f"{d} {SHORT[r['verdict']]}")
+                gamma = next(r["gamma"] for r in table if r["system"] == base)
+                f.write(f"| {gamma:g} | " + " | ".join(cells) + " |\n")
+            f.write("\n")
+
+
 def draw(path, table):
     fig, (ax, dx) = fc.plt.subplots(1, 2, figsize=(12, 4.8))
     colors = dict(zip(ARMS, ["k", "tab:red", "tab:blue", "tab:purple"]))
@@ -244,6 +274,7 @@ def main(argv=None):
     os.makedirs(a.out, exist_ok=True)
     write_csv(os.path.join(a.out, "factors.csv"), table)
     write_markdown(os.path.join(a.out, "factors.md"), table)
+    write_summary(os.path.join(a.out, "factors_summary.md"), table)
     draw(os.path.join(a.out, "factors"), table)
     return 0
 

@@ -90,6 +90,12 @@ def test_differences_intervals_and_readings(tmp_path):
     assert (tmp_path / "out" / "factors.png").stat().st_size > 0
     md = (tmp_path / "out" / "factors.md").read_text()
     assert "+ friction" in md and "no effect resolved" in md
+    summary = (tmp_path / "out" / "factors_summary.md").read_text().splitlines()
+    assert summary[0].startswith("| Θ_c (bracket): Γ | the study's model | + friction − model")
+    # Θ_c: the model 0.40 [0.375, 0.425]; friction +0.10 [+0.05, +0.15] raises it; the
+    # fluctuations' [−0.04, +0.06] holds 0
+    assert summary[2] == ("| 0.25 | 0.400 [0.375, 0.425] | 0.100 [0.050, 0.150] ↑ | "
+                          "0.010 [-0.040, 0.060] 0 |")
 
 
 def test_a_bound_is_printed_as_a_bound_and_its_difference_as_an_interval_only(tmp_path):
