@@ -80,14 +80,34 @@ def estimates(tables):
         if r["quantity"] == "t_stop_excess" and r["critical_kind"] == "fitted":
             key = split_label(r["system"])
             est[key]["ts_exponent"] = (r["exponent"], r["exponent_lo"], r["exponent_hi"])
-    failures = defaultdict(dict)
+    for key, e in est.items():
+        exponent = e.get("ts_exponent")
+        if "theta_c_fit" in e and not (exponent and fc.finite(exponent[1]) and exponent[1] > 0):
+            # An exponent whose interval holds 0 locates no divergence, so neither Θ_c.
+            e["why"] = {"ts_exponent": "no divergence resolved",
+                        "theta_c_fit": "no divergence resolved"}
+    failures, ramps, stuck = defaultdict(dict), defaultdict(int), defaultdict(int)
     for r in fc.read(tables, "runs.csv"):
-        if r["role"] == "onset" and fc.finite(r["theta_failure"]):
+        if r["role"] == "onset":
             key = split_label(r["system"])
             gamma.setdefault(key, r["gamma"])
-            failures[key][r["seed"]] = r["theta_failure"]
-    for key, by_seed in failures.items():
-        est[key]["theta_f_mean"] = mean_interval(list(by_seed.values()))
+            ramps[key] += 1
+            if fc.finite(r["theta_failure"]):
+                failures[key][r["seed"]] = r["theta_failure"]
+            elif r["status"] == "t_max" and not fc.finite(r.get("theta_first_mobile")):
+                stuck[key] += 1  # a hold neither at rest nor mobile before any mobilisation
+    for key, k in stuck.items():
+        # Its first mobilising Θ is censored at a Θ the ramp never passed: Θ_0 is unknown.
+        est[key].setdefault("why", {})["theta_0"] = (
+            f"{k} of {ramps[key]} ramps held neither at rest nor mobile to the horizon "
+            "before any mobilisation")
+    for key, n in ramps.items():
+        k = len(failures[key])
+        if k < n:  # the failures alone are a censored sample: their mean is biased low
+            est[key].setdefault("why", {})["theta_f_mean"] = \
+                f"{n - k} of {n} ramps never failed (censored)"
+        else:
+            est[key]["theta_f_mean"] = mean_interval(list(failures[key].values()))
     return est, gamma, failures
 
 
@@ -119,9 +139,13 @@ def rows(est, gamma, failures):
             if (base, arm) not in est:
                 continue
             for q, _ in QUANTITIES:
-                value = est[(base, arm)].get(q, nan3)
+                why = own = est[(base, arm)].get("why", {}).get(q, "")
+                value = nan3 if why else est[(base, arm)].get(q, nan3)
                 diff = nan3
-                if arm != "model":
+                model_why = model.get("why", {}).get(q, "")
+                if arm != "model" and (why or model_why):
+                    why = why or f"the model's: {model_why}"
+                elif arm != "model":
                     if q == "theta_f_mean":  # paired by seed
                         a, m = failures.get((base, arm), {}), failures.get((base, "model"), {})
                         diff = mean_interval([a[s] - m[s] for s in a if s in m])
@@ -134,13 +158,15 @@ def rows(est, gamma, failures):
                             "re_p": rep_factor * theta / g ** 2 if fc.finite(theta, g) else math.nan,
                             "quantity": q, "value": value[0], "lo": value[1], "hi": value[2],
                             "diff": diff[0], "diff_lo": diff[1], "diff_hi": diff[2],
-                            "verdict": "" if arm == "model" else verdict(diff[1], diff[2])})
+                            "note": own,
+                            "verdict": ("" if arm == "model" else
+                                        f"no value: {why}" if why else verdict(diff[1], diff[2]))})
     return out
 
 
 def write_csv(path, table):
     cols = ["system", "gamma", "re_p", "arm", "quantity", "value", "lo", "hi", "diff", "diff_lo",
-            "diff_hi", "verdict"]
+            "diff_hi", "verdict", "note"]
     with open(path, "w") as f:
         f.write(",".join(cols) + "\n")
         for r in table:
@@ -176,8 +202,9 @@ def write_markdown(path, table):
         for r in table:
             label = dict(QUANTITIES)[r["quantity"]]
             d = "" if r["arm"] == "model" else cell(r["diff"], r["diff_lo"], r["diff_hi"])
+            v = r["note"] or cell(r["value"], r["lo"], r["hi"])
             f.write(f"| {r['system']} | {num(r['gamma'])} | {ARM_LABEL[r['arm']]} | {label} | "
-                    f"{cell(r['value'], r['lo'], r['hi'])} | {d} | {r['verdict']} |\n")
+                    f"{v} | {d} | {r['verdict']} |\n")
 
 
 SHORT = {"raises it": "↑", "lowers it": "↓", "no effect resolved": "0", "no interval": "?"}
@@ -198,9 +225,12 @@ def write_summary(path, table):
             f.write("|---" * (2 + len(arms)) + "|\n")
             for base in systems:
                 m = by.get((base, "model", q))
-                cells = [cell(m["value"], m["lo"], m["hi"]) if m else "—"]
+                cells = [(m["note"] or cell(m["value"], m["lo"], m["hi"])) if m else "—"]
                 for a in arms:
                     r = by.get((base, a, q))
+                    if r is not None and r["verdict"].startswith("no value: "):
+                        cells.append(r["verdict"])
+                        continue
                     d = "—" if r is None else cell(r["diff"], r["diff_lo"], r["diff_hi"])
                     cells.append(d if d == "—" else f"{d} {SHORT[r['verdict']]}")
                 gamma = next(r["gamma"] for r in table if r["system"] == base)

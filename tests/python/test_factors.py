@@ -142,3 +142,35 @@ def test_one_sided_bounds_read_as_open_intervals():
     assert factors.verdict(0.01, nan) == "raises it"
     assert factors.verdict(nan, -0.01) == "lowers it"
     assert factors.verdict(nan, nan) == "no interval"
+
+
+def test_censored_failures_and_an_exponent_holding_zero_give_no_value(tmp_path):
+    t = tables(tmp_path)
+    with open(t / "runs.csv", "a", newline="") as f:  # a friction ramp that never failed
+        csv.DictWriter(f, fieldnames=R_COLS).writerow(
+            {"id": "f9", "role": "onset", "status": "t_max", "gamma": 0.25, "seed": 9,
+             "theta_failure": "", "system": BASE + "_mu0.5"})
+        csv.DictWriter(f, fieldnames=R_COLS).writerow(  # a hold neither at rest nor mobile
+            {"id": "t0", "role": "onset", "status": "t_max", "gamma": 0.25, "seed": 0,
+             "theta_failure": "", "system": BASE + "_turb"})
+    with open(t / "boundaries.csv", "a", newline="") as f:  # the fit's Θ_c beside an exponent
+        csv.DictWriter(f, fieldnames=B_COLS).writerow(  # whose interval holds 0
+            {c: v for c, v in boundary("_turb", "theta_c_power_law", 0.45, 0.41, 0.8).items()})
+    with open(t / "power_laws.csv", "a", newline="") as f:
+        csv.DictWriter(f, fieldnames=P_COLS).writerow(
+            {"system": BASE + "_turb", "quantity": "t_stop_excess", "critical_kind": "fitted",
+             "exponent": 3.0, "exponent_lo": -1.0, "exponent_hi": 7.0})
+    r = run("--tables", t, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    rows = read_rows(tmp_path / "out" / "factors.csv")
+    f = rows[("friction", "theta_f_mean")]
+    assert f["value"] == "" and f["note"] == "1 of 6 ramps never failed (censored)"
+    assert f["verdict"] == "no value: 1 of 6 ramps never failed (censored)"
+    for q in ("theta_c_fit", "ts_exponent"):
+        assert rows[("fluctuations", q)]["value"] == ""
+        assert rows[("fluctuations", q)]["verdict"] == "no value: no divergence resolved"
+    assert rows[("fluctuations", "theta_0")]["verdict"] == (
+        "no value: 1 of 1 ramps held neither at rest nor mobile to the horizon before any "
+        "mobilisation")
+    md = (tmp_path / "out" / "factors.md").read_text()
+    assert "| 1 of 6 ramps never failed (censored) |" in md
