@@ -51,7 +51,7 @@ def new_thetas(lo, hi, done, step):
     out = []
     for k in range(max(k0, 1), k1 + 1):
         theta = float(f"{k * step:.12g}")
-        if theta < hi and theta > lo and all(abs(theta - d) > 1e-9 for d in done):
+        if lo < theta < hi and all(abs(theta - d) > 1e-9 for d in done):
             out.append(theta)
     return out
 
@@ -74,19 +74,18 @@ def points(tables, step):
             # (docs/analysis.md §3), narrower than the 95 % interval drawn from that half-gap.
             value, se = float(r["value"]), float(r["std_error"])
             lo, hi = value - se, value + se
+        spacing = step
         if math.isfinite(lo) and not math.isfinite(hi):
             # Θ_c above every sampled Θ (every bed stopped): extend the grid upward instead,
             # EXTEND values 10 steps apart, to bracket it first.
-            hi = lo + (EXTEND + 0.5) * 10 * step
-            wide = new_thetas(lo, hi, done.get(r["system"], ()), 10 * step)
-            out += [(mu, fluctuations, float(r["gamma"]), t) for t in wide]
+            spacing = 10 * step
+            hi = lo + (EXTEND + 0.5) * spacing
             extended.append(r["system"])
-            continue
-        if not (math.isfinite(lo) and math.isfinite(hi)):
+        elif not (math.isfinite(lo) and math.isfinite(hi)):
             missing.append(r["system"])
             continue
-        for theta in new_thetas(lo, hi, done.get(r["system"], ()), step):
-            out.append((mu, fluctuations, float(r["gamma"]), theta))
+        out += [(mu, fluctuations, float(r["gamma"]), t)
+                for t in new_thetas(lo, hi, done.get(r["system"], ()), spacing)]
     return out, missing, extended
 
 

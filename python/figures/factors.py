@@ -139,13 +139,12 @@ def rows(est, gamma, failures):
             if (base, arm) not in est:
                 continue
             for q, _ in QUANTITIES:
-                why = own = est[(base, arm)].get("why", {}).get(q, "")
-                value = nan3 if why else est[(base, arm)].get(q, nan3)
+                own = est[(base, arm)].get("why", {}).get(q, "")
+                model_why = "" if arm == "model" else model.get("why", {}).get(q, "")
+                why = own or (f"the model's: {model_why}" if model_why else "")
+                value = nan3 if own else est[(base, arm)].get(q, nan3)
                 diff = nan3
-                model_why = model.get("why", {}).get(q, "")
-                if arm != "model" and (why or model_why):
-                    why = why or f"the model's: {model_why}"
-                elif arm != "model":
+                if arm != "model" and not why:
                     if q == "theta_f_mean":  # paired by seed
                         a, m = failures.get((base, arm), {}), failures.get((base, "model"), {})
                         diff = mean_interval([a[s] - m[s] for s in a if s in m])

@@ -1,4 +1,5 @@
 """Shared fixtures of the Python module's tests (run by CTest with PYTHONPATH=build/python)."""
+import csv
 import json
 import os
 import subprocess
@@ -34,7 +35,6 @@ def cli_error(*args):
 
 def write_csv(path, columns, rows):
     """A CSV table with a header; keys of a row outside columns are left out."""
-    import csv
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
         w.writeheader()
