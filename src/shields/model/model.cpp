@@ -128,6 +128,7 @@ Model Model::from_params(const ParamSet& p) {
   m.drag_law = make_law<kernels::DragLaws>(p, "model.drag_law");
   m.a_thresh = p.real("model.a_thresh");
   m.v_thresh = p.real("model.v_thresh");
+  m.rest_window = p.real("model.rest_window");
   m.rep_factor = p.real("model.rep_factor");
   m.friction = p.real("model.friction");
   m.tangential_stiffness_ratio = p.real("model.tangential_stiffness_ratio");

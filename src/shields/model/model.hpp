@@ -98,6 +98,8 @@ struct Model {
   kernels::DragLaw drag_law;           // registry kernels/drag.hpp (model.drag_law)
   double a_thresh = 0;
   double v_thresh = 0;
+  // The test of rest over blocks of this time (τ_s; 0: at every step; run/rest_window.hpp).
+  double rest_window = 0;
   double rep_factor = 1;
   // tangential friction and rotation (docs/model.md, "Friction")
   double friction = 0;                          // μ

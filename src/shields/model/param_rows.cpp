@@ -149,6 +149,11 @@ void model_rows(std::vector<ParamSpec>& t) {
                    "rest threshold on every grain's speed (inf: bare a_max criterion)",
                    "docs/protocols.md §6.3"), "all"));
   t.back().allows_inf = true;
+  t.push_back(measured(real("model", "rest_window", 0.0, "τ_s", 0, inf, false,
+                   "rest tested on averages over blocks of this time, a grain's displacement and "
+                   "change of velocity over a block against v_thresh and a_thresh (0: at every "
+                   "step; for a forcing that keeps grains moving in place)",
+                   "docs/protocols.md §6.3"), "all"));
   t.push_back(measured(real("model", "rep_factor", 1.0, "1", 0, inf, true,
                    "Re_p = rep_factor * Θ / Γ² (axes and tables only)", "docs/model.md §2"), "all"));
   // [model] tangential friction and rotation (off by default: docs/model.md is frictionless)

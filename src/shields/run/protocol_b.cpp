@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "shields/base/error.hpp"
+#include "shields/run/rest_window.hpp"
 #include "shields/run/run_outputs.hpp"
 
 namespace shields {
@@ -13,8 +14,11 @@ namespace shields {
 OnsetSettings OnsetSettings::from(const ParamSet& params, const Model& model) {
   OnsetSettings s;
   s.a_thresh = model.a_thresh;
+  // With a rest window (run/rest_window.hpp) a check window is at least its block, whose verdict
+  // on the level just set it then reads at its end.
   s.window_steps = std::max<std::int64_t>(
-      1, std::llround(params.real("run.check_window") * model.collision_time / model.dt));
+      {1, std::llround(params.real("run.check_window") * model.collision_time / model.dt),
+       RestWindow(model).steps()});
   s.sample_every =
       std::max<std::int64_t>(1, std::llround(params.real("run.hold_sample_interval") / model.dt));
   s.t_max = params.real("run.t_max");

@@ -129,6 +129,7 @@ void RunLoop::change_state(const StateChange& c) {
     if (opt_.replaced) opt_.replaced(std::move(fresh));
   }
   if (c.theta) sim_.set_theta(*c.theta);
+  if (moves || kicks || c.theta) bed_.rest_window().restart(sim_);  // a new block from the change
   ++state_changes_;
 }
 

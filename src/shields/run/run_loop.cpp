@@ -82,6 +82,7 @@ void RunLoop::start() {
   write_file_durably(opt_.out / "config.toml", config_text());
   if (opt_.custom_force) refresh_custom_force();  // the force of the first step
   outputs_.start(sim_);
+  bed_.rest_window().restart(sim_);
   protocol_->start(bed_);
   write_checkpoint(0.0);
 }
@@ -93,6 +94,7 @@ void RunLoop::restore(const io::Checkpoint& c, double wall_seconds,
   restore_operations(c);  // checked before any file is cut back
   outputs_.restore(c, sim_.step_count(), sim_.time());
   protocol_->load(c.section(protocol_section(*protocol_)));
+  if (bed_.rest_window().on()) bed_.rest_window().load(c.section("rest_window"), sim_.state().size());
   wall_before_ = wall_seconds;
   checkpoint_step_ = sim_.step_count();
 }
@@ -141,6 +143,7 @@ int RunLoop::loop() {
   while (!protocol_->ended()) {
     sim_.step();
     check_numerics(sim_);
+    bed_.rest_window().after_step(sim_);
     protocol_->update(bed_);
     if (opt_.theta_schedule && sim_.step_count() % opt_.schedule_every == 0) apply_schedule();
     const bool updater_stop = !opt_.updaters.empty() && !run_updaters();
@@ -208,7 +211,10 @@ std::int64_t RunLoop::neighbor_list_builds() const {
 void RunLoop::write_checkpoint(double wall_seconds) {
   write_run_checkpoint(opt_.out / "checkpoint.bin", params_, sim_, wall_seconds,
                        neighbor_list_builds(), outputs_, *protocol_,
-                       [this](io::Checkpoint& c) { save_operations(c); });
+                       [this](io::Checkpoint& c) {
+                         save_operations(c);
+                         if (bed_.rest_window().on()) bed_.rest_window().save(c.section("rest_window"));
+                       });
   checkpoint_step_ = sim_.step_count();
 }
 

@@ -11,28 +11,36 @@
 #include "shields/model/params.hpp"
 #include "shields/run/progress.hpp"
 #include "shields/run/protocol.hpp"
+#include "shields/run/rest_window.hpp"
 #include "shields/run/run.hpp"
 #include "shields/run/run_outputs.hpp"
 #include "shields/run/run_summary.hpp"
 
 namespace shields {
 
-// A Simulation seen as a protocol's Bed.
+// A Simulation seen as a protocol's Bed. Rest is the simulation's test at this step, or with
+// model.rest_window > 0 the verdict of the last block of the rest window (run/rest_window.hpp),
+// whose block restarts when the protocol sets Θ.
 class SimulationBed final : public Bed {
  public:
-  explicit SimulationBed(Simulation& sim) : sim_(sim) {}
+  explicit SimulationBed(Simulation& sim) : sim_(sim), rest_(sim.model()) {}
   double time() const override { return sim_.time(); }
   std::int64_t step() const override { return sim_.step_count(); }
   double theta() const override { return sim_.theta(); }
-  void set_theta(double theta) override { sim_.set_theta(theta); }
+  void set_theta(double theta) override {
+    sim_.set_theta(theta);
+    rest_.restart(sim_);
+  }
   double a_max() const override { return sim_.observables().a_max; }
   double mean_vx() const override { return sim_.observables().mean_vx; }
   double local_flux(double window) const override;
-  bool at_rest() const override { return sim_.at_rest(); }
+  bool at_rest() const override { return rest_.on() ? rest_.at_rest() : sim_.at_rest(); }
   double failure_depth(double a_thresh) override;
+  RestWindow& rest_window() { return rest_; }
 
  private:
   Simulation& sim_;
+  RestWindow rest_;
   mutable std::vector<double> flux_sums_;  // local_flux's window sums
 };
 
