@@ -94,6 +94,11 @@ TEST(SweepCost, ProtocolBRampsAtTheStaticRateAndRelaxesAndHoldsAtTheMobileRate) 
   const RunCost fc = estimate_run(flat[0].config, kRates);
   EXPECT_NEAR(fc.static_time, flat[0].config.real("run.check_window") * t_c, 1e-12);
   EXPECT_DOUBLE_EQ(fc.mobile_time, 0.0);
+  // With rest tested over blocks of 1.5 τ_s (model.rest_window), each level lasts a block.
+  const auto blocks = expand_plan(parse(
+      "[system]\nn = 40\nwidth = 10.0\n[model]\nrest_window = 1.5\n[run]\nprotocol = \"B\"\n"
+      "theta_start = 0.1\ntheta_max = 1.0\nramp_fraction = 0.1\nt_max = 500.0\n"));
+  EXPECT_NEAR(estimate_run(blocks[0].config, kRates).static_time, levels * 1.5, 1e-12);
 }
 
 TEST(SweepCost, AToleranceForPhiScalesEachRateByItsRecordedFactor) {

@@ -46,7 +46,9 @@ std::pair<double, double> protocol_times(const ParamSet& config, const Model& mo
   if (theta0 <= 0) theta0 = config.real("model.theta");
   const double theta_max = config.real("run.theta_max");
   const double ramp = config.real("run.ramp_fraction");
-  const double window = config.real("run.check_window") * model.collision_time;
+  // A level lasts its check window, or with a rest window (model.rest_window) at least a block.
+  const double window = std::max(config.real("run.check_window") * model.collision_time,
+                                 model.rest_window);
   if (theta0 <= 0 || theta0 >= theta_max) return {window, 0.0};  // never raised: one window
   const double levels = std::ceil(std::log(theta_max / theta0) / std::log1p(ramp));
   // The failing hold: to the horizon t_max (permanence on protocol A's clock), or the early
