@@ -4,9 +4,10 @@
 step, model.rest_window = 0) and of another (rest over blocks) give them, and block − step:
 Θ_c and Θ_0 by interval arithmetic, as factors.py compares arms, Θ_f paired by bed (the two runs
 share their seeds: checked). A quantity either table gives no value for (factors.py's rules)
-reads "no value" with the reason.
+reads "no value" with the reason. Two block lengths compare the same way (--labels).
 
-    compare_rest.py STEP_TABLES BLOCK_TABLES [--arms model friction ...] [--out FILE.md]
+    compare_rest.py STEP_TABLES BLOCK_TABLES [--arms model friction ...] [--labels A B]
+                    [--out FILE.md]
 """
 
 import argparse
@@ -68,8 +69,9 @@ def compare(step_tables, block_tables, arms):
     return out
 
 
-def markdown(rows):
-    lines = ["| Γ | arm | quantity | rest at each step | rest over blocks | blocks − steps | reading |",
+def markdown(rows, labels=("rest at each step", "rest over blocks")):
+    a, b = labels
+    lines = [f"| Γ | arm | quantity | {a} | {b} | second − first | reading |",
              "|---|---|---|---|---|---|---|"]
     label = dict(QUANTITIES)
     for g, arm, q, m, a, d, reading in rows:
@@ -83,6 +85,8 @@ def main(argv=None):
     p.add_argument("step_tables", help="`shields analyze` of the study with rest at each step")
     p.add_argument("block_tables", help="the same with rest over blocks (model.rest_window)")
     p.add_argument("--arms", nargs="+", default=["model", "friction"], choices=fs.ARMS)
+    p.add_argument("--labels", nargs=2, default=["rest at each step", "rest over blocks"],
+                   help="the two tables' column heads")
     p.add_argument("--out", help="write the table here (default: standard output)")
     a = p.parse_args(argv)
     try:
@@ -94,7 +98,7 @@ def main(argv=None):
         print(f"compare_rest.py: {a.step_tables} and {a.block_tables} share no system of the "
               f"arms {', '.join(a.arms)}", file=sys.stderr)
         return 2
-    text = markdown(rows)
+    text = markdown(rows, a.labels)
     if a.out:
         if os.path.exists(a.out):
             print(f"compare_rest.py: {a.out} exists; not overwritten", file=sys.stderr)

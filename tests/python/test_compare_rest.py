@@ -77,5 +77,7 @@ def test_refusals(tmp_path):
     r = run(step, step, "--out", out)
     assert r.returncode == 2 and "not overwritten" in r.stderr
     assert out.read_text() == "kept\n"
+    r = run(step, step, "--labels", "T = 2", "T = 4")
+    assert r.returncode == 0 and r.stdout.startswith("| Γ | arm | quantity | T = 2 | T = 4 |")
     r = run(step, step, "--arms", "friction")
     assert r.returncode == 2 and "share no system" in r.stderr
