@@ -320,6 +320,9 @@ class Simulation:
 
     @property
     def at_rest(self):
+        """The test of rest at this step (a_max < a_thresh, every speed < v_thresh). A run's
+        protocol uses the test over blocks instead where model.rest_window > 0
+        (docs/protocols.md, "Rest under a forcing")."""
         return self._core.observables["at_rest"]
 
     def surface_height(self):
