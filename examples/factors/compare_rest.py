@@ -54,6 +54,8 @@ def compare(step_tables, block_tables, arms):
         for q, _ in QUANTITIES:
             why = [f"{name}: {e[key]['why'][q]}" for name, e in (("step", step), ("block", block))
                    if q in e[key].get("why", {})]
+            if not why and (q not in block[key] or q not in step[key]):
+                continue  # measured by one run only (a plan of protocol B alone has no Θ_c)
             a = block[key].get(q, (math.nan,) * 3)
             m = step[key].get(q, (math.nan,) * 3)
             if why:
