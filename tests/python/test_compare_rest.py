@@ -80,7 +80,8 @@ def test_refusals(tmp_path):
     r = run(step, step, "--labels", "T = 2", "T = 4")
     assert r.returncode == 0 and r.stdout.startswith("| Γ | arm | quantity | T = 2 | T = 4 |")
     onset_only = tables(tmp_path / "onset_only", 0.40, STEP_F)
-    write_csv(onset_only / "boundaries.csv", B_COLS, [boundary("", "theta_0", 0.30, 0.25, 0.35)])  # protocol B alone: no Θ_c
+    # Protocol B alone: no Θ_c.
+    write_csv(onset_only / "boundaries.csv", B_COLS, [boundary("", "theta_0", 0.30, 0.25, 0.35)])
     r = run(step, onset_only)
     assert r.returncode == 0 and set(rows_of(r.stdout)) == {"Θ_0", "mean Θ_f"}
     r = run(step, step, "--arms", "friction")
