@@ -38,7 +38,8 @@ TEST(RestWindow, BlockMeansAreThoseOfAGrainSlowingUnderTheLinearDrag) {
   const double width = 12.5, v0 = 0.5;
   const Model m = test::model_with({"system.n=2", "system.width=12.5", "model.theta=0",
                                     "model.rest_window=0.5"});
-  Simulation sim(m, test::make_state(width, {{3.0, 4.0, 0.0, 0.0, 0}, {width - 0.2, 8.0, v0, 0.0, 0}}));
+  Simulation sim(m, test::make_state(width, {{3.0, 4.0, 0.0, 0.0, 0},
+                                             {width - 0.2, 8.0, v0, 0.0, 0}}));
   sim.set_gravity(0.0);
   RestWindow rest(m);
   ASSERT_TRUE(rest.on());
@@ -155,17 +156,15 @@ TEST(RestWindow, CheckpointOfAnotherBedIsRefused) {
 }
 
 // Protocol B under the fluctuations with the window, from a bed settled by protocol A with it,
-// interrupted inside blocks (steps 4321 and 6500 of blocks of 637) and resumed twice, writes the
+// interrupted at steps 4321 and 6500 (blocks of 637 steps) and resumed twice, writes the
 // whole run's files byte for byte.
 TEST(RestWindow, ProtocolBRunResumesBitForBit) {
   const std::string bed = "[system]\nn = 100\nwidth = 12.5\n[model]\ngamma = 0.1\nb = 4.0\n"
                           "rest_window = 0.5\n[turbulence]\nfluctuations = \"random_walk\"\n";
   const auto settled = test::fresh_dir("rw_settle");
-  ASSERT_EQ(test::shields_cli(
-                "run " +
-                test::config_file("rest_window", "settle", bed + "[run]\nprotocol = \"A\"\nt_max = 300.0\n")
-                    .string() +
-                " --quiet --out " + settled.string()),
+  const auto settle_cfg =
+      test::config_file("rest_window", "settle", bed + "[run]\nprotocol = \"A\"\nt_max = 300.0\n");
+  ASSERT_EQ(test::shields_cli("run " + settle_cfg.string() + " --quiet --out " + settled.string()),
             0);
   test::expect_resumes_bit_for_bit(
       test::config_file("rest_window", "onset",

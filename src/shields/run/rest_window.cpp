@@ -15,8 +15,7 @@ RestWindow::RestWindow(const Model& model)
       v_thresh_(model.v_thresh),
       steps_(model.rest_window > 0 ? std::max<std::int64_t>(
                                          1, std::llround(model.rest_window / model.dt))
-                                   : 0),
-      last_speed_(std::nan("")) {
+                                   : 0) {
   if (on()) T_ = static_cast<double>(steps_) * model.dt;  // the block as it is stepped
 }
 

@@ -11,6 +11,7 @@
 // periodic image, exact while no grain's speed during the block exceeded W / (2T) (a block with a
 // faster grain is not at rest). The verdict holds until the next block ends; a block that has
 // not ended since a change is not at rest.
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -58,7 +59,7 @@ class RestWindow {
   std::int64_t start_ = 0;   // the block's first step
   double fastest_ = 0;       // the largest speed of any grain during the block
   bool at_rest_ = false;
-  double last_speed_;
+  double last_speed_ = NAN;
   std::vector<double> x_, y_, vx_, vy_;  // the grains at the block's start, by id
 };
 

@@ -94,7 +94,8 @@ void RunLoop::restore(const io::Checkpoint& c, double wall_seconds,
   restore_operations(c);  // checked before any file is cut back
   outputs_.restore(c, sim_.step_count(), sim_.time());
   protocol_->load(c.section(protocol_section(*protocol_)));
-  if (bed_.rest_window().on()) bed_.rest_window().load(c.section("rest_window"), sim_.state().size());
+  if (RestWindow& rest = bed_.rest_window(); rest.on())
+    rest.load(c.section("rest_window"), sim_.state().size());
   wall_before_ = wall_seconds;
   checkpoint_step_ = sim_.step_count();
 }
@@ -213,7 +214,8 @@ void RunLoop::write_checkpoint(double wall_seconds) {
                        neighbor_list_builds(), outputs_, *protocol_,
                        [this](io::Checkpoint& c) {
                          save_operations(c);
-                         if (bed_.rest_window().on()) bed_.rest_window().save(c.section("rest_window"));
+                         if (const RestWindow& rest = bed_.rest_window(); rest.on())
+                           rest.save(c.section("rest_window"));
                        });
   checkpoint_step_ = sim_.step_count();
 }

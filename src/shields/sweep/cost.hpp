@@ -23,9 +23,9 @@ struct Throughput {
 
 // The simulated time one run can take and what it costs. For protocol A: t_max (an upper bound;
 // a bed that stops ends earlier). For protocol B: the ramp from theta_start (or the run's Θ) to
-// theta_max, one check window per level (at least a block of model.rest_window) at the static rate; at the mobile rate 75 τ_s of
-// rearranging and temporary holds per e-fold of Θ (a figure recorded from the reproduction runs,
-// which took 25 ... 204) plus the failing hold: to the horizon t_max (the motion is permanent when
+// theta_max, one check window per level (at least a block of model.rest_window) at the static
+// rate; at the mobile rate 75 τ_s of rearranging and temporary holds per e-fold of Θ (a figure
+// recorded from the reproduction runs, which took 25 ... 204) plus the failing hold: to the horizon t_max (the motion is permanent when
 // still mobile t_max after the hold's start, protocol A's clock), or t_hold_max where that early
 // verdict is set (a bed that never fails ends at theta_max without it). Fixed: t_max.
 struct RunCost {
